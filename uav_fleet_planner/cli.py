@@ -1,0 +1,32 @@
+"""``uav-fleet``: the command-line interface, built on the same API as the nodes.
+
+Each sub-command lives in the module that owns it and registers itself here through a
+``register(subparsers)`` function that sets ``func`` on its parser.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+from .core import cli_compare, cli_plan
+from .core.bench import cli as cli_bench
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argument parser of ``uav-fleet`` with every sub-command registered."""
+    parser = argparse.ArgumentParser(prog="uav-fleet", description=__doc__.splitlines()[0])
+    sub = parser.add_subparsers(dest="command", required=True)
+    for module in (cli_plan, cli_compare, cli_bench):
+        module.register(sub)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Entry point of ``uav-fleet``; returns the process exit code."""
+    args = build_parser().parse_args(argv)
+    return int(args.func(args) or 0)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,1 @@
+"""ROS-free planning core: scenario, collection points, grouping, DE search, metrics."""
