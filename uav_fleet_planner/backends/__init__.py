@@ -1,0 +1,1 @@
+"""Vehicle backends of the UAV proxy: a kinematic simulator and a MAVLink bridge (ROS-free)."""
