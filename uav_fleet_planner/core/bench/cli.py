@@ -1,0 +1,130 @@
+"""``uav-fleet bench``: the planner against OR-Tools and PyVRP on the default scenario and TOP."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from .runner import (
+    ROW_HEADER,
+    SOLVERS,
+    Instance,
+    available_solvers,
+    format_text,
+    row_cells,
+    run_bench,
+    single_thread,
+    summarize,
+    summary_table,
+    write_csv,
+    write_markdown,
+)
+from .top import DEFAULT_TOP_DIR, TopFormatError, load_top
+
+#: Column widths of the rows printed while the bench runs.
+STREAM_WIDTHS = (16, 8, 4, 8, 9, 8, 7, 0)
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    """Add the ``bench`` sub-command."""
+    p = subparsers.add_parser(
+        "bench",
+        help="benchmark the planner against OR-Tools and PyVRP",
+        description=__doc__.splitlines()[0] + " Every result is checked by check_routes; "
+        "each solver runs with one thread and the same wall-clock budget.",
+    )
+    p.add_argument("--suite", choices=("default", "top", "all"), default="all",
+                   help="default: the default scenario, one instance per seed; "
+                   "top: Chao et al. TOP instances, every seed on each (default: all)")
+    pick = p.add_mutually_exclusive_group()
+    pick.add_argument("--instances", type=_names, help="TOP instances, e.g. p4.2.a,p5.3.k")
+    pick.add_argument("--sample", type=int, metavar="N",
+                      help="N TOP instances spread evenly over --sets (default: every instance)")
+    p.add_argument("--sets", type=_ints, default=None, help="TOP sets, e.g. 4,5,7 (default: 1-7)")
+    p.add_argument("--solvers", type=_names, default=list(SOLVERS),
+                   help=f"comma-separated, from {','.join(SOLVERS)} (default: all)")
+    p.add_argument("--time-limit", type=float, default=10.0, help="seconds per run (default 10)")
+    p.add_argument("--seeds", type=_ints, default=[0, 1, 2, 3, 4], help="default 0,1,2,3,4")
+    p.add_argument("--top-dir", type=Path, default=DEFAULT_TOP_DIR,
+                   help="folder with instances/ and best_known.csv "
+                   "(default: ../shared/benchmarks/top next to the repository)")
+    p.add_argument("--csv", type=Path, help="write every row to this CSV file")
+    p.add_argument("--markdown", type=Path, help="write the rows and summary as markdown")
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run the bench; returns the exit code (2 when an input is missing or malformed)."""
+    try:
+        solvers, messages = available_solvers(args.solvers)
+    except ValueError as e:
+        return _fail(str(e))
+    for message in messages:
+        print(message, file=sys.stderr)
+    if not solvers:
+        return _fail("no solver available")
+    instances: list[Instance] = []
+    if args.suite in ("default", "all"):
+        try:
+            instances += _default_instances(args.seeds)
+        except ImportError as e:
+            if args.suite == "default":
+                return _fail(f"the default scenario is not available: {e}")
+            print(f"default scenario not available ({e}); skipping the default suite", file=sys.stderr)
+    if args.suite in ("top", "all"):
+        try:
+            tops = load_top(args.top_dir, args.instances, args.sample, args.sets)
+        except (FileNotFoundError, TopFormatError) as e:
+            return _fail(str(e))
+        instances += [Instance.from_top(t) for t in tops]
+    single_thread()
+    print(_stream_line(ROW_HEADER), flush=True)
+    rows = run_bench(instances, solvers, args.seeds, args.time_limit,
+                     on_row=lambda row: print(_stream_line(row_cells(row)), flush=True))
+    summaries = summarize(rows)
+    print("\n" + format_text(*summary_table(summaries)))
+    if args.csv:
+        write_csv(rows, str(args.csv))
+    if args.markdown:
+        write_markdown(rows, summaries, str(args.markdown))
+    return 0
+
+
+def _default_instances(seeds: list[int]) -> list[Instance]:
+    """The default scenario for each seed, solved with that seed only."""
+    from ..collection_points import collection_points
+    from ..default_scenario import default_scenario
+    from ..pipeline import build_problem
+
+    out = []
+    for seed in seeds:
+        scenario = default_scenario(seed)
+        cps = collection_points(scenario, seed=seed)
+        problem = build_problem(scenario, cps)
+        sensors = [len(cp.sensor_ids) for cp in cps]
+        out.append(Instance(f"default-s{seed}", "default", "default", problem,
+                            sensors=np.asarray(sensors), seeds=(seed,)))
+    return out
+
+
+def _stream_line(cells: tuple[str, ...]) -> str:
+    return "  ".join(c.ljust(w) for c, w in zip(cells, STREAM_WIDTHS)).rstrip()
+
+
+def _fail(message: str) -> int:
+    print(f"uav-fleet bench: error: {message}", file=sys.stderr)
+    return 2
+
+
+def _names(text: str) -> list[str]:
+    return [t.strip() for t in text.split(",") if t.strip()]
+
+
+def _ints(text: str) -> list[int]:
+    try:
+        return [int(t) for t in _names(text)]
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected comma-separated integers, got {text!r}") from None

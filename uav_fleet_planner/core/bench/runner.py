@@ -1,0 +1,272 @@
+"""The bench loop: every solver on every instance and seed, judged by :func:`check_routes`.
+
+A solver is ``solve(problem, time_limit, seed) -> routes``. Each run is timed on the wall
+clock, its routes are checked on the float data, and an infeasible result (or a solver error)
+scores 0 with the reason in the row, so nothing infeasible is ever counted.
+"""
+
+from __future__ import annotations
+
+import csv
+import importlib.util
+import os
+import statistics
+import time
+from dataclasses import asdict, dataclass, field
+from functools import partial
+from typing import Callable, Iterable, Sequence
+
+import numpy as np
+
+from ..problem import Problem, Routes, check_routes
+from .peers import solve_ortools, solve_pyvrp
+from .top import TopInstance
+
+Solver = Callable[[Problem, float, int], Routes]
+
+#: Solvers the planner is measured against; summary ratios are taken against these.
+PEERS = ("ortools", "pyvrp")
+#: Environment variables that pin numeric libraries to one thread.
+THREAD_VARIABLES = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "NUMBA_NUM_THREADS")
+
+
+@dataclass(frozen=True, eq=False)
+class Instance:
+    """A problem to bench; ``seeds`` restricts the solver seeds run on it (``None``: all)."""
+
+    name: str
+    suite: str  # "default" or "top"
+    group: str  # summary group: the TOP set ("p4") or "default"
+    problem: Problem
+    best_known: float | None = None
+    sensors: np.ndarray | None = None  # (n,) sensors read at each visit node
+    seeds: tuple[int, ...] | None = None
+
+    @classmethod
+    def from_top(cls, top: TopInstance) -> Instance:
+        """A Chao TOP instance, grouped by its set."""
+        return cls(top.name, "top", f"p{top.set_id}", top.problem, top.best_known)
+
+
+@dataclass(frozen=True)
+class Row:
+    """The result of one (instance, solver, seed) run."""
+
+    instance: str
+    suite: str
+    group: str
+    solver: str
+    seed: int
+    score: float
+    visited: int
+    sensors: int | None
+    gap: float | None
+    wall_time: float
+    feasible: bool
+    reason: str = ""
+
+
+@dataclass(frozen=True)
+class SolverSummary:
+    """Per-solver aggregates over the rows of one bench."""
+
+    solver: str
+    runs: int
+    infeasible: int
+    default_median: float | None  # median collected priority on the default suite
+    top_gap: dict[str, float] = field(default_factory=dict)  # TOP set -> mean gap
+    ratios: dict[str, float] = field(default_factory=dict)  # "suite/peer" -> score ratio
+
+
+def gap(score: float, best_known: float | None) -> float | None:
+    """Relative gap ``(bks - score) / bks`` to the best-known score; 0 when ``bks`` is 0."""
+    if best_known is None:
+        return None
+    return 0.0 if best_known == 0 else (best_known - score) / best_known
+
+
+def planner_solver(algorithm: str, problem: Problem, time_limit: float, seed: int) -> Routes:
+    """The project's planner with ``algorithm`` ("memetic" or "paper") in collaborative mode."""
+    from ..search import SearchSettings, solve
+
+    settings = SearchSettings(algorithm=algorithm, mode="collaborative", seed=seed, time_limit=time_limit)
+    return solve(problem, settings).routes
+
+
+#: Every solver the bench knows, by its command-line name.
+SOLVERS: dict[str, Solver] = {
+    "memetic": partial(planner_solver, "memetic"),
+    "paper": partial(planner_solver, "paper"),
+    "ortools": solve_ortools,
+    "pyvrp": solve_pyvrp,
+}
+_MODULES = {
+    "memetic": "uav_fleet_planner.core.search",
+    "paper": "uav_fleet_planner.core.search",
+    "ortools": "ortools",
+    "pyvrp": "pyvrp",
+}
+
+
+def available_solvers(names: Iterable[str]) -> tuple[dict[str, Solver], list[str]]:
+    """The named solvers whose package is importable, and a message for each missing one."""
+    solvers: dict[str, Solver] = {}
+    messages: list[str] = []
+    for name in names:
+        if name not in SOLVERS:
+            raise ValueError(f"unknown solver {name!r}; choose from {', '.join(SOLVERS)}")
+        if importlib.util.find_spec(_MODULES[name]) is not None:
+            solvers[name] = SOLVERS[name]
+        elif name in PEERS:
+            messages.append(f"{name} is not installed (pip install .[bench]); skipping {name}")
+        else:
+            messages.append(f"{_MODULES[name]} is missing; skipping {name}")
+    return solvers, messages
+
+
+def single_thread() -> None:
+    """Pin OpenMP, BLAS and numba to one thread for this process (and later imports)."""
+    for var in THREAD_VARIABLES:
+        os.environ[var] = "1"
+    from threadpoolctl import threadpool_limits
+
+    threadpool_limits(1)
+    import numba
+
+    numba.set_num_threads(1)
+
+
+def run_one(instance: Instance, name: str, solver: Solver, seed: int, time_limit: float) -> Row:
+    """Run one solver once and judge its routes with :func:`check_routes`."""
+    problem = instance.problem
+    t0 = time.perf_counter()
+    try:
+        routes = [list(map(int, r)) for r in solver(problem, time_limit, seed)]
+        errors = check_routes(problem, routes)
+    except Exception as e:  # a crashing solver is reported, not fatal for the bench
+        routes, errors = [], [f"{type(e).__name__}: {e}"]
+    wall = time.perf_counter() - t0
+    feasible = not errors
+    visited = sorted({i for r in routes for i in r}) if feasible else []
+    score = problem.total_prize(routes) if feasible else 0.0
+    sensors = None if instance.sensors is None else int(instance.sensors[visited].sum())
+    return Row(
+        instance.name, instance.suite, instance.group, name, seed, score, len(visited), sensors,
+        gap(score, instance.best_known), wall, feasible, "; ".join(errors[:3]),
+    )
+
+
+def run_bench(
+    instances: Sequence[Instance],
+    solvers: dict[str, Solver],
+    seeds: Sequence[int],
+    time_limit: float,
+    on_row: Callable[[Row], None] = lambda row: None,
+) -> list[Row]:
+    """Every solver on every instance and seed, one after the other; ``on_row`` sees each row."""
+    rows = []
+    for instance in instances:
+        for seed in seeds if instance.seeds is None else instance.seeds:
+            for name, solver in solvers.items():
+                rows.append(run_one(instance, name, solver, seed, time_limit))
+                on_row(rows[-1])
+    return rows
+
+
+def summarize(rows: Sequence[Row]) -> list[SolverSummary]:
+    """Median priority on the default suite, mean gap per TOP set, score ratios to the peers.
+
+    The ratio against a peer is the summed score over the (instance, seed) runs both
+    solvers made in a suite, divided by the peer's summed score there.
+    """
+    score = {(r.solver, r.instance, r.seed): r.score for r in rows}
+    out = []
+    for solver in dict.fromkeys(r.solver for r in rows):
+        mine = [r for r in rows if r.solver == solver]
+        default = [r.score for r in mine if r.suite == "default"]
+        gaps: dict[str, list[float]] = {}
+        for r in mine:
+            if r.gap is not None:
+                gaps.setdefault(r.group, []).append(r.gap)
+        ratios = {}
+        for peer in PEERS:
+            for suite in dict.fromkeys(r.suite for r in mine):
+                pairs = [
+                    (r.score, score[peer, r.instance, r.seed])
+                    for r in mine
+                    if r.suite == suite and (peer, r.instance, r.seed) in score
+                ]
+                peer_total = sum(p for _, p in pairs)
+                if peer != solver and peer_total > 0:
+                    ratios[f"{suite}/{peer}"] = sum(s for s, _ in pairs) / peer_total
+        out.append(SolverSummary(
+            solver, len(mine), sum(not r.feasible for r in mine),
+            statistics.median(default) if default else None,
+            {g: float(np.mean(v)) for g, v in sorted(gaps.items())},
+            ratios,
+        ))
+    return out
+
+
+ROW_HEADER = ("instance", "solver", "seed", "score", "visited", "gap", "time_s", "feasible")
+
+
+def row_cells(row: Row) -> tuple[str, ...]:
+    """The printed cells of a row; ``visited`` is nodes, or nodes/sensors on the default suite."""
+    visited = f"{row.visited}" if row.sensors is None else f"{row.visited}/{row.sensors}"
+    return (
+        row.instance,
+        row.solver,
+        str(row.seed),
+        f"{row.score:g}",
+        visited,
+        "-" if row.gap is None else f"{100 * row.gap:.2f}%",
+        f"{row.wall_time:.2f}",
+        "yes" if row.feasible else f"NO: {row.reason}",
+    )
+
+
+def summary_table(summaries: Sequence[SolverSummary]) -> tuple[list[str], list[list[str]]]:
+    """Header and cells of the summary: one line per solver."""
+    groups = list(dict.fromkeys(g for s in summaries for g in s.top_gap))
+    ratios = list(dict.fromkeys(k for s in summaries for k in s.ratios))
+    header = ["solver", "runs", "infeasible", "median default"]
+    header += [f"gap {g}" for g in groups] + [f"x {k}" for k in ratios]
+    cells = []
+    for s in summaries:
+        line = [s.solver, str(s.runs), str(s.infeasible)]
+        line.append("-" if s.default_median is None else f"{s.default_median:g}")
+        line += [f"{100 * s.top_gap[g]:.2f}%" if g in s.top_gap else "-" for g in groups]
+        line += [f"{s.ratios[k]:.3f}" if k in s.ratios else "-" for k in ratios]
+        cells.append(line)
+    return header, cells
+
+
+def format_text(header: Sequence[str], cells: Sequence[Sequence[str]]) -> str:
+    """A fixed-width text table."""
+    widths = [max(len(h), *(len(c[i]) for c in cells)) for i, h in enumerate(header)]
+    return "\n".join(
+        "  ".join(c.ljust(w) for c, w in zip(line, widths)) for line in [header, *cells]
+    )
+
+
+def format_markdown(header: Sequence[str], cells: Sequence[Sequence[str]]) -> str:
+    """A GitHub-flavoured markdown table."""
+    lines = [header, ["---"] * len(header), *cells]
+    return "\n".join("| " + " | ".join(c.replace("|", "\\|") for c in line) + " |" for line in lines)
+
+
+def write_csv(rows: Sequence[Row], path: str) -> None:
+    """All rows, one per line, with every :class:`Row` field as a column."""
+    with open(path, "w", newline="") as f:
+        writer = csv.DictWriter(f, fieldnames=list(Row.__dataclass_fields__))
+        writer.writeheader()
+        writer.writerows(asdict(r) for r in rows)
+
+
+def write_markdown(rows: Sequence[Row], summaries: Sequence[SolverSummary], path: str) -> None:
+    """The row table and the summary table as markdown."""
+    text = "## Runs\n\n" + format_markdown(ROW_HEADER, [row_cells(r) for r in rows])
+    text += "\n\n## Summary\n\n" + format_markdown(*summary_table(summaries)) + "\n"
+    with open(path, "w") as f:
+        f.write(text)
