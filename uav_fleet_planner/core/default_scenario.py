@@ -1,0 +1,89 @@
+"""The paper's setting as a built-in scenario: 128 sensors over 3.4 km x 3.4 km of Mount Dandenong.
+
+Sensors are scattered non-uniformly: four regions of unequal size (12, 48, 18 and 50 sensors, as
+the SN-groups the paper's UAVs meet), each a few Gaussian blobs. The priority inputs are drawn so
+that the derived priority ``rho`` (:func:`.scenario.derived_priority`) is uniform on [1, 100]: a
+target ``u ~ U(0, 1)`` is drawn, the overdue-ness, energy use and buffer fill scatter around it,
+and the data priority is solved for so that ``rho = 1 + 99 u``. Four UAVs start near the four
+corners and land at one dock in the middle, with ``T_max`` = 3600 s.
+
+Hover time (data volume / link rate) and speed are calibrated so that the collaborative planner
+nearly covers the network and the non-collaborative one leaves about a fifth behind, as in Table 1
+(126/128 and 99/128). The generator's output is shipped as ``DEFAULT_SCENARIO_PATH``.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from .scenario import PRIORITY_WEIGHTS, HoverModel, Scenario, Sensor, Uav, load_scenario
+
+#: The shipped copy of ``default_scenario(DEFAULT_SEED)``.
+DEFAULT_SCENARIO_PATH = Path(__file__).resolve().parents[2] / "config" / "scenarios" / "mount_dandenong_128.yaml"
+DEFAULT_SEED = 128
+
+#: 37 deg 49' 40" S, 145 deg 21' 09" E: the south-west corner of the map (local ENU origin).
+ORIGIN_LAT = -(37 + 49 / 60 + 40 / 3600)
+ORIGIN_LON = 145 + 21 / 60 + 9 / 3600
+SIZE_M = 3400.0
+#: (centre x, centre y, sensors, blobs) of the four regions.
+REGIONS = ((900.0, 900.0, 12, 2), (2450.0, 950.0, 48, 5), (950.0, 2500.0, 18, 2), (2500.0, 2500.0, 50, 5))
+STARTS = ((150.0, 150.0), (3250.0, 150.0), (150.0, 3250.0), (3250.0, 3250.0))
+DOCK = (1700.0, 1700.0)
+READ_CYCLES_S = (900.0, 1800.0, 3600.0, 7200.0)
+BUFFER_BYTES = (8.0e6, 16.0e6, 32.0e6)
+LINK_RATE_BPS = 95000.0
+HELLO_S = 5.0
+SPEED_MPS = 8.0
+
+
+def default_scenario(seed: int = DEFAULT_SEED) -> Scenario:
+    """The 128-sensor Mount Dandenong scenario generated from ``seed``."""
+    rng = np.random.default_rng(seed)
+    xy = _positions(rng)
+    sensors = tuple(_sensor(i + 1, x, y, rng) for i, (x, y) in enumerate(xy))
+    uavs = tuple(Uav(f"uav_{k + 1}", sx, sy, speed_mps=SPEED_MPS, endurance_s=3600.0, reserve_s=0.0,
+                     t0_s=30.0, altitude_m=40.0) for k, (sx, sy) in enumerate(STARTS))
+    return Scenario(
+        name="mount_dandenong_128", x_min=0.0, x_max=SIZE_M, y_min=0.0, y_max=SIZE_M,
+        origin_lat=round(ORIGIN_LAT, 7), origin_lon=round(ORIGIN_LON, 7), origin_alt=400.0,
+        dock_x=DOCK[0], dock_y=DOCK[1], uavs=uavs, sensors=sensors,
+        hover=HoverModel(link_rate_Bps=LINK_RATE_BPS, hello_s=HELLO_S), link_range_m=80.0,
+    )
+
+
+def _positions(rng: np.random.Generator) -> np.ndarray:
+    """Sensors of every region, drawn around blob centres of unequal weight, clipped to the map."""
+    out = []
+    for cx, cy, n, blobs in REGIONS:
+        spread = 250.0 + 8.0 * n
+        centres = np.column_stack([cx, cy]) + rng.uniform(-spread, spread, size=(blobs, 2))
+        weights = rng.dirichlet(np.full(blobs, 2.0))
+        which = rng.choice(blobs, size=n, p=weights)
+        pts = centres[which] + rng.normal(0.0, 120.0, size=(n, 2))
+        out.append(np.clip(pts, 50.0, SIZE_M - 50.0))
+    return np.round(np.concatenate(out), 1)
+
+
+def _sensor(sensor_id: int, x: float, y: float, rng: np.random.Generator) -> Sensor:
+    """A sensor whose derived priority is ``1 + 99 u`` for a fresh ``u ~ U(0, 1)``."""
+    w = PRIORITY_WEIGHTS
+    u = float(rng.uniform())
+    while True:
+        o, e, b = (float(v) for v in np.clip(u + rng.normal(0.0, 0.2, size=3), 0.0, 1.0))
+        d = (u - w["overdue"] * o - w["energy"] * e - w["buffer"] * b) / w["data"]
+        if 0.0 <= d <= 1.0:
+            break
+    cycle = float(rng.choice(READ_CYCLES_S))
+    return Sensor(
+        id=sensor_id, x=float(x), y=float(y), data_priority=round(1.0 + 99.0 * d, 4), read_cycle_s=cycle,
+        residual_energy=round(1.0 - e, 4), last_read_s=round(2.0 * o * cycle, 2),
+        buffer_bytes=float(rng.choice(BUFFER_BYTES)), buffer_fill=round(b, 4),
+    )
+
+
+def load_default_scenario() -> Scenario:
+    """The shipped default scenario file."""
+    return load_scenario(DEFAULT_SCENARIO_PATH)

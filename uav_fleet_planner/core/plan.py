@@ -1,0 +1,192 @@
+"""A mission plan: per UAV the ordered stops (collection points) with planned times.
+
+Times are mission seconds (0 = mission start, or the time of the fleet state for a re-plan).
+A UAV spends ``takeoff_s`` before leaving its start, flies at ``speed_mps``, hovers
+``departure_s - arrival_s`` at each stop, and after the last stop flies to the dock and lands
+in ``landing_s``; its ``duration_s`` (take-off to landing) must fit in ``budget_s``.
+
+JSON (:func:`plan_to_json` / :func:`plan_from_json`), one object::
+
+    {"plan_id": 0, "scenario_name": "...", "mode": "collaborative", "algorithm": "memetic",
+     "seed": 0, "settings": {...},               # the PlannerSettings used, as a mapping
+     "start_time_s": 0.0,                          # mission time the plan starts at
+     "uavs": [{"uav_id": "uav_1", "alive": true, "start_x": .., "start_y": .., "dock_x": ..,
+               "dock_y": .., "speed_mps": .., "takeoff_s": .., "landing_s": .., "budget_s": ..,
+               "stops": [{"cp_id": 3, "sensor_ids": [4, 9], "x": .., "y": .., "lat": .., "lon": ..,
+                          "arrival_s": .., "departure_s": ..}, ...]}, ...],
+     "abandoned": {"17": "not enough battery in the fleet", ...},   # sensor id -> reason
+     "collected": [5, 6],                          # sensors already read before this plan
+     "metrics": {...},                             # metrics.Metrics as a mapping
+     "history": [{"generation": 0, "total_cost": .., "vehicle_cost": [..], "violation": [..],
+                  "time_difference": [..]}, ...]}
+
+Positions are local ENU metres, lat/lon degrees, times seconds.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import asdict, dataclass, field
+
+from .scenario import Scenario
+
+#: Slack (s, m) allowed when checking a plan's timing.
+TIME_TOLERANCE = 1e-6
+
+#: Reason recorded for a sensor whose battery died.
+SENSOR_DEAD = "sensor dead"
+
+
+@dataclass
+class Stop:
+    """Hover at ``(x, y)`` from ``arrival_s`` to ``departure_s`` and read ``sensor_ids``."""
+
+    cp_id: int
+    sensor_ids: list[int]
+    x: float
+    y: float
+    lat: float
+    lon: float
+    arrival_s: float
+    departure_s: float
+
+
+@dataclass
+class UavPlan:
+    """The route of one UAV; a UAV with ``alive=False`` has no stops."""
+
+    uav_id: str
+    stops: list[Stop]
+    start_x: float
+    start_y: float
+    dock_x: float
+    dock_y: float
+    speed_mps: float
+    takeoff_s: float
+    landing_s: float
+    budget_s: float
+    alive: bool = True
+
+    @property
+    def distance_m(self) -> float:
+        """Path length start -> stops -> dock."""
+        pts = [(self.start_x, self.start_y)] + [(s.x, s.y) for s in self.stops] + [(self.dock_x, self.dock_y)]
+        return float(sum(math.dist(a, b) for a, b in zip(pts, pts[1:]))) if self.alive else 0.0
+
+    @property
+    def duration_s(self) -> float:
+        """Take-off, flight, hover and landing time (``T_U``)."""
+        if not self.alive:
+            return 0.0
+        hover = sum(s.departure_s - s.arrival_s for s in self.stops)
+        return self.takeoff_s + self.distance_m / self.speed_mps + hover + self.landing_s
+
+    @property
+    def sensor_ids(self) -> list[int]:
+        """Sensors read along the route, in visit order."""
+        return [i for s in self.stops for i in s.sensor_ids]
+
+
+@dataclass
+class Plan:
+    """The fleet's plan; every alive sensor is on some stop, in ``abandoned`` or in ``collected``."""
+
+    plan_id: int
+    scenario_name: str
+    mode: str
+    algorithm: str
+    seed: int
+    settings: dict
+    uavs: list[UavPlan]
+    abandoned: dict[int, str]
+    metrics: dict = field(default_factory=dict)
+    history: list[dict] = field(default_factory=list)
+    collected: list[int] = field(default_factory=list)
+    start_time_s: float = 0.0
+
+    def uav(self, uav_id: str) -> UavPlan:
+        """The plan of UAV ``uav_id`` (KeyError if none)."""
+        return {u.uav_id: u for u in self.uavs}[uav_id]
+
+    @property
+    def visited_sensors(self) -> list[int]:
+        """Sensors this plan reads, over all UAVs."""
+        return [i for u in self.uavs for i in u.sensor_ids]
+
+
+def plan_to_json(plan: Plan, indent: int | None = 1) -> str:
+    """The plan as JSON text (see the module docstring)."""
+    d = asdict(plan)
+    d["abandoned"] = {str(k): v for k, v in plan.abandoned.items()}
+    return json.dumps(d, indent=indent)
+
+
+def plan_from_json(text: str) -> Plan:
+    """Read a plan written by :func:`plan_to_json`."""
+    d = json.loads(text)
+    uavs = [UavPlan(**{**u, "stops": [Stop(**s) for s in u["stops"]]}) for u in d.pop("uavs")]
+    abandoned = {int(k): v for k, v in d.pop("abandoned").items()}
+    return Plan(**d, uavs=uavs, abandoned=abandoned)
+
+
+def check_plan(scenario: Scenario, plan: Plan, tolerance: float = TIME_TOLERANCE) -> list[str]:
+    """Every reason ``plan`` is not a valid plan of ``scenario`` (empty when valid): sensor
+    coverage, link range, hover times, the timing chain and each UAV's battery budget."""
+    errors: list[str] = []
+    known = {s.id: s for s in scenario.sensors}
+    where: dict[int, str] = {}
+    for u in plan.uavs:
+        if not u.alive and u.stops:
+            errors.append(f"{u.uav_id}: dead UAV has stops")
+        for s in u.stops:
+            for i in s.sensor_ids:
+                if i in where:
+                    errors.append(f"sensor {i}: on {u.uav_id} and on {where[i]}")
+                where[i] = u.uav_id
+    for i, reason in plan.abandoned.items():
+        if i in where:
+            errors.append(f"sensor {i}: abandoned ({reason}) but on {where[i]}")
+        where.setdefault(i, "abandoned")
+    for i in plan.collected:
+        if i in where and where[i] != "abandoned":
+            errors.append(f"sensor {i}: already collected but on {where[i]}")
+        where.setdefault(i, "collected")
+    for i in where:
+        if i not in known:
+            errors.append(f"sensor {i}: not in scenario {scenario.name!r}")
+    for s in scenario.sensors:
+        if s.alive and s.id not in where:
+            errors.append(f"sensor {s.id}: neither visited nor abandoned")
+        if not s.alive and where.get(s.id) not in (None, "abandoned", "collected"):
+            errors.append(f"sensor {s.id}: dead but visited by {where[s.id]}")
+    for u in plan.uavs:
+        if u.alive:
+            errors.extend(_check_timing(scenario, plan, u, known, tolerance))
+    return errors
+
+
+def _check_timing(scenario: Scenario, plan: Plan, u: UavPlan, known: dict, tol: float) -> list[str]:
+    errors: list[str] = []
+    t = plan.start_time_s + u.takeoff_s
+    pos = (u.start_x, u.start_y)
+    for n, s in enumerate(u.stops):
+        t += math.dist(pos, (s.x, s.y)) / u.speed_mps
+        if abs(s.arrival_s - t) > tol * max(1.0, abs(t)):
+            errors.append(f"{u.uav_id}: stop {n} arrives at {s.arrival_s:.3f}, expected {t:.3f}")
+        sensors = [known[i] for i in s.sensor_ids if i in known]
+        hover = scenario.hover.hover_time(sensors)
+        if abs(s.departure_s - s.arrival_s - hover) > tol * max(1.0, hover):
+            errors.append(f"{u.uav_id}: stop {n} hovers {s.departure_s - s.arrival_s:.3f} s, needs {hover:.3f} s")
+        for x in sensors:
+            if math.dist((x.x, x.y), (s.x, s.y)) > scenario.link_range_m + tol:
+                errors.append(f"{u.uav_id}: stop {n}: sensor {x.id} out of link range")
+        t, pos = s.arrival_s + hover, (s.x, s.y)
+    if u.duration_s > u.budget_s + tol * max(1.0, u.budget_s):
+        errors.append(f"{u.uav_id}: duration {u.duration_s:.3f} s exceeds budget {u.budget_s:.3f} s")
+    uav = {x.id: x for x in scenario.uavs}.get(u.uav_id)
+    if uav is None:
+        errors.append(f"{u.uav_id}: not in scenario {scenario.name!r}")
+    elif u.budget_s > uav.budget_s + tol:
+        errors.append(f"{u.uav_id}: budget {u.budget_s:.3f} s exceeds T_max - reserve = {uav.budget_s:.3f} s")
+    return errors
