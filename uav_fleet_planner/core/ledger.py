@@ -1,0 +1,200 @@
+"""The coordinator's mission ledger: where every sensor stands, so that none is ever lost.
+
+Each sensor is PENDING (waiting for a plan), ASSIGNED to a UAV by a plan, COLLECTED by a
+UAV at a time, or ABANDONED with a reason. A collected sensor stays collected whatever
+happens later; :meth:`SensorLedger.finalize` ends every other sensor ABANDONED with a
+reason. Unknown sensor ids raise ``ValueError`` naming the id.
+"""
+
+from __future__ import annotations
+
+import enum
+from dataclasses import dataclass, replace
+from typing import Iterable, Mapping
+
+
+class SensorState(enum.IntEnum):
+    """Where a sensor stands in the mission."""
+
+    PENDING = 0
+    ASSIGNED = 1
+    COLLECTED = 2
+    ABANDONED = 3
+
+
+@dataclass(frozen=True)
+class SensorRecord:
+    """One sensor's ledger entry (also the row published for it)."""
+
+    sensor_id: int
+    state: SensorState = SensorState.PENDING
+    uav_id: str = ""  # ASSIGNED: the UAV it is assigned to; COLLECTED: the UAV that read it
+    plan_id: int = -1  # ASSIGNED: the plan that assigned it
+    time: float = -1.0  # COLLECTED: when it was read
+    reason: str = ""  # ABANDONED: why
+    note: str = ""  # the latest irregularity: a miss, a release, an unassigned collection
+
+
+class SensorLedger:
+    """Every sensor's :class:`SensorRecord`, updated from plans and UAV reports."""
+
+    def __init__(self, sensor_ids: Iterable[int]) -> None:
+        self._records: dict[int, SensorRecord] = {}
+        for sid in sensor_ids:
+            sid = int(sid)
+            if sid in self._records:
+                raise ValueError(f"duplicate sensor id {sid}")
+            self._records[sid] = SensorRecord(sid)
+        self.plan_id = -1  # the latest plan applied
+
+    @classmethod
+    def from_sensor_ids(cls, ids: Iterable[int]) -> SensorLedger:
+        """A ledger with every sensor PENDING."""
+        return cls(ids)
+
+    @classmethod
+    def rebuild(
+        cls,
+        sensor_ids: Iterable[int],
+        plan_id: int | None,
+        assignments: Mapping[str, Iterable[int]],
+        abandoned: Mapping[int, str],
+        collected_by: Mapping[str, Iterable[int]],
+        t: float,
+    ) -> SensorLedger:
+        """The ledger of a restarted coordinator, from the latest plan (``plan_id`` None: no
+        plan yet) and each UAV's cumulative collected list; collection times become ``t``."""
+        ledger = cls(sensor_ids)
+        if plan_id is not None:
+            ledger.apply_plan(plan_id, assignments, abandoned)
+        for uav_id, sids in collected_by.items():
+            ledger.mark_collected(uav_id, sids, t)
+        return ledger
+
+    def get(self, sensor_id: int) -> SensorRecord:
+        """The record of ``sensor_id``."""
+        return self._records[self._known(sensor_id)]
+
+    def ids(self, state: SensorState) -> list[int]:
+        """Sorted ids of the sensors in ``state``."""
+        return sorted(sid for sid, r in self._records.items() if r.state == state)
+
+    def assigned_to(self, uav_id: str) -> list[int]:
+        """Sorted ids of the sensors assigned to ``uav_id``."""
+        return sorted(
+            sid for sid, r in self._records.items()
+            if r.state == SensorState.ASSIGNED and r.uav_id == uav_id
+        )
+
+    def apply_plan(
+        self,
+        plan_id: int,
+        assignments: Mapping[str, Iterable[int]],
+        abandoned: Mapping[int, str],
+    ) -> None:
+        """Apply a newer plan: each listed UAV's sensors replace its earlier ones (those it
+        loses go back to PENDING), ``abandoned`` maps sensor -> reason; collected stays collected."""
+        if plan_id <= self.plan_id:
+            raise ValueError(f"plan {plan_id} is not newer than plan {self.plan_id}")
+        owner: dict[int, str] = {}
+        for uav_id, sids in assignments.items():
+            for sid in sids:
+                self._known(sid)
+                if sid in owner:
+                    raise ValueError(f"plan {plan_id} assigns sensor {sid} to {owner[sid]} and {uav_id}")
+                owner[sid] = uav_id
+        for sid in abandoned:
+            self._known(sid)
+            if sid in owner:
+                raise ValueError(f"plan {plan_id} both assigns and abandons sensor {sid}")
+        for sid, r in self._records.items():
+            if r.state == SensorState.ASSIGNED and r.uav_id in assignments and sid not in owner:
+                self._set(r, SensorState.PENDING, note=f"left out of {r.uav_id}'s route by plan {plan_id}")
+        for sid, uav_id in owner.items():
+            r = self._records[sid]
+            if r.state != SensorState.COLLECTED:
+                self._set(r, SensorState.ASSIGNED, uav_id=uav_id, plan_id=plan_id)
+        for sid, reason in abandoned.items():
+            r = self._records[sid]
+            if r.state != SensorState.COLLECTED:
+                self._set(r, SensorState.ABANDONED, reason=reason)
+        self.plan_id = plan_id
+
+    def mark_collected(self, uav_id: str, sensor_ids: Iterable[int], t: float) -> list[int]:
+        """Record sensors read by ``uav_id`` at ``t`` (idempotent: the first report counts);
+        returns the ids newly collected."""
+        sids = [self._known(sid) for sid in sensor_ids]
+        new = []
+        for sid in sids:
+            r = self._records[sid]
+            if r.state == SensorState.COLLECTED:
+                continue
+            note = r.note
+            if r.state != SensorState.ASSIGNED or r.uav_id != uav_id:
+                note = f"collected by {uav_id} while {_describe(r)}"
+            self._set(r, SensorState.COLLECTED, uav_id=uav_id, time=t, note=note)
+            new.append(sid)
+        return new
+
+    def mark_missed(self, uav_id: str, sensor_id: int, reason: str, plan_id: int | None = None) -> bool:
+        """A UAV could not read a sensor assigned to it: back to PENDING for re-planning.
+
+        Ignored (returns False) unless the sensor is assigned to ``uav_id`` (and, when
+        ``plan_id`` is given, by that plan), so stale or repeated reports change nothing.
+        """
+        r = self.get(sensor_id)
+        if r.state != SensorState.ASSIGNED or r.uav_id != uav_id:
+            return False
+        if plan_id is not None and plan_id != r.plan_id:
+            return False
+        self._set(r, SensorState.PENDING, note=f"missed by {uav_id}: {reason}")
+        return True
+
+    def release_uav(self, uav_id: str, reason: str) -> list[int]:
+        """A UAV drops out: its still-assigned sensors go back to PENDING; returns their ids."""
+        released = self.assigned_to(uav_id)
+        for sid in released:
+            self._set(self._records[sid], SensorState.PENDING, note=f"released from {uav_id}: {reason}")
+        return released
+
+    def finalize(self, reason_for_pending: str = "mission ended") -> list[int]:
+        """End the mission: every sensor not collected is ABANDONED with a reason; returns
+        the ids abandoned by this call."""
+        ended = []
+        for sid, r in self._records.items():
+            if r.state in (SensorState.PENDING, SensorState.ASSIGNED):
+                self._set(r, SensorState.ABANDONED, reason=f"{reason_for_pending} while {_describe(r)}")
+                ended.append(sid)
+        return sorted(ended)
+
+    def counts(self) -> dict[str, int]:
+        """Number of sensors in each state, keyed by lower-case state name."""
+        counts = {s.name.lower(): 0 for s in SensorState}
+        for r in self._records.values():
+            counts[r.state.name.lower()] += 1
+        return counts
+
+    def as_rows(self) -> list[SensorRecord]:
+        """Every record, sorted by sensor id, for publishing."""
+        return [self._records[sid] for sid in sorted(self._records)]
+
+    def _known(self, sensor_id: int) -> int:
+        sid = int(sensor_id)
+        if sid not in self._records:
+            raise ValueError(f"unknown sensor id {sensor_id}")
+        return sid
+
+    def _set(self, r: SensorRecord, state: SensorState, **fields) -> None:
+        """Replace ``r`` with a record in ``state``; fields not given are reset (note kept)."""
+        self._records[r.sensor_id] = replace(
+            SensorRecord(r.sensor_id, state, note=r.note), **fields
+        )
+
+
+def _describe(r: SensorRecord) -> str:
+    """A sensor's standing, for notes and reasons."""
+    if r.state == SensorState.ASSIGNED:
+        return f"assigned to {r.uav_id} (plan {r.plan_id})"
+    if r.state == SensorState.ABANDONED:
+        return f"abandoned ({r.reason})"
+    return f"pending ({r.note})" if r.note else "pending"
