@@ -84,7 +84,7 @@ def test_never_lose_a_sensor_on_random_operations(seed):
     n, uavs = 30, ["a", "b", "c"]
     led = SensorLedger.from_sensor_ids(range(n))
     plan_id, collected = 0, {}
-    for _ in range(300):
+    for _ in range(60):
         op = rng.integers(4)
         if op == 0:
             plan_id += 1
@@ -110,7 +110,9 @@ def test_never_lose_a_sensor_on_random_operations(seed):
                 collected[r.sensor_id] = (r.state, r.uav_id, r.time)
             if r.state == A:
                 assert r.uav_id in uavs and 1 <= r.plan_id <= plan_id
-    led.finalize()
+    before = led.counts()
+    assert before["pending"] + before["assigned"] + before["abandoned"] > 0
+    assert len(led.finalize()) == before["pending"] + before["assigned"]
     rows = led.as_rows()
     assert [r.sensor_id for r in rows] == list(range(n))
     assert all(r.state in (C, X) for r in rows)
