@@ -1,0 +1,53 @@
+"""Drop-out detection: silence, FAILED/LOST, not enough battery; each reported once."""
+
+from __future__ import annotations
+
+import math
+
+import pytest
+
+from uav_fleet_planner.backends.base import VehicleState as S
+from uav_fleet_planner.core.dropout import Dropout, DropoutDetector, remaining_route_need
+
+
+def test_silence_is_a_dropout_reported_once():
+    det = DropoutDetector(status_timeout_s=5.0)
+    det.observe("a", S.EN_ROUTE, 900, 10.0, None)
+    det.observe("b", S.EN_ROUTE, 900, 10.0, None)
+    assert det.check(14.0) == []
+    det.observe("b", S.EN_ROUTE, 899, 14.0, None)
+    assert det.check(15.0) == []  # exactly the timeout is not beyond it
+    assert det.check(16.0) == [Dropout("a", "status silent for 6.0 s")]
+    assert det.check(30.0) == [Dropout("b", "status silent for 16.0 s")]
+    assert det.check(40.0) == [] and det.dropped == {"a", "b"}
+    det.observe("a", S.EN_ROUTE, 800, 41.0, None)  # back, but already dropped
+    assert det.check(60.0) == []
+
+
+def test_failed_and_lost_are_dropouts_landed_is_not():
+    det = DropoutDetector(5.0)
+    det.observe("a", S.FAILED, 500, 1.0, None, detail="motor failure")
+    det.observe("b", int(S.LOST), 500, 1.0, None)
+    det.observe("c", S.LANDED, 50, 1.0, None)
+    det.observe("d", S.IDLE, 1000, 1.0, None)
+    assert det.check(2.0) == [Dropout("a", "reported FAILED: motor failure"), Dropout("b", "reported LOST")]
+    assert det.check(100.0) == [Dropout("d", "status silent for 99.0 s")]  # c landed and quiet
+
+
+def test_battery_below_route_need():
+    det = DropoutDetector(5.0)
+    det.observe("a", S.COLLECTING, 300, 0.0, 420)
+    det.observe("b", S.EN_ROUTE, 420, 0.0, 420)
+    det.observe("c", S.RETURNING, 10, 0.0, None)
+    assert det.check(1.0) == [Dropout("a", "battery 300 s below the 420 s the rest of its route needs")]
+    det.observe("b", S.EN_ROUTE, 419, 1.0, 420)
+    det.observe("b", S.EN_ROUTE, 500, 0.5, 420)  # older than the latest: ignored
+    assert [d.uav_id for d in det.check(1.5)] == ["b"]
+
+
+def test_remaining_route_need():
+    # (0,0) -> (30,40) 50 m, hover 20 -> (30,0) 40 m, hover 5 -> dock (0,0) 30 m; 120 m at 10 m/s
+    need = remaining_route_need(0, 0, [(30, 40, 20), (30, 0, 5)], (0, 0), 10, landing_s=15, reserve_s=60)
+    assert need == pytest.approx(12 + 25 + 15 + 60)
+    assert remaining_route_need(3, 4, [], (0, 0), 1, 0, 0) == pytest.approx(5)
+    assert remaining_route_need(0, 0, [(1, 1, 0)], (1, 1), 2, 0, 0) == pytest.approx(math.sqrt(2) / 2)

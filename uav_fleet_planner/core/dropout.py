@@ -1,0 +1,102 @@
+"""Drop-out detection for the coordinator: which UAVs can no longer fly their routes.
+
+A UAV drops out when its status has been silent for longer than the timeout, when it
+reports FAILED or LOST, or when its battery is below what the rest of its route needs.
+Each drop-out is reported once; a LANDED UAV is done, not dropped out (and may go quiet).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Sequence
+
+from ..backends.base import VehicleState
+
+
+@dataclass(frozen=True)
+class Dropout:
+    """A UAV that has dropped out of the mission, and why."""
+
+    uav_id: str
+    reason: str
+
+
+@dataclass(frozen=True)
+class _Observation:
+    state: VehicleState
+    battery_s: float
+    time: float
+    need_s: float | None
+    detail: str
+
+
+class DropoutDetector:
+    """Watches each UAV's latest status and reports each drop-out once."""
+
+    def __init__(self, status_timeout_s: float) -> None:
+        self.status_timeout_s = status_timeout_s
+        self._last: dict[str, _Observation] = {}
+        self._dropped: set[str] = set()
+
+    @property
+    def dropped(self) -> frozenset[str]:
+        """The UAVs reported as dropped out so far."""
+        return frozenset(self._dropped)
+
+    def observe(
+        self,
+        uav_id: str,
+        state: VehicleState | int,
+        battery_s: float,
+        now: float,
+        remaining_route_need_s: float | None,
+        detail: str = "",
+    ) -> None:
+        """Record a status; ``remaining_route_need_s`` None skips the battery check.
+        A status older than the latest one seen is ignored."""
+        last = self._last.get(uav_id)
+        if last is None or now >= last.time:
+            self._last[uav_id] = _Observation(VehicleState(state), battery_s, now, remaining_route_need_s, detail)
+
+    def check(self, now: float) -> list[Dropout]:
+        """The UAVs that dropped out since the last check, sorted by id."""
+        found = []
+        for uav_id in sorted(self._last):
+            obs = self._last[uav_id]
+            if uav_id in self._dropped or obs.state == VehicleState.LANDED:
+                continue
+            reason = _reason(obs, now, self.status_timeout_s)
+            if reason:
+                self._dropped.add(uav_id)
+                found.append(Dropout(uav_id, reason))
+        return found
+
+
+def _reason(obs: _Observation, now: float, timeout_s: float) -> str:
+    """Why a UAV with latest status ``obs`` has dropped out at ``now`` ("" if it has not)."""
+    if obs.state in (VehicleState.FAILED, VehicleState.LOST):
+        return f"reported {obs.state.name}" + (f": {obs.detail}" if obs.detail else "")
+    if now - obs.time > timeout_s:
+        return f"status silent for {now - obs.time:.1f} s"
+    if obs.need_s is not None and obs.battery_s < obs.need_s:
+        return f"battery {obs.battery_s:.0f} s below the {obs.need_s:.0f} s the rest of its route needs"
+    return ""
+
+
+def remaining_route_need(
+    x: float,
+    y: float,
+    waypoints_left: Sequence[tuple[float, float, float]],
+    dock_xy: tuple[float, float],
+    speed: float,
+    landing_s: float,
+    reserve_s: float,
+) -> float:
+    """Battery (s) a UAV at (x, y) needs to visit ``waypoints_left`` [(x, y, hover_s)], fly
+    to the dock, land and keep its reserve."""
+    total, px, py = 0.0, x, y
+    for wx, wy, hover_s in waypoints_left:
+        total += math.hypot(wx - px, wy - py) / speed + hover_s
+        px, py = wx, wy
+    return total + math.hypot(dock_xy[0] - px, dock_xy[1] - py) / speed + landing_s + reserve_s
