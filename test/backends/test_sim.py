@@ -137,14 +137,17 @@ def test_reserve_reached_mid_hover_aborts_the_upload():
 
 
 def test_failure_stops_collection():
-    sim = flown(make_sim(faults=Faults(fail_at_s=25)), TWO_WP, 0)  # fails while reading sensor 1
-    sim.step(24)
-    s = sim.step(30)
+    # fault times count from start(): started at 5, fails at 30 while reading sensor 1 (25..36)
+    sim = flown(make_sim(faults=Faults(fail_at_s=25)), TWO_WP, 5)
+    assert sim.step(29.9).state == S.COLLECTING
+    s = sim.step(30.1)
     assert s.state == S.FAILED and "failure injected" in s.detail
     assert s.collected == [] and set(s.missed) == {1, 2, 3, 4}
     s2 = sim.step(1000)
     assert s2.state == S.FAILED and (s2.x, s2.y, s2.z, s2.battery_s) == (s.x, s.y, s.z, s.battery_s)
     assert s2.battery_s == pytest.approx(1000 - 25) and s2.collected == []
+    sim.return_to_dock(1001, "recall")
+    assert sim.step(1002).state == S.FAILED
 
 
 def test_battery_fault_forces_return_and_link_loss_flags_status():

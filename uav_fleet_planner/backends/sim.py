@@ -147,7 +147,7 @@ class SimBackend:
     def start(self, now: float) -> None:
         """Take off (from IDLE, with a route loaded) and schedule the injected faults."""
         self._advance(now)
-        if self._phase is not _Phase.IDLE or not self._link_ok:
+        if self._phase is not _Phase.IDLE:
             return
         if self._route is None:
             self._detail = "start denied: no route loaded"
@@ -291,7 +291,7 @@ class SimBackend:
         dx, dy = self._x - self._route.dock_x, self._y - self._route.dock_y
         ud = ((tx - self._x) * dx + (ty - self._y) * dy) / d
         # s(a - t) = |d0 + u s t|  (squared, the t^2 terms cancel; the margin is monotone)
-        return (s * s * a * a - dx * dx - dy * dy) / (2 * s * (s * a + ud))
+        return max(0.0, (s * s * a * a - dx * dx - dy * dy) / (2 * s * (s * a + ud)))
 
     # -- events ---------------------------------------------------------------------------
 
@@ -370,7 +370,7 @@ class SimBackend:
         """Report every unread sensor of the unfinished waypoints missed (keeping earlier reasons)."""
         if self._route is None:
             return
-        if self._reading is not None and self._reading[0] not in self._collected:
+        if self._reading is not None:
             self._missed[self._reading[0]] = reason
         for wp in self._route.waypoints[self._next_wp:]:
             for sid in wp.sensor_ids:
