@@ -1,0 +1,132 @@
+"""Client side of the MAVLink command and mission (upload) protocols.
+
+Both work on any *link* that offers ``send(msg)``, ``subscribe(types)`` (a context manager
+yielding an object with ``get(timeout) -> msg | None``), ``conn`` (the pymavlink connection)
+and ``target_system``/``target_component`` — :class:`~.link.MavLink` does.
+"""
+
+from __future__ import annotations
+
+import time
+from typing import Sequence
+
+from . import mavutil
+from .mission import MissionItem, encode_item
+
+mav = mavutil.mavlink
+
+#: Mission protocol defaults (mavlink.io "Mission Protocol", timeouts and retries).
+MISSION_TIMEOUT_S = 1.5
+MISSION_RETRIES = 5
+#: Command protocol defaults: resend COMMAND_LONG with confirmation+1 on timeout.
+COMMAND_TIMEOUT_S = 1.0
+COMMAND_RETRIES = 3
+
+
+def enum_name(enum: str, value: int) -> str:
+    """``enum_name("MAV_RESULT", 2) == "MAV_RESULT_DENIED"``; unknown values as ``ENUM(v)``."""
+    entry = mav.enums.get(enum, {}).get(value)
+    return entry.name if entry is not None else f"{enum}({value})"
+
+
+class CommandError(RuntimeError):
+    """A command was refused (``result`` is its MAV_RESULT) or never acknowledged (``result`` None)."""
+
+    def __init__(self, command: int, result: int | None, detail: str = ""):
+        self.command, self.result = command, result
+        self.result_name = "no COMMAND_ACK" if result is None else enum_name("MAV_RESULT", result)
+        super().__init__(f"{enum_name('MAV_CMD', command)}: {self.result_name}{' (' + detail + ')' if detail else ''}")
+
+
+class MissionUploadError(RuntimeError):
+    """The vehicle NACKed the upload (``result`` is its MAV_MISSION_RESULT) or it timed out (None)."""
+
+    def __init__(self, result: int | None, detail: str = ""):
+        self.result = result
+        self.result_name = "timeout" if result is None else enum_name("MAV_MISSION_RESULT", result)
+        super().__init__(f"mission upload failed: {self.result_name}{' (' + detail + ')' if detail else ''}")
+
+
+def _from_target(link, msg) -> bool:
+    return msg.get_srcSystem() == link.target_system
+
+
+def send_command(link, command: int, params: Sequence[float] = (), timeout: float = COMMAND_TIMEOUT_S,
+                 retries: int = COMMAND_RETRIES):
+    """Send COMMAND_LONG and wait for its COMMAND_ACK; raise :class:`CommandError` unless ACCEPTED."""
+    p = list(params) + [0.0] * (7 - len(params))
+    with link.subscribe({"COMMAND_ACK"}) as sub:
+        for confirmation in range(retries + 1):
+            link.send(link.conn.mav.command_long_encode(
+                link.target_system, link.target_component, command, confirmation, *p))
+            deadline = time.monotonic() + timeout
+            while (left := deadline - time.monotonic()) > 0:
+                ack = sub.get(left)
+                if ack is None or ack.command != command or not _from_target(link, ack):
+                    continue
+                if ack.result == mav.MAV_RESULT_IN_PROGRESS:
+                    deadline = time.monotonic() + timeout
+                    continue
+                if ack.result != mav.MAV_RESULT_ACCEPTED:
+                    raise CommandError(command, ack.result)
+                return ack
+    raise CommandError(command, None, f"{retries + 1} tries, {timeout:g} s each")
+
+
+def set_message_interval(link, msg_id: int, rate_hz: float, **kw) -> None:
+    """MAV_CMD_SET_MESSAGE_INTERVAL: stream ``msg_id`` at ``rate_hz`` (0 stops it)."""
+    interval_us = -1 if rate_hz <= 0 else 1e6 / rate_hz
+    send_command(link, mav.MAV_CMD_SET_MESSAGE_INTERVAL, (msg_id, interval_us), **kw)
+
+
+def set_current_item(link, seq: int, **kw) -> None:
+    """MAV_CMD_DO_SET_MISSION_CURRENT: make mission item ``seq`` the one being flown."""
+    send_command(link, mav.MAV_CMD_DO_SET_MISSION_CURRENT, (seq,), **kw)
+
+
+def upload_mission(link, items: Sequence[MissionItem], mission_type: int = mav.MAV_MISSION_TYPE_MISSION,
+                   timeout: float = MISSION_TIMEOUT_S, retries: int = MISSION_RETRIES) -> int:
+    """Upload ``items`` by MISSION_COUNT / MISSION_REQUEST(_INT) / MISSION_ITEM_INT / MISSION_ACK.
+
+    Answers both MISSION_REQUEST_INT and the legacy MISSION_REQUEST with MISSION_ITEM_INT.
+    On a timeout it resends MISSION_COUNT (nothing requested yet) or the last item sent, at most
+    ``retries`` times in a row. MISSION_ACK INVALID_SEQUENCE (the vehicle got a stale item) is
+    not fatal; any other error ACK raises :class:`MissionUploadError`. Returns the resends used.
+    """
+    n = len(items)
+    count_msg = link.conn.mav.mission_count_encode(link.target_system, link.target_component, n, mission_type)
+    last_sent = None
+    misses = resends = 0
+    with link.subscribe({"MISSION_REQUEST_INT", "MISSION_REQUEST", "MISSION_ACK"}) as sub:
+        link.send(count_msg)
+        deadline = time.monotonic() + timeout
+        while True:
+            msg = sub.get(max(0.0, deadline - time.monotonic()))
+            if msg is None:
+                misses += 1
+                if misses > retries:
+                    link.send(link.conn.mav.mission_ack_encode(link.target_system, link.target_component,
+                                                               mav.MAV_MISSION_OPERATION_CANCELLED, mission_type))
+                    raise MissionUploadError(None, f"no answer after {retries} resends of {timeout:g} s")
+                link.send(count_msg if last_sent is None else encode_item(
+                    link.conn, items[last_sent], link.target_system, link.target_component, mission_type))
+                resends += 1
+                deadline = time.monotonic() + timeout
+                continue
+            if not _from_target(link, msg) or getattr(msg, "mission_type", 0) != mission_type:
+                continue
+            if msg.get_type() == "MISSION_ACK":
+                if msg.type == mav.MAV_MISSION_ACCEPTED:
+                    if last_sent == n - 1 or n == 0:
+                        return resends
+                    continue  # a stale ACK of an earlier transfer
+                if msg.type == mav.MAV_MISSION_INVALID_SEQUENCE:
+                    continue
+                raise MissionUploadError(msg.type)
+            if not 0 <= msg.seq < n:
+                raise MissionUploadError(mav.MAV_MISSION_INVALID_SEQUENCE, f"vehicle requested item {msg.seq} of {n}")
+            if last_sent is None or msg.seq > last_sent:
+                misses = 0
+            last_sent = msg.seq
+            link.send(encode_item(link.conn, items[msg.seq], link.target_system, link.target_component, mission_type))
+            deadline = time.monotonic() + timeout
