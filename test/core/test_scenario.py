@@ -1,0 +1,115 @@
+"""Scenario model and YAML format: round trip, derived priority, geodetic frame, validation."""
+
+import copy
+import math
+from pathlib import Path
+
+import pytest
+
+from uav_fleet_planner.core.scenario import (
+    ScenarioError, Sensor, derived_priority, load_scenario, save_scenario, scenario_from_dict, scenario_to_dict,
+)
+
+FIXTURES = Path(__file__).parent / "fixtures"
+
+
+@pytest.fixture
+def tiny_dict():
+    return scenario_to_dict(load_scenario(FIXTURES / "tiny.yaml"))
+
+
+def test_tiny_fields_and_defaults():
+    sc = load_scenario(FIXTURES / "tiny.yaml")
+    assert sc.name == "tiny" and len(sc.uavs) == 2 and len(sc.sensors) == 7
+    u = sc.uav("uav_1")
+    assert (u.start_x, u.start_y, u.speed_mps, u.endurance_s, u.reserve_s, u.t0_s) == (0, 0, 10, 600, 60, 20)
+    assert u.budget_s == 540 and u.altitude_m == 30.0
+    assert sc.sensor(1).rho == 90 and sc.sensor(7).alive is False
+    assert [s.id for s in sc.alive_sensors] == [1, 2, 3, 4, 5, 6]
+    assert sc.hover.hover_time([sc.sensor(1), sc.sensor(2)]) == pytest.approx(14.0)
+    assert sc.hover.hover_time([sc.sensor(5)]) == pytest.approx(22.0)
+
+
+def test_derived_priority_formula():
+    sc = load_scenario(FIXTURES / "tiny.yaml")
+    # d = 49/99, o = 0, e = 0, b = 1  ->  1 + 99 * (0.4 * 49/99 + 0.15)
+    assert sc.sensor(5).rho == pytest.approx(1 + 0.4 * 49 + 0.15 * 99)
+    # d = 1, o = min(500/100, 2)/2 = 1, e = 1, b = 0  ->  1 + 99 * 0.85
+    assert sc.sensor(6).rho == pytest.approx(1 + 99 * 0.85)
+    lowest = Sensor(0, 0, 0, data_priority=1, residual_energy=1, last_read_s=0, buffer_fill=0)
+    highest = Sensor(0, 0, 0, data_priority=100, residual_energy=0, last_read_s=1e9, buffer_fill=1)
+    assert derived_priority(lowest) == 1.0 and derived_priority(highest) == 100.0
+
+
+def test_round_trip_through_yaml(tmp_path, tiny_dict):
+    sc = scenario_from_dict(tiny_dict)
+    save_scenario(sc, tmp_path / "s.yaml", header="a comment")
+    text = (tmp_path / "s.yaml").read_text()
+    assert text.startswith("# a comment\n")
+    assert load_scenario(tmp_path / "s.yaml") == sc
+
+
+def test_geodetic_round_trip():
+    sc = load_scenario(FIXTURES / "tiny.yaml")
+    lat, lon = sc.to_geodetic(0.0, 0.0)
+    assert (lat, lon) == pytest.approx((sc.origin_lat, sc.origin_lon), abs=1e-9)
+    lat, lon = sc.to_geodetic(1000.0, 1000.0)
+    assert lat > sc.origin_lat and lon > sc.origin_lon  # north-east of the origin
+    assert math.dist(sc.to_local(lat, lon), (1000.0, 1000.0)) < 1e-3
+    # 1000 m north is about 0.009 degrees of latitude
+    assert sc.to_geodetic(0.0, 1000.0)[0] - sc.origin_lat == pytest.approx(1000 / 111_000, rel=0.02)
+
+
+def _error(d, source="s.yaml"):
+    with pytest.raises(ScenarioError) as exc:
+        scenario_from_dict(d, source=source)
+    return str(exc.value)
+
+
+@pytest.mark.parametrize("edit, message", [
+    (lambda d: d["sensors"][3].update(x=float("nan")), "s.yaml: sensors[3].x: not a finite number (nan)"),
+    (lambda d: d["sensors"][2].update(y=float("inf")), "s.yaml: sensors[2].y: not a finite number (inf)"),
+    (lambda d: d["sensors"][1].update(id=1), "s.yaml: sensors[1].id: duplicate id 1 (also sensors[0])"),
+    (lambda d: d["uavs"][1].update(id="uav_1"), "s.yaml: uavs[1].id: duplicate id 'uav_1'"),
+    (lambda d: d["sensors"][0].update(x=1200.0), "s.yaml: sensors[0].x: outside the map bounds"),
+    (lambda d: d["uavs"][0]["start"].update(y=-5.0), "s.yaml: uavs[0].start.y: outside the map bounds"),
+    (lambda d: d["dock"].update(x=2000.0), "s.yaml: dock.x: outside the map bounds"),
+    (lambda d: d["uavs"][0].update(endurance_s=0.0), "s.yaml: uavs[0].endurance_s: must be > 0"),
+    (lambda d: d["uavs"][0].update(reserve_s=600.0), "s.yaml: uavs[0].reserve_s: must be < endurance_s"),
+    (lambda d: d["uavs"][1].update(speed_mps=-1.0), "s.yaml: uavs[1].speed_mps: must be > 0"),
+    (lambda d: d.update(uavs=[]), "s.yaml: uavs: at least one UAV is required"),
+    (lambda d: d["sensors"][0].update(colour="red"), "s.yaml: sensors[0].colour: unknown field"),
+    (lambda d: d.update(extra=1), "s.yaml: extra: unknown field"),
+    (lambda d: d["sensors"][0].update(id="one"), "s.yaml: sensors[0].id: expected an integer, got str 'one'"),
+    (lambda d: d["sensors"][0].update(alive="yes"), "s.yaml: sensors[0].alive: expected true or false"),
+    (lambda d: d["sensors"][0].update(x="12"), "s.yaml: sensors[0].x: expected a number, got str '12'"),
+    (lambda d: d["sensors"][0].update(priority=150), "s.yaml: sensors[0].priority: must be <= 100"),
+    (lambda d: d["sensors"][0].update(buffer_fill=1.5), "s.yaml: sensors[0].buffer_fill: must be <= 1"),
+    (lambda d: d["sensors"][0].pop("y"), "s.yaml: sensors[0].y: required field is missing"),
+    (lambda d: d["uavs"][0].pop("id"), "s.yaml: uavs[0].id: required field is missing"),
+    (lambda d: d.pop("origin"), "s.yaml: origin: required field is missing"),
+    (lambda d: d.update(sensors={"a": 1}), "s.yaml: sensors: expected a list, got dict"),
+    (lambda d: d["bounds"].update(x_max=-1.0), "s.yaml: bounds.x_max: must be > x_min"),
+    (lambda d: d.update(link_range_m=0), "s.yaml: link_range_m: must be > 0"),
+])
+def test_validation_names_file_and_field(tiny_dict, edit, message):
+    d = copy.deepcopy(tiny_dict)
+    edit(d)
+    assert _error(d).startswith(message)
+
+
+def test_top_level_must_be_a_mapping():
+    assert _error([1, 2]) == "s.yaml: <top level>: expected a mapping, got list"
+
+
+def test_malformed_files_name_the_file():
+    with pytest.raises(ScenarioError, match=r"bad_nan\.yaml: sensors\[3\]\.x: not a finite number \(nan\)"):
+        load_scenario(FIXTURES / "bad_nan.yaml")
+    with pytest.raises(ScenarioError, match=r"bad_unknown_key\.yaml: uavs\[0\]\.sped_mps: unknown field"):
+        load_scenario(FIXTURES / "bad_unknown_key.yaml")
+    with pytest.raises(ScenarioError, match=r"bad_duplicate_sensor\.yaml: sensors\[1\]\.id: duplicate id 1"):
+        load_scenario(FIXTURES / "bad_duplicate_sensor.yaml")
+    with pytest.raises(ScenarioError, match=r"bad_syntax\.yaml: line 3, column \d+: invalid YAML"):
+        load_scenario(FIXTURES / "bad_syntax.yaml")
+    with pytest.raises(ScenarioError, match=r"missing\.yaml: cannot read"):
+        load_scenario(FIXTURES / "missing.yaml")

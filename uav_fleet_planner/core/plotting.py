@@ -1,0 +1,96 @@
+"""The paper's figures on a matplotlib ``ax``: SN-groups (Fig. 5), routes (Figs. 6-7), convergence (Figs. 8-9)."""
+
+from __future__ import annotations
+
+from typing import Mapping, Sequence
+
+import numpy as np
+from matplotlib.axes import Axes
+
+from .plan import Plan
+from .scenario import Scenario
+
+#: Per-generation series of a search history that :func:`plot_convergence` can draw.
+SERIES = ("total_cost", "vehicle_cost", "violation", "time_difference")
+_TITLES = {"total_cost": "Total mission cost", "vehicle_cost": "Operation cost per UAV",
+           "violation": "Time violation per UAV (s)", "time_difference": "Time difference T_diff per UAV (s)"}
+
+
+def plan_group_labels(scenario: Scenario, plan: Plan) -> list[int]:
+    """Per sensor of ``scenario`` the index of the UAV that reads it in ``plan`` (-1: nobody)."""
+    owner = {i: k for k, u in enumerate(plan.uavs) for i in u.sensor_ids}
+    return [owner.get(s.id, -1) for s in scenario.sensors]
+
+
+def _draw_map(ax: Axes, scenario: Scenario) -> None:
+    for k, u in enumerate(scenario.uavs):
+        ax.plot(u.start_x, u.start_y, "s", color=f"C{k}", ms=9, mec="k", label=f"start {u.id}")
+    ax.plot(scenario.dock_x, scenario.dock_y, "*", color="gold", ms=16, mec="k", label="dock")
+    ax.set_xlim(scenario.x_min, scenario.x_max)
+    ax.set_ylim(scenario.y_min, scenario.y_max)
+    ax.set_aspect("equal")
+    ax.set_xlabel("x east (m)")
+    ax.set_ylabel("y north (m)")
+
+
+def plot_sensor_groups(ax: Axes, scenario: Scenario, labels: Sequence[int] | Mapping[int, int]) -> Axes:
+    """Fig. 5: sensors coloured by SN-group; ``labels`` per sensor (in scenario order, or by id), -1 = none."""
+    if isinstance(labels, Mapping):
+        labels = [labels.get(s.id, -1) for s in scenario.sensors]
+    labels = np.asarray(labels, dtype=int)
+    if len(labels) != len(scenario.sensors):
+        raise ValueError(f"{len(labels)} labels for {len(scenario.sensors)} sensors")
+    xy = np.array([(s.x, s.y) for s in scenario.sensors]).reshape(-1, 2)
+    for g in sorted(set(labels.tolist())):
+        m = labels == g
+        colour = "lightgrey" if g < 0 else f"C{g}"
+        ax.scatter(xy[m, 0], xy[m, 1], s=22, color=colour, edgecolor="k", linewidth=0.3,
+                   label="no group" if g < 0 else f"SN-group {g + 1} ({int(m.sum())})")
+    dead = np.array([not s.alive for s in scenario.sensors], dtype=bool)
+    if dead.any():
+        ax.scatter(xy[dead, 0], xy[dead, 1], marker="x", color="k", s=30, label="dead")
+    _draw_map(ax, scenario)
+    ax.set_title("Sensor network groups")
+    ax.legend(fontsize="x-small", loc="upper left")
+    return ax
+
+
+def plot_routes(ax: Axes, scenario: Scenario, plan: Plan) -> Axes:
+    """Figs. 6-7: each UAV's route start -> stops -> dock; abandoned sensors in grey."""
+    visited = set(plan.visited_sensors)
+    xy = {s.id: (s.x, s.y) for s in scenario.sensors}
+    other = [xy[i] for i in xy if i not in visited]
+    if other:
+        ax.scatter(*np.array(other).T, s=14, color="lightgrey", edgecolor="grey", linewidth=0.3,
+                   label=f"not visited ({len(other)})")
+    for k, u in enumerate(plan.uavs):
+        if not u.alive:
+            continue
+        path = np.array([(u.start_x, u.start_y)] + [(s.x, s.y) for s in u.stops] + [(u.dock_x, u.dock_y)])
+        ax.plot(path[:, 0], path[:, 1], "-", color=f"C{k}", lw=1.2,
+                label=f"{u.uav_id}: {len(u.sensor_ids)} sensors, {u.duration_s:.0f} s")
+        pts = [xy[i] for i in u.sensor_ids if i in xy]
+        if pts:
+            ax.scatter(*np.array(pts).T, s=14, color=f"C{k}", edgecolor="k", linewidth=0.3)
+    _draw_map(ax, scenario)
+    ax.set_title(f"Routes ({plan.mode}, {plan.algorithm})")
+    ax.legend(fontsize="x-small", loc="upper left")
+    return ax
+
+
+def plot_convergence(ax: Axes, history: Sequence[Mapping | object], what: str = "total_cost") -> Axes:
+    """Figs. 8-9: one series of the search ``history`` (records or their dicts) over generations."""
+    if what not in SERIES:
+        raise ValueError(f"what: {what!r} is not one of {SERIES}")
+    recs = [h if isinstance(h, Mapping) else vars(h) for h in history]
+    gen = [r["generation"] for r in recs]
+    values = np.array([r[what] for r in recs], dtype=float)
+    if values.ndim == 1:
+        ax.plot(gen, values, "-", color="C0")
+    else:
+        for k in range(values.shape[1] if len(values) else 0):
+            ax.plot(gen, values[:, k], "-", color=f"C{k}", label=f"U_{k + 1}")
+        ax.legend(fontsize="x-small")
+    ax.set_xlabel("generation")
+    ax.set_title(_TITLES[what])
+    return ax
