@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from uav_fleet_planner.backends.base import FlightRoute, FlightWaypoint, VehicleState
-from uav_fleet_planner.backends.sim import RESERVE_REACHED, Faults, SimBackend
+from uav_fleet_planner.backends.sim import RESERVE_REACHED, Faults, SimBackend, Upload
 from uav_fleet_planner.core.sensor_field import SensorField, SimulatedSensor
 
 S = VehicleState
@@ -99,6 +99,8 @@ def test_two_waypoint_route_flown_exactly():
     assert states == [S.TAKING_OFF, S.EN_ROUTE, S.COLLECTING, S.EN_ROUTE, S.COLLECTING,
                       S.RETURNING, S.LANDED]
     assert times == pytest.approx([5, 15, 25, 47, 57, 64, 64 + hyp + 10])
+    assert sim.uploads == [Upload(36, 1, True, 1000, 11), Upload(47, 2, True, 1000, 11),
+                           Upload(58, 3, False, 0, 1, "sensor 3 dead"), Upload(64, 4, True, 500, 6)]
 
 
 def test_hover_time_is_sum_of_upload_times():
@@ -131,6 +133,7 @@ def test_reserve_reached_mid_hover_aborts_the_upload():
     sim = flown(make_sim(endurance=80, reserve=30), route(wp(0, 100, 0, 1, 2)), 0)
     s = sim.step(200)
     assert s.collected == [] and s.missed == {1: RESERVE_REACHED, 2: RESERVE_REACHED}
+    assert sim.uploads == [Upload(30, 1, False, 0, pytest.approx(10), RESERVE_REACHED)]
     assert [st for _, st in sim.transitions][-3:] == [S.COLLECTING, S.RETURNING, S.LANDED]
     assert sim.transitions[-2][0] == pytest.approx(30)  # 20 + 10
     assert s.battery_s == pytest.approx(30)
@@ -195,6 +198,9 @@ def test_reroute_mid_flight():
     assert s.state == S.COLLECTING and s.collected == [1] and s.current_waypoint == 1
     s = sim.step(58.1)
     assert s.state == S.RETURNING and s.collected == [1, 2] and s.missed == {}
+    assert [(u.sensor_id, u.ok, u.reason) for u in sim.uploads] == [
+        (1, True, ""), (2, False, "interrupted by route 2"), (2, True, "")]
+    assert sim.uploads[1].upload_s == pytest.approx(1) and sim.uploads[1].t == 37
     # dock at 68; a route arriving during the landing (z = 15 at 73) climbs back up first
     sim.load_route(route(wp(9, 0, 10), plan_id=3), 73)
     s = sim.step(75)

@@ -9,6 +9,9 @@ landing and the reserve need, the vehicle gives up the rest of its route and ret
 The planner's ``FlightWaypoint.hover_s`` is an estimate and is not used here: the hover
 lasts as long as the uploads actually take.
 
+Each hello/upload that ends (read, refused, or cut short by a return, a failure or a new
+route) is appended to :attr:`SimBackend.uploads` for the node to publish as ``SensorData``.
+
 :meth:`SimBackend.step` integrates exactly between events (arrivals, upload ends, the
 reserve crossing, an empty battery, injected faults), so one large step equals many small.
 
@@ -44,6 +47,28 @@ class Faults:
     battery_fault_at_s: float | None = None  # the battery suddenly loses ...
     battery_fault_drop_pct: float = 50.0  # ... this many percentage points of endurance
     link_lost_at_s: float | None = None  # the vehicle stops hearing and being heard
+
+
+@dataclass(frozen=True)
+class Upload:
+    """The outcome of one hello/upload at a waypoint (what ``SensorData`` publishes)."""
+
+    t: float  # when it ended
+    sensor_id: int
+    ok: bool
+    data_bytes: float  # bytes read (0 unless ok)
+    upload_s: float  # hover time it took
+    reason: str = ""  # why not ok
+
+
+@dataclass
+class _Reading:
+    """The hello/upload in progress: ``refusal`` set when the sensor did not answer."""
+
+    sensor_id: int
+    duration_s: float
+    left_s: float
+    refusal: str | None
 
 
 class _Phase(enum.Enum):
@@ -103,6 +128,7 @@ class SimBackend:
         self.faults = faults or Faults()
         self.origin = origin
         self.transitions: list[tuple[float, VehicleState]] = []  # (time, state entered)
+        self.uploads: list[Upload] = []  # every hello/upload that ended, in order
         self._x, self._y, self._z = float(start_x), float(start_y), 0.0
         self._battery = float(endurance_s)
         self._t = -math.inf
@@ -110,7 +136,7 @@ class SimBackend:
         self._route: FlightRoute | None = None
         self._next_wp = 0  # first waypoint of the route not yet finished
         self._queue: list[int] = []  # sensors still to hello at the current waypoint
-        self._reading: tuple[int, float, str | None] | None = None  # (sensor, s left, refusal)
+        self._reading: _Reading | None = None
         self._collected: list[int] = []
         self._missed: dict[int, str] = {}
         self._detail = ""
@@ -132,9 +158,11 @@ class SimBackend:
                     if sid not in self._collected:
                         self._missed[sid] = self._detail
             return
+        if self._reading is not None:
+            self._end_reading(f"interrupted by route {route.plan_id}")
         self._route = route
         self._next_wp = 0
-        self._queue, self._reading = [], None
+        self._queue = []
         self._detail = ""
         for wp in route.waypoints:
             for sid in wp.sensor_ids:
@@ -227,7 +255,7 @@ class SimBackend:
             events = [(math.hypot(wp.x - self._x, wp.y - self._y) / self.speed, self._arrived),
                       (self._reserve_crossing(wp.x, wp.y), lambda: self._go_home(RESERVE_REACHED))]
         elif p is _Phase.HOVER:
-            events = [(self._reading[1], self._read_done),
+            events = [(self._reading.left_s, self._read_done),
                       (self._reserve_left(), lambda: self._go_home(RESERVE_REACHED))]
         elif p is _Phase.HOME:
             d = math.hypot(self._route.dock_x - self._x, self._route.dock_y - self._y)
@@ -248,8 +276,7 @@ class SimBackend:
         elif p is _Phase.DESCEND:
             self._z = max(0.0, self._z - self._altitude * dt / self.half_t0)
         elif p is _Phase.HOVER:
-            sid, left, refusal = self._reading
-            self._reading = (sid, left - dt, refusal)
+            self._reading.left_s -= dt
         else:
             if p is _Phase.TRANSIT:
                 wp = self._route.waypoints[self._next_wp]
@@ -327,25 +354,35 @@ class SimBackend:
             return
         sid = self._queue.pop(0)
         if self.field.hello(sid, self._x, self._y) is None:
-            self._reading = (sid, self.field.hello_s, self.field.refusal(sid, self._x, self._y))
+            hello_s = self.field.hello_s
+            self._reading = _Reading(sid, hello_s, hello_s, self.field.refusal(sid, self._x, self._y))
         else:
-            self._reading = (sid, self.field.upload_time(sid), None)
+            upload_s = self.field.upload_time(sid)
+            self._reading = _Reading(sid, upload_s, upload_s, None)
 
     def _read_done(self) -> None:
-        sid, _, refusal = self._reading
-        if refusal is None:
-            self.field.collect(sid)
-            self._collected.append(sid)
-            self._missed.pop(sid, None)
+        r = self._reading
+        if r.refusal is None:
+            data = self.field.collect(r.sensor_id)
+            self._collected.append(r.sensor_id)
+            self._missed.pop(r.sensor_id, None)
+            self.uploads.append(Upload(self._t, r.sensor_id, True, data, r.duration_s))
         else:
-            self._missed[sid] = refusal
+            self._missed[r.sensor_id] = r.refusal
+            self.uploads.append(Upload(self._t, r.sensor_id, False, 0.0, r.duration_s, r.refusal))
         self._hello_next()
+
+    def _end_reading(self, reason: str) -> None:
+        """Abort the hello/upload in progress (the sensor keeps its data)."""
+        r = self._reading
+        self.uploads.append(Upload(self._t, r.sensor_id, False, 0.0, r.duration_s - r.left_s, reason))
+        self._reading = None
 
     def _go_home(self, reason: str) -> None:
         self._abandon_rest(reason)
         self._detail = reason
         self._next_wp = len(self._route.waypoints)
-        self._queue, self._reading = [], None
+        self._queue = []
         self._enter(_Phase.HOME)
 
     def _at_dock(self) -> None:
@@ -363,7 +400,7 @@ class SimBackend:
     def _stop(self, reason: str) -> None:
         self._abandon_rest(reason)
         self._detail = reason
-        self._queue, self._reading = [], None
+        self._queue = []
         self._enter(_Phase.FAILED)
 
     def _abandon_rest(self, reason: str) -> None:
@@ -371,7 +408,8 @@ class SimBackend:
         if self._route is None:
             return
         if self._reading is not None:
-            self._missed[self._reading[0]] = reason
+            self._missed[self._reading.sensor_id] = reason
+            self._end_reading(reason)
         for wp in self._route.waypoints[self._next_wp:]:
             for sid in wp.sensor_ids:
                 if sid not in self._collected:
