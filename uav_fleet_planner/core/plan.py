@@ -158,8 +158,9 @@ def check_plan(scenario: Scenario, plan: Plan, tolerance: float = TIME_TOLERANCE
     for s in scenario.sensors:
         if s.alive and s.id not in where:
             errors.append(f"sensor {s.id}: neither visited nor abandoned")
-        if not s.alive and where.get(s.id) not in (None, "abandoned", "collected"):
-            errors.append(f"sensor {s.id}: dead but visited by {where[s.id]}")
+        if not s.alive and where.get(s.id) not in ("abandoned", "collected"):
+            errors.append(f"sensor {s.id}: dead but " + (f"visited by {where[s.id]}" if s.id in where
+                                                           else "not abandoned"))
     for u in plan.uavs:
         if u.alive:
             errors.extend(_check_timing(scenario, plan, u, known, tolerance))

@@ -1,0 +1,96 @@
+"""Plan model: JSON round trip and check_plan on a hand-made plan of the tiny scenario."""
+
+import copy
+import math
+from dataclasses import replace
+from pathlib import Path
+
+import pytest
+
+from uav_fleet_planner.core.plan import Plan, Stop, UavPlan, check_plan, plan_from_json, plan_to_json
+from uav_fleet_planner.core.scenario import load_scenario
+
+FIXTURES = Path(__file__).parent / "fixtures"
+
+
+def _uav(sc, uav_id, stops_spec):
+    """UavPlan flying ``stops_spec`` = [(x, y, sensor_ids)] with exact times."""
+    u = sc.uav(uav_id)
+    t, pos, stops = u.t0_s / 2, (u.start_x, u.start_y), []
+    for n, (x, y, ids) in enumerate(stops_spec):
+        t += math.dist(pos, (x, y)) / u.speed_mps
+        hover = sc.hover.hover_time([sc.sensor(i) for i in ids])
+        stops.append(Stop(n, list(ids), x, y, *sc.to_geodetic(x, y), t, t + hover))
+        t, pos = t + hover, (x, y)
+    return UavPlan(uav_id, stops, u.start_x, u.start_y, sc.dock_x, sc.dock_y, u.speed_mps, u.t0_s / 2,
+                   u.t0_s / 2, u.budget_s)
+
+
+@pytest.fixture
+def sc():
+    return load_scenario(FIXTURES / "tiny.yaml")
+
+
+@pytest.fixture
+def plan(sc):
+    u1 = _uav(sc, "uav_1", [(100, 100, (1, 2)), (100, 900, (5,))])
+    u2 = _uav(sc, "uav_2", [(900, 900, (3, 4))])
+    return Plan(0, "tiny", "collaborative", "memetic", 0, {"population": 8}, [u1, u2],
+                {6: "not enough battery in the fleet", 7: "sensor dead"})
+
+
+def test_valid_plan_and_its_figures(sc, plan):
+    assert check_plan(sc, plan) == []
+    u1 = plan.uavs[0]
+    d = math.hypot(100, 100) + 800 + math.hypot(400, 400)
+    assert u1.distance_m == pytest.approx(d)
+    assert u1.duration_s == pytest.approx(20 + d / 10 + 14 + 22)
+    assert u1.sensor_ids == [1, 2, 5] and plan.visited_sensors == [1, 2, 5, 3, 4]
+    assert plan.uav("uav_2").stops[0].arrival_s == pytest.approx(10 + math.hypot(100, 100) / 10)
+
+
+def test_json_round_trip(plan):
+    text = plan_to_json(plan)
+    assert '"6": "not enough battery in the fleet"' in text
+    back = plan_from_json(text)
+    assert back == plan and back.abandoned[7] == "sensor dead"
+
+
+def _errors(sc, plan, edit):
+    p = copy.deepcopy(plan)
+    edit(p)
+    return check_plan(sc, p)
+
+
+@pytest.mark.parametrize("edit, expected", [
+    (lambda p: p.abandoned.pop(6), "sensor 6: neither visited nor abandoned"),
+    (lambda p: p.abandoned.pop(7), "sensor 7: dead but not abandoned"),
+    (lambda p: p.abandoned.update({3: "x"}), "sensor 3: abandoned (x) but on uav_2"),
+    (lambda p: p.uavs[1].stops[0].sensor_ids.append(1), "sensor 1: on uav_2 and on uav_1"),
+    (lambda p: p.uavs[1].stops[0].sensor_ids.append(7), "sensor 7: dead but visited by uav_2"),
+    (lambda p: p.abandoned.update({99: "x"}), "sensor 99: not in scenario 'tiny'"),
+    (lambda p: setattr(p.uavs[0].stops[1], "arrival_s", 10.0), "uav_1: stop 1 arrives at 10.000"),
+    (lambda p: setattr(p.uavs[0].stops[0], "departure_s", p.uavs[0].stops[0].arrival_s + 1),
+     "uav_1: stop 0 hovers 1.000 s, needs 14.000 s"),
+    (lambda p: setattr(p.uavs[0].stops[0], "x", 200.0), "uav_1: stop 0 arrives"),
+    (lambda p: setattr(p.uavs[0], "budget_s", 100.0), "uav_1: duration"),
+    (lambda p: setattr(p.uavs[0], "budget_s", 9000.0), "uav_1: budget 9000.000 s exceeds T_max - reserve"),
+    (lambda p: setattr(p.uavs[1], "alive", False), "uav_2: dead UAV has stops"),
+])
+def test_check_plan_finds_each_fault(sc, plan, edit, expected):
+    assert any(e.startswith(expected) for e in _errors(sc, plan, edit)), _errors(sc, plan, edit)
+
+
+def test_link_range_is_checked(sc, plan):
+    def move(p):  # hover 60 m from sensors 3 and 4 with consistent times: only the range is wrong
+        p.uavs[1] = _uav(sc, "uav_2", [(960, 960, (3, 4))])
+    errs = _errors(sc, plan, move)
+    assert errs == ["uav_2: stop 0: sensor 3 out of link range", "uav_2: stop 0: sensor 4 out of link range"]
+
+
+def test_budget_violation_of_a_long_route(sc):
+    sc = replace(sc, uavs=(replace(sc.uavs[0], speed_mps=5.0),))
+    u = _uav(sc, "uav_1", [(100, 100, (1, 2)), (900, 100, (6,)), (900, 900, (3, 4)), (100, 900, (5,))])
+    p = Plan(0, "tiny", "collaborative", "memetic", 0, {}, [u], {7: "sensor dead"})
+    assert u.duration_s > u.budget_s
+    assert check_plan(sc, p) == [f"uav_1: duration {u.duration_s:.3f} s exceeds budget 540.000 s"]
