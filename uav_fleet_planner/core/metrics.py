@@ -130,7 +130,7 @@ def table_rows(items: Sequence[Union[Plan, Metrics]]) -> list[list[str]]:
     rows: list[list[str]] = []
     for label, name, fmt in ROWS:
         for j in range(n_uav):
-            cells = [fmt.format(m.uavs[j].__dict__[name]) if j < len(m.uavs) else "" for m in ms]
+            cells = [fmt.format(getattr(m.uavs[j], name)) if j < len(m.uavs) else "" for m in ms]
             rows.append([label, f"U_{j + 1}", *cells])
         total = [fmt.format(int(m.total(name)) if fmt == "{:d}" else m.total(name)) for m in ms]
         if name == "visited_sensors":
