@@ -1,0 +1,20 @@
+# The two commands of the README are `make demo` and `make test`; both set up first.
+.PHONY: setup test demo bench lock clean
+
+setup:
+	@scripts/bootstrap.sh
+
+test: setup
+	@scripts/run_tests.sh $(PYTEST_ARGS)
+
+demo: setup
+	@scripts/loopback.sh python -m uav_fleet_planner.demo $(DEMO_ARGS)
+
+bench: setup
+	@scripts/loopback.sh uav-fleet bench $(BENCH_ARGS)
+
+lock:
+	@.venv/bin/python scripts/lock.py
+
+clean:
+	rm -rf build install log out

@@ -1,0 +1,246 @@
+"""Topic and service names, QoS profiles and message <-> core conversions shared by the nodes.
+
+Per-vehicle topics live under the UAV's namespace (``/uav_1/route``), fleet topics under
+``/fleet``. Plans, routes, paths and the network are RELIABLE + TRANSIENT_LOCAL so a late
+joiner gets the current ones; status streams are RELIABLE, VOLATILE, depth 10.
+"""
+
+from __future__ import annotations
+
+import math
+
+from builtin_interfaces.msg import Time
+from geometry_msgs.msg import Point, Pose, PoseStamped, Quaternion
+from nav_msgs.msg import Path
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from std_msgs.msg import ColorRGBA, Header
+from visualization_msgs.msg import Marker, MarkerArray
+
+from uav_fleet_msgs.msg import (
+    CollectionPoint as CollectionPointMsg,
+    FleetPlan,
+    Route,
+    RouteWaypoint,
+    SensorNetwork,
+    SensorNode,
+    UavMetrics as UavMetricsMsg,
+    UavStatus,
+)
+
+from ..backends.base import FlightRoute, FlightWaypoint, VehicleState, VehicleStatus
+from ..core.collection_points import CollectionPoint
+from ..core.plan import Plan
+from ..core.scenario import Scenario
+
+FRAME_ID = "map"
+FLEET_PLAN = "/fleet/plan"
+FLEET_NETWORK = "/fleet/network"
+FLEET_MARKERS = "/fleet/markers"
+FLEET_PROGRESS = "/fleet/progress"
+FLEET_SENSOR_UPDATES = "/fleet/sensor_updates"
+REPLAN_SERVICE = "/planner/replan"
+
+LATCHED = QoSProfile(
+    depth=1,
+    history=HistoryPolicy.KEEP_LAST,
+    reliability=ReliabilityPolicy.RELIABLE,
+    durability=DurabilityPolicy.TRANSIENT_LOCAL,
+)
+STREAM = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.VOLATILE)
+
+
+def uav_topic(uav_id: str, name: str) -> str:
+    """``/<uav_id>/<name>``, e.g. ``/uav_1/status``."""
+    return f"/{uav_id}/{name}"
+
+
+def header(stamp: Time, frame_id: str = FRAME_ID) -> Header:
+    """A header in the scenario's local ENU frame."""
+    return Header(stamp=stamp, frame_id=frame_id)
+
+
+def point(x: float, y: float, z: float = 0.0) -> Point:
+    return Point(x=float(x), y=float(y), z=float(z))
+
+
+def route_msgs(scenario: Scenario, plan: Plan, stamp: Time) -> dict[str, Route]:
+    """One Route per UAV of the plan (dead UAVs get an empty route)."""
+    altitude = {u.id: u.altitude_m for u in scenario.uavs}
+    dock_lat, dock_lon = scenario.to_geodetic(scenario.dock_x, scenario.dock_y)
+    routes = {}
+    for u in plan.uavs:
+        z = altitude.get(u.uav_id, 30.0)
+        waypoints = [
+            RouteWaypoint(
+                cp_id=int(s.cp_id), position=point(s.x, s.y, z), latitude=float(s.lat),
+                longitude=float(s.lon), altitude=float(z), sensor_ids=[int(i) for i in s.sensor_ids],
+                arrival_s=float(s.arrival_s), departure_s=float(s.departure_s),
+            )
+            for s in (u.stops if u.alive else [])
+        ]
+        routes[u.uav_id] = Route(
+            header=header(stamp), uav_id=u.uav_id, plan_id=int(plan.plan_id),
+            start=point(u.start_x, u.start_y), dock=point(u.dock_x, u.dock_y),
+            dock_latitude=float(dock_lat), dock_longitude=float(dock_lon), waypoints=waypoints,
+            planned_duration_s=float(u.duration_s if u.alive else 0.0),
+            planned_distance_m=float(u.distance_m if u.alive else 0.0),
+        )
+    return routes
+
+
+def fleet_plan_msg(scenario: Scenario, plan: Plan, stamp: Time) -> FleetPlan:
+    """The FleetPlan message of ``plan`` (routes, abandoned sensors with reasons, Table 1)."""
+    metrics = plan.metrics or {}
+    abandoned = sorted(plan.abandoned.items())
+    return FleetPlan(
+        header=header(stamp), plan_id=int(plan.plan_id), scenario_name=plan.scenario_name,
+        mode=plan.mode, algorithm=plan.algorithm, seed=int(plan.seed),
+        routes=list(route_msgs(scenario, plan, stamp).values()),
+        abandoned_sensor_ids=[int(i) for i, _ in abandoned],
+        abandoned_reasons=[str(r) for _, r in abandoned],
+        metrics=[
+            UavMetricsMsg(
+                uav_id=m["uav_id"], operation_cost=float(m["operation_cost"]),
+                operation_duration_s=float(m["operation_duration_s"]),
+                time_difference_s=float(m["time_difference_s"]), visited_sensors=int(m["visited_sensors"]),
+                travelled_distance_m=float(m["travelled_distance_m"]),
+                time_violation_s=float(m["time_violation_s"]),
+            )
+            for m in metrics.get("uavs", [])
+        ],
+        collected_priority=float(metrics.get("collected_priority", 0.0)),
+        collected_priority_share=_share(metrics),
+    )
+
+
+def _share(metrics: dict) -> float:
+    total = float(metrics.get("total_priority", 0.0))
+    return float(metrics.get("collected_priority", 0.0)) / total if total > 0 else 0.0
+
+
+def path_msg(route: Route) -> Path:
+    """The route as a nav_msgs/Path: start, the collection points, the dock."""
+    z = route.waypoints[0].position.z if route.waypoints else 0.0
+    points = [route.start] + [w.position for w in route.waypoints] + [route.dock]
+    poses = [
+        PoseStamped(header=route.header, pose=Pose(position=point(p.x, p.y, z), orientation=Quaternion(w=1.0)))
+        for p in points
+    ]
+    return Path(header=route.header, poses=poses)
+
+
+def network_msg(scenario: Scenario, cps: list[CollectionPoint], stamp: Time) -> SensorNetwork:
+    """The sensor network and its collection points."""
+    sensors = []
+    for s in scenario.sensors:
+        lat, lon = scenario.to_geodetic(s.x, s.y)
+        sensors.append(SensorNode(
+            id=int(s.id), position=point(s.x, s.y), latitude=float(lat), longitude=float(lon),
+            data_priority=float(s.data_priority), priority=float(s.rho), read_cycle_s=float(s.read_cycle_s),
+            residual_energy=float(s.residual_energy), buffer_fill=float(s.buffer_fill),
+            data_bytes=int(s.data_bytes), alive=bool(s.alive),
+        ))
+    points = []
+    for c in cps:
+        lat, lon = scenario.to_geodetic(c.x, c.y)
+        points.append(CollectionPointMsg(
+            id=int(c.id), position=point(c.x, c.y), latitude=float(lat), longitude=float(lon),
+            sensor_ids=[int(i) for i in c.sensor_ids], hover_s=float(c.hover_s), priority=float(c.priority),
+        ))
+    return SensorNetwork(
+        header=header(stamp), scenario_name=scenario.name, origin_latitude=scenario.origin_lat,
+        origin_longitude=scenario.origin_lon, origin_altitude=scenario.origin_alt,
+        link_range_m=float(scenario.link_range_m), sensors=sensors, collection_points=points,
+    )
+
+
+_PALETTE = [(0.12, 0.47, 0.71), (1.0, 0.5, 0.05), (0.17, 0.63, 0.17), (0.84, 0.15, 0.16),
+            (0.58, 0.4, 0.74), (0.55, 0.34, 0.29), (0.89, 0.47, 0.76), (0.5, 0.5, 0.5)]
+
+
+def markers_msg(scenario: Scenario, plan: Plan, routes: dict[str, Route], stamp: Time) -> MarkerArray:
+    """RViz markers: sensors (green alive, grey dead, red abandoned), dock, one line strip per route."""
+    h = header(stamp)
+    sensors = Marker(header=h, ns="sensors", id=0, type=Marker.SPHERE_LIST, action=Marker.ADD)
+    sensors.scale.x = sensors.scale.y = sensors.scale.z = 25.0
+    sensors.pose.orientation.w = 1.0
+    for s in scenario.sensors:
+        sensors.points.append(point(s.x, s.y))
+        color = (0.5, 0.5, 0.5) if not s.alive else (0.9, 0.1, 0.1) if s.id in plan.abandoned else (0.1, 0.7, 0.2)
+        sensors.colors.append(ColorRGBA(r=color[0], g=color[1], b=color[2], a=1.0))
+    dock = Marker(header=h, ns="dock", id=0, type=Marker.CUBE, action=Marker.ADD)
+    dock.pose.position = point(scenario.dock_x, scenario.dock_y)
+    dock.pose.orientation.w = 1.0
+    dock.scale.x = dock.scale.y = dock.scale.z = 60.0
+    dock.color = ColorRGBA(r=0.0, g=0.0, b=0.0, a=1.0)
+    markers = [sensors, dock]
+    for i, route in enumerate(routes.values()):
+        line = Marker(header=h, ns="routes", id=i, type=Marker.LINE_STRIP, action=Marker.ADD)
+        line.pose.orientation.w = 1.0
+        line.scale.x = 8.0
+        r, g, b = _PALETTE[i % len(_PALETTE)]
+        line.color = ColorRGBA(r=r, g=g, b=b, a=1.0)
+        line.points = [route.start] + [w.position for w in route.waypoints] + [route.dock]
+        line.text = route.uav_id
+        markers.append(line)
+    return MarkerArray(markers=markers)
+
+
+def flight_route(msg: Route, altitude_m: float | None = None) -> FlightRoute:
+    """The backend's FlightRoute from a Route message; raises ValueError on a malformed one."""
+    if not msg.uav_id:
+        raise ValueError("route has no uav_id")
+    waypoints = []
+    for i, w in enumerate(msg.waypoints):
+        values = (w.position.x, w.position.y, w.latitude, w.longitude, w.departure_s - w.arrival_s)
+        if not all(math.isfinite(v) for v in values):
+            raise ValueError(f"route {msg.uav_id} plan {msg.plan_id}: waypoint {i} has a non-finite value")
+        if w.departure_s < w.arrival_s:
+            raise ValueError(f"route {msg.uav_id} plan {msg.plan_id}: waypoint {i} departs before it arrives")
+        waypoints.append(FlightWaypoint(
+            cp_id=int(w.cp_id), x=float(w.position.x), y=float(w.position.y), lat=float(w.latitude),
+            lon=float(w.longitude), hover_s=float(w.departure_s - w.arrival_s),
+            sensor_ids=tuple(int(s) for s in w.sensor_ids),
+        ))
+    if not all(math.isfinite(v) for v in (msg.dock.x, msg.dock.y, msg.dock_latitude, msg.dock_longitude)):
+        raise ValueError(f"route {msg.uav_id} plan {msg.plan_id}: dock has a non-finite value")
+    alt = altitude_m if altitude_m is not None else (msg.waypoints[0].altitude if msg.waypoints else 30.0)
+    return FlightRoute(
+        uav_id=msg.uav_id, plan_id=int(msg.plan_id), waypoints=tuple(waypoints), dock_x=float(msg.dock.x),
+        dock_y=float(msg.dock.y), dock_lat=float(msg.dock_latitude), dock_lon=float(msg.dock_longitude),
+        altitude_m=float(alt),
+    )
+
+
+def status_msg(status: VehicleStatus, plan_id: int, stamp: Time) -> UavStatus:
+    """The UavStatus message of a backend status."""
+    missed = sorted(status.missed.items())
+    return UavStatus(
+        header=header(stamp), uav_id=status.uav_id, plan_id=int(plan_id), state=int(status.state),
+        pose=Pose(position=point(status.x, status.y, status.z), orientation=Quaternion(w=1.0)),
+        latitude=_finite(status.lat), longitude=_finite(status.lon), battery_s=float(status.battery_s),
+        battery_pct=float(status.battery_pct), current_waypoint=int(status.current_waypoint),
+        sensors_collected=[int(i) for i in status.collected],
+        sensors_missed=[int(i) for i, _ in missed], missed_reasons=[str(r) for _, r in missed],
+        detail=status.detail,
+    )
+
+
+def _finite(v: float) -> float:
+    return float(v) if math.isfinite(v) else 0.0
+
+
+def check_status(msg: UavStatus) -> str | None:
+    """Why a UavStatus message is malformed, or None when it is usable."""
+    if not msg.uav_id:
+        return "status without uav_id"
+    try:
+        VehicleState(msg.state)
+    except ValueError:
+        return f"status of {msg.uav_id}: unknown state {msg.state}"
+    p = msg.pose.position
+    if not all(math.isfinite(v) for v in (p.x, p.y, p.z, msg.battery_s)):
+        return f"status of {msg.uav_id}: non-finite pose or battery"
+    if len(msg.sensors_missed) != len(msg.missed_reasons):
+        return f"status of {msg.uav_id}: {len(msg.sensors_missed)} missed sensors but {len(msg.missed_reasons)} reasons"
+    return None
