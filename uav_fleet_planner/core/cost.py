@@ -1,0 +1,61 @@
+"""The mission cost ``Q_total`` of eq. 4 with the penalty terms of section 4 (Figs. 8-9, Table 1).
+
+Per UAV ``j`` the operation cost ``Q(U_j)`` is its travel time (the base cost of eq. 4), plus
+``VIOLATION_WEIGHT * prize_weight`` per second over budget (the time violation of Fig. 8c) and,
+in collaborative mode, ``DIFF_WEIGHT`` per second of unused time ``T_diff > 0`` (eq. 13): the
+paper's collaborative planner drives ``T_diff`` to zero, the non-collaborative one ignores it.
+``Q_total`` adds ``prize_weight`` per unit of uncollected priority.
+
+Paper ambiguity: the weights are not given. ``prize_weight`` is chosen so that one node of the
+smallest positive prize outweighs the whole fleet's time budget, so for feasible plans the cost
+orders them by collected priority first and by travel time second (the mission objective of
+section 2: maximise met sensors, then minimise route length). ``DIFF_WEIGHT < 1`` so that the
+``T_diff`` term never rewards flying a longer path for the same nodes.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .problem import Problem, Routes
+
+#: Cost per second of unused time (``T_diff > 0``) in collaborative mode.
+DIFF_WEIGHT = 0.5
+#: Cost per second of budget violation, in units of :func:`prize_weight`.
+VIOLATION_WEIGHT = 10.0
+MODES = ("collaborative", "non_collaborative")
+
+
+def prize_weight(problem: Problem) -> float:
+    """Cost of one unit of uncollected priority: the fleet's total budget over the smallest prize."""
+    positive = problem.prize[problem.prize > 0]
+    smallest = float(positive.min()) if positive.size else 1.0
+    return (float(np.sum(np.maximum(problem.budget, 0.0))) + 1.0) / smallest
+
+
+def durations(problem: Problem, routes: Routes) -> np.ndarray:
+    """(q,) operation duration ``T_U_j`` of every route."""
+    return np.array([problem.route_duration(k, r) for k, r in enumerate(routes)])
+
+
+def time_difference(problem: Problem, routes: Routes) -> np.ndarray:
+    """(q,) ``T_diff = T_max - T_U_j`` of eq. 13 (negative when a UAV is over budget)."""
+    return problem.budget - durations(problem, routes)
+
+
+def vehicle_costs(problem: Problem, routes: Routes, mode: str) -> np.ndarray:
+    """(q,) operation cost ``Q(U_j)`` of every UAV (Table 1, row 1)."""
+    if mode not in MODES:
+        raise ValueError(f"unknown mode {mode!r}; expected one of {MODES}")
+    travel = np.array([problem.route_distance(k, r) for k, r in enumerate(routes)]) / problem.speed
+    t_diff = time_difference(problem, routes)
+    cost = travel + VIOLATION_WEIGHT * prize_weight(problem) * np.maximum(-t_diff, 0.0)
+    if mode == "collaborative":
+        cost = cost + DIFF_WEIGHT * np.maximum(t_diff, 0.0)
+    return cost
+
+
+def total_cost(problem: Problem, routes: Routes, mode: str) -> float:
+    """``Q_total`` of eq. 4: the UAVs' costs plus the penalty for uncollected priority."""
+    uncollected = float(problem.prize.sum()) - problem.total_prize(routes)
+    return float(vehicle_costs(problem, routes, mode).sum()) + prize_weight(problem) * uncollected

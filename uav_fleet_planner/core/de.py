@@ -1,0 +1,267 @@
+"""Differential evolution over random keys: the operators of section 3 and the two DE loops.
+
+Encoding (eqs. 6-7): an individual is a real vector ``x`` with one key per visit node; a row of
+the population matrix is ``chi_{i,t}``.
+
+- ``paper_de``: section 3 / Algorithm 1 as written. UAV ``j`` flies its group's nodes in
+  ascending key order and drops least-priority nodes until the route fits (T_max - reserve); in
+  collaborative mode :func:`collaboration.collaborate` then lets UAVs with spare time take the
+  nearest abandoned nodes. Selection (eq. 12) is per UAV on ``Q(U_j)`` in non-collaborative
+  mode (each UAV optimises its own group) and on the fleet's ``Q_total`` in collaborative mode.
+- ``memetic_de``: the project's planner. Keys bias a greedy insertion (node ``v`` is ranked by
+  ``prize * (0.5 + x_v) / extra time``), each decoded trial is improved by local search and a
+  short iterated local search, and the elite gets extra ILS every generation.
+
+Paper ambiguities and the choices made here:
+
+- eq. 8 defines a donor as a random convex combination of three members but eq. 9 writes the
+  mutant on ``chi_r3``; the donor is used as the base: ``donor + F_M (chi_r1 - chi_r2)``, with
+  ``r1, r2, r3`` distinct and different from ``i``;
+- eq. 10 is read as binomial crossover (gene ``j'`` comes from the mutant when
+  ``alpha_j' <= F_c`` or ``j' = j_rand``) and eq. 11 as a blend for the other genes:
+  ``beta chi + (1 - beta) mutant`` with ``beta ~ U[0, 1]``; every gene gets ``e ~ N(0, 0.01)``;
+- eq. 12 and Algorithm 1 lines 18/27 keep the vector with the *larger* ``Q_total``, which
+  contradicts "the best fitted solutions ... are selected" for a minimised cost; the lower cost
+  wins. Line 1 of eq. 12 picks between mutant and parent, line 2 between trial and parent; the
+  next parent is the best of the three;
+- Algorithm 1 nests the generation loop inside the individual loop; generations are the outer
+  loop here (standard DE), which is what Figs. 8-9 plot.
+"""
+
+from __future__ import annotations
+
+import time
+from typing import Callable
+
+import numpy as np
+from numba import njit
+
+from . import evaluate as ev
+from .collaboration import collaborate
+from .cost import DIFF_WEIGHT, VIOLATION_WEIGHT, prize_weight
+from .local_search import ils, local_search
+from .problem import Problem
+
+#: Standard deviation of the crossover error term ``e`` of eq. 11 (keys live in [0, 1]).
+CROSSOVER_NOISE = 0.01
+#: ILS iterations spent on every memetic trial and on the elite per generation.
+TRIAL_ILS = 30
+ELITE_ILS = 100
+#: Fraction of the best prize a worse ILS step may lose and still be accepted.
+ACCEPT_GAP = 0.005
+
+#: ``on_generation(t, best_state) -> stop?``
+OnGeneration = Callable[[int, tuple], bool]
+
+
+def mutate(X: np.ndarray, f_m: float, rng: np.random.Generator) -> np.ndarray:
+    """Mutants of eqs. 8-9: random convex donor of three members plus ``F_M`` times a difference."""
+    P = len(X)
+    M = np.empty_like(X)
+    for i in range(P):
+        r = rng.choice(P - 1, size=3, replace=False)
+        r = r + (r >= i)
+        lam = rng.random(3)
+        lam = lam / lam.sum() if lam.sum() > 0 else np.full(3, 1 / 3)
+        donor = lam @ X[r]
+        M[i] = donor + f_m * (X[r[0]] - X[r[1]])
+    return M
+
+
+def crossover(X: np.ndarray, M: np.ndarray, f_c: float, rng: np.random.Generator) -> np.ndarray:
+    """Trials of eqs. 10-11: binomial choice of mutant genes, blend elsewhere, plus noise ``e``."""
+    P, n = X.shape
+    take = rng.random((P, n)) <= f_c
+    take[np.arange(P), rng.integers(0, n, size=P)] = True
+    beta = np.where(take, 0.0, rng.random((P, n)))
+    return (1.0 - beta) * M + beta * X + rng.normal(0.0, CROSSOVER_NOISE, (P, n))
+
+
+@njit(cache=True)
+def decode_groups(inst, keys, members, ptr):
+    """Section 3 decoding: UAV ``k`` flies group ``k`` in ascending key order, then drops the
+    least-priority nodes until its route fits the budget."""
+    n, q = len(inst[1]), len(inst[3])
+    state = ev.empty_state(n, q, inst)
+    rt, rl = state[0], state[1]
+    for k in range(q):
+        nodes = members[ptr[k] : ptr[k + 1]]
+        order = nodes[np.argsort(keys[nodes], kind="mergesort")]
+        L = len(order)
+        rt[k, 1 : L + 1] = order
+        rt[k, L + 1] = n + q + k
+        rl[k] = L
+        ev.refresh(inst, state, k)
+        ev.drop_least_priority(inst, state, k)
+    return state
+
+
+@njit(cache=True)
+def uav_costs(inst, state, group_of, collaborative, w_prize):
+    """(q,) ``Q(U_j)`` of :mod:`cost`, plus (non-collaborative) the uncollected priority of each
+    UAV's own group, and the uncollected priority of the whole plan."""
+    D, prize, service, speed, budget, fixed = inst[0], inst[1], inst[2], inst[3], inst[4], inst[5]
+    rt, rl, dur, where = state[0], state[1], state[2], state[3]
+    q = len(rl)
+    cost = np.zeros(q)
+    for k in range(q):
+        dist = 0.0
+        for p in range(rl[k] + 1):
+            dist += D[rt[k, p], rt[k, p + 1]]
+        t_diff = budget[k] - dur[k]
+        cost[k] = dist / speed[k] + VIOLATION_WEIGHT * w_prize * max(-t_diff, 0.0)
+        if collaborative:
+            cost[k] += DIFF_WEIGHT * max(t_diff, 0.0)
+    uncollected = 0.0
+    for v in range(len(where)):
+        if where[v] < 0:
+            uncollected += prize[v]
+            if not collaborative and group_of[v] >= 0:
+                cost[group_of[v]] += w_prize * prize[v]
+    return cost, uncollected
+
+
+def paper_de(
+    problem: Problem,
+    inst: tuple,
+    groups: list[list[int]],
+    collaborative: bool,
+    population: int,
+    generations: int,
+    f_m: float,
+    f_c: float,
+    rng: np.random.Generator,
+    on_generation: OnGeneration,
+) -> tuple:
+    """Algorithm 1: DE with eq. 12 selection, per UAV or on the fleet's total; returns the best
+    plan (a state)."""
+    n, q = problem.n, problem.q
+    members = np.array([v for g in groups for v in g], dtype=np.int64)
+    ptr = np.cumsum([0] + [len(g) for g in groups]).astype(np.int64)
+    group_of = np.full(n, -1, dtype=np.int64)
+    group_of[members] = np.repeat(np.arange(q), np.diff(ptr))
+    gene_uav = np.where(group_of >= 0, group_of, 0)
+    w_prize = prize_weight(problem)
+    P = max(population, 4)
+
+    def evaluate(X: np.ndarray) -> np.ndarray:
+        """(P, q) block costs: per UAV, or the fleet total repeated in every column."""
+        C = np.empty((len(X), q))
+        for i, x in enumerate(X):
+            state = decode(x)
+            cost, uncollected = uav_costs(inst, state, group_of, collaborative, w_prize)
+            C[i] = cost.sum() + w_prize * uncollected if collaborative else cost
+        return C
+
+    def decode(x: np.ndarray) -> tuple:
+        state = decode_groups(inst, x, members, ptr)
+        if collaborative:
+            collaborate(inst, state)
+        return state
+
+    def best_state(X: np.ndarray, C: np.ndarray) -> tuple:
+        return decode(X[int(np.argmin(C.sum(axis=1)))])
+
+    X = rng.random((P, n))
+    C = evaluate(X)
+    if on_generation(0, best_state(X, C)):
+        return best_state(X, C)
+    for t in range(1, generations + 1):
+        M = mutate(X, f_m, rng)
+        CM = evaluate(M)
+        keep_m = CM < C  # eq. 12, line 1 (per block)
+        Md = np.where(keep_m[:, gene_uav], M, X)
+        CMd = np.where(keep_m, CM, C)
+        T = crossover(X, Md, f_c, rng)
+        CT = evaluate(T)
+        stack = np.stack([C, CMd, CT])  # parent, selected mutant, trial
+        pick = np.argmin(stack, axis=0)  # eq. 12, line 2 and the next parent
+        X = np.stack([X, Md, T])[pick[:, gene_uav], np.arange(P)[:, None], np.arange(n)[None, :]]
+        C = np.take_along_axis(stack, pick[None], axis=0)[0]
+        if on_generation(t, best_state(X, C)):
+            break
+    return best_state(X, C)
+
+
+def write_back(state: tuple, keys: np.ndarray) -> np.ndarray:
+    """Keys after local search: pulled towards 1 for visited nodes, towards 0 for abandoned ones."""
+    return 0.5 * np.clip(keys, 0.0, 1.0) + 0.5 * (state[3] >= 0)
+
+
+def decode_keys(inst: tuple, keys: np.ndarray) -> tuple:
+    """Memetic decoding: greedy insertion biased by the keys, then local search."""
+    n, q = len(inst[1]), len(inst[3])
+    state = ev.empty_state(n, q, inst)
+    ev.insert_unvisited(inst, state, 0.5 + np.clip(keys, 0.0, 1.0))
+    local_search(inst, state)
+    return state
+
+
+def memetic_de(
+    problem: Problem,
+    inst: tuple,
+    seeds: list[tuple],
+    population: int,
+    f_m: float,
+    f_c: float,
+    rng: np.random.Generator,
+    on_generation: OnGeneration,
+    time_left: Callable[[], float],
+) -> tuple:
+    """Memetic DE: keys -> greedy decode -> LS -> ILS -> greedy selection, with an ILS-polished
+    elite. ``seeds`` are feasible plans put into the first population (warm starts, groups).
+    Returns the best plan; anytime: stops inside a generation when ``time_left()`` hits 0."""
+    n = problem.n
+    max_remove = int(np.clip(n // 10, 2, 15))
+    sec_per_iter = [0.0]
+
+    def objective(state: tuple) -> tuple[float, float]:
+        return ev.collected(inst, state)
+
+    def improve(state: tuple, iterations: int) -> tuple:
+        """Short ILS sized so that it ends before the deadline."""
+        left = time_left()
+        if sec_per_iter[0] > 0 and left < np.inf:
+            iterations = int(min(iterations, left / sec_per_iter[0]))
+        if iterations <= 0:
+            return state
+        start = time.perf_counter()
+        best = ils(inst, ev.copy_state(state), iterations, max_remove, ACCEPT_GAP,
+                   int(rng.integers(2**31)))
+        spent = (time.perf_counter() - start) / iterations
+        sec_per_iter[0] = spent if sec_per_iter[0] == 0 else 0.7 * sec_per_iter[0] + 0.3 * spent
+        return best
+
+    pop = [s for s in seeds]
+    for s in pop:
+        local_search(inst, s)
+    best = max(pop, key=lambda s: (objective(s)[0], -objective(s)[1]))
+    if on_generation(0, best):
+        return best
+    while len(pop) < max(population, 4) and time_left() > 0:
+        pop.append(decode_keys(inst, rng.random(n)))
+    X = np.array([write_back(s, rng.random(n)) for s in pop])
+    P = len(pop)
+    for s in pop:
+        if ev.better(*objective(s), *objective(best)):
+            best = s
+    t = 0
+    while time_left() > 0 and P >= 4:
+        t += 1
+        T = crossover(X, mutate(X, f_m, rng), f_c, rng)
+        for i in range(P):
+            if time_left() <= 0:
+                break
+            trial = improve(decode_keys(inst, T[i]), TRIAL_ILS)
+            if ev.better(*objective(trial), *objective(pop[i])):  # eq. 12
+                pop[i], X[i] = trial, write_back(trial, T[i])
+                if ev.better(*objective(trial), *objective(best)):
+                    best = trial
+        elite = improve(best, ELITE_ILS)
+        if ev.better(*objective(elite), *objective(best)):
+            best = elite
+            worst = min(range(P), key=lambda i: (objective(pop[i])[0], -objective(pop[i])[1]))
+            pop[worst], X[worst] = elite, write_back(elite, X[worst])
+        if on_generation(t, best):
+            break
+    return best

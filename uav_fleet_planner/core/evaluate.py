@@ -1,0 +1,261 @@
+"""Numba-compiled evaluation kernels shared by both planners.
+
+A solution lives in a *state* tuple of arrays so compiled code can change it in place:
+
+- ``rt`` (q, n + 2): row ``k`` is ``start_k, v_1 .. v_L, end_k`` in *extended* node ids, where
+  visit nodes are ``0..n-1``, vehicle ``k`` starts at ``n + k`` and ends at ``n + q + k``;
+- ``rl`` (q,): route lengths ``L``; ``dur`` (q,): route durations (fixed + travel + service);
+- ``where`` (n,): vehicle visiting each node (-1 when abandoned); ``pos`` (n,): its position.
+
+An *instance* tuple carries the data: extended distances ``D``, ``prize``, ``service``, per
+vehicle ``speed``, ``budget``, ``fixed``, the ``allowed`` (q, n) vehicle/node mask and ``near``
+(n, K) neighbour lists.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+from .problem import Problem, Routes
+
+#: Slack on the budget inside compiled code; well below ``problem.FEASIBILITY_TOLERANCE``.
+BUDGET_SLACK = 1e-7
+#: Smallest change in time or prize treated as an improvement.
+IMPROVEMENT_EPS = 1e-9
+#: Neighbours per node used by the swap and replace moves.
+NEIGHBOURS = 20
+
+
+def make_instance(problem: Problem, allowed: np.ndarray | None = None) -> tuple:
+    """Arrays of ``problem`` for the compiled kernels; ``allowed[k, v]``: vehicle k may visit v."""
+    n, q = problem.n, problem.q
+    D = np.zeros((n + 2 * q, n + 2 * q))
+    D[:n, :n] = problem.dist
+    for k in range(q):
+        D[n + k, :n] = D[:n, n + k] = problem.dist_start[k]
+        D[n + q + k, :n] = D[:n, n + q + k] = problem.dist_end[k]
+        D[n + k, n + q + k] = D[n + q + k, n + k] = problem.dist_start_end[k]
+    if allowed is None:
+        allowed = np.ones((q, n), dtype=np.bool_)
+    K = min(NEIGHBOURS, max(n - 1, 0))
+    if K:
+        near = np.argsort(problem.dist + np.diag(np.full(n, np.inf)), axis=1, kind="stable")[:, :K]
+    else:
+        near = np.zeros((n, 0), dtype=np.int64)
+    return (
+        D,
+        problem.prize.astype(np.float64),
+        problem.service.astype(np.float64),
+        problem.speed.astype(np.float64),
+        problem.budget.astype(np.float64),
+        problem.fixed_time.astype(np.float64),
+        np.ascontiguousarray(allowed, dtype=np.bool_),
+        np.ascontiguousarray(near, dtype=np.int64),
+    )
+
+
+@njit(cache=True)
+def route_time(inst, state, k):
+    """Duration of route ``k``: fixed time + distance / speed + service."""
+    D, prize, service, speed, budget, fixed, allowed, near = inst
+    rt, rl, dur, where, pos = state
+    dist = 0.0
+    serv = 0.0
+    for p in range(rl[k] + 1):
+        dist += D[rt[k, p], rt[k, p + 1]]
+    for p in range(1, rl[k] + 1):
+        serv += service[rt[k, p]]
+    return fixed[k] + dist / speed[k] + serv
+
+
+@njit(cache=True)
+def refresh(inst, state, k):
+    """Recompute duration and node positions of route ``k`` after it changed."""
+    rt, rl, dur, where, pos = state
+    for p in range(1, rl[k] + 1):
+        v = rt[k, p]
+        where[v] = k
+        pos[v] = p
+    dur[k] = route_time(inst, state, k)
+
+
+@njit(cache=True)
+def empty_state(n, q, inst):
+    """A plan where every vehicle flies straight from its start to its end."""
+    rt = np.zeros((q, n + 2), dtype=np.int64)
+    for k in range(q):
+        rt[k, 0] = n + k
+        rt[k, 1] = n + q + k
+    state = (rt, np.zeros(q, dtype=np.int64), np.zeros(q), np.full(n, -1, dtype=np.int64),
+             np.zeros(n, dtype=np.int64))
+    for k in range(q):
+        refresh(inst, state, k)
+    return state
+
+
+@njit(cache=True)
+def copy_state(state):
+    rt, rl, dur, where, pos = state
+    return (rt.copy(), rl.copy(), dur.copy(), where.copy(), pos.copy())
+
+
+@njit(cache=True)
+def assign_state(dst, src):
+    """Copy ``src`` into ``dst`` in place."""
+    dst[0][...] = src[0]
+    dst[1][...] = src[1]
+    dst[2][...] = src[2]
+    dst[3][...] = src[3]
+    dst[4][...] = src[4]
+
+
+@njit(cache=True, inline="always")
+def insertion_cost(inst, state, v, k, a, b):
+    """Extra time of vehicle ``k`` for visiting ``v`` between extended nodes ``a`` and ``b``."""
+    D, prize, service, speed, budget, fixed, allowed, near = inst
+    return (D[a, v] + D[v, b] - D[a, b]) / speed[k] + service[v]
+
+
+@njit(cache=True, inline="always")
+def best_insertion(inst, state, v, k):
+    """Cheapest extra time and position (insert after it) of ``v`` in route ``k``."""
+    rt, rl, dur, where, pos = state
+    best = np.inf
+    best_p = 0
+    for p in range(rl[k] + 1):
+        c = insertion_cost(inst, state, v, k, rt[k, p], rt[k, p + 1])
+        if c < best:
+            best = c
+            best_p = p
+    return best, best_p
+
+
+@njit(cache=True)
+def insert_at(inst, state, v, k, p):
+    """Visit ``v`` right after position ``p`` of route ``k``."""
+    rt, rl, dur, where, pos = state
+    L = rl[k]
+    for s in range(L + 1, p, -1):
+        rt[k, s + 1] = rt[k, s]
+    rt[k, p + 1] = v
+    rl[k] = L + 1
+    refresh(inst, state, k)
+
+
+@njit(cache=True)
+def remove_at(inst, state, k, p):
+    """Abandon the node at position ``p`` (1..L) of route ``k``; returns it."""
+    rt, rl, dur, where, pos = state
+    v = rt[k, p]
+    L = rl[k]
+    for s in range(p, L + 1):
+        rt[k, s] = rt[k, s + 1]
+    rl[k] = L - 1
+    where[v] = -1
+    refresh(inst, state, k)
+    return v
+
+
+@njit(cache=True, inline="always")
+def fits(inst, state, k, extra):
+    """Whether route ``k`` stays within budget after ``extra`` more time."""
+    D, prize, service, speed, budget, fixed, allowed, near = inst
+    return state[2][k] + extra <= budget[k] + BUDGET_SLACK
+
+
+@njit(cache=True)
+def insert_unvisited(inst, state, bias):
+    """Greedy recreate: repeatedly insert the abandoned node with the best
+    ``prize * bias / extra time`` ratio at its cheapest feasible position; returns the count."""
+    D, prize, service, speed, budget, fixed, allowed, near = inst
+    rt, rl, dur, where, pos = state
+    q, n = allowed.shape
+    cost = np.full((q, n), np.inf)
+    at = np.zeros((q, n), dtype=np.int64)
+    for v in range(n):
+        if where[v] < 0 and prize[v] > 0:
+            for k in range(q):
+                if allowed[k, v]:
+                    cost[k, v], at[k, v] = best_insertion(inst, state, v, k)
+    count = 0
+    while True:
+        best = -1.0
+        bv = -1
+        bk = -1
+        for v in range(n):
+            if where[v] >= 0 or prize[v] <= 0:
+                continue
+            for k in range(q):
+                c = cost[k, v]
+                if c < np.inf and fits(inst, state, k, c):
+                    score = prize[v] * bias[v] / (c + 1e-6)
+                    if score > best:
+                        best = score
+                        bv = v
+                        bk = k
+        if bv < 0:
+            return count
+        insert_at(inst, state, bv, bk, at[bk, bv])
+        count += 1
+        for v in range(n):
+            if where[v] < 0 and prize[v] > 0 and allowed[bk, v]:
+                cost[bk, v], at[bk, v] = best_insertion(inst, state, v, bk)
+
+
+@njit(cache=True)
+def collected(inst, state):
+    """(prize collected, total duration) of a plan: the memetic search's lexicographic objective."""
+    D, prize, service, speed, budget, fixed, allowed, near = inst
+    rt, rl, dur, where, pos = state
+    total = 0.0
+    for v in range(len(where)):
+        if where[v] >= 0:
+            total += prize[v]
+    return total, dur.sum()
+
+
+@njit(cache=True, inline="always")
+def better(a_prize, a_time, b_prize, b_time):
+    """Whether (prize a, time a) beats (prize b, time b): more prize, then less time."""
+    if a_prize > b_prize + IMPROVEMENT_EPS:
+        return True
+    return a_prize >= b_prize - IMPROVEMENT_EPS and a_time < b_time - IMPROVEMENT_EPS
+
+
+def state_from_routes(inst: tuple, routes: Routes) -> tuple:
+    """A state holding ``routes`` (node ids are trusted; see ``repair`` for feasibility)."""
+    n, q = len(inst[1]), len(inst[3])
+    state = empty_state(n, q, inst)
+    rt, rl = state[0], state[1]
+    for k, route in enumerate(routes):
+        rt[k, 1 : len(route) + 1] = route
+        rt[k, len(route) + 1] = n + q + k
+        rl[k] = len(route)
+        refresh(inst, state, k)
+    return state
+
+
+def routes_of(state: tuple) -> Routes:
+    """Plain routes (lists of visit node ids) of a state."""
+    rt, rl = state[0], state[1]
+    return [[int(v) for v in rt[k, 1 : rl[k] + 1]] for k in range(len(rl))]
+
+
+@njit(cache=True)
+def drop_least_priority(inst, state, k):
+    """Section 3 decoding rule: drop the least-priority node of route ``k`` (ties: the one saving
+    the most time) until the route fits its budget."""
+    D, prize, service, speed, budget, fixed, allowed, near = inst
+    rt, rl, dur, where, pos = state
+    while rl[k] > 0 and not fits(inst, state, k, 0.0):
+        best_p = 1
+        for p in range(2, rl[k] + 1):
+            v, w = rt[k, p], rt[k, best_p]
+            if prize[v] < prize[w] or (
+                prize[v] == prize[w]
+                and insertion_cost(inst, state, v, k, rt[k, p - 1], rt[k, p + 1])
+                > insertion_cost(inst, state, w, k, rt[k, best_p - 1], rt[k, best_p + 1])
+            ):
+                best_p = p
+        remove_at(inst, state, k, best_p)

@@ -1,0 +1,282 @@
+"""The memetic step: compiled local search within and between routes, and an iterated local
+search (ruin & recreate) used to improve DE individuals.
+
+Every move keeps the plan feasible and improves the lexicographic objective (more prize, then
+less total time), so :func:`local_search` terminates:
+
+- within a route: 2-opt and or-opt (segments of 1-3 nodes, either orientation);
+- between routes: relocate a node to another route and exchange two nodes in place, when that
+  lowers the total time;
+- with abandoned nodes: insert them by best prize / extra-time ratio, and replace a visited node
+  by a nearby abandoned one of higher prize (or equal prize and less time).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+from .evaluate import (
+    IMPROVEMENT_EPS,
+    assign_state,
+    best_insertion,
+    better,
+    collected,
+    copy_state,
+    fits,
+    insert_at,
+    insert_unvisited,
+    refresh,
+    remove_at,
+)
+
+
+@njit(cache=True)
+def two_opt(inst, state, k):
+    """Reverse segments of route ``k`` while that shortens it."""
+    D = inst[0]
+    rt, rl = state[0], state[1]
+    L = rl[k]
+    changed = False
+    improved = True
+    while improved:
+        improved = False
+        for i in range(L - 1):
+            for j in range(i + 2, L + 1):
+                a, b, c, d = rt[k, i], rt[k, i + 1], rt[k, j], rt[k, j + 1]
+                if D[a, c] + D[b, d] - D[a, b] - D[c, d] < -IMPROVEMENT_EPS:
+                    rt[k, i + 1 : j + 1] = rt[k, i + 1 : j + 1][::-1].copy()
+                    improved = changed = True
+    if changed:
+        refresh(inst, state, k)
+    return changed
+
+
+@njit(cache=True)
+def or_opt(inst, state, k):
+    """Move segments of 1-3 nodes to a better place of route ``k`` (possibly reversed)."""
+    D = inst[0]
+    rt, rl = state[0], state[1]
+    L = rl[k]
+    changed = False
+    improved = True
+    while improved:
+        improved = False
+        for s in range(1, 4):
+            for i in range(1, L - s + 2):
+                first, last = rt[k, i], rt[k, i + s - 1]
+                prev, nxt = rt[k, i - 1], rt[k, i + s]
+                gain = D[prev, first] + D[last, nxt] - D[prev, nxt]
+                best, best_j, best_rev = -IMPROVEMENT_EPS, -1, False
+                for j in range(L + 1):
+                    if i - 1 <= j <= i + s - 1:
+                        continue
+                    a, b = rt[k, j], rt[k, j + 1]
+                    fwd = D[a, first] + D[last, b] - D[a, b] - gain
+                    rev = D[a, last] + D[first, b] - D[a, b] - gain
+                    if fwd < best:
+                        best, best_j, best_rev = fwd, j, False
+                    if rev < best:
+                        best, best_j, best_rev = rev, j, True
+                if best_j >= 0:
+                    seg = rt[k, i : i + s].copy()
+                    if best_rev:
+                        seg = seg[::-1].copy()
+                    row = rt[k, : L + 2].copy()
+                    out = 0
+                    for p in range(L + 2):
+                        if i <= p < i + s:
+                            continue
+                        rt[k, out] = row[p]
+                        out += 1
+                        if p == best_j:
+                            for x in seg:
+                                rt[k, out] = x
+                                out += 1
+                    improved = changed = True
+                    break
+            if improved:
+                break
+    if changed:
+        refresh(inst, state, k)
+    return changed
+
+
+@njit(cache=True, inline="always")
+def removal_gain(inst, state, v):
+    """Time saved by abandoning visited node ``v``."""
+    D, prize, service, speed = inst[0], inst[1], inst[2], inst[3]
+    rt, where, pos = state[0], state[3], state[4]
+    k, p = where[v], pos[v]
+    a, b = rt[k, p - 1], rt[k, p + 1]
+    return (D[a, v] + D[v, b] - D[a, b]) / speed[k] + service[v]
+
+
+@njit(cache=True)
+def relocate_pass(inst, state):
+    """Move single nodes to the cheapest position of another route when total time drops."""
+    allowed = inst[6]
+    where, pos = state[3], state[4]
+    q, n = allowed.shape
+    changed = False
+    for v in range(n):
+        a = where[v]
+        if a < 0:
+            continue
+        gain = removal_gain(inst, state, v)
+        best, best_b, best_p = gain - IMPROVEMENT_EPS, -1, 0
+        for b in range(q):
+            if b == a or not allowed[b, v]:
+                continue
+            c, p = best_insertion(inst, state, v, b)
+            if c < best and fits(inst, state, b, c):
+                best, best_b, best_p = c, b, p
+        if best_b >= 0:
+            remove_at(inst, state, a, pos[v])
+            insert_at(inst, state, v, best_b, best_p)
+            changed = True
+    return changed
+
+
+@njit(cache=True)
+def swap_pass(inst, state):
+    """Exchange two nearby nodes of different routes in place when total time drops."""
+    D, service, speed, allowed, near = inst[0], inst[2], inst[3], inst[6], inst[7]
+    rt, where, pos = state[0], state[3], state[4]
+    n = len(where)
+    changed = False
+    for v in range(n):
+        for w in near[v]:
+            a, b = where[v], where[w]
+            if a < 0 or b < 0 or a == b or not (allowed[b, v] and allowed[a, w]):
+                continue
+            pv, nv = rt[a, pos[v] - 1], rt[a, pos[v] + 1]
+            pw, nw = rt[b, pos[w] - 1], rt[b, pos[w] + 1]
+            da = (D[pv, w] + D[w, nv] - D[pv, v] - D[v, nv]) / speed[a] + service[w] - service[v]
+            db = (D[pw, v] + D[v, nw] - D[pw, w] - D[w, nw]) / speed[b] + service[v] - service[w]
+            if da + db < -IMPROVEMENT_EPS and fits(inst, state, a, da) and fits(inst, state, b, db):
+                rt[a, pos[v]], rt[b, pos[w]] = w, v
+                refresh(inst, state, a)
+                refresh(inst, state, b)
+                changed = True
+    return changed
+
+
+@njit(cache=True)
+def replace_pass(inst, state):
+    """Swap a visited node for a nearby abandoned one of higher prize (or same prize, less time)."""
+    D, prize, service, speed, allowed, near = inst[0], inst[1], inst[2], inst[3], inst[6], inst[7]
+    rt, rl, where, pos = state[0], state[1], state[3], state[4]
+    n = len(where)
+    changed = False
+    for u in range(n):
+        if where[u] >= 0 or prize[u] <= 0:
+            continue
+        best_gain, best_time, best_w = 0.0, 0.0, -1
+        for w in near[u]:
+            k = where[w]
+            if k < 0 or not allowed[k, u] or prize[u] < prize[w] - IMPROVEMENT_EPS:
+                continue
+            pw = pos[w]
+            removal = removal_gain(inst, state, w)
+            a, b = rt[k, pw - 1], rt[k, pw + 1]
+            ins = (D[a, u] + D[u, b] - D[a, b]) / speed[k]
+            for p in range(rl[k] + 1):
+                if p == pw - 1 or p == pw:
+                    continue
+                c = (D[rt[k, p], u] + D[u, rt[k, p + 1]] - D[rt[k, p], rt[k, p + 1]]) / speed[k]
+                ins = min(ins, c)
+            delta = ins + service[u] - removal
+            gain = prize[u] - prize[w]
+            if not fits(inst, state, k, delta):
+                continue
+            if gain <= IMPROVEMENT_EPS and delta >= -IMPROVEMENT_EPS:
+                continue
+            if best_w < 0 or better(gain, delta, best_gain, best_time):
+                best_gain, best_time, best_w = gain, delta, w
+        if best_w >= 0:
+            k = where[best_w]
+            remove_at(inst, state, k, pos[best_w])
+            c, p = best_insertion(inst, state, u, k)
+            insert_at(inst, state, u, k, p)
+            changed = True
+    return changed
+
+
+@njit(cache=True)
+def local_search(inst, state):
+    """Apply all moves until none improves the plan."""
+    q = len(state[1])
+    ones = np.ones(len(state[3]))
+    changed = True
+    while changed:
+        for k in range(q):
+            two_opt(inst, state, k)
+            or_opt(inst, state, k)
+        changed = relocate_pass(inst, state)
+        changed |= swap_pass(inst, state)
+        changed |= insert_unvisited(inst, state, ones) > 0
+        changed |= replace_pass(inst, state)
+
+
+@njit(cache=True)
+def ruin(inst, state, max_remove):
+    """Abandon up to ``max_remove`` nodes: a random node and its visited neighbours, or a random
+    stretch of one route."""
+    near = inst[7]
+    rt, rl, where, pos = state[0], state[1], state[3], state[4]
+    visited = np.flatnonzero(where >= 0)
+    if len(visited) == 0:
+        return
+    m = np.random.randint(1, max_remove + 1)
+    if np.random.random() < 0.5:
+        c = visited[np.random.randint(len(visited))]
+        remove_at(inst, state, where[c], pos[c])
+        removed = 1
+        for w in near[c]:
+            if removed >= m:
+                break
+            if where[w] >= 0:
+                remove_at(inst, state, where[w], pos[w])
+                removed += 1
+    else:
+        k = where[visited[np.random.randint(len(visited))]]
+        m = min(m, rl[k])
+        start = np.random.randint(1, rl[k] - m + 2)
+        for _ in range(m):
+            remove_at(inst, state, k, start)
+
+
+@njit(cache=True)
+def ils(inst, state, iterations, max_remove, accept_gap, seed):
+    """Iterated local search from ``state`` (changed in place to the current point); returns the
+    best plan found. A ruined and recreated plan is accepted when its prize is at least the
+    current prize minus ``accept_gap`` times the best prize; the walk restarts from the best
+    after ``iterations // 10 + 1`` non-improving steps."""
+    np.random.seed(seed)
+    n = len(state[3])
+    best = copy_state(state)
+    best_prize, best_time = collected(inst, best)
+    cur_prize, cur_time = best_prize, best_time
+    cand = copy_state(state)
+    stale = 0
+    for _ in range(iterations):
+        assign_state(cand, state)
+        ruin(inst, cand, max_remove)
+        insert_unvisited(inst, cand, 0.5 + np.random.random(n))
+        local_search(inst, cand)
+        p, t = collected(inst, cand)
+        if better(p, t, best_prize, best_time):
+            assign_state(best, cand)
+            best_prize, best_time = p, t
+            stale = 0
+        else:
+            stale += 1
+        if better(p, t, cur_prize, cur_time) or p >= cur_prize - accept_gap * best_prize:
+            assign_state(state, cand)
+            cur_prize, cur_time = p, t
+        if stale > iterations // 10:
+            assign_state(state, best)
+            cur_prize, cur_time = best_prize, best_time
+            stale = 0
+    return best

@@ -1,0 +1,176 @@
+"""The search front door: :func:`solve` dispatches on ``algorithm`` and ``mode``.
+
+- ``algorithm="paper"``: section 3 / Algorithm 1 as written (:func:`de.paper_de`);
+- ``algorithm="memetic"`` (default): DE with local search, ILS and warm starts
+  (:func:`de.memetic_de`).
+
+``mode="non_collaborative"``: UAV ``k`` only visits ``groups[k]``. ``mode="collaborative"``: the
+groups are only the starting assignment. Without groups, nodes are split by k-means on their
+positions, clusters matched to UAVs by start/end distance.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from typing import Callable
+
+import numpy as np
+from scipy.optimize import linear_sum_assignment
+from sklearn.cluster import KMeans
+
+from . import evaluate as ev
+from .cost import MODES, time_difference, total_cost, vehicle_costs
+from .de import memetic_de, paper_de
+from .problem import Problem, Routes, check_routes
+from .stop import FirstOf, MaxIterations, StoppingCriterion
+
+ALGORITHMS = ("memetic", "paper")
+
+
+@dataclass
+class SearchSettings:
+    """Parameters of :func:`solve`."""
+
+    algorithm: str = "memetic"  # "paper" = section 3 / Algorithm 1; "memetic" = improved planner
+    mode: str = "collaborative"  # or "non_collaborative"
+    population: int = 20  # i_max
+    generations: int = 200  # t_max
+    f_m: float = 0.5  # mutation scaling factor F_M (eq. 9)
+    f_c: float = 0.9  # crossover factor F_c (eq. 10)
+    seed: int = 0
+    time_limit: float | None = None  # seconds of wall time
+
+
+@dataclass
+class GenerationRecord:
+    """The best plan's indices after one generation (Figs. 8-9)."""
+
+    generation: int
+    total_cost: float
+    vehicle_cost: list[float]
+    violation: list[float]
+    time_difference: list[float]
+
+
+@dataclass
+class SearchResult:
+    """Best routes found, per-generation history, wall time in seconds, generations run."""
+
+    routes: Routes
+    history: list[GenerationRecord] = field(default_factory=list)
+    wall_time: float = 0.0
+    generations: int = 0
+
+
+def default_groups(problem: Problem, seed: int = 0) -> list[list[int]]:
+    """Partition the nodes into ``q`` spatial clusters, one per UAV (k-means on positions, clusters
+    matched to UAVs by the distance of their centre to the UAV's start and end)."""
+    n, q = problem.n, problem.q
+    if n <= q:
+        return [[v] if v < n else [] for v in range(q)]
+    km = KMeans(n_clusters=q, n_init=4, random_state=seed).fit(problem.xy)
+    centre = km.cluster_centers_
+    gap = np.hypot(*(centre[:, None] - problem.start_xy[None]).transpose(2, 0, 1))
+    gap += np.hypot(*(centre[:, None] - problem.end_xy[None]).transpose(2, 0, 1))
+    cluster, uav = linear_sum_assignment(gap)
+    groups: list[list[int]] = [[] for _ in range(q)]
+    for c, k in zip(cluster, uav):
+        groups[k] = [int(v) for v in np.flatnonzero(km.labels_ == c)]
+    return groups
+
+
+def group_mask(problem: Problem, groups: list[list[int]]) -> np.ndarray:
+    """(q, n) mask: UAV ``k`` may visit the nodes of ``groups[k]``."""
+    mask = np.zeros((problem.q, problem.n), dtype=np.bool_)
+    for k, g in enumerate(groups):
+        mask[k, np.asarray(g, dtype=int)] = True
+    return mask
+
+
+def repair(inst: tuple, routes: Routes) -> tuple:
+    """A feasible state from arbitrary routes: drop invalid, repeated and disallowed nodes, then
+    least-priority nodes of routes over budget."""
+    n, allowed = len(inst[1]), inst[6]
+    seen: set[int] = set()
+    clean: Routes = []
+    for k in range(allowed.shape[0]):
+        route = routes[k] if k < len(routes) else []
+        kept = [int(v) for v in route if 0 <= int(v) < n and int(v) not in seen and allowed[k, int(v)]]
+        seen.update(kept)
+        clean.append(kept)
+    state = ev.state_from_routes(inst, clean)
+    for k in range(len(clean)):
+        ev.drop_least_priority(inst, state, k)
+    return state
+
+
+def solve(
+    problem: Problem,
+    settings: SearchSettings,
+    groups: list[list[int]] | None = None,
+    warm_start: Routes | None = None,
+    stop: StoppingCriterion | None = None,
+    progress: Callable[[int, float], None] | None = None,
+) -> SearchResult:
+    """Plan routes for ``problem``; every returned plan passes :func:`check_routes`.
+
+    Runs until ``settings.generations``, ``settings.time_limit`` or ``stop`` ends it, and calls
+    ``progress(generation, best_total_cost)`` after every generation.
+    """
+    if settings.algorithm not in ALGORITHMS:
+        raise ValueError(f"unknown algorithm {settings.algorithm!r}; expected one of {ALGORITHMS}")
+    if settings.mode not in MODES:
+        raise ValueError(f"unknown mode {settings.mode!r}; expected one of {MODES}")
+    started = time.perf_counter()
+    deadline = np.inf if settings.time_limit is None else started + settings.time_limit
+    rng = np.random.default_rng(settings.seed)
+    collaborative = settings.mode == "collaborative"
+    if groups is None and (settings.algorithm == "paper" or not collaborative):
+        groups = default_groups(problem, settings.seed)
+    allowed = None if collaborative else group_mask(problem, groups)
+    inst = ev.make_instance(problem, allowed)
+    criterion = FirstOf(*([MaxIterations(settings.generations)] + ([stop] if stop else [])))
+    history: list[GenerationRecord] = []
+    done = [0]
+
+    def on_generation(t: int, state: tuple) -> bool:
+        routes = ev.routes_of(state)
+        cost = total_cost(problem, routes, settings.mode)
+        t_diff = time_difference(problem, routes)
+        history.append(GenerationRecord(
+            generation=t,
+            total_cost=cost,
+            vehicle_cost=vehicle_costs(problem, routes, settings.mode).tolist(),
+            violation=np.maximum(-t_diff, 0.0).tolist(),
+            time_difference=t_diff.tolist(),
+        ))
+        done[0] = t
+        if progress is not None:
+            progress(t, cost)
+        return criterion(cost) or time.perf_counter() >= deadline
+
+    if settings.algorithm == "paper":
+        best = paper_de(problem, inst, groups, collaborative, settings.population,
+                        settings.generations, settings.f_m, settings.f_c, rng, on_generation)
+        candidates = [best]
+    else:
+        seeds = []
+        if warm_start is not None:
+            seeds.append(repair(inst, warm_start))
+        start = ev.empty_state(problem.n, problem.q, inst)
+        if groups is not None and collaborative:
+            grouped = ev.make_instance(problem, group_mask(problem, groups))
+            ev.insert_unvisited(grouped, start, np.ones(problem.n))
+        ev.insert_unvisited(inst, start, np.ones(problem.n))
+        seeds.append(start)
+        candidates = [ev.copy_state(s) for s in seeds]
+        best = memetic_de(problem, inst, seeds, settings.population, settings.f_m, settings.f_c,
+                          rng, on_generation, lambda: deadline - time.perf_counter())
+        candidates.append(best)
+    routes = min((ev.routes_of(s) for s in candidates), key=lambda r: total_cost(problem, r, settings.mode))
+    errors = check_routes(problem, routes)
+    if errors:
+        raise RuntimeError(f"planner produced an infeasible plan: {errors}")
+    return SearchResult(routes=routes, history=history, wall_time=time.perf_counter() - started,
+                        generations=done[0])
