@@ -1,0 +1,154 @@
+"""solve(): brute-force optimum on a tiny instance, feasibility, determinism, groups, warm starts."""
+
+import itertools
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from uav_fleet_planner.core.cost import prize_weight, total_cost
+from uav_fleet_planner.core.problem import Problem, check_routes
+from uav_fleet_planner.core.search import SearchResult, SearchSettings, default_groups, solve
+from uav_fleet_planner.core.stop import MaxRuntime
+
+FIXTURE = Path(__file__).parent / "fixtures" / "search_tiny.json"
+
+
+def tiny() -> Problem:
+    return Problem(**json.loads(FIXTURE.read_text()))
+
+
+def clustered(n: int = 60, q: int = 3, seed: int = 0) -> Problem:
+    rng = np.random.default_rng(seed)
+    centres = rng.uniform(300, 3100, (5, 2))
+    xy = centres[rng.integers(0, 5, n)] + rng.normal(0, 250, (n, 2))
+    return Problem(xy=xy, prize=rng.integers(1, 6, n), service=rng.uniform(40, 80, n),
+                   start_xy=np.tile([0.0, 0.0], (q, 1)), end_xy=[3400.0, 3400.0],
+                   speed=10.0, budget=1800.0, fixed_time=30.0, name="clustered")
+
+
+def best_orders(problem: Problem, k: int, nodes: tuple[int, ...]) -> list[int]:
+    return list(min(itertools.permutations(nodes), key=lambda r: problem.route_distance(k, r)))
+
+
+def brute_force(problem: Problem, mode: str, groups=None) -> float:
+    """Lowest total cost over every assignment (node -> UAV or abandoned) and every visit order."""
+    best = np.inf
+    for owner in itertools.product(range(-1, problem.q), repeat=problem.n):
+        if groups is not None and any(o >= 0 and v not in groups[o] for v, o in enumerate(owner)):
+            continue
+        routes = [best_orders(problem, k, tuple(v for v, o in enumerate(owner) if o == k))
+                  for k in range(problem.q)]
+        if not check_routes(problem, routes):
+            best = min(best, total_cost(problem, routes, mode))
+    return best
+
+
+@pytest.fixture(scope="module")
+def optimum() -> float:
+    return brute_force(tiny(), "collaborative")
+
+
+def test_memetic_finds_brute_force_optimum(optimum):
+    problem = tiny()
+    result = solve(problem, SearchSettings(population=6, generations=5))
+    assert not check_routes(problem, result.routes)
+    assert total_cost(problem, result.routes, "collaborative") == pytest.approx(optimum, abs=1e-6)
+
+
+def test_paper_finds_brute_force_optimum_within_groups():
+    problem = tiny()
+    groups = [[0, 2, 3, 5], [1, 4, 6]]
+    expected = brute_force(problem, "non_collaborative", groups)
+    result = solve(problem, SearchSettings(algorithm="paper", mode="non_collaborative",
+                                           population=20, generations=60), groups=groups)
+    assert not check_routes(problem, result.routes)
+    assert total_cost(problem, result.routes, "non_collaborative") == pytest.approx(expected, abs=1e-6)
+
+
+def test_optimum_is_not_trivial(optimum):
+    """The tiny instance forces choices: some node must be abandoned, and collaboration pays."""
+    problem = tiny()
+    assert optimum >= prize_weight(problem) * problem.prize.min()  # some priority is left
+    groups = [[0, 2, 3, 5], [1, 4, 6]]
+    assert brute_force(problem, "collaborative", groups) > optimum
+
+
+@pytest.mark.parametrize("algorithm", ["paper", "memetic"])
+@pytest.mark.parametrize("mode", ["collaborative", "non_collaborative"])
+def test_feasible_deterministic_and_recorded(algorithm, mode):
+    problem = clustered()
+    settings = SearchSettings(algorithm=algorithm, mode=mode, population=6, generations=3, seed=7)
+    first, second = solve(problem, settings), solve(problem, settings)
+    assert isinstance(first, SearchResult)
+    assert not check_routes(problem, first.routes)
+    assert first.routes == second.routes
+    assert first.generations == 3 and [h.generation for h in first.history] == [0, 1, 2, 3]
+    costs = [h.total_cost for h in first.history]
+    assert costs == sorted(costs, reverse=True)  # the best plan never gets worse
+    assert costs[-1] == pytest.approx(total_cost(problem, first.routes, mode))
+    last = first.history[-1]
+    assert len(last.vehicle_cost) == len(last.violation) == len(last.time_difference) == problem.q
+    assert all(v == 0 for v in last.violation)
+
+
+@pytest.mark.parametrize("algorithm", ["paper", "memetic"])
+def test_non_collaborative_respects_groups(algorithm):
+    problem = clustered(seed=1)
+    groups = default_groups(problem)
+    result = solve(problem, SearchSettings(algorithm=algorithm, mode="non_collaborative",
+                                           population=6, generations=3), groups=groups)
+    for k, route in enumerate(result.routes):
+        assert route and set(route) <= set(groups[k])
+
+
+def test_groups_none_partitions_every_node():
+    problem = clustered(seed=2)
+    groups = default_groups(problem)
+    assert sorted(v for g in groups for v in g) == list(range(problem.n))
+
+
+def test_warm_start_never_worse():
+    problem = clustered(seed=3)
+    warm = solve(problem, SearchSettings(population=4, generations=2, seed=1)).routes
+    warm_cost = total_cost(problem, warm, "collaborative")
+    for seed in range(3):
+        result = solve(problem, SearchSettings(population=4, generations=1, seed=seed), warm_start=warm)
+        assert total_cost(problem, result.routes, "collaborative") <= warm_cost + 1e-9
+
+
+def test_infeasible_warm_start_is_repaired():
+    problem = clustered(seed=4)
+    warm = [list(range(problem.n)), [0, 0, -5, 10**6], []]
+    result = solve(problem, SearchSettings(population=4, generations=1), warm_start=warm)
+    assert not check_routes(problem, result.routes)
+
+
+def test_memetic_beats_paper():
+    problem = clustered(seed=5)
+    costs = {alg: total_cost(problem, solve(problem, SearchSettings(algorithm=alg, population=8,
+                                                                    generations=5)).routes,
+                             "collaborative") for alg in ("paper", "memetic")}
+    assert costs["memetic"] < costs["paper"]
+
+
+def test_time_limit_and_stop_criterion_are_respected():
+    problem = clustered(n=150, q=4, seed=6)
+    result = solve(problem, SearchSettings(generations=10**6, time_limit=1.0))
+    assert result.wall_time < 2.0 and not check_routes(problem, result.routes)
+    result = solve(problem, SearchSettings(algorithm="paper", generations=10**6), stop=MaxRuntime(0.5))
+    assert result.wall_time < 1.5 and result.generations > 1
+
+
+def test_progress_is_called_every_generation():
+    calls = []
+    solve(tiny(), SearchSettings(population=4, generations=2), progress=lambda t, c: calls.append((t, c)))
+    assert [t for t, _ in calls] == [0, 1, 2] and all(np.isfinite(c) for _, c in calls)
+
+
+def test_unknown_settings_rejected():
+    with pytest.raises(ValueError):
+        solve(tiny(), SearchSettings(algorithm="ga"))
+    with pytest.raises(ValueError):
+        solve(tiny(), SearchSettings(mode="solo"))
