@@ -53,7 +53,7 @@ class MavlinkBackend:
             raise ValueError(f"autopilot must be one of {AUTOPILOTS}, not {autopilot!r}")
         self.uav_id, self.connection, self.autopilot = uav_id, connection, autopilot
         self.target_system, self.target_component = target_system, target_component
-        self._key = None if signing_key is None else SigningKey.from_secret(signing_key)
+        self._key = SigningKey.from_secret(signing_key) if signing_key else None  # "" = off
         self.heartbeat_timeout_s, self.connect_timeout_s = heartbeat_timeout_s, connect_timeout_s
         self.position_timeout_s, self.arm_timeout_s = position_timeout_s, arm_timeout_s
         self._cmd_kw = {"timeout": command_timeout_s, "retries": command_retries}
