@@ -1,0 +1,83 @@
+"""Compiled moves on tiny instances with known answers."""
+
+import numpy as np
+
+from uav_fleet_planner.core import evaluate as ev
+from uav_fleet_planner.core import local_search as ls
+from uav_fleet_planner.core.problem import Problem, check_routes
+
+
+def square(**kw) -> Problem:
+    # Corners of a 10 x 10 square, start and end at the origin.
+    args = dict(xy=[[10, 0], [10, 10], [0, 10]], prize=[1, 1, 1], service=[0, 0, 0],
+                start_xy=[[0, 0]], end_xy=[0, 0], speed=1.0, budget=100.0)
+    args.update(kw)
+    return Problem(**args)
+
+
+def test_two_opt_uncrosses_a_route():
+    problem = square()
+    inst = ev.make_instance(problem)
+    state = ev.state_from_routes(inst, [[1, 0, 2]])
+    assert ls.two_opt(inst, state, 0)
+    assert state[2][0] == problem.route_duration(0, ev.routes_of(state)[0]) == 40.0
+
+
+def test_or_opt_moves_a_node_to_its_best_place():
+    problem = square()
+    inst = ev.make_instance(problem)
+    state = ev.state_from_routes(inst, [[0, 2, 1]])
+    assert ls.or_opt(inst, state, 0)
+    assert problem.route_distance(0, ev.routes_of(state)[0]) == 40.0
+
+
+def test_insert_takes_best_ratio_and_respects_budget():
+    problem = Problem(xy=[[5, 0], [0, 30]], prize=[1, 1], service=[0, 0], start_xy=[[0, 0]],
+                      end_xy=[0, 0], speed=1.0, budget=20.0)
+    inst = ev.make_instance(problem)
+    state = ev.empty_state(2, 1, inst)
+    assert ev.insert_unvisited(inst, state, np.ones(2)) == 1
+    assert ev.routes_of(state) == [[0]]
+
+
+def test_replace_swaps_for_a_higher_prize_node():
+    # Budget fits one of the two nodes: the search must end on the prize-5 node.
+    problem = Problem(xy=[[5, 0], [6, 0]], prize=[1, 5], service=[0, 0], start_xy=[[0, 0]],
+                      end_xy=[0, 0], speed=1.0, budget=12.5)
+    inst = ev.make_instance(problem)
+    state = ev.state_from_routes(inst, [[0]])
+    assert ls.replace_pass(inst, state)
+    assert ev.routes_of(state) == [[1]]
+
+
+def test_relocate_and_swap_between_routes_reduce_time():
+    # Each UAV starts next to the node the other one visits.
+    problem = Problem(xy=[[0, 1], [100, 1]], prize=[1, 1], service=[0, 0],
+                      start_xy=[[0, 0], [100, 0]], end_xy=[[0, 0], [100, 0]], speed=1.0, budget=500.0)
+    inst = ev.make_instance(problem)
+    state = ev.state_from_routes(inst, [[1], [0]])
+    assert ls.swap_pass(inst, state)
+    assert ev.routes_of(state) == [[0], [1]]
+    state = ev.state_from_routes(inst, [[1, 0], []])
+    assert ls.relocate_pass(inst, state)
+    assert sorted(map(len, ev.routes_of(state))) == [1, 1]
+
+
+def test_local_search_and_ils_are_feasible_and_seeded():
+    rng = np.random.default_rng(0)
+    problem = Problem(xy=rng.uniform(0, 100, (40, 2)), prize=rng.integers(1, 5, 40),
+                      service=np.zeros(40), start_xy=[[0, 0]] * 3, end_xy=[100, 100],
+                      speed=1.0, budget=180.0)
+    inst = ev.make_instance(problem)
+    state = ev.empty_state(40, 3, inst)
+    ev.insert_unvisited(inst, state, np.ones(40))
+    greedy = ev.collected(inst, state)
+    ls.local_search(inst, state)
+    after = ev.collected(inst, state)
+    assert not check_routes(problem, ev.routes_of(state))
+    assert after[0] >= greedy[0]
+    one = ls.ils(inst, ev.copy_state(state), 200, 5, 0.01, 11)
+    two = ls.ils(inst, ev.copy_state(state), 200, 5, 0.01, 11)
+    assert ev.routes_of(one) == ev.routes_of(two)
+    assert not check_routes(problem, ev.routes_of(one))
+    assert ev.collected(inst, one)[0] >= after[0]
