@@ -1,0 +1,122 @@
+"""The emulator behaves as ArduCopter does, seen from a raw pymavlink socket on loopback."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from uav_fleet_planner.mavlink import mavutil
+from uav_fleet_planner.mavlink.protocol import CommandError, send_command, set_message_interval
+
+mav = mavutil.mavlink
+ROOT = Path(__file__).parents[2]
+
+
+def collect(link, types, seconds):
+    """Messages of ``types`` from the vehicle during ``seconds``."""
+    out = []
+    with link.subscribe(types) as sub:
+        deadline = time.monotonic() + seconds
+        while (left := deadline - time.monotonic()) > 0:
+            m = sub.get(left)
+            if m is not None:
+                out.append(m)
+    return out
+
+
+def test_heartbeat_1hz_and_no_streams_until_requested(port, vehicle, gcs):
+    link = gcs(port)
+    vehicle(port, gps_fix_delay_s=0.0)
+    assert link.wait_heartbeat(3)
+    got = collect(link, {"HEARTBEAT", "GLOBAL_POSITION_INT", "SYS_STATUS", "BATTERY_STATUS"}, 2.2)
+    assert {m.get_type() for m in got} == {"HEARTBEAT"} and 2 <= len(got) <= 3
+    hb = got[0]
+    assert hb.autopilot == mav.MAV_AUTOPILOT_ARDUPILOTMEGA and hb.type == mav.MAV_TYPE_QUADROTOR
+    assert mavutil.mode_string_v10(hb) == "STABILIZE" and not hb.base_mode & mav.MAV_MODE_FLAG_SAFETY_ARMED
+    set_message_interval(link, mav.MAVLINK_MSG_ID_GLOBAL_POSITION_INT, 10.0)
+    gpi = collect(link, {"GLOBAL_POSITION_INT"}, 1.0)
+    assert 7 <= len(gpi) <= 12
+    set_message_interval(link, mav.MAVLINK_MSG_ID_GLOBAL_POSITION_INT, 0)  # stop
+    time.sleep(0.1)
+    assert collect(link, {"GLOBAL_POSITION_INT"}, 0.5) == []
+    with pytest.raises(CommandError, match="MAV_RESULT_FAILED"):
+        set_message_interval(link, mav.MAVLINK_MSG_ID_ATTITUDE, 4.0)  # not emulated
+
+
+def test_position_zero_until_fix_then_guided_and_arming_allowed(port, vehicle, gcs, until):
+    link = gcs(port)
+    vehicle(port, gps_fix_delay_s=1.5, ekf_settle_s=0.0)
+    assert link.wait_heartbeat(3)
+    set_message_interval(link, mav.MAVLINK_MSG_ID_GLOBAL_POSITION_INT, 20.0)
+    first = collect(link, {"GLOBAL_POSITION_INT"}, 0.3)
+    assert first and all(m.lat == 0 and m.lon == 0 for m in first)
+    guided = (mav.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, 4)
+    with pytest.raises(CommandError, match="MAV_CMD_DO_SET_MODE: MAV_RESULT_FAILED"):
+        send_command(link, mav.MAV_CMD_DO_SET_MODE, guided)
+    with pytest.raises(CommandError, match="MAV_RESULT_FAILED"):
+        send_command(link, mav.MAV_CMD_COMPONENT_ARM_DISARM, (1,))
+    assert until(lambda: link.telemetry().position_valid, 3.0)
+    tel = link.telemetry()
+    assert tel.lat == pytest.approx(-35.363261, abs=1e-6) and tel.lon == pytest.approx(149.165230, abs=1e-6)
+    send_command(link, mav.MAV_CMD_DO_SET_MODE, guided)
+    send_command(link, mav.MAV_CMD_COMPONENT_ARM_DISARM, (1,))
+    hb = collect(link, {"HEARTBEAT"}, 1.2)[-1]
+    assert mavutil.mode_string_v10(hb) == "GUIDED" and hb.base_mode & mav.MAV_MODE_FLAG_SAFETY_ARMED
+
+
+def test_guided_falls_back_while_ekf_settles(port, vehicle, gcs):
+    link = gcs(port)
+    emu = vehicle(port, gps_fix_delay_s=0.0, ekf_settle_s=5.0)
+    assert link.wait_heartbeat(3)
+    send_command(link, mav.MAV_CMD_DO_SET_MODE, (mav.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, 4))  # accepted ...
+    time.sleep(0.3)
+    assert emu.mode == "STABILIZE"  # ... but reverted, as ArduCopter right after boot
+
+
+def test_rerequests_on_timeout_and_invalid_sequence(port, vehicle, gcs):
+    link = gcs(port)
+    vehicle(port, item_timeout_s=0.2)
+    assert link.wait_heartbeat(3)
+    with link.subscribe({"MISSION_REQUEST_INT", "MISSION_ACK"}) as sub:
+        link.send(link.conn.mav.mission_count_encode(1, 1, 3, mav.MAV_MISSION_TYPE_MISSION))
+        reqs = []
+        deadline = time.monotonic() + 0.9
+        while time.monotonic() < deadline:
+            m = sub.get(0.05)
+            if m is not None:
+                reqs.append(m)
+        assert len(reqs) >= 3 and all(r.get_type() == "MISSION_REQUEST_INT" and r.seq == 0 for r in reqs)
+        link.send(link.conn.mav.mission_item_int_encode(1, 1, 2, 3, 16, 0, 1, 0, 0, 0, 0, 0, 0, 10, 0))
+        deadline = time.monotonic() + 1.0
+        ack = None
+        while ack is None and time.monotonic() < deadline:
+            m = sub.get(0.05)
+            ack = m if m is not None and m.get_type() == "MISSION_ACK" else None
+    assert ack is not None and ack.type == mav.MAV_MISSION_INVALID_SEQUENCE
+
+
+def test_packet_drop_rate_is_seeded(port, vehicle, gcs):
+    link = gcs(port)
+    emu = vehicle(port, drop_rate=0.5, seed=1, heartbeat_hz=20.0)
+    got = collect(link, {"HEARTBEAT"}, 2.0)
+    assert 12 <= len(got) <= 28 and emu.dropped >= 10  # ~40 sent, half dropped
+
+
+def test_runs_as_a_module(port, gcs):
+    link = gcs(port)
+    proc = subprocess.Popen([sys.executable, "-m", "uav_fleet_planner.mavlink.emulator",
+                             "--connection", f"udpout:127.0.0.1:{port}", "--autopilot", "px4",
+                             "--gps-delay", "0", "--duration", "6"], cwd=ROOT,
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    try:
+        assert link.wait_heartbeat(5)
+        assert link.telemetry().autopilot == mav.MAV_AUTOPILOT_PX4
+        set_message_interval(link, mav.MAVLINK_MSG_ID_BATTERY_STATUS, 5.0)
+        assert collect(link, {"BATTERY_STATUS"}, 0.6)[-1].battery_remaining == 100
+    finally:
+        proc.terminate()
+        proc.wait(timeout=5)
