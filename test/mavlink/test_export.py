@@ -1,0 +1,54 @@
+"""QGC .plan JSON and QGC WPL 110 export; the WPL round-trips through pymavlink's mavwp."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+from pymavlink import mavwp
+
+from uav_fleet_planner.mavlink import mavutil
+from uav_fleet_planner.mavlink.export import to_qgc_plan, to_wpl, write_route_files
+from uav_fleet_planner.mavlink.mission import build_mission
+
+mav = mavutil.mavlink
+
+
+def test_qgc_plan_structure(route):
+    r = route(hover_s=2.5)
+    doc = json.loads(json.dumps(to_qgc_plan(r, "px4")))
+    assert doc["fileType"] == "Plan" and doc["version"] == 1
+    m = doc["mission"]
+    assert m["firmwareType"] == mav.MAV_AUTOPILOT_PX4 and m["version"] == 2
+    assert m["plannedHomePosition"] == [r.dock_lat, r.dock_lon, 0.0]
+    items = m["items"]
+    assert [i["type"] for i in items] == ["SimpleItem"] * 5
+    assert [i["command"] for i in items] == [mav.MAV_CMD_NAV_TAKEOFF] + [mav.MAV_CMD_NAV_WAYPOINT] * 3 + \
+        [mav.MAV_CMD_NAV_LAND]
+    assert [i["doJumpId"] for i in items] == [1, 2, 3, 4, 5]
+    for item, wp in zip(items[1:4], r.waypoints):
+        assert item["frame"] == mav.MAV_FRAME_GLOBAL_RELATIVE_ALT and len(item["params"]) == 7
+        assert item["params"][0] == 2.5 and item["params"][4:] == [wp.lat, wp.lon, r.altitude_m]
+    assert to_qgc_plan(r)["mission"]["firmwareType"] == mav.MAV_AUTOPILOT_ARDUPILOTMEGA
+
+
+def test_wpl_round_trips_through_mavwp(route, tmp_path):
+    r = route(hover_s=7.0)
+    path = tmp_path / "r.waypoints"
+    path.write_text(to_wpl(r))
+    loader = mavwp.MAVWPLoader()
+    plan = build_mission(r, "ardupilot")
+    assert loader.load(str(path)) == len(plan.items)
+    for i, it in enumerate(plan.items):
+        w = loader.wp(i)
+        assert (w.seq, w.command, w.frame, w.autocontinue) == (it.seq, it.command, it.frame, it.autocontinue)
+        assert w.param1 == pytest.approx(it.param1) and w.z == pytest.approx(it.alt)
+        assert w.x == pytest.approx(it.lat, abs=1e-8) and w.y == pytest.approx(it.lon, abs=1e-8)
+    assert loader.wp(0).current == 1  # home line
+
+
+def test_write_route_files(route, tmp_path):
+    plan_path, wpl_path = write_route_files(route(plan_id=4), tmp_path / "out")
+    assert plan_path.name == "uav_1_4.plan" and wpl_path.name == "uav_1_4.waypoints"
+    assert json.loads(plan_path.read_text())["fileType"] == "Plan"
+    assert wpl_path.read_text().startswith("QGC WPL 110\n")
