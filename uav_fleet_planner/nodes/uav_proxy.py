@@ -1,0 +1,334 @@
+"""uav_proxy: one UAV on the ROS graph, flying its routes on a simulated or MAVLink vehicle.
+
+Run one per UAV, in namespace ``/<uav_id>`` (its topics are absolute, ``/<uav_id>/...``)::
+
+    uav_proxy --ros-args -r __ns:=/uav_1 -p uav_id:=uav_1 -p backend:=sim -p use_sim_time:=true
+
+Subscribes ``/<uav_id>/route`` (uav_fleet_msgs/Route, latched). A route for another UAV, a
+malformed one, or one whose plan_id is not newer than the current is logged and ignored. The
+first route is loaded and the vehicle takes off (an empty first route keeps it on the ground);
+later routes are loaded in flight (re-plan). Before the clock has started (``use_sim_time``
+and no /clock yet) routes wait, so fault times count from a real take-off time.
+
+Publishes at ``status_rate_hz`` of wall time (a steady-clock timer, so a fast /clock does
+not flood): ``/<uav_id>/status`` (UavStatus), ``/<uav_id>/pose`` (PoseStamped, frame "map"),
+``/<uav_id>/battery`` (BatteryState), and for each hello/upload the backend finished
+``/<uav_id>/sensor_hello`` (SensorHello) then ``/<uav_id>/sensor_data`` (SensorData). Once the
+backend's link is lost it publishes nothing more (the coordinator detects the silence). After
+LANDED it keeps publishing the final status for late listeners.
+
+The backend's ``now`` is the node clock in seconds (it follows /clock with ``use_sim_time``).
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+
+import rclpy
+from builtin_interfaces.msg import Time
+from geometry_msgs.msg import Pose, PoseStamped, Quaternion
+from rcl_interfaces.msg import ParameterDescriptor
+from rclpy.clock import Clock
+from rclpy.clock_type import ClockType
+from rclpy.exceptions import ParameterException
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from sensor_msgs.msg import BatteryState
+
+from uav_fleet_msgs.msg import Route, SensorData, SensorHello, UavStatus
+
+from ..backends.base import FlightRoute, VehicleBackend, VehicleState, VehicleStatus
+from ..backends.sim import Faults, SimBackend, Upload
+from ..core.default_scenario import DEFAULT_SCENARIO_PATH, DEFAULT_SEED, default_scenario, load_default_scenario
+from ..core.scenario import Scenario, ScenarioError, Uav, load_scenario
+from ..core.sensor_field import SensorField, SimulatedSensor
+from .interfaces import FRAME_ID, LATCHED, STREAM, flight_route, header, point, status_msg, uav_topic
+
+BACKENDS = ("sim", "mavlink")
+#: States in which the battery is being drained by flight.
+_AIRBORNE = frozenset({VehicleState.TAKING_OFF, VehicleState.EN_ROUTE, VehicleState.COLLECTING,
+                       VehicleState.RETURNING})
+_UINT32_MAX = 2**32 - 1
+
+
+class ProxyConfigError(ValueError):
+    """The node's parameters cannot be used (unknown uav_id, backend, scenario...)."""
+
+
+def _described(description: str, read_only: bool = True) -> ParameterDescriptor:
+    return ParameterDescriptor(description=description, read_only=read_only)
+
+
+def stamp_of(t: float) -> Time:
+    """A builtin_interfaces/Time of ``t`` seconds (clamped at 0)."""
+    ns = max(0, int(round(t * 1e9)))
+    return Time(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000)
+
+
+def sim_backend(scenario: Scenario, uav: Uav, faults: Faults) -> SimBackend:
+    """The simulated vehicle of ``uav`` over the scenario's sensor field."""
+    field = SensorField(
+        [SimulatedSensor(s.id, s.x, s.y, s.data_bytes, s.alive) for s in scenario.sensors],
+        link_range_m=scenario.link_range_m, link_rate_Bps=scenario.hover.link_rate_Bps,
+        hello_s=scenario.hover.hello_s,
+    )
+    return SimBackend(
+        uav.id, uav.start_x, uav.start_y, speed_mps=uav.speed_mps, endurance_s=uav.endurance_s,
+        reserve_s=uav.reserve_s, takeoff_landing_s=uav.t0_s, sensor_field=field, faults=faults,
+        origin=(scenario.origin_lat, scenario.origin_lon, scenario.origin_alt),
+    )
+
+
+def battery_msg(status: VehicleStatus, stamp: Time, frame_id: str) -> BatteryState:
+    """sensor_msgs/BatteryState of a status: percentage 0..1, unmeasured quantities NaN."""
+    nan = math.nan
+    pct = status.battery_pct / 100.0 if math.isfinite(status.battery_pct) else nan
+    return BatteryState(
+        header=header(stamp, frame_id), voltage=nan, temperature=nan, current=nan, charge=nan,
+        capacity=nan, design_capacity=nan, percentage=min(1.0, max(0.0, pct)) if math.isfinite(pct) else nan,
+        power_supply_status=(BatteryState.POWER_SUPPLY_STATUS_DISCHARGING if status.state in _AIRBORNE
+                             else BatteryState.POWER_SUPPLY_STATUS_NOT_CHARGING),
+        power_supply_health=BatteryState.POWER_SUPPLY_HEALTH_UNKNOWN,
+        power_supply_technology=BatteryState.POWER_SUPPLY_TECHNOLOGY_UNKNOWN, present=True,
+    )
+
+
+class UavProxyNode(Node):
+    """Bridges one UAV's route and status topics to a :class:`~..backends.base.VehicleBackend`.
+
+    Raises :class:`ProxyConfigError` on unusable parameters (the node is destroyed first).
+    """
+
+    def __init__(self, **kwargs) -> None:
+        super().__init__("uav_proxy", **kwargs)
+        try:
+            self._configure()
+        except Exception:
+            self.destroy_node()
+            raise
+
+    def _configure(self) -> None:
+        try:
+            self._declare_and_check()
+        except (ScenarioError, ParameterException) as exc:
+            raise ProxyConfigError(str(exc)) from None
+
+    def _declare_and_check(self) -> None:
+        p = self.declare_parameter
+        uav_id = p("uav_id", "", _described("Id of the UAV in the scenario (required)")).value
+        backend = p("backend", "sim", _described("Vehicle backend: sim | mavlink")).value
+        scenario_file = p("scenario_file", "", _described("Scenario YAML; empty = the built-in default")).value
+        rate = p("status_rate_hz", 10.0, _described("Status publication rate (Hz, wall clock)")).value
+        p("fail_at_s", -1.0, _described("sim: vehicle failure, s after take-off (negative = off)"))
+        p("battery_fault_at_s", -1.0, _described("sim: sudden battery drop, s after take-off (negative = off)"))
+        p("battery_fault_drop_pct", 50.0, _described("sim: percentage points of endurance the battery fault drops"))
+        p("link_lost_at_s", -1.0, _described("sim: link loss, s after take-off (negative = off)"))
+        p("connection", "", _described("mavlink: pymavlink connection string, e.g. udpin:127.0.0.1:14550"))
+        p("target_system", 1, _described("mavlink: system id of the vehicle"))
+        p("target_component", 1, _described("mavlink: component id of the autopilot"))
+        p("autopilot", "ardupilot", _described("mavlink: ardupilot | px4"))
+        p("signing_key", "", _described("mavlink: MAVLink 2 signing secret; empty = unsigned (never logged)"))
+        p("heartbeat_timeout_s", 3.0, _described("mavlink: no HEARTBEAT for this long -> LOST (s)"))
+
+        if not uav_id:
+            raise ProxyConfigError("parameter uav_id is required")
+        if backend not in BACKENDS:
+            raise ProxyConfigError(f"parameter backend must be one of {', '.join(BACKENDS)}, not {backend!r}")
+        if not rate > 0 or not math.isfinite(rate):
+            raise ProxyConfigError(f"parameter status_rate_hz must be > 0, not {rate}")
+        scenario = load_scenario(scenario_file) if scenario_file else self._default_scenario()
+        known = [u.id for u in scenario.uavs]
+        if uav_id not in known:
+            raise ProxyConfigError(
+                f"uav_id {uav_id!r} is not in scenario {scenario.name!r} (known: {', '.join(known)})")
+        self.uav_id = uav_id
+        self.scenario = scenario
+        self.uav = scenario.uav(uav_id)
+        self._sensor_ids = {s.id for s in scenario.sensors}
+        self.backend: VehicleBackend = self._make_backend(backend)
+
+        self._route: FlightRoute | None = None  # the route loaded on the backend
+        self._pending: FlightRoute | None = None  # accepted, waiting for the clock to start
+        self._started = False
+        self._cp_of: dict[int, int] = {}  # sensor id -> cp id of the latest route visiting it
+        self._uploads_seen = 0
+        self._reported: set[tuple[int, bool, str]] = set()  # outcomes published (backends without .uploads)
+        self._silent = False
+        self._battery_frame = f"{uav_id}/base_link"
+
+        topic = lambda name: uav_topic(uav_id, name)  # noqa: E731
+        self.status_pub = self.create_publisher(UavStatus, topic("status"), STREAM)
+        self.pose_pub = self.create_publisher(PoseStamped, topic("pose"), STREAM)
+        self.battery_pub = self.create_publisher(BatteryState, topic("battery"), STREAM)
+        self.hello_pub = self.create_publisher(SensorHello, topic("sensor_hello"), STREAM)
+        self.data_pub = self.create_publisher(SensorData, topic("sensor_data"), STREAM)
+        self.route_sub = self.create_subscription(Route, topic("route"), self.on_route, LATCHED)
+        self.timer = self.create_timer(1.0 / rate, self.on_timer, clock=Clock(clock_type=ClockType.STEADY_TIME))
+        self.get_logger().info(
+            f"{uav_id}: {backend} backend, scenario {scenario.name!r}, status at {rate:g} Hz on {topic('status')}")
+
+    def _default_scenario(self) -> Scenario:
+        """The shipped default scenario; generated from its seed when the file is not installed."""
+        if DEFAULT_SCENARIO_PATH.is_file():
+            return load_default_scenario()
+        self.get_logger().warning(f"{DEFAULT_SCENARIO_PATH} not found: generating the default scenario")
+        return default_scenario(DEFAULT_SEED)
+
+    def _make_backend(self, kind: str) -> VehicleBackend:
+        def opt(name: str) -> float | None:
+            v = float(self.get_parameter(name).value)
+            return v if v >= 0 else None
+
+        if kind == "sim":
+            faults = Faults(fail_at_s=opt("fail_at_s"), battery_fault_at_s=opt("battery_fault_at_s"),
+                            battery_fault_drop_pct=float(self.get_parameter("battery_fault_drop_pct").value),
+                            link_lost_at_s=opt("link_lost_at_s"))
+            return sim_backend(self.scenario, self.uav, faults)
+        from ..backends.mavlink import MavlinkBackend  # pymavlink only when asked for
+
+        g = lambda name: self.get_parameter(name).value  # noqa: E731
+        if not g("connection"):
+            raise ProxyConfigError("backend mavlink needs the parameter connection")
+        try:
+            return MavlinkBackend(
+                self.uav.id, g("connection"), target_system=int(g("target_system")),
+                target_component=int(g("target_component")), autopilot=g("autopilot"),
+                signing_key=g("signing_key") or None, heartbeat_timeout_s=float(g("heartbeat_timeout_s")),
+                battery_endurance_s=self.uav.endurance_s,
+            )
+        except ValueError as exc:  # the message names the bad option, never the key
+            raise ProxyConfigError(f"mavlink backend: {exc}") from None
+
+    # -- time ------------------------------------------------------------------------------
+    def now_s(self) -> float:
+        """The node clock in seconds (sim time when ``use_sim_time``)."""
+        return self.get_clock().now().nanoseconds * 1e-9
+
+    def _clock_started(self) -> bool:
+        return self.get_clock().now().nanoseconds > 0
+
+    # -- callbacks -------------------------------------------------------------------------
+    def on_route(self, msg: Route) -> None:
+        """Validate a route and load it (or hold it until the clock starts)."""
+        log = self.get_logger()
+        if msg.uav_id != self.uav_id:
+            log.warning(f"ignored a route for {msg.uav_id!r} (plan {msg.plan_id}) on {self.uav_id}'s topic")
+            return
+        try:
+            route = flight_route(msg, altitude_m=self.uav.altitude_m)
+        except ValueError as exc:
+            log.error(f"rejected malformed route: {exc}")
+            return
+        newest = self._pending or self._route
+        if newest is not None and route.plan_id <= newest.plan_id:
+            log.warning(f"ignored route of plan {route.plan_id}: plan {newest.plan_id} is current")
+            return
+        self._pending = route
+        if self._clock_started():
+            self._apply_pending()
+        else:
+            log.info(f"route of plan {route.plan_id} held until the clock starts")
+
+    def _apply_pending(self) -> None:
+        route, self._pending = self._pending, None
+        now = self.now_s()
+        for wp in route.waypoints:
+            for sid in wp.sensor_ids:
+                self._cp_of[sid] = wp.cp_id
+        self.backend.load_route(route, now)
+        self._route = route
+        sensors = sum(len(w.sensor_ids) for w in route.waypoints)
+        if self._started:
+            self.get_logger().info(f"re-planned: plan {route.plan_id}, {len(route.waypoints)} waypoints")
+        elif route.waypoints:
+            self.backend.start(now)
+            self._started = True
+            self.get_logger().info(
+                f"taking off: plan {route.plan_id}, {len(route.waypoints)} waypoints, {sensors} sensors")
+        else:
+            self.get_logger().info(f"plan {route.plan_id} has nothing for {self.uav_id}: staying on the ground")
+
+    def on_timer(self) -> None:
+        """Step the backend to the node clock and publish status, pose, battery and uploads."""
+        if self._pending is not None and self._clock_started():
+            self._apply_pending()
+        now = self.now_s()
+        status = self.backend.step(now)
+        if not getattr(self.backend, "link_ok", True):
+            if not self._silent:
+                self._silent = True
+                self.get_logger().warning(f"{self.uav_id}: link lost at t={now:.1f} s, publishing stopped")
+            return
+        self._silent = False
+        stamp = stamp_of(now)
+        plan_id = self._route.plan_id if self._route is not None else 0
+        msg = status_msg(status, plan_id, stamp)
+        self.status_pub.publish(msg)
+        self.pose_pub.publish(PoseStamped(header=msg.header, pose=Pose(
+            position=point(status.x, status.y, status.z), orientation=Quaternion(w=1.0))))
+        self.battery_pub.publish(battery_msg(status, stamp, self._battery_frame))
+        self._publish_uploads(status)
+
+    def _outcomes(self, status: VehicleStatus) -> list[Upload]:
+        """Upload outcomes not yet published: the backend's ``.uploads`` when it keeps them (sim),
+        else the sensors newly collected or missed in ``status`` (sizes from the scenario)."""
+        uploads = getattr(self.backend, "uploads", None)
+        if uploads is not None:
+            new, self._uploads_seen = uploads[self._uploads_seen:], len(uploads)
+            return list(new)
+        new = []
+        for sid in status.collected:
+            if (sid, True, "") not in self._reported:
+                self._reported.add((sid, True, ""))
+                size = self.scenario.sensor(sid).data_bytes if sid in self._sensor_ids else 0.0
+                new.append(Upload(self.now_s(), sid, True, size, 0.0))
+        for sid, reason in sorted(status.missed.items()):
+            if (sid, False, reason) not in self._reported:
+                self._reported.add((sid, False, reason))
+                new.append(Upload(self.now_s(), sid, False, 0.0, 0.0, reason))
+        return new
+
+    def _publish_uploads(self, status: VehicleStatus) -> None:
+        for up in self._outcomes(status):
+            cp_id = self._cp_of.get(up.sensor_id, 0)
+            self.hello_pub.publish(SensorHello(
+                header=header(stamp_of(up.t - up.upload_s)), uav_id=self.uav_id, sensor_id=up.sensor_id,
+                cp_id=cp_id))
+            self.data_pub.publish(SensorData(
+                header=header(stamp_of(up.t)), uav_id=self.uav_id, sensor_id=up.sensor_id, ok=bool(up.ok),
+                data_bytes=min(_UINT32_MAX, max(0, int(round(up.data_bytes)))), upload_s=float(up.upload_s),
+                reason=up.reason))
+            (self.get_logger().info if up.ok else self.get_logger().warning)(
+                f"sensor {up.sensor_id} at cp {cp_id}: "
+                + (f"{int(up.data_bytes)} bytes in {up.upload_s:.1f} s" if up.ok else f"not read ({up.reason})"))
+
+    def destroy_node(self) -> None:
+        backend = getattr(self, "backend", None)
+        if backend is not None:
+            backend.close()
+            self.backend = None
+        super().destroy_node()
+
+
+def main(args=None) -> int:
+    rclpy.init(args=args)
+    node = None
+    code = 0
+    try:
+        node = UavProxyNode()
+        rclpy.spin(node)
+    except ProxyConfigError as exc:
+        rclpy.logging.get_logger("uav_proxy").fatal(str(exc))
+        code = 1
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+    return code
+
+
+if __name__ == "__main__":
+    sys.exit(main())
