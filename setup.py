@@ -39,6 +39,7 @@ setup(
             f"planner = {PACKAGE}.nodes.planner:main",
             f"uav_proxy = {PACKAGE}.nodes.uav_proxy:main",
             f"coordinator = {PACKAGE}.nodes.coordinator:main",
+            f"sim_clock = {PACKAGE}.nodes.sim_clock:main",
             f"uav-fleet = {PACKAGE}.cli:main",
         ],
     },

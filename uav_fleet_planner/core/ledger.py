@@ -71,6 +71,14 @@ class SensorLedger:
             ledger.mark_collected(uav_id, sids, t)
         return ledger
 
+    def add_sensor(self, sensor_id: int) -> bool:
+        """A sensor joined the network: PENDING; returns False when it was already known."""
+        sid = int(sensor_id)
+        if sid in self._records:
+            return False
+        self._records[sid] = SensorRecord(sid)
+        return True
+
     def get(self, sensor_id: int) -> SensorRecord:
         """The record of ``sensor_id``."""
         return self._records[self._known(sensor_id)]
