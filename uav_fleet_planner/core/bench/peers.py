@@ -21,8 +21,9 @@ from ..problem import Problem, Routes
 
 #: Duration ticks per unit of the largest budget (rounding error <= 1e-6 budget per arc).
 TIME_TICKS = 10**6
-#: Arc-cost units per unit of the largest budget (tie-break resolution).
-COST_TICKS = 10**3
+#: Arc-cost units per unit of the largest budget for PyVRP: coarse, so that the scaled prizes
+#: stay small next to the penalties of its penalty manager (at most 1e5 per tick of excess).
+PYVRP_COST_TICKS = 10**3
 #: Shortest time given to a peer's search even when model building used up the budget.
 MIN_SEARCH_TIME = 0.1
 
@@ -45,8 +46,8 @@ class IntegerData:
     prize: np.ndarray  # (n,) scaled prizes
 
     @classmethod
-    def from_problem(cls, problem: Problem) -> IntegerData:
-        """Scale ``problem``; see the module docstring for the rounding rules."""
+    def from_problem(cls, problem: Problem, cost_ticks: int = TIME_TICKS) -> IntegerData:
+        """Scale ``problem`` with ``cost_ticks`` arc-cost units per unit of the largest budget."""
         n, q = problem.n, problem.q
         depots: list[tuple[float, float]] = []
         for p in [*map(tuple, problem.start_xy), *map(tuple, problem.end_xy)]:
@@ -58,7 +59,7 @@ class IntegerData:
         diff = locations[:, None, :] - locations[None, :, :]
         dist = np.sqrt((diff * diff).sum(axis=-1))
         horizon = max(float(problem.budget.max()), 1e-9)
-        time_scale, cost_scale = TIME_TICKS / horizon, COST_TICKS / horizon
+        time_scale, cost_scale = TIME_TICKS / horizon, cost_ticks / horizon
         seconds = dist[None, :, :] / problem.speed[:, None, None]
         travel = np.ceil(seconds * time_scale).astype(np.int64)
         cost = np.rint(seconds * cost_scale).astype(np.int64)
@@ -74,11 +75,12 @@ class IntegerData:
 
 
 def solve_ortools(problem: Problem, time_limit: float, seed: int = 0) -> Routes:
-    """Prize-collecting routing with OR-Tools (guided local search, one thread).
+    """Prize-collecting routing with OR-Tools (tabu search, one thread).
 
     One disjunction per node with the scaled prize as drop penalty, per-vehicle start and
     end, and a time dimension whose transit is travel plus the service of the arc's tail,
-    capped at each vehicle's usable budget. OR-Tools routing takes no seed: ``seed`` is unused.
+    capped at each vehicle's usable budget; the arc cost is the fine travel time. OR-Tools
+    routing takes no seed, so ``seed`` is unused and runs differ only through timing.
     """
     deadline = time.perf_counter() + time_limit
     try:
@@ -102,9 +104,9 @@ def solve_ortools(problem: Problem, time_limit: float, seed: int = 0) -> Routes:
         routing.AddDisjunction([manager.NodeToIndex(i)], int(data.prize[i]))
     params = pywrapcp.DefaultRoutingSearchParameters()
     params.first_solution_strategy = routing_enums_pb2.FirstSolutionStrategy.PATH_CHEAPEST_ARC
-    params.local_search_metaheuristic = (
-        routing_enums_pb2.LocalSearchMetaheuristic.GUIDED_LOCAL_SEARCH
-    )
+    # Tabu search: on these prize-collecting models it matched or beat guided local search on
+    # every TOP instance tried and reached the optimum of tiny ones where GLS stalled.
+    params.local_search_metaheuristic = routing_enums_pb2.LocalSearchMetaheuristic.TABU_SEARCH
     params.time_limit.FromMilliseconds(
         int(1000 * max(MIN_SEARCH_TIME, deadline - time.perf_counter()))
     )
@@ -126,7 +128,8 @@ def solve_pyvrp(problem: Problem, time_limit: float, seed: int = 0) -> Routes:
 
     Optional clients with the scaled prizes and their service durations; one vehicle type per
     vehicle (start depot, end depot, shift duration = usable budget) and one routing profile
-    per distinct speed. PyVRP's routes are mapped back to the problem's vehicles by type.
+    per distinct speed. PyVRP's best solution is returned even when it is infeasible, for
+    :func:`check_routes` to reject.
     """
     deadline = time.perf_counter() + time_limit
     try:
@@ -134,7 +137,7 @@ def solve_pyvrp(problem: Problem, time_limit: float, seed: int = 0) -> Routes:
         from pyvrp.stop import MaxRuntime
     except ImportError as e:
         raise PeerUnavailable("pyvrp is not installed: pip install .[bench]") from e
-    data = IntegerData.from_problem(problem)
+    data = IntegerData.from_problem(problem, PYVRP_COST_TICKS)
     n, q = problem.n, problem.q
     model = Model()
     locs = [model.add_location(x=float(x), y=float(y)) for x, y in data.locations]
