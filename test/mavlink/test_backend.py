@@ -13,7 +13,7 @@ from uav_fleet_planner.backends.mavlink import MavlinkBackend
 from uav_fleet_planner.mavlink import mavutil
 
 mav = mavutil.mavlink
-FAST = dict(time_scale=8.0, speed_mps=10.0, climb_mps=5.0, descent_mps=5.0, battery_drain_pct_s=0.2)
+FAST = dict(time_scale=15.0, speed_mps=10.0, climb_mps=5.0, descent_mps=5.0, battery_drain_pct_s=0.2)
 
 
 @pytest.fixture
@@ -100,7 +100,8 @@ def test_heartbeat_loss_reports_lost(port, vehicle, backend, route):
     t0 = time.monotonic()
     last = fly(b, {S.LOST}, 5)[-1]
     assert last.state == S.LOST and "HEARTBEAT" in last.detail
-    assert 1.0 < time.monotonic() - t0 < 4.0
+    # timeout 1.5 s after the last HEARTBEAT, which came at most 1 s (its period) before the stop
+    assert 0.4 < time.monotonic() - t0 < 2.0
     assert 101 in last.missed  # not collected while the link was down
 
 
@@ -137,7 +138,7 @@ def test_return_to_dock_abandons_route(port, vehicle, backend, route):
 
 
 def test_flight_with_packet_drop(port, vehicle, backend, route):
-    b = backend(port, heartbeat_timeout_s=5.0)
+    b = backend(port, heartbeat_timeout_s=5.0, command_timeout_s=0.5, command_retries=5, mission_timeout_s=0.5)
     emu = vehicle(port, drop_rate=0.2, seed=11, **FAST)
     b.load_route(route(hover_s=1.0), 0.0)
     b.start(0.0)
