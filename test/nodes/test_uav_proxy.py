@@ -256,3 +256,37 @@ def test_main_exits_non_zero_on_unknown_uav():
         capture_output=True, text=True, timeout=60, env=os.environ.copy())
     assert proc.returncode == 1, proc.stderr
     assert "uav_9" in proc.stderr and "uav_1, uav_2" in proc.stderr
+
+
+def test_mavlink_backend_against_the_emulator(ros_graph):
+    """The same route on the MAVLink backend, flown by the emulated autopilot (wall clock)."""
+    import socket
+
+    from uav_fleet_planner.mavlink.emulator import EmulatorConfig, VehicleEmulator
+
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
+        s.bind(("127.0.0.1", 0))
+        port = s.getsockname()[1]
+    h = ros_graph.add(Harness(ros_graph.context))
+    node = UavProxyNode(context=ros_graph.context, namespace="/uav_1", parameter_overrides=[
+        Parameter("uav_id", value="uav_1"), Parameter("scenario_file", value=str(FIXTURE)),
+        Parameter("backend", value="mavlink"), Parameter("connection", value=f"udpin:127.0.0.1:{port}"),
+        Parameter("heartbeat_timeout_s", value=2.5), Parameter("status_rate_hz", value=RATE_HZ)])
+    ros_graph.add(node)
+    emu = VehicleEmulator(EmulatorConfig(
+        f"udpout:127.0.0.1:{port}", home_lat=SCENARIO.origin_lat, home_lon=SCENARIO.origin_lon,
+        home_alt=SCENARIO.origin_alt, time_scale=10.0, speed_mps=10.0, climb_mps=5.0, descent_mps=5.0,
+        battery_drain_pct_s=0.2)).start()
+    try:
+        h.route_pub.publish(route_msg(1))
+        done = (UavStatus.LANDED, UavStatus.FAILED, UavStatus.LOST)
+        assert ros_graph.spin_until(lambda: h.state in done, 40.0), f"state {h.state}"
+        last = h.status[-1]
+        assert last.state == UavStatus.LANDED, last.detail
+        assert sorted(last.sensors_collected) == [1, 2, 3]
+        assert ros_graph.spin_until(lambda: len(h.data) >= 3, 2.0)
+        assert sorted((d.sensor_id, d.ok, d.data_bytes) for d in h.data) == [(1, True, 1000), (2, True, 1000),
+                                                                            (3, True, 1000)]
+        assert sorted((m.sensor_id, m.cp_id) for m in h.hello) == [(1, 1), (2, 1), (3, 2)]
+    finally:
+        emu.stop()
