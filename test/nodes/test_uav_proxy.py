@@ -242,6 +242,12 @@ def test_configuration_errors(ros_context):
         make(uav_id="uav_1", scenario_file=str(FIXTURE), backend="gazebo")
     with pytest.raises(ProxyConfigError, match="needs the parameter connection"):
         make(uav_id="uav_1", scenario_file=str(FIXTURE), backend="mavlink")
+    with pytest.raises(ProxyConfigError, match="autopilot") as err:
+        make(uav_id="uav_1", scenario_file=str(FIXTURE), backend="mavlink", connection="udpin:127.0.0.1:9",
+             autopilot="inav", signing_key="s3cret")
+    assert "s3cret" not in str(err.value)
+    with pytest.raises(ProxyConfigError, match="battery_fault_drop_pct must be in"):
+        make(uav_id="uav_1", scenario_file=str(FIXTURE), battery_fault_drop_pct=150.0)
     with pytest.raises(ProxyConfigError, match="nope.yaml"):
         make(uav_id="uav_1", scenario_file="/nope.yaml")
     node = make(uav_id="uav_4")  # the built-in default scenario has uav_1..uav_4

@@ -111,8 +111,10 @@ class UavProxyNode(Node):
     def _configure(self) -> None:
         try:
             self._declare_and_check()
-        except (ScenarioError, ParameterException) as exc:
+        except ScenarioError as exc:
             raise ProxyConfigError(str(exc)) from None
+        except ParameterException as exc:  # its message quotes the value: keep the key out of it
+            raise ProxyConfigError("bad parameter signing_key" if "signing_key" in str(exc) else str(exc)) from None
 
     def _declare_and_check(self) -> None:
         p = self.declare_parameter
@@ -128,7 +130,9 @@ class UavProxyNode(Node):
         p("target_system", 1, _described("mavlink: system id of the vehicle"))
         p("target_component", 1, _described("mavlink: component id of the autopilot"))
         p("autopilot", "ardupilot", _described("mavlink: ardupilot | px4"))
-        p("signing_key", "", _described("mavlink: MAVLink 2 signing secret; empty = unsigned (never logged)"))
+        p("signing_key", "", ParameterDescriptor(
+            description="mavlink: MAVLink 2 signing secret; empty = unsigned (never logged)", read_only=True,
+            dynamic_typing=True))  # a numeric secret from a YAML file stays usable
         p("heartbeat_timeout_s", 3.0, _described("mavlink: no HEARTBEAT for this long -> LOST (s)"))
 
         if not uav_id:
@@ -137,6 +141,9 @@ class UavProxyNode(Node):
             raise ProxyConfigError(f"parameter backend must be one of {', '.join(BACKENDS)}, not {backend!r}")
         if not rate > 0 or not math.isfinite(rate):
             raise ProxyConfigError(f"parameter status_rate_hz must be > 0, not {rate}")
+        drop = self.get_parameter("battery_fault_drop_pct").value
+        if not 0 <= drop <= 100:
+            raise ProxyConfigError(f"parameter battery_fault_drop_pct must be in [0, 100], not {drop}")
         scenario = load_scenario(scenario_file) if scenario_file else self._default_scenario()
         known = [u.id for u in scenario.uavs]
         if uav_id not in known:
@@ -190,11 +197,13 @@ class UavProxyNode(Node):
         g = lambda name: self.get_parameter(name).value  # noqa: E731
         if not g("connection"):
             raise ProxyConfigError("backend mavlink needs the parameter connection")
+        key = g("signing_key")
         try:
             return MavlinkBackend(
                 self.uav.id, g("connection"), target_system=int(g("target_system")),
                 target_component=int(g("target_component")), autopilot=g("autopilot"),
-                signing_key=g("signing_key") or None, heartbeat_timeout_s=float(g("heartbeat_timeout_s")),
+                signing_key=str(key) if key not in (None, "") else None,
+                heartbeat_timeout_s=float(g("heartbeat_timeout_s")),
                 battery_endurance_s=self.uav.endurance_s,
             )
         except ValueError as exc:  # the message names the bad option, never the key
@@ -299,9 +308,11 @@ class UavProxyNode(Node):
                 header=header(stamp_of(up.t)), uav_id=self.uav_id, sensor_id=up.sensor_id, ok=bool(up.ok),
                 data_bytes=min(_UINT32_MAX, max(0, int(round(up.data_bytes)))), upload_s=float(up.upload_s),
                 reason=up.reason))
-            (self.get_logger().info if up.ok else self.get_logger().warning)(
-                f"sensor {up.sensor_id} at cp {cp_id}: "
-                + (f"{int(up.data_bytes)} bytes in {up.upload_s:.1f} s" if up.ok else f"not read ({up.reason})"))
+            if up.ok:  # one call site per severity: rclpy forbids changing it between calls
+                self.get_logger().debug(f"sensor {up.sensor_id} at cp {cp_id}: {int(up.data_bytes)} bytes "
+                                        f"in {up.upload_s:.1f} s")
+            else:
+                self.get_logger().warning(f"sensor {up.sensor_id} at cp {cp_id}: not read ({up.reason})")
 
     def destroy_node(self) -> None:
         backend = getattr(self, "backend", None)
