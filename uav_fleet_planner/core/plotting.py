@@ -51,7 +51,7 @@ def plot_sensor_groups(ax: Axes, scenario: Scenario, labels: Sequence[int] | Map
         ax.scatter(xy[dead, 0], xy[dead, 1], marker="x", color="k", s=30, label="dead")
     _draw_map(ax, scenario)
     ax.set_title("Sensor network groups")
-    ax.legend(fontsize="x-small", loc="upper left")
+    ax.legend(fontsize="x-small", loc="upper left", bbox_to_anchor=(1.01, 1.0))
     return ax
 
 
@@ -74,7 +74,7 @@ def plot_routes(ax: Axes, scenario: Scenario, plan: Plan) -> Axes:
             ax.scatter(*np.array(pts).T, s=14, color=f"C{k}", edgecolor="k", linewidth=0.3)
     _draw_map(ax, scenario)
     ax.set_title(f"Routes ({plan.mode}, {plan.algorithm})")
-    ax.legend(fontsize="x-small", loc="upper left")
+    ax.legend(fontsize="x-small", loc="upper left", bbox_to_anchor=(1.01, 1.0))
     return ax
 
 
@@ -94,3 +94,13 @@ def plot_convergence(ax: Axes, history: Sequence[Mapping | object], what: str = 
     ax.set_xlabel("generation")
     ax.set_title(_TITLES[what])
     return ax
+
+
+def save_figure(path, *draw) -> None:
+    """Save a row of panels, one per ``draw(ax)`` callable, to ``path`` (Agg backend)."""
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(6.5 * len(draw), 6.0), layout="constrained")
+    for ax, fn in zip(fig.subplots(1, len(draw), squeeze=False)[0], draw):
+        fn(ax)
+    fig.savefig(path, dpi=110)

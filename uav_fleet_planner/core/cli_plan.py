@@ -1,0 +1,85 @@
+"""``uav-fleet plan``: plan a mission for a scenario file (default: the paper's setting)."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from .default_scenario import DEFAULT_SCENARIO_PATH
+from .metrics import table1
+from .pipeline import ALGORITHMS, MODES, PlannerSettings, plan_mission
+from .plan import Plan, plan_to_json
+from .scenario import Scenario, ScenarioError, load_scenario
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    """Add the ``plan`` sub-command."""
+    p = subparsers.add_parser("plan", help="plan a data-collection mission", description=__doc__.splitlines()[0])
+    p.add_argument("scenario", nargs="?", type=Path, default=DEFAULT_SCENARIO_PATH,
+                   help="scenario YAML (default: the shipped mount_dandenong_128.yaml)")
+    p.add_argument("--mode", choices=MODES, default="collaborative")
+    add_search_arguments(p)
+    p.add_argument("--out", type=Path, help="write the plan as JSON here")
+    p.add_argument("--figure", type=Path, help="draw the routes (Figs. 6-7) into this image")
+    p.set_defaults(func=run)
+
+
+def add_search_arguments(p: argparse.ArgumentParser) -> None:
+    """The options ``plan`` and ``compare`` share."""
+    p.add_argument("--algorithm", choices=ALGORITHMS, default="memetic")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--time-limit", type=float, default=None, help="seconds of search per plan")
+    p.add_argument("--generations", type=int, default=PlannerSettings.generations)
+    p.add_argument("--population", type=int, default=PlannerSettings.population)
+
+
+def settings_from(args: argparse.Namespace, mode: str) -> PlannerSettings:
+    """Planner settings from the parsed options."""
+    return PlannerSettings(algorithm=args.algorithm, mode=mode, population=args.population,
+                           generations=args.generations, seed=args.seed, time_limit=args.time_limit)
+
+
+def load(path: Path) -> Scenario | None:
+    """The scenario at ``path``, or None after printing why it cannot be used."""
+    try:
+        return load_scenario(path)
+    except ScenarioError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return None
+
+
+def plan_with_progress(scenario: Scenario, settings: PlannerSettings) -> Plan:
+    """:func:`plan_mission` with a tqdm bar over the generations (shown on a terminal only)."""
+    from tqdm import tqdm
+
+    with tqdm(total=settings.generations, desc=settings.mode, unit="gen", disable=None, leave=False) as bar:
+        def progress(generation: int, cost: float) -> None:
+            bar.update(generation - bar.n)
+            bar.set_postfix(cost=f"{cost:.4g}", refresh=False)
+
+        return plan_mission(scenario, settings, progress=progress)
+
+
+def run(args: argparse.Namespace) -> int:
+    """Plan, print Table 1, write the JSON and figure; exit code 2 for a bad scenario or option."""
+    scenario = load(args.scenario)
+    if scenario is None:
+        return 2
+    try:
+        settings = settings_from(args, args.mode)
+    except ValueError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    plan = plan_with_progress(scenario, settings)
+    print(f"{scenario.name}: {args.mode} {args.algorithm}, seed {args.seed}")
+    print(table1(plan))
+    if args.out:
+        args.out.write_text(plan_to_json(plan))
+        print(f"plan written to {args.out}")
+    if args.figure:
+        from .plotting import plot_routes, save_figure
+
+        save_figure(args.figure, lambda ax: plot_routes(ax, scenario, plan))
+        print(f"routes drawn in {args.figure}")
+    return 0

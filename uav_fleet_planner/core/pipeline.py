@@ -1,0 +1,157 @@
+"""From a scenario to a mission plan: collection points -> Problem -> SN-groups -> search -> Plan.
+
+Each collection point becomes a visit node with prize = summed sensor priority and service =
+hover time; each UAV a vehicle from its start to the dock with budget ``T_max - reserve`` and
+fixed time ``t0`` (half spent taking off, half landing). Precedence-based k-means splits the
+collection points into one SN-group per UAV (assigned by start-to-centroid distance); the
+non-collaborative search keeps each UAV inside its group, the collaborative one starts from them.
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass
+from typing import Callable, Sequence
+
+import numpy as np
+
+from .collection_points import CollectionPoint, collection_points
+from .grouping import assign_groups, priority_kmeans
+from .metrics import compute_metrics
+from .plan import SENSOR_DEAD, Plan, Stop, UavPlan
+from .problem import Problem, Routes
+from .scenario import Scenario, Uav
+from .search import SearchSettings, solve
+
+ALGORITHMS = ("memetic", "paper")
+MODES = ("collaborative", "non_collaborative")
+#: Reasons an alive sensor is left out of a plan.
+OUT_OF_REACH = "outside every UAV's reach"
+FLEET_SHORT = "not enough battery in the fleet"
+GROUP_SHORT = "not enough battery in its group's UAV"
+GROUP_OUT_OF_REACH = "outside its group's UAV's reach"
+
+
+@dataclass
+class PlannerSettings:
+    """How to plan: the search algorithm and mode and their DE parameters."""
+
+    algorithm: str = "memetic"  # or "paper" (Algorithm 1 as published)
+    mode: str = "collaborative"  # or "non_collaborative"
+    population: int = 20
+    generations: int = 200
+    f_m: float = 0.5  # mutation scale F_M
+    f_c: float = 0.9  # crossover factor F_c
+    seed: int = 0
+    time_limit: float | None = None  # seconds of search, None = no limit
+
+    def __post_init__(self) -> None:
+        if self.algorithm not in ALGORITHMS:
+            raise ValueError(f"algorithm: {self.algorithm!r} is not one of {ALGORITHMS}")
+        if self.mode not in MODES:
+            raise ValueError(f"mode: {self.mode!r} is not one of {MODES}")
+        if self.population < 4 or self.generations < 0:
+            raise ValueError("population must be >= 4 and generations >= 0")
+
+    def search_settings(self) -> SearchSettings:
+        """The equivalent settings of the search."""
+        return SearchSettings(algorithm=self.algorithm, mode=self.mode, population=self.population,
+                              generations=self.generations, f_m=self.f_m, f_c=self.f_c, seed=self.seed,
+                              time_limit=self.time_limit)
+
+
+def build_problem(scenario: Scenario, cps: Sequence[CollectionPoint], uavs: Sequence[Uav] | None = None,
+                  starts: np.ndarray | None = None, budgets: np.ndarray | None = None,
+                  fixed_times: np.ndarray | None = None) -> Problem:
+    """The routing problem of visiting ``cps`` with ``uavs`` (default: the whole fleet);
+    ``starts``, ``budgets`` and ``fixed_times`` override the UAVs' own (for a re-plan)."""
+    uavs = list(scenario.uavs if uavs is None else uavs)
+    return Problem(
+        xy=np.array([(c.x, c.y) for c in cps]).reshape(-1, 2),
+        prize=np.array([c.priority for c in cps]),
+        service=np.array([c.hover_s for c in cps]),
+        start_xy=np.array([(u.start_x, u.start_y) for u in uavs]) if starts is None else starts,
+        end_xy=(scenario.dock_x, scenario.dock_y),
+        speed=np.array([u.speed_mps for u in uavs]),
+        budget=np.array([u.budget_s for u in uavs]) if budgets is None else budgets,
+        fixed_time=np.array([u.t0_s for u in uavs]) if fixed_times is None else fixed_times,
+        name=scenario.name,
+    )
+
+
+def sn_groups(problem: Problem, cps: Sequence[CollectionPoint], seed: int) -> list[list[int]]:
+    """Node indices of the SN-group of every vehicle (precedence-based k-means, optimal assignment)."""
+    if problem.n == 0:
+        return [[] for _ in range(problem.q)]
+    mean_rho = np.array([c.priority / len(c.sensor_ids) for c in cps])
+    labels = priority_kmeans(problem.xy, mean_rho, problem.q, seed)
+    members = [np.flatnonzero(labels == g) for g in range(labels.max() + 1)]
+    owner = assign_groups([problem.xy[m] for m in members], problem.start_xy)
+    return [members[g].tolist() if g >= 0 else [] for g in owner]
+
+
+def plan_mission(scenario: Scenario, settings: PlannerSettings, plan_id: int = 0,
+                 stop: Callable[[float], bool] | None = None, progress: Callable | None = None) -> Plan:
+    """Plan the whole mission of ``scenario`` from the UAVs' starts."""
+    cps = collection_points(scenario, settings.seed)
+    problem = build_problem(scenario, cps)
+    groups = sn_groups(problem, cps, settings.seed)
+    result = solve(problem, settings.search_settings(), groups=groups, stop=stop, progress=progress)
+    half = [u.t0_s / 2 for u in scenario.uavs]
+    return make_plan(scenario, settings, plan_id, cps, problem, result.routes, groups,
+                     uav_ids=[u.id for u in scenario.uavs], takeoff_s=half, history=result.history)
+
+
+def make_plan(scenario: Scenario, settings: PlannerSettings, plan_id: int, cps: Sequence[CollectionPoint],
+              problem: Problem, routes: Routes, groups: list[list[int]], uav_ids: list[str],
+              takeoff_s: Sequence[float], history: list, dead_uavs: Sequence[str] = (),
+              collected: Sequence[int] = (), start_time_s: float = 0.0) -> Plan:
+    """The :class:`Plan` of ``routes`` (vehicle ``k`` of ``problem`` is UAV ``uav_ids[k]``), with
+    planned times from ``start_time_s``, abandoned sensors with reasons, metrics and history."""
+    uav_plans = []
+    for k, (uav_id, route) in enumerate(zip(uav_ids, routes)):
+        landing = float(problem.fixed_time[k] - takeoff_s[k])
+        t = start_time_s + float(takeoff_s[k])
+        pos = problem.start_xy[k]
+        stops = []
+        for i in route:
+            cp = cps[i]
+            t += float(np.hypot(*(problem.xy[i] - pos))) / float(problem.speed[k])
+            lat, lon = scenario.to_geodetic(cp.x, cp.y)
+            stops.append(Stop(cp.id, list(cp.sensor_ids), cp.x, cp.y, lat, lon, t, t + cp.hover_s))
+            t, pos = t + cp.hover_s, problem.xy[i]
+        uav_plans.append(UavPlan(uav_id, stops, float(problem.start_xy[k, 0]), float(problem.start_xy[k, 1]),
+                                 scenario.dock_x, scenario.dock_y, float(problem.speed[k]), float(takeoff_s[k]),
+                                 landing, float(problem.budget[k])))
+    for uav_id in dead_uavs:
+        uav = scenario.uav(uav_id)
+        uav_plans.append(UavPlan(uav_id, [], uav.start_x, uav.start_y, scenario.dock_x, scenario.dock_y,
+                                 uav.speed_mps, 0.0, 0.0, 0.0, alive=False))
+    plan = Plan(plan_id=plan_id, scenario_name=scenario.name, mode=settings.mode, algorithm=settings.algorithm,
+                seed=settings.seed, settings=asdict(settings), uavs=uav_plans,
+                abandoned=abandoned_sensors(scenario, cps, problem, routes, groups, settings.mode, collected),
+                history=[asdict(h) for h in history], collected=sorted(collected), start_time_s=start_time_s)
+    plan.metrics = compute_metrics(scenario, plan, problem, routes).to_dict()
+    return plan
+
+
+def abandoned_sensors(scenario: Scenario, cps: Sequence[CollectionPoint], problem: Problem, routes: Routes,
+                      groups: list[list[int]], mode: str, collected: Sequence[int] = ()) -> dict[int, str]:
+    """Sensor id -> why it is not on any route, for every sensor not visited nor ``collected``."""
+    visited = {i for r in routes for i in r}
+    owner = {i: k for k, g in enumerate(groups) for i in g}
+    reach = (problem.fixed_time[:, None] + (problem.dist_start + problem.dist_end) / problem.speed[:, None]
+             + problem.service[None, :]) <= problem.budget[:, None] + 1e-9
+    out: dict[int, str] = {}
+    for i, cp in enumerate(cps):
+        if i in visited:
+            continue
+        if not reach[:, i].any():
+            reason = OUT_OF_REACH
+        elif mode == "non_collaborative" and i in owner:
+            reason = GROUP_SHORT if reach[owner[i], i] else GROUP_OUT_OF_REACH
+        else:
+            reason = FLEET_SHORT
+        out.update({s: reason for s in cp.sensor_ids})
+    done = set(collected)
+    out.update({s.id: SENSOR_DEAD for s in scenario.sensors if not s.alive and s.id not in done})
+    return dict(sorted(out.items()))

@@ -1,0 +1,118 @@
+"""Re-planning during a mission: new routes for the live UAVs from where they are now.
+
+A :class:`FleetState` says where each UAV is, how much battery it has left and whether it is
+still flying, and which sensors have been collected, added or have died since. :func:`replan`
+keeps the previous plan's collection points (minus what is collected or dead), clusters the
+sensors no stop covers (previously abandoned or newly added), and searches again for the live
+UAVs only, warm-started from their previous routes; dead UAVs get no route.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, replace
+from typing import Callable
+
+import numpy as np
+
+from .collection_points import CollectionPoint, collection_points
+from .pipeline import PlannerSettings, build_problem, make_plan, sn_groups
+from .plan import Plan
+from .problem import Problem
+from .scenario import Scenario, ScenarioError, Sensor
+from .search import solve
+
+
+@dataclass
+class UavState:
+    """One UAV now: position (local ENU m), battery left (s), alive, in the air or on the ground."""
+
+    uav_id: str
+    x: float
+    y: float
+    battery_s: float
+    alive: bool = True
+    airborne: bool = True
+
+
+@dataclass
+class FleetState:
+    """The fleet and the network at mission time ``time_s``; UAVs not listed count as dead."""
+
+    uavs: list[UavState]
+    collected: list[int] = field(default_factory=list)  # sensor ids already read
+    added: list[Sensor] = field(default_factory=list)  # sensors that joined the network
+    died: list[int] = field(default_factory=list)  # sensor ids whose battery died
+    time_s: float = 0.0
+
+
+def updated_scenario(scenario: Scenario, state: FleetState) -> Scenario:
+    """``scenario`` with the sensors of ``state.died`` dead and ``state.added`` appended."""
+    known = {s.id for s in scenario.sensors}
+    for i in state.died:
+        if i not in known:
+            raise ScenarioError(f"fleet state: died: unknown sensor id {i}")
+    for n, s in enumerate(state.added):
+        if s.id in known:
+            raise ScenarioError(f"fleet state: added[{n}].id: duplicate sensor id {s.id}")
+        if not (scenario.x_min <= s.x <= scenario.x_max and scenario.y_min <= s.y <= scenario.y_max
+                and math.isfinite(s.x) and math.isfinite(s.y)):
+            raise ScenarioError(f"fleet state: added[{n}]: position ({s.x}, {s.y}) outside the map bounds")
+        known.add(s.id)
+    died = set(state.died)
+    sensors = tuple(replace(s, alive=False) if s.id in died else s for s in scenario.sensors)
+    return replace(scenario, sensors=sensors + tuple(state.added))
+
+
+def replan(scenario: Scenario, previous: Plan, state: FleetState, settings: PlannerSettings,
+           stop: Callable[[float], bool] | None = None, progress: Callable | None = None) -> Plan:
+    """A new plan (id ``previous.plan_id + 1``) for the live UAVs of ``state``; check it with
+    :func:`.plan.check_plan` against :func:`updated_scenario`."""
+    sc = updated_scenario(scenario, state)
+    collected = set(previous.collected) | set(state.collected)
+    todo = {s.id: s for s in sc.sensors if s.alive and s.id not in collected}
+    cps: list[CollectionPoint] = []
+    previous_route: dict[str, list[int]] = {}
+    for u in previous.uavs:
+        for st in u.stops:
+            rest = [todo[i] for i in st.sensor_ids if i in todo]
+            if rest:
+                previous_route.setdefault(u.uav_id, []).append(len(cps))
+                cps.append(CollectionPoint(len(cps), st.x, st.y, tuple(s.id for s in rest),
+                                           sc.hover.hover_time(rest), float(sum(s.rho for s in rest))))
+    covered = {i for c in cps for i in c.sensor_ids}
+    leftover = [s for s in todo.values() if s.id not in covered]
+    cps += [replace(c, id=len(cps) + c.id) for c in collection_points(sc, settings.seed, sensors=leftover)]
+
+    by_id = {u.id: u for u in sc.uavs}
+    unknown = [st.uav_id for st in state.uavs if st.uav_id not in by_id]
+    if unknown:
+        raise ScenarioError(f"fleet state: uavs: unknown UAV id {unknown[0]!r}")
+    live = [st for st in state.uavs if st.alive]
+    uavs = [by_id[st.uav_id] for st in live]
+    takeoff = [0.0 if st.airborne else u.t0_s / 2 for st, u in zip(live, uavs)]
+    problem = build_problem(
+        sc, cps, uavs,
+        starts=np.array([(st.x, st.y) for st in live]).reshape(-1, 2),
+        budgets=np.array([max(0.0, st.battery_s - u.reserve_s) for st, u in zip(live, uavs)]),
+        fixed_times=np.array([t + u.t0_s / 2 for t, u in zip(takeoff, uavs)]),
+    )
+    groups = sn_groups(problem, cps, settings.seed)
+    warm = [previous_route.get(u.id, []) for u in uavs]
+    if settings.mode == "non_collaborative":
+        warm = [[i for i in r if i in set(g)] for r, g in zip(warm, groups)]
+    warm = [_fit(problem, k, r) for k, r in enumerate(warm)]
+    result = solve(problem, settings.search_settings(), groups=groups, warm_start=warm, stop=stop, progress=progress)
+    live_ids = {st.uav_id for st in live}
+    return make_plan(sc, settings, previous.plan_id + 1, cps, problem, result.routes, groups,
+                     uav_ids=[u.id for u in uavs], takeoff_s=takeoff, history=result.history,
+                     dead_uavs=[u.id for u in sc.uavs if u.id not in live_ids], collected=sorted(collected),
+                     start_time_s=state.time_s)
+
+
+def _fit(problem: Problem, k: int, route: list[int]) -> list[int]:
+    """``route`` with its lowest-prize nodes dropped until vehicle ``k``'s budget holds."""
+    route = list(route)
+    while route and problem.route_duration(k, route) > problem.budget[k]:
+        route.remove(min(route, key=lambda i: problem.prize[i]))
+    return route
