@@ -7,7 +7,7 @@ return-to-dock. :meth:`MavlinkBackend.step` never blocks: it reads the telemetry
 Start sequence, ArduCopter: wait for a valid position, GUIDED (confirmed by HEARTBEAT, as it
 may fall back to STABILIZE right after boot), arm, MAV_CMD_MISSION_START (ArduCopter switches
 to AUTO itself). PX4: wait for a position, arm, MAV_CMD_DO_SET_MODE AUTO.MISSION. Refusals
-that may clear (FAILED, TEMPORARILY_REJECTED) are retried until ``arm_timeout_s``; others
+that may clear (FAILED, TEMPORARILY_REJECTED, no ACK) are retried until ``arm_timeout_s``; others
 (DENIED, UNSUPPORTED, ...) fail at once. Any error puts the vehicle in FAILED, ``detail``
 naming the MAV_RESULT or MAV_MISSION_RESULT. No HEARTBEAT for ``heartbeat_timeout_s`` -> LOST
 (while it lasts). Link health uses the wall clock; ``now`` is not needed by this backend.
@@ -32,7 +32,8 @@ from .base import FlightRoute, VehicleState, VehicleStatus
 
 mav = mavutil.mavlink
 
-RETRYABLE = {mav.MAV_RESULT_FAILED, mav.MAV_RESULT_TEMPORARILY_REJECTED}
+#: Results worth retrying until the deadline (None: no COMMAND_ACK at all).
+RETRYABLE = {None, mav.MAV_RESULT_FAILED, mav.MAV_RESULT_TEMPORARILY_REJECTED}
 COPTER_GUIDED, COPTER_AUTO = 4, 3
 PX4_AUTO, PX4_MISSION = 4, 4
 #: Within this horizontal distance (m) of its waypoint a vehicle counts as hovering there.
@@ -233,7 +234,7 @@ class MavlinkBackend:
             self._plan, self._reached_offset, self._done = plan, reached_before, set()
 
     def _command_until(self, command: int, params: tuple, done: Callable[[], bool], deadline: float) -> None:
-        """Send ``command`` until ``done()`` holds; retry FAILED/TEMPORARILY_REJECTED until ``deadline``."""
+        """Send ``command`` until ``done()`` holds (seen in a HEARTBEAT); retry :data:`RETRYABLE` until ``deadline``."""
         while True:
             if done():
                 return
@@ -244,7 +245,6 @@ class MavlinkBackend:
                     raise
                 time.sleep(0.5)
                 continue
-            # confirmed by a HEARTBEAT sent after the ACK
             acked = time.monotonic()
             while time.monotonic() < acked + 2.5 and not self._stop.is_set():
                 tel = self.link.telemetry()

@@ -89,6 +89,7 @@ class VehicleEmulator:
         self.dropped = 0
         self.received: dict[str, int] = {}
         self._hold_end: float | None = None
+        self._complete = False  # the last mission item is done
         self._guided_revert_at: float | None = None
         self._streams: dict[int, list[float]] = {}  # msg id -> [interval, next due]
         self._upload: dict | None = None
@@ -202,7 +203,7 @@ class VehicleEmulator:
                                                     mav.MAV_MISSION_TYPE_MISSION))
 
     def _set_current(self, seq: int) -> None:
-        self.current, self._hold_end = seq, None
+        self.current, self._hold_end, self._complete = seq, None, False
         self._send(self.conn.mav.mission_current_encode(seq, len(self.mission)))
 
     # -- handling -------------------------------------------------------------------------------
@@ -360,6 +361,8 @@ class VehicleEmulator:
         self._send(self.conn.mav.mission_item_reached_encode(self.current))
         if self.current + 1 < len(self.mission):
             self._set_current(self.current + 1)
+        else:
+            self._complete = True
 
     def _physics(self, dt: float) -> None:
         self._sim_t += dt
@@ -384,7 +387,7 @@ class VehicleEmulator:
             self._touchdown()
 
     def _fly_mission(self, dt: float) -> None:
-        if self.current >= len(self.mission) or self.current in self.reached[-1:] and self.current == len(self.mission) - 1:
+        if self._complete or self.current >= len(self.mission):
             return
         item = self.mission[self.current]
         if item.command == mav.MAV_CMD_NAV_TAKEOFF:
