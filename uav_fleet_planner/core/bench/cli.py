@@ -17,6 +17,7 @@ from .runner import (
     row_cells,
     run_bench,
     single_thread,
+    warm_up,
     summarize,
     summary_table,
     write_csv,
@@ -81,6 +82,7 @@ def run(args: argparse.Namespace) -> int:
             return _fail(str(e))
         instances += [Instance.from_top(t) for t in tops]
     single_thread()
+    warm_up(solvers)
     print(_stream_line(ROW_HEADER), flush=True)
     rows = run_bench(instances, solvers, args.seeds, args.time_limit,
                      on_row=lambda row: print(_stream_line(row_cells(row)), flush=True))

@@ -7,6 +7,7 @@ scores 0 with the reason in the row, so nothing infeasible is ever counted.
 
 from __future__ import annotations
 
+import contextlib
 import csv
 import importlib.util
 import os
@@ -134,6 +135,16 @@ def single_thread() -> None:
     import numba
 
     numba.set_num_threads(1)
+
+
+def warm_up(solvers: dict[str, Solver], time_limit: float = 0.2) -> None:
+    """Run every solver once on a tiny problem, untimed, so JIT compilation and lazy imports
+    are not charged to the first benchmarked run; errors surface in the benchmarked runs."""
+    tiny = Problem(xy=[[1, 0], [1, 1], [0, 1]], prize=[1, 2, 3], service=[0.1, 0.1, 0.1],
+                   start_xy=[[0, 0], [0, 0]], end_xy=[0, 0], speed=1.0, budget=3.0, name="warm-up")
+    for solver in solvers.values():
+        with contextlib.suppress(Exception):
+            solver(tiny, time_limit, 0)
 
 
 def run_one(instance: Instance, name: str, solver: Solver, seed: int, time_limit: float) -> Row:
