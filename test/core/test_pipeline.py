@@ -1,0 +1,102 @@
+"""The pipeline from scenario to plan, on tiny cases with known answers and on the default scenario."""
+
+import copy
+from dataclasses import replace
+from pathlib import Path
+
+import pytest
+
+from uav_fleet_planner.core.collection_points import collection_points
+from uav_fleet_planner.core.default_scenario import load_default_scenario
+from uav_fleet_planner.core.metrics import Metrics
+from uav_fleet_planner.core.pipeline import (
+    FLEET_SHORT, OUT_OF_REACH, PlannerSettings, build_problem, plan_mission, sn_groups,
+)
+from uav_fleet_planner.core.plan import check_plan, plan_to_json
+from uav_fleet_planner.core.scenario import load_scenario, scenario_from_dict, scenario_to_dict
+
+FIXTURES = Path(__file__).parent / "fixtures"
+QUICK = dict(population=8, generations=15)
+
+
+@pytest.fixture
+def tiny():
+    return load_scenario(FIXTURES / "tiny.yaml")
+
+
+def test_build_problem(tiny):
+    cps = collection_points(tiny, seed=0)
+    p = build_problem(tiny, cps)
+    assert p.n == 4 and p.q == 2
+    assert p.prize.tolist() == [cp.priority for cp in cps] and p.service.tolist() == [14, 14, 22, 2]
+    assert p.budget.tolist() == [540, 540] and p.fixed_time.tolist() == [20, 20]
+    assert p.end_xy.tolist() == [[500, 500], [500, 500]] and p.start_xy.tolist() == [[0, 0], [1000, 1000]]
+
+
+@pytest.mark.parametrize("mode", ["collaborative", "non_collaborative"])
+@pytest.mark.parametrize("algorithm", ["memetic", "paper"])
+def test_tiny_everything_fits(tiny, mode, algorithm):
+    plan = plan_mission(tiny, PlannerSettings(algorithm=algorithm, mode=mode, **QUICK))
+    assert check_plan(tiny, plan) == []
+    assert sorted(plan.visited_sensors) == [1, 2, 3, 4, 5, 6]
+    assert plan.abandoned == {7: "sensor dead"}
+    m = Metrics.from_dict(plan.metrics)
+    assert m.visited_sensors == 6 and m.n_sensors == 6 and m.collected_priority_share == pytest.approx(1.0)
+    assert len(plan.history) >= 1 and (plan.mode, plan.algorithm) == (mode, algorithm)
+    assert plan.uavs[0].stops[0].lat == pytest.approx(tiny.to_geodetic(plan.uavs[0].stops[0].x,
+                                                                         plan.uavs[0].stops[0].y)[0])
+
+
+def test_non_collaborative_stays_in_groups(tiny):
+    cps = collection_points(tiny, seed=0)
+    groups = sn_groups(build_problem(tiny, cps), cps, seed=0)
+    assert sorted(i for g in groups for i in g) == [0, 1, 2, 3]
+    assert 0 in groups[0] and 1 in groups[1]  # the pairs go to the UAV starting next to them
+    plan = plan_mission(tiny, PlannerSettings(mode="non_collaborative", **QUICK))
+    for k, u in enumerate(plan.uavs):
+        assert {s.cp_id for s in u.stops} <= set(groups[k])
+
+
+def test_sensors_out_of_every_reach(tiny):
+    slow = replace(tiny, uavs=tuple(replace(u, speed_mps=2.0) for u in tiny.uavs))
+    plan = plan_mission(slow, PlannerSettings(**QUICK))
+    assert check_plan(slow, plan) == []
+    assert plan.uav("uav_1").sensor_ids == [1, 2] and plan.uav("uav_2").sensor_ids in ([3, 4], [4, 3])
+    assert plan.abandoned == {5: OUT_OF_REACH, 6: OUT_OF_REACH, 7: "sensor dead"}
+
+
+def test_not_enough_battery_drops_the_lower_priority(tiny):
+    d = scenario_to_dict(tiny)
+    d["uavs"] = [{"id": "solo", "start": {"x": 0, "y": 0}, "speed_mps": 10, "endurance_s": 300, "t0_s": 0}]
+    d["dock"] = {"x": 0, "y": 0}
+    d["hover"] = {"link_rate_Bps": 1000, "hello_s": 150}
+    d["sensors"] = [{"id": 1, "x": 100, "y": 0, "buffer_fill": 0, "priority": 90},
+                    {"id": 2, "x": 0, "y": 100, "buffer_fill": 0, "priority": 10}]
+    sc = scenario_from_dict(d)
+    plan = plan_mission(sc, PlannerSettings(**QUICK))
+    assert plan.visited_sensors == [1] and plan.abandoned == {2: FLEET_SHORT}
+    assert plan.uavs[0].duration_s == pytest.approx(20 + 150)
+
+
+def test_same_seed_same_plan(tiny):
+    a = plan_mission(tiny, PlannerSettings(seed=5, **QUICK))
+    b = plan_mission(tiny, PlannerSettings(seed=5, **QUICK))
+    assert plan_to_json(a) == plan_to_json(b)
+
+
+def test_settings_are_checked():
+    with pytest.raises(ValueError, match="mode"):
+        PlannerSettings(mode="solo")
+    with pytest.raises(ValueError, match="algorithm"):
+        PlannerSettings(algorithm="greedy")
+
+
+def test_default_scenario_collaboration_covers_more():
+    sc = load_default_scenario()
+    plans = {m: plan_mission(sc, PlannerSettings(mode=m, generations=10, seed=1)) for m in
+             ("non_collaborative", "collaborative")}
+    for plan in plans.values():
+        assert check_plan(sc, plan) == []
+    non, col = (Metrics.from_dict(plans[m].metrics) for m in ("non_collaborative", "collaborative"))
+    assert col.visited_sensors >= 120 and non.visited_sensors <= 110  # paper: 126 and 99 of 128
+    assert col.total("time_difference_s") < 0.25 * non.total("time_difference_s")  # paper: 210 vs 3675 s
