@@ -70,7 +70,7 @@ class MavlinkBackend:
         self._done: set[int] = set()  # waypoint indices of the plan completed
         self._collected: list[int] = []
         self._missed: dict[int, str] = {}
-        self._started = self._flying = self._returning = self._landed = False
+        self._started = self._flying = self._returning = self._landed = self._switching = False
         self._failed = ""
         self._thread = threading.Thread(target=self._work, name=f"mavlink-backend-{uav_id}", daemon=True)
         self._thread.start()
@@ -101,7 +101,7 @@ class MavlinkBackend:
         with self._lock:
             plan = self._plan
             state, detail = self._state(tel)
-            if tel is not None and plan is not None and self._flying:
+            if tel is not None and plan is not None and self._flying and not self._switching:
                 self._update_done(tel, plan)
             missed = dict(self._missed)
             if state in (VehicleState.LANDED, VehicleState.FAILED, VehicleState.LOST):
@@ -223,15 +223,20 @@ class MavlinkBackend:
 
     def _upload(self, plan: MissionPlan) -> None:
         link = self.link
-        reached_before = len(link.telemetry().reached)
-        upload_mission(link, plan.items, **self._mission_kw)
         with self._lock:
             in_flight = self._flying and not self._landed
+            self._switching = True  # MISSION_CURRENT may number items of either plan meanwhile
+        reached_before = len(link.telemetry().reached)
+        upload_mission(link, plan.items, **self._mission_kw)
         if in_flight:
             first = plan.waypoint_seqs[0] if plan.waypoint_seqs else plan.land_seq
             set_current_item(link, first, **self._cmd_kw)
+            deadline = time.monotonic() + 3.0
+            while link.telemetry().mission_current != first and time.monotonic() < deadline:
+                time.sleep(0.02)
         with self._lock:
             self._plan, self._reached_offset, self._done = plan, reached_before, set()
+            self._switching = False
 
     def _command_until(self, command: int, params: tuple, done: Callable[[], bool], deadline: float) -> None:
         """Send ``command`` until ``done()`` holds (seen in a HEARTBEAT); retry :data:`RETRYABLE` until ``deadline``."""
