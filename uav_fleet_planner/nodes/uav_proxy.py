@@ -242,10 +242,14 @@ class UavProxyNode(Node):
     def _apply_pending(self) -> None:
         route, self._pending = self._pending, None
         now = self.now_s()
+        try:
+            self.backend.load_route(route, now)
+        except ValueError as exc:  # e.g. a route the autopilot's mission format cannot hold
+            self.get_logger().error(f"backend rejected route of plan {route.plan_id}: {exc}")
+            return
         for wp in route.waypoints:
             for sid in wp.sensor_ids:
                 self._cp_of[sid] = wp.cp_id
-        self.backend.load_route(route, now)
         self._route = route
         sensors = sum(len(w.sensor_ids) for w in route.waypoints)
         if self._started:
