@@ -229,7 +229,7 @@ def row_cells(row: Row) -> tuple[str, ...]:
         row.instance,
         row.solver,
         str(row.seed),
-        f"{row.score:g}",
+        _number(row.score),
         visited,
         "-" if row.gap is None else f"{100 * row.gap:.2f}%",
         f"{row.wall_time:.2f}",
@@ -246,11 +246,15 @@ def summary_table(summaries: Sequence[SolverSummary]) -> tuple[list[str], list[l
     cells = []
     for s in summaries:
         line = [s.solver, str(s.runs), str(s.infeasible)]
-        line.append("-" if s.default_median is None else f"{s.default_median:g}")
+        line.append("-" if s.default_median is None else _number(s.default_median))
         line += [f"{100 * s.top_gap[g]:.2f}%" if g in s.top_gap else "-" for g in groups]
         line += [f"{s.ratios[k]:.3f}" if k in s.ratios else "-" for k in ratios]
         cells.append(line)
     return header, cells
+
+
+def _number(x: float) -> str:
+    return f"{x:.0f}" if x == int(x) else f"{x:.2f}"
 
 
 def format_text(header: Sequence[str], cells: Sequence[Sequence[str]]) -> str:
