@@ -117,9 +117,11 @@ class CoordinatorNode(Node):
         """Battery the rest of the UAV's planned route needs, margin included."""
         uav = self.uavs[msg.uav_id]
         waypoints = self.routes.get(msg.uav_id, [])
-        left = waypoints[max(msg.current_waypoint, 0):] if msg.current_waypoint >= 0 else []
-        need = remaining_route_need(msg.pose.position.x, msg.pose.position.y,
-                                    [(w.position.x, w.position.y, w.departure_s - w.arrival_s) for w in left],
+        left = [(w.position.x, w.position.y, w.departure_s - w.arrival_s)
+                for w in (waypoints[msg.current_waypoint:] if msg.current_waypoint >= 0 else [])]
+        if left and msg.state == UavStatus.COLLECTING:  # part of this hover is done: count none of it
+            left[0] = (left[0][0], left[0][1], 0.0)
+        need = remaining_route_need(msg.pose.position.x, msg.pose.position.y, left,
                                     (self.scenario.dock_x, self.scenario.dock_y), uav.speed_mps, uav.t0_s / 2,
                                     uav.reserve_s)
         return need - self.margin_s

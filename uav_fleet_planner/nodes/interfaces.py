@@ -8,6 +8,7 @@ joiner gets the current ones; status streams are RELIABLE, VOLATILE, depth 10.
 from __future__ import annotations
 
 import math
+from typing import TYPE_CHECKING
 
 from builtin_interfaces.msg import Time
 from geometry_msgs.msg import Point, Pose, PoseStamped, Quaternion
@@ -28,9 +29,11 @@ from uav_fleet_msgs.msg import (
 )
 
 from ..backends.base import FlightRoute, FlightWaypoint, VehicleState, VehicleStatus
-from ..core.collection_points import CollectionPoint
 from ..core.plan import Plan
 from ..core.scenario import Scenario
+
+if TYPE_CHECKING:  # sklearn (behind collection_points) costs seconds at every proxy start
+    from ..core.collection_points import CollectionPoint
 
 FRAME_ID = "map"
 FLEET_PLAN = "/fleet/plan"

@@ -47,7 +47,7 @@ class PlannerNode(Node):
         self.declare_parameter("f_c", 0.9, d(description="DE crossover factor F_c"))
 
         self.scenario = self._load_scenario()
-        self.plan: Plan | None = None
+        self.plans: list[Plan] = []  # every plan published, the current one last
         self.latest_status: dict[str, UavStatus] = {}
         self.added: list[Sensor] = []
         self.died: set[int] = set()
@@ -85,7 +85,7 @@ class PlannerNode(Node):
 
     def publish(self, plan: Plan) -> FleetPlan:
         """Publish ``plan`` on every plan topic; returns the FleetPlan message."""
-        self.plan = plan
+        self.plans.append(plan)
         stamp = self.get_clock().now().to_msg()
         routes = itf.route_msgs(self.scenario, plan, stamp)
         msg = itf.fleet_plan_msg(self.scenario, plan, stamp)
@@ -177,7 +177,7 @@ class PlannerNode(Node):
         state = FleetState(uavs=uavs, collected=sorted(collected), added=list(self.added),
                            died=sorted(self.died), time_s=now)
         settings = self.settings(self.get_parameter("replan_time_limit_s").value)
-        return replan(self.scenario, self.plan, state, settings)
+        return replan(self.scenario, self.plans[-1], state, settings)
 
 
 def main(args=None) -> int:

@@ -1,0 +1,204 @@
+"""``make demo``: the whole graph on one DDS domain, one process, simulated time.
+
+Starts sim_clock, the planner, one sim uav_proxy per UAV and the coordinator on one executor,
+lets one UAV fail mid-mission, waits until the coordinator declares the mission finished, and
+prints Table 1 as planned and as flown; figures go to ``--out-dir``. :func:`run_mission` is the
+same runner the mission tests use.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import rclpy
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+
+from uav_fleet_msgs.msg import FleetPlan, MissionProgress, UavStatus
+
+from .core.default_scenario import load_default_scenario
+from .core.flight_log import FlightLog, flown_metrics
+from .core.metrics import Metrics, table1
+from .core.plan import Plan
+from .core.scenario import Scenario, load_scenario
+from .nodes import interfaces as itf
+from .nodes.coordinator import CoordinatorNode
+from .nodes.planner import PlannerNode
+from .nodes.sim_clock import SimClockNode
+from .nodes.uav_proxy import UavProxyNode
+
+
+class MissionRecorder(Node):
+    """Listens to plans, statuses and progress; keeps the flight log and re-plan latencies."""
+
+    def __init__(self, uav_ids: list[str], **kwargs) -> None:
+        super().__init__("mission_recorder", **kwargs)
+        self.plans: list[FleetPlan] = []
+        self.progress: MissionProgress | None = None
+        self.latest: dict[str, UavStatus] = {}
+        self.log = FlightLog()
+        self.first_failure_wall: float | None = None
+        self.replan_latency_s: list[float] = []
+        self.create_subscription(FleetPlan, itf.FLEET_PLAN, self.on_plan, itf.LATCHED)
+        self.create_subscription(MissionProgress, itf.FLEET_PROGRESS, self.on_progress, itf.LATCHED)
+        for uav_id in uav_ids:
+            self.create_subscription(UavStatus, itf.uav_topic(uav_id, "status"), self.on_status, itf.STREAM)
+
+    def on_plan(self, msg: FleetPlan) -> None:
+        self.plans.append(msg)
+        if self.first_failure_wall is not None and msg.plan_id > 0:
+            self.replan_latency_s.append(time.monotonic() - self.first_failure_wall)
+            self.first_failure_wall = None
+
+    def on_progress(self, msg: MissionProgress) -> None:
+        self.progress = msg
+
+    @property
+    def finished(self) -> bool:
+        """The coordinator has declared the mission finished."""
+        return bool(self.progress and self.progress.finished)
+
+    def result(self, planner: PlannerNode, wall_s: float) -> "MissionResult":
+        """What the mission produced so far."""
+        return MissionResult(planner.scenario, list(planner.plans), list(self.plans), self.progress,
+                             dict(self.latest), self.log, list(self.replan_latency_s), wall_s, self.finished)
+
+    def on_status(self, msg: UavStatus) -> None:
+        self.latest[msg.uav_id] = msg
+        t = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
+        self.log.record(msg.uav_id, t, msg.state, msg.pose.position.x, msg.pose.position.y, msg.battery_s,
+                        msg.sensors_collected)
+        if msg.state in (UavStatus.FAILED, UavStatus.LOST) and self.first_failure_wall is None and \
+                len(self.plans) <= 1:
+            self.first_failure_wall = time.monotonic()
+
+
+@dataclass
+class MissionResult:
+    """What a mission run produced."""
+
+    scenario: Scenario
+    plans: list[Plan]  # every plan the planner made, first one first
+    plan_msgs: list[FleetPlan]  # the plans as received on /fleet/plan
+    progress: MissionProgress | None
+    statuses: dict[str, UavStatus]
+    log: FlightLog
+    replan_latency_s: list[float]
+    wall_s: float
+    finished: bool
+    flown: Metrics = field(init=False)
+
+    def __post_init__(self) -> None:
+        self.flown = flown_metrics(self.log, self.scenario)
+
+
+def mission_nodes(context, scenario_file: str = "", time_scale: float = 200.0,
+                  faults: dict[str, dict[str, float]] | None = None, planner_params: dict | None = None,
+                  status_rate_hz: float = 20.0) -> list[Node]:
+    """sim_clock, planner, one sim uav_proxy per UAV, coordinator and a :class:`MissionRecorder`
+    (last), all on ``context`` and simulated time; ``faults`` maps a UAV id to fault parameters."""
+    scenario = load_scenario(scenario_file) if scenario_file else load_default_scenario()
+    sim = [Parameter("use_sim_time", value=True)]
+    params = sim + [Parameter("scenario_file", value=scenario_file)]
+    nodes: list[Node] = [SimClockNode(context=context,
+                                      parameter_overrides=[Parameter("time_scale", value=float(time_scale))])]
+    nodes.append(PlannerNode(context=context, parameter_overrides=params + [
+        Parameter(k, value=v) for k, v in (planner_params or {}).items()]))
+    for u in scenario.uavs:
+        extra = [Parameter(k, value=float(v)) for k, v in (faults or {}).get(u.id, {}).items()]
+        nodes.append(UavProxyNode(context=context, namespace=u.id, parameter_overrides=params + extra + [
+            Parameter("uav_id", value=u.id), Parameter("status_rate_hz", value=float(status_rate_hz))]))
+    nodes.append(CoordinatorNode(context=context, parameter_overrides=params))
+    nodes.append(MissionRecorder([u.id for u in scenario.uavs], context=context, parameter_overrides=sim))
+    return nodes
+
+
+def run_mission(context, scenario_file: str = "", time_scale: float = 200.0,
+                faults: dict[str, dict[str, float]] | None = None, planner_params: dict | None = None,
+                timeout_s: float = 120.0) -> MissionResult:
+    """Fly a whole mission on ``context`` (see :func:`mission_nodes`) until it finishes or times out."""
+    nodes = mission_nodes(context, scenario_file, time_scale, faults, planner_params)
+    planner, recorder = nodes[1], nodes[-1]
+    executor = rclpy.executors.SingleThreadedExecutor(context=context)
+    for n in nodes:
+        executor.add_node(n)
+    t0 = time.monotonic()
+    try:
+        while time.monotonic() - t0 < timeout_s and not recorder.finished:
+            executor.spin_once(timeout_sec=0.05)
+    finally:
+        for n in reversed(nodes):
+            executor.remove_node(n)
+            n.destroy_node()
+        executor.shutdown(timeout_sec=1.0)
+    return recorder.result(planner, time.monotonic() - t0)
+
+
+def write_figures(result: MissionResult, out_dir: Path) -> list[Path]:
+    """Routes as planned and the convergence of the first plan, as PNG files."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from .core.plotting import plot_convergence, plot_routes
+
+    out_dir.mkdir(parents=True, exist_ok=True)
+    paths = []
+    planned = result.plans[0]
+    for plan, name in ((planned, "routes_planned.png"), (result.plans[-1], "routes_final_plan.png")):
+        fig, ax = plt.subplots(figsize=(7, 7))
+        plot_routes(ax, result.scenario, plan)
+        ax.set_title(f"plan {plan.plan_id}")
+        paths.append(out_dir / name)
+        fig.savefig(paths[-1], dpi=110)
+        plt.close(fig)
+    fig, axes = plt.subplots(2, 2, figsize=(11, 8))
+    for ax, what in zip(axes.flat, ("total_cost", "vehicle_cost", "violation", "time_difference")):
+        plot_convergence(ax, planned.history, what=what)
+    paths.append(out_dir / "convergence.png")
+    fig.tight_layout()
+    fig.savefig(paths[-1], dpi=110)
+    plt.close(fig)
+    return paths
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="make demo", description=__doc__.splitlines()[0])
+    parser.add_argument("--scenario", default="", help="scenario YAML (default: the built-in one)")
+    parser.add_argument("--time-scale", type=float, default=120.0, help="simulated s per wall s")
+    parser.add_argument("--fail-uav", default="uav_2", help="UAV that fails mid-mission ('' = none)")
+    parser.add_argument("--fail-at", type=float, default=1200.0, help="failure time, s after take-off")
+    parser.add_argument("--out-dir", default="out/demo", help="where the figures and tables go")
+    args = parser.parse_args(argv)
+
+    rclpy.init()
+    faults = {args.fail_uav: {"fail_at_s": args.fail_at}} if args.fail_uav else {}
+    try:
+        result = run_mission(rclpy.get_default_context(), args.scenario, args.time_scale, faults)
+    finally:
+        rclpy.try_shutdown()
+    planned = result.plans[0]
+    out = Path(args.out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    text = table1(planned, result.flown, labels=["as planned (plan 0)", "as flown"])
+    (out / "table1.txt").write_text(text + "\n")
+    print(text)
+    p = result.progress
+    print(f"\nmission {'finished' if result.finished else 'NOT finished'} in {result.wall_s:.1f} s wall "
+          f"(time scale {args.time_scale:g}); plans: {len(result.plans)}; "
+          f"re-plan latency (failure seen -> new plan): {', '.join(f'{x:.3f} s' for x in result.replan_latency_s)}")
+    if p is not None:
+        print(f"sensors: {p.collected} collected, {p.abandoned} abandoned, {p.pending} pending, "
+              f"{p.assigned} assigned of {p.total}; dropped UAVs: {', '.join(p.dropped_uavs) or 'none'}")
+    for path in write_figures(result, out):
+        print(f"wrote {path}")
+    return 0 if result.finished else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())
