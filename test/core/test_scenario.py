@@ -113,3 +113,29 @@ def test_malformed_files_name_the_file():
         load_scenario(FIXTURES / "bad_syntax.yaml")
     with pytest.raises(ScenarioError, match=r"missing\.yaml: cannot read"):
         load_scenario(FIXTURES / "missing.yaml")
+
+
+def test_shipped_default_scenario_is_the_generators_output():
+    from uav_fleet_planner.core.default_scenario import DEFAULT_SCENARIO_PATH, default_scenario
+
+    shipped = load_scenario(DEFAULT_SCENARIO_PATH)
+    assert scenario_to_dict(shipped) == scenario_to_dict(default_scenario())
+    assert shipped == default_scenario()
+
+
+def test_default_scenario_is_the_papers_setting():
+    import numpy as np
+    from scipy.stats import kstest
+
+    from uav_fleet_planner.core.default_scenario import default_scenario
+
+    sc = default_scenario()
+    assert len(sc.sensors) == 128 and len(sc.uavs) == 4
+    assert (sc.x_max - sc.x_min, sc.y_max - sc.y_min) == (3400.0, 3400.0)
+    assert len({(u.start_x, u.start_y) for u in sc.uavs}) == 4 and all(u.endurance_s == 3600 for u in sc.uavs)
+    assert (sc.origin_lat, sc.origin_lon) == pytest.approx((-37.827778, 145.3525), abs=1e-6)
+    rho = np.array([s.rho for s in sc.sensors])
+    assert all(s.priority is None for s in sc.sensors)  # rho comes from the inputs, not an override
+    assert rho.min() >= 1 and rho.max() <= 100
+    assert kstest((rho - 1) / 99, "uniform").pvalue > 0.05  # rho ~ U(1, 100)
+    assert default_scenario(seed=7) != sc and default_scenario(seed=7) == default_scenario(seed=7)

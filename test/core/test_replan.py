@@ -1,0 +1,84 @@
+"""Re-planning from a fleet state: dead UAVs, collected, added and dead sensors, timing."""
+
+import time
+from pathlib import Path
+
+import pytest
+
+from uav_fleet_planner.core.default_scenario import load_default_scenario
+from uav_fleet_planner.core.pipeline import OUT_OF_REACH, PlannerSettings, plan_mission
+from uav_fleet_planner.core.plan import check_plan
+from uav_fleet_planner.core.replan import FleetState, UavState, replan, updated_scenario
+from uav_fleet_planner.core.scenario import ScenarioError, Sensor, load_scenario
+
+FIXTURES = Path(__file__).parent / "fixtures"
+QUICK = dict(population=8, generations=15)
+
+
+@pytest.fixture
+def tiny():
+    return load_scenario(FIXTURES / "tiny.yaml")
+
+
+@pytest.fixture
+def previous(tiny):
+    return plan_mission(tiny, PlannerSettings(**QUICK))
+
+
+def _state(battery, time_s=100.0):
+    return FleetState(
+        uavs=[UavState("uav_1", 100.0, 100.0, battery_s=battery), UavState("uav_2", 900.0, 900.0, 500.0, alive=False)],
+        collected=[1, 2], added=[Sensor(8, 120.0, 880.0, buffer_bytes=2000.0, priority=50.0)], died=[6], time_s=time_s)
+
+
+def test_survivor_takes_over(tiny, previous):
+    state = _state(battery=400.0)
+    plan = replan(tiny, previous, state, PlannerSettings(**QUICK))
+    sc = updated_scenario(tiny, state)
+    assert check_plan(sc, plan) == []
+    assert plan.plan_id == previous.plan_id + 1 and plan.collected == [1, 2]
+    dead = plan.uav("uav_2")
+    assert not dead.alive and dead.stops == []
+    assert sorted(plan.uav("uav_1").sensor_ids) == [3, 4, 5, 8]
+    assert plan.abandoned == {6: "sensor dead", 7: "sensor dead"}
+    u1 = plan.uav("uav_1")
+    assert (u1.start_x, u1.start_y, u1.takeoff_s, u1.landing_s, u1.budget_s) == (100.0, 100.0, 0.0, 10.0, 340.0)
+    assert u1.stops[0].arrival_s > state.time_s
+
+
+def test_nothing_in_reach_is_abandoned_with_a_reason(tiny, previous):
+    state = _state(battery=150.0)
+    plan = replan(tiny, previous, state, PlannerSettings(**QUICK))
+    assert check_plan(updated_scenario(tiny, state), plan) == []
+    assert plan.visited_sensors == []
+    assert plan.abandoned == {3: OUT_OF_REACH, 4: OUT_OF_REACH, 5: OUT_OF_REACH, 8: OUT_OF_REACH,
+                              6: "sensor dead", 7: "sensor dead"}
+
+
+def test_bad_fleet_state(tiny, previous):
+    with pytest.raises(ScenarioError, match="added\\[0\\].id: duplicate sensor id 3"):
+        updated_scenario(tiny, FleetState([], added=[Sensor(3, 1.0, 1.0)]))
+    with pytest.raises(ScenarioError, match="died: unknown sensor id 99"):
+        updated_scenario(tiny, FleetState([], died=[99]))
+    with pytest.raises(ScenarioError, match="unknown UAV id 'uav_9'"):
+        replan(tiny, previous, FleetState([UavState("uav_9", 0, 0, 100)]), PlannerSettings(**QUICK))
+
+
+def test_default_scenario_one_uav_drops_out_in_under_a_second():
+    sc = load_default_scenario()
+    previous = plan_mission(sc, PlannerSettings(generations=10))
+    t_now, states, collected = 1200.0, [], []
+    for u in previous.uavs:
+        done = [s for s in u.stops if s.departure_s <= t_now]
+        collected += [i for s in done for i in s.sensor_ids]
+        x, y = (done[-1].x, done[-1].y) if done else (u.start_x, u.start_y)
+        states.append(UavState(u.uav_id, x, y, battery_s=3600.0 - t_now, alive=u.uav_id != "uav_2"))
+    state = FleetState(states, collected=collected, time_s=t_now)
+    replan(sc, previous, state, PlannerSettings(time_limit=0.2))  # compile and warm up
+    started = time.perf_counter()
+    plan = replan(sc, previous, state, PlannerSettings(time_limit=0.5))
+    assert time.perf_counter() - started < 1.0
+    assert check_plan(updated_scenario(sc, state), plan) == []
+    assert plan.uav("uav_2").stops == [] and not plan.uav("uav_2").alive
+    lost = set(previous.uav("uav_2").sensor_ids) - set(collected)
+    assert lost and len(lost & set(plan.visited_sensors)) > 0  # survivors take some of its sensors
