@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import socket
 import time
 from pathlib import Path
 
@@ -11,6 +12,7 @@ import yaml
 from uav_fleet_planner.backends.base import VehicleState as S
 from uav_fleet_planner.backends.mavlink import MavlinkBackend
 from uav_fleet_planner.mavlink import mavutil
+from uav_fleet_planner.mavlink.emulator import EmulatorConfig, VehicleEmulator
 
 mav = mavutil.mavlink
 FAST = dict(time_scale=15.0, speed_mps=10.0, climb_mps=5.0, descent_mps=5.0, battery_drain_pct_s=0.2)
@@ -145,6 +147,21 @@ def test_flight_with_packet_drop(port, vehicle, backend, route):
     last = fly(b, {S.LANDED, S.FAILED}, 40)[-1]
     assert last.state == S.LANDED, last.detail
     assert sorted(last.collected) == [100, 101, 102] and emu.dropped > 20
+
+
+def test_tcp_client_as_for_ardupilot_sitl(backend, until):
+    """``tcp:`` as in config/fleet_sitl.yaml: the vehicle listens, the backend connects."""
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        tcp_port = s.getsockname()[1]
+    emu = VehicleEmulator(EmulatorConfig(f"tcpin:127.0.0.1:{tcp_port}", gps_fix_delay_s=0.0)).start()
+    b = MavlinkBackend("uav_1", f"tcp:127.0.0.1:{tcp_port}")
+    try:
+        assert until(lambda: b.link is not None and b.link.telemetry().position_valid, 5.0)
+        assert b.step(0.0).state == S.IDLE and emu.received.get("COMMAND_LONG") == 4
+    finally:
+        b.close()
+        emu.stop()
 
 
 def test_fleet_sitl_parameters():
