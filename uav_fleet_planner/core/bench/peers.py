@@ -127,8 +127,8 @@ def solve_pyvrp(problem: Problem, time_limit: float, seed: int = 0) -> Routes:
     """Prize-collecting routing with PyVRP (iterated local search, one thread).
 
     Optional clients with the scaled prizes and their service durations; one vehicle type per
-    vehicle (start depot, end depot, shift duration = usable budget) and one routing profile
-    per distinct speed. PyVRP's best solution is returned even when it is infeasible, for
+    distinct (start depot, end depot, shift duration = usable budget, speed) and one routing
+    profile per distinct speed. PyVRP's best solution is returned even when it is infeasible, for
     :func:`check_routes` to reject.
     """
     deadline = time.perf_counter() + time_limit
@@ -152,13 +152,17 @@ def solve_pyvrp(problem: Problem, time_limit: float, seed: int = 0) -> Routes:
         )
     speeds = sorted(set(problem.speed.tolist()))
     profiles = {s: model.add_profile() for s in speeds} if len(speeds) > 1 else {}
+    types: dict[tuple, list[int]] = {}  # identical vehicles share a type
     for k in range(q):
+        key = (data.start[k], data.end[k], int(data.capacity[k]), float(problem.speed[k]))
+        types.setdefault(key, []).append(k)
+    for (start, end, capacity, speed), members in types.items():
         model.add_vehicle_type(
-            num_available=1,
-            start_depot=depots[data.start[k]],
-            end_depot=depots[data.end[k]],
-            shift_duration=int(data.capacity[k]),
-            profile=profiles.get(float(problem.speed[k])),
+            num_available=len(members),
+            start_depot=depots[start],
+            end_depot=depots[end],
+            shift_duration=capacity,
+            profile=profiles.get(speed),
         )
     first = {float(problem.speed[k]): k for k in range(q)}  # a representative per speed
     for s, k in first.items():
@@ -175,8 +179,7 @@ def solve_pyvrp(problem: Problem, time_limit: float, seed: int = 0) -> Routes:
     stop = MaxRuntime(max(MIN_SEARCH_TIME, deadline - time.perf_counter()))
     result = model.solve(stop=stop, seed=seed, display=False, collect_stats=False)
     routes: Routes = [[] for _ in range(q)]
+    free = [list(members) for members in types.values()]
     for route in result.best.routes():
-        routes[route.vehicle_type()] = [
-            act.idx for act in route if act.is_client()
-        ]
+        routes[free[route.vehicle_type()].pop(0)] = [act.idx for act in route if act.is_client()]
     return routes
