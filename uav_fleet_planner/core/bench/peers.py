@@ -3,8 +3,9 @@
 Both peers need integer data. :class:`IntegerData` scales every duration to ticks and rounds it
 *up* (so a solution that fits the integer budget also fits the float one), rounds the usable
 budget ``budget - fixed_time`` *down*, and scales the prizes by one common factor. The arc
-cost both peers minimise next to the dropped prizes is a coarse travel time that can never
-outweigh the smallest prize, so it only breaks ties in favour of shorter routes.
+cost both peers minimise next to the dropped prizes is the travel time (fine for OR-Tools,
+coarse for PyVRP); the prize factor makes the summed arc cost of all routes smaller than the
+smallest prize, so the cost only breaks ties in favour of shorter routes.
 
 Each adapter is ``solve_x(problem, time_limit, seed) -> routes``; model building counts
 against ``time_limit``. The returned routes are judged by :func:`check_routes` by the caller.
