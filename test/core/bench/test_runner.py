@@ -1,6 +1,7 @@
 """The bench loop: infeasible or crashing solvers are reported, gaps and summaries, the CLI."""
 
 import argparse
+import os
 
 import numpy as np
 import pytest
@@ -8,6 +9,7 @@ import pytest
 from uav_fleet_planner.core.bench import cli
 from uav_fleet_planner.core.bench.runner import (
     Instance,
+    THREAD_VARIABLES,
     Row,
     available_solvers,
     gap,
@@ -101,7 +103,9 @@ def parse(argv):
     return parser.parse_args(argv)
 
 
-def test_cli_bench_top_with_peers(tmp_path, capsys):
+def test_cli_bench_top_with_peers(tmp_path, capsys, monkeypatch):
+    for var in THREAD_VARIABLES:  # the bench pins them to 1; restore them afterwards
+        monkeypatch.setenv(var, os.environ.get(var, ""))
     out = tmp_path / "out.csv"
     md = tmp_path / "out.md"
     args = parse(["bench", "--suite", "top", "--instances", "p4.2.a", "--solvers", "ortools,pyvrp",
@@ -113,6 +117,7 @@ def test_cli_bench_top_with_peers(tmp_path, capsys):
     assert len(lines) == 3 and lines[0].startswith("instance,suite,group,solver,seed,score")
     assert all(",True," in line for line in lines[1:])
     assert "## Summary" in md.read_text()
+    assert all(os.environ[var] == "1" for var in THREAD_VARIABLES)
 
 
 def test_cli_missing_top_dir(tmp_path, capsys):
