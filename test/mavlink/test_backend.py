@@ -50,7 +50,7 @@ def fly(b, until_states, timeout):
 def test_fly_route_and_land(port, vehicle, backend, route, autopilot):
     b = backend(port, autopilot=autopilot)
     emu = vehicle(port, autopilot=autopilot, **FAST)
-    r = route()
+    r = route(hover_s=6.0)  # 0.4 s of wall time: several 5 Hz position samples while collecting
     b.load_route(r, 0.0)
     assert b.step(0.0).state == S.IDLE
     b.start(0.0)
@@ -113,7 +113,7 @@ def test_new_route_in_flight_reuploads_and_sets_current(port, vehicle, backend, 
     b.load_route(route(hover_s=20.0), 0.0)
     b.start(0.0)
     assert fly(b, {S.COLLECTING, S.FAILED}, 20)[-1].state == S.COLLECTING  # at waypoint 0 (40, 0)
-    second = route(points=((-30.0, 10.0), (-30.0, -20.0)), hover_s=1.0, plan_id=2, first_sensor=200)
+    second = route(points=((-30.0, 10.0), (-30.0, -20.0)), hover_s=6.0, plan_id=2, first_sensor=200)
     b.load_route(second, 1.0)
     seen = fly(b, {S.LANDED, S.FAILED}, 30)
     last = seen[-1]
