@@ -43,9 +43,9 @@ def plot_sensor_groups(ax: Axes, scenario: Scenario, labels: Sequence[int] | Map
     xy = np.array([(s.x, s.y) for s in scenario.sensors]).reshape(-1, 2)
     for g in sorted(set(labels.tolist())):
         m = labels == g
-        colour = "lightgrey" if g < 0 else f"C{g}"
+        colour, name = ("lightgrey", "no group") if g < 0 else (f"C{g}", f"SN-group {g + 1}")
         ax.scatter(xy[m, 0], xy[m, 1], s=22, color=colour, edgecolor="k", linewidth=0.3,
-                   label="no group" if g < 0 else f"SN-group {g + 1} ({int(m.sum())})")
+                   label=f"{name} ({int(m.sum())})")
     dead = np.array([not s.alive for s in scenario.sensors], dtype=bool)
     if dead.any():
         ax.scatter(xy[dead, 0], xy[dead, 1], marker="x", color="k", s=30, label="dead")

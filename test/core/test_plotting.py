@@ -1,0 +1,65 @@
+"""The figures draw what they are given (Agg backend, no display)."""
+
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+
+import matplotlib.pyplot as plt  # noqa: E402
+import pytest  # noqa: E402
+
+from uav_fleet_planner.core.pipeline import PlannerSettings, plan_mission  # noqa: E402
+from uav_fleet_planner.core.plotting import (  # noqa: E402
+    plan_group_labels, plot_convergence, plot_routes, plot_sensor_groups, save_figure,
+)
+from uav_fleet_planner.core.scenario import load_scenario  # noqa: E402
+
+FIXTURES = Path(__file__).parent / "fixtures"
+
+
+@pytest.fixture(scope="module")
+def case():
+    sc = load_scenario(FIXTURES / "tiny.yaml")
+    return sc, plan_mission(sc, PlannerSettings(population=8, generations=12))
+
+
+def test_sensor_groups(case):
+    sc, plan = case
+    labels = plan_group_labels(sc, plan)
+    assert len(labels) == 7 and labels[6] == -1  # the dead sensor is read by nobody
+    fig, ax = plt.subplots()
+    plot_sensor_groups(ax, sc, labels)
+    assert sum(len(c.get_offsets()) for c in ax.collections) == 7 + 1  # every sensor, plus the dead mark
+    texts = [t.get_text() for t in ax.get_legend().get_texts()]
+    assert "no group (1)" in texts and "dock" in texts
+    with pytest.raises(ValueError):
+        plot_sensor_groups(ax, sc, [0, 1])
+    plt.close(fig)
+
+
+def test_routes(case):
+    sc, plan = case
+    fig, ax = plt.subplots()
+    plot_routes(ax, sc, plan)
+    lines = [line for line in ax.get_lines() if line.get_linestyle() == "-"]
+    assert len(lines) == 2
+    for line, u in zip(lines, plan.uavs):
+        assert len(line.get_xdata()) == len(u.stops) + 2  # start, stops, dock
+        assert line.get_xdata()[0] == u.start_x and line.get_ydata()[-1] == u.dock_y
+    plt.close(fig)
+
+
+def test_convergence_and_save(case, tmp_path):
+    sc, plan = case
+    fig, ax = plt.subplots()
+    plot_convergence(ax, plan.history, "total_cost")
+    assert list(ax.get_lines()[0].get_ydata()) == [h["total_cost"] for h in plan.history]
+    ax.clear()
+    plot_convergence(ax, plan.history, "time_difference")
+    assert len(ax.get_lines()) == 2  # one per UAV
+    with pytest.raises(ValueError):
+        plot_convergence(ax, plan.history, "speed")
+    plt.close(fig)
+    save_figure(tmp_path / "f.png", lambda a: plot_routes(a, sc, plan), lambda a: plot_convergence(a, plan.history))
+    assert (tmp_path / "f.png").read_bytes()[:4] == b"\x89PNG"
