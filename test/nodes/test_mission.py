@@ -173,3 +173,27 @@ def test_installed_executables_fly_a_mission_as_separate_processes(ros_graph) ->
             except subprocess.TimeoutExpired:
                 p.kill()
     assert all(p.returncode == 0 for p in procs), [(p.args[0], p.returncode, p.stderr.read()[-500:]) for p in procs]
+
+
+def test_sensor_updates_trigger_a_replan(ros_graph) -> None:
+    from rclpy.parameter import Parameter
+
+    from uav_fleet_msgs.msg import SensorNetworkUpdate, SensorNode
+
+    planner = ros_graph.add(PlannerNode(context=ros_graph.context, parameter_overrides=[
+        Parameter("scenario_file", value=SCENARIO), Parameter("time_limit_s", value=0.3)]))
+    probe = ros_graph.add(Node("updates_probe", context=ros_graph.context))
+    pub = probe.create_publisher(SensorNetworkUpdate, itf.FLEET_SENSOR_UPDATES, 10)
+    assert ros_graph.spin_until(lambda: pub.get_subscription_count() > 0, timeout=5)
+    victim = planner.plans[0].uavs[0].sensor_ids[0]
+    pub.publish(SensorNetworkUpdate(event=SensorNetworkUpdate.DIED, sensor=SensorNode(id=victim)))
+    assert ros_graph.spin_until(lambda: len(planner.plans) == 2, timeout=10)
+    assert planner.plans[1].abandoned.get(victim) == "sensor dead"
+    newcomer = SensorNode(id=500, priority=90.0, buffer_fill=0.5, residual_energy=1.0, alive=True)
+    newcomer.position.x, newcomer.position.y = 1000.0, 900.0
+    pub.publish(SensorNetworkUpdate(event=SensorNetworkUpdate.ADDED, sensor=newcomer))
+    pub.publish(SensorNetworkUpdate(event=SensorNetworkUpdate.DIED, sensor=SensorNode(id=4242)))  # unknown
+    assert ros_graph.spin_until(lambda: len(planner.plans) == 3, timeout=10)
+    ros_graph.spin_for(0.3)
+    assert len(planner.plans) == 3, "an unknown sensor id must not re-plan"
+    assert 500 in planner.plans[2].visited_sensors or 500 in planner.plans[2].abandoned

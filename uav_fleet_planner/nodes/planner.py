@@ -20,7 +20,7 @@ from uav_fleet_msgs.msg import FleetPlan, Route, SensorNetwork, SensorNetworkUpd
 from uav_fleet_msgs.srv import Replan
 
 from ..backends.base import TERMINAL_STATES, VehicleState
-from ..core.collection_points import collection_points
+from ..core.collection_points import CollectionPoint
 from ..core.default_scenario import load_default_scenario
 from ..core.pipeline import PlannerSettings, plan_mission
 from ..core.plan import Plan
@@ -93,8 +93,7 @@ class PlannerNode(Node):
         for uav_id, route in routes.items():
             self.route_pubs[uav_id].publish(route)
             self.path_pubs[uav_id].publish(itf.path_msg(route))
-        cps = collection_points(self.scenario, plan.seed)
-        self.network_pub.publish(itf.network_msg(self.scenario, cps, stamp))
+        self.network_pub.publish(itf.network_msg(self.scenario, plan_collection_points([*self.scenario.sensors, *self.added], plan), stamp))
         self.markers_pub.publish(itf.markers_msg(self.scenario, plan, routes, stamp))
         m = plan.metrics
         self.get_logger().info(
@@ -180,6 +179,15 @@ class PlannerNode(Node):
         return replan(self.scenario, self.plans[-1], state, settings)
 
 
+def plan_collection_points(sensors: list[Sensor], plan: Plan) -> list[CollectionPoint]:
+    """The collection points a plan's stops hover at (for the network message)."""
+    rho = {s.id: s.rho for s in sensors}
+    hover = {s.cp_id: s for u in plan.uavs for s in u.stops}
+    return [CollectionPoint(id=cp_id, x=s.x, y=s.y, sensor_ids=tuple(s.sensor_ids),
+                            hover_s=s.departure_s - s.arrival_s, priority=sum(rho.get(i, 0.0) for i in s.sensor_ids))
+            for cp_id, s in sorted(hover.items())]
+
+
 def main(args=None) -> int:
     rclpy.init(args=args)
     try:
@@ -188,6 +196,9 @@ def main(args=None) -> int:
         print(f"planner: error: {e}", file=sys.stderr)
         rclpy.try_shutdown()
         return 2
+    except KeyboardInterrupt:
+        rclpy.try_shutdown()
+        return 0
     try:
         rclpy.spin(node)
     except (KeyboardInterrupt, ExternalShutdownException):
