@@ -76,8 +76,12 @@ def test_local_search_and_ils_are_feasible_and_seeded():
     after = ev.collected(inst, state)
     assert not check_routes(problem, ev.routes_of(state))
     assert after[0] >= greedy[0]
-    one = ls.ils(inst, ev.copy_state(state), 200, 5, 0.01, 11)
-    two = ls.ils(inst, ev.copy_state(state), 200, 5, 0.01, 11)
-    assert ev.routes_of(one) == ev.routes_of(two)
-    assert not check_routes(problem, ev.routes_of(one))
-    assert ev.collected(inst, one)[0] >= after[0]
+    runs = []
+    for _ in range(2):
+        current, best = ev.copy_state(state), ev.copy_state(state)
+        ls.ils(inst, current, best, np.zeros(1, dtype=np.int64), 200, 5, 0.02, 50, 11)
+        runs.append(ev.routes_of(best))
+        assert not check_routes(problem, ev.routes_of(current))
+    assert runs[0] == runs[1]
+    assert not check_routes(problem, runs[0])
+    assert ev.collected(inst, best)[0] > after[0]

@@ -44,11 +44,15 @@ from .problem import Problem
 
 #: Standard deviation of the crossover error term ``e`` of eq. 11 (keys live in [0, 1]).
 CROSSOVER_NOISE = 0.01
-#: ILS iterations spent on every memetic trial and on the elite per generation.
-TRIAL_ILS = 30
-ELITE_ILS = 100
+#: ILS steps spent on every memetic trial, and on the elite walk per generation.
+TRIAL_ILS = 10
+ELITE_ILS = 400
+#: Elite walk restarts from the best plan after this many steps without improvement.
+RESTART = 2000
 #: Fraction of the best prize a worse ILS step may lose and still be accepted.
-ACCEPT_GAP = 0.005
+ACCEPT_GAP = 0.02
+#: Most nodes one ruin step abandons (also capped at n / 5).
+MAX_REMOVE = 20
 
 #: ``on_generation(t, best_state) -> stop?``
 OnGeneration = Callable[[int, tuple], bool]
@@ -208,60 +212,63 @@ def memetic_de(
     on_generation: OnGeneration,
     time_left: Callable[[], float],
 ) -> tuple:
-    """Memetic DE: keys -> greedy decode -> LS -> ILS -> greedy selection, with an ILS-polished
-    elite. ``seeds`` are feasible plans put into the first population (warm starts, groups).
-    Returns the best plan; anytime: stops inside a generation when ``time_left()`` hits 0."""
+    """Memetic DE: keys -> greedy decode -> LS -> short ILS -> greedy selection (eq. 12), while an
+    elite ILS walk continues from generation to generation. ``seeds`` are feasible plans put into
+    the first population (warm starts, groups). Returns the best plan; anytime: work is sized to
+    end by the deadline given by ``time_left()``."""
     n = problem.n
-    max_remove = int(np.clip(n // 10, 2, 15))
+    max_remove = int(np.clip(n // 5, 2, MAX_REMOVE))
     sec_per_iter = [0.0]
 
     def objective(state: tuple) -> tuple[float, float]:
         return ev.collected(inst, state)
 
-    def improve(state: tuple, iterations: int) -> tuple:
-        """Short ILS sized so that it ends before the deadline."""
+    def run_ils(current: tuple, best: tuple, stale: np.ndarray, iterations: int, restart: int) -> None:
+        """ILS steps, as many as fit before the deadline (measured cost per step)."""
         left = time_left()
         if sec_per_iter[0] > 0 and left < np.inf:
             iterations = int(min(iterations, left / sec_per_iter[0]))
         if iterations <= 0:
-            return state
+            return
         start = time.perf_counter()
-        best = ils(inst, ev.copy_state(state), iterations, max_remove, ACCEPT_GAP,
-                   int(rng.integers(2**31)))
+        ils(inst, current, best, stale, iterations, max_remove, ACCEPT_GAP, restart,
+            int(rng.integers(2**31)))
         spent = (time.perf_counter() - start) / iterations
         sec_per_iter[0] = spent if sec_per_iter[0] == 0 else 0.7 * sec_per_iter[0] + 0.3 * spent
-        return best
 
-    pop = [s for s in seeds]
+    pop = list(seeds)
     for s in pop:
         local_search(inst, s)
-    best = max(pop, key=lambda s: (objective(s)[0], -objective(s)[1]))
+    best = ev.copy_state(max(pop, key=lambda s: (objective(s)[0], -objective(s)[1])))
     if on_generation(0, best):
         return best
     while len(pop) < max(population, 4) and time_left() > 0:
         pop.append(decode_keys(inst, rng.random(n)))
     X = np.array([write_back(s, rng.random(n)) for s in pop])
-    P = len(pop)
     for s in pop:
         if ev.better(*objective(s), *objective(best)):
-            best = s
+            ev.assign_state(best, s)
+    walker, stale = ev.copy_state(best), np.zeros(1, dtype=np.int64)
     t = 0
-    while time_left() > 0 and P >= 4:
+    while time_left() > 0 and len(pop) >= 4:
         t += 1
         T = crossover(X, mutate(X, f_m, rng), f_c, rng)
-        for i in range(P):
+        for i in range(len(pop)):
             if time_left() <= 0:
                 break
-            trial = improve(decode_keys(inst, T[i]), TRIAL_ILS)
-            if ev.better(*objective(trial), *objective(pop[i])):  # eq. 12
-                pop[i], X[i] = trial, write_back(trial, T[i])
-                if ev.better(*objective(trial), *objective(best)):
-                    best = trial
-        elite = improve(best, ELITE_ILS)
-        if ev.better(*objective(elite), *objective(best)):
-            best = elite
-            worst = min(range(P), key=lambda i: (objective(pop[i])[0], -objective(pop[i])[1]))
-            pop[worst], X[worst] = elite, write_back(elite, X[worst])
+            trial = decode_keys(inst, T[i])
+            trial_best = ev.copy_state(trial)
+            run_ils(trial, trial_best, np.zeros(1, dtype=np.int64), TRIAL_ILS, TRIAL_ILS)
+            if ev.better(*objective(trial_best), *objective(pop[i])):  # eq. 12
+                pop[i], X[i] = trial_best, write_back(trial_best, T[i])
+                if ev.better(*objective(trial_best), *objective(best)):
+                    ev.assign_state(best, trial_best)
+                    ev.assign_state(walker, trial_best)
+        before = objective(best)
+        run_ils(walker, best, stale, ELITE_ILS, RESTART)
+        if ev.better(*objective(best), *before):
+            worst = min(range(len(pop)), key=lambda i: (objective(pop[i])[0], -objective(pop[i])[1]))
+            pop[worst], X[worst] = ev.copy_state(best), write_back(best, X[worst])
         if on_generation(t, best):
             break
     return best

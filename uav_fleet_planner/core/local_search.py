@@ -94,9 +94,6 @@ def or_opt(inst, state, k):
                                 rt[k, out] = x
                                 out += 1
                     improved = changed = True
-                    break
-            if improved:
-                break
     if changed:
         refresh(inst, state, k)
     return changed
@@ -206,13 +203,16 @@ def replace_pass(inst, state):
 @njit(cache=True)
 def local_search(inst, state):
     """Apply all moves until none improves the plan."""
-    q = len(state[1])
+    dur = state[2]
     ones = np.ones(len(state[3]))
+    optimised = np.full(len(dur), np.nan)  # route durations after their last 2-opt / or-opt
     changed = True
     while changed:
-        for k in range(q):
-            two_opt(inst, state, k)
-            or_opt(inst, state, k)
+        for k in range(len(dur)):
+            if dur[k] != optimised[k]:
+                two_opt(inst, state, k)
+                or_opt(inst, state, k)
+                optimised[k] = dur[k]
         changed = relocate_pass(inst, state)
         changed |= swap_pass(inst, state)
         changed |= insert_unvisited(inst, state, ones) > 0
@@ -248,20 +248,18 @@ def ruin(inst, state, max_remove):
 
 
 @njit(cache=True)
-def ils(inst, state, iterations, max_remove, accept_gap, seed):
-    """Iterated local search from ``state`` (changed in place to the current point); returns the
-    best plan found. A ruined and recreated plan is accepted when its prize is at least the
-    current prize minus ``accept_gap`` times the best prize; the walk restarts from the best
-    after ``iterations // 10 + 1`` non-improving steps."""
+def ils(inst, current, best, stale, iterations, max_remove, accept_gap, restart, seed):
+    """Iterated local search: ruin & recreate ``current``, improve it, and keep the step when its
+    prize is at least the current prize minus ``accept_gap`` times the best prize. ``current``
+    (the walk), ``best`` and ``stale`` (steps since ``best`` improved) are updated in place;
+    the walk restarts from ``best`` after ``restart`` non-improving steps."""
     np.random.seed(seed)
-    n = len(state[3])
-    best = copy_state(state)
+    n = len(current[3])
     best_prize, best_time = collected(inst, best)
-    cur_prize, cur_time = best_prize, best_time
-    cand = copy_state(state)
-    stale = 0
+    cur_prize, cur_time = collected(inst, current)
+    cand = copy_state(current)
     for _ in range(iterations):
-        assign_state(cand, state)
+        assign_state(cand, current)
         ruin(inst, cand, max_remove)
         insert_unvisited(inst, cand, 0.5 + np.random.random(n))
         local_search(inst, cand)
@@ -269,14 +267,13 @@ def ils(inst, state, iterations, max_remove, accept_gap, seed):
         if better(p, t, best_prize, best_time):
             assign_state(best, cand)
             best_prize, best_time = p, t
-            stale = 0
+            stale[0] = 0
         else:
-            stale += 1
+            stale[0] += 1
         if better(p, t, cur_prize, cur_time) or p >= cur_prize - accept_gap * best_prize:
-            assign_state(state, cand)
+            assign_state(current, cand)
             cur_prize, cur_time = p, t
-        if stale > iterations // 10:
-            assign_state(state, best)
+        if stale[0] >= restart:
+            assign_state(current, best)
             cur_prize, cur_time = best_prize, best_time
-            stale = 0
-    return best
+            stale[0] = 0

@@ -34,7 +34,7 @@ class SearchSettings:
 
     algorithm: str = "memetic"  # "paper" = section 3 / Algorithm 1; "memetic" = improved planner
     mode: str = "collaborative"  # or "non_collaborative"
-    population: int = 20  # i_max
+    population: int = 10  # i_max
     generations: int = 200  # t_max
     f_m: float = 0.5  # mutation scaling factor F_M (eq. 9)
     f_c: float = 0.9  # crossover factor F_c (eq. 10)
