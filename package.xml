@@ -23,7 +23,7 @@
   <exec_depend>python3-numba</exec_depend>
   <exec_depend>python3-pymavlink</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
-  <exec_depend>python3-pymap3d</exec_depend>
+  <exec_depend>pymap3d-pip</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
   <exec_depend>python3-tqdm</exec_depend>
 
