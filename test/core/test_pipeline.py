@@ -55,6 +55,8 @@ def test_non_collaborative_stays_in_groups(tiny):
     plan = plan_mission(tiny, PlannerSettings(mode="non_collaborative", **QUICK))
     for k, u in enumerate(plan.uavs):
         assert {s.cp_id for s in u.stops} <= set(groups[k])
+    assert sorted(i for ids in plan.groups.values() for i in ids) == [1, 2, 3, 4, 5, 6]
+    assert {1, 2} <= set(plan.groups["uav_1"]) and {3, 4} <= set(plan.groups["uav_2"])
 
 
 def test_sensors_out_of_every_reach(tiny):

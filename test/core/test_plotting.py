@@ -11,7 +11,7 @@ import pytest  # noqa: E402
 
 from uav_fleet_planner.core.pipeline import PlannerSettings, plan_mission  # noqa: E402
 from uav_fleet_planner.core.plotting import (  # noqa: E402
-    plan_group_labels, plot_convergence, plot_routes, plot_sensor_groups, save_figure,
+    group_labels, plot_convergence, plot_routes, plot_sensor_groups, save_figure,
 )
 from uav_fleet_planner.core.scenario import load_scenario  # noqa: E402
 
@@ -26,8 +26,8 @@ def case():
 
 def test_sensor_groups(case):
     sc, plan = case
-    labels = plan_group_labels(sc, plan)
-    assert len(labels) == 7 and labels[6] == -1  # the dead sensor is read by nobody
+    labels = group_labels(sc, plan)
+    assert labels == [0, 0, 1, 1, labels[4], labels[5], -1]  # the pairs by their UAVs; the dead one in none
     fig, ax = plt.subplots()
     plot_sensor_groups(ax, sc, labels)
     assert sum(len(c.get_offsets()) for c in ax.collections) == 7 + 1  # every sensor, plus the dead mark
@@ -56,8 +56,9 @@ def test_convergence_and_save(case, tmp_path):
     plot_convergence(ax, plan.history, "total_cost")
     assert list(ax.get_lines()[0].get_ydata()) == [h["total_cost"] for h in plan.history]
     ax.clear()
-    plot_convergence(ax, plan.history, "time_difference")
+    plot_convergence(ax, plan.history, "time_difference", "collaborative")
     assert len(ax.get_lines()) == 2  # one per UAV
+    assert ax.get_title() == "Time difference T_diff per UAV (s) (collaborative)"
     with pytest.raises(ValueError):
         plot_convergence(ax, plan.history, "speed")
     plt.close(fig)

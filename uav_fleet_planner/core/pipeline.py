@@ -129,7 +129,8 @@ def make_plan(scenario: Scenario, settings: PlannerSettings, plan_id: int, cps: 
     plan = Plan(plan_id=plan_id, scenario_name=scenario.name, mode=settings.mode, algorithm=settings.algorithm,
                 seed=settings.seed, settings=asdict(settings), uavs=uav_plans,
                 abandoned=abandoned_sensors(scenario, cps, problem, routes, groups, settings.mode, collected),
-                history=[asdict(h) for h in history], collected=sorted(collected), start_time_s=start_time_s)
+                history=[asdict(h) for h in history], collected=sorted(collected), start_time_s=start_time_s,
+                groups={u: sorted(i for n in g for i in cps[n].sensor_ids) for u, g in zip(uav_ids, groups)})
     plan.metrics = compute_metrics(scenario, plan, problem, routes).to_dict()
     return plan
 

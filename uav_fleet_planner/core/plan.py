@@ -16,6 +16,7 @@ JSON (:func:`plan_to_json` / :func:`plan_from_json`), one object::
                           "arrival_s": .., "departure_s": ..}, ...]}, ...],
      "abandoned": {"17": "not enough battery in the fleet", ...},   # sensor id -> reason
      "collected": [5, 6],                          # sensors already read before this plan
+     "groups": {"uav_1": [1, 2, 5], ...},          # SN-group (precedence-based k-means) per UAV
      "metrics": {...},                             # metrics.Metrics as a mapping
      "history": [{"generation": 0, "total_cost": .., "vehicle_cost": [..], "violation": [..],
                   "time_difference": [..]}, ...]}
@@ -104,6 +105,7 @@ class Plan:
     history: list[dict] = field(default_factory=list)
     collected: list[int] = field(default_factory=list)
     start_time_s: float = 0.0
+    groups: dict[str, list[int]] = field(default_factory=dict)  # uav id -> sensor ids of its SN-group
 
     def uav(self, uav_id: str) -> UavPlan:
         """The plan of UAV ``uav_id`` (KeyError if none)."""

@@ -16,9 +16,10 @@ _TITLES = {"total_cost": "Total mission cost", "vehicle_cost": "Operation cost p
            "violation": "Time violation per UAV (s)", "time_difference": "Time difference T_diff per UAV (s)"}
 
 
-def plan_group_labels(scenario: Scenario, plan: Plan) -> list[int]:
-    """Per sensor of ``scenario`` the index of the UAV that reads it in ``plan`` (-1: nobody)."""
-    owner = {i: k for k, u in enumerate(plan.uavs) for i in u.sensor_ids}
+def group_labels(scenario: Scenario, plan: Plan) -> list[int]:
+    """Per sensor of ``scenario`` the index (in ``plan.uavs``) of the UAV whose SN-group holds it, -1: none."""
+    index = {u.uav_id: k for k, u in enumerate(plan.uavs)}
+    owner = {i: index[u] for u, ids in plan.groups.items() for i in ids}
     return [owner.get(s.id, -1) for s in scenario.sensors]
 
 
@@ -78,8 +79,9 @@ def plot_routes(ax: Axes, scenario: Scenario, plan: Plan) -> Axes:
     return ax
 
 
-def plot_convergence(ax: Axes, history: Sequence[Mapping | object], what: str = "total_cost") -> Axes:
-    """Figs. 8-9: one series of the search ``history`` (records or their dicts) over generations."""
+def plot_convergence(ax: Axes, history: Sequence[Mapping | object], what: str = "total_cost", label: str = "") -> Axes:
+    """Figs. 8-9: one series of the search ``history`` (records or their dicts) over generations;
+    ``label`` is added to the title."""
     if what not in SERIES:
         raise ValueError(f"what: {what!r} is not one of {SERIES}")
     recs = [h if isinstance(h, Mapping) else vars(h) for h in history]
@@ -92,7 +94,7 @@ def plot_convergence(ax: Axes, history: Sequence[Mapping | object], what: str = 
             ax.plot(gen, values[:, k], "-", color=f"C{k}", label=f"U_{k + 1}")
         ax.legend(fontsize="x-small")
     ax.set_xlabel("generation")
-    ax.set_title(_TITLES[what])
+    ax.set_title(f"{_TITLES[what]} ({label})" if label else _TITLES[what])
     return ax
 
 
