@@ -13,6 +13,11 @@ say() { echo "bootstrap: $*"; }
 die() { echo "bootstrap: error: $*" >&2; exit 1; }
 need() { command -v "$1" >/dev/null 2>&1 || die "'$1' not found; install it: $2"; }
 hash_of() { cat "$@" | sha256sum | cut -c1-16; }
+# pip, quietly: this machine's pip.conf names local index folders that do not exist on every host
+pip_install() {
+  "$VENV/bin/python" -m pip install -q "$@" 2>&1 | { grep -v "^WARNING: Location '.*' is ignored" || true; }
+  return "${PIPESTATUS[0]}"
+}
 
 if [ "${ROS_DISTRO:-}" = jazzy ] && python3 -c 'import rclpy' >/dev/null 2>&1; then
   MODE=system
@@ -48,10 +53,9 @@ if [ "$(cat "$VENV/.stamp-pip" 2>/dev/null)" != "$want" ]; then
   say "installing ${REQS[*]}"
   if [ "$MODE" = system ]; then
     # keep the numpy that the system's ROS message packages were built against
-    "$VENV/bin/python" -m pip install -q -r requirements/system.txt \
-      -c <(python3 -c 'import numpy; print("numpy==" + numpy.__version__)')
+    pip_install -r requirements/system.txt -c <(python3 -c 'import numpy; print("numpy==" + numpy.__version__)')
   else
-    "$VENV/bin/python" -m pip install -q -r requirements/lock.txt
+    pip_install -r requirements/lock.txt
     "$VENV/bin/python" scripts/fix_wheel_cmake.py "$VENV"
   fi
   echo "$want" > "$VENV/.stamp-pip"
