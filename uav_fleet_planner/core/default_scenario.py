@@ -20,9 +20,19 @@ import numpy as np
 
 from .scenario import PRIORITY_WEIGHTS, HoverModel, Scenario, Sensor, Uav, load_scenario, save_scenario
 
-#: The shipped copy of ``default_scenario(DEFAULT_SEED)``.
-DEFAULT_SCENARIO_PATH = Path(__file__).resolve().parents[2] / "config" / "scenarios" / "mount_dandenong_128.yaml"
 DEFAULT_SEED = 128
+
+
+def _shipped_path(name: str = "mount_dandenong_128.yaml") -> Path:
+    """``config/scenarios/<name>`` of the source tree, else of the installed ``share/uav_fleet_planner``."""
+    here = Path(__file__).resolve()
+    tree = here.parents[2] / "config" / "scenarios" / name
+    installed = (p / "share" / "uav_fleet_planner" / "config" / "scenarios" / name for p in here.parents)
+    return tree if tree.exists() else next((p for p in installed if p.exists()), tree)
+
+
+#: The shipped copy of ``default_scenario(DEFAULT_SEED)``.
+DEFAULT_SCENARIO_PATH = _shipped_path()
 
 #: 37 deg 49' 40" S, 145 deg 21' 09" E: the south-west corner of the map (local ENU origin).
 ORIGIN_LAT = -(37 + 49 / 60 + 40 / 3600)
