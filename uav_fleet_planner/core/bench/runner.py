@@ -27,8 +27,9 @@ Solver = Callable[[Problem, float, int], Routes]
 
 #: Solvers the planner is measured against; summary ratios are taken against these.
 PEERS = ("ortools", "pyvrp")
-#: Environment variables that pin numeric libraries to one thread.
-THREAD_VARIABLES = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "NUMBA_NUM_THREADS")
+#: Environment variables that pin numeric libraries to one thread. NUMBA_NUM_THREADS is left
+#: alone: changing it after numba has started its pool fails; numba.set_num_threads is used.
+THREAD_VARIABLES = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")
 
 
 @dataclass(frozen=True, eq=False)
