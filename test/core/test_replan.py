@@ -82,3 +82,13 @@ def test_default_scenario_one_uav_drops_out_in_under_a_second():
     assert plan.uav("uav_2").stops == [] and not plan.uav("uav_2").alive
     lost = set(previous.uav("uav_2").sensor_ids) - set(collected)
     assert lost and len(lost & set(plan.visited_sensors)) > 0  # survivors take some of its sensors
+
+
+def test_unchanged_state_keeps_what_the_previous_plan_collects():
+    sc = load_default_scenario()
+    previous = plan_mission(sc, PlannerSettings(generations=10))
+    state = FleetState([UavState(u.id, u.start_x, u.start_y, u.endurance_s, airborne=False) for u in sc.uavs])
+    plan = replan(sc, previous, state, PlannerSettings(generations=0))  # no search: the warm start itself
+    assert check_plan(sc, plan) == []
+    assert plan.metrics["collected_priority"] >= previous.metrics["collected_priority"] - 1e-6
+    assert [u.takeoff_s for u in plan.uavs] == [u.t0_s / 2 for u in sc.uavs]

@@ -18,7 +18,6 @@ import numpy as np
 from .collection_points import CollectionPoint, collection_points
 from .pipeline import PlannerSettings, build_problem, make_plan, sn_groups
 from .plan import Plan
-from .problem import Problem
 from .scenario import Scenario, ScenarioError, Sensor
 from .search import solve
 
@@ -98,10 +97,7 @@ def replan(scenario: Scenario, previous: Plan, state: FleetState, settings: Plan
         fixed_times=np.array([t + u.t0_s / 2 for t, u in zip(takeoff, uavs)]),
     )
     groups = sn_groups(problem, cps, settings.seed)
-    warm = [previous_route.get(u.id, []) for u in uavs]
-    if settings.mode == "non_collaborative":
-        warm = [[i for i in r if i in set(g)] for r, g in zip(warm, groups)]
-    warm = [_fit(problem, k, r) for k, r in enumerate(warm)]
+    warm = [previous_route.get(u.id, []) for u in uavs]  # the search repairs what no longer fits
     result = solve(problem, settings.search_settings(), groups=groups, warm_start=warm, stop=stop, progress=progress)
     live_ids = {st.uav_id for st in live}
     return make_plan(sc, settings, previous.plan_id + 1, cps, problem, result.routes, groups,
@@ -109,10 +105,3 @@ def replan(scenario: Scenario, previous: Plan, state: FleetState, settings: Plan
                      dead_uavs=[u.id for u in sc.uavs if u.id not in live_ids], collected=sorted(collected),
                      start_time_s=state.time_s)
 
-
-def _fit(problem: Problem, k: int, route: list[int]) -> list[int]:
-    """``route`` with its lowest-prize nodes dropped until vehicle ``k``'s budget holds."""
-    route = list(route)
-    while route and problem.route_duration(k, route) > problem.budget[k]:
-        route.remove(min(route, key=lambda i: problem.prize[i]))
-    return route
