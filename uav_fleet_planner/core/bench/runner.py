@@ -242,12 +242,14 @@ def summary_table(summaries: Sequence[SolverSummary]) -> tuple[list[str], list[l
     """Header and cells of the summary: one line per solver."""
     groups = list(dict.fromkeys(g for s in summaries for g in s.top_gap))
     ratios = list(dict.fromkeys(k for s in summaries for k in s.ratios))
-    header = ["solver", "runs", "infeasible", "median default"]
+    default = any(s.default_median is not None for s in summaries)
+    header = ["solver", "runs", "infeasible"] + ["median default"] * default
     header += [f"gap {g}" for g in groups] + [f"x {k}" for k in ratios]
     cells = []
     for s in summaries:
         line = [s.solver, str(s.runs), str(s.infeasible)]
-        line.append("-" if s.default_median is None else _number(s.default_median))
+        if default:
+            line.append("-" if s.default_median is None else _number(s.default_median))
         line += [f"{100 * s.top_gap[g]:.2f}%" if g in s.top_gap else "-" for g in groups]
         line += [f"{s.ratios[k]:.3f}" if k in s.ratios else "-" for k in ratios]
         cells.append(line)
