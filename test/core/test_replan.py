@@ -6,7 +6,7 @@ from pathlib import Path
 import pytest
 
 from uav_fleet_planner.core.default_scenario import load_default_scenario
-from uav_fleet_planner.core.pipeline import OUT_OF_REACH, PlannerSettings, plan_mission
+from uav_fleet_planner.core.pipeline import NO_UAV, OUT_OF_REACH, PlannerSettings, plan_mission
 from uav_fleet_planner.core.plan import check_plan
 from uav_fleet_planner.core.replan import FleetState, UavState, replan, updated_scenario
 from uav_fleet_planner.core.scenario import ScenarioError, Sensor, load_scenario
@@ -53,6 +53,14 @@ def test_nothing_in_reach_is_abandoned_with_a_reason(tiny, previous):
     assert plan.visited_sensors == []
     assert plan.abandoned == {3: OUT_OF_REACH, 4: OUT_OF_REACH, 5: OUT_OF_REACH, 8: OUT_OF_REACH,
                               6: "sensor dead", 7: "sensor dead"}
+
+
+def test_no_uav_left(tiny, previous):
+    state = FleetState([UavState("uav_1", 0.0, 0.0, 100.0, alive=False)], collected=[1], time_s=50.0)
+    plan = replan(tiny, previous, state, PlannerSettings(**QUICK))
+    assert check_plan(tiny, plan) == []
+    assert [u.alive for u in plan.uavs] == [False, False] and plan.collected == [1]
+    assert plan.abandoned == {2: NO_UAV, 3: NO_UAV, 4: NO_UAV, 5: NO_UAV, 6: NO_UAV, 7: "sensor dead"}
 
 
 def test_bad_fleet_state(tiny, previous):

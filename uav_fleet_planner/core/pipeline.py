@@ -29,6 +29,7 @@ OUT_OF_REACH = "outside every UAV's reach"
 FLEET_SHORT = "not enough battery in the fleet"
 GROUP_SHORT = "not enough battery in its group's UAV"
 GROUP_OUT_OF_REACH = "outside its group's UAV's reach"
+NO_UAV = "no UAV left"
 
 
 @dataclass
@@ -80,7 +81,7 @@ def build_problem(scenario: Scenario, cps: Sequence[CollectionPoint], uavs: Sequ
 
 def sn_groups(problem: Problem, cps: Sequence[CollectionPoint], seed: int) -> list[list[int]]:
     """Node indices of the SN-group of every vehicle (precedence-based k-means, optimal assignment)."""
-    if problem.n == 0:
+    if problem.n == 0 or problem.q == 0:
         return [[] for _ in range(problem.q)]
     mean_rho = np.array([c.priority / len(c.sensor_ids) for c in cps])
     labels = priority_kmeans(problem.xy, mean_rho, problem.q, seed)
@@ -146,7 +147,9 @@ def abandoned_sensors(scenario: Scenario, cps: Sequence[CollectionPoint], proble
     for i, cp in enumerate(cps):
         if i in visited:
             continue
-        if not reach[:, i].any():
+        if problem.q == 0:
+            reason = NO_UAV
+        elif not reach[:, i].any():
             reason = OUT_OF_REACH
         elif mode == "non_collaborative" and i in owner:
             reason = GROUP_SHORT if reach[owner[i], i] else GROUP_OUT_OF_REACH
