@@ -226,9 +226,9 @@ def _kind(v: Any) -> str:
     return f"{type(v).__name__} {v!r}" if not isinstance(v, (dict, list)) else type(v).__name__
 
 
-def _in_bounds(f: _Fields, key: str, v: float, lo: float, hi: float, axis: str) -> None:
+def _in_bounds(f: _Fields, key: str, v: float, lo: float, hi: float) -> None:
     if not lo <= v <= hi:
-        raise f.fail(key, f"outside the map bounds ({axis} in [{lo:g}, {hi:g}], got {v:g})")
+        raise f.fail(key, f"outside the map bounds ({key} in [{lo:g}, {hi:g}], got {v:g})")
 
 
 def scenario_from_dict(d: Any, source: str = "<dict>") -> Scenario:
@@ -247,12 +247,12 @@ def scenario_from_dict(d: Any, source: str = "<dict>") -> Scenario:
     dock = top.sub("dock")
     dock.only("x", "y")
     dock_x, dock_y = dock.number("x"), dock.number("y")
-    _in_bounds(dock, "x", dock_x, x_min, x_max, "x")
-    _in_bounds(dock, "y", dock_y, y_min, y_max, "y")
+    _in_bounds(dock, "x", dock_x, x_min, x_max)
+    _in_bounds(dock, "y", dock_y, y_min, y_max)
     h = _Fields(top.get("hover", {}), "hover", source)
     h.only("link_rate_Bps", "hello_s")
-    hover = HoverModel(h.number("link_rate_Bps", 250_000.0, low=0.0, strict_low=True),
-                       h.number("hello_s", 2.0, low=0.0))
+    hover = HoverModel(h.number("link_rate_Bps", HoverModel.link_rate_Bps, low=0.0, strict_low=True),
+                       h.number("hello_s", HoverModel.hello_s, low=0.0))
 
     uavs = []
     for u in top.items("uavs"):
@@ -260,15 +260,15 @@ def scenario_from_dict(d: Any, source: str = "<dict>") -> Scenario:
         start = u.sub("start")
         start.only("x", "y")
         sx, sy = start.number("x"), start.number("y")
-        _in_bounds(start, "x", sx, x_min, x_max, "x")
-        _in_bounds(start, "y", sy, y_min, y_max, "y")
-        endurance = u.number("endurance_s", 3600.0, low=0.0, strict_low=True)
-        reserve = u.number("reserve_s", 0.0, low=0.0)
+        _in_bounds(start, "x", sx, x_min, x_max)
+        _in_bounds(start, "y", sy, y_min, y_max)
+        endurance = u.number("endurance_s", Uav.endurance_s, low=0.0, strict_low=True)
+        reserve = u.number("reserve_s", Uav.reserve_s, low=0.0)
         if reserve >= endurance:
             raise u.fail("reserve_s", f"must be < endurance_s ({endurance:g}), got {reserve:g}")
-        uavs.append(Uav(u.string("id"), sx, sy, u.number("speed_mps", 10.0, low=0.0, strict_low=True),
-                        endurance, reserve, u.number("t0_s", 30.0, low=0.0),
-                        u.number("altitude_m", 30.0, low=0.0, strict_low=True)))
+        uavs.append(Uav(u.string("id"), sx, sy, u.number("speed_mps", Uav.speed_mps, low=0.0, strict_low=True),
+                        endurance, reserve, u.number("t0_s", Uav.t0_s, low=0.0),
+                        u.number("altitude_m", Uav.altitude_m, low=0.0, strict_low=True)))
     if not uavs:
         raise top.fail("uavs", "at least one UAV is required")
     _unique(top, "uavs", [u.id for u in uavs])
@@ -278,18 +278,18 @@ def scenario_from_dict(d: Any, source: str = "<dict>") -> Scenario:
         s.only("id", "x", "y", "data_priority", "read_cycle_s", "residual_energy", "last_read_s",
                "buffer_bytes", "buffer_fill", "alive", "priority")
         x, y = s.number("x"), s.number("y")
-        _in_bounds(s, "x", x, x_min, x_max, "x")
-        _in_bounds(s, "y", y, y_min, y_max, "y")
+        _in_bounds(s, "x", x, x_min, x_max)
+        _in_bounds(s, "y", y, y_min, y_max)
         override = s.number("priority", None, low=1.0, high=100.0) if s.data.get("priority") is not None else None
         sensors.append(Sensor(
             s.integer("id"), x, y,
-            data_priority=s.number("data_priority", 50.0, low=1.0, high=100.0),
-            read_cycle_s=s.number("read_cycle_s", 3600.0, low=0.0, strict_low=True),
-            residual_energy=s.number("residual_energy", 1.0, low=0.0, high=1.0),
-            last_read_s=s.number("last_read_s", 0.0, low=0.0),
-            buffer_bytes=s.number("buffer_bytes", 1.0e6, low=0.0),
-            buffer_fill=s.number("buffer_fill", 0.5, low=0.0, high=1.0),
-            alive=s.boolean("alive", True),
+            data_priority=s.number("data_priority", Sensor.data_priority, low=1.0, high=100.0),
+            read_cycle_s=s.number("read_cycle_s", Sensor.read_cycle_s, low=0.0, strict_low=True),
+            residual_energy=s.number("residual_energy", Sensor.residual_energy, low=0.0, high=1.0),
+            last_read_s=s.number("last_read_s", Sensor.last_read_s, low=0.0),
+            buffer_bytes=s.number("buffer_bytes", Sensor.buffer_bytes, low=0.0),
+            buffer_fill=s.number("buffer_fill", Sensor.buffer_fill, low=0.0, high=1.0),
+            alive=s.boolean("alive", Sensor.alive),
             priority=override,
         ))
     _unique(top, "sensors", [s.id for s in sensors])
@@ -299,7 +299,7 @@ def scenario_from_dict(d: Any, source: str = "<dict>") -> Scenario:
         origin_lat=o.number("lat", low=-90.0, high=90.0), origin_lon=o.number("lon", low=-180.0, high=180.0),
         origin_alt=o.number("alt", 0.0), dock_x=dock_x, dock_y=dock_y, uavs=tuple(uavs),
         sensors=tuple(sensors), hover=hover,
-        link_range_m=top.number("link_range_m", 100.0, low=0.0, strict_low=True),
+        link_range_m=top.number("link_range_m", Scenario.link_range_m, low=0.0, strict_low=True),
     )
 
 
