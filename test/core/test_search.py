@@ -152,3 +152,11 @@ def test_unknown_settings_rejected():
         solve(tiny(), SearchSettings(algorithm="ga"))
     with pytest.raises(ValueError):
         solve(tiny(), SearchSettings(mode="solo"))
+
+
+@pytest.mark.parametrize("algorithm", ["paper", "memetic"])
+def test_unreachable_end_gives_empty_routes(algorithm):
+    problem = Problem(xy=[[1, 1]], prize=[1], service=[0], start_xy=[[0, 0]], end_xy=[10, 0],
+                      speed=1.0, budget=5.0)
+    result = solve(problem, SearchSettings(algorithm=algorithm, population=4, generations=1))
+    assert result.routes == [[]]
