@@ -158,7 +158,8 @@ def test_tcp_client_as_for_ardupilot_sitl(backend, until):
     b = MavlinkBackend("uav_1", f"tcp:127.0.0.1:{tcp_port}")
     try:
         assert until(lambda: b.link is not None and b.link.telemetry().position_valid, 5.0)
-        assert b.step(0.0).state == S.IDLE and emu.received.get("COMMAND_LONG") == 4
+        assert until(lambda: emu.received.get("COMMAND_LONG") == 4, 2.0)  # the 4 stream requests
+        assert b.step(0.0).state == S.IDLE
     finally:
         b.close()
         emu.stop()
