@@ -9,7 +9,6 @@ import subprocess
 import time
 from pathlib import Path
 
-import pytest
 from rclpy.node import Node
 
 from uav_fleet_msgs.msg import FleetPlan, MissionProgress, SensorState, UavStatus

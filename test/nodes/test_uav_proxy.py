@@ -260,7 +260,7 @@ def test_main_exits_non_zero_on_unknown_uav():
         [sys.executable, "-m", "uav_fleet_planner.nodes.uav_proxy", "--ros-args", "-p", "uav_id:=uav_9",
          "-p", f"scenario_file:={FIXTURE}"],
         capture_output=True, text=True, timeout=60, env=os.environ.copy())
-    assert proc.returncode == 1, proc.stderr
+    assert proc.returncode == 2, proc.stderr
     assert "uav_9" in proc.stderr and "uav_1, uav_2" in proc.stderr
 
 

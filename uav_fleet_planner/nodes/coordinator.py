@@ -14,10 +14,8 @@ from __future__ import annotations
 import sys
 import time
 
-import rclpy
 from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.clock import Clock, ClockType
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 
 from uav_fleet_msgs.msg import FleetPlan, MissionProgress, SensorNetwork, SensorState as SensorStateMsg, UavStatus
@@ -193,21 +191,7 @@ class CoordinatorNode(Node):
 
 
 def main(args=None) -> int:
-    rclpy.init(args=args)
-    try:
-        node = CoordinatorNode()
-    except (ScenarioError, ValueError, OSError) as e:
-        print(f"coordinator: error: {e}", file=sys.stderr)
-        rclpy.try_shutdown()
-        return 2
-    try:
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        node.destroy_node()
-        rclpy.try_shutdown()
-    return 0
+    return itf.run_node(CoordinatorNode, "coordinator", (ScenarioError, ValueError, OSError), args)
 
 
 if __name__ == "__main__":

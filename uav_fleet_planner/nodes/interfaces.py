@@ -247,3 +247,29 @@ def check_status(msg: UavStatus) -> str | None:
     if len(msg.sensors_missed) != len(msg.missed_reasons):
         return f"status of {msg.uav_id}: {len(msg.sensors_missed)} missed sensors but {len(msg.missed_reasons)} reasons"
     return None
+
+
+def run_node(node_class, name: str, config_errors: tuple[type[BaseException], ...], args=None) -> int:
+    """The ``main`` of every node: init, construct, spin until Ctrl-C or shutdown, clean up.
+
+    A configuration error (one of ``config_errors``: a bad parameter or scenario) is logged as
+    FATAL with its message and gives exit code 2; Ctrl-C, also during start-up, exits 0.
+    """
+    import rclpy
+    from rclpy.executors import ExternalShutdownException
+
+    rclpy.init(args=args)
+    node, code = None, 0
+    try:
+        node = node_class()
+        rclpy.spin(node)
+    except config_errors as e:
+        rclpy.logging.get_logger(name).fatal(f"{name}: {e}")
+        code = 2
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+    return code

@@ -9,10 +9,8 @@ from __future__ import annotations
 
 import sys
 
-import rclpy
 from nav_msgs.msg import Path
 from rcl_interfaces.msg import ParameterDescriptor
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from visualization_msgs.msg import MarkerArray
 
@@ -189,24 +187,7 @@ def plan_collection_points(sensors: list[Sensor], plan: Plan) -> list[Collection
 
 
 def main(args=None) -> int:
-    rclpy.init(args=args)
-    try:
-        node = PlannerNode()
-    except (ScenarioError, ValueError, OSError) as e:
-        print(f"planner: error: {e}", file=sys.stderr)
-        rclpy.try_shutdown()
-        return 2
-    except KeyboardInterrupt:
-        rclpy.try_shutdown()
-        return 0
-    try:
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        node.destroy_node()
-        rclpy.try_shutdown()
-    return 0
+    return itf.run_node(PlannerNode, "planner", (ScenarioError, ValueError, OSError), args)
 
 
 if __name__ == "__main__":

@@ -25,14 +25,12 @@ from __future__ import annotations
 import math
 import sys
 
-import rclpy
 from builtin_interfaces.msg import Time
 from geometry_msgs.msg import Pose, PoseStamped, Quaternion
 from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.clock import Clock
 from rclpy.clock_type import ClockType
 from rclpy.exceptions import ParameterException
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from sensor_msgs.msg import BatteryState
 
@@ -43,7 +41,8 @@ from ..backends.sim import Faults, SimBackend, Upload
 from ..core.default_scenario import DEFAULT_SCENARIO_PATH, DEFAULT_SEED, default_scenario, load_default_scenario
 from ..core.scenario import Scenario, ScenarioError, Uav, load_scenario
 from ..core.sensor_field import SensorField, SimulatedSensor
-from .interfaces import FRAME_ID, LATCHED, STREAM, flight_route, header, point, status_msg, uav_topic
+from . import interfaces as itf
+from .interfaces import LATCHED, STREAM, flight_route, header, point, status_msg, uav_topic
 
 BACKENDS = ("sim", "mavlink")
 #: States in which the battery is being drained by flight.
@@ -327,22 +326,7 @@ class UavProxyNode(Node):
 
 
 def main(args=None) -> int:
-    rclpy.init(args=args)
-    node = None
-    code = 0
-    try:
-        node = UavProxyNode()
-        rclpy.spin(node)
-    except ProxyConfigError as exc:
-        rclpy.logging.get_logger("uav_proxy").fatal(str(exc))
-        code = 1
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
-    return code
+    return itf.run_node(UavProxyNode, "uav_proxy", (ProxyConfigError,), args)
 
 
 if __name__ == "__main__":
