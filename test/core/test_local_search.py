@@ -72,14 +72,14 @@ def test_local_search_and_ils_are_feasible_and_seeded():
     state = ev.empty_state(40, 3, inst)
     ev.insert_unvisited(inst, state, np.ones(40))
     greedy = ev.collected(inst, state)
-    ls.local_search(inst, state)
+    ls.local_search(inst, state, np.inf)
     after = ev.collected(inst, state)
     assert not check_routes(problem, ev.routes_of(state))
     assert after[0] >= greedy[0]
     runs = []
     for _ in range(2):
         current, best = ev.copy_state(state), ev.copy_state(state)
-        ls.ils(inst, current, best, np.zeros(1, dtype=np.int64), 200, 5, 0.02, 50, 11)
+        ls.ils(inst, current, best, np.zeros(1, dtype=np.int64), 200, 5, 0.02, 50, np.inf, 11)
         runs.append(ev.routes_of(best))
         assert not check_routes(problem, ev.routes_of(current))
     assert runs[0] == runs[1]

@@ -192,12 +192,12 @@ def write_back(state: tuple, keys: np.ndarray) -> np.ndarray:
     return 0.5 * np.clip(keys, 0.0, 1.0) + 0.5 * (state[3] >= 0)
 
 
-def decode_keys(inst: tuple, keys: np.ndarray) -> tuple:
+def decode_keys(inst: tuple, keys: np.ndarray, deadline: float) -> tuple:
     """Memetic decoding: greedy insertion biased by the keys, then local search."""
     n, q = len(inst[1]), len(inst[3])
     state = ev.empty_state(n, q, inst)
     ev.insert_unvisited(inst, state, 0.5 + np.clip(keys, 0.0, 1.0))
-    local_search(inst, state)
+    local_search(inst, state, deadline)
     return state
 
 
@@ -210,65 +210,58 @@ def memetic_de(
     f_c: float,
     rng: np.random.Generator,
     on_generation: OnGeneration,
-    time_left: Callable[[], float],
+    deadline: float,
 ) -> tuple:
     """Memetic DE: keys -> greedy decode -> LS -> short ILS -> greedy selection (eq. 12), while an
     elite ILS walk continues from generation to generation. ``seeds`` are feasible plans put into
-    the first population (warm starts, groups). Returns the best plan; anytime: work is sized to
-    end by the deadline given by ``time_left()``."""
+    the first population (warm starts, groups); generation 0 reports the best of them before any
+    search. Returns the best plan; anytime: all work stops at ``deadline`` (perf_counter)."""
     n = problem.n
     max_remove = int(np.clip(n // 5, 2, MAX_REMOVE))
-    sec_per_iter = [0.0]
 
-    def objective(state: tuple) -> tuple[float, float]:
-        return ev.collected(inst, state)
+    def rank(state: tuple) -> tuple[float, float]:
+        prize, duration = ev.collected(inst, state)
+        return prize, -duration
+
+    def improves(a: tuple, b: tuple) -> bool:
+        return ev.better(*ev.collected(inst, a), *ev.collected(inst, b))
 
     def run_ils(current: tuple, best: tuple, stale: np.ndarray, iterations: int, restart: int) -> None:
-        """ILS steps, as many as fit before the deadline (measured cost per step)."""
-        left = time_left()
-        if sec_per_iter[0] > 0 and left < np.inf:
-            iterations = int(min(iterations, left / sec_per_iter[0]))
-        if iterations <= 0:
-            return
-        start = time.perf_counter()
-        ils(inst, current, best, stale, iterations, max_remove, ACCEPT_GAP, restart,
+        ils(inst, current, best, stale, iterations, max_remove, ACCEPT_GAP, restart, deadline,
             int(rng.integers(2**31)))
-        spent = (time.perf_counter() - start) / iterations
-        sec_per_iter[0] = spent if sec_per_iter[0] == 0 else 0.7 * sec_per_iter[0] + 0.3 * spent
 
-    pop = list(seeds)
-    for s in pop:
-        local_search(inst, s)
-    best = ev.copy_state(max(pop, key=lambda s: (objective(s)[0], -objective(s)[1])))
+    best = ev.copy_state(max(seeds, key=rank))
     if on_generation(0, best):
         return best
-    while len(pop) < max(population, 4) and time_left() > 0:
-        pop.append(decode_keys(inst, rng.random(n)))
-    X = np.array([write_back(s, rng.random(n)) for s in pop])
+    pop = list(seeds)
+    while len(pop) < max(population, 4) and time.perf_counter() < deadline:
+        pop.append(ev.empty_state(n, problem.q, inst))
+        ev.insert_unvisited(inst, pop[-1], 0.5 + rng.random(n))
     for s in pop:
-        if ev.better(*objective(s), *objective(best)):
+        local_search(inst, s, deadline)
+        if improves(s, best):
             ev.assign_state(best, s)
+    X = np.array([write_back(s, rng.random(n)) for s in pop])
     walker, stale = ev.copy_state(best), np.zeros(1, dtype=np.int64)
     t = 0
-    while time_left() > 0 and len(pop) >= 4:
+    while True:
         t += 1
-        T = crossover(X, mutate(X, f_m, rng), f_c, rng)
-        for i in range(len(pop)):
-            if time_left() <= 0:
+        T = crossover(X, mutate(X, f_m, rng), f_c, rng) if len(pop) >= 4 else X[:0]
+        for i, keys in enumerate(T):
+            if time.perf_counter() >= deadline:
                 break
-            trial = decode_keys(inst, T[i])
+            trial = decode_keys(inst, keys, deadline)
             trial_best = ev.copy_state(trial)
             run_ils(trial, trial_best, np.zeros(1, dtype=np.int64), TRIAL_ILS, TRIAL_ILS)
-            if ev.better(*objective(trial_best), *objective(pop[i])):  # eq. 12
-                pop[i], X[i] = trial_best, write_back(trial_best, T[i])
-                if ev.better(*objective(trial_best), *objective(best)):
+            if improves(trial_best, pop[i]):  # eq. 12
+                pop[i], X[i] = trial_best, write_back(trial_best, keys)
+                if improves(trial_best, best):
                     ev.assign_state(best, trial_best)
                     ev.assign_state(walker, trial_best)
-        before = objective(best)
+        before = ev.copy_state(best)
         run_ils(walker, best, stale, ELITE_ILS, RESTART)
-        if ev.better(*objective(best), *before):
-            worst = min(range(len(pop)), key=lambda i: (objective(pop[i])[0], -objective(pop[i])[1]))
+        if improves(best, before):
+            worst = min(range(len(pop)), key=lambda i: rank(pop[i]))
             pop[worst], X[worst] = ev.copy_state(best), write_back(best, X[worst])
-        if on_generation(t, best):
-            break
-    return best
+        if on_generation(t, best) or time.perf_counter() >= deadline:
+            return best

@@ -14,8 +14,10 @@ vehicle ``speed``, ``budget``, ``fixed``, the ``allowed`` (q, n) vehicle/node ma
 
 from __future__ import annotations
 
+import time
+
 import numpy as np
-from numba import njit
+from numba import njit, objmode
 
 from .problem import Problem, Routes
 
@@ -53,6 +55,14 @@ def make_instance(problem: Problem, allowed: np.ndarray | None = None) -> tuple:
         np.ascontiguousarray(allowed, dtype=np.bool_),
         np.ascontiguousarray(near, dtype=np.int64),
     )
+
+
+@njit(cache=True)
+def now():
+    """``time.perf_counter()`` from compiled code, for deadlines."""
+    with objmode(t="float64"):
+        t = time.perf_counter()
+    return t
 
 
 @njit(cache=True)

@@ -26,6 +26,7 @@ from .evaluate import (
     fits,
     insert_at,
     insert_unvisited,
+    now,
     refresh,
     remove_at,
 )
@@ -201,13 +202,13 @@ def replace_pass(inst, state):
 
 
 @njit(cache=True)
-def local_search(inst, state):
-    """Apply all moves until none improves the plan."""
+def local_search(inst, state, deadline):
+    """Apply all moves until none improves the plan or ``deadline`` (perf_counter) passes."""
     dur = state[2]
     ones = np.ones(len(state[3]))
     optimised = np.full(len(dur), np.nan)  # route durations after their last 2-opt / or-opt
     changed = True
-    while changed:
+    while changed and now() < deadline:
         for k in range(len(dur)):
             if dur[k] != optimised[k]:
                 two_opt(inst, state, k)
@@ -248,21 +249,23 @@ def ruin(inst, state, max_remove):
 
 
 @njit(cache=True)
-def ils(inst, current, best, stale, iterations, max_remove, accept_gap, restart, seed):
+def ils(inst, current, best, stale, iterations, max_remove, accept_gap, restart, deadline, seed):
     """Iterated local search: ruin & recreate ``current``, improve it, and keep the step when its
     prize is at least the current prize minus ``accept_gap`` times the best prize. ``current``
     (the walk), ``best`` and ``stale`` (steps since ``best`` improved) are updated in place;
-    the walk restarts from ``best`` after ``restart`` non-improving steps."""
+    the walk restarts from ``best`` after ``restart`` non-improving steps. Stops at ``deadline``."""
     np.random.seed(seed)
     n = len(current[3])
     best_prize, best_time = collected(inst, best)
     cur_prize, cur_time = collected(inst, current)
     cand = copy_state(current)
     for _ in range(iterations):
+        if now() >= deadline:
+            break
         assign_state(cand, current)
         ruin(inst, cand, max_remove)
         insert_unvisited(inst, cand, 0.5 + np.random.random(n))
-        local_search(inst, cand)
+        local_search(inst, cand, deadline)
         p, t = collected(inst, cand)
         if better(p, t, best_prize, best_time):
             assign_state(best, cand)

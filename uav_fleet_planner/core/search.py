@@ -167,7 +167,7 @@ def solve(
         seeds.append(start)
         candidates = [ev.copy_state(s) for s in seeds]
         best = memetic_de(problem, inst, seeds, settings.population, settings.f_m, settings.f_c,
-                          rng, on_generation, lambda: deadline - time.perf_counter())
+                          rng, on_generation, deadline)
         candidates.append(best)
     routes = min((ev.routes_of(s) for s in candidates), key=lambda r: total_cost(problem, r, settings.mode))
     return SearchResult(routes=routes, history=history, wall_time=time.perf_counter() - started,
