@@ -53,5 +53,5 @@ def test_compare_writes_tables(tmp_path, capsys):
     assert "| Visited sensors | sum | 6/6 | 6/6 | 99/128 | 126/128 |" in (tmp_path / "table1.md").read_text()
     for mode in ("non_collaborative", "collaborative"):
         assert json.loads((tmp_path / f"plan_{mode}.json").read_text())["mode"] == mode
-    for name in ("groups", "routes", "convergence_total_cost", "convergence_time_difference"):
+    for name in ("groups", "routes", "convergence"):
         assert (tmp_path / f"{name}.png").read_bytes()[:4] == b"\x89PNG"

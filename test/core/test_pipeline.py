@@ -95,7 +95,7 @@ def test_settings_are_checked():
 
 def test_default_scenario_collaboration_covers_more():
     sc = load_default_scenario()
-    plans = {m: plan_mission(sc, PlannerSettings(mode=m, generations=10, seed=1)) for m in
+    plans = {m: plan_mission(sc, PlannerSettings(mode=m, population=8, generations=3, seed=1)) for m in
              ("non_collaborative", "collaborative")}
     for plan in plans.values():
         assert check_plan(sc, plan) == []

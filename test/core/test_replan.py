@@ -72,9 +72,14 @@ def test_bad_fleet_state(tiny, previous):
         replan(tiny, previous, FleetState([UavState("uav_9", 0, 0, 100)]), PlannerSettings(**QUICK))
 
 
-def test_default_scenario_one_uav_drops_out_in_under_a_second():
+@pytest.fixture(scope="module")
+def default_case():
     sc = load_default_scenario()
-    previous = plan_mission(sc, PlannerSettings(generations=10))
+    return sc, plan_mission(sc, PlannerSettings(population=8, generations=3))
+
+
+def test_default_scenario_one_uav_drops_out_in_under_a_second(default_case):
+    sc, previous = default_case
     t_now, states, collected = 1200.0, [], []
     for u in previous.uavs:
         done = [s for s in u.stops if s.departure_s <= t_now]
@@ -92,9 +97,8 @@ def test_default_scenario_one_uav_drops_out_in_under_a_second():
     assert lost and len(lost & set(plan.visited_sensors)) > 0  # survivors take some of its sensors
 
 
-def test_unchanged_state_keeps_what_the_previous_plan_collects():
-    sc = load_default_scenario()
-    previous = plan_mission(sc, PlannerSettings(generations=10))
+def test_unchanged_state_keeps_what_the_previous_plan_collects(default_case):
+    sc, previous = default_case
     state = FleetState([UavState(u.id, u.start_x, u.start_y, u.endurance_s, airborne=False) for u in sc.uavs])
     plan = replan(sc, previous, state, PlannerSettings(generations=0))  # no search: the warm start itself
     assert check_plan(sc, plan) == []

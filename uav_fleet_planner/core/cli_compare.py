@@ -23,7 +23,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     add_search_arguments(p)
     p.add_argument("--out-dir", type=Path, default=Path("out/compare"),
                    help="where table1.csv, table1.md, the plans and the figures (groups.png, routes.png, "
-                   "convergence_*.png) go (default out/compare)")
+                   "convergence.png: Figs. 8-9) go (default out/compare)")
     p.add_argument("--no-paper", action="store_true", help="leave out the paper's columns")
     p.set_defaults(func=run)
 
@@ -51,12 +51,11 @@ def run(args: argparse.Namespace) -> int:
     (out / "table1.md").write_text(table1_markdown(*items, labels=labels))
     for plan in plans:
         (out / f"plan_{plan.mode}.json").write_text(plan_to_json(plan))
-    from .plotting import group_labels, plot_convergence, plot_routes, plot_sensor_groups, save_figure
+    from .plotting import SERIES, group_labels, plot_convergence, plot_routes, plot_sensor_groups, save_figure
 
     save_figure(out / "groups.png", lambda ax: plot_sensor_groups(ax, scenario, group_labels(scenario, plans[0])))
     save_figure(out / "routes.png", *[lambda ax, p=p: plot_routes(ax, scenario, p) for p in plans])
-    for what in ("total_cost", "vehicle_cost", "violation", "time_difference"):
-        save_figure(out / f"convergence_{what}.png",
-                    *[lambda ax, p=p: plot_convergence(ax, p.history, what, p.mode) for p in plans])
+    save_figure(out / "convergence.png", *[lambda ax, p=p, w=w: plot_convergence(ax, p.history, w, p.mode)
+                                           for w in SERIES for p in plans], columns=len(plans))
     print(f"Table 1, plans and figures written to {out}/")
     return 0

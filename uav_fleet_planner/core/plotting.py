@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from typing import Mapping, Sequence
+from typing import Callable, Mapping, Sequence
 
 import numpy as np
 from matplotlib.axes import Axes
@@ -98,11 +98,14 @@ def plot_convergence(ax: Axes, history: Sequence[Mapping | object], what: str = 
     return ax
 
 
-def save_figure(path, *draw) -> None:
-    """Save a row of panels, one per ``draw(ax)`` callable, to ``path`` (Agg backend)."""
+def save_figure(path, *draw: Callable[[Axes], object], columns: int | None = None) -> None:
+    """Save one panel per ``draw(ax)`` callable to ``path``, row by row in ``columns`` columns
+    (default: all in one row); drawn on a bare Figure, so no display is needed."""
     from matplotlib.figure import Figure
 
-    fig = Figure(figsize=(6.5 * len(draw), 6.0), layout="constrained")
-    for ax, fn in zip(fig.subplots(1, len(draw), squeeze=False)[0], draw):
+    columns = columns or len(draw)
+    rows = -(-len(draw) // columns)
+    fig = Figure(figsize=(6.5 * columns, 5.5 * rows), layout="constrained")
+    for ax, fn in zip(fig.subplots(rows, columns, squeeze=False).ravel(), draw):
         fn(ax)
     fig.savefig(path, dpi=110)
