@@ -101,9 +101,11 @@ def test_rerequests_on_timeout_and_invalid_sequence(port, vehicle, gcs):
 
 def test_packet_drop_rate_is_seeded(port, vehicle, gcs):
     link = gcs(port)
-    emu = vehicle(port, drop_rate=0.5, seed=1, heartbeat_hz=20.0)
+    emu = vehicle(port, drop_rate=0.5, seed=1, heartbeat_hz=50.0)
     got = collect(link, {"HEARTBEAT"}, 2.0)
-    assert 12 <= len(got) <= 28 and emu.dropped >= 10  # ~40 sent, half dropped
+    sent, dropped = emu.sent, emu.dropped
+    assert sent - 2 <= len(got) <= sent  # loopback itself loses nothing
+    assert 0.35 < dropped / (sent + dropped) < 0.65 and sent + dropped > 50
 
 
 def test_runs_as_a_module(port, gcs):

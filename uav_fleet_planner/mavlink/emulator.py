@@ -86,7 +86,8 @@ class VehicleEmulator:
         self.mission: list = []  # MISSION_ITEM_INT messages as received
         self.current = self._first_item
         self.reached: list[int] = []
-        self.dropped = 0
+        self.sent = 0
+        self.dropped = 0  # both directions
         self.received: dict[str, int] = {}
         self._hold_end: float | None = None
         self._complete = False  # the last mission item is done
@@ -163,6 +164,7 @@ class VehicleEmulator:
         if self._rng.random() < self.cfg.drop_rate:
             self.dropped += 1
             return
+        self.sent += 1
         self.conn.mav.send(msg)
 
     def _custom_mode(self) -> int:
