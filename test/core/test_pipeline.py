@@ -1,6 +1,5 @@
 """The pipeline from scenario to plan, on tiny cases with known answers and on the default scenario."""
 
-import copy
 from dataclasses import replace
 from pathlib import Path
 
