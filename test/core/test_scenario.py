@@ -111,7 +111,8 @@ def test_malformed_files_name_the_file():
         load_scenario(FIXTURES / "bad_duplicate_sensor.yaml")
     with pytest.raises(ScenarioError, match=r"bad_syntax\.yaml: line 3, column \d+: invalid YAML"):
         load_scenario(FIXTURES / "bad_syntax.yaml")
-    with pytest.raises(ScenarioError, match=r"bad_duplicate_key\.yaml: line 8, column 29: invalid YAML: duplicate key 'x'"):
+    duplicate = r"bad_duplicate_key\.yaml: line 8, column 29: invalid YAML: duplicate key 'x'"
+    with pytest.raises(ScenarioError, match=duplicate):
         load_scenario(FIXTURES / "bad_duplicate_key.yaml")
     with pytest.raises(ScenarioError, match=r"missing\.yaml: cannot read"):
         load_scenario(FIXTURES / "missing.yaml")

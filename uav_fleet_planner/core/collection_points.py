@@ -63,7 +63,8 @@ def _cluster(xy: np.ndarray, link_range: float, seed: int) -> list[tuple[int, li
     return out
 
 
-def _affinity(xy: np.ndarray, d: np.ndarray, idx: np.ndarray, link_range: float, seed: int) -> list[tuple[int, list[int]]]:
+def _affinity(xy: np.ndarray, d: np.ndarray, idx: np.ndarray, link_range: float,
+              seed: int) -> list[tuple[int, list[int]]]:
     if len(idx) <= 2:  # one sensor, or two within range of each other: one CP over the first
         return [(int(idx[0]), [int(i) for i in idx])]
     sub = d[np.ix_(idx, idx)]
