@@ -101,7 +101,7 @@ class MavLink:
                  signing_key: SigningKey | None = None, heartbeat_period_s: float = 1.0, baud: int = 57600):
         self.connection, self.target_system, self.target_component = connection, target_system, target_component
         self.conn = mavutil.mavlink_connection(connection, baud=baud, source_system=source_system,
-                                               source_component=source_component)
+                                               source_component=source_component, autoreconnect=True)
         if signing_key is not None:
             enable_signing(self.conn, signing_key)
         self.heartbeat_period_s = heartbeat_period_s
