@@ -160,3 +160,11 @@ def test_unreachable_end_gives_empty_routes(algorithm):
                       speed=1.0, budget=5.0)
     result = solve(problem, SearchSettings(algorithm=algorithm, population=4, generations=1))
     assert result.routes == [[]]
+
+
+@pytest.mark.parametrize("algorithm", ["paper", "memetic"])
+def test_no_nodes(algorithm):
+    problem = Problem(xy=np.zeros((0, 2)), prize=[], service=[], start_xy=[[0, 0]] * 2,
+                      end_xy=[1, 0], speed=1.0, budget=5.0)
+    result = solve(problem, SearchSettings(algorithm=algorithm))
+    assert result.routes == [[], []] and len(result.history) == 1

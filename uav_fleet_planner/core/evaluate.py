@@ -41,10 +41,11 @@ def make_instance(problem: Problem, allowed: np.ndarray | None = None) -> tuple:
     if allowed is None:
         allowed = np.ones((q, n), dtype=np.bool_)
     K = min(NEIGHBOURS, max(n - 1, 0))
+    near = np.zeros((n, K), dtype=np.int64)
     if K:
-        near = np.argsort(problem.dist + np.diag(np.full(n, np.inf)), axis=1, kind="stable")[:, :K]
-    else:
-        near = np.zeros((n, 0), dtype=np.int64)
+        dist = problem.dist + np.diag(np.full(n, np.inf))
+        near = np.argpartition(dist, K - 1, axis=1)[:, :K]
+        near = np.take_along_axis(near, np.argsort(np.take_along_axis(dist, near, 1), 1, kind="stable"), 1)
     return (
         D,
         problem.prize.astype(np.float64),

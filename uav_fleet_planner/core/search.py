@@ -38,7 +38,7 @@ class SearchSettings:
     generations: int = 200  # t_max
     f_m: float = 0.5  # mutation scaling factor F_M (eq. 9)
     f_c: float = 0.9  # crossover factor F_c (eq. 10)
-    seed: int = 0
+    seed: int = 0  # same seed, same routes (when the run is not cut short by time_limit)
     time_limit: float | None = None  # seconds of wall time
 
 
@@ -151,7 +151,11 @@ def solve(
             progress(t, cost)
         return criterion(cost) or time.perf_counter() >= deadline
 
-    if settings.algorithm == "paper":
+    if problem.n == 0:
+        best = ev.empty_state(0, problem.q, inst)
+        on_generation(0, best)
+        candidates = [best]
+    elif settings.algorithm == "paper":
         best = paper_de(problem, inst, groups, collaborative, settings.population,
                         settings.generations, settings.f_m, settings.f_c, rng, on_generation)
         candidates = [best]
@@ -161,7 +165,7 @@ def solve(
             seeds.append(repair(inst, warm_start))
         start = ev.empty_state(problem.n, problem.q, inst)
         if groups is not None and collaborative:
-            grouped = ev.make_instance(problem, group_mask(problem, groups))
+            grouped = inst[:6] + (group_mask(problem, groups),) + inst[7:]
             ev.insert_unvisited(grouped, start, np.ones(problem.n))
         ev.insert_unvisited(inst, start, np.ones(problem.n))
         seeds.append(start)
