@@ -8,6 +8,7 @@
     seed: 0                    # every stochastic step; same seed + same settings -> same plan
     time_limit_s: 2.0          # wall-clock budget of the first plan (s)
     replan_time_limit_s: 0.5   # wall-clock budget of a re-plan (s)
+    replan_margin_s: 60.0      # battery (s) held back in a re-plan for the flight while it is computed
     population: 30             # DE population i_max
     generations: 200           # DE generations t_max
     f_m: 0.5                   # DE mutation scale F_M (eq. 9)

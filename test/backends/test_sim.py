@@ -234,3 +234,21 @@ def test_geodetic_origin():
     assert (s.lat, s.lon) == pytest.approx((45.0, 7.0))
     sim = SimBackend("uav1", 0, 1000, 10, 1000, 0, 20, make_field(), origin=(45.0, 7.0, 100.0))
     assert sim.step(0).lat == pytest.approx(45.0 + 1000 / 111_132, abs=1e-4)
+
+
+def test_landing_on_the_last_second_of_battery_is_a_landing() -> None:
+    import math
+
+    from uav_fleet_planner.backends.base import FlightRoute, FlightWaypoint, VehicleState
+    from uav_fleet_planner.backends.sim import SimBackend
+    from uav_fleet_planner.core.sensor_field import SensorField
+
+    # out and back with an endurance of exactly t0 + 2 d / v: rounding must not turn it into a depletion
+    x, y, v, t0 = 113.23223215251134, 735.7925208937722, 12.568850970651635, 27.787269961542584
+    uav = SimBackend("u", 0.0, 0.0, speed_mps=v, endurance_s=t0 + 2 * math.hypot(x, y) / v, reserve_s=0.0,
+                     takeoff_landing_s=t0, sensor_field=SensorField([], 50.0, 1000.0, 1.0))
+    uav.load_route(FlightRoute("u", 0, (FlightWaypoint(1, x, y, 0.0, 0.0, 0.0),), 0.0, 0.0, 0.0, 0.0), 0.0)
+    uav.start(0.0)
+    status = uav.step(1e4)
+    assert status.state == VehicleState.LANDED, status.detail
+    assert 0.0 <= status.battery_s < 1e-6 and status.x == 0.0

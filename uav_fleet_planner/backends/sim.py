@@ -39,6 +39,10 @@ RESERVE_REACHED = "battery reserve reached"
 LINK_LOST = "link lost"
 
 
+#: Battery (s) a vehicle may overdraw by rounding before it counts as depleted.
+DEPLETION_SLACK_S = 1e-6
+
+
 @dataclass(frozen=True)
 class Faults:
     """Faults to inject, each at a time in seconds after :meth:`SimBackend.start` (None: never)."""
@@ -262,7 +266,8 @@ class SimBackend:
             events = [(d / self.speed, self._at_dock)]
         else:
             events = [(self._vertical_s(self._z), self._touched_down)]
-        events.append((self._battery, self._depleted))
+        # a landing that uses the last of the battery is a landing: depletion loses exact ties
+        events.append((self._battery + DEPLETION_SLACK_S, self._depleted))
         return events
 
     def _integrate(self, dt: float) -> None:
@@ -442,7 +447,7 @@ class SimBackend:
             z=self._z,
             lat=lat,
             lon=lon,
-            battery_s=self._battery,
+            battery_s=max(0.0, self._battery),
             battery_pct=self._battery / self.endurance_s * 100,
             current_waypoint=self._next_wp if flying else -1,
             collected=list(self._collected),

@@ -108,8 +108,10 @@ class CoordinatorNode(Node):
         except ValueError as e:
             self.get_logger().warning(f"status of {msg.uav_id}: {e}")
         state = VehicleState(msg.state)
+        # the battery check needs the route the status refers to: the latest plan's
+        checkable = state in FLYING_ROUTE and msg.plan_id == self.ledger.plan_id
         self.detector.observe(msg.uav_id, state, msg.battery_s, time.monotonic(),
-                              self.route_need(msg) if state in FLYING_ROUTE else None, msg.detail)
+                              self.route_need(msg) if checkable else None, msg.detail)
 
     def route_need(self, msg: UavStatus) -> float:
         """Battery the rest of the UAV's planned route needs, margin included."""
@@ -130,8 +132,8 @@ class CoordinatorNode(Node):
         for drop in self.detector.check(time.monotonic()):
             self.dropped[drop.uav_id] = drop.reason
             released = self.ledger.release_uav(drop.uav_id, drop.reason)
-            self.get_logger().warning(f"{drop.uav_id} dropped out ({drop.reason}); "
-                                      f"{len(released)} sensors released for re-planning")
+            self.get_logger().warning(f"{drop.uav_id} dropped out ({drop.reason}); {len(released)} sensors released, "
+                                      f"{len(self.ledger.ids(SensorState.PENDING))} pending for re-planning")
             self._replan_wanted = True
         if self._replan_wanted and self._replan_future is None and not self.finished:
             self.request_replan()

@@ -39,6 +39,8 @@ class PlannerNode(Node):
         self.declare_parameter("seed", 0, d(description="Seed of every stochastic step"))
         self.declare_parameter("time_limit_s", 2.0, d(description="Wall-clock budget of the first plan (s)"))
         self.declare_parameter("replan_time_limit_s", 0.5, d(description="Wall-clock budget of a re-plan (s)"))
+        self.declare_parameter("replan_margin_s", 60.0, d(
+            description="Battery (s) held back in a re-plan for the flight while it is computed and sent"))
         self.declare_parameter("population", 30, d(description="DE population size i_max"))
         self.declare_parameter("generations", 200, d(description="DE generations t_max"))
         self.declare_parameter("f_m", 0.5, d(description="DE mutation scale F_M"))
@@ -158,6 +160,8 @@ class PlannerNode(Node):
     def replan(self, dropped: set[str], collected: set[int], statuses: dict[str, UavStatus]) -> Plan:
         """A new plan from the latest known state of every UAV."""
         known = {**self.latest_status, **statuses}
+        now = self.get_clock().now().nanoseconds * 1e-9
+        margin = float(self.get_parameter("replan_margin_s").value)
         uavs = []
         for u in self.scenario.uavs:
             s = known.get(u.id)
@@ -168,9 +172,10 @@ class PlannerNode(Node):
             else:
                 collected |= set(s.sensors_collected)
                 airborne = VehicleState(s.state) not in (VehicleState.IDLE, VehicleState.LANDED)
-                uavs.append(UavState(u.id, s.pose.position.x, s.pose.position.y, s.battery_s,
+                age = max(0.0, now - (s.header.stamp.sec + s.header.stamp.nanosec * 1e-9))
+                battery = s.battery_s - (age + margin if airborne else 0.0)
+                uavs.append(UavState(u.id, s.pose.position.x, s.pose.position.y, max(0.0, battery),
                                      alive=alive, airborne=airborne))
-        now = self.get_clock().now().nanoseconds * 1e-9
         state = FleetState(uavs=uavs, collected=sorted(collected), added=list(self.added),
                            died=sorted(self.died), time_s=now)
         settings = self.settings(self.get_parameter("replan_time_limit_s").value)
