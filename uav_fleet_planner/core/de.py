@@ -10,7 +10,8 @@ the population matrix is ``chi_{i,t}``.
   mode (each UAV optimises its own group) and on the fleet's ``Q_total`` in collaborative mode.
 - ``memetic_de``: the project's planner. Keys bias a greedy insertion (node ``v`` is ranked by
   ``prize * (0.5 + x_v) / extra time``), each decoded trial is improved by local search and a
-  short iterated local search, and the elite gets extra ILS every generation.
+  short iterated local search (ruin & recreate) before selection, and the keys are written back
+  from the improved plan. An elite ILS walk from the best plan continues every generation.
 
 Paper ambiguities and the choices made here:
 
