@@ -5,6 +5,10 @@
 # PX4 (alternative): `px4 -i i` sends MAVLink to UDP 14540 + i with MAV_SYS_ID = i + 1; per
 # vehicle use  connection: udpin:127.0.0.1:1454<i>  and  autopilot: px4  (commented lines).
 # signing_key: "" = signing off; otherwise a passphrase (hashed with SHA-256) or 64 hex digits.
+# No scenario_file: the built-in default scenario (4 UAVs); each UAV's battery endurance is its
+# scenario endurance_s (the proxy has no parameter for it). Start vehicle i's SITL with its home
+# at the scenario's start position of uav_<i+1> (missions end with a LAND at the dock).
+# Every key here is a parameter UavProxyNode declares (test/nodes/test_mavlink_fleet.py checks it).
 /uav_1/uav_proxy:
   ros__parameters:
     uav_id: uav_1
@@ -17,7 +21,6 @@
     # autopilot: px4
     signing_key: ""
     heartbeat_timeout_s: 3.0
-    battery_endurance_s: 1200.0
 /uav_2/uav_proxy:
   ros__parameters:
     uav_id: uav_2
@@ -30,7 +33,6 @@
     # autopilot: px4
     signing_key: ""
     heartbeat_timeout_s: 3.0
-    battery_endurance_s: 1200.0
 /uav_3/uav_proxy:
   ros__parameters:
     uav_id: uav_3
@@ -43,7 +45,6 @@
     # autopilot: px4
     signing_key: ""
     heartbeat_timeout_s: 3.0
-    battery_endurance_s: 1200.0
 /uav_4/uav_proxy:
   ros__parameters:
     uav_id: uav_4
@@ -56,4 +57,3 @@
     # autopilot: px4
     signing_key: ""
     heartbeat_timeout_s: 3.0
-    battery_endurance_s: 1200.0

@@ -105,8 +105,11 @@ class MavlinkBackend:
                 self._update_done(tel, plan)
             missed = dict(self._missed)
             if state in (VehicleState.LANDED, VehicleState.FAILED, VehicleState.LOST):
+                # LOST's detail counts the seconds: the reason must not change at every step
+                reason = (f"link lost: no HEARTBEAT for over {self.heartbeat_timeout_s:g} s"
+                          if state == VehicleState.LOST else detail or state.name.lower())
                 for sid in self._pending_sensors():
-                    missed.setdefault(sid, detail or state.name.lower())
+                    missed.setdefault(sid, reason)
                 if state != VehicleState.LOST:
                     self._missed = dict(missed)
             collected = list(self._collected)

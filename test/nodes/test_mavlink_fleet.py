@@ -1,0 +1,330 @@
+"""The MAVLink acceptance end to end: planner, coordinator and 2 uav_proxy nodes (backend
+mavlink), each proxy against its own emulated autopilot over real UDP sockets on loopback.
+
+Wall clock throughout (no /clock): the emulators fly time-scaled, the nodes run on ROS time.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import socket
+import time
+from pathlib import Path
+
+import pytest
+import rclpy
+from rclpy.context import Context
+from rclpy.parameter import Parameter, parameter_dict_from_yaml_file
+
+from uav_fleet_msgs.msg import MissionProgress, SensorData, SensorState, UavStatus
+from uav_fleet_planner.core.scenario import load_scenario
+from uav_fleet_planner.demo import MissionRecorder
+from uav_fleet_planner.mavlink import mavutil
+from uav_fleet_planner.mavlink.emulator import EmulatorConfig, VehicleEmulator
+from uav_fleet_planner.mavlink.export import write_route_files
+from uav_fleet_planner.nodes import interfaces as itf
+from uav_fleet_planner.nodes.coordinator import CoordinatorNode
+from uav_fleet_planner.nodes.planner import PlannerNode
+from uav_fleet_planner.nodes.uav_proxy import UavProxyNode
+
+mav = mavutil.mavlink
+ROOT = Path(__file__).resolve().parents[2]
+SCENARIO_FILE = str(Path(__file__).parent / "fixtures" / "mavlink_scenario.yaml")
+SCENARIO = load_scenario(SCENARIO_FILE)
+FLEET_SITL = ROOT / "config" / "fleet_sitl.yaml"
+#: Emulator settings shared by every test: a quick GPS fix, 4 Hz HEARTBEAT (the backend confirms
+#: modes by HEARTBEAT, and the LOST test's timeout is then 8 periods), the battery emptying in
+#: the scenario's endurance (simulated time).
+EMU = dict(speed_mps=10.0, climb_mps=5.0, descent_mps=5.0, gps_fix_delay_s=0.3, ekf_settle_s=0.2,
+           heartbeat_hz=4.0, battery_drain_pct_s=100.0 / SCENARIO.uavs[0].endurance_s)
+MISSION_TIMEOUT_S = 60.0  # wall; a mission here takes 5-20 s
+
+
+def free_udp_port() -> int:
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+class Fleet:
+    """The graph of one test: emulators, planner, proxies, coordinator and a recorder."""
+
+    def __init__(self, ros_graph, emulators: dict[str, dict], heartbeat_timeout_s: float = 3.0) -> None:
+        self.graph = ros_graph
+        ctx = ros_graph.context
+        common = [Parameter("scenario_file", value=SCENARIO_FILE)]
+        self.uav_ids = [u.id for u in SCENARIO.uavs]
+        self.recorder = ros_graph.add(MissionRecorder(self.uav_ids, context=ctx))
+        self.states: dict[str, list[tuple[int, str]]] = {u: [] for u in self.uav_ids}
+        for uav_id in self.uav_ids:
+            self.recorder.create_subscription(UavStatus, itf.uav_topic(uav_id, "status"), self._on_status, itf.STREAM)
+        self.data: dict[str, list[SensorData]] = {u: [] for u in self.uav_ids}
+        for uav_id in self.uav_ids:
+            self.recorder.create_subscription(SensorData, itf.uav_topic(uav_id, "sensor_data"),
+                                              self.data[uav_id].append, itf.STREAM)
+        self.progress: list[MissionProgress] = []
+        self.recorder.create_subscription(MissionProgress, itf.FLEET_PROGRESS, self.progress.append, itf.LATCHED)
+        self.emulators: dict[str, VehicleEmulator] = {}
+        self.autopilot: dict[str, str] = {}
+        self.proxies: dict[str, UavProxyNode] = {}
+        dock_lat, dock_lon = SCENARIO.to_geodetic(SCENARIO.dock_x, SCENARIO.dock_y)
+        for sysid, uav in enumerate(SCENARIO.uavs, start=1):
+            cfg = {**EMU, **emulators[uav.id]}
+            self.autopilot[uav.id] = cfg.get("autopilot", "ardupilot")
+            port = free_udp_port()
+            self.proxies[uav.id] = ros_graph.add(UavProxyNode(context=ctx, namespace=uav.id, parameter_overrides=[
+                *common, Parameter("uav_id", value=uav.id), Parameter("backend", value="mavlink"),
+                Parameter("connection", value=f"udpin:127.0.0.1:{port}"), Parameter("target_system", value=sysid),
+                Parameter("autopilot", value=self.autopilot[uav.id]),
+                Parameter("heartbeat_timeout_s", value=float(heartbeat_timeout_s)),
+                Parameter("status_rate_hz", value=20.0)]))
+            start_lat, start_lon = SCENARIO.to_geodetic(uav.start_x, uav.start_y)
+            assert (start_lat, start_lon) == (dock_lat, dock_lon)  # home = start = dock in this scenario
+            self.emulators[uav.id] = VehicleEmulator(EmulatorConfig(
+                f"udpout:127.0.0.1:{port}", system_id=sysid, home_lat=start_lat, home_lon=start_lon,
+                home_alt=SCENARIO.origin_alt, **cfg)).start()
+        self.coordinator = ros_graph.add(CoordinatorNode(context=ctx, parameter_overrides=[
+            *common, Parameter("status_timeout_s", value=5.0)]))
+        self.planner = ros_graph.add(PlannerNode(context=ctx, parameter_overrides=[
+            *common, Parameter("time_limit_s", value=0.5), Parameter("replan_time_limit_s", value=0.5)]))
+        if self.planner.has_parameter("replan_margin_s"):
+            # battery held back for the flight during a re-plan, in ROS (= wall) seconds: the emulators
+            # fly 4-10x faster, so a few wall seconds of flight; the default is sized for 1x
+            self.planner.set_parameters([Parameter("replan_margin_s", value=10.0)])
+        self.t0 = time.monotonic()
+
+    def _on_status(self, msg: UavStatus) -> None:
+        seen = self.states[msg.uav_id]
+        if not seen or seen[-1][0] != msg.state:
+            seen.append((msg.state, msg.detail))
+
+    def saw(self, uav_id: str, state: int) -> bool:
+        return any(s == state for s, _ in self.states[uav_id])
+
+    def fly(self, timeout: float = MISSION_TIMEOUT_S) -> float:
+        """Spin until the coordinator declares the mission finished; the wall time it took."""
+        assert self.graph.spin_until(lambda: self.recorder.finished, timeout), \
+            f"mission not finished: {self.states}"
+        return time.monotonic() - self.t0
+
+    def route(self, plan_id: int, uav_id: str):
+        plan = next(p for p in self.recorder.plans if p.plan_id == plan_id)
+        return next(r for r in plan.routes if r.uav_id == uav_id)
+
+    def close(self) -> None:
+        for emu in self.emulators.values():
+            emu.stop()
+
+
+@pytest.fixture
+def fleet(ros_graph):
+    made: list[Fleet] = []
+
+    def make(emulators: dict[str, dict], **kw) -> Fleet:
+        made.append(Fleet(ros_graph, emulators, **kw))
+        return made[-1]
+
+    yield make
+    for f in made:
+        f.close()
+
+
+# -- checks ---------------------------------------------------------------------------------------
+
+def no_sensor_lost(progress: MissionProgress) -> None:
+    assert progress.finished and progress.pending == 0 and progress.assigned == 0, progress
+    assert progress.collected + progress.abandoned == progress.total == len(SCENARIO.sensors)
+    for row in progress.sensors:
+        assert row.state in (SensorState.COLLECTED, SensorState.ABANDONED), row
+        if row.state == SensorState.ABANDONED:
+            assert row.reason, f"sensor {row.sensor_id} abandoned without a reason"
+
+
+def landed_at_dock(f: Fleet, uav_id: str) -> None:
+    s = f.recorder.latest[uav_id]
+    assert s.state == UavStatus.LANDED, (uav_id, s.state, s.detail)
+    emu = f.emulators[uav_id]
+    assert not emu.armed and emu.u == 0.0 and math.hypot(emu.e, emu.n) < 0.5, (emu.e, emu.n, emu.u)
+    # the touchdown position is in the status stream within a few 5 Hz GLOBAL_POSITION_INT samples
+    assert f.graph.spin_until(lambda: math.hypot(f.recorder.latest[uav_id].pose.position.x - SCENARIO.dock_x,
+                                                 f.recorder.latest[uav_id].pose.position.y - SCENARIO.dock_y) < 1.0,
+                              5.0), f.recorder.latest[uav_id].pose
+    reserve = SCENARIO.uav(uav_id).reserve_s
+    assert reserve < f.recorder.latest[uav_id].battery_s < SCENARIO.uav(uav_id).endurance_s
+
+
+def waypoint_items(f: Fleet, uav_id: str) -> list:
+    return [it for it in f.emulators[uav_id].mission if it.command == mav.MAV_CMD_NAV_WAYPOINT and it.seq > 0]
+
+
+def mission_matches_route(f: Fleet, uav_id: str, route) -> None:
+    """The emulator holds ``route`` as uploaded: (home), take-off, a waypoint per stop with its hover, land."""
+    emu = f.emulators[uav_id]
+    home = 1 if f.autopilot[uav_id] == "ardupilot" else 0
+    assert len(emu.mission) == home + 1 + len(route.waypoints) + 1
+    assert emu.mission[home].command == mav.MAV_CMD_NAV_TAKEOFF and emu.mission[-1].command == mav.MAV_CMD_NAV_LAND
+    items = waypoint_items(f, uav_id)
+    assert [(it.x, it.y) for it in items] == [(round(w.latitude * 1e7), round(w.longitude * 1e7))
+                                              for w in route.waypoints]
+    assert [it.param1 for it in items] == pytest.approx([w.departure_s - w.arrival_s for w in route.waypoints],
+                                                        abs=1e-3)
+
+
+# -- tests ----------------------------------------------------------------------------------------
+
+def test_two_vehicles_fly_the_plan_over_mavlink_and_land(fleet, tmp_path) -> None:
+    """Routes go up by the mission protocol, ArduPilot and PX4 emulators fly them, every sensor ends read."""
+    f = fleet({"uav_1": dict(autopilot="ardupilot", time_scale=10.0), "uav_2": dict(autopilot="px4", time_scale=10.0)})
+    wall = f.fly()
+    assert [p.plan_id for p in f.recorder.plans] == [0], "no re-plan expected without faults"
+    final = f.recorder.progress
+    no_sensor_lost(final)
+    assert final.collected == len(SCENARIO.sensors) and not final.dropped_uavs
+    for uav_id in f.uav_ids:
+        route = f.route(0, uav_id)
+        assert route.waypoints, f"the plan leaves {uav_id} on the ground"
+        mission_matches_route(f, uav_id, route)
+        emu = f.emulators[uav_id]
+        # every item from take-off to land reported reached, in order
+        first = 1 if f.autopilot[uav_id] == "ardupilot" else 0
+        assert emu.reached == list(range(first, len(emu.mission))), emu.reached
+        landed_at_dock(f, uav_id)
+        planned = sorted(s for w in route.waypoints for s in w.sensor_ids)
+        assert sorted(f.recorder.latest[uav_id].sensors_collected) == planned
+        assert f.graph.spin_until(lambda: len(f.data[uav_id]) >= len(planned), 5.0)
+        assert sorted((d.sensor_id, d.ok, d.data_bytes) for d in f.data[uav_id]) == \
+            [(sid, True, 3000) for sid in planned]
+        states = [s for s, _ in f.states[uav_id]]
+        order = [UavStatus.TAKING_OFF, UavStatus.EN_ROUTE, UavStatus.COLLECTING, UavStatus.RETURNING,
+                 UavStatus.LANDED]
+        assert [s for s in dict.fromkeys(states) if s in order] == order, states
+        # the QGC export of the same route holds the items the vehicle got (without ArduPilot's home)
+        plan_path, wpl_path = write_route_files(itf.flight_route(route, altitude_m=SCENARIO.uav(uav_id).altitude_m),
+                                                tmp_path, f.autopilot[uav_id])
+        qgc = json.loads(plan_path.read_text())["mission"]["items"]
+        assert [(i["command"], i["params"][0]) for i in qgc] == \
+            [(it.command, pytest.approx(it.param1)) for it in emu.mission[first:]]
+        assert len(wpl_path.read_text().splitlines()) == 1 + 1 + len(emu.mission[first:])
+    print(f"\nMAVLink mission, 2 emulators at time scale 10: finished in {wall:.1f} s wall")
+
+
+def test_heartbeat_loss_drops_the_vehicle_and_the_survivor_flies_the_replan(fleet) -> None:
+    """An emulator dies mid-mission: LOST, dropped, plan 1 hands its unread sensors to the survivor."""
+    f = fleet({"uav_1": dict(autopilot="ardupilot", time_scale=5.0), "uav_2": dict(autopilot="px4", time_scale=10.0)},
+              heartbeat_timeout_s=2.0)
+    victim, survivor = "uav_2", "uav_1"
+    assert f.graph.spin_until(lambda: victim in f.recorder.latest and
+                              len(f.recorder.latest[victim].sensors_collected) >= 1, 30), f.states
+    assert f.recorder.latest[survivor].state in (UavStatus.EN_ROUTE, UavStatus.COLLECTING), f.states[survivor]
+    f.emulators[victim].stop()
+    stopped = time.monotonic()
+    assert f.graph.spin_until(lambda: f.saw(victim, UavStatus.LOST), 10), f.states[victim]
+    lost_after = time.monotonic() - stopped
+    assert f.graph.spin_until(lambda: any(p.plan_id == 1 for p in f.recorder.plans), 10), "no re-plan"
+    replan_after = time.monotonic() - stopped
+    wall = f.fly()
+
+    lost_detail = next(d for s, d in f.states[victim] if s == UavStatus.LOST)
+    assert "HEARTBEAT" in lost_detail
+    assert f.recorder.progress.dropped_uavs == [victim]
+    assert any(p.dropped_uavs == [victim] and p.plan_id == 1 for p in f.progress)
+    plan1 = f.planner.plans[1]
+    assert plan1.plan_id == 1 and not plan1.uav(victim).alive and plan1.uav(survivor).alive
+    assert not f.route(1, victim).waypoints
+    rows = {r.sensor_id: r for r in f.recorder.progress.sensors}
+    victim_read = {sid for sid, r in rows.items() if r.state == SensorState.COLLECTED and r.uav_id == victim}
+    assert victim_read, "the victim collected a sensor before it died"
+    orphans = {s for w in f.route(0, victim).waypoints for s in w.sensor_ids} - victim_read
+    assert orphans, "the victim should leave sensors unread"
+    new_route = f.route(1, survivor)
+    taken = {s for w in new_route.waypoints for s in w.sensor_ids}
+    assert orphans <= taken | set(plan1.abandoned)
+    for sid in orphans & taken:
+        assert rows[sid].state == SensorState.COLLECTED and rows[sid].uav_id == survivor, rows[sid]
+    for sid in orphans - taken:
+        assert rows[sid].state == SensorState.ABANDONED and rows[sid].reason, rows[sid]
+    # the survivor's emulator got plan 1 by the mission protocol and flew it to the end
+    assert f.emulators[survivor].received.get("MISSION_COUNT", 0) >= 2
+    mission_matches_route(f, survivor, new_route)
+    seqs = list(range(2, len(f.emulators[survivor].mission)))  # ArduPilot: home 0, take-off 1
+    assert f.emulators[survivor].reached[-len(seqs):] == seqs, f.emulators[survivor].reached
+    landed_at_dock(f, survivor)
+    no_sensor_lost(f.recorder.progress)
+    # each unread sensor of the victim is reported "not read" once per reason (LOST; later maybe the
+    # failed upload of its empty plan-1 route), not at every status period
+    not_read = [(d.sensor_id, d.reason) for d in f.data[victim] if not d.ok]
+    assert {sid for sid, _ in not_read} == orphans and len(not_read) == len(set(not_read)) <= 2 * len(orphans)
+    assert all("HEARTBEAT" in r or "mission upload" in r for _, r in not_read), not_read
+    print(f"\nheartbeat loss: LOST {lost_after:.2f} s after the emulator stopped (timeout 2 s), plan 1 "
+          f"{replan_after:.2f} s after; {len(orphans & taken)}/{len(orphans)} orphans re-assigned; "
+          f"mission finished in {wall:.1f} s wall")
+
+
+def test_mission_nack_fails_the_vehicle_and_the_coordinator_drops_it(fleet) -> None:
+    """MAV_MISSION_NO_SPACE on upload: the proxy reports FAILED naming it, the coordinator re-plans."""
+    f = fleet({"uav_1": dict(autopilot="ardupilot", time_scale=10.0),
+               "uav_2": dict(autopilot="ardupilot", time_scale=10.0, mission_result=mav.MAV_MISSION_NO_SPACE)})
+    wall = f.fly()
+    failed = [d for s, d in f.states["uav_2"] if s == UavStatus.FAILED]
+    assert failed and "MAV_MISSION_NO_SPACE" in failed[0], f.states["uav_2"]
+    final = f.recorder.progress
+    assert final.dropped_uavs == ["uav_2"]
+    assert any(p.plan_id == 1 for p in f.recorder.plans)
+    emu = f.emulators["uav_2"]
+    assert emu.mission == [] and not emu.armed and emu.u == 0.0  # nothing went up, it never flew
+    rows = {r.sensor_id: r for r in final.sensors}
+    assert not any(r.uav_id == "uav_2" and r.state == SensorState.COLLECTED for r in rows.values())
+    landed_at_dock(f, "uav_1")
+    no_sensor_lost(final)
+    print(f"\nmission NACK: uav_2 dropped, {final.collected}/{final.total} collected by uav_1, "
+          f"finished in {wall:.1f} s wall")
+
+
+# -- config/fleet_sitl.yaml -----------------------------------------------------------------------
+
+def undeclared_keys(params_file: Path, connection_override: str) -> dict[str, list[str]]:
+    """Per node of ``params_file``: keys the UavProxyNode built from it (``--params-file``) does not declare."""
+    doc = parameter_dict_from_yaml_file  # rclpy's own parsing of the node sections
+    import yaml
+
+    nodes = sorted(yaml.safe_load(params_file.read_text()))
+    found = {}
+    context = Context()
+    rclpy.init(context=context, args=["--ros-args", "--params-file", str(params_file)])
+    try:
+        for name in nodes:
+            keys = doc(str(params_file), target_nodes=[name])
+            namespace, node_name = name.rsplit("/", 1)
+            assert node_name == "uav_proxy", name
+            node = UavProxyNode(context=context, namespace=namespace, parameter_overrides=[
+                Parameter("connection", value=connection_override)])
+            try:
+                found[name] = sorted(k for k in keys if not node.has_parameter(k))
+                # the file's values did reach the node (not only the defaults)
+                for k in ("uav_id", "backend", "autopilot", "target_system"):
+                    if k in keys:
+                        assert node.get_parameter(k).value == Parameter.from_parameter_msg(keys[k]).value, (name, k)
+            finally:
+                node.destroy_node()
+    finally:
+        context.try_shutdown()
+    return found
+
+
+def closed_tcp_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def test_fleet_sitl_yaml_sets_only_declared_proxy_parameters(tmp_path) -> None:
+    """rclpy ignores undeclared parameters silently: every key in the file must be one the proxy declares."""
+    # tcp to a closed port: the backend retries in the background, nothing is contacted
+    connection = f"tcp:127.0.0.1:{closed_tcp_port()}"
+    assert undeclared_keys(FLEET_SITL, connection) == {f"/uav_{i}/uav_proxy": [] for i in range(1, 5)}
+    # the check does catch a stray key
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("/uav_1/uav_proxy:\n  ros__parameters:\n    uav_id: uav_1\n    backend: mavlink\n"
+                   "    connection: udpin:127.0.0.1:1\n    battery_endurance_s: 1200.0\n")
+    assert undeclared_keys(bad, connection) == {"/uav_1/uav_proxy": ["battery_endurance_s"]}
