@@ -64,3 +64,15 @@ def test_convergence_and_save(case, tmp_path):
     plt.close(fig)
     save_figure(tmp_path / "f.png", lambda a: plot_routes(a, sc, plan), lambda a: plot_convergence(a, plan.history))
     assert (tmp_path / "f.png").read_bytes()[:4] == b"\x89PNG"
+
+
+def test_routes_of_a_replan_mark_the_sensors_collected_before(case):
+    from dataclasses import replace
+
+    sc, plan = case
+    later = replace(plan, collected=[plan.visited_sensors[0]])
+    fig, ax = plt.subplots()
+    plot_routes(ax, sc, later)
+    texts = [t.get_text() for t in ax.get_legend().get_texts()]
+    assert "collected before (1)" in texts
+    plt.close(fig)

@@ -57,10 +57,16 @@ def plot_sensor_groups(ax: Axes, scenario: Scenario, labels: Sequence[int] | Map
 
 
 def plot_routes(ax: Axes, scenario: Scenario, plan: Plan) -> Axes:
-    """Figs. 6-7: each UAV's route start -> stops -> dock; abandoned sensors in grey."""
+    """Figs. 6-7: each UAV's route start -> stops -> dock; sensors collected before the plan
+    (a re-plan) as black crosses, sensors left out in grey."""
     visited = set(plan.visited_sensors)
+    done = set(plan.collected)
     xy = {s.id: (s.x, s.y) for s in scenario.sensors}
-    other = [xy[i] for i in xy if i not in visited]
+    earlier = [xy[i] for i in xy if i in done]
+    if earlier:
+        ax.scatter(*np.array(earlier).T, s=14, marker="x", color="k", linewidth=0.6,
+                   label=f"collected before ({len(earlier)})")
+    other = [xy[i] for i in xy if i not in visited and i not in done]
     if other:
         ax.scatter(*np.array(other).T, s=14, color="lightgrey", edgecolor="grey", linewidth=0.3,
                    label=f"not visited ({len(other)})")
