@@ -196,3 +196,20 @@ def test_sensor_updates_trigger_a_replan(ros_graph) -> None:
     ros_graph.spin_for(0.3)
     assert len(planner.plans) == 3, "an unknown sensor id must not re-plan"
     assert 500 in planner.plans[2].visited_sensors or 500 in planner.plans[2].abandoned
+
+
+def test_planner_node_gives_the_same_plan_for_the_same_seed(ros_graph) -> None:
+    from rclpy.parameter import Parameter
+
+    def routes(seed: int) -> list[list[int]]:
+        node = PlannerNode(context=ros_graph.context, parameter_overrides=[
+            Parameter("scenario_file", value=SCENARIO), Parameter("generations", value=5),
+            Parameter("time_limit_s", value=120.0), Parameter("seed", value=seed)])
+        try:
+            plan = node.plans[0]
+            assert plan.history and len(plan.history) == 6  # generation 0 + 5: ended by generations
+            return [u.sensor_ids for u in plan.uavs]
+        finally:
+            node.destroy_node()
+
+    assert routes(3) == routes(3)

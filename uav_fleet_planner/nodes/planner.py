@@ -37,12 +37,13 @@ class PlannerNode(Node):
         self.declare_parameter("mode", "collaborative", d(description="collaborative | non_collaborative"))
         self.declare_parameter("algorithm", "memetic", d(description="memetic (improved) | paper (as published)"))
         self.declare_parameter("seed", 0, d(description="Seed of every stochastic step"))
-        self.declare_parameter("time_limit_s", 2.0, d(description="Wall-clock budget of the first plan (s)"))
+        self.declare_parameter("time_limit_s", 10.0, d(
+            description="Wall-clock cap of the first plan (s); the plan is reproducible when generations end it first"))
         self.declare_parameter("replan_time_limit_s", 0.5, d(description="Wall-clock budget of a re-plan (s)"))
         self.declare_parameter("replan_margin_s", 60.0, d(
             description="Battery (s) held back in a re-plan for the flight while it is computed and sent"))
         self.declare_parameter("population", 30, d(description="DE population size i_max"))
-        self.declare_parameter("generations", 200, d(description="DE generations t_max"))
+        self.declare_parameter("generations", 20, d(description="DE generations t_max"))
         self.declare_parameter("f_m", 0.5, d(description="DE mutation scale F_M"))
         self.declare_parameter("f_c", 0.9, d(description="DE crossover factor F_c"))
 
