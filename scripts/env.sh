@@ -4,7 +4,8 @@ _uav_root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 if [ -z "${ROS_DISTRO:-}" ] || [ "$ROS_DISTRO" != jazzy ] || ! python3 -c 'import rclpy' >/dev/null 2>&1; then
   export VIRTUAL_ENV=$_uav_root/.venv AMENT_PREFIX_PATH=$_uav_root/.venv CMAKE_PREFIX_PATH=$_uav_root/.venv
 fi
-export PATH=$_uav_root/.venv/bin:$PATH
+# .venv's tools, and the package's executables (planner, uav_proxy, coordinator, sim_clock, uav-fleet)
+export PATH=$_uav_root/install/uav_fleet_planner/lib/uav_fleet_planner:$_uav_root/.venv/bin:$PATH
 # shellcheck disable=SC1091
 . "$_uav_root/install/setup.bash"
 export ROS_AUTOMATIC_DISCOVERY_RANGE=${ROS_AUTOMATIC_DISCOVERY_RANGE:-LOCALHOST}

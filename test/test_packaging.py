@@ -89,3 +89,16 @@ def test_planner_exits_nonzero_naming_the_bad_scenario(tmp_path: Path, content: 
     out, _ = proc.communicate(timeout=60)
     assert proc.returncode != 0
     assert str(path) in out and field in out, out
+
+
+def test_installed_cli_plans_a_scenario_to_json(tmp_path: Path) -> None:
+    from uav_fleet_planner.core.plan import check_plan, plan_from_json
+    from uav_fleet_planner.core.scenario import load_scenario
+
+    scenario = ROOT / "test" / "core" / "fixtures" / "tiny.yaml"
+    out = tmp_path / "plan.json"
+    result = subprocess.run([str(LIB / "uav-fleet"), "plan", str(scenario), "--out", str(out)], cwd=ROOT,
+                            capture_output=True, text=True, timeout=120)
+    assert result.returncode == 0, result.stderr
+    assert "Visited sensors" in result.stdout
+    assert check_plan(load_scenario(scenario), plan_from_json(out.read_text())) == []
