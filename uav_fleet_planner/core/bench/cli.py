@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import sys
+import time
 from pathlib import Path
 
 import numpy as np
@@ -37,9 +38,13 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         description=__doc__.splitlines()[0] + " Every result is checked by check_routes; "
         "each solver runs with one thread and the same wall-clock budget.",
     )
-    p.add_argument("--suite", choices=("default", "top", "all"), default="all",
+    p.add_argument("--suite", choices=("default", "top", "scale", "all"), default="all",
                    help="default: the default scenario, one instance per seed; "
-                   "top: Chao et al. TOP instances, every seed on each (default: all)")
+                   "top: Chao et al. TOP instances, every seed on each; "
+                   "scale: --scale-sensors sensors and --scale-uavs UAVs, one instance per seed "
+                   "(default: all = default + top)")
+    p.add_argument("--scale-sensors", type=int, default=2000, help="sensors of the scale suite (default 2000)")
+    p.add_argument("--scale-uavs", type=int, default=20, help="UAVs of the scale suite (default 20)")
     pick = p.add_mutually_exclusive_group()
     pick.add_argument("--instances", type=_names, help="TOP instances, e.g. p4.2.a,p5.3.k")
     pick.add_argument("--sample", type=int, metavar="N",
@@ -75,6 +80,8 @@ def run(args: argparse.Namespace) -> int:
             if args.suite == "default":
                 return _fail(f"the default scenario is not available: {e}")
             print(f"default scenario not available ({e}); skipping the default suite", file=sys.stderr)
+    if args.suite == "scale":
+        instances += _scale_instances(args.seeds, args.scale_sensors, args.scale_uavs)
     if args.suite in ("top", "all"):
         try:
             tops = load_top(args.top_dir, args.instances, args.sample, args.sets)
@@ -109,6 +116,25 @@ def _default_instances(seeds: list[int]) -> list[Instance]:
         sensors = [len(cp.sensor_ids) for cp in cps]
         out.append(Instance(f"default-s{seed}", "default", "default", problem,
                             sensors=np.asarray(sensors), seeds=(seed,)))
+    return out
+
+
+def _scale_instances(seeds: list[int], n_sensors: int, n_uavs: int) -> list[Instance]:
+    """The large scenario for each seed; prints how long the collection points took, which the
+    solvers' wall time does not include."""
+    from ..collection_points import collection_points
+    from ..pipeline import build_problem
+    from .scale import large_scenario
+
+    out = []
+    for seed in seeds:
+        scenario = large_scenario(n_sensors, n_uavs, seed)
+        started = time.perf_counter()
+        cps = collection_points(scenario, seed=seed)
+        print(f"{scenario.name}-s{seed}: {len(cps)} collection points in {time.perf_counter() - started:.1f} s",
+              file=sys.stderr)
+        out.append(Instance(f"{scenario.name}-s{seed}", "scale", "scale", build_problem(scenario, cps),
+                            sensors=np.asarray([len(cp.sensor_ids) for cp in cps]), seeds=(seed,)))
     return out
 
 
