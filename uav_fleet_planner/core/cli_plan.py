@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import sys
+import time
 from pathlib import Path
 
 from .default_scenario import DEFAULT_SCENARIO_PATH
@@ -49,16 +50,22 @@ def load(path: Path) -> Scenario | None:
         return None
 
 
-def plan_with_progress(scenario: Scenario, settings: PlannerSettings) -> Plan:
-    """:func:`plan_mission` with a tqdm bar over the generations (shown on a terminal only)."""
+def plan_with_progress(scenario: Scenario, settings: PlannerSettings, timings: dict | None = None) -> Plan:
+    """:func:`plan_mission` with a tqdm bar over the generations (shown on a terminal only);
+    ``timings`` receives ``first_feasible_s`` (generation 0) and ``total_s`` from the call."""
     from tqdm import tqdm
 
+    started = time.perf_counter()
+    times = {} if timings is None else timings
     with tqdm(total=settings.generations, desc=settings.mode, unit="gen", disable=None, leave=False) as bar:
         def progress(generation: int, cost: float) -> None:
+            times.setdefault("first_feasible_s", time.perf_counter() - started)
             bar.update(generation - bar.n)
             bar.set_postfix(cost=f"{cost:.4g}", refresh=False)
 
-        return plan_mission(scenario, settings, progress=progress)
+        plan = plan_mission(scenario, settings, progress=progress)
+    times["total_s"] = time.perf_counter() - started
+    return plan
 
 
 def run(args: argparse.Namespace) -> int:
@@ -71,8 +78,11 @@ def run(args: argparse.Namespace) -> int:
     except ValueError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
-    plan = plan_with_progress(scenario, settings)
-    print(f"{scenario.name}: {args.mode} {args.algorithm}, seed {args.seed}")
+    timings: dict = {}
+    plan = plan_with_progress(scenario, settings, timings)
+    print(f"{scenario.name}: {args.mode} {args.algorithm}, seed {args.seed}; first feasible plan after "
+          f"{timings['first_feasible_s']:.3f} s, plan after {timings['total_s']:.3f} s "
+          f"({len(plan.history) - 1} generations)")
     print(table1(plan))
     if args.out:
         args.out.write_text(plan_to_json(plan))
