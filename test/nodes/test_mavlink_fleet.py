@@ -251,11 +251,12 @@ def test_heartbeat_loss_drops_the_vehicle_and_the_survivor_flies_the_replan(flee
     assert f.emulators[survivor].reached[-len(seqs):] == seqs, f.emulators[survivor].reached
     landed_at_dock(f, survivor)
     no_sensor_lost(f.recorder.progress)
-    # each unread sensor of the victim is reported "not read" once per reason (LOST; later maybe the
-    # failed upload of its empty plan-1 route), not at every status period
+    # each unread sensor of the victim is reported "not read" once, for the lost link, not at every
+    # status period; its empty plan-1 route is not sent to the lost vehicle (no upload timeout follows)
     not_read = [(d.sensor_id, d.reason) for d in f.data[victim] if not d.ok]
-    assert {sid for sid, _ in not_read} == orphans and len(not_read) == len(set(not_read)) <= 2 * len(orphans)
-    assert all("HEARTBEAT" in r or "mission upload" in r for _, r in not_read), not_read
+    assert {sid for sid, _ in not_read} == orphans and len(not_read) == len(orphans)
+    assert all("HEARTBEAT" in r for _, r in not_read), not_read
+    assert not any(s == UavStatus.FAILED for s, _ in f.states[victim])
     print(f"\nheartbeat loss: LOST {lost_after:.2f} s after the emulator stopped (timeout 2 s), plan 1 "
           f"{replan_after:.2f} s after; {len(orphans & taken)}/{len(orphans)} orphans re-assigned; "
           f"mission finished in {wall:.1f} s wall")

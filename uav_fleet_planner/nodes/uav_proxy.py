@@ -36,7 +36,7 @@ from sensor_msgs.msg import BatteryState
 
 from uav_fleet_msgs.msg import Route, SensorData, SensorHello, UavStatus
 
-from ..backends.base import FlightRoute, VehicleBackend, VehicleState, VehicleStatus
+from ..backends.base import TERMINAL_STATES, FlightRoute, VehicleBackend, VehicleState, VehicleStatus
 from ..backends.sim import Faults, SimBackend, Upload
 from ..core.default_scenario import DEFAULT_SCENARIO_PATH, DEFAULT_SEED, default_scenario, load_default_scenario
 from ..core.scenario import Scenario, ScenarioError, Uav, load_scenario
@@ -241,6 +241,13 @@ class UavProxyNode(Node):
     def _apply_pending(self) -> None:
         route, self._pending = self._pending, None
         now = self.now_s()
+        if self._started and not route.waypoints:
+            state = self.backend.step(now).state
+            if state in TERMINAL_STATES:  # e.g. an empty re-plan for a LOST vehicle: nothing to send
+                self._route = route
+                self.get_logger().info(f"plan {route.plan_id} has nothing for {self.uav_id}, which is "
+                                       f"{state.name}: not sent to the vehicle")
+                return
         try:
             self.backend.load_route(route, now)
         except ValueError as exc:  # e.g. a route the autopilot's mission format cannot hold
