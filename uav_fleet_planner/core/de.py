@@ -105,7 +105,7 @@ def decode_groups(inst, keys, members, ptr):
 def uav_costs(inst, state, group_of, collaborative, w_prize):
     """(q,) ``Q(U_j)`` of :mod:`cost`, plus (non-collaborative) the uncollected priority of each
     UAV's own group, and the uncollected priority of the whole plan."""
-    D, prize, service, speed, budget, fixed = inst[0], inst[1], inst[2], inst[3], inst[4], inst[5]
+    D, prize, speed, budget = inst[0], inst[1], inst[3], inst[4]
     rt, rl, dur, where = state[0], state[1], state[2], state[3]
     q = len(rl)
     cost = np.zeros(q)

@@ -103,7 +103,7 @@ def or_opt(inst, state, k):
 @njit(cache=True, inline="always")
 def removal_gain(inst, state, v):
     """Time saved by abandoning visited node ``v``."""
-    D, prize, service, speed = inst[0], inst[1], inst[2], inst[3]
+    D, service, speed = inst[0], inst[2], inst[3]
     rt, where, pos = state[0], state[3], state[4]
     k, p = where[v], pos[v]
     a, b = rt[k, p - 1], rt[k, p + 1]
@@ -225,7 +225,7 @@ def ruin(inst, state, max_remove):
     """Abandon up to ``max_remove`` nodes: a random node and its visited neighbours, or a random
     stretch of one route."""
     near = inst[7]
-    rt, rl, where, pos = state[0], state[1], state[3], state[4]
+    rl, where, pos = state[1], state[3], state[4]
     visited = np.flatnonzero(where >= 0)
     if len(visited) == 0:
         return
