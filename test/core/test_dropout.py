@@ -51,3 +51,9 @@ def test_remaining_route_need():
     assert need == pytest.approx(12 + 25 + 15 + 60)
     assert remaining_route_need(3, 4, [], (0, 0), 1, 0, 0) == pytest.approx(5)
     assert remaining_route_need(0, 0, [(1, 1, 0)], (1, 1), 2, 0, 0) == pytest.approx(math.sqrt(2) / 2)
+
+
+def test_remaining_route_need_while_hovering_counts_none_of_the_current_hover():
+    left = [(30, 40, 20), (30, 0, 5)]
+    full = remaining_route_need(0, 0, left, (0, 0), 10, landing_s=15, reserve_s=60)
+    assert remaining_route_need(0, 0, left, (0, 0), 10, 15, 60, hovering=True) == pytest.approx(full - 20)

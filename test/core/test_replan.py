@@ -104,3 +104,12 @@ def test_unchanged_state_keeps_what_the_previous_plan_collects(default_case):
     assert check_plan(sc, plan) == []
     assert plan.metrics["collected_priority"] >= previous.metrics["collected_priority"] - 1e-6
     assert [u.takeoff_s for u in plan.uavs] == [u.t0_s / 2 for u in sc.uavs]
+
+
+def test_battery_to_plan_with_holds_back_the_status_age_and_margin_in_the_air_only():
+    from uav_fleet_planner.core.replan import battery_to_plan_with
+
+    assert battery_to_plan_with(1000.0, 12.0, 60.0, airborne=True) == 928.0
+    assert battery_to_plan_with(1000.0, -3.0, 60.0, airborne=True) == 940.0  # clock skew: no negative age
+    assert battery_to_plan_with(1000.0, 12.0, 60.0, airborne=False) == 1000.0
+    assert battery_to_plan_with(50.0, 12.0, 60.0, airborne=True) == 0.0

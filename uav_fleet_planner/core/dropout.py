@@ -92,11 +92,13 @@ def remaining_route_need(
     speed: float,
     landing_s: float,
     reserve_s: float,
+    hovering: bool = False,
 ) -> float:
     """Battery (s) a UAV at (x, y) needs to visit ``waypoints_left`` [(x, y, hover_s)], fly
-    to the dock, land and keep its reserve."""
+    to the dock, land and keep its reserve. ``hovering``: the UAV is already in the first
+    waypoint's hover, of which an unknown part is done, so none of it is counted."""
     total, px, py = 0.0, x, y
-    for wx, wy, hover_s in waypoints_left:
-        total += math.hypot(wx - px, wy - py) / speed + hover_s
+    for i, (wx, wy, hover_s) in enumerate(waypoints_left):
+        total += math.hypot(wx - px, wy - py) / speed + (0.0 if hovering and i == 0 else hover_s)
         px, py = wx, wy
     return total + math.hypot(dock_xy[0] - px, dock_xy[1] - py) / speed + landing_s + reserve_s

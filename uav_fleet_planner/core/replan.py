@@ -34,6 +34,14 @@ class UavState:
     airborne: bool = True
 
 
+def battery_to_plan_with(battery_s: float, status_age_s: float, margin_s: float, airborne: bool) -> float:
+    """The battery (s) a re-plan may spend for a UAV that reported ``battery_s`` ``status_age_s``
+    ago: an airborne UAV flies on while the status ages and the new plan is made and sent, so
+    that time and ``margin_s`` are held back; a UAV on the ground spends nothing meanwhile."""
+    held_back = max(0.0, status_age_s) + margin_s if airborne else 0.0
+    return max(0.0, battery_s - held_back)
+
+
 @dataclass
 class FleetState:
     """The fleet and the network at mission time ``time_s``; UAVs not listed count as dead."""

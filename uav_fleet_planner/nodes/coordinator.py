@@ -119,11 +119,9 @@ class CoordinatorNode(Node):
         waypoints = self.routes.get(msg.uav_id, [])
         left = [(w.position.x, w.position.y, w.departure_s - w.arrival_s)
                 for w in (waypoints[msg.current_waypoint:] if msg.current_waypoint >= 0 else [])]
-        if left and msg.state == UavStatus.COLLECTING:  # part of this hover is done: count none of it
-            left[0] = (left[0][0], left[0][1], 0.0)
         need = remaining_route_need(msg.pose.position.x, msg.pose.position.y, left,
                                     (self.scenario.dock_x, self.scenario.dock_y), uav.speed_mps, uav.t0_s / 2,
-                                    uav.reserve_s)
+                                    uav.reserve_s, hovering=msg.state == UavStatus.COLLECTING)
         return need - self.margin_s
 
     # -- periodic -------------------------------------------------------------------------

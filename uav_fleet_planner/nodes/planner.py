@@ -22,7 +22,7 @@ from ..core.collection_points import CollectionPoint
 from ..core.default_scenario import load_default_scenario
 from ..core.pipeline import PlannerSettings, plan_mission
 from ..core.plan import Plan
-from ..core.replan import FleetState, UavState, replan
+from ..core.replan import FleetState, UavState, battery_to_plan_with, replan
 from ..core.scenario import Scenario, ScenarioError, Sensor, load_scenario
 from . import interfaces as itf
 
@@ -173,9 +173,9 @@ class PlannerNode(Node):
             else:
                 collected |= set(s.sensors_collected)
                 airborne = VehicleState(s.state) not in (VehicleState.IDLE, VehicleState.LANDED)
-                age = max(0.0, now - (s.header.stamp.sec + s.header.stamp.nanosec * 1e-9))
-                battery = s.battery_s - (age + margin if airborne else 0.0)
-                uavs.append(UavState(u.id, s.pose.position.x, s.pose.position.y, max(0.0, battery),
+                age = now - (s.header.stamp.sec + s.header.stamp.nanosec * 1e-9)
+                uavs.append(UavState(u.id, s.pose.position.x, s.pose.position.y,
+                                     battery_to_plan_with(s.battery_s, age, margin, airborne),
                                      alive=alive, airborne=airborne))
         state = FleetState(uavs=uavs, collected=sorted(collected), added=list(self.added),
                            died=sorted(self.died), time_s=now)
