@@ -21,6 +21,7 @@ setup(
     name=PACKAGE,
     version="0.1.0",
     packages=find_packages(exclude=["test", "test.*"]),
+    package_data={f"{PACKAGE}.web": ["static/*"]},  # the operator page (served by web_view)
     data_files=[
         ("share/ament_index/resource_index/packages", [f"resource/{PACKAGE}"]),
         (f"share/{PACKAGE}", ["package.xml"]),
@@ -40,6 +41,7 @@ setup(
             f"uav_proxy = {PACKAGE}.nodes.uav_proxy:main",
             f"coordinator = {PACKAGE}.nodes.coordinator:main",
             f"sim_clock = {PACKAGE}.nodes.sim_clock:main",
+            f"web_view = {PACKAGE}.nodes.web_view:main",
             f"uav-fleet = {PACKAGE}.cli:main",
         ],
     },

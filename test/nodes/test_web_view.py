@@ -1,0 +1,80 @@
+"""web_view on a real DDS graph: latched state after late joins and restarts, and as an installed process."""
+
+from __future__ import annotations
+
+import asyncio
+import re
+import signal
+import subprocess
+from pathlib import Path
+
+import aiohttp
+from rclpy.parameter import Parameter
+
+from uav_fleet_planner.nodes.planner import PlannerNode
+from uav_fleet_planner.nodes.web_view import WebViewNode
+
+ROOT = Path(__file__).resolve().parents[2]
+LIB = ROOT / "install" / "uav_fleet_planner" / "lib" / "uav_fleet_planner"
+SCENARIO = str(Path(__file__).parent / "fixtures" / "mission_scenario.yaml")
+
+
+def _planner(graph) -> PlannerNode:
+    return graph.add(PlannerNode(context=graph.context, parameter_overrides=[
+        Parameter("scenario_file", value=SCENARIO), Parameter("time_limit_s", value=0.3)]))
+
+
+def test_a_late_web_view_gets_the_latched_plan_and_a_restarted_planner_adds_no_event(ros_graph) -> None:
+    planner = _planner(ros_graph)
+    ros_graph.spin_for(0.3)
+    web = ros_graph.add(WebViewNode(context=ros_graph.context, parameter_overrides=[
+        Parameter("scenario_file", value=SCENARIO), Parameter("port", value=0)]))
+    view = web.view
+    assert ros_graph.spin_until(lambda: view.progress["plan_id"] == 0 and len(view.routes) == 3 and view.cps, 10)
+    assigned = {s["id"] for s in view.sensors.values() if s["s"] == "assigned"}
+    assert assigned == set(planner.plans[0].visited_sensors)
+    events = list(view.events)
+    ros_graph.remove(planner)
+    _planner(ros_graph)  # same scenario and seed: plan 0 again, re-delivered on the latched topic
+    ros_graph.spin_for(1.0)
+    assert view.events == events, "a re-delivered plan is not a re-plan"
+    assert {s["id"] for s in view.sensors.values() if s["s"] == "assigned"} == assigned
+
+
+def _start(*args: str) -> subprocess.Popen:
+    return subprocess.Popen([str(LIB / "web_view"), "--ros-args", "-p", f"scenario_file:={SCENARIO}", *args],
+                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+
+
+def _url(proc: subprocess.Popen) -> tuple[str, str]:
+    """The URL web_view logs, and its output up to there."""
+    lines = []
+    for line in proc.stdout:
+        lines.append(line)
+        found = re.search(r"operator page at (http://\S+)", line)
+        if found:
+            return found.group(1), "".join(lines)
+    raise AssertionError(f"web_view printed no URL (exit code {proc.wait()}): {''.join(lines)}")
+
+
+async def _status(url: str) -> int:
+    async with aiohttp.ClientSession() as session, session.get(url) as r:
+        return r.status
+
+
+def test_installed_web_view_serves_404s_refuses_a_used_port_and_warns_on_a_wide_host() -> None:
+    proc = _start("-p", "port:=0", "-p", "host:=0.0.0.0")
+    try:
+        url, out = _url(proc)
+        assert "host '0.0.0.0' is not loopback" in out, out
+        port = int(url.rsplit(":", 1)[1].strip("/"))
+        local = f"http://127.0.0.1:{port}/"
+        assert asyncio.run(_status(local)) == 200
+        assert asyncio.run(_status(local + "no/such/page")) == 404
+        busy = _start("-p", f"port:={port}")
+        out, _ = busy.communicate(timeout=60)
+        assert busy.returncode == 2, out
+        assert f"cannot listen on 127.0.0.1:{port}" in out and "Traceback" not in out, out
+    finally:
+        proc.send_signal(signal.SIGINT)
+        assert proc.wait(timeout=10) == 0
