@@ -61,6 +61,23 @@ if [ "$(cat "$VENV/.stamp-pip" 2>/dev/null)" != "$want" ]; then
   echo "$want" > "$VENV/.stamp-pip"
 fi
 
+# 1b. The browser of the web view's test (test/web): Debian's chromium, installed with apt where we
+#     are root and none is found (tried once per venv; without one that test skips and says why).
+have_browser() { command -v chromium || command -v chromium-browser || command -v google-chrome; } >/dev/null 2>&1
+if ! have_browser && [ ! -f "$VENV/.stamp-browser" ]; then
+  if [ "$(id -u)" = 0 ] && command -v apt-get >/dev/null 2>&1; then
+    say "installing chromium with apt-get (for the web view's browser test; log in log/apt-chromium.log)"
+    mkdir -p log
+    if ! { apt-get update && DEBIAN_FRONTEND=noninteractive apt-get install -y --no-install-recommends chromium; } \
+        >log/apt-chromium.log 2>&1; then
+      say "warning: apt-get could not install chromium ($(tail -n 1 log/apt-chromium.log)); the browser test will skip"
+    fi
+  else
+    say "no chromium found and not root with apt-get: the browser test will skip (apt-get install chromium)"
+  fi
+  touch "$VENV/.stamp-browser"
+fi
+
 # 2. colcon build of both packages (skipped when no build input changed; Python sources are
 #    symlinked, so editing them needs no rebuild).
 if [ "$MODE" = wheels ]; then
