@@ -41,7 +41,7 @@ def test_serves_the_page_and_its_files_and_404s_the_rest(server) -> None:
 
 
 def test_a_port_in_use_is_a_one_line_error(server) -> None:
-    with pytest.raises(WebViewError, match=rf"cannot listen on 127.0.0.1:{server.port}: "):
+    with pytest.raises(WebViewError, match=rf"^cannot listen on 127.0.0.1:{server.port}: address already in use$"):
         PushServer("127.0.0.1", server.port).start()
 
 

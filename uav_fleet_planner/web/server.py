@@ -92,7 +92,8 @@ class PushServer:
             raise WebViewError(f"web server did not start on {self.host}:{self.port} within {timeout_s:g} s")
         if failure:
             e = failure[0]
-            raise WebViewError(f"cannot listen on {self.host}:{self.port}: {getattr(e, 'strerror', None) or e}")
+            why = str(getattr(e, "strerror", None) or e).rsplit(": ", 1)[-1]  # asyncio wraps it in the address
+            raise WebViewError(f"cannot listen on {self.host}:{self.port}: {why}")
 
     def stop(self) -> None:
         """Close every page's socket and the server; joins the thread."""
