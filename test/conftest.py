@@ -3,12 +3,14 @@
 Every test process talks DDS on its own ROS_DOMAIN_ID (derived from its PID unless
 UAV_TEST_DOMAIN_ID is set), on loopback only (scripts/loopback.sh sets the discovery range
 and, where allowed, a loopback-only network namespace). Subprocesses inherit the domain.
+Each test's nodes keep their mission state under its own tmp folder (``UAV_FLEET_STATE_DIR``).
 """
 
 from __future__ import annotations
 
 import os
 import time
+from pathlib import Path
 from typing import Callable, Iterator
 
 import pytest
@@ -59,6 +61,15 @@ class RosGraph:
             node.destroy_node()
         self.nodes.clear()
         self.executor.shutdown(timeout_sec=1.0)
+
+
+@pytest.fixture(autouse=True)
+def state_dir(tmp_path, monkeypatch) -> Path:
+    """Every test keeps its nodes' mission state in its own folder (subprocesses inherit it),
+    so no node resumes the mission of an earlier test."""
+    path = tmp_path / "state"
+    monkeypatch.setenv("UAV_FLEET_STATE_DIR", str(path))
+    return path
 
 
 @pytest.fixture

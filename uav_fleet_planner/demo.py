@@ -98,14 +98,17 @@ class MissionResult:
 
 def mission_nodes(context, scenario_file: str = "", time_scale: float = 200.0,
                   faults: dict[str, dict[str, float]] | None = None, planner_params: dict | None = None,
-                  status_rate_hz: float = 20.0) -> list[Node]:
+                  status_rate_hz: float = 20.0, new_mission_id: str = "") -> list[Node]:
     """sim_clock, planner, one sim uav_proxy per UAV, coordinator and a :class:`MissionRecorder`
-    (last), all on ``context`` and simulated time; ``faults`` maps a UAV id to fault parameters."""
+    (last), all on ``context`` and simulated time; ``faults`` maps a UAV id to fault parameters;
+    ``new_mission_id`` set: every node starts that mission afresh."""
     scenario = load_scenario(scenario_file) if scenario_file else load_default_scenario()
     sim = [Parameter("use_sim_time", value=True)]
-    params = sim + [Parameter("scenario_file", value=scenario_file)]
-    nodes: list[Node] = [SimClockNode(context=context,
-                                      parameter_overrides=[Parameter("time_scale", value=float(time_scale))])]
+    state = [Parameter("mission_id", value=new_mission_id), Parameter("new_mission", value=True)] \
+        if new_mission_id else []
+    params = sim + state + [Parameter("scenario_file", value=scenario_file)]
+    nodes: list[Node] = [SimClockNode(context=context, parameter_overrides=state + [
+        Parameter("time_scale", value=float(time_scale))])]
     nodes.append(PlannerNode(context=context, parameter_overrides=params + [
         Parameter(k, value=v) for k, v in (planner_params or {}).items()]))
     for u in scenario.uavs:
@@ -119,9 +122,9 @@ def mission_nodes(context, scenario_file: str = "", time_scale: float = 200.0,
 
 def run_mission(context, scenario_file: str = "", time_scale: float = 200.0,
                 faults: dict[str, dict[str, float]] | None = None, planner_params: dict | None = None,
-                timeout_s: float = 120.0) -> MissionResult:
+                timeout_s: float = 120.0, new_mission_id: str = "") -> MissionResult:
     """Fly a whole mission on ``context`` (see :func:`mission_nodes`) until it finishes or times out."""
-    nodes = mission_nodes(context, scenario_file, time_scale, faults, planner_params)
+    nodes = mission_nodes(context, scenario_file, time_scale, faults, planner_params, new_mission_id=new_mission_id)
     planner, recorder = nodes[1], nodes[-1]
     executor = rclpy.executors.SingleThreadedExecutor(context=context)
     for n in nodes:
@@ -179,7 +182,8 @@ def main(argv: list[str] | None = None) -> int:
     rclpy.init()
     faults = {args.fail_uav: {"fail_at_s": args.fail_at}} if args.fail_uav else {}
     try:
-        result = run_mission(rclpy.get_default_context(), args.scenario, args.time_scale, faults)
+        result = run_mission(rclpy.get_default_context(), args.scenario, args.time_scale, faults,
+                             new_mission_id="demo")
     finally:
         rclpy.try_shutdown()
     planned = result.plans[0]

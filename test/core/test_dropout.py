@@ -57,3 +57,20 @@ def test_remaining_route_need_while_hovering_counts_none_of_the_current_hover():
     left = [(30, 40, 20), (30, 0, 5)]
     full = remaining_route_need(0, 0, left, (0, 0), 10, landing_s=15, reserve_s=60)
     assert remaining_route_need(0, 0, left, (0, 0), 10, 15, 60, hovering=True) == pytest.approx(full - 20)
+
+
+def test_a_uav_that_never_reports_drops_out_after_the_startup_timeout():
+    """An expected UAV with no status at all drops out once the start-up timeout has passed, once."""
+    det = DropoutDetector(3.0, startup_timeout_s=10.0, expected=["a", "b", "c"], started=100.0, landed=["c"])
+    det.observe("a", S.EN_ROUTE, 500.0, 105.0, None)
+    assert det.check(109.0) == [] and det.silent() == ["b"]
+    det.observe("a", S.EN_ROUTE, 500.0, 110.0, None)
+    assert det.check(110.5) == [Dropout("b", "never reported in 10.5 s")]
+    assert det.check(200.0) == [Dropout("a", "status silent for 90.0 s")]
+    assert det.check(300.0) == []
+
+
+def test_uavs_dropped_before_a_restart_are_not_dropped_again():
+    det = DropoutDetector(3.0, startup_timeout_s=1.0, expected=["a"], dropped=["a"])
+    det.observe("a", S.FAILED, 0.0, 0.5, None)
+    assert det.check(50.0) == [] and det.dropped == {"a"}

@@ -70,12 +70,16 @@ def test_errors_name_the_id():
         led.apply_plan(4, {}, {})
 
 
-def test_rebuild_from_latest_plan_and_collected_lists():
-    led = SensorLedger.rebuild(range(5), 3, {"a": [0, 1], "b": [2]}, {4: "unreachable"},
-                               {"a": [0], "b": [3]}, t=99.0)
-    assert states(led) == {0: C, 1: A, 2: A, 3: C, 4: X}
-    assert led.plan_id == 3 and led.get(3).time == 99.0 and led.get(1).plan_id == 3
-    assert states(SensorLedger.rebuild([1, 2], None, {}, {}, {"a": [2]}, 5.0)) == {1: P, 2: C}
+def test_restore_gives_back_the_saved_ledger_and_changes_are_tracked():
+    """take_changes() returns what changed since its last call; restore() rebuilds the ledger from it."""
+    led = SensorLedger.from_sensor_ids(range(4))
+    assert [r.sensor_id for r in led.take_changes()] == [0, 1, 2, 3]
+    led.apply_plan(0, {"a": [0, 1]}, {3: "unreachable"})
+    led.mark_collected("a", [0], 12.0)
+    assert [r.sensor_id for r in led.take_changes()] == [0, 1, 3] and led.take_changes() == []
+    again = SensorLedger.restore(led.as_rows(), led.plan_id)
+    assert again.as_rows() == led.as_rows() and again.plan_id == 0 and again.take_changes() == []
+    assert states(again) == {0: C, 1: A, 2: P, 3: X}
 
 
 @pytest.mark.parametrize("seed", [0, 1, 2, 3])

@@ -1,15 +1,16 @@
 """Drop-out detection for the coordinator: which UAVs can no longer fly their routes.
 
 A UAV drops out when its status has been silent for longer than the timeout, when it
-reports FAILED or LOST, or when its battery is below what the rest of its route needs.
-Each drop-out is reported once; a LANDED UAV is done, not dropped out (and may go quiet).
+reports FAILED or LOST, when its battery is below what the rest of its route needs, or when
+an expected UAV has not reported at all within the start-up timeout. Each drop-out is
+reported once; a LANDED UAV is done, not dropped out (and may go quiet).
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Sequence
+from typing import Iterable, Sequence
 
 from ..backends.base import VehicleState
 
@@ -32,12 +33,28 @@ class _Observation:
 
 
 class DropoutDetector:
-    """Watches each UAV's latest status and reports each drop-out once."""
+    """Watches each UAV's latest status and reports each drop-out once.
 
-    def __init__(self, status_timeout_s: float) -> None:
+    ``expected`` UAVs that send no status within ``startup_timeout_s`` of ``started`` drop
+    out as never reported; ``dropped`` are UAVs already dropped (e.g. before a restart), and
+    ``landed`` those already known to have landed (they need not report again).
+    """
+
+    def __init__(
+        self,
+        status_timeout_s: float,
+        startup_timeout_s: float = math.inf,
+        expected: Iterable[str] = (),
+        started: float = 0.0,
+        dropped: Iterable[str] = (),
+        landed: Iterable[str] = (),
+    ) -> None:
         self.status_timeout_s = status_timeout_s
+        self.startup_timeout_s = startup_timeout_s
+        self.started = started
+        self._expected = set(expected) - set(landed)
         self._last: dict[str, _Observation] = {}
-        self._dropped: set[str] = set()
+        self._dropped: set[str] = set(dropped)
 
     @property
     def dropped(self) -> frozenset[str]:
@@ -59,14 +76,22 @@ class DropoutDetector:
         if last is None or now >= last.time:
             self._last[uav_id] = _Observation(VehicleState(state), battery_s, now, remaining_route_need_s, detail)
 
+    def silent(self) -> list[str]:
+        """Expected UAVs not heard from yet, sorted."""
+        return sorted(self._expected - set(self._last))
+
     def check(self, now: float) -> list[Dropout]:
         """The UAVs that dropped out since the last check, sorted by id."""
         found = []
-        for uav_id in sorted(self._last):
-            obs = self._last[uav_id]
-            if uav_id in self._dropped or obs.state == VehicleState.LANDED:
+        for uav_id in sorted(self._expected | set(self._last)):
+            obs = self._last.get(uav_id)
+            if uav_id in self._dropped or (obs is not None and obs.state == VehicleState.LANDED):
                 continue
-            reason = _reason(obs, now, self.status_timeout_s)
+            if obs is None:
+                waited = now - self.started
+                reason = f"never reported in {waited:.1f} s" if waited > self.startup_timeout_s else ""
+            else:
+                reason = _reason(obs, now, self.status_timeout_s)
             if reason:
                 self._dropped.add(uav_id)
                 found.append(Dropout(uav_id, reason))

@@ -46,30 +46,28 @@ class SensorLedger:
                 raise ValueError(f"duplicate sensor id {sid}")
             self._records[sid] = SensorRecord(sid)
         self.plan_id = -1  # the latest plan applied
+        self._changed: set[int] = set(self._records)
+
+    @classmethod
+    def restore(cls, records: Iterable[SensorRecord], plan_id: int) -> SensorLedger:
+        """The ledger as saved: ``records`` (from :meth:`take_changes` or :meth:`as_rows`) and
+        the id of the latest plan applied."""
+        records = list(records)
+        ledger = cls(r.sensor_id for r in records)
+        ledger._records = {r.sensor_id: r for r in records}
+        ledger._changed.clear()
+        ledger.plan_id = int(plan_id)
+        return ledger
+
+    def take_changes(self) -> list[SensorRecord]:
+        """The records added or changed since the last call (all of them at first), by id."""
+        changed, self._changed = sorted(self._changed), set()
+        return [self._records[sid] for sid in changed]
 
     @classmethod
     def from_sensor_ids(cls, ids: Iterable[int]) -> SensorLedger:
         """A ledger with every sensor PENDING."""
         return cls(ids)
-
-    @classmethod
-    def rebuild(
-        cls,
-        sensor_ids: Iterable[int],
-        plan_id: int | None,
-        assignments: Mapping[str, Iterable[int]],
-        abandoned: Mapping[int, str],
-        collected_by: Mapping[str, Iterable[int]],
-        t: float,
-    ) -> SensorLedger:
-        """The ledger of a restarted coordinator, from the latest plan (``plan_id`` None: no
-        plan yet) and each UAV's cumulative collected list; collection times become ``t``."""
-        ledger = cls(sensor_ids)
-        if plan_id is not None:
-            ledger.apply_plan(plan_id, assignments, abandoned)
-        for uav_id, sids in collected_by.items():
-            ledger.mark_collected(uav_id, sids, t)
-        return ledger
 
     def add_sensor(self, sensor_id: int) -> bool:
         """A sensor joined the network: PENDING; returns False when it was already known."""
@@ -77,6 +75,7 @@ class SensorLedger:
         if sid in self._records:
             return False
         self._records[sid] = SensorRecord(sid)
+        self._changed.add(sid)
         return True
 
     def get(self, sensor_id: int) -> SensorRecord:
@@ -197,6 +196,7 @@ class SensorLedger:
         self._records[r.sensor_id] = replace(
             SensorRecord(r.sensor_id, state, note=r.note), **fields
         )
+        self._changed.add(r.sensor_id)
 
 
 def _describe(r: SensorRecord) -> str:

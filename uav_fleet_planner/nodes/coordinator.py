@@ -1,12 +1,19 @@
 """coordinator node: tracks every sensor, detects UAV drop-outs and has the planner re-plan.
 
-Listens to ``/fleet/plan`` and every ``/<uav_id>/status``; keeps the sensor ledger (pending,
-assigned, collected, abandoned with a reason) and publishes it on ``/fleet/progress``. A UAV
-whose status goes silent, that reports FAILED or LOST, or whose battery falls below what the
-rest of its route needs, is dropped: its sensors are released and ``/planner/replan`` is called
-for the survivors. When every UAV has landed or dropped out the mission is finalised: each
-sensor ends collected or abandoned with a reason. State is rebuilt after a restart from the
-latched plan and the (cumulative) status stream.
+Listens to ``/fleet/plan``, every ``/<uav_id>/status`` and ``/<uav_id>/sensor_data``; keeps
+the sensor ledger (pending, assigned, collected, abandoned with a reason) and every upload
+(who, when, bytes), and publishes the ledger on ``/fleet/progress``. A UAV whose status goes
+silent, that reports FAILED or LOST, whose battery falls below what the rest of its route
+needs, or that never reports within ``startup_timeout_s``, is dropped: its sensors are
+released and ``/planner/replan`` is called for the survivors. A dropped UAV that comes back
+is flown to the dock by its (empty) route of the re-plan; what it still reads is recorded, and
+a survivor's route that holds such a sensor is re-planned. When every UAV has landed or
+dropped out the mission is finalised: each sensor ends collected or abandoned with a reason.
+
+Its state (ledger, uploads, routes, dropped UAVs and why, the last state of each UAV) is in
+its mission store, committed before anything is published: a restarted coordinator carries on.
+``/diagnostics`` reports the node (planner heard from, ``/clock`` running, re-plans) and each
+UAV link.
 """
 
 from __future__ import annotations
@@ -14,11 +21,19 @@ from __future__ import annotations
 import sys
 import time
 
+from diagnostic_msgs.msg import DiagnosticArray
 from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 
-from uav_fleet_msgs.msg import FleetPlan, MissionProgress, SensorNetwork, SensorState as SensorStateMsg, UavStatus
+from uav_fleet_msgs.msg import (
+    FleetPlan,
+    MissionProgress,
+    SensorData,
+    SensorNetwork,
+    SensorState as SensorStateMsg,
+    UavStatus,
+)
 from uav_fleet_msgs.srv import Replan
 
 from ..backends.base import TERMINAL_STATES, VehicleState
@@ -26,7 +41,10 @@ from ..core.default_scenario import load_default_scenario
 from ..core.dropout import DropoutDetector, remaining_route_need
 from ..core.ledger import SensorLedger, SensorState
 from ..core.scenario import ScenarioError, load_scenario
+from ..mission_store import StoreError, UploadRecord
 from . import interfaces as itf
+from .diagnostics import DIAGNOSTICS, ERROR, OK, WARN, Diagnostics
+from .state import open_node_store
 
 #: States in which the rest of the route still has to be flown (battery check applies).
 FLYING_ROUTE = (VehicleState.TAKING_OFF, VehicleState.EN_ROUTE, VehicleState.COLLECTING)
@@ -40,38 +58,92 @@ class CoordinatorNode(Node):
         d = ParameterDescriptor
         self.declare_parameter("scenario_file", "", d(description="Scenario YAML; empty = built-in default"))
         self.declare_parameter("status_timeout_s", 3.0, d(description="Wall seconds of status silence that drop a UAV"))
+        self.declare_parameter("startup_timeout_s", 20.0, d(
+            description="Wall seconds after (re)start within which every UAV must report, else it is dropped"))
         self.declare_parameter("battery_margin_s", 30.0,
                                d(description="Battery below the rest of the route's need by more than this drops a UAV"))
+        self.declare_parameter("planner_timeout_s", 5.0, d(
+            description="Wall seconds without the planner's diagnostics (or a re-plan answer) that make it silent"))
+        self.declare_parameter("clock_timeout_s", 2.0, d(
+            description="use_sim_time: wall seconds without /clock advancing that make the clock stopped"))
         self.declare_parameter("check_rate_hz", 5.0, d(description="Wall-clock rate of drop-out checks and progress"))
         path = self.get_parameter("scenario_file").value
         self.scenario = load_scenario(path) if path else load_default_scenario()
         self.uavs = {u.id: u for u in self.scenario.uavs}
-        self.ledger = SensorLedger.from_sensor_ids(s.id for s in self.scenario.sensors)
-        self.detector = DropoutDetector(float(self.get_parameter("status_timeout_s").value))
+        self.data_bytes = {s.id: int(s.data_bytes) for s in self.scenario.sensors}
         self.margin_s = float(self.get_parameter("battery_margin_s").value)
-        self.routes: dict[str, list] = {}
-        self.latest: dict[str, UavStatus] = {}
-        self.dropped: dict[str, str] = {}
-        self.finished = False
-        self._replan_future = None
-        self._replan_wanted = False
-        self._replan_started = 0.0
+        self.status_timeout_s = float(self.get_parameter("status_timeout_s").value)
+        self.planner_timeout_s = float(self.get_parameter("planner_timeout_s").value)
+        self.clock_timeout_s = float(self.get_parameter("clock_timeout_s").value)
 
+        self.store = open_node_store(self)
+        records = self.store.records()
+        self.ledger = (SensorLedger.restore(records, self.store.get("plan_id", -1)) if records
+                       else SensorLedger.from_sensor_ids(s.id for s in self.scenario.sensors))
+        #: uav id -> [(x, y, hover_s)] of its route in the latest plan, and the sensors on it
+        self.routes: dict[str, list[tuple[float, float, float]]] = {
+            u: [tuple(w) for w in ws] for u, ws in self.store.get("routes", {}).items()}
+        self.route_sensors: dict[str, list[int]] = self.store.get("route_sensors", {})
+        self.dropped: dict[str, str] = {u: d.reason for u, d in self.store.dropped().items()}
+        self.last_state: dict[str, int] = self.store.get("last_state", {})
+        self.finished = bool(self.store.get("finished", False))
+        self._replan_wanted = bool(self.store.get("replan_wanted", False))
+        self.latest: dict[str, UavStatus] = {}
+        self._seen: dict[str, float] = {}  # uav id -> wall time of its latest status
+        self._returned: set[str] = set()  # dropped UAVs heard from again
+        self.detector = DropoutDetector(
+            self.status_timeout_s, float(self.get_parameter("startup_timeout_s").value), expected=self.uavs,
+            started=time.monotonic(), dropped=self.dropped,
+            landed=[u for u, s in self.last_state.items() if s == VehicleState.LANDED])
+        self._save()
+        self._replan_future = None
+        self._replan_started = 0.0
+        self._started = time.monotonic()
+        self._planner_heard: float | None = None
+        self._sim_time = bool(self.get_parameter("use_sim_time").value)
+        self._clock_seen = (self.get_clock().now().nanoseconds, time.monotonic())
+        self._planner_name = f"{self.get_namespace().rstrip('/')}/planner"
+        if self.store.resumed:
+            self.get_logger().info(f"resumed: plan {self.ledger.plan_id}, {self.ledger.counts()}, "
+                                   f"dropped {sorted(self.dropped) or 'none'}")
+
+        self.diagnostics = Diagnostics(self)
         self.progress_pub = self.create_publisher(MissionProgress, itf.FLEET_PROGRESS, itf.LATCHED)
         self.create_subscription(FleetPlan, itf.FLEET_PLAN, self.on_plan, itf.LATCHED)
         self.create_subscription(SensorNetwork, itf.FLEET_NETWORK, self.on_network, itf.LATCHED)
+        self.create_subscription(DiagnosticArray, DIAGNOSTICS, self.on_diagnostics, 10)
         for uav_id in self.uavs:
             self.create_subscription(UavStatus, itf.uav_topic(uav_id, "status"), self.on_status, itf.STREAM)
+            self.create_subscription(SensorData, itf.uav_topic(uav_id, "sensor_data"),
+                                     lambda msg, u=uav_id: self.on_sensor_data(u, msg), itf.STREAM)
         self.replan_client = self.create_client(Replan, itf.REPLAN_SERVICE)
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         self.create_timer(1.0 / float(self.get_parameter("check_rate_hz").value), self.check, clock=steady)
+
+    # -- state on disk --------------------------------------------------------------------
+
+    def _save(self, **values: object) -> None:
+        """Commit the ledger's changes and ``values`` (key -> JSON) in one transaction."""
+        with self.store.transaction():
+            self.store.save_records(self.ledger.take_changes())
+            for key, value in values.items():
+                self.store.put(key, value)
+
+    def now_s(self) -> float:
+        return self.get_clock().now().nanoseconds * 1e-9
 
     # -- inputs ---------------------------------------------------------------------------
 
     def on_network(self, msg: SensorNetwork) -> None:
         for s in msg.sensors:
             if self.ledger.add_sensor(s.id):
+                self.data_bytes.setdefault(int(s.id), int(s.data_bytes))
                 self.get_logger().info(f"sensor {s.id} joined the network")
+        self._save()
+
+    def on_diagnostics(self, msg: DiagnosticArray) -> None:
+        if any(s.name == self._planner_name for s in msg.status):
+            self._planner_heard = time.monotonic()
 
     def on_plan(self, msg: FleetPlan) -> None:
         if msg.plan_id <= self.ledger.plan_id:
@@ -88,7 +160,12 @@ class CoordinatorNode(Node):
         except ValueError as e:
             self.get_logger().error(f"ignoring plan {msg.plan_id}: {e}")
             return
-        self.routes = {r.uav_id: list(r.waypoints) for r in msg.routes}
+        self.routes = {r.uav_id: [(w.position.x, w.position.y, w.departure_s - w.arrival_s) for w in r.waypoints]
+                       for r in msg.routes}
+        self.route_sensors = {u: list(ids) for u, ids in assignments.items()}
+        # sensors a dropped UAV read after the plan was made are not flown to again
+        self._replan_if_taken_from_others(self.dropped)
+        self._save(plan_id=self.ledger.plan_id, routes=self.routes, route_sensors=self.route_sensors)
         self.get_logger().info(f"plan {msg.plan_id}: {self.ledger.counts()}")
         self.publish_progress()
 
@@ -97,28 +174,76 @@ class CoordinatorNode(Node):
         if problem is None and msg.uav_id not in self.uavs:
             problem = f"status from unknown UAV id {msg.uav_id!r}"
         if problem:
-            self.get_logger().warning(f"ignoring status: {problem}")
+            self.get_logger().warning(f"ignoring status: {problem}", throttle_duration_sec=2.0)
             return
-        self.latest[msg.uav_id] = msg
-        now = self.get_clock().now().nanoseconds * 1e-9
+        uav_id = msg.uav_id
+        self.latest[uav_id] = msg
+        self._seen[uav_id] = time.monotonic()
+        t = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
         try:
-            self.ledger.mark_collected(msg.uav_id, msg.sensors_collected, now)
+            new = self.ledger.mark_collected(uav_id, msg.sensors_collected, t)
             for sid, reason in zip(msg.sensors_missed, msg.missed_reasons):
-                self.ledger.mark_missed(msg.uav_id, sid, reason, plan_id=msg.plan_id)
+                self.ledger.mark_missed(uav_id, sid, reason, plan_id=msg.plan_id)
         except ValueError as e:
-            self.get_logger().warning(f"status of {msg.uav_id}: {e}")
+            self.get_logger().warning(f"status of {uav_id}: {e}", throttle_duration_sec=2.0)
+            new = []
         state = VehicleState(msg.state)
+        with self.store.transaction():
+            for sid in new:  # the sensor_data report, when it arrives, replaces these figures
+                self.store.add_upload(UploadRecord(sid, uav_id, t, self.data_bytes.get(sid, 0), 0.0, msg.plan_id))
+            if self.last_state.get(uav_id) != int(state):
+                self.last_state[uav_id] = int(state)
+                self.store.put("last_state", self.last_state)
+            if uav_id in self.dropped:
+                self._came_back(msg, new)
+            self._save()
         # the battery check needs the route the status refers to: the latest plan's
         checkable = state in FLYING_ROUTE and msg.plan_id == self.ledger.plan_id
-        self.detector.observe(msg.uav_id, state, msg.battery_s, time.monotonic(),
+        self.detector.observe(uav_id, state, msg.battery_s, time.monotonic(),
                               self.route_need(msg) if checkable else None, msg.detail)
+
+    def on_sensor_data(self, topic_uav: str, msg: SensorData) -> None:
+        """An upload report: kept in the ledger with its bytes (only from the UAV's own topic)."""
+        if msg.uav_id != topic_uav or not msg.ok:
+            return
+        t = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
+        try:
+            self.ledger.mark_collected(topic_uav, [msg.sensor_id], t)
+        except ValueError as e:
+            self.get_logger().warning(f"sensor_data of {topic_uav}: {e}", throttle_duration_sec=2.0)
+            return
+        record = self.ledger.get(msg.sensor_id)
+        with self.store.transaction():
+            self.store.add_upload(UploadRecord(msg.sensor_id, topic_uav, t, msg.data_bytes, msg.upload_s,
+                                               record.plan_id), replace=True)
+            self._save()
+
+    def _came_back(self, msg: UavStatus, new: list[int]) -> None:
+        """A dropped UAV reports again: say so once; re-plan when it read someone else's sensor."""
+        uav_id = msg.uav_id
+        if uav_id not in self._returned and VehicleState(msg.state) not in TERMINAL_STATES:
+            self._returned.add(uav_id)
+            self.get_logger().warning(
+                f"{uav_id} is back after being dropped ({self.dropped[uav_id]}); it takes no part in plan "
+                f"{self.ledger.plan_id}, whose empty route sends it to the dock")
+        if new:
+            self._replan_if_taken_from_others({uav_id: ""})
+
+    def _replan_if_taken_from_others(self, readers) -> None:
+        """Re-plan when a sensor read by one of ``readers`` is still on a live UAV's route."""
+        routes_of_others = {sid for u, ids in self.route_sensors.items() if u not in self.dropped for sid in ids}
+        taken = [r.sensor_id for r in self.ledger.as_rows() if r.state == SensorState.COLLECTED
+                 and r.uav_id in readers and r.sensor_id in routes_of_others]
+        if taken and not self.finished:
+            self.get_logger().warning(f"sensors {taken} were read by a dropped UAV; re-planning the others' routes")
+            self._replan_wanted = True
+            self.store.put("replan_wanted", True)
 
     def route_need(self, msg: UavStatus) -> float:
         """Battery the rest of the UAV's planned route needs, margin included."""
         uav = self.uavs[msg.uav_id]
         waypoints = self.routes.get(msg.uav_id, [])
-        left = [(w.position.x, w.position.y, w.departure_s - w.arrival_s)
-                for w in (waypoints[msg.current_waypoint:] if msg.current_waypoint >= 0 else [])]
+        left = waypoints[msg.current_waypoint:] if msg.current_waypoint >= 0 else []
         need = remaining_route_need(msg.pose.position.x, msg.pose.position.y, left,
                                     (self.scenario.dock_x, self.scenario.dock_y), uav.speed_mps, uav.t0_s / 2,
                                     uav.reserve_s, hovering=msg.state == UavStatus.COLLECTING)
@@ -127,27 +252,46 @@ class CoordinatorNode(Node):
     # -- periodic -------------------------------------------------------------------------
 
     def check(self) -> None:
-        for drop in self.detector.check(time.monotonic()):
+        now = time.monotonic()
+        for drop in self.detector.check(now):
             self.dropped[drop.uav_id] = drop.reason
             released = self.ledger.release_uav(drop.uav_id, drop.reason)
+            self._replan_wanted = True
+            with self.store.transaction():
+                self.store.drop_uav(drop.uav_id, drop.reason, self.now_s())
+                self._save(replan_wanted=True)
             self.get_logger().warning(f"{drop.uav_id} dropped out ({drop.reason}); {len(released)} sensors released, "
                                       f"{len(self.ledger.ids(SensorState.PENDING))} pending for re-planning")
+        if self._replan_future is not None and now - self._replan_started > self.planner_timeout_s:
+            self.replan_client.remove_pending_request(self._replan_future)
+            self._replan_future = None
             self._replan_wanted = True
+            self.get_logger().error(f"re-plan unanswered for {now - self._replan_started:.1f} s; asking again")
         if self._replan_wanted and self._replan_future is None and not self.finished:
             self.request_replan()
         if not self.finished and self.mission_over():
             self.finished = True
             ended = self.ledger.finalize("mission ended")
+            self._save(finished=True)
             self.get_logger().info(f"mission finished: {self.ledger.counts()}; {len(ended)} sensors abandoned at the end")
+        self.report_health(now)
         self.publish_progress()
 
     def mission_over(self) -> bool:
-        """Every UAV of the fleet has landed or dropped out (and no re-plan is under way)."""
+        """Every UAV of the fleet has landed or dropped out (and no re-plan is under way); a
+        dropped UAV that came back must land or go silent again first."""
         if self._replan_wanted or self._replan_future is not None or self.ledger.plan_id < 0:
             return False
-        return all(uav_id in self.dropped or (uav_id in self.latest and
-                                              VehicleState(self.latest[uav_id].state) in TERMINAL_STATES)
-                   for uav_id in self.uavs)
+        now = time.monotonic()
+        for uav_id in self.uavs:
+            state = self.last_state.get(uav_id)
+            terminal = state is not None and VehicleState(state) in TERMINAL_STATES
+            if uav_id in self.dropped:
+                if not terminal and now - self._seen.get(uav_id, -1e9) <= self.status_timeout_s:
+                    return False  # back and still flying
+            elif not terminal:
+                return False
+        return True
 
     def request_replan(self) -> None:
         if not self.replan_client.service_is_ready():
@@ -159,25 +303,65 @@ class CoordinatorNode(Node):
             dropped_uav_ids=sorted(self.dropped),
             uav_states=[s for u, s in sorted(self.latest.items()) if u not in self.dropped],
             collected_sensor_ids=self.ledger.ids(SensorState.COLLECTED),
-            reason="; ".join(f"{u}: {r}" for u, r in sorted(self.dropped.items())),
+            reason="; ".join(f"{u}: {r}" for u, r in sorted(self.dropped.items())) or "sensors read by a dropped UAV",
         )
         self._replan_started = time.monotonic()
         self._replan_future = self.replan_client.call_async(request)
         self._replan_future.add_done_callback(self.on_replan_done)
 
     def on_replan_done(self, future) -> None:
+        if future is not self._replan_future:
+            return  # given up on already
         self._replan_future = None
         try:
             response = future.result()
         except Exception as e:  # the service call itself failed
             self.get_logger().error(f"re-plan call failed: {e}")
+            self._replan_wanted = True
             return
         latency = time.monotonic() - self._replan_started
         if response.success:
             self.get_logger().info(f"re-planned in {latency:.3f} s: {response.message}")
             self.on_plan(response.plan)
+            self._save(replan_wanted=self._replan_wanted)
         else:
             self.get_logger().error(f"planner refused the re-plan: {response.message}")
+
+    def report_health(self, now: float) -> None:
+        """The node's and each UAV link's diagnostics; problems are logged when they start."""
+        problems = []
+        if self._planner_heard is None:
+            if now - self._started > self.planner_timeout_s and self.ledger.plan_id < 0:
+                problems.append(f"planner not heard from in {now - self._started:.0f} s")
+        elif now - self._planner_heard > self.planner_timeout_s:
+            problems.append(f"planner silent for {now - self._planner_heard:.1f} s")
+        if self._sim_time:
+            ns = self.get_clock().now().nanoseconds
+            if ns != self._clock_seen[0]:
+                self._clock_seen = (ns, now)
+            elif now - self._clock_seen[1] > self.clock_timeout_s:
+                problems.append(f"/clock stopped at {ns * 1e-9:.1f} s for {now - self._clock_seen[1]:.1f} s")
+        counts = self.ledger.counts()
+        summary = (f"plan {self.ledger.plan_id}: {counts['collected']} collected, {counts['assigned']} assigned, "
+                   f"{counts['pending']} pending, {counts['abandoned']} abandoned"
+                   + ("; mission finished" if self.finished else ""))
+        level = ERROR if problems and self._replan_wanted else WARN if problems else OK
+        if problems and self.diagnostics.level() != level:
+            if level == ERROR:
+                self.get_logger().error("; ".join(problems))
+            else:
+                self.get_logger().warning("; ".join(problems))
+        self.diagnostics.set(level, "; ".join(problems) or summary, **counts)
+        for uav_id in self.uavs:
+            status, seen = self.latest.get(uav_id), self._seen.get(uav_id)
+            if uav_id in self.dropped:
+                back = " (reporting again)" if seen is not None and now - seen <= self.status_timeout_s else ""
+                self.diagnostics.set(WARN, f"dropped: {self.dropped[uav_id]}{back}", link=uav_id)
+            elif status is None:
+                self.diagnostics.set(WARN, f"no status yet ({now - self._started:.0f} s)", link=uav_id)
+            else:
+                self.diagnostics.set(OK, f"{VehicleState(status.state).name}, battery {status.battery_s:.0f} s, "
+                                     f"status {now - seen:.1f} s ago", link=uav_id, plan_id=status.plan_id)
 
     def publish_progress(self) -> None:
         counts = self.ledger.counts()
@@ -189,9 +373,16 @@ class CoordinatorNode(Node):
             abandoned=counts["abandoned"], active_uavs=[u for u in self.uavs if u not in self.dropped],
             dropped_uavs=sorted(self.dropped), sensors=rows, finished=self.finished))
 
+    def destroy_node(self) -> None:
+        store = getattr(self, "store", None)
+        if store is not None:
+            store.close()
+            self.store = None
+        super().destroy_node()
+
 
 def main(args=None) -> int:
-    return itf.run_node(CoordinatorNode, "coordinator", (ScenarioError, ValueError, OSError), args)
+    return itf.run_node(CoordinatorNode, "coordinator", (ScenarioError, StoreError, ValueError, OSError), args)
 
 
 if __name__ == "__main__":

@@ -3,11 +3,14 @@
 Runs the core pipeline (collection points, priority k-means, DE search) on the scenario named
 by ``scenario_file`` (the built-in Mount Dandenong scenario when empty), serves
 ``/planner/replan`` and re-plans when ``/fleet/sensor_updates`` reports a sensor added or dead.
+Every plan, and the sensors added or dead, are committed to its mission store before they are
+published: a restarted planner republishes its latest plan and numbers the next one after it.
 """
 
 from __future__ import annotations
 
 import sys
+from dataclasses import asdict
 
 from nav_msgs.msg import Path
 from rcl_interfaces.msg import ParameterDescriptor
@@ -21,10 +24,13 @@ from ..backends.base import TERMINAL_STATES, VehicleState
 from ..core.collection_points import CollectionPoint
 from ..core.default_scenario import load_default_scenario
 from ..core.pipeline import PlannerSettings, plan_mission
-from ..core.plan import Plan
+from ..core.plan import Plan, plan_from_json, plan_to_json
 from ..core.replan import FleetState, UavState, battery_to_plan_with, replan
 from ..core.scenario import Scenario, ScenarioError, Sensor, load_scenario
+from ..mission_store import StoreError
 from . import interfaces as itf
+from .diagnostics import OK, WARN, Diagnostics
+from .state import open_node_store
 
 
 class PlannerNode(Node):
@@ -48,10 +54,12 @@ class PlannerNode(Node):
         self.declare_parameter("f_c", 0.9, d(description="DE crossover factor F_c"))
 
         self.scenario = self._load_scenario()
-        self.plans: list[Plan] = []  # every plan published, the current one last
+        self.store = open_node_store(self)
+        self.plans: list[Plan] = [plan_from_json(text) for _, text in self.store.plans()]  # the current one last
         self.latest_status: dict[str, UavStatus] = {}
-        self.added: list[Sensor] = []
-        self.died: set[int] = set()
+        self.added: list[Sensor] = [Sensor(**s) for s in self.store.get("added", [])]
+        self.died: set[int] = set(self.store.get("died", []))
+        self.diagnostics = Diagnostics(self)
 
         self.plan_pub = self.create_publisher(FleetPlan, itf.FLEET_PLAN, itf.LATCHED)
         self.network_pub = self.create_publisher(SensorNetwork, itf.FLEET_NETWORK, itf.LATCHED)
@@ -65,8 +73,12 @@ class PlannerNode(Node):
         self.create_subscription(SensorNetworkUpdate, itf.FLEET_SENSOR_UPDATES, self.on_sensor_update, 10)
         self.create_service(Replan, itf.REPLAN_SERVICE, self.on_replan)
 
-        settings = self.settings(self.get_parameter("time_limit_s").value)
-        self.publish(plan_mission(self.scenario, settings, plan_id=0))
+        if self.plans:
+            self.get_logger().info(f"resumed with plan {self.plans[-1].plan_id} of {len(self.plans)}")
+            self.publish(self.plans.pop())
+        else:
+            settings = self.settings(self.get_parameter("time_limit_s").value)
+            self.publish(plan_mission(self.scenario, settings, plan_id=0))
 
     def _load_scenario(self) -> Scenario:
         path = self.get_parameter("scenario_file").value
@@ -85,7 +97,8 @@ class PlannerNode(Node):
             f_m=float(p("f_m").value), f_c=float(p("f_c").value), time_limit=float(time_limit))
 
     def publish(self, plan: Plan) -> FleetPlan:
-        """Publish ``plan`` on every plan topic; returns the FleetPlan message."""
+        """Commit ``plan`` to the store, then publish it on every plan topic; returns the FleetPlan message."""
+        self.store.save_plan(plan.plan_id, plan_to_json(plan, indent=None))
         self.plans.append(plan)
         stamp = self.get_clock().now().to_msg()
         routes = itf.route_msgs(self.scenario, plan, stamp)
@@ -100,6 +113,7 @@ class PlannerNode(Node):
         self.get_logger().info(
             f"plan {plan.plan_id} ({plan.mode}, {plan.algorithm}): {len(plan.visited_sensors)} sensors on routes, "
             f"{len(plan.abandoned)} abandoned, collected priority {m.get('collected_priority', 0):.0f}")
+        self.diagnostics.set(OK, f"plan {plan.plan_id} published", plan_id=plan.plan_id)
         return msg
 
     def on_status(self, msg: UavStatus) -> None:
@@ -128,10 +142,14 @@ class PlannerNode(Node):
         else:
             self.get_logger().warning(f"ignoring sensor update with unknown event {msg.event}")
             return
+        with self.store.transaction():
+            self.store.put("added", [asdict(x) for x in self.added])
+            self.store.put("died", sorted(self.died))
         try:
             self.publish(self.replan(dropped=set(), collected=set(), statuses={}))
         except (ScenarioError, ValueError) as e:
             self.get_logger().error(f"re-plan after sensor update failed: {e}")
+            self.diagnostics.set(WARN, f"re-plan after sensor update failed: {e}")
 
     def on_replan(self, request: Replan.Request, response: Replan.Response) -> Replan.Response:
         statuses = {}
@@ -151,6 +169,7 @@ class PlannerNode(Node):
             plan = self.replan(set(request.dropped_uav_ids), set(request.collected_sensor_ids), statuses)
         except (ScenarioError, ValueError) as e:
             response.success, response.message = False, f"re-plan failed: {e}"
+            self.diagnostics.set(WARN, response.message)
             return response
         self.get_logger().info(f"re-plan requested ({request.reason or 'no reason given'})")
         response.plan = self.publish(plan)
@@ -193,7 +212,7 @@ def plan_collection_points(sensors: list[Sensor], plan: Plan) -> list[Collection
 
 
 def main(args=None) -> int:
-    return itf.run_node(PlannerNode, "planner", (ScenarioError, ValueError, OSError), args)
+    return itf.run_node(PlannerNode, "planner", (ScenarioError, StoreError, ValueError, OSError), args)
 
 
 if __name__ == "__main__":

@@ -1,7 +1,9 @@
 """sim_clock node: publishes /clock running ``time_scale`` times faster than the wall clock.
 
 Nodes started with ``use_sim_time:=true`` then live on simulated time, so a one-hour
-mission flies in well under a minute of wall time.
+mission flies in well under a minute of wall time. Each time is committed to the mission store
+before it is published; a restarted sim_clock continues from the last one (time never runs
+backwards).
 """
 
 from __future__ import annotations
@@ -15,7 +17,10 @@ from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock as ClockMsg
 
+from ..mission_store import StoreError
 from . import interfaces as itf
+from .diagnostics import OK, Diagnostics
+from .state import open_node_store
 
 CLOCK_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
 
@@ -32,8 +37,10 @@ class SimClockNode(Node):
         self.time_scale = float(self.get_parameter("time_scale").value)
         if self.time_scale <= 0:
             raise ValueError(f"time_scale must be > 0, got {self.time_scale}")
-        self.sim_s = float(self.get_parameter("start_s").value)
+        self.store = open_node_store(self)
+        self.sim_s = max(float(self.get_parameter("start_s").value), float(self.store.get("sim_s", 0.0)))
         self._wall = time.monotonic()
+        self.diagnostics = Diagnostics(self)
         self.pub = self.create_publisher(ClockMsg, "/clock", CLOCK_QOS)
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         self.create_timer(1.0 / float(self.get_parameter("rate_hz").value), self.tick, clock=steady)
@@ -43,6 +50,8 @@ class SimClockNode(Node):
         wall = time.monotonic()
         self.sim_s += (wall - self._wall) * self.time_scale
         self._wall = wall
+        self.store.put("sim_s", self.sim_s)
+        self.diagnostics.set(OK, f"simulated time {self.sim_s:.1f} s at {self.time_scale:g}x", sim_s=round(self.sim_s, 3))
         msg = ClockMsg()
         msg.clock.sec = int(self.sim_s)
         msg.clock.nanosec = int((self.sim_s - int(self.sim_s)) * 1e9)
@@ -50,7 +59,7 @@ class SimClockNode(Node):
 
 
 def main(args=None) -> int:
-    return itf.run_node(SimClockNode, "sim_clock", (ValueError,), args)
+    return itf.run_node(SimClockNode, "sim_clock", (StoreError, ValueError), args)
 
 
 if __name__ == "__main__":

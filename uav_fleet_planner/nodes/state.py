@@ -1,0 +1,29 @@
+"""The parameters that place a node's mission state on disk, and the store they open.
+
+Every node declares ``mission_id`` (default ``default``), ``state_dir`` (empty: see
+:func:`~..mission_store.state_dir`) and ``new_mission`` (true: forget what an earlier run of
+this node left for this mission). A node restarted with the same parameters resumes.
+"""
+
+from __future__ import annotations
+
+from rcl_interfaces.msg import ParameterDescriptor
+from rclpy.node import Node
+
+from ..mission_store import DEFAULT_MISSION_ID, MissionStore
+
+
+def open_node_store(node: Node) -> MissionStore:
+    """Declare the state parameters on ``node`` and open its store; raises StoreError."""
+    d = ParameterDescriptor
+    mission_id = node.declare_parameter("mission_id", DEFAULT_MISSION_ID, d(
+        description="Mission id: a node started again with the same id resumes it", read_only=True)).value
+    directory = node.declare_parameter("state_dir", "", d(
+        description="Folder of the mission state files; empty = $UAV_FLEET_STATE_DIR, else "
+                    "$ROS_HOME/uav_fleet, else ~/.ros/uav_fleet", read_only=True)).value
+    new = node.declare_parameter("new_mission", False, d(
+        description="Start this mission id afresh, deleting this node's earlier state", read_only=True)).value
+    store = MissionStore.open(str(mission_id), node.get_fully_qualified_name(), str(directory), new=bool(new))
+    node.get_logger().info(f"mission {mission_id}: state in {store.path}"
+                           + (" (resumed)" if store.resumed else ""))
+    return store
