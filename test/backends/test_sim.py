@@ -7,9 +7,9 @@ import math
 import numpy as np
 import pytest
 
-from uav_fleet_planner.backends.base import FlightRoute, FlightWaypoint, VehicleState
+from uav_fleet_planner.core.vehicle import FlightRoute, FlightWaypoint, VehicleState
 from uav_fleet_planner.backends.sim import RESERVE_REACHED, Faults, SimBackend, Upload
-from uav_fleet_planner.core.sensor_field import SensorField, SimulatedSensor
+from uav_fleet_planner.backends.sensor_field import SensorField, SimulatedSensor
 
 S = VehicleState
 
@@ -239,9 +239,9 @@ def test_geodetic_origin():
 def test_landing_on_the_last_second_of_battery_is_a_landing() -> None:
     import math
 
-    from uav_fleet_planner.backends.base import FlightRoute, FlightWaypoint, VehicleState
+    from uav_fleet_planner.core.vehicle import FlightRoute, FlightWaypoint, VehicleState
     from uav_fleet_planner.backends.sim import SimBackend
-    from uav_fleet_planner.core.sensor_field import SensorField
+    from uav_fleet_planner.backends.sensor_field import SensorField
 
     # out and back with an endurance of exactly t0 + 2 d / v: rounding must not turn it into a depletion
     x, y, v, t0 = 113.23223215251134, 735.7925208937722, 12.568850970651635, 27.787269961542584

@@ -6,7 +6,7 @@ import math
 
 import pytest
 
-from uav_fleet_planner.backends.base import VehicleState as S
+from uav_fleet_planner.core.vehicle import VehicleState as S
 from uav_fleet_planner.core.dropout import Dropout, DropoutDetector, remaining_route_need
 
 

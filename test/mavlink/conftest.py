@@ -8,7 +8,7 @@ import time
 import pymap3d
 import pytest
 
-from uav_fleet_planner.backends.base import FlightRoute, FlightWaypoint
+from uav_fleet_planner.core.vehicle import FlightRoute, FlightWaypoint
 from uav_fleet_planner.mavlink.emulator import EmulatorConfig, VehicleEmulator
 from uav_fleet_planner.mavlink.link import MavLink
 

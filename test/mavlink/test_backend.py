@@ -9,7 +9,7 @@ from pathlib import Path
 import pytest
 import yaml
 
-from uav_fleet_planner.backends.base import VehicleState as S
+from uav_fleet_planner.core.vehicle import VehicleState as S
 from uav_fleet_planner.backends.mavlink import MavlinkBackend
 from uav_fleet_planner.mavlink import mavutil
 from uav_fleet_planner.mavlink.emulator import EmulatorConfig, VehicleEmulator

@@ -52,3 +52,35 @@ def test_write_route_files(route, tmp_path):
     assert plan_path.name == "uav_1_4.plan" and wpl_path.name == "uav_1_4.waypoints"
     assert json.loads(plan_path.read_text())["fileType"] == "Plan"
     assert wpl_path.read_text().startswith("QGC WPL 110\n")
+
+
+def test_export_from_plan_json_without_ros(tmp_path):
+    """A plan JSON exports to QGC files through core.vehicle.flight_routes, no ROS module imported."""
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    fixtures = Path(__file__).parents[1] / "core" / "fixtures"
+    script = f"""
+import json, sys
+from uav_fleet_planner.core.pipeline import PlannerSettings, plan_mission
+from uav_fleet_planner.core.plan import plan_from_json, plan_to_json
+from uav_fleet_planner.core.scenario import load_scenario
+from uav_fleet_planner.core.vehicle import flight_routes
+from uav_fleet_planner.mavlink.export import write_route_files
+sc = load_scenario({str(fixtures / 'tiny.yaml')!r})
+plan = plan_from_json(plan_to_json(plan_mission(sc, PlannerSettings(generations=5))))
+routes = flight_routes(plan, sc)
+for u in plan.uavs:
+    r = routes[u.uav_id]
+    assert [w.cp_id for w in r.waypoints] == [s.cp_id for s in u.stops]
+    assert [w.hover_s for w in r.waypoints] == [s.departure_s - s.arrival_s for s in u.stops]
+    assert (r.dock_x, r.dock_y, r.altitude_m) == (sc.dock_x, sc.dock_y, sc.uav(u.uav_id).altitude_m)
+    write_route_files(r, {str(tmp_path)!r})
+assert not any(m.startswith(("rclpy", "uav_fleet_planner.nodes")) for m in sys.modules), "ROS imported"
+print(len(routes))
+"""
+    out = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=120)
+    assert out.returncode == 0, out.stderr
+    n = int(out.stdout.split()[-1])
+    assert n >= 1 and len(list(tmp_path.glob("*.plan"))) == n and len(list(tmp_path.glob("*.waypoints"))) == n

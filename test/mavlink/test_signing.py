@@ -8,7 +8,7 @@ import time
 
 import pytest
 
-from uav_fleet_planner.backends.base import VehicleState as S
+from uav_fleet_planner.core.vehicle import VehicleState as S
 from uav_fleet_planner.backends.mavlink import MavlinkBackend
 from uav_fleet_planner.mavlink import mavutil
 from uav_fleet_planner.mavlink.mission import build_mission

@@ -29,7 +29,7 @@ from typing import Callable
 
 import pymap3d
 
-from ..core.sensor_field import SensorField
+from .sensor_field import SensorField
 from .base import FlightRoute, VehicleState, VehicleStatus
 
 #: Battery margin (s) within which the reserve counts as reached, absorbing rounding.

@@ -11,7 +11,7 @@ import math
 from dataclasses import dataclass
 from typing import Sequence
 
-from ..backends.base import VehicleState
+from .vehicle import VehicleState
 
 
 @dataclass(frozen=True)

@@ -27,7 +27,7 @@ import math
 from dataclasses import dataclass, field
 from typing import Iterable
 
-from ..backends.base import TERMINAL_STATES, VehicleState, VehicleStatus
+from .vehicle import TERMINAL_STATES, VehicleState, VehicleStatus
 from .metrics import Metrics, UavMetrics, table1
 from .scenario import Scenario
 

@@ -6,7 +6,7 @@ import json
 import math
 from pathlib import Path
 
-from ..backends.base import FlightRoute
+from ..core.vehicle import FlightRoute
 from . import mavutil
 from .mission import MissionItem, build_mission
 

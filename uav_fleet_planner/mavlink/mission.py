@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from ..backends.base import FlightRoute
+from ..core.vehicle import FlightRoute
 from . import mavutil
 
 mav = mavutil.mavlink

@@ -21,7 +21,7 @@ from rclpy.node import Node
 from uav_fleet_msgs.msg import FleetPlan, MissionProgress, SensorNetwork, SensorState as SensorStateMsg, UavStatus
 from uav_fleet_msgs.srv import Replan
 
-from ..backends.base import TERMINAL_STATES, VehicleState
+from ..core.vehicle import TERMINAL_STATES, VehicleState
 from ..core.default_scenario import load_default_scenario
 from ..core.dropout import DropoutDetector, remaining_route_need
 from ..core.ledger import SensorLedger, SensorState

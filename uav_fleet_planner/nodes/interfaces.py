@@ -28,7 +28,7 @@ from uav_fleet_msgs.msg import (
     UavStatus,
 )
 
-from ..backends.base import FlightRoute, FlightWaypoint, VehicleState, VehicleStatus
+from ..core.vehicle import FlightRoute, FlightWaypoint, VehicleState, VehicleStatus
 from ..core.plan import Plan
 from ..core.scenario import Scenario
 

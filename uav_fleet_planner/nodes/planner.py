@@ -17,7 +17,7 @@ from visualization_msgs.msg import MarkerArray
 from uav_fleet_msgs.msg import FleetPlan, Route, SensorNetwork, SensorNetworkUpdate, UavStatus
 from uav_fleet_msgs.srv import Replan
 
-from ..backends.base import TERMINAL_STATES, VehicleState
+from ..core.vehicle import TERMINAL_STATES, VehicleState
 from ..core.collection_points import CollectionPoint
 from ..core.default_scenario import load_default_scenario
 from ..core.pipeline import PlannerSettings, plan_mission

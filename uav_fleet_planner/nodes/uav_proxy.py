@@ -36,11 +36,12 @@ from sensor_msgs.msg import BatteryState
 
 from uav_fleet_msgs.msg import Route, SensorData, SensorHello, UavStatus
 
-from ..backends.base import TERMINAL_STATES, FlightRoute, VehicleBackend, VehicleState, VehicleStatus
+from ..backends.base import VehicleBackend
+from ..core.vehicle import TERMINAL_STATES, FlightRoute, VehicleState, VehicleStatus
 from ..backends.sim import Faults, SimBackend, Upload
 from ..core.default_scenario import DEFAULT_SCENARIO_PATH, DEFAULT_SEED, default_scenario, load_default_scenario
 from ..core.scenario import Scenario, ScenarioError, Uav, load_scenario
-from ..core.sensor_field import SensorField, SimulatedSensor
+from ..backends.sensor_field import SensorField, SimulatedSensor
 from . import interfaces as itf
 from .interfaces import LATCHED, STREAM, flight_route, header, point, status_msg, uav_topic
 
