@@ -12,7 +12,7 @@ import math
 from dataclasses import dataclass
 from typing import Iterable, Sequence
 
-from ..backends.base import VehicleState
+from .vehicle import VehicleState
 
 
 @dataclass(frozen=True)

@@ -36,7 +36,7 @@ from uav_fleet_msgs.msg import (
 )
 from uav_fleet_msgs.srv import Replan
 
-from ..backends.base import TERMINAL_STATES, VehicleState
+from ..core.vehicle import TERMINAL_STATES, VehicleState
 from ..core.default_scenario import load_default_scenario
 from ..core.dropout import DropoutDetector, remaining_route_need
 from ..core.ledger import SensorLedger, SensorState
