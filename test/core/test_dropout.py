@@ -62,7 +62,7 @@ def test_remaining_route_need_while_hovering_counts_none_of_the_current_hover():
 def test_a_uav_that_never_reports_drops_out_after_the_startup_timeout():
     """An expected UAV with no status at all drops out once the start-up timeout has passed, once."""
     det = DropoutDetector(3.0, startup_timeout_s=10.0, expected=["a", "b", "c"], started=100.0, landed=["c"])
-    det.observe("a", S.EN_ROUTE, 500.0, 105.0, None)
+    det.observe("a", S.EN_ROUTE, 500.0, 108.0, None)
     assert det.check(109.0) == [] and det.silent() == ["b"]
     det.observe("a", S.EN_ROUTE, 500.0, 110.0, None)
     assert det.check(110.5) == [Dropout("b", "never reported in 10.5 s")]
