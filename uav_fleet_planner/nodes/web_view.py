@@ -13,6 +13,7 @@ from __future__ import annotations
 import importlib
 import json
 import sys
+import time
 
 from diagnostic_msgs.msg import DiagnosticArray
 from rcl_interfaces.msg import IntegerRange, FloatingPointRange, Log, ParameterDescriptor
@@ -27,8 +28,11 @@ from ..core.scenario import ScenarioError, load_scenario
 from ..web.server import LOOPBACK, PushServer, WebViewError
 from ..web.view import FleetView, flatten
 from . import interfaces as itf
+from .diagnostics import OK, WARN, Diagnostics
 
 CAMPAIGN_TOPIC = "/fleet/campaign"
+#: Frames dropped within this many wall seconds make the node's diagnostic a WARN.
+DROP_WARN_S = 10.0
 
 
 def _compact(frame: dict) -> str:
@@ -79,6 +83,8 @@ class WebViewNode(Node):
                                      lambda msg, uav_id=u.id: self.view.on_battery(uav_id, msg.percentage),
                                      itf.STREAM)
         self._campaign = None
+        self.diagnostics = Diagnostics(self)
+        self._dropped, self._dropped_at = 0, -DROP_WARN_S
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         self.create_timer(1.0 / float(self.get_parameter("frame_rate_hz").value), self.push, clock=steady)
         self._campaign_timer = self.create_timer(2.0, self.find_campaign, clock=steady)
@@ -106,7 +112,15 @@ class WebViewNode(Node):
 
     def push(self) -> None:
         """Hand what changed to the server (pages that need a whole state get a snapshot)."""
-        self.view.set_server(self.server.dropped_frames, self.server.clients)
+        dropped, pages = self.server.dropped_frames, self.server.clients
+        self.view.set_server(dropped, pages)
+        now = time.monotonic()
+        if dropped > self._dropped:
+            self._dropped, self._dropped_at = dropped, now
+        lagging = now - self._dropped_at < DROP_WARN_S
+        self.diagnostics.set(WARN if lagging else OK,
+                             f"frames dropped for a slow page ({dropped} in all)" if lagging else
+                             f"serving {self.url} to {pages} page(s)", url=self.url, pages=pages, dropped_frames=dropped)
         delta = self.view.delta()
         self.server.publish(_compact(delta) if delta else None, lambda: _compact(self.view.snapshot()))
 

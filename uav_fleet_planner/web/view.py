@@ -18,9 +18,9 @@ import math
 import time
 from typing import Any, Iterable
 
-from ..backends.base import VehicleState
 from ..core.ledger import SensorState
 from ..core.scenario import Scenario
+from ..core.vehicle import VehicleState
 
 #: A flown track gets a point when the UAV has moved this far (m) or changed state.
 TRACK_STEP_M = 5.0
