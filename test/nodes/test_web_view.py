@@ -41,6 +41,22 @@ def test_a_late_web_view_gets_the_latched_plan_and_a_restarted_planner_adds_no_e
     assert {s["id"] for s in view.sensors.values() if s["s"] == "assigned"} == assigned
 
 
+def test_campaign_topic_is_shown_whatever_its_type_once_it_appears(ros_graph) -> None:
+    from rclpy.node import Node
+    from std_msgs.msg import String
+
+    from uav_fleet_planner.nodes import interfaces as itf
+    from uav_fleet_planner.nodes.web_view import CAMPAIGN_TOPIC
+
+    web = ros_graph.add(WebViewNode(context=ros_graph.context, parameter_overrides=[
+        Parameter("scenario_file", value=SCENARIO), Parameter("port", value=0)]))
+    ros_graph.spin_for(0.3)
+    assert web.view.campaign is None
+    probe = ros_graph.add(Node("campaign_probe", context=ros_graph.context))
+    probe.create_publisher(String, CAMPAIGN_TOPIC, itf.LATCHED).publish(String(data="mission 2 of 5"))
+    assert ros_graph.spin_until(lambda: web.view.campaign == {"data": "mission 2 of 5"}, timeout=10), web.view.campaign
+
+
 def _start(*args: str) -> subprocess.Popen:
     return subprocess.Popen([str(LIB / "web_view"), "--ros-args", "-p", f"scenario_file:={SCENARIO}", *args],
                             stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)

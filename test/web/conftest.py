@@ -11,8 +11,6 @@ import asyncio
 import base64
 import itertools
 import json
-import os
-import shutil
 import subprocess
 import threading
 import time
@@ -21,29 +19,17 @@ from typing import Iterator
 
 import pytest
 
-BROWSERS = ("chromium", "chromium-browser", "google-chrome")
-NO_BROWSER = ("no chromium found (looked for " + ", ".join(BROWSERS) + " and $UAV_BROWSER): install one with "
-              "`apt-get install chromium` (Debian; `make setup` does it when run as root) or "
-              "`snap install chromium` (Ubuntu)")
+from uav_fleet_planner.web.browser import BROWSERS, INSTALL_HINT, find_browser, headless_command
 
-
-def find_browser() -> str | None:
-    """The headless-capable browser to use, or None."""
-    named = os.environ.get("UAV_BROWSER")
-    return shutil.which(named) if named else next((p for p in map(shutil.which, BROWSERS) if p), None)
+NO_BROWSER = f"no chromium found (looked for {', '.join(BROWSERS)}): {INSTALL_HINT}"
 
 
 class Browser:
     """One headless chromium and one page of it, over the Chrome DevTools Protocol."""
 
     def __init__(self, exe: str, profile: Path, width: int = 1400, height: int = 900) -> None:
-        self.proc = subprocess.Popen(
-            [exe, "--headless=new", "--no-sandbox", "--disable-gpu", "--remote-debugging-address=127.0.0.1",
-             "--remote-debugging-port=0", f"--user-data-dir={profile}", "--no-first-run", "--no-default-browser-check",
-             "--disable-background-networking", "--disable-component-update", "--disable-sync",
-             "--disable-default-apps", "--disable-extensions", "--metrics-recording-only", "--mute-audio",
-             f"--window-size={width},{height}", "about:blank"],
-            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+        self.proc = subprocess.Popen(headless_command(exe, profile, width=width, height=height),
+                                     stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
         self.errors: list[str] = []  # uncaught exceptions of the page's scripts
         self._ids = itertools.count(1)
         self._pending: dict[int, asyncio.Future] = {}

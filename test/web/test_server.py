@@ -17,7 +17,7 @@ from uav_fleet_planner.web.server import PushServer, WebViewError
 @pytest.fixture
 def server():
     logs: list[str] = []
-    s = PushServer("127.0.0.1", 0, queue_depth=4, warn=logs.append)
+    s = PushServer("127.0.0.1", 0, queue_depth=4, warn=logs.append, info=lambda text: None)
     s.start()
     s.logs = logs
     try:

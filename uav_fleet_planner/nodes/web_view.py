@@ -66,7 +66,8 @@ class WebViewNode(Node):
         if host not in LOOPBACK:
             self.get_logger().warning(f"host {host!r} is not loopback: the page is reachable from other machines")
         self.server = PushServer(host, int(self.get_parameter("port").value),
-                                 int(self.get_parameter("client_queue").value), warn=self.get_logger().warning)
+                                 int(self.get_parameter("client_queue").value), warn=self.get_logger().warning,
+                                 info=self.get_logger().info)
         self.server.start()
         self.url = self.server.url
         self.get_logger().info(f"operator page at {self.url}")

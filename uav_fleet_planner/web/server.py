@@ -60,8 +60,10 @@ class PushServer:
     """Serves the page and pushes frames to every connected page; see the module docstring."""
 
     def __init__(self, host: str = "127.0.0.1", port: int = 8080, queue_depth: int = 16,
-                 warn: Callable[[str], None] = print, static_dir: Path = STATIC) -> None:
+                 warn: Callable[[str], None] = print, info: Callable[[str], None] = print,
+                 static_dir: Path = STATIC) -> None:
         self.host, self.port, self.queue_depth = host, port, queue_depth
+        self.info = info
         self.static_dir = static_dir
         self.bad_message = Throttle(warn)
         self.dropped_frames = 0
@@ -189,6 +191,7 @@ class PushServer:
         client = _Client(ws, request.remote or "?", self.queue_depth)
         self._clients.add(client)
         self._snapshot_wanted.set()
+        self.info(f"page connected from {client.peer} ({len(self._clients)} connected)")
         writer = asyncio.ensure_future(self._write(client))
         try:
             async for msg in ws:
@@ -196,6 +199,8 @@ class PushServer:
         finally:
             self._clients.discard(client)
             writer.cancel()
+            self.info(f"page from {client.peer} left ({len(self._clients)} connected, "
+                      f"{client.dropped} frames dropped for it)")
         return ws
 
     async def _write(self, client: _Client) -> None:
