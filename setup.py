@@ -24,6 +24,8 @@ setup(
     data_files=[
         ("share/ament_index/resource_index/packages", [f"resource/{PACKAGE}"]),
         (f"share/{PACKAGE}", ["package.xml"]),
+        (f"share/{PACKAGE}/hook", ["resource/hook/venv.sh"]),  # named in colcon.pkg
+        (f"share/{PACKAGE}/launch", sorted(glob("launch/*.launch.py"))),
         *config_files(),
     ],
     install_requires=["setuptools"],
@@ -40,6 +42,8 @@ setup(
             f"uav_proxy = {PACKAGE}.nodes.uav_proxy:main",
             f"coordinator = {PACKAGE}.nodes.coordinator:main",
             f"sim_clock = {PACKAGE}.nodes.sim_clock:main",
+            f"recorder = {PACKAGE}.nodes.recorder:main",
+            f"fleet = {PACKAGE}.fleet.runner:main",
             f"uav-fleet = {PACKAGE}.cli:main",
         ],
     },

@@ -67,7 +67,7 @@ if [ "$MODE" = wheels ]; then
   export VIRTUAL_ENV=$VENV AMENT_PREFIX_PATH=$VENV CMAKE_PREFIX_PATH=$VENV
 fi
 export PATH=$VENV/bin:$PATH
-inputs=$(find package.xml setup.py setup.cfg resource requirements msg_defs config -type f 2>/dev/null | sort)
+inputs=$(find package.xml colcon.pkg setup.py setup.cfg resource requirements msg_defs config launch -type f 2>/dev/null | sort)
 packages=$(find uav_fleet_planner -name __init__.py | sort)
 want=$(hash_of $inputs <(echo "$inputs $packages $MODE"))
 if [ "$(cat install/.stamp-build 2>/dev/null)" != "$want" ] || [ ! -f install/setup.bash ]; then

@@ -15,7 +15,7 @@ ROOT = Path(__file__).resolve().parents[1]
 LIB = ROOT / "install" / "uav_fleet_planner" / "lib" / "uav_fleet_planner"
 
 
-@pytest.mark.parametrize("exe", ["planner", "uav_proxy", "coordinator", "sim_clock", "uav-fleet"])
+@pytest.mark.parametrize("exe", ["planner", "uav_proxy", "coordinator", "sim_clock", "recorder", "fleet", "uav-fleet"])
 def test_console_scripts_are_installed_where_ros2_run_looks(exe: str) -> None:
     path = LIB / exe
     assert path.is_file(), f"{path} missing: run `make setup`"

@@ -9,6 +9,7 @@ same runner the mission tests use.
 from __future__ import annotations
 
 import argparse
+import shutil
 import sys
 import time
 from dataclasses import dataclass, field
@@ -20,14 +21,15 @@ from rclpy.parameter import Parameter
 
 from uav_fleet_msgs.msg import FleetPlan, MissionProgress, UavStatus
 
-from .core.default_scenario import load_default_scenario
 from .core.flight_log import FlightLog, flown_metrics
 from .core.metrics import Metrics, table1
 from .core.plan import Plan
-from .core.scenario import Scenario, load_scenario
+from .core.scenario import Scenario
+from .fleet.description import FleetArgs, fleet_nodes, fleet_scenario
 from .nodes import interfaces as itf
 from .nodes.coordinator import CoordinatorNode
 from .nodes.planner import PlannerNode
+from .nodes.recorder import RecorderNode
 from .nodes.sim_clock import SimClockNode
 from .nodes.uav_proxy import UavProxyNode
 
@@ -96,32 +98,36 @@ class MissionResult:
         self.flown = flown_metrics(self.log, self.scenario)
 
 
+#: The node class of each executable of the fleet description, for running the graph in one process.
+NODE_CLASSES = {"sim_clock": SimClockNode, "planner": PlannerNode, "uav_proxy": UavProxyNode,
+                "coordinator": CoordinatorNode, "recorder": RecorderNode}
+
+
 def mission_nodes(context, scenario_file: str = "", time_scale: float = 200.0,
                   faults: dict[str, dict[str, float]] | None = None, planner_params: dict | None = None,
-                  status_rate_hz: float = 20.0) -> list[Node]:
-    """sim_clock, planner, one sim uav_proxy per UAV, coordinator and a :class:`MissionRecorder`
-    (last), all on ``context`` and simulated time; ``faults`` maps a UAV id to fault parameters."""
-    scenario = load_scenario(scenario_file) if scenario_file else load_default_scenario()
-    sim = [Parameter("use_sim_time", value=True)]
-    params = sim + [Parameter("scenario_file", value=scenario_file)]
-    nodes: list[Node] = [SimClockNode(context=context,
-                                      parameter_overrides=[Parameter("time_scale", value=float(time_scale))])]
-    nodes.append(PlannerNode(context=context, parameter_overrides=params + [
-        Parameter(k, value=v) for k, v in (planner_params or {}).items()]))
-    for u in scenario.uavs:
-        extra = [Parameter(k, value=float(v)) for k, v in (faults or {}).get(u.id, {}).items()]
-        nodes.append(UavProxyNode(context=context, namespace=u.id, parameter_overrides=params + extra + [
-            Parameter("uav_id", value=u.id), Parameter("status_rate_hz", value=float(status_rate_hz))]))
-    nodes.append(CoordinatorNode(context=context, parameter_overrides=params))
-    nodes.append(MissionRecorder([u.id for u in scenario.uavs], context=context, parameter_overrides=sim))
+                  status_rate_hz: float = 20.0, record: str = "") -> list[Node]:
+    """The nodes of the fleet description (:func:`.fleet.description.fleet_nodes`: sim_clock, planner,
+    one sim uav_proxy per UAV, coordinator, and with ``record`` a bag recorder) on ``context``, then a
+    :class:`MissionRecorder` (last); ``faults`` maps a UAV id to fault parameters."""
+    args = FleetArgs(scenario_file=scenario_file, time_scale=float(time_scale), record=record,
+                     faults={u: {k: float(v) for k, v in f.items()} for u, f in (faults or {}).items()},
+                     status_rate_hz=float(status_rate_hz), seed=int((planner_params or {}).get("seed", 0)))
+    scenario = fleet_scenario(args)
+    nodes: list[Node] = []
+    for e in fleet_nodes(args, scenario, scenario_file):
+        params = {**e.parameters, **((planner_params or {}) if e.executable == "planner" else {})}
+        nodes.append(NODE_CLASSES[e.executable](context=context, namespace=e.namespace or None, parameter_overrides=[
+            Parameter(k, value=v) for k, v in params.items()]))
+    nodes.append(MissionRecorder([u.id for u in scenario.uavs], context=context,
+                                 parameter_overrides=[Parameter("use_sim_time", value=True)]))
     return nodes
 
 
 def run_mission(context, scenario_file: str = "", time_scale: float = 200.0,
                 faults: dict[str, dict[str, float]] | None = None, planner_params: dict | None = None,
-                timeout_s: float = 120.0) -> MissionResult:
+                timeout_s: float = 120.0, record: str = "") -> MissionResult:
     """Fly a whole mission on ``context`` (see :func:`mission_nodes`) until it finishes or times out."""
-    nodes = mission_nodes(context, scenario_file, time_scale, faults, planner_params)
+    nodes = mission_nodes(context, scenario_file, time_scale, faults, planner_params, record=record)
     planner, recorder = nodes[1], nodes[-1]
     executor = rclpy.executors.SingleThreadedExecutor(context=context)
     for n in nodes:
@@ -173,18 +179,23 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--time-scale", type=float, default=120.0, help="simulated s per wall s")
     parser.add_argument("--fail-uav", default="uav_2", help="UAV that fails mid-mission ('' = none)")
     parser.add_argument("--fail-at", type=float, default=1200.0, help="failure time, s after take-off")
-    parser.add_argument("--out-dir", default="out/demo", help="where the figures and tables go")
+    parser.add_argument("--out-dir", default="out/demo", help="where the figures, tables and the bag go")
+    parser.add_argument("--no-record", action="store_true", help="do not record the mission as a rosbag2")
     args = parser.parse_args(argv)
 
+    out = Path(args.out_dir)
+    bag = out / "mission_bag"
+    if bag.is_dir() and (bag / "metadata.yaml").is_file():  # the previous demo's recording
+        shutil.rmtree(bag)
+    out.mkdir(parents=True, exist_ok=True)
     rclpy.init()
     faults = {args.fail_uav: {"fail_at_s": args.fail_at}} if args.fail_uav else {}
     try:
-        result = run_mission(rclpy.get_default_context(), args.scenario, args.time_scale, faults)
+        result = run_mission(rclpy.get_default_context(), args.scenario, args.time_scale, faults,
+                             record="" if args.no_record else str(bag))
     finally:
         rclpy.try_shutdown()
     planned = result.plans[0]
-    out = Path(args.out_dir)
-    out.mkdir(parents=True, exist_ok=True)
     text = table1(planned, result.flown, labels=["as planned (plan 0)", "as flown"])
     (out / "table1.txt").write_text(text + "\n")
     print(text)
@@ -197,6 +208,8 @@ def main(argv: list[str] | None = None) -> int:
               f"{p.assigned} assigned of {p.total}; dropped UAVs: {', '.join(p.dropped_uavs) or 'none'}")
     for path in write_figures(result, out):
         print(f"wrote {path}")
+    if not args.no_record:
+        print(f"wrote {bag} (rosbag2, MCAP; `ros2 bag info {bag}`)")
     return 0 if result.finished else 1
 
 

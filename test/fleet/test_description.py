@@ -1,0 +1,88 @@
+"""The fleet description (ROS-free): which nodes, namespaces and parameters a fleet gets."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from uav_fleet_planner.core.scenario import load_scenario
+from uav_fleet_planner.fleet.description import (ARGUMENTS, FleetArgs, FleetError, fleet_nodes, fleet_scenario,
+                                                  fleet_scenario_file, parse_faults)
+
+ROOT = Path(__file__).resolve().parents[2]
+SCENARIO = str(ROOT / "test" / "nodes" / "fixtures" / "mission_scenario.yaml")
+
+
+def _nodes(args: FleetArgs, tmp_path: Path):
+    scenario = fleet_scenario(args)
+    return fleet_nodes(args, scenario, fleet_scenario_file(args, scenario, tmp_path))
+
+
+def test_sim_fleet_has_clock_planner_one_proxy_per_uav_coordinator_and_recorder(tmp_path: Path) -> None:
+    """Every UAV of the scenario gets a sim proxy in its namespace; all but sim_clock run on sim time."""
+    nodes = _nodes(FleetArgs(scenario_file=SCENARIO, time_scale=60.0, record=str(tmp_path / "bag"),
+                             faults={"uav_2": {"fail_at_s": 300.0}}), tmp_path)
+    assert [(n.executable, n.namespace) for n in nodes] == [
+        ("sim_clock", ""), ("planner", ""), ("uav_proxy", "uav_1"), ("uav_proxy", "uav_2"),
+        ("uav_proxy", "uav_3"), ("coordinator", ""), ("recorder", "")]
+    assert nodes[0].parameters == {"time_scale": 60.0}
+    assert all(n.parameters["use_sim_time"] is True and n.parameters["scenario_file"] == SCENARIO for n in nodes[1:])
+    proxies = {n.namespace: n.parameters for n in nodes if n.executable == "uav_proxy"}
+    assert proxies["uav_2"]["fail_at_s"] == 300.0 and "fail_at_s" not in proxies["uav_1"]
+    assert all(p["uav_id"] == ns and p["backend"] == "sim" for ns, p in proxies.items())
+    assert nodes[-1].parameters["bag_path"] == str(tmp_path / "bag")
+
+
+def test_a_subset_of_uavs_flies_a_scenario_copy_holding_only_them(tmp_path: Path) -> None:
+    """``count``/``uavs`` write a scenario with only those UAVs, which every node reads."""
+    for args in (FleetArgs(scenario_file=SCENARIO, count=2), FleetArgs.from_strings({"scenario": SCENARIO,
+                                                                                     "uavs": "uav_2, uav_1"})):
+        nodes = _nodes(args, tmp_path)
+        files = {n.parameters.get("scenario_file") for n in nodes if n.executable != "sim_clock"}
+        assert len(files) == 1
+        subset = load_scenario(files.pop())
+        assert [u.id for u in subset.uavs] == ["uav_1", "uav_2"]
+        assert subset.sensors == load_scenario(SCENARIO).sensors
+        assert [n.namespace for n in nodes if n.executable == "uav_proxy"] == ["uav_1", "uav_2"]
+
+
+def test_sitl_fleet_takes_each_proxys_mavlink_parameters_from_the_sitl_config(tmp_path: Path) -> None:
+    """No sim_clock, wall clock, and connection/target ids from config/fleet_sitl.yaml."""
+    args = FleetArgs(backend="mavlink", sitl_config=str(ROOT / "config" / "fleet_sitl.yaml"), count=2)
+    nodes = _nodes(args, tmp_path)
+    assert [n.executable for n in nodes] == ["planner", "uav_proxy", "uav_proxy", "coordinator"]
+    proxies = [n.parameters for n in nodes if n.executable == "uav_proxy"]
+    assert [(p["connection"], p["target_system"], p["backend"]) for p in proxies] == [
+        ("tcp:127.0.0.1:5760", 1, "mavlink"), ("tcp:127.0.0.1:5770", 2, "mavlink")]
+    assert not any(n.parameters["use_sim_time"] for n in nodes)
+
+
+def test_faults_parse_with_their_kind() -> None:
+    """``UAV:SECONDS[:KIND]``, comma-separated, kind defaults to a vehicle failure."""
+    assert parse_faults("uav_2:1200, uav_3:900:battery,uav_3:950:link") == {
+        "uav_2": {"fail_at_s": 1200.0}, "uav_3": {"battery_fault_at_s": 900.0, "link_lost_at_s": 950.0}}
+
+
+@pytest.mark.parametrize("values, message", [
+    ({"uavs": "uav_1,uav_9"}, "uavs: uav_9 not in scenario"),
+    ({"count": "7"}, "count: 7 but scenario"),
+    ({"count": "two"}, "count: not an integer: 'two'"),
+    ({"time_scale": "0"}, "time_scale: must be a number > 0"),
+    ({"fail": "uav_2"}, "fail: 'uav_2' is not UAV:SECONDS[:KIND]"),
+    ({"fail": "uav_2:10:boom"}, "kind 'boom' is not one of"),
+    ({"fail": "uav_3:10", "count": "2"}, "fail: uav_3 not among the flown UAVs"),
+])
+def test_bad_arguments_name_the_argument(values: dict, message: str, tmp_path: Path) -> None:
+    with pytest.raises(FleetError, match=message.replace("[", r"\[").replace("]", r"\]")):
+        _nodes(FleetArgs.from_strings({"scenario": SCENARIO, **values}), tmp_path)
+
+
+def test_launch_files_declare_the_fleet_arguments() -> None:
+    """Both launch files build their description from the module that declares ARGUMENTS."""
+    names = {name for name, _, _ in ARGUMENTS}
+    assert {"scenario", "uavs", "count", "time_scale", "fail", "record"} <= names
+    for name, sitl in (("fleet_sim.launch.py", "False"), ("fleet_sitl.launch.py", "True")):
+        text = (ROOT / "launch" / name).read_text()
+        assert "from uav_fleet_planner.fleet.ros_launch import fleet_launch_description" in text
+        assert f"fleet_launch_description(sitl={sitl})" in text

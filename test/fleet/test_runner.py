@@ -1,0 +1,69 @@
+"""The installed ``fleet`` executable: it starts the described graph as processes, flies it and records it."""
+
+from __future__ import annotations
+
+import subprocess
+from pathlib import Path
+
+import yaml
+
+from uav_fleet_planner.fleet.description import FleetArgs, fleet_nodes, fleet_scenario
+from uav_fleet_planner.fleet.runner import command, ros_value
+from uav_fleet_planner.nodes.recorder import msg_folder
+from uav_fleet_planner.recording.bag import read_bag, typestore
+
+ROOT = Path(__file__).resolve().parents[2]
+FLEET = ROOT / "install" / "uav_fleet_planner" / "lib" / "uav_fleet_planner" / "fleet"
+SCENARIO = str(ROOT / "test" / "nodes" / "fixtures" / "mission_scenario.yaml")
+
+
+def test_commands_carry_every_parameter_of_the_description() -> None:
+    """Each ``-p name:=value`` reads back (as YAML, the way rcl parses it) as the described value."""
+    args = FleetArgs(scenario_file=SCENARIO, record="/tmp/x y", faults={"uav_1": {"fail_at_s": 10.0}})
+    for entry in fleet_nodes(args, fleet_scenario(args), SCENARIO):
+        cmd = command(entry, Path("/bin"))
+        assert cmd[:4] == [f"/bin/{entry.executable}", "--ros-args", "-r", f"__node:={entry.name}"]
+        assert (f"__ns:=/{entry.namespace}" in cmd) == bool(entry.namespace)
+        given = dict(cmd[i + 1].split(":=", 1) for i, c in enumerate(cmd) if c == "-p")
+        assert {k: yaml.safe_load(v) for k, v in given.items()} == entry.parameters
+    assert [ros_value(v) for v in (True, 3, 2.0, "", "007")] == ["true", "3", "2.0", '""', '"007"']
+
+
+def test_fleet_flies_two_uavs_with_a_failure_and_records_the_mission(tmp_path: Path) -> None:
+    """``fleet --count 2 --fail uav_2:300 --record BAG --exit-when-finished``: 6 processes, a re-plan,
+    and a rosbag2 (MCAP) holding plans, routes, paths, statuses, progress and markers."""
+    bag = tmp_path / "bag"
+    run = subprocess.run([str(FLEET), "--scenario", SCENARIO, "--count", "2", "--fail", "uav_2:300",
+                          "--time-scale", "100", "--record", str(bag), "--exit-when-finished"],
+                         capture_output=True, text=True, timeout=240)
+    assert run.returncode == 0, run.stderr[-3000:]
+    assert "fleet: mission finished:" in run.stdout and "dropped UAVs: uav_2" in run.stdout, run.stdout[-2000:]
+    meta = yaml.safe_load((bag / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
+    assert meta["storage_identifier"] == "mcap" and meta["relative_file_paths"] == ["bag.mcap"]
+    contents = read_bag(bag, typestore(msg_folder()))
+    assert sorted(t for t in contents.types if t.startswith("/uav_")) == sorted(
+        f"/{u}/{n}" for u in ("uav_1", "uav_2")
+        for n in ("route", "path", "status", "pose", "battery", "sensor_hello", "sensor_data"))
+    assert contents.types["/fleet/plan"] == "uav_fleet_msgs/msg/FleetPlan"
+    plans = [m for _, m in contents.messages["/fleet/plan"]]
+    assert [p.plan_id for p in plans] == [0, 1], "the first plan and the re-plan after uav_2 failed"
+    assert [r.uav_id for r in plans[0].routes] == ["uav_1", "uav_2"] and plans[0].routes[0].waypoints
+    assert contents.count("/uav_1/route") == 2 and contents.count("/uav_1/path") == 2
+    assert contents.count("/fleet/markers") == 2
+    assert contents.count("/uav_1/status") > 20 and contents.count("/uav_1/pose") > 20
+    assert contents.count("/uav_1/sensor_data") >= 1
+    assert contents.messages["/fleet/progress"][-1][1].finished
+    states = [m.state for _, m in contents.messages["/uav_2/status"]]
+    assert 6 in states, "uav_2's FAILED status is in the bag"
+    assert sum(meta_t["message_count"] for meta_t in meta["topics_with_message_count"]) == meta["message_count"] \
+        == sum(len(v) for v in contents.messages.values())
+
+
+def test_bad_arguments_exit_2_with_one_line_naming_the_argument(tmp_path: Path) -> None:
+    for extra, message in ((["--uavs", "uav_9"], "uavs: uav_9 not in scenario"),
+                           (["--fail", "uav_2"], "fail: 'uav_2' is not UAV:SECONDS[:KIND]"),
+                           (["--scenario", str(tmp_path / "none.yaml")], "none.yaml: cannot read")):
+        run = subprocess.run([str(FLEET), "--scenario", SCENARIO, *extra],
+                             capture_output=True, text=True, timeout=60)
+        assert run.returncode == 2 and run.stderr.strip().count("\n") == 0, run.stderr
+        assert run.stderr.startswith("fleet: error: ") and message in run.stderr

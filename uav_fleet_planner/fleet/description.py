@@ -1,0 +1,185 @@
+"""The one description of a fleet's graph, shared by the ``fleet`` runner, the launch files and the demo.
+
+:func:`fleet_nodes` turns :class:`FleetArgs` into :class:`NodeEntry` items (executable, node
+name, namespace, parameters). A simulated fleet is sim_clock, planner, coordinator and one sim
+``uav_proxy`` per UAV on simulated time; a SITL fleet has no sim_clock and takes each proxy's
+MAVLink parameters from ``config/fleet_sitl.yaml``. With ``record`` set, a ``recorder`` writes
+the mission to a rosbag2 (MCAP) folder. :data:`ARGUMENTS` lists the arguments with their
+defaults, for both argparse and ``DeclareLaunchArgument``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+
+import yaml
+
+from ..core.default_scenario import load_default_scenario
+from ..core.scenario import Scenario, ScenarioError, load_scenario, save_scenario
+
+BACKENDS = ("sim", "mavlink")
+#: Fault parameters of a sim uav_proxy that ``--fail`` may set (seconds after take-off).
+FAULTS = ("fail_at_s", "battery_fault_at_s", "link_lost_at_s")
+
+#: (name, default, help) of every fleet argument; launch files declare the same names.
+ARGUMENTS = (
+    ("scenario", "", "scenario YAML; empty = the built-in Mount Dandenong 128"),
+    ("uavs", "", "comma-separated UAV ids to fly; empty = every UAV of the scenario"),
+    ("count", "0", "fly the first COUNT UAVs of the scenario (0 = all; ignored when uavs is given)"),
+    ("time_scale", "120.0", "simulated s per wall s (sim fleet only)"),
+    ("fail", "", "failure injection, comma-separated UAV:SECONDS[:KIND] with KIND one of "
+                 "fail (default), battery, link; seconds after take-off (sim fleet only)"),
+    ("record", "", "write the mission as a rosbag2 (MCAP) to this folder; empty = no recording"),
+    ("seed", "0", "planner seed"),
+)
+_FAULT_KINDS = {"fail": "fail_at_s", "battery": "battery_fault_at_s", "link": "link_lost_at_s"}
+
+
+class FleetError(ValueError):
+    """An unusable fleet argument; the message names the argument."""
+
+
+@dataclass(frozen=True)
+class NodeEntry:
+    """One node of the fleet: ``executable`` of uav_fleet_planner run as ``name`` in ``namespace``."""
+
+    executable: str
+    name: str
+    namespace: str  # "" = the root namespace
+    parameters: dict[str, bool | int | float | str] = field(default_factory=dict)
+
+
+@dataclass(frozen=True)
+class FleetArgs:
+    """What fleet to start; see :data:`ARGUMENTS`."""
+
+    scenario_file: str = ""
+    uav_ids: tuple[str, ...] = ()  # () = every UAV of the scenario (or the first ``count``)
+    count: int = 0
+    time_scale: float = 120.0
+    faults: dict[str, dict[str, float]] = field(default_factory=dict)  # uav id -> {fault parameter: s}
+    record: str = ""
+    seed: int = 0
+    backend: str = "sim"
+    sitl_config: str = ""  # mavlink: params file with each proxy's /<uav>/uav_proxy section
+    status_rate_hz: float = 10.0
+
+    def __post_init__(self) -> None:
+        if self.backend not in BACKENDS:
+            raise FleetError(f"backend: {self.backend!r} is not one of {', '.join(BACKENDS)}")
+        if not (math.isfinite(self.time_scale) and self.time_scale > 0):
+            raise FleetError(f"time_scale: must be a number > 0, not {self.time_scale!r}")
+        if self.count < 0:
+            raise FleetError(f"count: must be >= 0, not {self.count}")
+        if self.backend == "mavlink" and self.faults:
+            raise FleetError("fail: failure injection is for the sim fleet only (stop a SITL instance instead)")
+
+    @classmethod
+    def from_strings(cls, values: dict[str, str], **fixed) -> "FleetArgs":
+        """The arguments as typed on a command line or given to a launch file (names of :data:`ARGUMENTS`)."""
+        v = {name: default for name, default, _ in ARGUMENTS} | values
+        return cls(scenario_file=v["scenario"], uav_ids=_ids(v["uavs"]), count=_number(int, "count", v["count"]),
+                   time_scale=_number(float, "time_scale", v["time_scale"]), faults=parse_faults(v["fail"]),
+                   record=v["record"], seed=_number(int, "seed", v["seed"]), **fixed)
+
+
+def _ids(text: str) -> tuple[str, ...]:
+    return tuple(x.strip() for x in text.split(",") if x.strip())
+
+
+def _number(kind: type, name: str, text: str):
+    try:
+        return kind(text)
+    except ValueError:
+        raise FleetError(f"{name}: not a{'n integer' if kind is int else ' number'}: {text!r}") from None
+
+
+def parse_faults(text: str) -> dict[str, dict[str, float]]:
+    """``uav_2:1200,uav_3:900:battery`` -> ``{"uav_2": {"fail_at_s": 1200.0}, "uav_3": {"battery_fault_at_s": 900.0}}``."""
+    faults: dict[str, dict[str, float]] = {}
+    for item in _ids(text):
+        parts = item.split(":")
+        if len(parts) not in (2, 3) or not parts[0]:
+            raise FleetError(f"fail: {item!r} is not UAV:SECONDS[:KIND]")
+        kind = parts[2] if len(parts) == 3 else "fail"
+        if kind not in _FAULT_KINDS:
+            raise FleetError(f"fail: {item!r}: kind {kind!r} is not one of {', '.join(_FAULT_KINDS)}")
+        at = _number(float, "fail", parts[1])
+        if not (math.isfinite(at) and at >= 0):
+            raise FleetError(f"fail: {item!r}: seconds must be >= 0")
+        faults.setdefault(parts[0], {})[_FAULT_KINDS[kind]] = at
+    return faults
+
+
+def fleet_scenario(args: FleetArgs) -> Scenario:
+    """The scenario named by ``args`` (raises :class:`ScenarioError` with the file and field)."""
+    return load_scenario(args.scenario_file) if args.scenario_file else load_default_scenario()
+
+
+def flown_uavs(args: FleetArgs, scenario: Scenario) -> list[str]:
+    """The ids of the UAVs to fly, checked against the scenario and the faults."""
+    known = [u.id for u in scenario.uavs]
+    if args.uav_ids:
+        unknown = [u for u in args.uav_ids if u not in known]
+        if unknown:
+            raise FleetError(f"uavs: {', '.join(unknown)} not in scenario {scenario.name!r} (known: {', '.join(known)})")
+        ids = [u for u in known if u in args.uav_ids]
+    else:
+        if args.count > len(known):
+            raise FleetError(f"count: {args.count} but scenario {scenario.name!r} has {len(known)} UAVs")
+        ids = known[:args.count] if args.count else known
+    strays = [u for u in args.faults if u not in ids]
+    if strays:
+        raise FleetError(f"fail: {', '.join(strays)} not among the flown UAVs ({', '.join(ids)})")
+    return ids
+
+
+def fleet_scenario_file(args: FleetArgs, scenario: Scenario, folder: Path) -> str:
+    """The scenario file every node reads: ``args.scenario_file``, or, when only some UAVs fly, a
+    copy of the scenario with those UAVs alone written to ``folder``."""
+    ids = flown_uavs(args, scenario)
+    if ids == [u.id for u in scenario.uavs]:
+        return args.scenario_file
+    folder.mkdir(parents=True, exist_ok=True)
+    path = folder / f"{scenario.name}-{'-'.join(ids)}.yaml"
+    subset = replace(scenario, uavs=tuple(u for u in scenario.uavs if u.id in ids))
+    save_scenario(subset, path, header=f"{scenario.name} flown by {', '.join(ids)} (written by the fleet runner)")
+    return str(path)
+
+
+def sitl_parameters(path: str, uav_id: str) -> dict:
+    """The ``/<uav_id>/uav_proxy`` parameters of a SITL params file."""
+    try:
+        data = yaml.safe_load(Path(path).read_text())
+    except (OSError, yaml.YAMLError) as e:
+        raise FleetError(f"{path}: cannot read: {e}") from None
+    key = f"/{uav_id}/uav_proxy"
+    try:
+        return dict(data[key]["ros__parameters"])
+    except (KeyError, TypeError):
+        raise FleetError(f"{path}: no {key}: ros__parameters section") from None
+
+
+def fleet_nodes(args: FleetArgs, scenario: Scenario, scenario_file: str) -> list[NodeEntry]:
+    """Every node of the fleet, in start order; ``scenario_file`` is what the nodes read
+    (:func:`fleet_scenario_file`)."""
+    ids = flown_uavs(args, scenario)
+    sim = args.backend == "sim"
+    common = {"use_sim_time": sim, "scenario_file": scenario_file}
+    nodes = []
+    if sim:
+        nodes.append(NodeEntry("sim_clock", "sim_clock", "", {"time_scale": float(args.time_scale)}))
+    nodes.append(NodeEntry("planner", "planner", "", {**common, "seed": int(args.seed)}))
+    for uav_id in ids:
+        if sim:
+            params = {"uav_id": uav_id, "backend": "sim", "status_rate_hz": float(args.status_rate_hz),
+                      **args.faults.get(uav_id, {})}
+        else:
+            params = {**sitl_parameters(args.sitl_config, uav_id), "uav_id": uav_id, "backend": "mavlink"}
+        nodes.append(NodeEntry("uav_proxy", "uav_proxy", uav_id, {**common, **params}))
+    nodes.append(NodeEntry("coordinator", "coordinator", "", dict(common)))
+    if args.record:
+        nodes.append(NodeEntry("recorder", "recorder", "", {**common, "bag_path": args.record}))
+    return nodes
