@@ -128,7 +128,7 @@ def run_mission(context, scenario_file: str = "", time_scale: float = 200.0,
                 timeout_s: float = 120.0, record: str = "") -> MissionResult:
     """Fly a whole mission on ``context`` (see :func:`mission_nodes`) until it finishes or times out."""
     nodes = mission_nodes(context, scenario_file, time_scale, faults, planner_params, record=record)
-    planner, recorder = nodes[1], nodes[-1]
+    planner, recorder = next(n for n in nodes if isinstance(n, PlannerNode)), nodes[-1]
     executor = rclpy.executors.SingleThreadedExecutor(context=context)
     for n in nodes:
         executor.add_node(n)

@@ -24,14 +24,15 @@ def test_sim_fleet_has_clock_planner_one_proxy_per_uav_coordinator_and_recorder(
     nodes = _nodes(FleetArgs(scenario_file=SCENARIO, time_scale=60.0, record=str(tmp_path / "bag"),
                              faults={"uav_2": {"fail_at_s": 300.0}}), tmp_path)
     assert [(n.executable, n.namespace) for n in nodes] == [
-        ("sim_clock", ""), ("planner", ""), ("uav_proxy", "uav_1"), ("uav_proxy", "uav_2"),
-        ("uav_proxy", "uav_3"), ("coordinator", ""), ("recorder", "")]
-    assert nodes[0].parameters == {"time_scale": 60.0}
-    assert all(n.parameters["use_sim_time"] is True and n.parameters["scenario_file"] == SCENARIO for n in nodes[1:])
+        ("recorder", ""), ("sim_clock", ""), ("planner", ""), ("uav_proxy", "uav_1"), ("uav_proxy", "uav_2"),
+        ("uav_proxy", "uav_3"), ("coordinator", "")]
+    assert nodes[1].parameters == {"time_scale": 60.0}
+    assert all(n.parameters["use_sim_time"] is True and n.parameters["scenario_file"] == SCENARIO
+               for n in nodes if n.executable != "sim_clock")
     proxies = {n.namespace: n.parameters for n in nodes if n.executable == "uav_proxy"}
     assert proxies["uav_2"]["fail_at_s"] == 300.0 and "fail_at_s" not in proxies["uav_1"]
     assert all(p["uav_id"] == ns and p["backend"] == "sim" for ns, p in proxies.items())
-    assert nodes[-1].parameters["bag_path"] == str(tmp_path / "bag")
+    assert nodes[0].parameters["bag_path"] == str(tmp_path / "bag")
 
 
 def test_a_subset_of_uavs_flies_a_scenario_copy_holding_only_them(tmp_path: Path) -> None:

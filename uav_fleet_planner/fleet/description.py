@@ -163,12 +163,12 @@ def sitl_parameters(path: str, uav_id: str) -> dict:
 
 
 def fleet_nodes(args: FleetArgs, scenario: Scenario, scenario_file: str) -> list[NodeEntry]:
-    """Every node of the fleet, in start order; ``scenario_file`` is what the nodes read
-    (:func:`fleet_scenario_file`)."""
+    """Every node of the fleet, in start order (the recorder first, so it misses nothing and is
+    stopped last); ``scenario_file`` is what the nodes read (:func:`fleet_scenario_file`)."""
     ids = flown_uavs(args, scenario)
     sim = args.backend == "sim"
     common = {"use_sim_time": sim, "scenario_file": scenario_file}
-    nodes = []
+    nodes = [NodeEntry("recorder", "recorder", "", {**common, "bag_path": args.record})] if args.record else []
     if sim:
         nodes.append(NodeEntry("sim_clock", "sim_clock", "", {"time_scale": float(args.time_scale)}))
     nodes.append(NodeEntry("planner", "planner", "", {**common, "seed": int(args.seed)}))
@@ -180,6 +180,4 @@ def fleet_nodes(args: FleetArgs, scenario: Scenario, scenario_file: str) -> list
             params = {**sitl_parameters(args.sitl_config, uav_id), "uav_id": uav_id, "backend": "mavlink"}
         nodes.append(NodeEntry("uav_proxy", "uav_proxy", uav_id, {**common, **params}))
     nodes.append(NodeEntry("coordinator", "coordinator", "", dict(common)))
-    if args.record:
-        nodes.append(NodeEntry("recorder", "recorder", "", {**common, "bag_path": args.record}))
     return nodes

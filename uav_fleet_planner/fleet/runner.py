@@ -98,17 +98,20 @@ class Fleet:
         return None
 
     def stop(self) -> None:
-        """SIGINT to every node (last started first), SIGKILL to any still running after STOP_WAIT_S."""
-        for _, p in reversed(self.procs):
-            if p.poll() is None:
-                p.send_signal(signal.SIGINT)
-        deadline = time.monotonic() + STOP_WAIT_S
-        for _, p in self.procs:
-            try:
-                p.wait(timeout=max(deadline - time.monotonic(), 0.1))
-            except subprocess.TimeoutExpired:
-                p.kill()
-                p.wait()
+        """SIGINT to every node but the first started (the recorder, when there is one), then to
+        that one; SIGKILL to any still running STOP_WAIT_S after its SIGINT."""
+        procs = [p for _, p in self.procs]
+        for group in (procs[1:], procs[:1]):
+            for p in group:
+                if p.poll() is None:
+                    p.send_signal(signal.SIGINT)
+            deadline = time.monotonic() + STOP_WAIT_S
+            for p in group:
+                try:
+                    p.wait(timeout=max(deadline - time.monotonic(), 0.1))
+                except subprocess.TimeoutExpired:
+                    p.kill()
+                    p.wait()
 
 
 class ProgressWatch:
