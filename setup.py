@@ -21,6 +21,7 @@ setup(
     name=PACKAGE,
     version="0.1.0",
     packages=find_packages(exclude=["test", "test.*"]),
+    package_data={f"{PACKAGE}.web": ["static/*"]},  # the operator page (served by web_view)
     data_files=[
         ("share/ament_index/resource_index/packages", [f"resource/{PACKAGE}"]),
         (f"share/{PACKAGE}", ["package.xml"]),
@@ -44,6 +45,7 @@ setup(
             f"sim_clock = {PACKAGE}.nodes.sim_clock:main",
             f"recorder = {PACKAGE}.nodes.recorder:main",
             f"fleet = {PACKAGE}.fleet.runner:main",
+            f"web_view = {PACKAGE}.nodes.web_view:main",
             f"uav-fleet = {PACKAGE}.cli:main",
         ],
     },

@@ -105,13 +105,15 @@ NODE_CLASSES = {"sim_clock": SimClockNode, "planner": PlannerNode, "uav_proxy": 
 
 def mission_nodes(context, scenario_file: str = "", time_scale: float = 200.0,
                   faults: dict[str, dict[str, float]] | None = None, planner_params: dict | None = None,
-                  status_rate_hz: float = 20.0, record: str = "") -> list[Node]:
+                  status_rate_hz: float = 20.0, record: str = "", new_mission_id: str = "") -> list[Node]:
     """The nodes of the fleet description (:func:`.fleet.description.fleet_nodes`: sim_clock, planner,
     one sim uav_proxy per UAV, coordinator, and with ``record`` a bag recorder) on ``context``, then a
-    :class:`MissionRecorder` (last); ``faults`` maps a UAV id to fault parameters."""
+    :class:`MissionRecorder` (last); ``faults`` maps a UAV id to fault parameters;
+    ``new_mission_id`` set: every node starts that mission afresh."""
     args = FleetArgs(scenario_file=scenario_file, time_scale=float(time_scale), record=record,
                      faults={u: {k: float(v) for k, v in f.items()} for u, f in (faults or {}).items()},
-                     status_rate_hz=float(status_rate_hz), seed=int((planner_params or {}).get("seed", 0)))
+                     status_rate_hz=float(status_rate_hz), seed=int((planner_params or {}).get("seed", 0)),
+                     mission_id=new_mission_id, new_mission=bool(new_mission_id))
     scenario = fleet_scenario(args)
     nodes: list[Node] = []
     for e in fleet_nodes(args, scenario, scenario_file):
@@ -125,9 +127,10 @@ def mission_nodes(context, scenario_file: str = "", time_scale: float = 200.0,
 
 def run_mission(context, scenario_file: str = "", time_scale: float = 200.0,
                 faults: dict[str, dict[str, float]] | None = None, planner_params: dict | None = None,
-                timeout_s: float = 120.0, record: str = "") -> MissionResult:
+                timeout_s: float = 120.0, record: str = "", new_mission_id: str = "") -> MissionResult:
     """Fly a whole mission on ``context`` (see :func:`mission_nodes`) until it finishes or times out."""
-    nodes = mission_nodes(context, scenario_file, time_scale, faults, planner_params, record=record)
+    nodes = mission_nodes(context, scenario_file, time_scale, faults, planner_params, record=record,
+                          new_mission_id=new_mission_id)
     planner, recorder = next(n for n in nodes if isinstance(n, PlannerNode)), nodes[-1]
     executor = rclpy.executors.SingleThreadedExecutor(context=context)
     for n in nodes:
@@ -192,7 +195,7 @@ def main(argv: list[str] | None = None) -> int:
     faults = {args.fail_uav: {"fail_at_s": args.fail_at}} if args.fail_uav else {}
     try:
         result = run_mission(rclpy.get_default_context(), args.scenario, args.time_scale, faults,
-                             record="" if args.no_record else str(bag))
+                             record="" if args.no_record else str(bag), new_mission_id="demo")
     finally:
         rclpy.try_shutdown()
     planned = result.plans[0]

@@ -59,6 +59,13 @@ def test_sitl_fleet_takes_each_proxys_mavlink_parameters_from_the_sitl_config(tm
     assert not any(n.parameters["use_sim_time"] for n in nodes)
 
 
+def test_the_runner_and_launch_arguments_start_a_new_mission_unless_told_to_resume(tmp_path: Path) -> None:
+    """Every stateful node gets ``mission_id`` and ``new_mission`` (true unless ``resume:=true``)."""
+    for resume, new in (("false", True), ("true", False)):
+        nodes = _nodes(FleetArgs.from_strings({"scenario": SCENARIO, "mission_id": "m7", "resume": resume}), tmp_path)
+        assert all((n.parameters["mission_id"], n.parameters["new_mission"]) == ("m7", new) for n in nodes)
+
+
 def test_faults_parse_with_their_kind() -> None:
     """``UAV:SECONDS[:KIND]``, comma-separated, kind defaults to a vehicle failure."""
     assert parse_faults("uav_2:1200, uav_3:900:battery,uav_3:950:link") == {
@@ -73,6 +80,7 @@ def test_faults_parse_with_their_kind() -> None:
     ({"fail": "uav_2"}, "fail: 'uav_2' is not UAV:SECONDS[:KIND]"),
     ({"fail": "uav_2:10:boom"}, "kind 'boom' is not one of"),
     ({"fail": "uav_3:10", "count": "2"}, "fail: uav_3 not among the flown UAVs"),
+    ({"resume": "yes"}, "resume: not true or false: 'yes'"),
 ])
 def test_bad_arguments_name_the_argument(values: dict, message: str, tmp_path: Path) -> None:
     with pytest.raises(FleetError, match=message.replace("[", r"\[").replace("]", r"\]")):

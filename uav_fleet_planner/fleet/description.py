@@ -33,6 +33,8 @@ ARGUMENTS = (
                  "fail (default), battery, link; seconds after take-off (sim fleet only)"),
     ("record", "", "write the mission as a rosbag2 (MCAP) to this folder; empty = no recording"),
     ("seed", "0", "planner seed"),
+    ("mission_id", "fleet", "mission id of every node's saved state"),
+    ("resume", "false", "true: carry on the saved state of mission_id; false: start that mission afresh"),
 )
 _FAULT_KINDS = {"fail": "fail_at_s", "battery": "battery_fault_at_s", "link": "link_lost_at_s"}
 
@@ -65,6 +67,8 @@ class FleetArgs:
     backend: str = "sim"
     sitl_config: str = ""  # mavlink: params file with each proxy's /<uav>/uav_proxy section
     status_rate_hz: float = 10.0
+    mission_id: str = ""  # "" = the nodes' default mission id
+    new_mission: bool = False  # every node forgets its earlier state of mission_id
 
     def __post_init__(self) -> None:
         if self.backend not in BACKENDS:
@@ -82,7 +86,8 @@ class FleetArgs:
         v = {name: default for name, default, _ in ARGUMENTS} | values
         return cls(scenario_file=v["scenario"], uav_ids=_ids(v["uavs"]), count=_number(int, "count", v["count"]),
                    time_scale=_number(float, "time_scale", v["time_scale"]), faults=parse_faults(v["fail"]),
-                   record=v["record"], seed=_number(int, "seed", v["seed"]), **fixed)
+                   record=v["record"], seed=_number(int, "seed", v["seed"]), mission_id=v["mission_id"],
+                   new_mission=not _boolean("resume", v["resume"]), **fixed)
 
 
 def _ids(text: str) -> tuple[str, ...]:
@@ -94,6 +99,12 @@ def _number(kind: type, name: str, text: str):
         return kind(text)
     except ValueError:
         raise FleetError(f"{name}: not a{'n integer' if kind is int else ' number'}: {text!r}") from None
+
+
+def _boolean(name: str, text: str) -> bool:
+    if text.lower() not in ("true", "false"):
+        raise FleetError(f"{name}: not true or false: {text!r}")
+    return text.lower() == "true"
 
 
 def parse_faults(text: str) -> dict[str, dict[str, float]]:
@@ -167,10 +178,12 @@ def fleet_nodes(args: FleetArgs, scenario: Scenario, scenario_file: str) -> list
     stopped last); ``scenario_file`` is what the nodes read (:func:`fleet_scenario_file`)."""
     ids = flown_uavs(args, scenario)
     sim = args.backend == "sim"
-    common = {"use_sim_time": sim, "scenario_file": scenario_file}
+    common = {"use_sim_time": sim, "scenario_file": scenario_file,
+              **({"mission_id": args.mission_id, "new_mission": args.new_mission} if args.mission_id else {})}
     nodes = [NodeEntry("recorder", "recorder", "", {**common, "bag_path": args.record})] if args.record else []
     if sim:
-        nodes.append(NodeEntry("sim_clock", "sim_clock", "", {"time_scale": float(args.time_scale)}))
+        clock = {k: v for k, v in common.items() if k in ("mission_id", "new_mission")}
+        nodes.append(NodeEntry("sim_clock", "sim_clock", "", {**clock, "time_scale": float(args.time_scale)}))
     nodes.append(NodeEntry("planner", "planner", "", {**common, "seed": int(args.seed)}))
     for uav_id in ids:
         if sim:

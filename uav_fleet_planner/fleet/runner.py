@@ -61,7 +61,11 @@ def command(entry: NodeEntry, bin_dir: Path) -> list[str]:
 def parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="fleet", description=__doc__.splitlines()[0])
     for name, default, help_text in ARGUMENTS:
-        p.add_argument("--" + name.replace("_", "-"), default=default, help=f"{help_text} (default: {default!r})")
+        flag = "--" + name.replace("_", "-")
+        if default == "false":  # a switch here, name:=true in a launch file
+            p.add_argument(flag, action="store_const", const="true", default=default, help=help_text)
+        else:
+            p.add_argument(flag, default=default, help=f"{help_text} (default: {default!r})")
     p.add_argument("--sitl", action="store_true", help="the SITL fleet (mavlink backend, wall clock)")
     p.add_argument("--sitl-config", default="", help="SITL params file (default: the installed config/fleet_sitl.yaml)")
     p.add_argument("--exit-when-finished", action="store_true", help="stop the fleet once the mission is finished")
