@@ -26,6 +26,8 @@ setup(
         (f"share/{PACKAGE}", ["package.xml"]),
         *config_files(),
     ],
+    package_data={PACKAGE: ["py.typed"],
+                  f"{PACKAGE}.bench": ["data/top/*.md", "data/top/*.csv", "data/top/instances/*.txt"]},
     install_requires=["setuptools"],
     extras_require={"bench": ["ortools>=9.10", "pyvrp>=0.14"]},
     zip_safe=True,

@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from uav_fleet_planner.core.cost import vehicle_costs
+from uav_fleet_planner.core.search.cost import vehicle_costs
 from uav_fleet_planner.core.metrics import (
     PAPER_TABLE1, Metrics, compute_metrics, table1, table1_csv, table1_markdown,
 )

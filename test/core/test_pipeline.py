@@ -8,6 +8,7 @@ import pytest
 from uav_fleet_planner.core.collection_points import collection_points
 from uav_fleet_planner.core.default_scenario import load_default_scenario
 from uav_fleet_planner.core.metrics import Metrics
+from uav_fleet_planner.core.search.settings import SearchSettings
 from uav_fleet_planner.core.pipeline import (
     FLEET_SHORT, OUT_OF_REACH, PlannerSettings, build_problem, plan_mission, sn_groups,
 )
@@ -35,7 +36,7 @@ def test_build_problem(tiny):
 @pytest.mark.parametrize("mode", ["collaborative", "non_collaborative"])
 @pytest.mark.parametrize("algorithm", ["memetic", "paper"])
 def test_tiny_everything_fits(tiny, mode, algorithm):
-    plan = plan_mission(tiny, PlannerSettings(algorithm=algorithm, mode=mode, **QUICK))
+    plan = plan_mission(tiny, PlannerSettings(SearchSettings(algorithm=algorithm, mode=mode, **QUICK)))
     assert check_plan(tiny, plan) == []
     assert sorted(plan.visited_sensors) == [1, 2, 3, 4, 5, 6]
     assert plan.abandoned == {7: "sensor dead"}
@@ -51,7 +52,7 @@ def test_non_collaborative_stays_in_groups(tiny):
     groups = sn_groups(build_problem(tiny, cps), cps, seed=0)
     assert sorted(i for g in groups for i in g) == [0, 1, 2, 3]
     assert 0 in groups[0] and 1 in groups[1]  # the pairs go to the UAV starting next to them
-    plan = plan_mission(tiny, PlannerSettings(mode="non_collaborative", **QUICK))
+    plan = plan_mission(tiny, PlannerSettings(SearchSettings(mode="non_collaborative", **QUICK)))
     for k, u in enumerate(plan.uavs):
         assert {s.cp_id for s in u.stops} <= set(groups[k])
     assert sorted(i for ids in plan.groups.values() for i in ids) == [1, 2, 3, 4, 5, 6]
@@ -60,7 +61,7 @@ def test_non_collaborative_stays_in_groups(tiny):
 
 def test_sensors_out_of_every_reach(tiny):
     slow = replace(tiny, uavs=tuple(replace(u, speed_mps=2.0) for u in tiny.uavs))
-    plan = plan_mission(slow, PlannerSettings(**QUICK))
+    plan = plan_mission(slow, PlannerSettings(SearchSettings(**QUICK)))
     assert check_plan(slow, plan) == []
     assert plan.uav("uav_1").sensor_ids == [1, 2] and plan.uav("uav_2").sensor_ids in ([3, 4], [4, 3])
     assert plan.abandoned == {5: OUT_OF_REACH, 6: OUT_OF_REACH, 7: "sensor dead"}
@@ -74,27 +75,27 @@ def test_not_enough_battery_drops_the_lower_priority(tiny):
     d["sensors"] = [{"id": 1, "x": 100, "y": 0, "buffer_fill": 0, "priority": 90},
                     {"id": 2, "x": 0, "y": 100, "buffer_fill": 0, "priority": 10}]
     sc = scenario_from_dict(d)
-    plan = plan_mission(sc, PlannerSettings(**QUICK))
+    plan = plan_mission(sc, PlannerSettings(SearchSettings(**QUICK)))
     assert plan.visited_sensors == [1] and plan.abandoned == {2: FLEET_SHORT}
     assert plan.uavs[0].duration_s == pytest.approx(20 + 150)
 
 
 def test_same_seed_same_plan(tiny):
-    a = plan_mission(tiny, PlannerSettings(seed=5, **QUICK))
-    b = plan_mission(tiny, PlannerSettings(seed=5, **QUICK))
+    a = plan_mission(tiny, PlannerSettings(SearchSettings(seed=5, **QUICK)))
+    b = plan_mission(tiny, PlannerSettings(SearchSettings(seed=5, **QUICK)))
     assert plan_to_json(a) == plan_to_json(b)
 
 
 def test_settings_are_checked():
     with pytest.raises(ValueError, match="mode"):
-        PlannerSettings(mode="solo")
+        PlannerSettings(SearchSettings(mode="solo"))
     with pytest.raises(ValueError, match="algorithm"):
-        PlannerSettings(algorithm="greedy")
+        PlannerSettings(SearchSettings(algorithm="greedy"))
 
 
 def test_default_scenario_collaboration_covers_more():
     sc = load_default_scenario()
-    plans = {m: plan_mission(sc, PlannerSettings(mode=m, population=8, generations=3, seed=1)) for m in
+    plans = {m: plan_mission(sc, PlannerSettings(SearchSettings(mode=m, population=8, generations=3, seed=1))) for m in
              ("non_collaborative", "collaborative")}
     for plan in plans.values():
         assert check_plan(sc, plan) == []

@@ -9,6 +9,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import pytest  # noqa: E402
 
+from uav_fleet_planner.core.search.settings import SearchSettings
 from uav_fleet_planner.core.pipeline import PlannerSettings, plan_mission  # noqa: E402
 from uav_fleet_planner.core.plotting import (  # noqa: E402
     group_labels, plot_convergence, plot_routes, plot_sensor_groups, save_figure,
@@ -21,7 +22,7 @@ FIXTURES = Path(__file__).parent / "fixtures"
 @pytest.fixture(scope="module")
 def case():
     sc = load_scenario(FIXTURES / "tiny.yaml")
-    return sc, plan_mission(sc, PlannerSettings(population=8, generations=12))
+    return sc, plan_mission(sc, PlannerSettings(SearchSettings(population=8, generations=12)))
 
 
 def test_sensor_groups(case):

@@ -6,6 +6,7 @@ from pathlib import Path
 import pytest
 
 from uav_fleet_planner.core.default_scenario import load_default_scenario
+from uav_fleet_planner.core.search.settings import SearchSettings
 from uav_fleet_planner.core.pipeline import NO_UAV, OUT_OF_REACH, PlannerSettings, plan_mission
 from uav_fleet_planner.core.plan import check_plan
 from uav_fleet_planner.core.replan import FleetState, UavState, replan, updated_scenario
@@ -22,7 +23,7 @@ def tiny():
 
 @pytest.fixture
 def previous(tiny):
-    return plan_mission(tiny, PlannerSettings(**QUICK))
+    return plan_mission(tiny, PlannerSettings(SearchSettings(**QUICK)))
 
 
 def _state(battery, time_s=100.0):
@@ -33,7 +34,7 @@ def _state(battery, time_s=100.0):
 
 def test_survivor_takes_over(tiny, previous):
     state = _state(battery=400.0)
-    plan = replan(tiny, previous, state, PlannerSettings(**QUICK))
+    plan = replan(tiny, previous, state, PlannerSettings(SearchSettings(**QUICK)))
     sc = updated_scenario(tiny, state)
     assert check_plan(sc, plan) == []
     assert plan.plan_id == previous.plan_id + 1 and plan.collected == [1, 2]
@@ -48,7 +49,7 @@ def test_survivor_takes_over(tiny, previous):
 
 def test_nothing_in_reach_is_abandoned_with_a_reason(tiny, previous):
     state = _state(battery=150.0)
-    plan = replan(tiny, previous, state, PlannerSettings(**QUICK))
+    plan = replan(tiny, previous, state, PlannerSettings(SearchSettings(**QUICK)))
     assert check_plan(updated_scenario(tiny, state), plan) == []
     assert plan.visited_sensors == []
     assert plan.abandoned == {3: OUT_OF_REACH, 4: OUT_OF_REACH, 5: OUT_OF_REACH, 8: OUT_OF_REACH,
@@ -57,7 +58,7 @@ def test_nothing_in_reach_is_abandoned_with_a_reason(tiny, previous):
 
 def test_no_uav_left(tiny, previous):
     state = FleetState([UavState("uav_1", 0.0, 0.0, 100.0, alive=False)], collected=[1], time_s=50.0)
-    plan = replan(tiny, previous, state, PlannerSettings(**QUICK))
+    plan = replan(tiny, previous, state, PlannerSettings(SearchSettings(**QUICK)))
     assert check_plan(tiny, plan) == []
     assert [u.alive for u in plan.uavs] == [False, False] and plan.collected == [1]
     assert plan.abandoned == {2: NO_UAV, 3: NO_UAV, 4: NO_UAV, 5: NO_UAV, 6: NO_UAV, 7: "sensor dead"}
@@ -69,13 +70,13 @@ def test_bad_fleet_state(tiny, previous):
     with pytest.raises(ScenarioError, match="died: unknown sensor id 99"):
         updated_scenario(tiny, FleetState([], died=[99]))
     with pytest.raises(ScenarioError, match="unknown UAV id 'uav_9'"):
-        replan(tiny, previous, FleetState([UavState("uav_9", 0, 0, 100)]), PlannerSettings(**QUICK))
+        replan(tiny, previous, FleetState([UavState("uav_9", 0, 0, 100)]), PlannerSettings(SearchSettings(**QUICK)))
 
 
 @pytest.fixture(scope="module")
 def default_case():
     sc = load_default_scenario()
-    return sc, plan_mission(sc, PlannerSettings(population=8, generations=3))
+    return sc, plan_mission(sc, PlannerSettings(SearchSettings(population=8, generations=3)))
 
 
 def test_default_scenario_one_uav_drops_out_in_under_a_second(default_case):
@@ -87,9 +88,9 @@ def test_default_scenario_one_uav_drops_out_in_under_a_second(default_case):
         x, y = (done[-1].x, done[-1].y) if done else (u.start_x, u.start_y)
         states.append(UavState(u.uav_id, x, y, battery_s=3600.0 - t_now, alive=u.uav_id != "uav_2"))
     state = FleetState(states, collected=collected, time_s=t_now)
-    replan(sc, previous, state, PlannerSettings(time_limit=0.2))  # compile and warm up
+    replan(sc, previous, state, PlannerSettings(SearchSettings(time_limit=0.2)))  # compile and warm up
     started = time.perf_counter()
-    plan = replan(sc, previous, state, PlannerSettings(time_limit=0.5))
+    plan = replan(sc, previous, state, PlannerSettings(SearchSettings(time_limit=0.5)))
     assert time.perf_counter() - started < 1.0
     assert check_plan(updated_scenario(sc, state), plan) == []
     assert plan.uav("uav_2").stops == [] and not plan.uav("uav_2").alive
@@ -100,7 +101,7 @@ def test_default_scenario_one_uav_drops_out_in_under_a_second(default_case):
 def test_unchanged_state_keeps_what_the_previous_plan_collects(default_case):
     sc, previous = default_case
     state = FleetState([UavState(u.id, u.start_x, u.start_y, u.endurance_s, airborne=False) for u in sc.uavs])
-    plan = replan(sc, previous, state, PlannerSettings(generations=0))  # no search: the warm start itself
+    plan = replan(sc, previous, state, PlannerSettings(SearchSettings(generations=0)))  # no search: the warm start itself
     assert check_plan(sc, plan) == []
     assert plan.metrics["collected_priority"] >= previous.metrics["collected_priority"] - 1e-6
     assert [u.takeoff_s for u in plan.uavs] == [u.t0_s / 2 for u in sc.uavs]

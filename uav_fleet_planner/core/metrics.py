@@ -15,7 +15,7 @@ import math
 from dataclasses import asdict, dataclass
 from typing import Sequence, Union
 
-from .cost import vehicle_costs
+from .search.cost import vehicle_costs
 from .plan import Plan
 from .problem import Problem, Routes
 from .scenario import Scenario

@@ -9,7 +9,8 @@ non-collaborative search keeps each UAV inside its group, the collaborative one 
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass
+import time
+from dataclasses import asdict, dataclass, field, replace
 from typing import Callable, Sequence
 
 import numpy as np
@@ -22,8 +23,6 @@ from .problem import Problem, Routes
 from .scenario import Scenario, Uav
 from .search import SearchSettings, solve
 
-ALGORITHMS = ("memetic", "paper")
-MODES = ("collaborative", "non_collaborative")
 #: Reasons an alive sensor is left out of a plan.
 OUT_OF_REACH = "outside every UAV's reach"
 FLEET_SHORT = "not enough battery in the fleet"
@@ -32,32 +31,23 @@ GROUP_OUT_OF_REACH = "outside its group's UAV's reach"
 NO_UAV = "no UAV left"
 
 
-@dataclass
+@dataclass(frozen=True)
 class PlannerSettings:
-    """How to plan: the search algorithm and mode and their DE parameters."""
+    """How to plan: the search's settings (held, not copied); ``search.time_limit`` caps the
+    whole pipeline here, collection points and grouping included."""
 
-    algorithm: str = "memetic"  # or "paper" (Algorithm 1 as published)
-    mode: str = "collaborative"  # or "non_collaborative"
-    population: int = 20
-    generations: int = 200
-    f_m: float = 0.5  # mutation scale F_M
-    f_c: float = 0.9  # crossover factor F_c
-    seed: int = 0
-    time_limit: float | None = None  # seconds of search, None = no limit
+    search: SearchSettings = field(default_factory=SearchSettings)
 
     def __post_init__(self) -> None:
-        if self.algorithm not in ALGORITHMS:
-            raise ValueError(f"algorithm: {self.algorithm!r} is not one of {ALGORITHMS}")
-        if self.mode not in MODES:
-            raise ValueError(f"mode: {self.mode!r} is not one of {MODES}")
-        if self.population < 4 or self.generations < 0:
-            raise ValueError("population must be >= 4 and generations >= 0")
+        if not isinstance(self.search, SearchSettings):
+            raise ValueError(f"search: expected SearchSettings, got {type(self.search).__name__}")
 
-    def search_settings(self) -> SearchSettings:
-        """The equivalent settings of the search."""
-        return SearchSettings(algorithm=self.algorithm, mode=self.mode, population=self.population,
-                              generations=self.generations, f_m=self.f_m, f_c=self.f_c, seed=self.seed,
-                              time_limit=self.time_limit)
+    def search_after(self, started: float) -> SearchSettings:
+        """The search's settings with what is left of ``time_limit`` since ``started`` (perf_counter)."""
+        if self.search.time_limit is None:
+            return self.search
+        left = self.search.time_limit - (time.perf_counter() - started)
+        return replace(self.search, time_limit=max(left, 1e-6))
 
 
 def build_problem(scenario: Scenario, cps: Sequence[CollectionPoint], uavs: Sequence[Uav] | None = None,
@@ -93,10 +83,11 @@ def sn_groups(problem: Problem, cps: Sequence[CollectionPoint], seed: int) -> li
 def plan_mission(scenario: Scenario, settings: PlannerSettings, plan_id: int = 0,
                  stop: Callable[[float], bool] | None = None, progress: Callable | None = None) -> Plan:
     """Plan the whole mission of ``scenario`` from the UAVs' starts."""
-    cps = collection_points(scenario, settings.seed)
+    started = time.perf_counter()
+    cps = collection_points(scenario, settings.search.seed)
     problem = build_problem(scenario, cps)
-    groups = sn_groups(problem, cps, settings.seed)
-    result = solve(problem, settings.search_settings(), groups=groups, stop=stop, progress=progress)
+    groups = sn_groups(problem, cps, settings.search.seed)
+    result = solve(problem, settings.search_after(started), groups=groups, stop=stop, progress=progress)
     half = [u.t0_s / 2 for u in scenario.uavs]
     return make_plan(scenario, settings, plan_id, cps, problem, result.routes, groups,
                      uav_ids=[u.id for u in scenario.uavs], takeoff_s=half, history=result.history)
@@ -127,9 +118,9 @@ def make_plan(scenario: Scenario, settings: PlannerSettings, plan_id: int, cps: 
         uav = scenario.uav(uav_id)
         uav_plans.append(UavPlan(uav_id, [], uav.start_x, uav.start_y, scenario.dock_x, scenario.dock_y,
                                  uav.speed_mps, 0.0, 0.0, 0.0, alive=False))
-    plan = Plan(plan_id=plan_id, scenario_name=scenario.name, mode=settings.mode, algorithm=settings.algorithm,
-                seed=settings.seed, settings=asdict(settings), uavs=uav_plans,
-                abandoned=abandoned_sensors(scenario, cps, problem, routes, groups, settings.mode, collected),
+    plan = Plan(plan_id=plan_id, scenario_name=scenario.name, mode=str(settings.search.mode), algorithm=str(settings.search.algorithm),
+                seed=settings.search.seed, settings=asdict(settings), uavs=uav_plans,
+                abandoned=abandoned_sensors(scenario, cps, problem, routes, groups, settings.search.mode, collected),
                 history=[asdict(h) for h in history], collected=sorted(collected), start_time_s=start_time_s,
                 groups={u: sorted(i for n in g for i in cps[n].sensor_ids) for u, g in zip(uav_ids, groups)})
     plan.metrics = compute_metrics(scenario, plan, problem, routes).to_dict()

@@ -10,6 +10,7 @@ UAVs only, warm-started from their previous routes; dead UAVs get no route.
 from __future__ import annotations
 
 import math
+import time
 from dataclasses import dataclass, field, replace
 from typing import Callable
 
@@ -75,6 +76,7 @@ def replan(scenario: Scenario, previous: Plan, state: FleetState, settings: Plan
            stop: Callable[[float], bool] | None = None, progress: Callable | None = None) -> Plan:
     """A new plan (id ``previous.plan_id + 1``) for the live UAVs of ``state``; check it with
     :func:`.plan.check_plan` against :func:`updated_scenario`."""
+    started = time.perf_counter()
     sc = updated_scenario(scenario, state)
     collected = set(previous.collected) | set(state.collected)
     todo = {s.id: s for s in sc.sensors if s.alive and s.id not in collected}
@@ -89,7 +91,7 @@ def replan(scenario: Scenario, previous: Plan, state: FleetState, settings: Plan
                                            sc.hover.hover_time(rest), float(sum(s.rho for s in rest))))
     covered = {i for c in cps for i in c.sensor_ids}
     leftover = [s for s in todo.values() if s.id not in covered]
-    cps += [replace(c, id=len(cps) + c.id) for c in collection_points(sc, settings.seed, sensors=leftover)]
+    cps += [replace(c, id=len(cps) + c.id) for c in collection_points(sc, settings.search.seed, sensors=leftover)]
 
     by_id = {u.id: u for u in sc.uavs}
     unknown = [st.uav_id for st in state.uavs if st.uav_id not in by_id]
@@ -104,9 +106,9 @@ def replan(scenario: Scenario, previous: Plan, state: FleetState, settings: Plan
         budgets=np.array([max(0.0, st.battery_s - u.reserve_s) for st, u in zip(live, uavs)]),
         fixed_times=np.array([t + u.t0_s / 2 for t, u in zip(takeoff, uavs)]),
     )
-    groups = sn_groups(problem, cps, settings.seed)
+    groups = sn_groups(problem, cps, settings.search.seed)
     warm = [previous_route.get(u.id, []) for u in uavs]  # the search repairs what no longer fits
-    result = solve(problem, settings.search_settings(), groups=groups, warm_start=warm, stop=stop, progress=progress)
+    result = solve(problem, settings.search_after(started), groups=groups, warm_start=warm, stop=stop, progress=progress)
     live_ids = {st.uav_id for st in live}
     return make_plan(sc, settings, previous.plan_id + 1, cps, problem, result.routes, groups,
                      uav_ids=[u.id for u in uavs], takeoff_s=takeoff, history=result.history,

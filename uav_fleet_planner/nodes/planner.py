@@ -21,6 +21,7 @@ from ..backends.base import TERMINAL_STATES, VehicleState
 from ..core.collection_points import CollectionPoint
 from ..core.default_scenario import load_default_scenario
 from ..core.pipeline import PlannerSettings, plan_mission
+from ..core.search.settings import SearchSettings
 from ..core.plan import Plan
 from ..core.replan import FleetState, UavState, battery_to_plan_with, replan
 from ..core.scenario import Scenario, ScenarioError, Sensor, load_scenario
@@ -34,18 +35,19 @@ class PlannerNode(Node):
         super().__init__("planner", **kwargs)
         d = ParameterDescriptor
         self.declare_parameter("scenario_file", "", d(description="Scenario YAML; empty = built-in default"))
-        self.declare_parameter("mode", "collaborative", d(description="collaborative | non_collaborative"))
-        self.declare_parameter("algorithm", "memetic", d(description="memetic (improved) | paper (as published)"))
-        self.declare_parameter("seed", 0, d(description="Seed of every stochastic step"))
+        default = SearchSettings()
+        self.declare_parameter("mode", str(default.mode), d(description="collaborative | non_collaborative"))
+        self.declare_parameter("algorithm", str(default.algorithm), d(description="memetic (improved) | paper (as published)"))
+        self.declare_parameter("seed", default.seed, d(description="Seed of every stochastic step"))
         self.declare_parameter("time_limit_s", 10.0, d(
             description="Wall-clock cap of the first plan (s); the plan is reproducible when generations end it first"))
         self.declare_parameter("replan_time_limit_s", 0.5, d(description="Wall-clock budget of a re-plan (s)"))
         self.declare_parameter("replan_margin_s", 60.0, d(
             description="Battery (s) held back in a re-plan for the flight while it is computed and sent"))
-        self.declare_parameter("population", 30, d(description="DE population size i_max"))
-        self.declare_parameter("generations", 20, d(description="DE generations t_max"))
-        self.declare_parameter("f_m", 0.5, d(description="DE mutation scale F_M"))
-        self.declare_parameter("f_c", 0.9, d(description="DE crossover factor F_c"))
+        self.declare_parameter("population", default.population, d(description="DE population size i_max"))
+        self.declare_parameter("generations", default.generations, d(description="DE generations t_max"))
+        self.declare_parameter("f_m", default.f_m, d(description="DE mutation scale F_M"))
+        self.declare_parameter("f_c", default.f_c, d(description="DE crossover factor F_c"))
 
         self.scenario = self._load_scenario()
         self.plans: list[Plan] = []  # every plan published, the current one last
@@ -79,10 +81,10 @@ class PlannerNode(Node):
     def settings(self, time_limit: float) -> PlannerSettings:
         """The planner settings from the parameters, with the given time budget."""
         p = self.get_parameter
-        return PlannerSettings(
+        return PlannerSettings(SearchSettings(
             algorithm=p("algorithm").value, mode=p("mode").value, seed=int(p("seed").value),
             population=int(p("population").value), generations=int(p("generations").value),
-            f_m=float(p("f_m").value), f_c=float(p("f_c").value), time_limit=float(time_limit))
+            f_m=float(p("f_m").value), f_c=float(p("f_c").value), time_limit=float(time_limit)))
 
     def publish(self, plan: Plan) -> FleetPlan:
         """Publish ``plan`` on every plan topic; returns the FleetPlan message."""

@@ -5,7 +5,7 @@ from itertools import permutations
 import numpy as np
 import pytest
 
-from uav_fleet_planner.core.bench.peers import IntegerData, solve_ortools, solve_pyvrp
+from uav_fleet_planner.bench.peers import IntegerData, solve_ortools, solve_pyvrp
 from uav_fleet_planner.core.problem import Problem, check_routes
 
 pytest.importorskip("ortools")

@@ -9,8 +9,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..default_scenario import HELLO_S, LINK_RATE_BPS, ORIGIN_LAT, ORIGIN_LON
-from ..scenario import HoverModel, Scenario, Sensor, Uav
+from ..core.default_scenario import HELLO_S, LINK_RATE_BPS, ORIGIN_LAT, ORIGIN_LON
+from ..core.scenario import HoverModel, Scenario, Sensor, Uav
 
 #: Sensors per clump and clump spread (m).
 CLUMP_SIZE = 33

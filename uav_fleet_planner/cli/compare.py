@@ -6,12 +6,14 @@ import argparse
 import sys
 from pathlib import Path
 
-from .cli_plan import add_search_arguments, load, plan_with_progress, settings_from
-from .default_scenario import DEFAULT_SCENARIO_PATH
-from .metrics import PAPER_TABLE1, table1, table1_csv, table1_markdown
-from .plan import plan_to_json
+from .plan import add_search_arguments, load, plan_with_progress, settings_from
+from ..core.default_scenario import DEFAULT_SCENARIO_PATH
+from ..core.metrics import PAPER_TABLE1, table1, table1_csv, table1_markdown
+from ..core.plan import plan_to_json
+from ..core.search.settings import Mode
 
-MODES = ("non_collaborative", "collaborative")
+#: The columns of Table 1, in the paper's order.
+MODES = (Mode.NON_COLLABORATIVE, Mode.COLLABORATIVE)
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -51,7 +53,7 @@ def run(args: argparse.Namespace) -> int:
     (out / "table1.md").write_text(table1_markdown(*items, labels=labels))
     for plan in plans:
         (out / f"plan_{plan.mode}.json").write_text(plan_to_json(plan))
-    from .plotting import SERIES, group_labels, plot_convergence, plot_routes, plot_sensor_groups, save_figure
+    from ..core.plotting import SERIES, group_labels, plot_convergence, plot_routes, plot_sensor_groups, save_figure
 
     save_figure(out / "groups.png", lambda ax: plot_sensor_groups(ax, scenario, group_labels(scenario, plans[0])))
     save_figure(out / "routes.png", *[lambda ax, p=p: plot_routes(ax, scenario, p) for p in plans])

@@ -6,8 +6,8 @@ import os
 import numpy as np
 import pytest
 
-from uav_fleet_planner.core.bench import cli
-from uav_fleet_planner.core.bench.runner import (
+from uav_fleet_planner.cli import bench as cli
+from uav_fleet_planner.bench.runner import (
     Instance,
     THREAD_VARIABLES,
     Row,
@@ -17,7 +17,7 @@ from uav_fleet_planner.core.bench.runner import (
     summarize,
     write_csv,
 )
-from uav_fleet_planner.core.bench.top import DEFAULT_TOP_DIR
+from uav_fleet_planner.bench.top import DEFAULT_TOP_DIR
 from uav_fleet_planner.core.problem import Problem
 
 
@@ -132,5 +132,9 @@ def test_write_csv_round_trips_reasons(tmp_path):
     assert path.read_text().splitlines()[1].startswith("a,top,p4,x,0,0,1,,1.0,1.0,False,")
 
 
-def test_default_top_dir_is_next_to_the_repository():
-    assert DEFAULT_TOP_DIR.resolve().parts[-3:] == ("shared", "benchmarks", "top")
+def test_default_top_dir_is_shipped_in_the_package():
+    """The Chao instances come with the package: all 387 files, best-known scores and their source."""
+    assert DEFAULT_TOP_DIR.resolve().parts[-3:] == ("bench", "data", "top")
+    assert len(list((DEFAULT_TOP_DIR / "instances").glob("p*.txt"))) == 387
+    assert len((DEFAULT_TOP_DIR / "best_known.csv").read_text().splitlines()) == 388
+    assert "Chao" in (DEFAULT_TOP_DIR / "README.md").read_text()

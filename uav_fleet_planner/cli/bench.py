@@ -9,7 +9,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .runner import (
+from ..bench.runner import (
     ROW_HEADER,
     SOLVERS,
     Instance,
@@ -24,7 +24,7 @@ from .runner import (
     write_csv,
     write_markdown,
 )
-from .top import DEFAULT_TOP_DIR, TopFormatError, load_top
+from ..bench.top import DEFAULT_TOP_DIR, TopFormatError, load_top
 
 #: Column widths of the rows printed while the bench runs.
 STREAM_WIDTHS = (16, 8, 4, 8, 9, 8, 7, 0)
@@ -56,7 +56,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--seeds", type=_ints, default=[0, 1, 2, 3, 4], help="default 0,1,2,3,4")
     p.add_argument("--top-dir", type=Path, default=DEFAULT_TOP_DIR,
                    help="folder with instances/ and best_known.csv "
-                   "(default: ../shared/benchmarks/top next to the repository)")
+                   "(default: the copy shipped in uav_fleet_planner/bench/data/top)")
     p.add_argument("--csv", type=Path, help="write every row to this CSV file")
     p.add_argument("--markdown", type=Path, help="write the rows and summary as markdown")
     p.set_defaults(func=run)
@@ -104,9 +104,9 @@ def run(args: argparse.Namespace) -> int:
 
 def _default_instances(seeds: list[int]) -> list[Instance]:
     """The default scenario for each seed, solved with that seed only."""
-    from ..collection_points import collection_points
-    from ..default_scenario import default_scenario
-    from ..pipeline import build_problem
+    from ..core.collection_points import collection_points
+    from ..core.default_scenario import default_scenario
+    from ..core.pipeline import build_problem
 
     out = []
     for seed in seeds:
@@ -122,9 +122,9 @@ def _default_instances(seeds: list[int]) -> list[Instance]:
 def _scale_instances(seeds: list[int], n_sensors: int, n_uavs: int) -> list[Instance]:
     """The large scenario for each seed; prints how long the collection points took, which the
     solvers' wall time does not include."""
-    from ..collection_points import collection_points
-    from ..pipeline import build_problem
-    from .scale import large_scenario
+    from ..core.collection_points import collection_points
+    from ..core.pipeline import build_problem
+    from ..bench.scale import large_scenario
 
     out = []
     for seed in seeds:

@@ -2,8 +2,8 @@
 
 import numpy as np
 
-from uav_fleet_planner.core import evaluate as ev
-from uav_fleet_planner.core.collaboration import collaborate
+from uav_fleet_planner.core.search import evaluate as ev
+from uav_fleet_planner.core.search.collaboration import collaborate
 from uav_fleet_planner.core.problem import Problem, check_routes
 from uav_fleet_planner.core.search import SearchSettings, solve
 

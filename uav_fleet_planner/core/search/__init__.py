@@ -20,26 +20,13 @@ from scipy.optimize import linear_sum_assignment
 from sklearn.cluster import KMeans
 
 from . import evaluate as ev
-from .cost import MODES, time_difference, total_cost, vehicle_costs
+from .cost import time_difference, total_cost, vehicle_costs
 from .de import memetic_de, paper_de
-from .problem import Problem, Routes
-from .stop import FirstOf, MaxIterations, StoppingCriterion
+from ..problem import Problem, Routes
+from ..stop import FirstOf, MaxIterations, StoppingCriterion
+from .settings import Algorithm, Mode, SearchSettings
 
-ALGORITHMS = ("memetic", "paper")
-
-
-@dataclass
-class SearchSettings:
-    """Parameters of :func:`solve`."""
-
-    algorithm: str = "memetic"  # "paper" = section 3 / Algorithm 1; "memetic" = improved planner
-    mode: str = "collaborative"  # or "non_collaborative"
-    population: int = 10  # i_max
-    generations: int = 200  # t_max
-    f_m: float = 0.5  # mutation scaling factor F_M (eq. 9)
-    f_c: float = 0.9  # crossover factor F_c (eq. 10)
-    seed: int = 0  # same seed, same routes (when the run is not cut short by time_limit)
-    time_limit: float | None = None  # seconds of wall time
+__all__ = ["Algorithm", "GenerationRecord", "Mode", "SearchResult", "SearchSettings", "solve"]
 
 
 @dataclass
@@ -119,19 +106,16 @@ def solve(
     Runs until ``settings.generations``, ``settings.time_limit`` or ``stop`` ends it, and calls
     ``progress(generation, best_total_cost)`` after every generation.
     """
-    if settings.algorithm not in ALGORITHMS:
-        raise ValueError(f"unknown algorithm {settings.algorithm!r}; expected one of {ALGORITHMS}")
-    if settings.mode not in MODES:
-        raise ValueError(f"unknown mode {settings.mode!r}; expected one of {MODES}")
     started = time.perf_counter()
     deadline = np.inf if settings.time_limit is None else started + settings.time_limit
     rng = np.random.default_rng(settings.seed)
-    collaborative = settings.mode == "collaborative"
-    if groups is None and (settings.algorithm == "paper" or not collaborative):
+    collaborative = settings.mode is Mode.COLLABORATIVE
+    if groups is None and (settings.algorithm is Algorithm.PAPER or not collaborative):
         groups = default_groups(problem, settings.seed)
     allowed = None if collaborative else group_mask(problem, groups)
     inst = ev.make_instance(problem, allowed)
-    criterion = FirstOf(*([MaxIterations(settings.generations)] + ([stop] if stop else [])))
+    criteria = [MaxIterations(settings.generations)] if settings.generations is not None else []
+    criterion = FirstOf(*criteria, *([stop] if stop else []))
     history: list[GenerationRecord] = []
     done = [0]
 
@@ -155,7 +139,7 @@ def solve(
         best = ev.empty_state(0, problem.q, inst)
         on_generation(0, best)
         candidates = [best]
-    elif settings.algorithm == "paper":
+    elif settings.algorithm is Algorithm.PAPER:
         best = paper_de(problem, inst, groups, collaborative, settings.population,
                         settings.generations, settings.f_m, settings.f_c, rng, on_generation)
         candidates = [best]

@@ -14,10 +14,10 @@ from pathlib import Path
 
 import numpy as np
 
-from ..problem import Problem
+from ..core.problem import Problem
 
-#: Where the benchmark lives relative to the repository root (``--top-dir`` default).
-DEFAULT_TOP_DIR = Path(__file__).resolve().parents[3] / ".." / "shared" / "benchmarks" / "top"
+#: The benchmark shipped with the package (``--top-dir`` default; its README names the source).
+DEFAULT_TOP_DIR = Path(__file__).resolve().parent / "data" / "top"
 
 
 class TopFormatError(ValueError):

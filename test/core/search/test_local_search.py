@@ -2,8 +2,8 @@
 
 import numpy as np
 
-from uav_fleet_planner.core import evaluate as ev
-from uav_fleet_planner.core import local_search as ls
+from uav_fleet_planner.core.search import evaluate as ev
+from uav_fleet_planner.core.search import local_search as ls
 from uav_fleet_planner.core.problem import Problem, check_routes
 
 

@@ -18,7 +18,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..problem import Problem, Routes
+from ..core.problem import Problem, Routes
 
 #: Duration ticks per unit of the largest budget (rounding error <= 1e-6 budget per arc).
 TIME_TICKS = 10**6

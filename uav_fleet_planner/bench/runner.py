@@ -19,7 +19,7 @@ from typing import Callable, Iterable, Sequence
 
 import numpy as np
 
-from ..problem import Problem, Routes, check_routes
+from ..core.problem import Problem, Routes, check_routes
 from .peers import solve_ortools, solve_pyvrp
 from .top import TopInstance
 
@@ -89,7 +89,7 @@ def gap(score: float, best_known: float | None) -> float | None:
 
 def planner_solver(algorithm: str, problem: Problem, time_limit: float, seed: int) -> Routes:
     """The project's planner with ``algorithm`` ("memetic" or "paper") in collaborative mode."""
-    from ..search import SearchSettings, solve
+    from ..core.search import SearchSettings, solve
 
     settings = SearchSettings(algorithm=algorithm, mode="collaborative", seed=seed, time_limit=time_limit)
     return solve(problem, settings).routes

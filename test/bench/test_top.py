@@ -5,7 +5,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from uav_fleet_planner.core.bench.top import (
+from uav_fleet_planner.bench.top import (
     DEFAULT_TOP_DIR,
     TopFormatError,
     load_top,

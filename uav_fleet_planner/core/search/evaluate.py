@@ -19,7 +19,7 @@ import time
 import numpy as np
 from numba import njit, objmode
 
-from .problem import Problem, Routes
+from ..problem import Problem, Routes
 
 #: Slack on the budget inside compiled code; well below ``problem.FEASIBILITY_TOLERANCE``.
 BUDGET_SLACK = 1e-7

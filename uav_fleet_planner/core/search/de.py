@@ -41,7 +41,7 @@ from . import evaluate as ev
 from .collaboration import collaborate
 from .cost import DIFF_WEIGHT, VIOLATION_WEIGHT, prize_weight
 from .local_search import ils, local_search
-from .problem import Problem
+from ..problem import Problem
 
 #: Standard deviation of the crossover error term ``e`` of eq. 11 (keys live in [0, 1]).
 CROSSOVER_NOISE = 0.01

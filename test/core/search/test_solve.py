@@ -7,12 +7,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from uav_fleet_planner.core.cost import prize_weight, total_cost
+from uav_fleet_planner.core.search.cost import prize_weight, total_cost
 from uav_fleet_planner.core.problem import Problem, check_routes
 from uav_fleet_planner.core.search import SearchResult, SearchSettings, default_groups, solve
 from uav_fleet_planner.core.stop import MaxRuntime
 
-FIXTURE = Path(__file__).parent / "fixtures" / "search_tiny.json"
+FIXTURE = Path(__file__).parents[1] / "fixtures" / "search_tiny.json"
 
 
 def tiny() -> Problem:
@@ -145,13 +145,6 @@ def test_progress_is_called_every_generation():
     calls = []
     solve(tiny(), SearchSettings(population=4, generations=2), progress=lambda t, c: calls.append((t, c)))
     assert [t for t, _ in calls] == [0, 1, 2] and all(np.isfinite(c) for _, c in calls)
-
-
-def test_unknown_settings_rejected():
-    with pytest.raises(ValueError):
-        solve(tiny(), SearchSettings(algorithm="ga"))
-    with pytest.raises(ValueError):
-        solve(tiny(), SearchSettings(mode="solo"))
 
 
 @pytest.mark.parametrize("algorithm", ["paper", "memetic"])

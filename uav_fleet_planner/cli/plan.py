@@ -7,11 +7,15 @@ import sys
 import time
 from pathlib import Path
 
-from .default_scenario import DEFAULT_SCENARIO_PATH
-from .metrics import table1
-from .pipeline import ALGORITHMS, MODES, PlannerSettings, plan_mission
-from .plan import Plan, plan_to_json
-from .scenario import Scenario, ScenarioError, load_scenario
+from ..core.default_scenario import DEFAULT_SCENARIO_PATH
+from ..core.metrics import table1
+from ..core.pipeline import PlannerSettings, plan_mission
+from ..core.search.settings import Algorithm, Mode, SearchSettings
+from ..core.plan import Plan, plan_to_json
+from ..core.scenario import Scenario, ScenarioError, load_scenario
+
+#: The defaults every option takes.
+DEFAULTS = SearchSettings()
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -19,7 +23,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p = subparsers.add_parser("plan", help="plan a data-collection mission", description=__doc__.splitlines()[0])
     p.add_argument("scenario", nargs="?", type=Path, default=DEFAULT_SCENARIO_PATH,
                    help="scenario YAML (default: the shipped mount_dandenong_128.yaml)")
-    p.add_argument("--mode", choices=MODES, default="collaborative")
+    p.add_argument("--mode", choices=list(Mode), type=Mode, default=DEFAULTS.mode)
     add_search_arguments(p)
     p.add_argument("--out", type=Path, help="write the plan as JSON here")
     p.add_argument("--figure", type=Path, help="draw the routes (Figs. 6-7) into this image")
@@ -28,17 +32,19 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 def add_search_arguments(p: argparse.ArgumentParser) -> None:
     """The options ``plan`` and ``compare`` share."""
-    p.add_argument("--algorithm", choices=ALGORITHMS, default="memetic")
-    p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--time-limit", type=float, default=None, help="seconds of search per plan")
-    p.add_argument("--generations", type=int, default=PlannerSettings.generations)
-    p.add_argument("--population", type=int, default=PlannerSettings.population)
+    p.add_argument("--algorithm", choices=list(Algorithm), type=Algorithm, default=DEFAULTS.algorithm)
+    p.add_argument("--seed", type=int, default=DEFAULTS.seed)
+    p.add_argument("--time-limit", type=float, default=DEFAULTS.time_limit,
+                   help="wall-clock seconds per plan, collection points and grouping included")
+    p.add_argument("--generations", type=int, default=DEFAULTS.generations)
+    p.add_argument("--population", type=int, default=DEFAULTS.population)
 
 
 def settings_from(args: argparse.Namespace, mode: str) -> PlannerSettings:
     """Planner settings from the parsed options."""
-    return PlannerSettings(algorithm=args.algorithm, mode=mode, population=args.population,
-                           generations=args.generations, seed=args.seed, time_limit=args.time_limit)
+    return PlannerSettings(SearchSettings(algorithm=args.algorithm, mode=mode, population=args.population,
+                                          generations=args.generations, seed=args.seed,
+                                          time_limit=args.time_limit))
 
 
 def load(path: Path) -> Scenario | None:
@@ -57,7 +63,7 @@ def plan_with_progress(scenario: Scenario, settings: PlannerSettings, timings: d
 
     started = time.perf_counter()
     times = {} if timings is None else timings
-    with tqdm(total=settings.generations, desc=settings.mode, unit="gen", disable=None, leave=False) as bar:
+    with tqdm(total=settings.search.generations, desc=str(settings.search.mode), unit="gen", disable=None, leave=False) as bar:
         def progress(generation: int, cost: float) -> None:
             times.setdefault("first_feasible_s", time.perf_counter() - started)
             bar.update(generation - bar.n)
@@ -88,7 +94,7 @@ def run(args: argparse.Namespace) -> int:
         args.out.write_text(plan_to_json(plan))
         print(f"plan written to {args.out}")
     if args.figure:
-        from .plotting import plot_routes, save_figure
+        from ..core.plotting import plot_routes, save_figure
 
         save_figure(args.figure, lambda ax: plot_routes(ax, scenario, plan))
         print(f"routes drawn in {args.figure}")

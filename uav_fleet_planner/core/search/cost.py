@@ -17,13 +17,13 @@ from __future__ import annotations
 
 import numpy as np
 
-from .problem import Problem, Routes
+from ..problem import Problem, Routes
+from .settings import Mode
 
 #: Cost per second of unused time (``T_diff > 0``) in collaborative mode.
 DIFF_WEIGHT = 0.5
 #: Cost per second of budget violation, in units of :func:`prize_weight`.
 VIOLATION_WEIGHT = 10.0
-MODES = ("collaborative", "non_collaborative")
 
 
 def prize_weight(problem: Problem) -> float:
@@ -45,12 +45,11 @@ def time_difference(problem: Problem, routes: Routes) -> np.ndarray:
 
 def vehicle_costs(problem: Problem, routes: Routes, mode: str) -> np.ndarray:
     """(q,) operation cost ``Q(U_j)`` of every UAV (Table 1, row 1)."""
-    if mode not in MODES:
-        raise ValueError(f"unknown mode {mode!r}; expected one of {MODES}")
+    mode = Mode(mode)
     travel = np.array([problem.route_distance(k, r) for k, r in enumerate(routes)]) / problem.speed
     t_diff = time_difference(problem, routes)
     cost = travel + VIOLATION_WEIGHT * prize_weight(problem) * np.maximum(-t_diff, 0.0)
-    if mode == "collaborative":
+    if mode is Mode.COLLABORATIVE:
         cost = cost + DIFF_WEIGHT * np.maximum(t_diff, 0.0)
     return cost
 

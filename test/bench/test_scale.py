@@ -1,7 +1,7 @@
 """The scale suite: a large scenario from a seed, benched through the CLI."""
 
 from uav_fleet_planner.cli import main
-from uav_fleet_planner.core.bench.scale import large_scenario
+from uav_fleet_planner.bench.scale import large_scenario
 
 
 def test_large_scenario_is_valid_sized_and_seeded() -> None:

@@ -3,8 +3,8 @@
 import numpy as np
 import pytest
 
-from uav_fleet_planner.core import evaluate as ev
-from uav_fleet_planner.core.de import CROSSOVER_NOISE, crossover, decode_groups, mutate
+from uav_fleet_planner.core.search import evaluate as ev
+from uav_fleet_planner.core.search.de import CROSSOVER_NOISE, crossover, decode_groups, mutate
 from uav_fleet_planner.core.problem import Problem
 
 

@@ -1,7 +1,7 @@
 """``uav-fleet``: the command-line interface, built on the same API as the nodes.
 
-Each sub-command lives in the module that owns it and registers itself here through a
-``register(subparsers)`` function that sets ``func`` on its parser.
+The argparse code lives here, beside the model: one module per sub-command (``plan``,
+``compare``, ``bench``), each with a ``register(subparsers)`` that sets ``func`` on its parser.
 """
 
 from __future__ import annotations
@@ -9,8 +9,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-from .core import cli_compare, cli_plan
-from .core.bench import cli as cli_bench
+from . import bench as cli_bench, compare as cli_compare, plan as cli_plan
 
 
 def build_parser() -> argparse.ArgumentParser:

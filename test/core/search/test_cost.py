@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from uav_fleet_planner.core.cost import (
+from uav_fleet_planner.core.search.cost import (
     DIFF_WEIGHT, VIOLATION_WEIGHT, prize_weight, time_difference, total_cost, vehicle_costs)
 from uav_fleet_planner.core.problem import Problem
 

@@ -12,7 +12,7 @@ from uav_fleet_planner.cli import main  # noqa: E402
 from uav_fleet_planner.core.plan import check_plan, plan_from_json  # noqa: E402
 from uav_fleet_planner.core.scenario import load_scenario  # noqa: E402
 
-FIXTURES = Path(__file__).parent / "fixtures"
+FIXTURES = Path(__file__).parents[1] / "core" / "fixtures"
 TINY = str(FIXTURES / "tiny.yaml")
 QUICK = ["--generations", "10", "--population", "8"]
 
