@@ -63,13 +63,13 @@ def test_export_from_plan_json_without_ros(tmp_path):
     fixtures = Path(__file__).parents[1] / "core" / "fixtures"
     script = f"""
 import json, sys
-from uav_fleet_planner.core.pipeline import PlannerSettings, plan_mission
+from uav_fleet_planner.core import PlannerSettings, SearchSettings, plan_mission
 from uav_fleet_planner.core.plan import plan_from_json, plan_to_json
 from uav_fleet_planner.core.scenario import load_scenario
 from uav_fleet_planner.core.vehicle import flight_routes
 from uav_fleet_planner.mavlink.export import write_route_files
 sc = load_scenario({str(fixtures / 'tiny.yaml')!r})
-plan = plan_from_json(plan_to_json(plan_mission(sc, PlannerSettings(generations=5))))
+plan = plan_from_json(plan_to_json(plan_mission(sc, PlannerSettings(SearchSettings(generations=5)))))
 routes = flight_routes(plan, sc)
 for u in plan.uavs:
     r = routes[u.uav_id]
