@@ -1,7 +1,7 @@
 """Print what the web view costs the graph: web_view's CPU time over a `make demo` run (4 UAVs).
 
 Starts the installed ``web_view`` as its own process, a headless chromium showing its page (unless
-``--no-browser``), then the demo (``python -m uav_fleet_planner.demo``) until it finishes, and
+``--no-browser``), then the demo (``python -m uav_fleet_planner.demo --no-web``) until it finishes, and
 prints web_view's CPU time (user + system, from /proc) over the demo's wall time.
 Run it on loopback: ``scripts/loopback.sh python scripts/web_view_cpu.py``.
 """
@@ -69,7 +69,7 @@ def main() -> int:
                 return 1
         cpu0, t0 = cpu_s(web.pid), time.monotonic()
         demo = subprocess.run([sys.executable, "-m", "uav_fleet_planner.demo", "--time-scale", str(args.time_scale),
-                               "--out-dir", str(ROOT / "out" / "web_view_cpu")], capture_output=True, text=True)
+                               "--out-dir", str(ROOT / "out" / "web_view_cpu"), "--no-web", "--no-record"], capture_output=True, text=True)
         wall, cpu = time.monotonic() - t0, cpu_s(web.pid) - cpu0
         if demo.returncode != 0:
             print(f"the demo failed ({demo.returncode}):\n{demo.stdout[-2000:]}{demo.stderr[-2000:]}", file=sys.stderr)

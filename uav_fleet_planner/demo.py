@@ -32,6 +32,8 @@ from .nodes.planner import PlannerNode
 from .nodes.recorder import RecorderNode
 from .nodes.sim_clock import SimClockNode
 from .nodes.uav_proxy import UavProxyNode
+from .nodes.web_view import WebViewNode
+from .web.server import WebViewError
 
 
 class MissionRecorder(Node):
@@ -100,20 +102,21 @@ class MissionResult:
 
 #: The node class of each executable of the fleet description, for running the graph in one process.
 NODE_CLASSES = {"sim_clock": SimClockNode, "planner": PlannerNode, "uav_proxy": UavProxyNode,
-                "coordinator": CoordinatorNode, "recorder": RecorderNode}
+                "coordinator": CoordinatorNode, "recorder": RecorderNode, "web_view": WebViewNode}
 
 
 def mission_nodes(context, scenario_file: str = "", time_scale: float = 200.0,
                   faults: dict[str, dict[str, float]] | None = None, planner_params: dict | None = None,
-                  status_rate_hz: float = 20.0, record: str = "", new_mission_id: str = "") -> list[Node]:
+                  status_rate_hz: float = 20.0, record: str = "", new_mission_id: str = "",
+                  web_port: int | None = None) -> list[Node]:
     """The nodes of the fleet description (:func:`.fleet.description.fleet_nodes`: sim_clock, planner,
     one sim uav_proxy per UAV, coordinator, and with ``record`` a bag recorder) on ``context``, then a
     :class:`MissionRecorder` (last); ``faults`` maps a UAV id to fault parameters;
-    ``new_mission_id`` set: every node starts that mission afresh."""
+    ``new_mission_id`` set: every node starts that mission afresh; ``web_port`` set: a web_view too."""
     args = FleetArgs(scenario_file=scenario_file, time_scale=float(time_scale), record=record,
                      faults={u: {k: float(v) for k, v in f.items()} for u, f in (faults or {}).items()},
                      status_rate_hz=float(status_rate_hz), seed=int((planner_params or {}).get("seed", 0)),
-                     mission_id=new_mission_id, new_mission=bool(new_mission_id))
+                     mission_id=new_mission_id, new_mission=bool(new_mission_id), web_port=web_port)
     scenario = fleet_scenario(args)
     nodes: list[Node] = []
     for e in fleet_nodes(args, scenario, scenario_file):
@@ -127,10 +130,14 @@ def mission_nodes(context, scenario_file: str = "", time_scale: float = 200.0,
 
 def run_mission(context, scenario_file: str = "", time_scale: float = 200.0,
                 faults: dict[str, dict[str, float]] | None = None, planner_params: dict | None = None,
-                timeout_s: float = 120.0, record: str = "", new_mission_id: str = "") -> MissionResult:
-    """Fly a whole mission on ``context`` (see :func:`mission_nodes`) until it finishes or times out."""
+                timeout_s: float = 120.0, record: str = "", new_mission_id: str = "",
+                web_port: int | None = None) -> MissionResult:
+    """Fly a whole mission on ``context`` (see :func:`mission_nodes`) until it finishes or times out;
+    prints the operator page's URL when there is a web_view."""
     nodes = mission_nodes(context, scenario_file, time_scale, faults, planner_params, record=record,
-                          new_mission_id=new_mission_id)
+                          new_mission_id=new_mission_id, web_port=web_port)
+    for web in (n for n in nodes if isinstance(n, WebViewNode)):
+        print(f"operator page at {web.url}", flush=True)
     planner, recorder = next(n for n in nodes if isinstance(n, PlannerNode)), nodes[-1]
     executor = rclpy.executors.SingleThreadedExecutor(context=context)
     for n in nodes:
@@ -184,6 +191,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--fail-at", type=float, default=1200.0, help="failure time, s after take-off")
     parser.add_argument("--out-dir", default="out/demo", help="where the figures, tables and the bag go")
     parser.add_argument("--no-record", action="store_true", help="do not record the mission as a rosbag2")
+    parser.add_argument("--web-port", type=int, default=8080, help="port of the operator page (0 = any free one)")
+    parser.add_argument("--no-web", action="store_true", help="start no web_view (no operator page)")
     args = parser.parse_args(argv)
 
     out = Path(args.out_dir)
@@ -195,7 +204,11 @@ def main(argv: list[str] | None = None) -> int:
     faults = {args.fail_uav: {"fail_at_s": args.fail_at}} if args.fail_uav else {}
     try:
         result = run_mission(rclpy.get_default_context(), args.scenario, args.time_scale, faults,
-                             record="" if args.no_record else str(bag), new_mission_id="demo")
+                             record="" if args.no_record else str(bag), new_mission_id="demo",
+                             web_port=None if args.no_web else args.web_port)
+    except WebViewError as e:
+        print(f"make demo: error: {e} (try --web-port 0, or --no-web)", file=sys.stderr)
+        return 2
     finally:
         rclpy.try_shutdown()
     planned = result.plans[0]

@@ -63,7 +63,18 @@ def test_the_runner_and_launch_arguments_start_a_new_mission_unless_told_to_resu
     """Every stateful node gets ``mission_id`` and ``new_mission`` (true unless ``resume:=true``)."""
     for resume, new in (("false", True), ("true", False)):
         nodes = _nodes(FleetArgs.from_strings({"scenario": SCENARIO, "mission_id": "m7", "resume": resume}), tmp_path)
-        assert all((n.parameters["mission_id"], n.parameters["new_mission"]) == ("m7", new) for n in nodes)
+        assert all((n.parameters["mission_id"], n.parameters["new_mission"]) == ("m7", new) for n in nodes
+                   if n.executable != "web_view")  # the web view keeps no state of its own
+
+
+def test_the_runner_and_launch_arguments_add_a_web_view_unless_no_web(tmp_path: Path) -> None:
+    """``web_port`` (8080 by default) starts a web_view last, on the fleet's clock; ``no_web`` none."""
+    nodes = _nodes(FleetArgs.from_strings({"scenario": SCENARIO, "web_port": "0"}), tmp_path)
+    assert nodes[-1].executable == "web_view" and nodes[-1].parameters == {
+        "use_sim_time": True, "scenario_file": SCENARIO, "port": 0}
+    assert _nodes(FleetArgs.from_strings({"scenario": SCENARIO}), tmp_path)[-1].parameters["port"] == 8080
+    assert "web_view" not in [n.executable for n in _nodes(FleetArgs.from_strings(
+        {"scenario": SCENARIO, "no_web": "true"}), tmp_path)]
 
 
 def test_faults_parse_with_their_kind() -> None:
@@ -81,6 +92,8 @@ def test_faults_parse_with_their_kind() -> None:
     ({"fail": "uav_2:10:boom"}, "kind 'boom' is not one of"),
     ({"fail": "uav_3:10", "count": "2"}, "fail: uav_3 not among the flown UAVs"),
     ({"resume": "yes"}, "resume: not true or false: 'yes'"),
+    ({"web_port": "70000"}, "web_port: must be in 0..65535, not 70000"),
+    ({"web_port": "http"}, "web_port: not an integer: 'http'"),
 ])
 def test_bad_arguments_name_the_argument(values: dict, message: str, tmp_path: Path) -> None:
     with pytest.raises(FleetError, match=message.replace("[", r"\[").replace("]", r"\]")):

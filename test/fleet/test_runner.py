@@ -30,14 +30,16 @@ def test_commands_carry_every_parameter_of_the_description() -> None:
 
 
 def test_fleet_flies_two_uavs_with_a_failure_and_records_the_mission(tmp_path: Path) -> None:
-    """``fleet --count 2 --fail uav_2:300 --record BAG --exit-when-finished``: 6 processes, a re-plan,
-    and a rosbag2 (MCAP) holding plans, routes, paths, statuses, progress and markers."""
+    """``fleet --count 2 --fail uav_2:300 --record BAG --exit-when-finished``: 7 processes (the web_view
+    printing its URL among them), a re-plan, and a rosbag2 (MCAP) holding plans, routes, paths,
+    statuses, progress and markers."""
     bag = tmp_path / "bag"
     run = subprocess.run([str(FLEET), "--scenario", SCENARIO, "--count", "2", "--fail", "uav_2:300",
                           "--time-scale", "100", "--record", str(bag), "--exit-when-finished"],
                          capture_output=True, text=True, timeout=240)
     assert run.returncode == 0, run.stderr[-3000:]
     assert "fleet: mission finished:" in run.stdout and "dropped UAVs: uav_2" in run.stdout, run.stdout[-2000:]
+    assert "fleet: operator page at http://127.0.0.1:8080/" in run.stdout
     meta = yaml.safe_load((bag / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
     assert meta["storage_identifier"] == "mcap" and meta["relative_file_paths"] == ["bag.mcap"]
     contents = read_bag(bag, typestore(msg_folder()))

@@ -4,7 +4,8 @@
 name, namespace, parameters). A simulated fleet is sim_clock, planner, coordinator and one sim
 ``uav_proxy`` per UAV on simulated time; a SITL fleet has no sim_clock and takes each proxy's
 MAVLink parameters from ``config/fleet_sitl.yaml``. With ``record`` set, a ``recorder`` writes
-the mission to a rosbag2 (MCAP) folder. :data:`ARGUMENTS` lists the arguments with their
+the mission to a rosbag2 (MCAP) folder; with ``web_port`` set (the runner's and launch files'
+default, unless ``no_web``), a ``web_view`` serves the operator page. :data:`ARGUMENTS` lists the arguments with their
 defaults, for both argparse and ``DeclareLaunchArgument``.
 """
 
@@ -35,6 +36,8 @@ ARGUMENTS = (
     ("seed", "0", "planner seed"),
     ("mission_id", "fleet", "mission id of every node's saved state"),
     ("resume", "false", "true: carry on the saved state of mission_id; false: start that mission afresh"),
+    ("web_port", "8080", "port of the web_view operator page, http://127.0.0.1:PORT/ (0 = any free port)"),
+    ("no_web", "false", "true: start no web_view"),
 )
 _FAULT_KINDS = {"fail": "fail_at_s", "battery": "battery_fault_at_s", "link": "link_lost_at_s"}
 
@@ -69,6 +72,7 @@ class FleetArgs:
     status_rate_hz: float = 10.0
     mission_id: str = ""  # "" = the nodes' default mission id
     new_mission: bool = False  # every node forgets its earlier state of mission_id
+    web_port: int | None = None  # a web_view on this port (0 = any free one); None = no web_view
 
     def __post_init__(self) -> None:
         if self.backend not in BACKENDS:
@@ -77,6 +81,8 @@ class FleetArgs:
             raise FleetError(f"time_scale: must be a number > 0, not {self.time_scale!r}")
         if self.count < 0:
             raise FleetError(f"count: must be >= 0, not {self.count}")
+        if self.web_port is not None and not 0 <= self.web_port <= 65535:
+            raise FleetError(f"web_port: must be in 0..65535, not {self.web_port}")
         if self.backend == "mavlink" and self.faults:
             raise FleetError("fail: failure injection is for the sim fleet only (stop a SITL instance instead)")
 
@@ -87,7 +93,9 @@ class FleetArgs:
         return cls(scenario_file=v["scenario"], uav_ids=_ids(v["uavs"]), count=_number(int, "count", v["count"]),
                    time_scale=_number(float, "time_scale", v["time_scale"]), faults=parse_faults(v["fail"]),
                    record=v["record"], seed=_number(int, "seed", v["seed"]), mission_id=v["mission_id"],
-                   new_mission=not _boolean("resume", v["resume"]), **fixed)
+                   new_mission=not _boolean("resume", v["resume"]),
+                   web_port=None if _boolean("no_web", v["no_web"]) else _number(int, "web_port", v["web_port"]),
+                   **fixed)
 
 
 def _ids(text: str) -> tuple[str, ...]:
@@ -193,4 +201,7 @@ def fleet_nodes(args: FleetArgs, scenario: Scenario, scenario_file: str) -> list
             params = {**sitl_parameters(args.sitl_config, uav_id), "uav_id": uav_id, "backend": "mavlink"}
         nodes.append(NodeEntry("uav_proxy", "uav_proxy", uav_id, {**common, **params}))
     nodes.append(NodeEntry("coordinator", "coordinator", "", dict(common)))
+    if args.web_port is not None:
+        nodes.append(NodeEntry("web_view", "web_view", "", {"use_sim_time": sim, "scenario_file": scenario_file,
+                                                            "port": int(args.web_port)}))
     return nodes

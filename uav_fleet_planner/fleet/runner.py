@@ -166,6 +166,11 @@ def main(argv: list[str] | None = None) -> int:
     signal.signal(signal.SIGTERM, lambda *_: (_ for _ in ()).throw(KeyboardInterrupt()))
     watch = ProgressWatch() if ns.exit_when_finished else None
     fleet = Fleet(entries, bin_dir)
+    for e in entries:
+        if e.executable == "web_view":
+            port = e.parameters["port"]
+            print(f"fleet: operator page at http://127.0.0.1:{port}/" if port else
+                  "fleet: operator page on a free port: see web_view's 'operator page at' line", flush=True)
     code = 0
     try:
         while True:
