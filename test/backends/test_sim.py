@@ -252,3 +252,41 @@ def test_landing_on_the_last_second_of_battery_is_a_landing() -> None:
     status = uav.step(1e4)
     assert status.state == VehicleState.LANDED, status.detail
     assert 0.0 <= status.battery_s < 1e-6 and status.x == 0.0
+
+
+@pytest.mark.parametrize("cut", [3.0, 16.0, 22.0, 30.0, 60.0])
+def test_a_restored_snapshot_flies_on_exactly_as_the_original(cut):
+    """snapshot() -> JSON -> restore() on a fresh vehicle (fresh sensor field) changes nothing that follows."""
+    import json
+
+    faults = Faults(battery_fault_at_s=40.0, battery_fault_drop_pct=10.0)
+    original = flown(make_sim(faults=faults), TWO_WP)
+    original.step(cut)
+    copy = make_sim(faults=faults)
+    copy.restore(json.loads(json.dumps(original.snapshot(), allow_nan=False)))
+    for t in (cut + 0.5, cut + 7.0, 200.0, 400.0):
+        a, b = original.step(t), copy.step(t)
+        assert (a.state, a.x, a.y, a.z, a.battery_s, a.collected, a.missed) == \
+               (b.state, b.x, b.y, b.z, b.battery_s, b.collected, b.missed), t
+    assert copy.uploads == original.uploads and copy.transitions == original.transitions
+    assert copy.step(400.0).state == S.LANDED
+
+
+def test_hold_drains_only_the_battery_and_the_paused_upload_resumes():
+    """Holding for 50 s mid-upload: same place, 50 s less battery, the upload ends 50 s later."""
+    sim = flown(make_sim(), TWO_WP)
+    during = sim.step(22.0)  # climbed by 15, at wp 0 by 25: hovering from 25
+    during = sim.step(30.0)
+    assert during.state == S.COLLECTING
+    held = sim.hold(80.0)
+    assert (held.x, held.y, held.state) == (during.x, during.y, S.COLLECTING)
+    assert held.battery_s == pytest.approx(during.battery_s - 50.0) and held.collected == []
+    reference = flown(make_sim(), TWO_WP)
+    assert sim.step(100.0).collected == reference.step(50.0).collected
+    assert sim.uploads[0].t == pytest.approx(reference.uploads[0].t + 50.0)
+
+
+def test_holding_until_the_battery_is_empty_fails_the_vehicle():
+    sim = flown(make_sim(endurance=100), TWO_WP)
+    sim.step(10.0)
+    assert sim.hold(500.0).state == S.FAILED and sim.step(501.0).battery_s == 0.0

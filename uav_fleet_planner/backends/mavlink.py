@@ -133,7 +133,8 @@ class MavlinkBackend:
                         if math.hypot(w.x - x, w.y - y) <= AT_WAYPOINT_M:
                             state = VehicleState.COLLECTING
         return VehicleStatus(self.uav_id, state, x, y, z, lat, lon, pct / 100.0 * self.battery_endurance_s, pct,
-                             wp, collected, missed, detail)
+                             wp, collected, missed, detail,
+                             plan_id=plan.route.plan_id if plan is not None else None)  # the mission on board
 
     def close(self) -> None:
         """Stop the worker and close the link."""

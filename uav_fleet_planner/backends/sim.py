@@ -15,6 +15,11 @@ route) is appended to :attr:`SimBackend.uploads` for the node to publish as ``Se
 :meth:`SimBackend.step` integrates exactly between events (arrivals, upload ends, the
 reserve crossing, an empty battery, injected faults), so one large step equals many small.
 
+:meth:`SimBackend.snapshot` gives the vehicle's whole state as JSON-ready data and
+:meth:`SimBackend.restore` puts it back (the node keeps it in its mission store), and
+:meth:`SimBackend.hold` lets time pass with the vehicle holding where it is (a stalled or
+restarted proxy: the simulated vehicle lives in its process), draining only the battery.
+
 When the injected link loss has happened, :attr:`SimBackend.link_ok` is False, every status
 carries ``detail="link lost"`` and the node must stop publishing it; the vehicle keeps
 flying its last route and ignores new routes and return orders (it cannot hear them).
@@ -24,13 +29,13 @@ from __future__ import annotations
 
 import enum
 import math
-from dataclasses import dataclass
+from dataclasses import asdict, dataclass
 from typing import Callable
 
 import pymap3d
 
 from .sensor_field import SensorField
-from .base import FlightRoute, VehicleState, VehicleStatus
+from ..core.vehicle import FlightRoute, VehicleState, VehicleStatus, route_from_data, route_to_data
 
 #: Battery margin (s) within which the reserve counts as reached, absorbing rounding.
 RESERVE_TOLERANCE_S = 1e-9
@@ -219,6 +224,51 @@ class SimBackend:
 
     def close(self) -> None:
         """Nothing to release."""
+
+    def hold(self, now: float) -> VehicleStatus:
+        """Let time run to ``now`` with the vehicle holding its position (hovering when airborne,
+        an upload in progress paused): only the battery drains; then report the status."""
+        dt = max(0.0, now - self._t)
+        if self._phase in _AIRBORNE and dt > 0:
+            if self._battery - dt <= -DEPLETION_SLACK_S:
+                self._t += max(0.0, self._battery)
+                self._depleted()
+            else:
+                self._battery -= dt
+        self._t = max(self._t, now)
+        return self._status()
+
+    def snapshot(self) -> dict:
+        """The vehicle's state as JSON-ready data (see :meth:`restore`)."""
+        return {
+            "x": self._x, "y": self._y, "z": self._z, "battery": self._battery,
+            "t": self._t if math.isfinite(self._t) else None,
+            "phase": self._phase.name, "route": None if self._route is None else route_to_data(self._route),
+            "next_wp": self._next_wp, "queue": list(self._queue),
+            "reading": None if self._reading is None else asdict(self._reading),
+            "collected": list(self._collected), "missed": {str(k): v for k, v in self._missed.items()},
+            "detail": self._detail, "link_ok": self._link_ok,
+            "faults": [[at, apply.__name__] for at, apply in self._pending_faults],
+            "transitions": [[t, int(state)] for t, state in self.transitions],
+            "uploads": [asdict(u) for u in self.uploads],
+        }
+
+    def restore(self, snap: dict) -> None:
+        """Put back a :meth:`snapshot` of this vehicle (its read sensors are empty again)."""
+        self._x, self._y, self._z = snap["x"], snap["y"], snap["z"]
+        self._battery, self._t = snap["battery"], -math.inf if snap["t"] is None else snap["t"]
+        self._phase = _Phase[snap["phase"]]
+        self._route = None if snap["route"] is None else route_from_data(snap["route"])
+        self._next_wp, self._queue = snap["next_wp"], list(snap["queue"])
+        self._reading = None if snap["reading"] is None else _Reading(**snap["reading"])
+        self._collected = list(snap["collected"])
+        self._missed = {int(k): v for k, v in snap["missed"].items()}
+        self._detail, self._link_ok = snap["detail"], snap["link_ok"]
+        self._pending_faults = [(at, getattr(self, name)) for at, name in snap["faults"]]
+        self.transitions = [(t, VehicleState(state)) for t, state in snap["transitions"]]
+        self.uploads = [Upload(**u) for u in snap["uploads"]]
+        for sid in self._collected:
+            self.field.collect(sid)
 
     @property
     def link_ok(self) -> bool:
@@ -453,6 +503,7 @@ class SimBackend:
             collected=list(self._collected),
             missed=dict(self._missed),
             detail=self._detail if self._link_ok else LINK_LOST,
+            plan_id=self._route.plan_id if self._route is not None else None,
         )
 
     def _lat_lon(self) -> tuple[float, float]:

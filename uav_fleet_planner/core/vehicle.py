@@ -8,7 +8,7 @@ from a plan JSON).
 from __future__ import annotations
 
 import enum
-from dataclasses import dataclass, field
+from dataclasses import asdict, dataclass, field
 
 from .plan import Plan
 from .scenario import Scenario
@@ -75,6 +75,7 @@ class VehicleStatus:
     collected: list[int] = field(default_factory=list)  # sensor ids collected so far (cumulative)
     missed: dict[int, str] = field(default_factory=dict)  # sensor id -> reason it was not read
     detail: str = ""  # human-readable reason for FAILED / LOST / a denial
+    plan_id: int | None = None  # plan of the route the vehicle really flies (None: the backend cannot tell)
 
 
 def flight_routes(plan: Plan, scenario: Scenario) -> dict[str, FlightRoute]:
@@ -93,3 +94,14 @@ def flight_routes(plan: Plan, scenario: Scenario) -> dict[str, FlightRoute]:
         )
         for u in plan.uavs
     }
+
+
+def route_to_data(route: FlightRoute) -> dict:
+    """A route as JSON-ready data (for the mission store); :func:`route_from_data` reads it."""
+    return asdict(route)
+
+
+def route_from_data(data: dict) -> FlightRoute:
+    """The :class:`FlightRoute` written by :func:`route_to_data`."""
+    waypoints = tuple(FlightWaypoint(**{**w, "sensor_ids": tuple(w["sensor_ids"])}) for w in data["waypoints"])
+    return FlightRoute(**{**data, "waypoints": waypoints})

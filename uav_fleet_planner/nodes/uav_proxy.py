@@ -18,12 +18,20 @@ backend's link is lost it publishes nothing more (the coordinator detects the si
 LANDED it keeps publishing the final status for late listeners.
 
 The backend's ``now`` is the node clock in seconds (it follows /clock with ``use_sim_time``).
+
+Its state (the route, what it has published, and a sim vehicle's whole state) is committed to
+its mission store before each status is published; restarted, it carries on. After a stall (a
+gap of more than ``stall_s`` wall seconds between its timer ticks: SIGSTOP, a restart) a sim
+vehicle has held where it was, and it keeps holding until its route topic has been re-read
+(at most ``stall_hold_s``), so that a re-plan made meanwhile takes effect before it reads a
+sensor given to someone else. ``/diagnostics``: the node and the UAV link.
 """
 
 from __future__ import annotations
 
 import math
 import sys
+import time
 
 from builtin_interfaces.msg import Time
 from geometry_msgs.msg import Pose, PoseStamped, Quaternion
@@ -37,12 +45,15 @@ from sensor_msgs.msg import BatteryState
 from uav_fleet_msgs.msg import Route, SensorData, SensorHello, UavStatus
 
 from ..backends.base import VehicleBackend
-from ..core.vehicle import TERMINAL_STATES, FlightRoute, VehicleState, VehicleStatus
+from ..core.vehicle import TERMINAL_STATES, FlightRoute, VehicleState, VehicleStatus, route_from_data, route_to_data
 from ..backends.sim import Faults, SimBackend, Upload
 from ..core.default_scenario import DEFAULT_SCENARIO_PATH, DEFAULT_SEED, default_scenario, load_default_scenario
 from ..core.scenario import Scenario, ScenarioError, Uav, load_scenario
 from ..backends.sensor_field import SensorField, SimulatedSensor
+from ..mission_store import StoreError
 from . import interfaces as itf
+from .diagnostics import ERROR, OK, WARN, Diagnostics
+from .state import open_node_store
 from .interfaces import LATCHED, STREAM, flight_route, header, point, status_msg, uav_topic
 
 BACKENDS = ("sim", "mavlink")
@@ -50,6 +61,8 @@ BACKENDS = ("sim", "mavlink")
 _AIRBORNE = frozenset({VehicleState.TAKING_OFF, VehicleState.EN_ROUTE, VehicleState.COLLECTING,
                        VehicleState.RETURNING})
 _UINT32_MAX = 2**32 - 1
+#: Wall seconds the route topic must have had a publisher before a hold after a stall ends.
+ROUTE_SETTLE_S = 0.3
 
 
 class ProxyConfigError(ValueError):
@@ -111,7 +124,7 @@ class UavProxyNode(Node):
     def _configure(self) -> None:
         try:
             self._declare_and_check()
-        except ScenarioError as exc:
+        except (ScenarioError, StoreError) as exc:
             raise ProxyConfigError(str(exc)) from None
         except ParameterException as exc:  # its message quotes the value: keep the key out of it
             raise ProxyConfigError("bad parameter signing_key" if "signing_key" in str(exc) else str(exc)) from None
@@ -134,6 +147,9 @@ class UavProxyNode(Node):
             description="mavlink: MAVLink 2 signing secret; empty = unsigned (never logged)", read_only=True,
             dynamic_typing=True))  # a numeric secret from a YAML file stays usable
         p("heartbeat_timeout_s", 3.0, _described("mavlink: no HEARTBEAT for this long -> LOST (s)"))
+        self.stall_s = p("stall_s", 1.0, _described("Wall seconds between timer ticks that count as a stall")).value
+        self.stall_hold_s = p("stall_hold_s", 3.0, _described(
+            "After a stall or restart, longest hold (wall s) until the route topic has been re-read")).value
 
         if not uav_id:
             raise ProxyConfigError("parameter uav_id is required")
@@ -163,6 +179,12 @@ class UavProxyNode(Node):
         self._reported: set[tuple[int, bool, str]] = set()  # outcomes published (backends without .uploads)
         self._silent = False
         self._battery_frame = f"{uav_id}/base_link"
+        self.store = open_node_store(self)
+        self._hold_since: float | None = None  # wall time a hold after a stall began
+        self._route_seen: float | None = None  # wall time the route topic last got a publisher
+        self._last_tick: float | None = None
+        self._restore()
+        self.diagnostics = Diagnostics(self)
 
         topic = lambda name: uav_topic(uav_id, name)  # noqa: E731
         self.status_pub = self.create_publisher(UavStatus, topic("status"), STREAM)
@@ -174,6 +196,48 @@ class UavProxyNode(Node):
         self.timer = self.create_timer(1.0 / rate, self.on_timer, clock=Clock(clock_type=ClockType.STEADY_TIME))
         self.get_logger().info(
             f"{uav_id}: {backend} backend, scenario {scenario.name!r}, status at {rate:g} Hz on {topic('status')}")
+
+    # -- state on disk ---------------------------------------------------------------------
+    def _restore(self) -> None:
+        """Carry on from the state an earlier run of this node left (a sim vehicle included)."""
+        saved = self.store.get("proxy")
+        if saved is None:
+            return
+        self._route = None if saved["route"] is None else route_from_data(saved["route"])
+        self._started = saved["started"]
+        self._cp_of = {int(k): v for k, v in saved["cp_of"].items()}
+        self._uploads_seen = saved["uploads_seen"]
+        self._reported = {tuple(r) for r in saved["reported"]}
+        vehicle = self.store.get("vehicle")
+        if vehicle is not None and isinstance(self.backend, SimBackend):
+            self.backend.restore(vehicle)
+            self._hold_since = time.monotonic()  # it stood still while this node was down
+        self.get_logger().info(f"{self.uav_id}: resumed plan {self._route.plan_id if self._route else '-'}")
+
+    def _save(self) -> None:
+        """Commit what a restarted node needs to carry on."""
+        with self.store.transaction():
+            self.store.put("proxy", {
+                "route": None if self._route is None else route_to_data(self._route), "started": self._started,
+                "cp_of": {str(k): v for k, v in self._cp_of.items()}, "uploads_seen": self._uploads_seen,
+                "reported": sorted(self._reported)})
+            if isinstance(self.backend, SimBackend):
+                self.store.put("vehicle", self.backend.snapshot())
+
+    def _holding(self, wall: float) -> bool:
+        """Whether a sim vehicle still holds after a stall: until the route topic has had a
+        publisher for a moment (the latched route is then in), at most ``stall_hold_s``."""
+        if self._hold_since is None:
+            return False
+        if self.route_sub.get_publisher_count() == 0:
+            self._route_seen = None
+        elif self._route_seen is None:
+            self._route_seen = wall
+        heard = self._route_seen is not None and wall - max(self._route_seen, self._hold_since) >= ROUTE_SETTLE_S
+        if heard or wall - self._hold_since >= self.stall_hold_s:
+            self.get_logger().info(f"{self.uav_id}: hold after stall ended after {wall - self._hold_since:.1f} s")
+            self._hold_since = None
+        return self._hold_since is not None
 
     def _default_scenario(self) -> Scenario:
         """The shipped default scenario; generated from its seed when the file is not installed."""
@@ -242,6 +306,8 @@ class UavProxyNode(Node):
     def _apply_pending(self) -> None:
         route, self._pending = self._pending, None
         now = self.now_s()
+        if self._hold_since is not None and isinstance(self.backend, SimBackend):
+            self.backend.hold(now)  # the time since the stall was spent holding, not flying
         if self._started and not route.waypoints:
             state = self.backend.step(now).state
             if state in TERMINAL_STATES:  # e.g. an empty re-plan for a LOST vehicle: nothing to send
@@ -258,6 +324,7 @@ class UavProxyNode(Node):
             for sid in wp.sensor_ids:
                 self._cp_of[sid] = wp.cp_id
         self._route = route
+        self._hold_since = None  # the newest route is in: no need to hold any longer
         sensors = sum(len(w.sensor_ids) for w in route.waypoints)
         if self._started:
             self.get_logger().info(f"re-planned: plan {route.plan_id}, {len(route.waypoints)} waypoints")
@@ -271,10 +338,19 @@ class UavProxyNode(Node):
 
     def on_timer(self) -> None:
         """Step the backend to the node clock and publish status, pose, battery and uploads."""
+        wall = time.monotonic()
+        if self._last_tick is not None and wall - self._last_tick > self.stall_s and self._started:
+            self.get_logger().warning(f"{self.uav_id}: stalled for {wall - self._last_tick:.1f} s wall; "
+                                      "holding until the route topic is re-read")
+            self._hold_since = wall
+        self._last_tick = wall
         if self._pending is not None and self._clock_started():
             self._apply_pending()
         now = self.now_s()
-        status = self.backend.step(now)
+        holding = isinstance(self.backend, SimBackend) and self._holding(wall)
+        status = self.backend.hold(now) if holding else self.backend.step(now)
+        self._save()
+        self._report_health(status, holding)
         if not getattr(self.backend, "link_ok", True):
             if not self._silent:
                 self._silent = True
@@ -282,13 +358,25 @@ class UavProxyNode(Node):
             return
         self._silent = False
         stamp = stamp_of(now)
-        plan_id = self._route.plan_id if self._route is not None else 0
+        # the plan the vehicle flies: a route still being uploaded is not yet the vehicle's
+        plan_id = status.plan_id if status.plan_id is not None else self._route.plan_id if self._route else 0
         msg = status_msg(status, plan_id, stamp)
         self.status_pub.publish(msg)
         self.pose_pub.publish(PoseStamped(header=msg.header, pose=Pose(
             position=point(status.x, status.y, status.z), orientation=Quaternion(w=1.0))))
         self.battery_pub.publish(battery_msg(status, stamp, self._battery_frame))
         self._publish_uploads(status)
+
+    def _report_health(self, status: VehicleStatus, holding: bool) -> None:
+        state = status.state.name + (f" ({status.detail})" if status.detail else "")
+        plan = self._route.plan_id if self._route is not None else "-"
+        level = ERROR if status.state in (VehicleState.FAILED, VehicleState.LOST) else WARN if holding else OK
+        self.diagnostics.set(level, f"{state}, plan {plan}, battery {status.battery_s:.0f} s"
+                             + (", holding after a stall" if holding else ""), battery_s=round(status.battery_s, 1))
+        if getattr(self.backend, "link_ok", True):
+            self.diagnostics.set(OK, "link up", link=self.uav_id)
+        else:
+            self.diagnostics.set(ERROR, "link lost", link=self.uav_id)
 
     def _outcomes(self, status: VehicleStatus) -> list[Upload]:
         """Upload outcomes not yet published: the backend's ``.uploads`` when it keeps them (sim),
@@ -330,6 +418,10 @@ class UavProxyNode(Node):
         if backend is not None:
             backend.close()
             self.backend = None
+        store = getattr(self, "store", None)
+        if store is not None:
+            store.close()
+            self.store = None
         super().destroy_node()
 
 
