@@ -98,7 +98,8 @@ class MissionResult:
 
 def mission_nodes(context, scenario_file: str = "", time_scale: float = 200.0,
                   faults: dict[str, dict[str, float]] | None = None, planner_params: dict | None = None,
-                  status_rate_hz: float = 20.0, new_mission_id: str = "") -> list[Node]:
+                  status_rate_hz: float = 20.0, new_mission_id: str = "",
+                  coordinator_params: dict | None = None) -> list[Node]:
     """sim_clock, planner, one sim uav_proxy per UAV, coordinator and a :class:`MissionRecorder`
     (last), all on ``context`` and simulated time; ``faults`` maps a UAV id to fault parameters;
     ``new_mission_id`` set: every node starts that mission afresh."""
@@ -115,7 +116,8 @@ def mission_nodes(context, scenario_file: str = "", time_scale: float = 200.0,
         extra = [Parameter(k, value=float(v)) for k, v in (faults or {}).get(u.id, {}).items()]
         nodes.append(UavProxyNode(context=context, namespace=u.id, parameter_overrides=params + extra + [
             Parameter("uav_id", value=u.id), Parameter("status_rate_hz", value=float(status_rate_hz))]))
-    nodes.append(CoordinatorNode(context=context, parameter_overrides=params))
+    nodes.append(CoordinatorNode(context=context, parameter_overrides=params + [
+        Parameter(k, value=v) for k, v in (coordinator_params or {}).items()]))
     nodes.append(MissionRecorder([u.id for u in scenario.uavs], context=context, parameter_overrides=sim))
     return nodes
 
