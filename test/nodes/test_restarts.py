@@ -31,7 +31,8 @@ def _graph(ros_graph, time_scale: float = TIME_SCALE, **kwargs) -> dict:
     nodes = mission_nodes(ros_graph.context, SCENARIO, time_scale, planner_params={"time_limit_s": 0.3}, **kwargs)
     for n in nodes:
         ros_graph.add(n)
-    named = {"clock": nodes[0], "planner": nodes[1], "coordinator": nodes[-2], "recorder": nodes[-1]}
+    kinds = {"clock": SimClockNode, "planner": PlannerNode, "coordinator": CoordinatorNode, "recorder": MissionRecorder}
+    named = {name: next(n for n in nodes if isinstance(n, kind)) for name, kind in kinds.items()}
     named.update({n.uav_id: n for n in nodes if isinstance(n, UavProxyNode)})
     return named
 
