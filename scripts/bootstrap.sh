@@ -78,6 +78,22 @@ if ! have_browser && [ ! -f "$VENV/.stamp-browser" ]; then
   touch "$VENV/.stamp-browser"
 fi
 
+# 1c. iptables for the fault campaign's UDP loss (`make faults`, only inside its loopback-only
+#     namespace): Debian's package, installed with apt where we are root and it is missing.
+if ! command -v iptables >/dev/null 2>&1 && [ ! -f "$VENV/.stamp-iptables" ]; then
+  if [ "$(id -u)" = 0 ] && command -v apt-get >/dev/null 2>&1; then
+    say "installing iptables with apt-get (for make faults; log in log/apt-iptables.log)"
+    mkdir -p log
+    { DEBIAN_FRONTEND=noninteractive apt-get install -y --no-install-recommends iptables ||
+      { apt-get update && DEBIAN_FRONTEND=noninteractive apt-get install -y --no-install-recommends iptables; }; } \
+      >log/apt-iptables.log 2>&1 ||
+      say "warning: apt-get could not install iptables; make faults will skip its UDP-loss rows"
+  else
+    say "no iptables and not root with apt-get: make faults will skip its UDP-loss rows"
+  fi
+  touch "$VENV/.stamp-iptables"
+fi
+
 # 2. colcon build of both packages (skipped when no build input changed; Python sources are
 #    symlinked, so editing them needs no rebuild).
 if [ "$MODE" = wheels ]; then

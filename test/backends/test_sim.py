@@ -272,21 +272,15 @@ def test_a_restored_snapshot_flies_on_exactly_as_the_original(cut):
     assert copy.step(400.0).state == S.LANDED
 
 
-def test_hold_drains_only_the_battery_and_the_paused_upload_resumes():
-    """Holding for 50 s mid-upload: same place, 50 s less battery, the upload ends 50 s later."""
+def test_hold_stands_the_vehicle_still_and_the_paused_upload_resumes():
+    """Holding for 50 s mid-upload: same place and battery, the upload ends 50 s later."""
     sim = flown(make_sim(), TWO_WP)
-    during = sim.step(22.0)  # climbed by 15, at wp 0 by 25: hovering from 25
-    during = sim.step(30.0)
+    during = sim.step(30.0)  # climbed by 15, at wp 0 by 25: hovering from 25
     assert during.state == S.COLLECTING
     held = sim.hold(80.0)
-    assert (held.x, held.y, held.state) == (during.x, during.y, S.COLLECTING)
-    assert held.battery_s == pytest.approx(during.battery_s - 50.0) and held.collected == []
+    assert (held.x, held.y, held.state, held.battery_s) == (during.x, during.y, S.COLLECTING, during.battery_s)
+    assert held.collected == []
     reference = flown(make_sim(), TWO_WP)
     assert sim.step(100.0).collected == reference.step(50.0).collected
     assert sim.uploads[0].t == pytest.approx(reference.uploads[0].t + 50.0)
-
-
-def test_holding_until_the_battery_is_empty_fails_the_vehicle():
-    sim = flown(make_sim(endurance=100), TWO_WP)
-    sim.step(10.0)
-    assert sim.hold(500.0).state == S.FAILED and sim.step(501.0).battery_s == 0.0
+    assert sim.step(100.0).battery_s == pytest.approx(reference.step(50.0).battery_s)

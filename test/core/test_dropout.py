@@ -34,15 +34,19 @@ def test_failed_and_lost_are_dropouts_landed_is_not():
     assert det.check(100.0) == [Dropout("d", "status silent for 99.0 s")]  # c landed and quiet
 
 
-def test_battery_below_route_need():
+def test_battery_below_route_need_is_short_not_dropped():
+    """A battery short of the route is reported (as short) at every check while it lasts; the UAV stays in."""
     det = DropoutDetector(5.0)
     det.observe("a", S.COLLECTING, 300, 0.0, 420)
     det.observe("b", S.EN_ROUTE, 420, 0.0, 420)
     det.observe("c", S.RETURNING, 10, 0.0, None)
-    assert det.check(1.0) == [Dropout("a", "battery 300 s below the 420 s the rest of its route needs")]
+    short_a = Dropout("a", "battery 300 s below the 420 s the rest of its route needs", short=True)
+    assert det.check(1.0) == [short_a] and det.dropped == set()
     det.observe("b", S.EN_ROUTE, 419, 1.0, 420)
     det.observe("b", S.EN_ROUTE, 500, 0.5, 420)  # older than the latest: ignored
-    assert [d.uav_id for d in det.check(1.5)] == ["b"]
+    assert [(d.uav_id, d.short) for d in det.check(1.5)] == [("a", True), ("b", True)]
+    det.observe("a", S.COLLECTING, 300, 2.0, 250)  # a shorter route came
+    assert [d.uav_id for d in det.check(2.5)] == ["b"]
 
 
 def test_remaining_route_need():

@@ -213,7 +213,7 @@ def _route(uav_id: str, plan_id: int, far_x: float) -> Route:
 
 def test_the_battery_check_never_uses_a_route_the_uav_has_not_received(ros_graph) -> None:
     """Issue 8: plan 1 gives uav_1 a route it cannot fly; statuses still of plan 0 (its route is
-    not on board yet) do not drop it; the first status of plan 1 does."""
+    not on board yet) change nothing; statuses of plan 1 have it re-planned, not dropped."""
     coordinator = ros_graph.add(CoordinatorNode(context=ros_graph.context, parameter_overrides=[
         Parameter("scenario_file", value=SCENARIO), Parameter("startup_timeout_s", value=60.0)]))
     probe = ros_graph.add(Node("plan_probe", context=ros_graph.context))
@@ -234,7 +234,9 @@ def test_the_battery_check_never_uses_a_route_the_uav_has_not_received(ros_graph
     for _ in range(10):
         send(0)
         ros_graph.spin_for(0.1)
-    assert "uav_1" not in coordinator.dropped
-    send(1)
-    assert ros_graph.spin_until(lambda: "uav_1" in coordinator.dropped, timeout=5)
-    assert "below" in coordinator.dropped["uav_1"]
+    assert not coordinator.short_of_battery and "uav_1" not in coordinator.dropped
+    for _ in range(5):
+        send(1)
+        ros_graph.spin_for(0.1)
+    assert coordinator.short_of_battery == {"uav_1": 1}, "short of battery for plan 1's route: re-plan it"
+    assert "uav_1" not in coordinator.dropped, "a UAV short of battery stays in the mission"

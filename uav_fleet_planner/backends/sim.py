@@ -17,8 +17,8 @@ reserve crossing, an empty battery, injected faults), so one large step equals m
 
 :meth:`SimBackend.snapshot` gives the vehicle's whole state as JSON-ready data and
 :meth:`SimBackend.restore` puts it back (the node keeps it in its mission store), and
-:meth:`SimBackend.hold` lets time pass with the vehicle holding where it is (a stalled or
-restarted proxy: the simulated vehicle lives in its process), draining only the battery.
+:meth:`SimBackend.hold` lets time pass with the vehicle standing still (a stalled or
+restarted proxy: the simulated vehicle lives in its process, and stops with it).
 
 When the injected link loss has happened, :attr:`SimBackend.link_ok` is False, every status
 carries ``detail="link lost"`` and the node must stop publishing it; the vehicle keeps
@@ -226,15 +226,9 @@ class SimBackend:
         """Nothing to release."""
 
     def hold(self, now: float) -> VehicleStatus:
-        """Let time run to ``now`` with the vehicle holding its position (hovering when airborne,
-        an upload in progress paused): only the battery drains; then report the status."""
-        dt = max(0.0, now - self._t)
-        if self._phase in _AIRBORNE and dt > 0:
-            if self._battery - dt <= -DEPLETION_SLACK_S:
-                self._t += max(0.0, self._battery)
-                self._depleted()
-            else:
-                self._battery -= dt
+        """Let simulated time run to ``now`` with the vehicle standing still: no flight, no
+        drain, an upload in progress paused (the simulated vehicle lives in its proxy's process:
+        while that is stopped, dead or re-reading its route, so is the vehicle); then report."""
         self._t = max(self._t, now)
         return self._status()
 

@@ -1,9 +1,10 @@
 """Drop-out detection for the coordinator: which UAVs can no longer fly their routes.
 
 A UAV drops out when its status has been silent for longer than the timeout, when it
-reports FAILED or LOST, when its battery is below what the rest of its route needs, or when
-an expected UAV has not reported at all within the start-up timeout. Each drop-out is
-reported once; a LANDED UAV is done, not dropped out (and may go quiet).
+reports FAILED or LOST, or when an expected UAV has not reported at all within the start-up
+timeout; each drop-out is reported once. A LANDED UAV is done, not dropped out (and may go
+quiet). A UAV whose battery is below what the rest of its route needs is *short*, not
+dropped: it still flies and needs a shorter route (reported at every check while it lasts).
 """
 
 from __future__ import annotations
@@ -17,10 +18,11 @@ from .vehicle import VehicleState
 
 @dataclass(frozen=True)
 class Dropout:
-    """A UAV that has dropped out of the mission, and why."""
+    """A UAV that has dropped out of the mission (or, ``short``, needs a shorter route), and why."""
 
     uav_id: str
     reason: str
+    short: bool = False
 
 
 @dataclass(frozen=True)
@@ -95,6 +97,9 @@ class DropoutDetector:
             if reason:
                 self._dropped.add(uav_id)
                 found.append(Dropout(uav_id, reason))
+            elif obs is not None and obs.need_s is not None and obs.battery_s < obs.need_s:
+                found.append(Dropout(uav_id, f"battery {obs.battery_s:.0f} s below the {obs.need_s:.0f} s the rest "
+                                             "of its route needs", short=True))
         return found
 
 
@@ -104,8 +109,6 @@ def _reason(obs: _Observation, now: float, timeout_s: float) -> str:
         return f"reported {obs.state.name}" + (f": {obs.detail}" if obs.detail else "")
     if now - obs.time > timeout_s:
         return f"status silent for {now - obs.time:.1f} s"
-    if obs.need_s is not None and obs.battery_s < obs.need_s:
-        return f"battery {obs.battery_s:.0f} s below the {obs.need_s:.0f} s the rest of its route needs"
     return ""
 
 

@@ -3,9 +3,10 @@
 Listens to ``/fleet/plan``, every ``/<uav_id>/status`` and ``/<uav_id>/sensor_data``; keeps
 the sensor ledger (pending, assigned, collected, abandoned with a reason) and every upload
 (who, when, bytes), and publishes the ledger on ``/fleet/progress``. A UAV whose status goes
-silent, that reports FAILED or LOST, whose battery falls below what the rest of its route
-needs, or that never reports within ``startup_timeout_s``, is dropped: its sensors are
-released and ``/planner/replan`` is called for the survivors. A dropped UAV that comes back
+silent, that reports FAILED or LOST, or that never reports within ``startup_timeout_s``, is
+dropped: its sensors are released and ``/planner/replan`` is called for the survivors. A UAV
+whose battery falls below what the rest of its route needs is re-planned (once per plan) a
+route it can fly, staying in the mission. A dropped UAV that comes back
 is flown to the dock by its (empty) route of the re-plan; what it still reads is recorded, and
 a survivor's route that holds such a sensor is re-planned. When every UAV has landed or
 dropped out the mission is finalised: each sensor ends collected or abandoned with a reason.
@@ -91,6 +92,7 @@ class CoordinatorNode(Node):
         self.latest: dict[str, UavStatus] = {}
         self._seen: dict[str, float] = {}  # uav id -> wall time of its latest status
         self._returned: set[str] = set()  # dropped UAVs heard from again
+        self.short_of_battery: dict[str, int] = {}  # uav id -> plan whose route it was found short of battery for
         self.detector = DropoutDetector(
             self.status_timeout_s, float(self.get_parameter("startup_timeout_s").value), expected=self.uavs,
             started=time.monotonic(), dropped=self.dropped,
@@ -254,6 +256,13 @@ class CoordinatorNode(Node):
     def check(self) -> None:
         now = time.monotonic()
         for drop in self.detector.check(now):
+            if drop.short:  # still flying: a re-plan gives it a route it can fly (once per plan)
+                if self.short_of_battery.get(drop.uav_id) != self.ledger.plan_id and not self.finished:
+                    self.short_of_battery[drop.uav_id] = self.ledger.plan_id
+                    self._replan_wanted = True
+                    self._save(replan_wanted=True)
+                    self.get_logger().warning(f"{drop.uav_id}: {drop.reason}; re-planning a route it can fly")
+                continue
             self.dropped[drop.uav_id] = drop.reason
             released = self.ledger.release_uav(drop.uav_id, drop.reason)
             self._replan_wanted = True
@@ -271,18 +280,20 @@ class CoordinatorNode(Node):
             self.request_replan()
         if not self.finished and self.mission_over():
             self.finished = True
-            ended = self.ledger.finalize("mission ended")
+            ended = self.ledger.finalize("mission ended" + ("; planner silent, no re-plan" if self._replan_wanted else ""))
             self._save(finished=True)
             self.get_logger().info(f"mission finished: {self.ledger.counts()}; {len(ended)} sensors abandoned at the end")
         self.report_health(now)
         self.publish_progress()
 
     def mission_over(self) -> bool:
-        """Every UAV of the fleet has landed or dropped out (and no re-plan is under way); a
-        dropped UAV that came back must land or go silent again first."""
-        if self._replan_wanted or self._replan_future is not None or self.ledger.plan_id < 0:
-            return False
+        """Every UAV of the fleet has landed or dropped out, and no re-plan is under way or
+        wanted (unless the planner is silent); a dropped UAV that came back must land or go
+        silent again first."""
         now = time.monotonic()
+        if self._replan_future is not None or self.ledger.plan_id < 0 or \
+                (self._replan_wanted and not self._planner_silent(now)):
+            return False
         for uav_id in self.uavs:
             state = self.last_state.get(uav_id)
             terminal = state is not None and VehicleState(state) in TERMINAL_STATES
@@ -292,6 +303,11 @@ class CoordinatorNode(Node):
             elif not terminal:
                 return False
         return True
+
+    def _planner_silent(self, now: float) -> bool:
+        """No planner diagnostics for ``planner_timeout_s`` (or none at all since the start)."""
+        heard = self._started if self._planner_heard is None else self._planner_heard
+        return now - heard > self.planner_timeout_s
 
     def request_replan(self) -> None:
         if not self.replan_client.service_is_ready():
@@ -303,7 +319,7 @@ class CoordinatorNode(Node):
             dropped_uav_ids=sorted(self.dropped),
             uav_states=[s for u, s in sorted(self.latest.items()) if u not in self.dropped],
             collected_sensor_ids=self.ledger.ids(SensorState.COLLECTED),
-            reason="; ".join(f"{u}: {r}" for u, r in sorted(self.dropped.items())) or "sensors read by a dropped UAV",
+            reason="; ".join(f"{u}: {r}" for u, r in sorted(self.dropped.items())) or "a route to shorten or re-check",
         )
         self._replan_started = time.monotonic()
         self._replan_future = self.replan_client.call_async(request)

@@ -22,9 +22,9 @@ The backend's ``now`` is the node clock in seconds (it follows /clock with ``use
 Its state (the route, what it has published, and a sim vehicle's whole state) is committed to
 its mission store before each status is published; restarted, it carries on. After a stall (a
 gap of more than ``stall_s`` wall seconds between its timer ticks: SIGSTOP, a restart) a sim
-vehicle has held where it was, and it keeps holding until its route topic has been re-read
-(at most ``stall_hold_s``), so that a re-plan made meanwhile takes effect before it reads a
-sensor given to someone else. ``/diagnostics``: the node and the UAV link.
+vehicle has stood still (it lives in this process), and it keeps standing still until its route
+topic has been re-read (at most ``stall_hold_s``), so that a re-plan made meanwhile takes
+effect before it reads a sensor given to someone else. ``/diagnostics``: the node and the UAV link.
 """
 
 from __future__ import annotations
@@ -147,7 +147,7 @@ class UavProxyNode(Node):
             description="mavlink: MAVLink 2 signing secret; empty = unsigned (never logged)", read_only=True,
             dynamic_typing=True))  # a numeric secret from a YAML file stays usable
         p("heartbeat_timeout_s", 3.0, _described("mavlink: no HEARTBEAT for this long -> LOST (s)"))
-        self.stall_s = p("stall_s", 1.0, _described("Wall seconds between timer ticks that count as a stall")).value
+        self.stall_s = p("stall_s", 2.0, _described("Wall seconds between timer ticks that count as a stall")).value
         self.stall_hold_s = p("stall_hold_s", 3.0, _described(
             "After a stall or restart, longest hold (wall s) until the route topic has been re-read")).value
 

@@ -1,0 +1,462 @@
+"""Run the fault campaign: one mission per fault, the graph as separate processes, one table.
+
+Every row is a new mission (its own ``mission_id``, one state folder for the campaign) of the
+built-in scenario (128 sensors, 4 sim UAVs) at ``--time-scale``. The fault is injected
+``--inject-after`` wall seconds after the first take-off; the row ends when the coordinator
+declares the mission finished (or after ``--row-timeout``). An observer node in this process
+listens to ``/fleet/progress``, ``/fleet/plan``, every ``/<uav>/status`` and ``sensor_data``,
+``/clock`` and ``/diagnostics``: *collected twice* counts sensors that two UAVs report read,
+*recovery* is the wall time from the fault to the graph being whole again (the restarted node
+heard, or the re-plan published).
+
+UDP loss uses ``iptables -m statistic`` on ``lo`` and only inside a network namespace that has
+nothing but loopback (the one ``scripts/loopback.sh`` makes); DDS is then held to UDPv4
+(``FASTDDS_BUILTIN_TRANSPORTS``), since shared memory would bypass the loss. A row that cannot
+run here says why.
+"""
+
+from __future__ import annotations
+
+import os
+import re
+import shutil
+import signal
+import subprocess
+import tempfile
+import time
+from collections import Counter
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Callable
+
+import rclpy
+from diagnostic_msgs.msg import DiagnosticArray
+from rclpy.context import Context
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.node import Node
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+from rosgraph_msgs.msg import Clock
+
+from uav_fleet_msgs.msg import FleetPlan, MissionProgress, SensorData, SensorNetworkUpdate, SensorNode, UavStatus
+from uav_fleet_msgs.srv import Replan
+
+from ..nodes import interfaces as itf
+
+UAVS = ("uav_1", "uav_2", "uav_3", "uav_4")
+NODE_KINDS = ("sim_clock", "planner", "coordinator", *UAVS)
+TRANSPORTS = "FASTDDS_BUILTIN_TRANSPORTS"
+AIRBORNE = (UavStatus.TAKING_OFF, UavStatus.EN_ROUTE, UavStatus.COLLECTING, UavStatus.RETURNING)
+
+
+def executable(name: str) -> str:
+    """The installed executable ``name`` (``lib/uav_fleet_planner/<name>`` on AMENT_PREFIX_PATH)."""
+    for prefix in os.environ.get("AMENT_PREFIX_PATH", "").split(os.pathsep):
+        path = Path(prefix) / "lib" / "uav_fleet_planner" / name
+        if path.is_file():
+            return str(path)
+    found = shutil.which(name)
+    if found is None:
+        raise FileNotFoundError(f"executable {name!r} not found: run make setup and source scripts/env.sh")
+    return found
+
+
+def loopback_only() -> bool:
+    """This process's network namespace has no interface but ``lo``."""
+    lines = Path("/proc/self/net/dev").read_text().splitlines()[2:]
+    return [line.split(":")[0].strip() for line in lines] == ["lo"]
+
+
+class Observer(Node):
+    """What the campaign sees of the graph: progress, plans, statuses, uploads, clock, diagnostics."""
+
+    def __init__(self, **kwargs) -> None:
+        super().__init__("fault_observer", **kwargs)
+        self.progress: MissionProgress | None = None
+        self.progress_wall = 0.0
+        self.plans: list[tuple[float, int]] = []  # (wall, plan id)
+        self.status_wall: dict[str, float] = {}
+        self.latest: dict[str, UavStatus] = {}
+        self.read_by: dict[int, set[str]] = {}
+        self.clock_s, self.clock_wall = -1.0, 0.0
+        self.diag_wall: dict[str, float] = {}
+        self.takeoff_wall: float | None = None
+        self.create_subscription(MissionProgress, itf.FLEET_PROGRESS, self.on_progress, itf.LATCHED)
+        self.create_subscription(FleetPlan, itf.FLEET_PLAN, self.on_plan, itf.LATCHED)
+        self.create_subscription(Clock, "/clock", self.on_clock, QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE))
+        self.create_subscription(DiagnosticArray, "/diagnostics", self.on_diagnostics, 10)
+        for uav_id in UAVS:
+            self.create_subscription(UavStatus, itf.uav_topic(uav_id, "status"),
+                                     lambda m, u=uav_id: self.on_status(u, m), itf.STREAM)
+            self.create_subscription(SensorData, itf.uav_topic(uav_id, "sensor_data"),
+                                     lambda m, u=uav_id: self.on_data(u, m), itf.STREAM)
+        self.updates = self.create_publisher(SensorNetworkUpdate, itf.FLEET_SENSOR_UPDATES, 10)
+        self.status_pub = self.create_publisher(UavStatus, itf.uav_topic("uav_1", "status"), itf.STREAM)
+        self.replan = self.create_client(Replan, itf.REPLAN_SERVICE)
+
+    def on_progress(self, msg: MissionProgress) -> None:
+        self.progress, self.progress_wall = msg, time.monotonic()
+
+    def on_plan(self, msg: FleetPlan) -> None:
+        self.plans.append((time.monotonic(), msg.plan_id))
+
+    def on_clock(self, msg: Clock) -> None:
+        t = msg.clock.sec + msg.clock.nanosec * 1e-9
+        if t != self.clock_s:
+            self.clock_s, self.clock_wall = t, time.monotonic()
+
+    def on_diagnostics(self, msg: DiagnosticArray) -> None:
+        for s in msg.status:
+            self.diag_wall[s.name] = time.monotonic()
+
+    def on_status(self, topic_uav: str, msg: UavStatus) -> None:
+        if msg.uav_id != topic_uav:
+            return  # the campaign's own poisoned statuses
+        self.latest[topic_uav], self.status_wall[topic_uav] = msg, time.monotonic()
+        for sid in msg.sensors_collected:
+            self.read_by.setdefault(int(sid), set()).add(topic_uav)
+        if msg.state in AIRBORNE and self.takeoff_wall is None:
+            self.takeoff_wall = time.monotonic()
+
+    def on_data(self, topic_uav: str, msg: SensorData) -> None:
+        if msg.ok and msg.uav_id == topic_uav:
+            self.read_by.setdefault(int(msg.sensor_id), set()).add(topic_uav)
+
+    def last_plan_id(self) -> int:
+        return max((p for _, p in self.plans), default=-1)
+
+
+class Graph:
+    """The graph's processes for one mission: start, kill -9, freeze, resume, restart each node."""
+
+    def __init__(self, mission_id: str, state_dir: str, time_scale: float, extra: dict[str, list[str]],
+                 env: dict[str, str], log_dir: Path) -> None:
+        self.mission_id, self.state_dir, self.time_scale = mission_id, state_dir, time_scale
+        self.extra, self.env, self.log_dir = extra, env, log_dir
+        self.procs: dict[str, subprocess.Popen] = {}
+
+    def command(self, kind: str) -> list[str]:
+        common = ["-p", f"mission_id:={self.mission_id}", "-p", f"state_dir:={self.state_dir}"]
+        if kind == "sim_clock":
+            return [executable("sim_clock"), "--ros-args", *common, "-p", f"time_scale:={self.time_scale}"]
+        common += ["-p", "use_sim_time:=true"]
+        if kind in UAVS:
+            return [executable("uav_proxy"), "--ros-args", "-r", f"__ns:=/{kind}", *common, "-p", f"uav_id:={kind}",
+                    *self.extra.get(kind, [])]
+        return [executable(kind), "--ros-args", *common, *self.extra.get(kind, [])]
+
+    def start(self, kind: str) -> None:
+        log = open(self.log_dir / f"{self.mission_id}.{kind}.log", "a")
+        self.procs[kind] = subprocess.Popen(self.command(kind), stdout=log, stderr=subprocess.STDOUT, env=self.env)
+        log.close()
+
+    def signal(self, kind: str, sig: signal.Signals) -> None:
+        proc = self.procs[kind]
+        if proc.poll() is None:
+            proc.send_signal(sig)
+            if sig == signal.SIGKILL:
+                proc.wait(10)
+
+    def kill(self, kind: str) -> None:
+        self.signal(kind, signal.SIGKILL)
+
+    def restart(self, kind: str) -> None:
+        self.kill(kind)
+        self.start(kind)
+
+    def stop_all(self) -> dict[str, int | None]:
+        """SIGCONT then SIGINT every node still running; their exit codes (None: had to be killed)."""
+        for proc in self.procs.values():
+            if proc.poll() is None:
+                proc.send_signal(signal.SIGCONT)
+                proc.send_signal(signal.SIGINT)
+        codes: dict[str, int | None] = {}
+        deadline = time.monotonic() + 10
+        for kind, proc in self.procs.items():
+            try:
+                codes[kind] = proc.wait(max(0.1, deadline - time.monotonic()))
+            except subprocess.TimeoutExpired:
+                proc.kill()
+                proc.wait()
+                codes[kind] = None
+        return codes
+
+
+@dataclass
+class Row:
+    """One fault and how the mission ended."""
+
+    fault: str
+    finished: bool = False
+    collected: int = 0
+    abandoned: Counter = field(default_factory=Counter)
+    pending: int = -1
+    assigned: int = -1
+    twice: int = 0
+    recovery_s: float | None = None
+    note: str = ""
+
+
+@dataclass(frozen=True)
+class Fault:
+    """A row of the campaign: what to inject, when the graph counts as recovered, its set-up."""
+
+    name: str
+    inject: Callable[[Graph, Observer], str]  # returns a note ("" when none)
+    recovered: Callable[[Observer, float, int], bool] | None = None  # (observer, fault wall, plan id at fault)
+    extra: dict[str, list[str]] = field(default_factory=dict)  # per node kind, more --ros-args
+    loss: float = 0.0  # UDP loss probability on lo
+    finishes: bool = True  # False: the fault leaves nobody able to finish the mission
+
+
+def _after(seconds: float, then: Callable[[], None], spin: Callable[[float], None]) -> None:
+    spin(seconds)
+    then()
+
+
+def _replanned(obs: Observer, t0: float, plan0: int) -> bool:
+    return any(p > plan0 and w >= t0 for w, p in obs.plans)
+
+
+def _heard(name: str) -> Callable[[Observer, float, int], bool]:
+    return lambda obs, t0, plan0: obs.diag_wall.get(name, 0.0) > t0 + 0.05
+
+
+def _status_again(uav_id: str) -> Callable[[Observer, float, int], bool]:
+    return lambda obs, t0, plan0: obs.status_wall.get(uav_id, 0.0) > t0 + 0.05
+
+
+def _clock_runs(obs: Observer, t0: float, plan0: int) -> bool:
+    return obs.clock_wall > t0 + 0.5
+
+
+def _progress_again(obs: Observer, t0: float, plan0: int) -> bool:
+    return obs.progress_wall > t0 + 0.5
+
+
+def _add(obs: Observer, sensor_id: int, x: float, y: float) -> None:
+    node = SensorNode(id=sensor_id, priority=80.0, buffer_fill=0.5, residual_energy=1.0, alive=True,
+                      data_bytes=500_000)
+    node.position.x, node.position.y = x, y
+    obs.updates.publish(SensorNetworkUpdate(event=SensorNetworkUpdate.ADDED, sensor=node))
+
+
+def faults(spin: Callable[[float], None]) -> list[Fault]:
+    """Every row of the campaign, in order; ``spin(s)`` keeps the observer running meanwhile."""
+    fail_3 = {"uav_3": ["-p", "fail_at_s:=1500.0"]}
+
+    def kill(kind: str, restart_after: float | None = None):
+        def inject(g: Graph, obs: Observer) -> str:
+            g.kill(kind)
+            if restart_after is not None:
+                _after(restart_after, lambda: g.start(kind), spin)
+            return ""
+        return inject
+
+    def kill_then_coordinator(g: Graph, obs: Observer) -> str:
+        g.kill("uav_2")
+        _after(2.0, lambda: g.kill("coordinator"), spin)
+        _after(0.5, lambda: g.start("coordinator"), spin)
+        return ""
+
+    def two_lost(g: Graph, obs: Observer) -> str:
+        g.kill("uav_2")
+        g.kill("uav_3")
+        return ""
+
+    def freeze(g: Graph, obs: Observer) -> str:
+        g.signal("uav_2", signal.SIGSTOP)
+        _after(5.0, lambda: g.signal("uav_2", signal.SIGCONT), spin)
+        return ""
+
+    def whole_graph(g: Graph, obs: Observer) -> str:
+        for kind in NODE_KINDS:
+            g.kill(kind)
+        spin(0.5)
+        for kind in NODE_KINDS:
+            g.start(kind)
+        return ""
+
+    def nan_add(g: Graph, obs: Observer) -> str:
+        _add(obs, 5000, float("nan"), 500.0)
+        return ""
+
+    def add_after_kill(g: Graph, obs: Observer) -> str:
+        g.kill("uav_2")
+        spin(0.2)
+        _add(obs, 5001, 1700.0, 1700.0)
+        return ""
+
+    def wrong_topic(g: Graph, obs: Observer) -> str:
+        msg = UavStatus(uav_id="uav_2", state=UavStatus.FAILED, battery_s=100.0, detail="forged")
+        for _ in range(5):
+            obs.status_pub.publish(msg)
+            spin(0.05)
+        return ""
+
+    def bogus_replan(g: Graph, obs: Observer) -> str:
+        if not obs.replan.wait_for_service(timeout_sec=5):
+            return "no /planner/replan"
+        answers = []
+        for _ in range(2):
+            future = obs.replan.call_async(Replan.Request(collected_sensor_ids=[13, 999_999], reason="forged"))
+            deadline = time.monotonic() + 10
+            while not future.done() and time.monotonic() < deadline:
+                spin(0.05)
+            answers.append("refused" if future.done() and not future.result().success else "accepted")
+        return "forged re-plans " + "/".join(answers)
+
+    def burst(g: Graph, obs: Observer) -> str:
+        for i in range(10_000):
+            _add(obs, 10_000 + i, 200.0 + (i % 100) * 30.0, 200.0 + (i // 100) * 30.0)
+        return ""
+
+    return [
+        Fault("none", lambda g, o: ""),
+        Fault("kill -9 planner, then uav_3 fails", kill("planner"), extra=fail_3),
+        Fault("kill -9 planner + restart, then uav_3 fails", kill("planner", 0.5), _heard("/planner"), extra=fail_3),
+        Fault("kill -9 coordinator", kill("coordinator"), finishes=False),
+        Fault("kill -9 coordinator + restart", kill("coordinator", 0.5), _progress_again),
+        Fault("kill -9 uav_2, 2 s later coordinator + restart", kill_then_coordinator, _replanned),
+        Fault("kill -9 uav_2 proxy (one UAV lost)", kill("uav_2"), _replanned),
+        Fault("kill -9 uav_2 proxy + restart", kill("uav_2", 0.5), _status_again("uav_2")),
+        Fault("two UAVs lost (kill -9 uav_2, uav_3)", two_lost, _replanned),
+        Fault("kill -9 sim_clock", kill("sim_clock"), finishes=False),
+        Fault("kill -9 sim_clock + restart", kill("sim_clock", 0.5), _clock_runs),
+        Fault("kill -9 every node + restart", whole_graph, _progress_again),
+        Fault("uav_2 proxy frozen 5 s (SIGSTOP, SIGCONT)", freeze, _replanned),
+        Fault("UDP loss 5 %", lambda g, o: "", loss=0.05),
+        Fault("UDP loss 20 %", lambda g, o: "", loss=0.20),
+        Fault("UDP loss 40 %", lambda g, o: "", loss=0.40),
+        Fault("sensor ADD with x = NaN, then uav_3 fails", nan_add, extra=fail_3),
+        Fault("kill -9 uav_2, then one valid ADD", add_after_kill, _replanned),
+        Fault("/uav_1/status saying uav_2 FAILED", wrong_topic),
+        Fault("re-plan calls naming unknown sensors", bogus_replan),
+        Fault("10,000 sensor ADDs in a burst", burst, _replanned),
+    ]
+
+
+def _reason_kind(reason: str) -> str:
+    """A reason's kind: its text before the first detail (``mission ended while ...`` -> ``mission ended``)."""
+    return re.split(r" while |: | \(|; ", reason, maxsplit=1)[0].strip() or "?"
+
+
+def run_row(fault: Fault, spin_for, obs: Observer, graph: Graph, inject_after: float, row_timeout: float) -> Row:
+    """Start the graph, inject ``fault`` after take-off, wait for the end; the row."""
+    row = Row(fault.name)
+    for kind in NODE_KINDS:
+        graph.start(kind)
+    t_start = time.monotonic()
+    while obs.takeoff_wall is None and time.monotonic() - t_start < 60:
+        spin_for(0.05)
+    if obs.takeoff_wall is None:
+        row.note = "no take-off within 60 s"
+        return row
+    spin_for(max(0.0, obs.takeoff_wall + inject_after - time.monotonic()))
+    plan0, t_fault = obs.last_plan_id(), time.monotonic()
+    row.note = fault.inject(graph, obs)
+    deadline = time.monotonic() + (row_timeout if fault.finishes else 10.0)
+    while time.monotonic() < deadline:
+        spin_for(0.05)
+        if row.recovery_s is None and fault.recovered is not None and fault.recovered(obs, t_fault, plan0):
+            row.recovery_s = time.monotonic() - t_fault
+        if obs.progress is not None and obs.progress.finished and obs.progress_wall > t_fault:
+            break
+    p = obs.progress
+    row.finished = bool(p and p.finished)
+    if p is not None:
+        row.collected, row.pending, row.assigned = p.collected, p.pending, p.assigned
+        row.abandoned = Counter(_reason_kind(s.reason) for s in p.sensors if s.state == s.ABANDONED)
+    row.twice = sum(1 for uavs in obs.read_by.values() if len(uavs) > 1)
+    if not fault.finishes and not row.finished:
+        row.note = (row.note + "; " if row.note else "") + "nobody left to finish it (expected)"
+    return row
+
+
+def run_campaign(time_scale: float, inject_after: float, row_timeout: float, select: str,
+                 log_dir: Path) -> list[Row]:
+    """Every selected row (``select``: comma-separated substrings of the fault names; empty: all)."""
+    state_dir = tempfile.mkdtemp(prefix="uav_faults_")
+    log_dir.mkdir(parents=True, exist_ok=True)
+    rows: list[Row] = []
+    spin_holder: dict[str, Callable[[float], None]] = {}
+    for i, fault in enumerate(faults(lambda s: spin_holder["spin"](s))):
+        if select and not any(part and part in fault.name for part in select.split(",")):
+            continue
+        if fault.loss and _loss_unavailable():
+            rows.append(Row(fault.name, note=f"not run: {_loss_unavailable()}"))
+            print(f"{fault.name}: not run ({_loss_unavailable()})", flush=True)
+            continue
+        saved = os.environ.get(TRANSPORTS)
+        if fault.loss:  # shared memory would carry the data past the loss
+            os.environ[TRANSPORTS] = "UDPv4"
+        env = dict(os.environ)
+        extra = {k: list(v) for k, v in fault.extra.items()}
+        extra.setdefault("coordinator", []).extend(["-p", "status_timeout_s:=1.5", "-p", "startup_timeout_s:=6.0"])
+        # a re-plan's round trip (~1 s wall) is flown meanwhile: hold that much battery back
+        extra.setdefault("planner", []).extend(["-p", f"replan_margin_s:={max(60.0, time_scale):.1f}"])
+        graph = Graph(f"faults-{i:02d}-{os.getpid()}", state_dir, time_scale, extra, env, log_dir)
+        context = Context()
+        rclpy.init(context=context)
+        executor = SingleThreadedExecutor(context=context)
+        obs = Observer(context=context)
+        executor.add_node(obs)
+
+        def spin_for(seconds: float, executor=executor) -> None:
+            end = time.monotonic() + seconds
+            while True:
+                executor.spin_once(timeout_sec=min(0.05, max(0.0, end - time.monotonic())))
+                if time.monotonic() >= end:
+                    return
+
+        spin_holder["spin"] = spin_for
+        if fault.loss:
+            _iptables("-A", fault.loss)
+        try:
+            row = run_row(fault, spin_for, obs, graph, inject_after, row_timeout)
+        finally:
+            if fault.loss:
+                _iptables("-D", fault.loss)
+            codes = graph.stop_all()
+            executor.remove_node(obs)
+            obs.destroy_node()
+            executor.shutdown(timeout_sec=1.0)
+            context.try_shutdown()
+            if saved is None:
+                os.environ.pop(TRANSPORTS, None)
+            else:
+                os.environ[TRANSPORTS] = saved
+        crashed = [k for k, c in codes.items() if c not in (0, -signal.SIGKILL, None)]
+        if crashed:
+            row.note = (row.note + "; " if row.note else "") + "exit codes " + ", ".join(
+                f"{k} {codes[k]}" for k in crashed)
+        rows.append(row)
+        print(f"{row.fault}: {'finished' if row.finished else 'NOT finished'}, {row.collected} collected, "
+              f"{row.pending}/{row.assigned} pending/assigned, {row.twice} twice", flush=True)
+    return rows
+
+
+def _loss_unavailable() -> str:
+    if not loopback_only():
+        return "not inside a loopback-only network namespace (run through scripts/loopback.sh as root)"
+    if shutil.which("iptables") is None:
+        return "iptables not installed (apt-get install iptables)"
+    return ""
+
+
+def _iptables(action: str, probability: float) -> None:
+    subprocess.run(["iptables", action, "INPUT", "-i", "lo", "-m", "statistic", "--mode", "random",
+                    "--probability", f"{probability}", "-j", "DROP"], check=True)
+
+
+def table(rows: list[Row]) -> str:
+    """The campaign's Markdown table."""
+    out = ["| fault | mission finished | collected | abandoned by reason | pending/assigned | collected twice "
+           "| recovery (s) | note |", "|---|---|---|---|---|---|---|---|"]
+    for r in rows:
+        abandoned = ", ".join(f"{k} {n}" for k, n in sorted(r.abandoned.items())) or "0"
+        pa = f"{r.pending}/{r.assigned}" if r.pending >= 0 else "-"
+        rec = f"{r.recovery_s:.1f}" if r.recovery_s is not None else "-"
+        out.append(f"| {r.fault} | {'yes' if r.finished else 'no'} | {r.collected} | {abandoned} | {pa} | {r.twice} "
+                   f"| {rec} | {r.note} |")
+    return "\n".join(out)
+
