@@ -74,11 +74,9 @@ class Observer(Node):
         self.progress: MissionProgress | None = None
         self.progress_wall = 0.0
         self.plans: list[tuple[float, int]] = []  # (wall, plan id)
-        self.status_wall: dict[str, float] = {}
-        self.latest: dict[str, UavStatus] = {}
         self.read_by: dict[int, set[str]] = {}
-        self.clock_s, self.clock_wall = -1.0, 0.0
-        self.diag_wall: dict[str, float] = {}
+        self.clock_s = -1.0
+        self.events: dict[str, list[float]] = {}  # "progress", "clock", "diag:<name>", "status:<uav>" -> walls
         self.takeoff_wall: float | None = None
         self.create_subscription(MissionProgress, itf.FLEET_PROGRESS, self.on_progress, itf.LATCHED)
         self.create_subscription(FleetPlan, itf.FLEET_PLAN, self.on_plan, itf.LATCHED)
@@ -93,8 +91,16 @@ class Observer(Node):
         self.status_pub = self.create_publisher(UavStatus, itf.uav_topic("uav_1", "status"), itf.STREAM)
         self.replan = self.create_client(Replan, itf.REPLAN_SERVICE)
 
+    def note(self, event: str) -> None:
+        self.events.setdefault(event, []).append(time.monotonic())
+
+    def first(self, event: str, after: float) -> float | None:
+        """Wall time of the first ``event`` after ``after`` (None: not yet)."""
+        return next((w for w in self.events.get(event, []) if w > after), None)
+
     def on_progress(self, msg: MissionProgress) -> None:
         self.progress, self.progress_wall = msg, time.monotonic()
+        self.note("progress")
 
     def on_plan(self, msg: FleetPlan) -> None:
         self.plans.append((time.monotonic(), msg.plan_id))
@@ -102,16 +108,17 @@ class Observer(Node):
     def on_clock(self, msg: Clock) -> None:
         t = msg.clock.sec + msg.clock.nanosec * 1e-9
         if t != self.clock_s:
-            self.clock_s, self.clock_wall = t, time.monotonic()
+            self.clock_s = t
+            self.note("clock")
 
     def on_diagnostics(self, msg: DiagnosticArray) -> None:
         for s in msg.status:
-            self.diag_wall[s.name] = time.monotonic()
+            self.note(f"diag:{s.name}")
 
     def on_status(self, topic_uav: str, msg: UavStatus) -> None:
         if msg.uav_id != topic_uav:
             return  # the campaign's own poisoned statuses
-        self.latest[topic_uav], self.status_wall[topic_uav] = msg, time.monotonic()
+        self.note(f"status:{topic_uav}")
         for sid in msg.sensors_collected:
             self.read_by.setdefault(int(sid), set()).add(topic_uav)
         if msg.state in AIRBORNE and self.takeoff_wall is None:
@@ -202,7 +209,8 @@ class Fault:
 
     name: str
     inject: Callable[[Graph, Observer], str]  # returns a note ("" when none)
-    recovered: Callable[[Observer, float, int], bool] | None = None  # (observer, fault wall, plan id at fault)
+    recovered: Callable[[Observer, float, int], float | None] | None = None  # (observer, fault wall, plan at
+    # fault) -> wall time the graph was whole again, None while it is not
     extra: dict[str, list[str]] = field(default_factory=dict)  # per node kind, more --ros-args
     loss: float = 0.0  # UDP loss probability on lo
     finishes: bool = True  # False: the fault leaves nobody able to finish the mission
@@ -213,24 +221,13 @@ def _after(seconds: float, then: Callable[[], None], spin: Callable[[float], Non
     then()
 
 
-def _replanned(obs: Observer, t0: float, plan0: int) -> bool:
-    return any(p > plan0 and w >= t0 for w, p in obs.plans)
+def _replanned(obs: Observer, t0: float, plan0: int) -> float | None:
+    return min((w for w, p in obs.plans if p > plan0 and w >= t0), default=None)
 
 
-def _heard(name: str) -> Callable[[Observer, float, int], bool]:
-    return lambda obs, t0, plan0: obs.diag_wall.get(name, 0.0) > t0 + 0.05
-
-
-def _status_again(uav_id: str) -> Callable[[Observer, float, int], bool]:
-    return lambda obs, t0, plan0: obs.status_wall.get(uav_id, 0.0) > t0 + 0.05
-
-
-def _clock_runs(obs: Observer, t0: float, plan0: int) -> bool:
-    return obs.clock_wall > t0 + 0.5
-
-
-def _progress_again(obs: Observer, t0: float, plan0: int) -> bool:
-    return obs.progress_wall > t0 + 0.5
+def _again(event: str) -> Callable[[Observer, float, int], float | None]:
+    """Recovered when ``event`` is seen after the fault (the restarted node is heard)."""
+    return lambda obs, t0, plan0: obs.first(event, t0 + 0.05)
 
 
 def _add(obs: Observer, sensor_id: int, x: float, y: float) -> None:
@@ -313,16 +310,16 @@ def faults(spin: Callable[[float], None]) -> list[Fault]:
     return [
         Fault("none", lambda g, o: ""),
         Fault("kill -9 planner, then uav_3 fails", kill("planner"), extra=fail_3),
-        Fault("kill -9 planner + restart, then uav_3 fails", kill("planner", 0.5), _heard("/planner"), extra=fail_3),
+        Fault("kill -9 planner + restart, then uav_3 fails", kill("planner", 0.5), _again("diag:/planner"), extra=fail_3),
         Fault("kill -9 coordinator", kill("coordinator"), finishes=False),
-        Fault("kill -9 coordinator + restart", kill("coordinator", 0.5), _progress_again),
+        Fault("kill -9 coordinator + restart", kill("coordinator", 0.5), _again("progress")),
         Fault("kill -9 uav_2, 2 s later coordinator + restart", kill_then_coordinator, _replanned),
         Fault("kill -9 uav_2 proxy (one UAV lost)", kill("uav_2"), _replanned),
-        Fault("kill -9 uav_2 proxy + restart", kill("uav_2", 0.5), _status_again("uav_2")),
+        Fault("kill -9 uav_2 proxy + restart", kill("uav_2", 0.5), _again("status:uav_2")),
         Fault("two UAVs lost (kill -9 uav_2, uav_3)", two_lost, _replanned),
         Fault("kill -9 sim_clock", kill("sim_clock"), finishes=False),
-        Fault("kill -9 sim_clock + restart", kill("sim_clock", 0.5), _clock_runs),
-        Fault("kill -9 every node + restart", whole_graph, _progress_again),
+        Fault("kill -9 sim_clock + restart", kill("sim_clock", 0.5), _again("clock")),
+        Fault("kill -9 every node + restart", whole_graph, _again("progress")),
         Fault("uav_2 proxy frozen 5 s (SIGSTOP, SIGCONT)", freeze, _replanned),
         Fault("UDP loss 5 %", lambda g, o: "", loss=0.05),
         Fault("UDP loss 20 %", lambda g, o: "", loss=0.20),
@@ -357,8 +354,9 @@ def run_row(fault: Fault, spin_for, obs: Observer, graph: Graph, inject_after: f
     deadline = time.monotonic() + (row_timeout if fault.finishes else 10.0)
     while time.monotonic() < deadline:
         spin_for(0.05)
-        if row.recovery_s is None and fault.recovered is not None and fault.recovered(obs, t_fault, plan0):
-            row.recovery_s = time.monotonic() - t_fault
+        if row.recovery_s is None and fault.recovered is not None:
+            wall = fault.recovered(obs, t_fault, plan0)
+            row.recovery_s = None if wall is None else wall - t_fault
         if obs.progress is not None and obs.progress.finished and obs.progress_wall > t_fault:
             break
     p = obs.progress
