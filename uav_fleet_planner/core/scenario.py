@@ -44,6 +44,8 @@ class Sensor:
     buffer_fill: float = 0.5  # 0..1
     alive: bool = True
     priority: float | None = None  # explicit rho override, 1..100
+    data_rate_Bps: float | None = None  # campaigns: bytes produced per second (None: campaign default)
+    energy_drain_per_h: float | None = None  # campaigns: residual energy used per hour (None: campaign default)
 
     @property
     def rho(self) -> float:
@@ -276,11 +278,14 @@ def scenario_from_dict(d: Any, source: str = "<dict>") -> Scenario:
     sensors = []
     for s in top.items("sensors"):
         s.only("id", "x", "y", "data_priority", "read_cycle_s", "residual_energy", "last_read_s",
-               "buffer_bytes", "buffer_fill", "alive", "priority")
+               "buffer_bytes", "buffer_fill", "alive", "priority", "data_rate_Bps", "energy_drain_per_h")
         x, y = s.number("x"), s.number("y")
         _in_bounds(s, "x", x, x_min, x_max)
         _in_bounds(s, "y", y, y_min, y_max)
         override = s.number("priority", None, low=1.0, high=100.0) if s.data.get("priority") is not None else None
+        rate = s.number("data_rate_Bps", None, low=0.0) if s.data.get("data_rate_Bps") is not None else None
+        drain = (s.number("energy_drain_per_h", None, low=0.0, high=1.0)
+                 if s.data.get("energy_drain_per_h") is not None else None)
         sensors.append(Sensor(
             s.integer("id"), x, y,
             data_priority=s.number("data_priority", Sensor.data_priority, low=1.0, high=100.0),
@@ -290,7 +295,7 @@ def scenario_from_dict(d: Any, source: str = "<dict>") -> Scenario:
             buffer_bytes=s.number("buffer_bytes", Sensor.buffer_bytes, low=0.0),
             buffer_fill=s.number("buffer_fill", Sensor.buffer_fill, low=0.0, high=1.0),
             alive=s.boolean("alive", Sensor.alive),
-            priority=override,
+            priority=override, data_rate_Bps=rate, energy_drain_per_h=drain,
         ))
     _unique(top, "sensors", [s.id for s in sensors])
 
@@ -371,8 +376,9 @@ def _sensor_dict(s: Sensor) -> dict:
     d = {"id": s.id, "x": s.x, "y": s.y, "data_priority": s.data_priority, "read_cycle_s": s.read_cycle_s,
          "residual_energy": s.residual_energy, "last_read_s": s.last_read_s, "buffer_bytes": s.buffer_bytes,
          "buffer_fill": s.buffer_fill, "alive": s.alive}
-    if s.priority is not None:
-        d["priority"] = s.priority
+    for key in ("priority", "data_rate_Bps", "energy_drain_per_h"):
+        if getattr(s, key) is not None:
+            d[key] = getattr(s, key)
     return d
 
 

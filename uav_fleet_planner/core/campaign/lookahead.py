@@ -1,0 +1,72 @@
+"""The look-ahead campaign planner: prize each sensor by the bytes that waiting would lose.
+
+The nearest kin is periodic / inventory routing (a vendor refills customers' tanks before they
+run dry, choosing each day whom to serve given the days to come). Here a buffer is a tank that
+must be *emptied* before it overflows, and the fleet's sorties are the days. At the launch
+``t`` of a sortie the planner knows, for every sensor, its buffer level ``L``, rate ``r``,
+capacity ``B`` and death time ``d`` (its energy over its drain), and it predicts the launches of
+the next sorties as ``t + j * P`` with the period ``P`` = the longest UAV budget + the recharge
+time (a sortie's UAVs use nearly all of their battery). A sortie reads a sensor at about
+``launch + a``, where ``a`` = the earliest arrival from the dock (take-off plus the straight
+flight) or ``arrival_fraction`` of the budget, whichever is later.
+
+For ``j = 1 .. lookahead_sorties`` let ``v_j`` be the bytes lost by ``T_j = t + j * P + a``
+(overflow, plus the whole buffer if the sensor dies before ``T_j``) when the sensor is next read
+at ``T_j``, minus those lost when it is read now and again at ``T_j``. ``v_1`` is what skipping
+it in this sortie costs if the next sortie reads it; ``v_j - v_(j-1)`` is what a further
+deferral adds, which only matters if the next sorties are too busy to read it, so it is weighed
+by ``discount ** (j - 1)``. The prize is
+
+    prize = sum_j discount^(j-1) * (v_j - v_(j-1))  +  fill_prize * L
+
+the last term giving spare battery to the sensors holding most data (reading them now lightens
+the sorties to come). The prizes go to the same orienteering search as the one-sortie planner,
+whose objective takes the prize first and the travel time second, and the hover times are the
+real upload times, so a sortie spends its battery where waiting would lose most bytes per second
+of flight. A sensor that dies before any UAV of this sortie can reach it gets no prize.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..scenario import Scenario
+from .network import NetworkState, SensorModel
+from .settings import CampaignSettings
+
+
+def lost_by(model: SensorModel, level: np.ndarray, death: np.ndarray, t_from: np.ndarray,
+            t_to: np.ndarray) -> np.ndarray:
+    """(n,) bytes lost between ``t_from`` and ``t_to`` from buffers at ``level`` that nobody reads:
+    the overflow, and the whole buffer when the sensor dies before ``t_to``."""
+    end = np.minimum(t_to, death)
+    raw = level + model.rate * np.maximum(end - t_from, 0.0)
+    return np.maximum(raw - model.capacity, 0.0) + np.where(death <= t_to, np.minimum(raw, model.capacity), 0.0)
+
+
+def lookahead_prizes(scenario: Scenario, model: SensorModel, state: NetworkState, settings: CampaignSettings,
+                     dock_xy: tuple[float, float]) -> np.ndarray:
+    """(n,) prize of reading each sensor in the sortie launched at ``state.time_s`` (see module)."""
+    t = state.time_s
+    uav = max(scenario.uavs, key=lambda u: u.budget_s)
+    period = uav.budget_s + settings.recharge_s
+    xy = np.array([(s.x, s.y) for s in scenario.sensors]).reshape(-1, 2)
+    earliest = uav.t0_s / 2 + np.hypot(*(xy - np.asarray(dock_xy)).T) / uav.speed_mps
+    offset = np.maximum(earliest, settings.arrival_fraction * uav.budget_s)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        death = np.where(model.drain > 0, t + state.energy / model.drain, np.inf)
+    now = t + offset
+    reach = state.alive & (death > t + earliest)
+    produced = np.minimum(state.level + model.rate * np.maximum(np.minimum(now, death) - t, 0.0), model.capacity)
+    after_read = np.maximum(produced - state.level, 0.0)  # the read removes the launch snapshot
+    prize = settings.fill_prize * state.level
+    previous = np.zeros(model.n)
+    for j in range(1, settings.lookahead_sorties + 1):
+        horizon = t + j * period + offset
+        defer = lost_by(model, state.level, death, np.full(model.n, t), horizon)
+        read_now = lost_by(model, after_read, death, now, horizon) + np.maximum(
+            state.level + model.rate * np.maximum(np.minimum(now, death) - t, 0.0) - model.capacity, 0.0)
+        v = np.maximum(defer - read_now, 0.0)
+        prize += settings.discount ** (j - 1) * np.maximum(v - previous, 0.0)
+        previous = np.maximum(previous, v)
+    return np.where(reach, prize, 0.0)

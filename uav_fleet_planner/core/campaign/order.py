@@ -1,0 +1,74 @@
+"""Reading order within a sortie: buffers about to overflow are read first.
+
+The orienteering search chooses each route's collection points and orders them for the
+shortest flight; it does not see time. A sensor with level ``L``, rate ``r`` and capacity ``B``
+that is read ``x`` seconds after the launch has lost ``r * max(0, x - tau)`` bytes by then, with
+``tau = (B - L) / r``, and with the snapshot read the data left after it does not depend on
+``x``, so the order of a route changes only these losses. :func:`order_for_overflow` moves
+stops (relocations and whole-route reversal) while that lowers the summed loss and the route
+stays within its budget; flight time breaks ties.
+"""
+
+from __future__ import annotations
+
+from typing import Sequence
+
+import numpy as np
+
+from ..problem import Problem, Routes
+
+#: Loss in bytes worth one second of flight when comparing two orders (a tie-break).
+SECOND_BYTES = 1e-3
+
+
+def overflow_onset(levels: np.ndarray, rates: np.ndarray, capacity: np.ndarray) -> np.ndarray:
+    """Seconds after the launch at which each buffer starts to overflow (inf: never)."""
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return np.where(rates > 0, (capacity - levels) / rates, np.inf)
+
+
+def order_for_overflow(problem: Problem, routes: Routes, node_of: np.ndarray, onset: np.ndarray,
+                       rates: np.ndarray, passes: int = 20) -> Routes:
+    """``routes`` reordered to lose fewer bytes before their reads; sensor ``s`` sits at node
+    ``node_of[s]`` and starts overflowing ``onset[s]`` s after the launch (relative to its stop's
+    arrival: its own upload included) at ``rates[s]`` bytes/s."""
+    out = []
+    for k, route in enumerate(routes):
+        best = list(route)
+        score = _score(problem, k, best, node_of, onset, rates)
+        for _ in range(passes):
+            improved = False
+            for candidate in _neighbours(best):
+                if problem.route_duration(k, candidate) > problem.budget[k]:
+                    continue
+                s = _score(problem, k, candidate, node_of, onset, rates)
+                if s < score - 1e-9:
+                    best, score, improved = candidate, s, True
+            if not improved:
+                break
+        out.append(best)
+    return out
+
+
+def _neighbours(route: Sequence[int]):
+    yield list(reversed(route))
+    for i in range(len(route)):
+        rest = list(route[:i]) + list(route[i + 1:])
+        for j in range(len(route)):
+            if j != i:
+                yield rest[:j] + [route[i]] + rest[j:]
+
+
+def _score(problem: Problem, k: int, route: Sequence[int], node_of: np.ndarray, onset: np.ndarray,
+           rates: np.ndarray) -> float:
+    """Bytes lost before the reads of ``route`` plus its duration at :data:`SECOND_BYTES`."""
+    if not route:
+        return problem.route_duration(k, route) * SECOND_BYTES
+    r = np.asarray(route, dtype=int)
+    legs = np.concatenate([[problem.dist_start[k, r[0]]], problem.dist[r[:-1], r[1:]]]) / problem.speed[k]
+    arrival = np.full(problem.n, np.nan)
+    arrival[r] = problem.fixed_time[k] / 2 + np.cumsum(legs) + np.concatenate([[0.0], np.cumsum(problem.service[r])[:-1]])
+    x = arrival[node_of]
+    on = ~np.isnan(x)
+    loss = float((rates[on] * np.maximum(x[on] - onset[on], 0.0)).sum())
+    return loss + problem.route_duration(k, route) * SECOND_BYTES
