@@ -1,7 +1,7 @@
 """``uav-fleet``: the command-line interface, built on the same API as the nodes.
 
 The argparse code lives here, beside the model: one module per sub-command (``plan``,
-``compare``, ``bench``), each with a ``register(subparsers)`` that sets ``func`` on its parser.
+``compare``, ``bench``, ``campaign``), each with a ``register(subparsers)`` that sets ``func`` on its parser.
 """
 
 from __future__ import annotations
@@ -9,14 +9,14 @@ from __future__ import annotations
 import argparse
 import sys
 
-from . import bench as cli_bench, compare as cli_compare, plan as cli_plan
+from . import bench as cli_bench, campaign as cli_campaign, compare as cli_compare, plan as cli_plan
 
 
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of ``uav-fleet`` with every sub-command registered."""
     parser = argparse.ArgumentParser(prog="uav-fleet", description=__doc__.splitlines()[0])
     sub = parser.add_subparsers(dest="command", required=True)
-    for module in (cli_plan, cli_compare, cli_bench):
+    for module in (cli_plan, cli_compare, cli_bench, cli_campaign):
         module.register(sub)
     return parser
 

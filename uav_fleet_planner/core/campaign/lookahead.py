@@ -17,10 +17,10 @@ it in this sortie costs if the next sortie reads it; ``v_j - v_(j-1)`` is what a
 deferral adds, which only matters if the next sorties are too busy to read it, so it is weighed
 by ``discount ** (j - 1)``. The prize is
 
-    prize = sum_j discount^(j-1) * (v_j - v_(j-1))  +  fill_prize * L
+    prize = sum_j discount^(j-1) * (v_j - v_(j-1))
 
-the last term giving spare battery to the sensors holding most data (reading them now lightens
-the sorties to come). The prizes go to the same orienteering search as the one-sortie planner,
+so a sensor that can safely wait gets nothing and this sortie stays short (the next one then
+launches sooner). The prizes go to the same orienteering search as the one-sortie planner,
 whose objective takes the prize first and the travel time second, and the hover times are the
 real upload times, so a sortie spends its battery where waiting would lose most bytes per second
 of flight. A sensor that dies before any UAV of this sortie can reach it gets no prize.
@@ -59,7 +59,7 @@ def lookahead_prizes(scenario: Scenario, model: SensorModel, state: NetworkState
     reach = state.alive & (death > t + earliest)
     produced = np.minimum(state.level + model.rate * np.maximum(np.minimum(now, death) - t, 0.0), model.capacity)
     after_read = np.maximum(produced - state.level, 0.0)  # the read removes the launch snapshot
-    prize = settings.fill_prize * state.level
+    prize = np.zeros(model.n)
     previous = np.zeros(model.n)
     for j in range(1, settings.lookahead_sorties + 1):
         horizon = t + j * period + offset

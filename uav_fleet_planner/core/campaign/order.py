@@ -5,7 +5,8 @@ shortest flight; it does not see time. A sensor with level ``L``, rate ``r`` and
 that is read ``x`` seconds after the launch has lost ``r * max(0, x - tau)`` bytes by then, with
 ``tau = (B - L) / r``, and with the snapshot read the data left after it does not depend on
 ``x``, so the order of a route changes only these losses. :func:`order_for_overflow` moves
-stops (relocations and whole-route reversal) while that lowers the summed loss and the route
+stops within a route (relocations, reversal) and between routes, so an idle UAV takes over
+stops that another would reach too late, while that lowers the summed loss and every route
 stays within its budget; flight time breaks ties.
 """
 
@@ -28,29 +29,47 @@ def overflow_onset(levels: np.ndarray, rates: np.ndarray, capacity: np.ndarray) 
 
 
 def order_for_overflow(problem: Problem, routes: Routes, node_of: np.ndarray, onset: np.ndarray,
-                       rates: np.ndarray, passes: int = 20) -> Routes:
-    """``routes`` reordered to lose fewer bytes before their reads; sensor ``s`` sits at node
-    ``node_of[s]`` and starts overflowing ``onset[s]`` s after the launch (relative to its stop's
-    arrival: its own upload included) at ``rates[s]`` bytes/s."""
-    out = []
-    for k, route in enumerate(routes):
-        best = list(route)
-        score = _score(problem, k, best, node_of, onset, rates)
-        for _ in range(passes):
-            improved = False
-            for candidate in _neighbours(best):
-                if problem.route_duration(k, candidate) > problem.budget[k]:
-                    continue
-                s = _score(problem, k, candidate, node_of, onset, rates)
-                if s < score - 1e-9:
-                    best, score, improved = candidate, s, True
-            if not improved:
-                break
-        out.append(best)
-    return out
+                       rates: np.ndarray, passes: int = 6) -> Routes:
+    """``routes`` reordered, and stops moved between routes, to lose fewer bytes before the
+    reads; sensor ``s`` sits at node ``node_of[s]`` and starts overflowing ``onset[s]`` s after
+    the launch (relative to its stop's arrival, its own upload included) at ``rates[s]`` bytes/s."""
+    routes = [list(r) for r in routes]
+
+    def score(k: int, route: list[int]) -> float:
+        return _score(problem, k, route, node_of, onset, rates)
+
+    def fits(k: int, route: list[int]) -> bool:
+        return problem.route_duration(k, route) <= problem.budget[k]
+
+    scores = [score(k, r) for k, r in enumerate(routes)]
+    for _ in range(passes):
+        improved = False
+        for k in range(len(routes)):
+            for candidate in _reorderings(routes[k]):
+                s = score(k, candidate)
+                if s < scores[k] - 1e-9 and fits(k, candidate):
+                    routes[k], scores[k], improved = candidate, s, True
+        for a in range(len(routes)):
+            for i in range(len(routes[a]) - 1, -1, -1):
+                rest = routes[a][:i] + routes[a][i + 1:]
+                s_rest = score(a, rest)
+                for b in range(len(routes)):
+                    if b == a:
+                        continue
+                    for j in range(len(routes[b]) + 1):
+                        moved = routes[b][:j] + [routes[a][i]] + routes[b][j:]
+                        s = score(b, moved)
+                        if s + s_rest < scores[a] + scores[b] - 1e-9 and fits(b, moved):
+                            routes[a], routes[b], scores[a], scores[b], improved = rest, moved, s_rest, s, True
+                            break
+                    if routes[a] is rest:
+                        break
+        if not improved:
+            break
+    return routes
 
 
-def _neighbours(route: Sequence[int]):
+def _reorderings(route: Sequence[int]):
     yield list(reversed(route))
     for i in range(len(route)):
         rest = list(route[:i]) + list(route[i + 1:])

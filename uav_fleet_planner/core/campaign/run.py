@@ -30,6 +30,7 @@ class CampaignMetrics:
     sorties: int
     bytes_collected: float
     bytes_lost: float  # to overflow
+    bytes_lost_after_first: float  # to overflow once the first sortie has landed
     overflow_events: int
     bytes_stranded: float  # left in the buffers of sensors that died
     sensors_dead: int  # at the horizon, those dead from the start included
@@ -64,7 +65,7 @@ def run_campaign(scenario: Scenario, settings: CampaignSettings, method: Method 
     samples: list[NetworkState] = []
     sorties: list[Sortie] = []
     index = {s.id: i for i, s in enumerate(scenario.sensors)}
-    flight = 0.0
+    flight = lost_first = 0.0
 
     def advance(state: NetworkState, t: float) -> NetworkState:
         while len(samples) < len(grid) and grid[len(samples)] <= t:
@@ -95,21 +96,25 @@ def run_campaign(scenario: Scenario, settings: CampaignSettings, method: Method 
                 break
             state, _ = read(advance(state, t), i, snapshot, launch)
         sorties.append(Sortie(len(sorties), launch, landing, sortie, plan, tuple(float(p) for p in prizes)))
+        if len(sorties) == 1:
+            state = advance(state, min(landing, settings.horizon_s))
+            lost_first = float(state.overflow.sum())
         launch = landing + settings.recharge_s
         if progress is not None:
             progress(min(launch, settings.horizon_s))
     state = advance(state, settings.horizon_s)
     fill = np.array([np.where(s.alive, s.level / np.maximum(model.capacity, 1e-300), np.nan) for s in samples])
     return CampaignResult(method, scenario, settings, tuple(sorties), state, grid[:len(samples)], fill,
-                          np.array([s.overflow.sum() for s in samples]), _metrics(state, len(sorties), flight))
+                          np.array([s.overflow.sum() for s in samples]), _metrics(state, len(sorties), flight, lost_first))
 
 
-def _metrics(state: NetworkState, sorties: int, flight: float) -> CampaignMetrics:
+def _metrics(state: NetworkState, sorties: int, flight: float, lost_first: float) -> CampaignMetrics:
     lived = ~state.dead_at_start
     alive_time = state.time_s * lived  # upper bound; the integral counts only the time alive
     mean_age = float(state.age_integral[lived].sum() / alive_time.sum()) if lived.any() else 0.0
     return CampaignMetrics(
         sorties=sorties, bytes_collected=float(state.collected.sum()), bytes_lost=float(state.overflow.sum()),
+        bytes_lost_after_first=float(state.overflow.sum()) - lost_first,
         overflow_events=int(state.overflow_events.sum()), bytes_stranded=float(state.stranded.sum()),
         sensors_dead=int((~state.alive).sum()), worst_age_s=float(state.worst_age_s[lived].max(initial=0.0)),
         mean_age_s=mean_age, flight_time_s=flight)

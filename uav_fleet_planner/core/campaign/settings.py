@@ -26,19 +26,18 @@ class CampaignSettings:
 
     horizon_s: float = 86_400.0  # the campaign: sorties launched before this time
     recharge_s: float = 1_800.0  # on the ground between landing and the next take-off
-    fill_cycles: float = 12.0  # default data rate = buffer_bytes / (fill_cycles * read_cycle_s)
+    fill_cycles: float = 9.0  # default data rate = buffer_bytes / (fill_cycles * read_cycle_s)
     energy_drain_per_h: float = 0.005  # default residual-energy use per hour (1 = a full battery)
     lookahead_sorties: int = 3  # sorties the look-ahead values deferral over
     discount: float = 0.5  # weight of each further sortie's loss in the look-ahead prize
     arrival_fraction: float = 0.5  # expected read time into a sortie, as a share of the budget
-    fill_prize: float = 0.05  # look-ahead prize per byte read that no deferral would lose
     population: int = 8  # DE population per sortie
     generations: int = 6  # DE generations per sortie (the search budget; deterministic)
     seed: int = 0  # seed of sortie k is seed + k
 
     def __post_init__(self) -> None:
         positive = ("horizon_s", "fill_cycles")
-        non_negative = ("recharge_s", "energy_drain_per_h", "fill_prize")
+        non_negative = ("recharge_s", "energy_drain_per_h")
         unit = ("discount", "arrival_fraction")
         for name in positive + non_negative + unit:
             value = getattr(self, name)

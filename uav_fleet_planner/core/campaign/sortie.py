@@ -17,7 +17,7 @@ from ..collection_points import CollectionPoint, collection_points
 from ..pipeline import PlannerSettings, build_problem, make_plan, sn_groups
 from ..plan import Plan
 from ..scenario import Scenario
-from ..search import solve
+from ..search import SearchSettings, solve
 from .baselines import most_overdue_first, myopic_prizes, overdue
 from .lookahead import lookahead_prizes
 from .order import order_for_overflow, overflow_onset
@@ -82,9 +82,8 @@ def plan_sortie(method: Method, sortie: Scenario, cps: list[CollectionPoint], se
     """The plan of sortie ``index`` over ``cps`` (prizes set), with times from ``launch_s``; the
     look-ahead then orders each route by the sensors' overflow (``rates`` per sensor, bytes/s)."""
     problem = build_problem(sortie, cps)
-    planner = PlannerSettings(population=settings.population, generations=settings.generations,
-                              seed=settings.seed + index)
-    search = planner.search_settings()
+    search = SearchSettings(population=settings.population, generations=settings.generations,
+                            seed=settings.seed + index)
     if method is Method.OVERDUE:
         late = dict(zip((s.id for s in sortie.sensors), overdue(sortie)))
         urgency = [max(late[i] for i in c.sensor_ids) for c in cps]
@@ -95,7 +94,7 @@ def plan_sortie(method: Method, sortie: Scenario, cps: list[CollectionPoint], se
         routes, history = result.routes, result.history
         if method is Method.LOOKAHEAD:
             routes = order_for_overflow(problem, routes, *_overflow_inputs(sortie, cps, rates))
-    return make_plan(sortie, planner, index, cps, problem, routes, groups,
+    return make_plan(sortie, PlannerSettings(search), index, cps, problem, routes, groups,
                      uav_ids=[u.id for u in sortie.uavs], takeoff_s=[u.t0_s / 2 for u in sortie.uavs],
                      history=history, start_time_s=launch_s)
 

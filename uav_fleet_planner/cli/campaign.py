@@ -1,0 +1,116 @@
+"""``uav-fleet campaign``: fly a day of sorties per method; table, smallest lossless fleet, figures."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+
+from ..core.campaign import CampaignResult, CampaignSettings, Method, run_campaign
+from ..core.campaign.fleet import fleet_of, smallest_fleet
+from ..core.default_scenario import DEFAULT_SCENARIO_PATH
+from .plan import load
+
+DEFAULTS = CampaignSettings()
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    """Add the ``campaign`` sub-command."""
+    p = subparsers.add_parser("campaign", help="plan and simulate a campaign of sorties",
+                              description=__doc__.splitlines()[0])
+    p.add_argument("scenario", nargs="?", type=Path, default=DEFAULT_SCENARIO_PATH,
+                   help="scenario YAML (default: the shipped mount_dandenong_128.yaml)")
+    p.add_argument("--methods", default=",".join(m.value for m in Method),
+                   help="comma-separated: " + ", ".join(m.value for m in Method))
+    p.add_argument("--uavs", type=int, default=None, help="fleet size (default: the scenario's)")
+    p.add_argument("--horizon-h", type=float, default=DEFAULTS.horizon_s / 3600.0)
+    p.add_argument("--recharge-s", type=float, default=DEFAULTS.recharge_s)
+    p.add_argument("--fill-cycles", type=float, default=DEFAULTS.fill_cycles)
+    p.add_argument("--energy-drain-per-h", type=float, default=DEFAULTS.energy_drain_per_h)
+    p.add_argument("--lookahead-sorties", type=int, default=DEFAULTS.lookahead_sorties)
+    p.add_argument("--generations", type=int, default=DEFAULTS.generations, help="search generations per sortie")
+    p.add_argument("--population", type=int, default=DEFAULTS.population)
+    p.add_argument("--seed", type=int, default=DEFAULTS.seed)
+    p.add_argument("--max-uavs", type=int, default=8, help="largest fleet tried by the fleet search")
+    p.add_argument("--no-fleet-search", action="store_true", help="skip the smallest-lossless-fleet search")
+    p.add_argument("--out", type=Path, default=Path("out/campaign"), help="directory for the table and figures")
+    p.set_defaults(func=run)
+
+
+def table(results: list[CampaignResult]) -> str:
+    """The per-method table (MB, hours)."""
+    head = ("method", "sorties", "collected MB", "lost MB", "overflows", "stranded MB", "dead",
+            "worst age h", "mean age h", "flight h")
+    rows = [(r.method.value, str(m.sorties), f"{m.bytes_collected / 1e6:.1f}", f"{m.bytes_lost / 1e6:.1f}",
+             str(m.overflow_events), f"{m.bytes_stranded / 1e6:.1f}", str(m.sensors_dead),
+             f"{m.worst_age_s / 3600:.2f}", f"{m.mean_age_s / 3600:.2f}", f"{m.flight_time_s / 3600:.1f}")
+            for r in results for m in [r.metrics]]
+    width = [max(len(x) for x in col) for col in zip(head, *rows)]
+    return "\n".join("  ".join(x.rjust(w) for x, w in zip(line, width)) for line in [head, *rows])
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run the campaigns; exit code 2 for a bad scenario or option."""
+    scenario = load(args.scenario)
+    if scenario is None:
+        return 2
+    try:
+        methods = [Method(m.strip()) for m in args.methods.split(",")]
+    except ValueError:
+        print(f"error: --methods: {args.methods!r}: expected a comma-separated subset of "
+              f"{', '.join(m.value for m in Method)}", file=sys.stderr)
+        return 2
+    try:
+        settings = CampaignSettings(horizon_s=args.horizon_h * 3600.0, recharge_s=args.recharge_s,
+                                    fill_cycles=args.fill_cycles, energy_drain_per_h=args.energy_drain_per_h,
+                                    lookahead_sorties=args.lookahead_sorties, population=args.population,
+                                    generations=args.generations, seed=args.seed)
+        fleet = fleet_of(scenario, args.uavs) if args.uavs is not None else scenario
+        if args.max_uavs < 1:
+            raise ValueError(f"--max-uavs: must be >= 1 (got {args.max_uavs})")
+    except ValueError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    from tqdm import tqdm
+
+    results = []
+    started = time.perf_counter()
+    for method in methods:
+        with tqdm(total=round(settings.horizon_s / 3600, 2), desc=method.value, unit="h", disable=None,
+                  leave=False) as bar:
+            results.append(run_campaign(fleet, settings, method,
+                                        progress=lambda t: bar.update(round(t / 3600 - bar.n, 2))))
+    elapsed = time.perf_counter() - started
+    text = (f"{scenario.name}: {len(fleet.uavs)} UAVs, {settings.horizon_s / 3600:g} h, recharge "
+            f"{settings.recharge_s:g} s, buffers fill in {settings.fill_cycles:g} read cycles, sensors use "
+            f"{settings.energy_drain_per_h:g} of their battery per hour; {elapsed:.1f} s\n" + table(results))
+    print(text)
+    if not args.no_fleet_search:
+        started = time.perf_counter()
+        lines = []
+        for method in methods:
+            with tqdm(desc=f"fleet {method.value}", unit="campaign", disable=None, leave=False) as bar:
+                k = smallest_fleet(scenario, settings, method, args.max_uavs, progress=lambda _: bar.update())
+            lines.append(f"  {method.value}: " + (f"{k} UAVs" if k else f"none up to {args.max_uavs} UAVs"))
+        fleet_text = (f"smallest fleet that loses nothing after its first sortie "
+                      f"({time.perf_counter() - started:.1f} s):\n" + "\n".join(lines))
+        print(fleet_text)
+        text += "\n" + fleet_text
+    write_outputs(args.out, results, text)
+    return 0
+
+
+def write_outputs(out: Path, results: list[CampaignResult], text: str) -> None:
+    """The table and the figures into ``out``."""
+    from ..core.campaign.plotting import plot_buffer_levels, plot_bytes_lost, plot_sortie_routes
+    from ..core.plotting import save_figure
+
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "table.txt").write_text(text + "\n")
+    save_figure(out / "bytes_lost.png", lambda ax: plot_bytes_lost(ax, results))
+    for r in results:
+        save_figure(out / f"buffer_levels_{r.method.value}.png", lambda ax, r=r: plot_buffer_levels(ax, r))
+        save_figure(out / f"sorties_{r.method.value}.png",
+                    *[lambda ax, r=r, i=i: plot_sortie_routes(ax, r, i) for i in range(len(r.sorties))], columns=4)
+    print(f"table and figures written to {out}/")
