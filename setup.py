@@ -28,8 +28,9 @@ setup(
         (f"share/{PACKAGE}/launch", sorted(glob("launch/*.launch.py"))),
         *config_files(),
     ],
-    package_data={PACKAGE: ["py.typed"], f"{PACKAGE}.web": ["static/*"],  # static/: the page web_view serves
-                  f"{PACKAGE}.bench": ["data/top/*.md", "data/top/*.csv", "data/top/instances/*.txt"]},
+    package_data={PACKAGE: ["py.typed"],
+                  f"{PACKAGE}.bench": ["data/top/*.md", "data/top/*.csv", "data/top/instances/*.txt"],
+                  f"{PACKAGE}.web": ["static/*"]},  # the operator page (served by web_view)
     install_requires=["setuptools"],
     extras_require={"bench": ["ortools>=9.10", "pyvrp>=0.14"]},
     zip_safe=True,
