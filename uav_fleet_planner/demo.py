@@ -105,11 +105,13 @@ NODE_CLASSES = {"sim_clock": SimClockNode, "planner": PlannerNode, "uav_proxy": 
 
 def mission_nodes(context, scenario_file: str = "", time_scale: float = 200.0,
                   faults: dict[str, dict[str, float]] | None = None, planner_params: dict | None = None,
-                  status_rate_hz: float = 20.0, record: str = "", new_mission_id: str = "") -> list[Node]:
+                  status_rate_hz: float = 20.0, record: str = "", new_mission_id: str = "",
+                  coordinator_params: dict | None = None) -> list[Node]:
     """The nodes of the fleet description (:func:`.fleet.description.fleet_nodes`: sim_clock, planner,
     one sim uav_proxy per UAV, coordinator, and with ``record`` a bag recorder) on ``context``, then a
     :class:`MissionRecorder` (last); ``faults`` maps a UAV id to fault parameters;
-    ``new_mission_id`` set: every node starts that mission afresh."""
+    ``new_mission_id`` set: every node starts that mission afresh; ``planner_params`` and
+    ``coordinator_params`` override those nodes' parameters."""
     args = FleetArgs(scenario_file=scenario_file, time_scale=float(time_scale), record=record,
                      faults={u: {k: float(v) for k, v in f.items()} for u, f in (faults or {}).items()},
                      status_rate_hz=float(status_rate_hz), seed=int((planner_params or {}).get("seed", 0)),
@@ -117,7 +119,8 @@ def mission_nodes(context, scenario_file: str = "", time_scale: float = 200.0,
     scenario = fleet_scenario(args)
     nodes: list[Node] = []
     for e in fleet_nodes(args, scenario, scenario_file):
-        params = {**e.parameters, **((planner_params or {}) if e.executable == "planner" else {})}
+        extra = {"planner": planner_params, "coordinator": coordinator_params}.get(e.executable)
+        params = {**e.parameters, **(extra or {})}
         nodes.append(NODE_CLASSES[e.executable](context=context, namespace=e.namespace or None, parameter_overrides=[
             Parameter(k, value=v) for k, v in params.items()]))
     nodes.append(MissionRecorder([u.id for u in scenario.uavs], context=context,
