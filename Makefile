@@ -1,5 +1,5 @@
 # The two commands of the README are `make demo` and `make test`; both set up first.
-.PHONY: setup test demo bench lock clean
+.PHONY: setup test demo bench campaign lock clean
 
 setup:
 	@scripts/bootstrap.sh
@@ -12,6 +12,9 @@ demo: setup
 
 bench: setup
 	@scripts/loopback.sh uav-fleet bench $(BENCH_ARGS)
+
+campaign: setup
+	@scripts/loopback.sh uav-fleet campaign $(CAMPAIGN_ARGS)
 
 lock:
 	@.venv/bin/python scripts/lock.py

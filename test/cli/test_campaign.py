@@ -1,0 +1,43 @@
+"""``uav-fleet campaign`` on the two-sensor instance: table, fleet search, figures, bad options."""
+
+import copy
+
+import yaml
+
+from uav_fleet_planner.cli import main
+
+from ..core.campaign.conftest import TWO_SENSORS
+
+FAST = ["--horizon-h", "0.5", "--generations", "2", "--population", "4", "--max-uavs", "2"]
+
+
+def scenario_file(tmp_path):
+    path = tmp_path / "two.yaml"
+    path.write_text(yaml.safe_dump(copy.deepcopy(TWO_SENSORS)))
+    return path
+
+
+def test_campaign_prints_the_table_and_writes_the_figures(tmp_path, capsys):
+    """Exit 0; one table row per method, the fleet search's answer, and every figure on disk."""
+    out = tmp_path / "out"
+    assert main(["campaign", str(scenario_file(tmp_path)), *FAST, "--out", str(out)]) == 0
+    text = capsys.readouterr().out
+    for method in ("lookahead", "myopic", "overdue"):
+        assert any(line.strip().startswith(method) for line in text.splitlines())
+        assert (out / f"buffer_levels_{method}.png").stat().st_size > 0
+        assert (out / f"sorties_{method}.png").stat().st_size > 0
+    assert "smallest fleet that loses nothing" in text
+    assert (out / "bytes_lost.png").stat().st_size > 0
+    assert (out / "table.txt").read_text().strip() in text
+
+
+def test_bad_options_exit_2_with_one_line(tmp_path, capsys):
+    """A bad setting or method: exit code 2 and one error line naming it."""
+    path = str(scenario_file(tmp_path))
+    assert main(["campaign", path, "--recharge-s", "-5", "--no-fleet-search"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert "recharge_s" in err and len(err.splitlines()) == 1
+    assert main(["campaign", path, "--methods", "lookahead,greedy"]) == 2
+    assert "--methods" in capsys.readouterr().err
+    assert main(["campaign", str(tmp_path / "missing.yaml")]) == 2
+    assert "missing.yaml" in capsys.readouterr().err

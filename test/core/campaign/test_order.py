@@ -1,0 +1,26 @@
+"""Reading order: the buffer about to overflow is read first."""
+
+import numpy as np
+
+from uav_fleet_planner.core.campaign.order import order_for_overflow
+from uav_fleet_planner.core.problem import Problem
+
+
+def test_route_is_reversed_to_read_the_urgent_sensor_first():
+    """Two stops on a loop from the dock: flying the loop the other way costs nothing and reads
+    the sensor that overflows after 20 s before it overflows."""
+    p = Problem(xy=[(0, 100), (100, 100)], prize=[1, 1], service=[0, 0], start_xy=[(0, 0)], end_xy=(0, 0),
+                speed=[10.0], budget=[100.0], fixed_time=[0.0])
+    node_of, onset, rates = np.array([0, 1]), np.array([np.inf, 15.0]), np.array([0.0, 10.0])
+    assert order_for_overflow(p, [[0, 1]], node_of, onset, rates) == [[1, 0]]
+
+
+def test_an_idle_uav_takes_over_a_stop_read_too_late():
+    """UAV 0 has both stops, each about to overflow, and in either order reads one too late; the
+    idle UAV 1 (same dock) takes one over and nothing is lost."""
+    p = Problem(xy=[(0, 100), (0, 200)], prize=[1, 1], service=[50, 50], start_xy=[(0, 0), (0, 0)],
+                end_xy=(0, 0), speed=[10.0, 10.0], budget=[200.0, 200.0], fixed_time=[0.0, 0.0])
+    node_of, onset, rates = np.array([0, 1]), np.array([15.0, 25.0]), np.array([10.0, 10.0])
+    routes = order_for_overflow(p, [[0, 1], []], node_of, onset, rates)
+    assert sorted(routes) == [[0], [1]]
+    assert all(p.route_duration(k, r) <= p.budget[k] for k, r in enumerate(routes))
