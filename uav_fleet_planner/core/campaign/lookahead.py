@@ -24,6 +24,10 @@ launches sooner). The prizes go to the same orienteering search as the one-sorti
 whose objective takes the prize first and the travel time second, and the hover times are the
 real upload times, so a sortie spends its battery where waiting would lose most bytes per second
 of flight. A sensor that dies before any UAV of this sortie can reach it gets no prize.
+
+The search orders each route for the shortest flight and does not see time; the second step
+(:mod:`.order`) reorders the stops, and moves them between UAVs, so that each buffer is read
+before it starts to overflow where the budgets allow.
 """
 
 from __future__ import annotations
@@ -57,15 +61,15 @@ def lookahead_prizes(scenario: Scenario, model: SensorModel, state: NetworkState
         death = np.where(model.drain > 0, t + state.energy / model.drain, np.inf)
     now = t + offset
     reach = state.alive & (death > t + earliest)
-    produced = np.minimum(state.level + model.rate * np.maximum(np.minimum(now, death) - t, 0.0), model.capacity)
-    after_read = np.maximum(produced - state.level, 0.0)  # the read removes the launch snapshot
+    produced = state.level + model.rate * np.maximum(np.minimum(now, death) - t, 0.0)
+    before = np.maximum(produced - model.capacity, 0.0)  # lost before a read now, either way
+    after_read = np.maximum(np.minimum(produced, model.capacity) - state.level, 0.0)  # the snapshot is gone
     prize = np.zeros(model.n)
     previous = np.zeros(model.n)
     for j in range(1, settings.lookahead_sorties + 1):
         horizon = t + j * period + offset
         defer = lost_by(model, state.level, death, np.full(model.n, t), horizon)
-        read_now = lost_by(model, after_read, death, now, horizon) + np.maximum(
-            state.level + model.rate * np.maximum(np.minimum(now, death) - t, 0.0) - model.capacity, 0.0)
+        read_now = lost_by(model, after_read, death, now, horizon) + before
         v = np.maximum(defer - read_now, 0.0)
         prize += settings.discount ** (j - 1) * np.maximum(v - previous, 0.0)
         previous = np.maximum(previous, v)
