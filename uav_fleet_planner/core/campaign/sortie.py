@@ -78,9 +78,10 @@ def method_prizes(method: Method, scenario: Scenario, sortie: Scenario, model: S
 
 
 def plan_sortie(method: Method, sortie: Scenario, cps: list[CollectionPoint], settings: CampaignSettings,
-                index: int, launch_s: float, rates: np.ndarray) -> Plan:
-    """The plan of sortie ``index`` over ``cps`` (prizes set), with times from ``launch_s``; the
-    look-ahead then orders each route by the sensors' overflow (``rates`` per sensor, bytes/s)."""
+                index: int, launch_s: float, rates: np.ndarray, plan_id: int | None = None) -> Plan:
+    """The plan (id ``plan_id``, default ``index``) of sortie ``index`` over ``cps`` (prizes set),
+    with times from ``launch_s``; the look-ahead then orders each route by the sensors' overflow
+    (``rates`` per sensor, bytes/s)."""
     problem = build_problem(sortie, cps)
     search = SearchSettings(population=settings.population, generations=settings.generations,
                             seed=settings.seed + index)
@@ -94,7 +95,7 @@ def plan_sortie(method: Method, sortie: Scenario, cps: list[CollectionPoint], se
         routes, history = result.routes, result.history
         if method is Method.LOOKAHEAD:
             routes = order_for_overflow(problem, routes, *_overflow_inputs(sortie, cps, rates))
-    return make_plan(sortie, PlannerSettings(search), index, cps, problem, routes, groups,
+    return make_plan(sortie, PlannerSettings(search), index if plan_id is None else plan_id, cps, problem, routes, groups,
                      uav_ids=[u.id for u in sortie.uavs], takeoff_s=[u.t0_s / 2 for u in sortie.uavs],
                      history=history, start_time_s=launch_s)
 
