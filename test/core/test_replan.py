@@ -64,7 +64,7 @@ def test_no_uav_left(tiny, previous):
 
 
 def test_bad_fleet_state(tiny, previous):
-    with pytest.raises(ScenarioError, match="added\\[0\\].id: duplicate sensor id 3"):
+    with pytest.raises(ScenarioError, match=r"fleet state: sensors\[\d+\]\.id: duplicate id 3"):
         updated_scenario(tiny, FleetState([], added=[Sensor(3, 1.0, 1.0)]))
     with pytest.raises(ScenarioError, match="died: unknown sensor id 99"):
         updated_scenario(tiny, FleetState([], died=[99]))

@@ -2,12 +2,16 @@
 
 import copy
 import math
+import random
+import time
+from dataclasses import replace
 from pathlib import Path
 
 import pytest
 
 from uav_fleet_planner.core.scenario import (
-    ScenarioError, Sensor, derived_priority, load_scenario, save_scenario, scenario_from_dict, scenario_to_dict,
+    MAX_FILE_BYTES, MAX_SENSORS, HoverModel, ScenarioError, Sensor, Uav, derived_priority, load_scenario,
+    save_scenario, scenario_from_dict, scenario_to_dict,
 )
 
 FIXTURES = Path(__file__).parent / "fixtures"
@@ -142,3 +146,77 @@ def test_default_scenario_is_the_papers_setting():
     assert rho.min() >= 1 and rho.max() <= 100
     assert kstest((rho - 1) / 99, "uniform").pvalue > 0.05  # rho ~ U(1, 100)
     assert default_scenario(seed=7) != sc and default_scenario(seed=7) == default_scenario(seed=7)
+
+
+@pytest.mark.parametrize("build, message", [
+    (lambda: Sensor(-1, 0.0, 0.0), "id: must be an integer in [0, 4294967295] (uint32), got int -1"),
+    (lambda: Sensor(2**40, 0.0, 0.0), "id: must be an integer in [0, 4294967295]"),
+    (lambda: Sensor(1, float("nan"), 0.0), "x: not a finite number (nan)"),
+    (lambda: Sensor(1, 0.0, 1e300), "y: more than 1e+07 m from the origin"),
+    (lambda: Sensor(1, 0.0, 0.0, buffer_fill=2.0), "buffer_fill: must be <= 1"),
+    (lambda: Uav("uav 1", 0.0, 0.0), "id: str 'uav 1' is not a valid ROS name"),
+    (lambda: Uav("1uav", 0.0, 0.0), "id: str '1uav' is not a valid ROS name"),
+    (lambda: Uav("uav__1", 0.0, 0.0), "id: str 'uav__1' is not a valid ROS name"),
+    (lambda: Uav("uav_1", 0.0, 0.0, reserve_s=4000.0), "reserve_s: must be < endurance_s"),
+    (lambda: HoverModel(link_rate_Bps=0.0), "link_rate_Bps: must be > 0"),
+])
+def test_data_classes_check_their_own_ranges(build, message):
+    """Every way of building a Sensor/Uav/HoverModel is checked, not only the YAML reader."""
+    with pytest.raises(ValueError) as exc:
+        build()
+    assert str(exc.value).startswith(message)
+
+
+def test_scenario_checks_positions_against_its_bounds(tiny_dict):
+    """A sensor outside the map is refused by the Scenario itself, naming its index."""
+    sc = scenario_from_dict(tiny_dict)
+    with pytest.raises(ValueError, match=r"^sensors\[7\]\.x: outside the map bounds"):
+        replace(sc, sensors=sc.sensors + (Sensor(99, sc.x_max + 1.0, 0.0),))
+
+
+@pytest.mark.parametrize("edit, message", [
+    (lambda d: d["sensors"][2].update(id=-1), "s.yaml: sensors[2].id: must be an integer in [0, 4294967295]"),
+    (lambda d: d["sensors"][2].update(id=2**40), "s.yaml: sensors[2].id: must be an integer in [0, 4294967295]"),
+    (lambda d: d["uavs"][1].update(id="uav 1"), "s.yaml: uavs[1].id: str 'uav 1' is not a valid ROS name"),
+    (lambda d: d["bounds"].update(x_max=1e300), "s.yaml: bounds.x_max: more than 1e+07 m from the origin"),
+    (lambda d: d["sensors"][0].update(x=1e300), "s.yaml: sensors[0].x: more than 1e+07 m from the origin"),
+])
+def test_reader_prefixes_the_classes_errors_with_file_and_path(tiny_dict, edit, message):
+    d = copy.deepcopy(tiny_dict)
+    edit(d)
+    assert _error(d).startswith(message)
+
+
+def test_non_utf8_and_random_bytes_give_a_short_error_naming_the_file(tmp_path):
+    """A stray byte names its line; 4 KB of noise gives one short line, not the noise itself."""
+    text = (FIXTURES / "tiny.yaml").read_bytes()
+    bad = tmp_path / "latin1.yaml"
+    bad.write_bytes(text.replace(b"tiny", b"t\xefny", 1))
+    line = text[:text.index(b"tiny")].count(b"\n") + 1
+    with pytest.raises(ScenarioError, match=rf"latin1\.yaml: line {line}: byte 0xef is not UTF-8 text"):
+        load_scenario(bad)
+    rng = random.Random(4)
+    for n in range(20):
+        noise = tmp_path / f"noise{n}.yaml"
+        noise.write_bytes(bytes(rng.randrange(256) for _ in range(4096)))
+        with pytest.raises(ScenarioError) as exc:
+            load_scenario(noise)
+        assert str(exc.value).startswith(str(noise)) and len(str(exc.value)) < 300 and "\n" not in str(exc.value)
+    printable = tmp_path / "printable.yaml"
+    printable.write_text("".join(rng.choice("abcdefgh ") for _ in range(4096)))
+    message = str(pytest.raises(ScenarioError, load_scenario, printable).value)
+    assert message.startswith(f"{printable}: <top level>: expected a mapping, got str") and len(message) < 200
+
+
+def test_oversized_files_and_sensor_counts_are_refused_with_the_limit(tmp_path, tiny_dict):
+    """The 50 MB file is refused by its size before parsing; a count above the limit by count."""
+    big = tmp_path / "big.yaml"
+    with big.open("wb") as f:
+        f.truncate(MAX_FILE_BYTES + 1)
+    started = time.perf_counter()
+    with pytest.raises(ScenarioError, match=r"big\.yaml: 16\.0 MiB, larger than the limit of a scenario file, 16 MiB"):
+        load_scenario(big)
+    assert time.perf_counter() - started < 1.0
+    d = copy.deepcopy(tiny_dict)
+    d["sensors"] = [dict(d["sensors"][0], id=i) for i in range(MAX_SENSORS + 1)]
+    assert _error(d) == f"s.yaml: sensors: {MAX_SENSORS + 1} sensors, more than the limit of {MAX_SENSORS}"

@@ -9,7 +9,6 @@ UAVs only, warm-started from their previous routes; dead UAVs get no route.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field, replace
 from typing import Callable
 
@@ -54,21 +53,18 @@ class FleetState:
 
 
 def updated_scenario(scenario: Scenario, state: FleetState) -> Scenario:
-    """``scenario`` with the sensors of ``state.died`` dead and ``state.added`` appended."""
+    """``scenario`` with the sensors of ``state.died`` dead and ``state.added`` appended
+    (the Scenario checks their ids and positions)."""
     known = {s.id for s in scenario.sensors}
     for i in state.died:
         if i not in known:
             raise ScenarioError(f"fleet state: died: unknown sensor id {i}")
-    for n, s in enumerate(state.added):
-        if s.id in known:
-            raise ScenarioError(f"fleet state: added[{n}].id: duplicate sensor id {s.id}")
-        if not (scenario.x_min <= s.x <= scenario.x_max and scenario.y_min <= s.y <= scenario.y_max
-                and math.isfinite(s.x) and math.isfinite(s.y)):
-            raise ScenarioError(f"fleet state: added[{n}]: position ({s.x}, {s.y}) outside the map bounds")
-        known.add(s.id)
     died = set(state.died)
     sensors = tuple(replace(s, alive=False) if s.id in died else s for s in scenario.sensors)
-    return replace(scenario, sensors=sensors + tuple(state.added))
+    try:
+        return replace(scenario, sensors=sensors + tuple(state.added))
+    except ValueError as exc:
+        raise ScenarioError(f"fleet state: {exc}") from None
 
 
 def replan(scenario: Scenario, previous: Plan, state: FleetState, settings: PlannerSettings,

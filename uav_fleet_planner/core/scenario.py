@@ -11,6 +11,7 @@ sensor's inputs by :func:`derived_priority` unless the sensor gives an explicit 
 from __future__ import annotations
 
 import math
+import re
 from dataclasses import dataclass, field
 from functools import cached_property
 from pathlib import Path
@@ -19,19 +20,50 @@ from typing import Any, Iterable
 import pymap3d
 import yaml
 
+from .errors import ConfigError
+
 #: Weights of the derived priority (sum to 1): data priority, overdue-ness, low energy, buffer fill.
 PRIORITY_WEIGHTS = {"data": 0.4, "overdue": 0.3, "energy": 0.15, "buffer": 0.15}
 #: Overdue-ness ``last_read_s / read_cycle_s`` saturates at this ratio.
 OVERDUE_CAP = 2.0
 
 
-class ScenarioError(ValueError):
+#: Sensor ids travel in uint32 message fields.
+UINT32_MAX = 2**32 - 1
+#: Largest coordinate (m) of the local ENU frame: 10,000 km; beyond it distances lose all meaning.
+MAX_COORDINATE_M = 1.0e7
+#: UAV ids name ROS topics (``uav_1/status``): a letter, then letters, digits and single underscores.
+UAV_ID_PATTERN = re.compile(r"[A-Za-z](?:_?[A-Za-z0-9])*_?")
+
+
+class ScenarioError(ConfigError):
     """A scenario that cannot be used; the message names the file and the field."""
+
+
+def _check(name: str, v: float, low: float | None = None, high: float | None = None,
+           strict_low: bool = False) -> None:
+    """Raise ``ValueError("name: ...")`` unless ``v`` is a finite number within the bounds."""
+    if isinstance(v, bool) or not isinstance(v, (int, float)):
+        raise ValueError(f"{name}: expected a number, got {_kind(v)}")
+    if not math.isfinite(v):
+        raise ValueError(f"{name}: not a finite number ({v})")
+    if low is not None and (v <= low if strict_low else v < low):
+        raise ValueError(f"{name}: must be {'>' if strict_low else '>='} {low:g} (got {v:g})")
+    if high is not None and v > high:
+        raise ValueError(f"{name}: must be <= {high:g} (got {v:g})")
+
+
+def _check_coordinate(name: str, v: float) -> None:
+    _check(name, v)
+    if abs(v) > MAX_COORDINATE_M:
+        raise ValueError(f"{name}: more than {MAX_COORDINATE_M:g} m from the origin (got {v:g})")
 
 
 @dataclass(frozen=True)
 class Sensor:
-    """A ground sensor at local ENU ``(x, y)`` (m) with the inputs its priority derives from."""
+    """A ground sensor at local ENU ``(x, y)`` (m) with the inputs its priority derives from.
+
+    Raises ValueError (``"field: why"``) when a field is out of its range."""
 
     id: int
     x: float
@@ -44,6 +76,20 @@ class Sensor:
     buffer_fill: float = 0.5  # 0..1
     alive: bool = True
     priority: float | None = None  # explicit rho override, 1..100
+
+    def __post_init__(self) -> None:
+        if isinstance(self.id, bool) or not isinstance(self.id, int) or not 0 <= self.id <= UINT32_MAX:
+            raise ValueError(f"id: must be an integer in [0, {UINT32_MAX}] (uint32), got {_kind(self.id)}")
+        _check_coordinate("x", self.x)
+        _check_coordinate("y", self.y)
+        _check("data_priority", self.data_priority, 1.0, 100.0)
+        _check("read_cycle_s", self.read_cycle_s, 0.0, strict_low=True)
+        _check("residual_energy", self.residual_energy, 0.0, 1.0)
+        _check("last_read_s", self.last_read_s, 0.0)
+        _check("buffer_bytes", self.buffer_bytes, 0.0)
+        _check("buffer_fill", self.buffer_fill, 0.0, 1.0)
+        if self.priority is not None:
+            _check("priority", self.priority, 1.0, 100.0)
 
     @property
     def rho(self) -> float:
@@ -72,7 +118,10 @@ def derived_priority(sensor: Sensor) -> float:
 
 @dataclass(frozen=True)
 class Uav:
-    """One UAV: where it starts, how fast it flies and how long its battery lasts."""
+    """One UAV: where it starts, how fast it flies and how long its battery lasts.
+
+    Raises ValueError (``"field: why"``) when a field is out of its range or the id is not a
+    valid ROS name token."""
 
     id: str
     start_x: float
@@ -82,6 +131,20 @@ class Uav:
     reserve_s: float = 0.0  # battery kept at landing
     t0_s: float = 30.0  # take-off + landing time
     altitude_m: float = 30.0
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.id, str) or not UAV_ID_PATTERN.fullmatch(self.id):
+            raise ValueError(f"id: {_kind(self.id)} is not a valid ROS name (a letter, then letters, digits "
+                             "and single underscores)")
+        _check_coordinate("start_x", self.start_x)
+        _check_coordinate("start_y", self.start_y)
+        _check("speed_mps", self.speed_mps, 0.0, strict_low=True)
+        _check("endurance_s", self.endurance_s, 0.0, strict_low=True)
+        _check("reserve_s", self.reserve_s, 0.0)
+        if self.reserve_s >= self.endurance_s:
+            raise ValueError(f"reserve_s: must be < endurance_s ({self.endurance_s:g}), got {self.reserve_s:g}")
+        _check("t0_s", self.t0_s, 0.0)
+        _check("altitude_m", self.altitude_m, 0.0, strict_low=True)
 
     @property
     def budget_s(self) -> float:
@@ -96,6 +159,10 @@ class HoverModel:
     link_rate_Bps: float = 250_000.0  # bytes/s
     hello_s: float = 2.0  # per-sensor hello/handshake (s)
 
+    def __post_init__(self) -> None:
+        _check("link_rate_Bps", self.link_rate_Bps, 0.0, strict_low=True)
+        _check("hello_s", self.hello_s, 0.0)
+
     def hover_time(self, sensors: Iterable[Sensor]) -> float:
         """Seconds of hover needed to read ``sensors``."""
         return float(sum(self.hello_s + s.data_bytes / self.link_rate_Bps for s in sensors))
@@ -103,7 +170,10 @@ class HoverModel:
 
 @dataclass(frozen=True)
 class Scenario:
-    """A data-collection mission: bounds and origin of the local ENU frame, dock, fleet, sensors."""
+    """A data-collection mission: bounds and origin of the local ENU frame, dock, fleet, sensors.
+
+    Raises ValueError naming the field path of the file format (``sensors[3].x: outside the
+    map bounds ...``) when the parts do not fit together."""
 
     name: str
     x_min: float
@@ -119,6 +189,34 @@ class Scenario:
     sensors: tuple[Sensor, ...]
     hover: HoverModel = field(default_factory=HoverModel)
     link_range_m: float = 100.0
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.name, str) or not self.name:
+            raise ValueError(f"name: expected a non-empty string, got {_kind(self.name)}")
+        for key in ("x_min", "x_max", "y_min", "y_max"):
+            _check_coordinate(f"bounds.{key}", getattr(self, key))
+        if self.x_max <= self.x_min:
+            raise ValueError(f"bounds.x_max: must be > x_min ({self.x_min:g})")
+        if self.y_max <= self.y_min:
+            raise ValueError(f"bounds.y_max: must be > y_min ({self.y_min:g})")
+        _check("origin.lat", self.origin_lat, -90.0, 90.0)
+        _check("origin.lon", self.origin_lon, -180.0, 180.0)
+        _check("origin.alt", self.origin_alt)
+        self._in_bounds("dock", self.dock_x, self.dock_y)
+        _check("link_range_m", self.link_range_m, 0.0, strict_low=True)
+        if not self.uavs:
+            raise ValueError("uavs: at least one UAV is required")
+        for i, u in enumerate(self.uavs):
+            self._in_bounds(f"uavs[{i}].start", u.start_x, u.start_y)
+        for i, s in enumerate(self.sensors):
+            self._in_bounds(f"sensors[{i}]", s.x, s.y)
+        _unique("uavs", [u.id for u in self.uavs])
+        _unique("sensors", [s.id for s in self.sensors])
+
+    def _in_bounds(self, path: str, x: float, y: float) -> None:
+        for key, v, lo, hi in (("x", x, self.x_min, self.x_max), ("y", y, self.y_min, self.y_max)):
+            if not lo <= v <= hi:
+                raise ValueError(f"{path}.{key}: outside the map bounds ({key} in [{lo:g}, {hi:g}], got {v:g})")
 
     def to_geodetic(self, x: float, y: float) -> tuple[float, float]:
         """(lat, lon) in degrees of local ENU ``(x, y)`` metres."""
@@ -148,10 +246,30 @@ class Scenario:
         return tuple(s for s in self.sensors if s.alive)
 
 
+def _unique(key: str, ids: list) -> None:
+    seen: dict = {}
+    for i, v in enumerate(ids):
+        if v in seen:
+            raise ValueError(f"{key}[{i}].id: duplicate id {v!r} (also {key}[{seen[v]}])")
+        seen[v] = i
+
+
+def _kind(v: Any) -> str:
+    """The type and a short repr of ``v`` (at most about 60 characters) for error messages."""
+    if isinstance(v, (dict, list)):
+        return type(v).__name__
+    text = repr(v)
+    return f"{type(v).__name__} {text if len(text) <= 60 else text[:57] + '...'}"
+
+
 # --------------------------------------------------------------------------- reading
 
 
 _MISSING = object()
+#: Scenario files larger than this are refused before parsing (10,000 sensors take about 2 MB).
+MAX_FILE_BYTES = 16 * 2**20
+#: Most sensors a scenario file may hold: the pipeline plans 10,000 within about a minute.
+MAX_SENSORS = 10_000
 
 
 class _Fields:
@@ -168,6 +286,13 @@ class _Fields:
     def fail(self, key: str, message: str) -> ScenarioError:
         return ScenarioError(f"{self.source}: {self.name(key)}: {message}")
 
+    def build(self, cls: type, *args: Any, **kwargs: Any) -> Any:
+        """``cls(*args, **kwargs)``, its ValueError ("field: why") prefixed with this mapping's path."""
+        try:
+            return cls(*args, **kwargs)
+        except ValueError as exc:
+            raise ScenarioError(f"{self.source}: {self.name(str(exc))}") from None
+
     def get(self, key: str, default: Any) -> Any:
         if key in self.data and self.data[key] is not None:
             return self.data[key]
@@ -175,19 +300,13 @@ class _Fields:
             raise self.fail(key, "required field is missing")
         return default
 
-    def number(self, key: str, default: Any = _MISSING, low: float | None = None,
-               high: float | None = None, strict_low: bool = False) -> float:
+    def number(self, key: str, default: Any = _MISSING) -> float:
         v = self.get(key, default)
-        if isinstance(v, bool) or not isinstance(v, (int, float)):
-            raise self.fail(key, f"expected a number, got {_kind(v)}")
-        v = float(v)
-        if not math.isfinite(v):
-            raise self.fail(key, f"not a finite number ({v})")
-        if low is not None and (v <= low if strict_low else v < low):
-            raise self.fail(key, f"must be {'>' if strict_low else '>='} {low:g} (got {v:g})")
-        if high is not None and v > high:
-            raise self.fail(key, f"must be <= {high:g} (got {v:g})")
-        return v
+        try:
+            _check(key, v)
+        except ValueError as exc:
+            raise ScenarioError(f"{self.source}: {self.name(str(exc))}") from None
+        return float(v)
 
     def integer(self, key: str) -> int:
         v = self.get(key, _MISSING)
@@ -219,16 +338,7 @@ class _Fields:
     def only(self, *keys: str) -> None:
         for key in self.data:
             if key not in keys:
-                raise self.fail(str(key), f"unknown field (expected one of: {', '.join(keys)})")
-
-
-def _kind(v: Any) -> str:
-    return f"{type(v).__name__} {v!r}" if not isinstance(v, (dict, list)) else type(v).__name__
-
-
-def _in_bounds(f: _Fields, key: str, v: float, lo: float, hi: float) -> None:
-    if not lo <= v <= hi:
-        raise f.fail(key, f"outside the map bounds ({key} in [{lo:g}, {hi:g}], got {v:g})")
+                raise self.fail(str(key)[:60], f"unknown field (expected one of: {', '.join(keys)})")
 
 
 def scenario_from_dict(d: Any, source: str = "<dict>") -> Scenario:
@@ -237,81 +347,54 @@ def scenario_from_dict(d: Any, source: str = "<dict>") -> Scenario:
     top.only("name", "bounds", "origin", "dock", "link_range_m", "hover", "uavs", "sensors")
     b = top.sub("bounds")
     b.only("x_min", "x_max", "y_min", "y_max")
-    x_min, x_max, y_min, y_max = (b.number(k) for k in ("x_min", "x_max", "y_min", "y_max"))
-    if x_max <= x_min:
-        raise b.fail("x_max", f"must be > x_min ({x_min:g})")
-    if y_max <= y_min:
-        raise b.fail("y_max", f"must be > y_min ({y_min:g})")
     o = top.sub("origin")
     o.only("lat", "lon", "alt")
     dock = top.sub("dock")
     dock.only("x", "y")
-    dock_x, dock_y = dock.number("x"), dock.number("y")
-    _in_bounds(dock, "x", dock_x, x_min, x_max)
-    _in_bounds(dock, "y", dock_y, y_min, y_max)
     h = _Fields(top.get("hover", {}), "hover", source)
     h.only("link_rate_Bps", "hello_s")
-    hover = HoverModel(h.number("link_rate_Bps", HoverModel.link_rate_Bps, low=0.0, strict_low=True),
-                       h.number("hello_s", HoverModel.hello_s, low=0.0))
+    hover = h.build(HoverModel, h.number("link_rate_Bps", HoverModel.link_rate_Bps),
+                    h.number("hello_s", HoverModel.hello_s))
 
     uavs = []
     for u in top.items("uavs"):
         u.only("id", "start", "speed_mps", "endurance_s", "reserve_s", "t0_s", "altitude_m")
         start = u.sub("start")
         start.only("x", "y")
-        sx, sy = start.number("x"), start.number("y")
-        _in_bounds(start, "x", sx, x_min, x_max)
-        _in_bounds(start, "y", sy, y_min, y_max)
-        endurance = u.number("endurance_s", Uav.endurance_s, low=0.0, strict_low=True)
-        reserve = u.number("reserve_s", Uav.reserve_s, low=0.0)
-        if reserve >= endurance:
-            raise u.fail("reserve_s", f"must be < endurance_s ({endurance:g}), got {reserve:g}")
-        uavs.append(Uav(u.string("id"), sx, sy, u.number("speed_mps", Uav.speed_mps, low=0.0, strict_low=True),
-                        endurance, reserve, u.number("t0_s", Uav.t0_s, low=0.0),
-                        u.number("altitude_m", Uav.altitude_m, low=0.0, strict_low=True)))
-    if not uavs:
-        raise top.fail("uavs", "at least one UAV is required")
-    _unique(top, "uavs", [u.id for u in uavs])
+        uavs.append(u.build(
+            Uav, u.string("id"), start.number("x"), start.number("y"),
+            speed_mps=u.number("speed_mps", Uav.speed_mps), endurance_s=u.number("endurance_s", Uav.endurance_s),
+            reserve_s=u.number("reserve_s", Uav.reserve_s), t0_s=u.number("t0_s", Uav.t0_s),
+            altitude_m=u.number("altitude_m", Uav.altitude_m)))
 
+    sensor_items = top.items("sensors")
+    if len(sensor_items) > MAX_SENSORS:
+        raise top.fail("sensors", f"{len(sensor_items)} sensors, more than the limit of {MAX_SENSORS}")
     sensors = []
-    for s in top.items("sensors"):
+    for s in sensor_items:
         s.only("id", "x", "y", "data_priority", "read_cycle_s", "residual_energy", "last_read_s",
                "buffer_bytes", "buffer_fill", "alive", "priority")
-        x, y = s.number("x"), s.number("y")
-        _in_bounds(s, "x", x, x_min, x_max)
-        _in_bounds(s, "y", y, y_min, y_max)
-        override = s.number("priority", None, low=1.0, high=100.0) if s.data.get("priority") is not None else None
-        sensors.append(Sensor(
-            s.integer("id"), x, y,
-            data_priority=s.number("data_priority", Sensor.data_priority, low=1.0, high=100.0),
-            read_cycle_s=s.number("read_cycle_s", Sensor.read_cycle_s, low=0.0, strict_low=True),
-            residual_energy=s.number("residual_energy", Sensor.residual_energy, low=0.0, high=1.0),
-            last_read_s=s.number("last_read_s", Sensor.last_read_s, low=0.0),
-            buffer_bytes=s.number("buffer_bytes", Sensor.buffer_bytes, low=0.0),
-            buffer_fill=s.number("buffer_fill", Sensor.buffer_fill, low=0.0, high=1.0),
+        sensors.append(s.build(
+            Sensor, s.integer("id"), s.number("x"), s.number("y"),
+            data_priority=s.number("data_priority", Sensor.data_priority),
+            read_cycle_s=s.number("read_cycle_s", Sensor.read_cycle_s),
+            residual_energy=s.number("residual_energy", Sensor.residual_energy),
+            last_read_s=s.number("last_read_s", Sensor.last_read_s),
+            buffer_bytes=s.number("buffer_bytes", Sensor.buffer_bytes),
+            buffer_fill=s.number("buffer_fill", Sensor.buffer_fill),
             alive=s.boolean("alive", Sensor.alive),
-            priority=override,
+            priority=s.number("priority", None) if s.data.get("priority") is not None else None,
         ))
-    _unique(top, "sensors", [s.id for s in sensors])
 
-    return Scenario(
-        name=top.string("name"), x_min=x_min, x_max=x_max, y_min=y_min, y_max=y_max,
-        origin_lat=o.number("lat", low=-90.0, high=90.0), origin_lon=o.number("lon", low=-180.0, high=180.0),
-        origin_alt=o.number("alt", 0.0), dock_x=dock_x, dock_y=dock_y, uavs=tuple(uavs),
-        sensors=tuple(sensors), hover=hover,
-        link_range_m=top.number("link_range_m", Scenario.link_range_m, low=0.0, strict_low=True),
+    return top.build(
+        Scenario, name=top.string("name"), x_min=b.number("x_min"), x_max=b.number("x_max"),
+        y_min=b.number("y_min"), y_max=b.number("y_max"), origin_lat=o.number("lat"), origin_lon=o.number("lon"),
+        origin_alt=o.number("alt", 0.0), dock_x=dock.number("x"), dock_y=dock.number("y"), uavs=tuple(uavs),
+        sensors=tuple(sensors), hover=hover, link_range_m=top.number("link_range_m", Scenario.link_range_m),
     )
 
 
-def _unique(top: _Fields, key: str, ids: list) -> None:
-    seen: dict = {}
-    for i, v in enumerate(ids):
-        if v in seen:
-            raise ScenarioError(f"{top.source}: {key}[{i}].id: duplicate id {v!r} (also {key}[{seen[v]}])")
-        seen[v] = i
-
-
-class _Loader(yaml.SafeLoader):
+class _Loader(getattr(yaml, "CSafeLoader", yaml.SafeLoader)):  # libyaml's parser when there is one
     """The safe loader, refusing a key given twice in one mapping."""
 
     def construct_mapping(self, node: yaml.MappingNode, deep: bool = False) -> dict:
@@ -327,20 +410,32 @@ class _Loader(yaml.SafeLoader):
 
 
 def load_scenario(path: str | Path) -> Scenario:
-    """Read and validate a scenario YAML file."""
+    """Read and validate a scenario YAML file.
+
+    Raises :class:`ScenarioError` naming the file (and the line or field): unreadable, larger
+    than :data:`MAX_FILE_BYTES`, not UTF-8, not YAML, or a field out of range."""
     path = Path(path)
     try:
-        text = path.read_text()
+        size = path.stat().st_size
+        if size > MAX_FILE_BYTES:
+            raise ScenarioError(f"{path}: {size / 2**20:.1f} MiB, larger than the limit of a scenario file, "
+                                f"{MAX_FILE_BYTES // 2**20} MiB")
+        raw = path.read_bytes()
     except OSError as exc:
         raise ScenarioError(f"{path}: cannot read: {exc.strerror}") from exc
+    try:
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        line = raw.count(b"\n", 0, exc.start) + 1
+        raise ScenarioError(f"{path}: line {line}: byte 0x{raw[exc.start]:02x} is not UTF-8 text") from None
     try:
         data = yaml.load(text, Loader=_Loader)
     except yaml.MarkedYAMLError as exc:
         mark = exc.problem_mark or exc.context_mark
         where = f"line {mark.line + 1}, column {mark.column + 1}" if mark else "unknown position"
-        raise ScenarioError(f"{path}: {where}: invalid YAML: {exc.problem or exc.context}") from exc
+        raise ScenarioError(f"{path}: {where}: invalid YAML: {exc.problem or exc.context}") from None
     except yaml.YAMLError as exc:
-        raise ScenarioError(f"{path}: invalid YAML: {exc}") from exc
+        raise ScenarioError(f"{path}: invalid YAML: {str(exc)[:120]}") from None
     return scenario_from_dict(data, source=str(path))
 
 

@@ -1,13 +1,22 @@
 """Topic and service names, QoS profiles and message <-> core conversions shared by the nodes.
 
-Per-vehicle topics live under the UAV's namespace (``/uav_1/route``), fleet topics under
-``/fleet``. Plans, routes, paths and the network are RELIABLE + TRANSIENT_LOCAL so a late
-joiner gets the current ones; status streams are RELIABLE, VOLATILE, depth 10.
+Every name is relative, resolved in the node's namespace: at the root namespace the fleet
+topics are ``/fleet/...``, the per-vehicle topics ``/<uav_id>/...`` and the service
+``/planner/replan``; with ``-r __ns:=/fleetA`` on every node of a fleet they all move under
+``/fleetA``, so fleets share a domain without crosstalk. A UAV proxy may run in its own
+namespace ``<fleet ns>/<uav_id>`` (then its topics are its own relative names) or in the
+fleet's namespace (then ``<uav_id>/...``): either way they meet the planner's and the
+coordinator's ``<fleet ns>/<uav_id>/...`` (see :func:`proxy_topic`). ``/clock`` stays
+absolute, as in every ROS graph. Plans, routes, paths and the network are RELIABLE +
+TRANSIENT_LOCAL so a late joiner gets the current ones; status streams are RELIABLE,
+VOLATILE, depth 10.
 """
 
 from __future__ import annotations
 
 import math
+import signal
+import sys
 from typing import TYPE_CHECKING
 
 from builtin_interfaces.msg import Time
@@ -30,18 +39,20 @@ from uav_fleet_msgs.msg import (
 
 from ..backends.base import FlightRoute, FlightWaypoint, VehicleState, VehicleStatus
 from ..core.plan import Plan
-from ..core.scenario import Scenario
+from ..core.errors import ConfigError
+from ..core.scenario import Scenario, Uav
+from .parameters import usage
 
 if TYPE_CHECKING:  # sklearn (behind collection_points) costs seconds at every proxy start
     from ..core.collection_points import CollectionPoint
 
 FRAME_ID = "map"
-FLEET_PLAN = "/fleet/plan"
-FLEET_NETWORK = "/fleet/network"
-FLEET_MARKERS = "/fleet/markers"
-FLEET_PROGRESS = "/fleet/progress"
-FLEET_SENSOR_UPDATES = "/fleet/sensor_updates"
-REPLAN_SERVICE = "/planner/replan"
+FLEET_PLAN = "fleet/plan"
+FLEET_NETWORK = "fleet/network"
+FLEET_MARKERS = "fleet/markers"
+FLEET_PROGRESS = "fleet/progress"
+FLEET_SENSOR_UPDATES = "fleet/sensor_updates"
+REPLAN_SERVICE = "planner/replan"
 
 LATCHED = QoSProfile(
     depth=1,
@@ -53,8 +64,14 @@ STREAM = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE, durability
 
 
 def uav_topic(uav_id: str, name: str) -> str:
-    """``/<uav_id>/<name>``, e.g. ``/uav_1/status``."""
-    return f"/{uav_id}/{name}"
+    """``<uav_id>/<name>`` relative to the fleet's namespace, e.g. ``uav_1/status``."""
+    return f"{uav_id}/{name}"
+
+
+def proxy_topic(namespace: str, uav_id: str, name: str) -> str:
+    """A UAV proxy's topic: ``name`` when the proxy runs in its own ``.../<uav_id>`` namespace,
+    else ``<uav_id>/<name>``; both resolve to ``<fleet ns>/<uav_id>/<name>``."""
+    return name if namespace.rstrip("/").rsplit("/", 1)[-1] == uav_id else uav_topic(uav_id, name)
 
 
 def header(stamp: Time, frame_id: str = FRAME_ID) -> Header:
@@ -233,43 +250,71 @@ def _finite(v: float) -> float:
     return float(v) if math.isfinite(v) else 0.0
 
 
-def check_status(msg: UavStatus) -> str | None:
-    """Why a UavStatus message is malformed, or None when it is usable."""
-    if not msg.uav_id:
-        return "status without uav_id"
+def check_status(msg: UavStatus, uav: Uav) -> str | None:
+    """Why a UavStatus message on ``uav``'s status topic is not to be used, or None when it is:
+    sent for another UAV, an unknown state, a non-finite pose, a battery outside
+    [0, endurance], or missed sensors without their reasons."""
+    if msg.uav_id != uav.id:
+        return f"status for {msg.uav_id!r} on {uav.id}'s topic"
     try:
         VehicleState(msg.state)
     except ValueError:
-        return f"status of {msg.uav_id}: unknown state {msg.state}"
+        return f"status of {uav.id}: unknown state {msg.state}"
     p = msg.pose.position
     if not all(math.isfinite(v) for v in (p.x, p.y, p.z, msg.battery_s)):
-        return f"status of {msg.uav_id}: non-finite pose or battery"
+        return f"status of {uav.id}: non-finite pose or battery"
+    if not 0.0 <= msg.battery_s <= uav.endurance_s + 1e-6:
+        return f"status of {uav.id}: battery {msg.battery_s:g} s outside [0, {uav.endurance_s:g}]"
     if len(msg.sensors_missed) != len(msg.missed_reasons):
-        return f"status of {msg.uav_id}: {len(msg.sensors_missed)} missed sensors but {len(msg.missed_reasons)} reasons"
+        return f"status of {uav.id}: {len(msg.sensors_missed)} missed sensors but {len(msg.missed_reasons)} reasons"
     return None
 
 
-def run_node(node_class, name: str, config_errors: tuple[type[BaseException], ...], args=None) -> int:
-    """The ``main`` of every node: init, construct, spin until Ctrl-C or shutdown, clean up.
+def run_node(node_class, name: str, config_errors: tuple[type[BaseException], ...] = (), args=None) -> int:
+    """The ``main`` of every node: ``--help``, init, construct, spin until Ctrl-C, clean up.
 
-    A configuration error (one of ``config_errors``: a bad parameter or scenario) is logged as
-    FATAL with its message and gives exit code 2; Ctrl-C, also during start-up, exits 0.
+    ``-h``/``--help`` before ``--ros-args`` prints the usage (``node_class.PARAMETERS``) and
+    returns 0 without starting anything. A configuration error (ConfigError, a refused
+    parameter, or one of ``config_errors``) is logged as one FATAL line and gives exit code 2.
+    SIGINT and SIGTERM, also during start-up, exit 0: once the node runs they only set a flag
+    that the spin loop checks between callbacks, so shutdown never cuts into a callback.
     """
     import rclpy
-    from rclpy.executors import ExternalShutdownException
+    from rclpy.exceptions import ParameterException
+    from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+    from rclpy.signals import SignalHandlerOptions
 
-    rclpy.init(args=args)
-    node, code = None, 0
+    argv = list(sys.argv if args is None else args)
+    own = argv[1:argv.index("--ros-args")] if "--ros-args" in argv else argv[1:]
+    if "-h" in own or "--help" in own:
+        summary = (sys.modules[node_class.__module__].__doc__ or "").strip().split("\n\n")[0]
+        print(usage(name, summary, node_class.PARAMETERS))
+        return 0
+    stop: list[int] = []
+    previous = {sig: signal.getsignal(sig) for sig in (signal.SIGINT, signal.SIGTERM)}
+    rclpy.init(args=argv, signal_handler_options=SignalHandlerOptions.NO)
+    node, executor, code = None, None, 0
     try:
         node = node_class()
-        rclpy.spin(node)
-    except config_errors as e:
+        for sig in previous:
+            signal.signal(sig, lambda signum, frame: stop.append(signum))
+        executor = SingleThreadedExecutor()
+        executor.add_node(node)
+        while not stop:
+            executor.spin_once(timeout_sec=0.1)
+    except (ConfigError, ParameterException, *config_errors) as e:
         rclpy.logging.get_logger(name).fatal(f"{name}: {e}")
         code = 2
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:
+        for sig in previous:
+            signal.signal(sig, signal.SIG_IGN)  # a second Ctrl-C must not cut the clean-up short
+        if executor is not None:
+            executor.shutdown(timeout_sec=1.0)
         if node is not None:
             node.destroy_node()
         rclpy.try_shutdown()
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
     return code
