@@ -37,7 +37,7 @@ from uav_fleet_msgs.msg import (
     UavStatus,
 )
 
-from ..backends.base import FlightRoute, FlightWaypoint, VehicleState, VehicleStatus
+from ..core.vehicle import FlightRoute, FlightWaypoint, VehicleState, VehicleStatus
 from ..core.plan import Plan
 from ..core.errors import ConfigError
 from ..core.scenario import Scenario, Uav
