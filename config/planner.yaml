@@ -1,6 +1,6 @@
 # Parameters of the planner node:
 #   ros2 run uav_fleet_planner planner --ros-args --params-file config/planner.yaml
-/planner:
+/**/planner:                   # /** also matches a planner moved into a namespace (-r __ns:=/fleetA)
   ros__parameters:
     scenario_file: ""          # scenario YAML (config/scenarios/README.md); "" = built-in Mount Dandenong 128
     mode: collaborative        # collaborative | non_collaborative

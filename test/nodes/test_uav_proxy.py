@@ -238,7 +238,7 @@ def test_configuration_errors(ros_context):
         make(uav_id="uav_9", scenario_file=str(FIXTURE))
     with pytest.raises(ProxyConfigError, match="uav_id is required"):
         make(scenario_file=str(FIXTURE))
-    with pytest.raises(ProxyConfigError, match="backend must be one of sim, mavlink, not 'gazebo'"):
+    with pytest.raises(ProxyConfigError, match="backend: 'gazebo' is not one of sim, mavlink"):
         make(uav_id="uav_1", scenario_file=str(FIXTURE), backend="gazebo")
     with pytest.raises(ProxyConfigError, match="needs the parameter connection"):
         make(uav_id="uav_1", scenario_file=str(FIXTURE), backend="mavlink")
@@ -246,7 +246,7 @@ def test_configuration_errors(ros_context):
         make(uav_id="uav_1", scenario_file=str(FIXTURE), backend="mavlink", connection="udpin:127.0.0.1:9",
              autopilot="inav", signing_key="s3cret")
     assert "s3cret" not in str(err.value)
-    with pytest.raises(ProxyConfigError, match="battery_fault_drop_pct must be in"):
+    with pytest.raises(ProxyConfigError, match="battery_fault_drop_pct out of range"):
         make(uav_id="uav_1", scenario_file=str(FIXTURE), battery_fault_drop_pct=150.0)
     with pytest.raises(ProxyConfigError, match="nope.yaml"):
         make(uav_id="uav_1", scenario_file="/nope.yaml")

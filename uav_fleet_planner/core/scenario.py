@@ -202,18 +202,19 @@ class Scenario:
         _check("origin.lat", self.origin_lat, -90.0, 90.0)
         _check("origin.lon", self.origin_lon, -180.0, 180.0)
         _check("origin.alt", self.origin_alt)
-        self._in_bounds("dock", self.dock_x, self.dock_y)
+        self.check_position("dock", self.dock_x, self.dock_y)
         _check("link_range_m", self.link_range_m, 0.0, strict_low=True)
         if not self.uavs:
             raise ValueError("uavs: at least one UAV is required")
         for i, u in enumerate(self.uavs):
-            self._in_bounds(f"uavs[{i}].start", u.start_x, u.start_y)
+            self.check_position(f"uavs[{i}].start", u.start_x, u.start_y)
         for i, s in enumerate(self.sensors):
-            self._in_bounds(f"sensors[{i}]", s.x, s.y)
+            self.check_position(f"sensors[{i}]", s.x, s.y)
         _unique("uavs", [u.id for u in self.uavs])
         _unique("sensors", [s.id for s in self.sensors])
 
-    def _in_bounds(self, path: str, x: float, y: float) -> None:
+    def check_position(self, path: str, x: float, y: float) -> None:
+        """Raise ``ValueError("path.x: outside the map bounds ...")`` unless ``(x, y)`` is on the map."""
         for key, v, lo, hi in (("x", x, self.x_min, self.x_max), ("y", y, self.y_min, self.y_max)):
             if not lo <= v <= hi:
                 raise ValueError(f"{path}.{key}: outside the map bounds ({key} in [{lo:g}, {hi:g}], got {v:g})")

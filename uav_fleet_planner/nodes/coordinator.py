@@ -13,8 +13,8 @@ from __future__ import annotations
 
 import sys
 import time
+from functools import partial
 
-from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 
@@ -25,8 +25,9 @@ from ..core.vehicle import TERMINAL_STATES, VehicleState
 from ..core.default_scenario import load_default_scenario
 from ..core.dropout import DropoutDetector, remaining_route_need
 from ..core.ledger import SensorLedger, SensorState
-from ..core.scenario import ScenarioError, load_scenario
+from ..core.scenario import Uav, load_scenario
 from . import interfaces as itf
+from .parameters import Param, declare
 
 #: States in which the rest of the route still has to be flown (battery check applies).
 FLYING_ROUTE = (VehicleState.TAKING_OFF, VehicleState.EN_ROUTE, VehicleState.COLLECTING)
@@ -35,14 +36,19 @@ FLYING_ROUTE = (VehicleState.TAKING_OFF, VehicleState.EN_ROUTE, VehicleState.COL
 class CoordinatorNode(Node):
     """The fleet's sensor ledger and drop-out watchdog."""
 
+    PARAMETERS = (
+        Param("scenario_file", "", "Scenario YAML; empty = the built-in default"),
+        Param("status_timeout_s", 3.0, "Wall seconds of status silence that drop a UAV", 0.1, 3600.0,
+              read_only=False),
+        Param("battery_margin_s", 30.0, "Battery below the rest of the route's need by more than this drops a UAV",
+              0.0, 3600.0, read_only=False),
+        Param("check_rate_hz", 5.0, "Wall-clock rate of drop-out checks and progress", 0.1, 1000.0),
+    )
+
     def __init__(self, **kwargs) -> None:
         super().__init__("coordinator", **kwargs)
-        d = ParameterDescriptor
-        self.declare_parameter("scenario_file", "", d(description="Scenario YAML; empty = built-in default"))
-        self.declare_parameter("status_timeout_s", 3.0, d(description="Wall seconds of status silence that drop a UAV"))
-        self.declare_parameter("battery_margin_s", 30.0,
-                               d(description="Battery below the rest of the route's need by more than this drops a UAV"))
-        self.declare_parameter("check_rate_hz", 5.0, d(description="Wall-clock rate of drop-out checks and progress"))
+        declare(self, self.PARAMETERS)
+        self.add_post_set_parameters_callback(self._apply_parameters)
         path = self.get_parameter("scenario_file").value
         self.scenario = load_scenario(path) if path else load_default_scenario()
         self.uavs = {u.id: u for u in self.scenario.uavs}
@@ -60,11 +66,20 @@ class CoordinatorNode(Node):
         self.progress_pub = self.create_publisher(MissionProgress, itf.FLEET_PROGRESS, itf.LATCHED)
         self.create_subscription(FleetPlan, itf.FLEET_PLAN, self.on_plan, itf.LATCHED)
         self.create_subscription(SensorNetwork, itf.FLEET_NETWORK, self.on_network, itf.LATCHED)
-        for uav_id in self.uavs:
-            self.create_subscription(UavStatus, itf.uav_topic(uav_id, "status"), self.on_status, itf.STREAM)
+        for uav in self.uavs.values():
+            self.create_subscription(UavStatus, itf.uav_topic(uav.id, "status"), partial(self.on_status, uav=uav),
+                                     itf.STREAM)
         self.replan_client = self.create_client(Replan, itf.REPLAN_SERVICE)
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         self.create_timer(1.0 / float(self.get_parameter("check_rate_hz").value), self.check, clock=steady)
+
+    def _apply_parameters(self, changed: list) -> None:
+        """Apply a runtime change of the timeout or the margin (both checked by their ranges)."""
+        for p in changed:
+            if p.name == "status_timeout_s":
+                self.detector.status_timeout_s = float(p.value)
+            elif p.name == "battery_margin_s":
+                self.margin_s = float(p.value)
 
     # -- inputs ---------------------------------------------------------------------------
 
@@ -92,12 +107,10 @@ class CoordinatorNode(Node):
         self.get_logger().info(f"plan {msg.plan_id}: {self.ledger.counts()}")
         self.publish_progress()
 
-    def on_status(self, msg: UavStatus) -> None:
-        problem = itf.check_status(msg)
-        if problem is None and msg.uav_id not in self.uavs:
-            problem = f"status from unknown UAV id {msg.uav_id!r}"
+    def on_status(self, msg: UavStatus, uav: Uav) -> None:
+        problem = itf.check_status(msg, uav)
         if problem:
-            self.get_logger().warning(f"ignoring status: {problem}")
+            self.get_logger().warning(f"ignoring status: {problem}", throttle_duration_sec=1.0)
             return
         self.latest[msg.uav_id] = msg
         now = self.get_clock().now().nanoseconds * 1e-9
@@ -191,7 +204,7 @@ class CoordinatorNode(Node):
 
 
 def main(args=None) -> int:
-    return itf.run_node(CoordinatorNode, "coordinator", (ScenarioError, ValueError, OSError), args)
+    return itf.run_node(CoordinatorNode, "coordinator", args=args)
 
 
 if __name__ == "__main__":

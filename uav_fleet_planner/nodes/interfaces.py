@@ -37,10 +37,10 @@ from uav_fleet_msgs.msg import (
     UavStatus,
 )
 
-from ..core.vehicle import FlightRoute, FlightWaypoint, VehicleState, VehicleStatus
-from ..core.plan import Plan
 from ..core.errors import ConfigError
-from ..core.scenario import Scenario, Uav
+from ..core.plan import Plan
+from ..core.scenario import MAX_SENSORS, Scenario, Sensor, Uav
+from ..core.vehicle import FlightRoute, FlightWaypoint, VehicleState, VehicleStatus
 from .parameters import usage
 
 if TYPE_CHECKING:  # sklearn (behind collection_points) costs seconds at every proxy start
@@ -61,6 +61,9 @@ LATCHED = QoSProfile(
     durability=DurabilityPolicy.TRANSIENT_LOCAL,
 )
 STREAM = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.VOLATILE)
+#: Sensor updates: deep enough for a burst the size of the largest network; publish with it too.
+SENSOR_UPDATES = QoSProfile(depth=MAX_SENSORS, reliability=ReliabilityPolicy.RELIABLE,
+                            durability=DurabilityPolicy.VOLATILE)
 
 
 def uav_topic(uav_id: str, name: str) -> str:
@@ -204,6 +207,20 @@ def markers_msg(scenario: Scenario, plan: Plan, routes: dict[str, Route], stamp:
         line.text = route.uav_id
         markers.append(line)
     return MarkerArray(markers=markers)
+
+
+def sensor_from_msg(msg: SensorNode) -> Sensor:
+    """The core Sensor of a SensorNode message (an ADDED update); raises ValueError naming the
+    field out of range. Fields left 0 that cannot be 0 (``data_priority``, ``read_cycle_s``,
+    ``priority``) take the Sensor defaults (``priority`` 0: derived); so does an unset
+    ``residual_energy`` (0 means unset here, as in older senders)."""
+    return Sensor(
+        id=int(msg.id), x=float(msg.position.x), y=float(msg.position.y),
+        data_priority=float(msg.data_priority) or Sensor.data_priority,
+        read_cycle_s=float(msg.read_cycle_s) or Sensor.read_cycle_s,
+        residual_energy=float(msg.residual_energy) or Sensor.residual_energy,
+        buffer_fill=float(msg.buffer_fill), priority=float(msg.priority) if msg.priority != 0 else None,
+    )
 
 
 def flight_route(msg: Route, altitude_m: float | None = None) -> FlightRoute:

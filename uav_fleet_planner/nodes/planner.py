@@ -2,68 +2,99 @@
 
 Runs the core pipeline (collection points, priority k-means, DE search) on the scenario named
 by ``scenario_file`` (the built-in Mount Dandenong scenario when empty), serves
-``/planner/replan`` and re-plans when ``/fleet/sensor_updates`` reports a sensor added or dead.
+``planner/replan`` and re-plans when ``fleet/sensor_updates`` reports sensors added or dead.
+The first plan is made in the constructor, so the node serves nothing until it is published.
+
+Input is checked where it enters: a status only from its own UAV's topic and with sane
+values; a sensor update (id free for ADDED, known and alive for DIED, fields in range, on the
+map) before it is staged; a re-plan request only with known UAV and sensor ids. Sensor updates
+are batched: one re-plan when ``sensor_batch_s`` passes without another (or after
+``MAX_BURST_S`` of a steady stream). A re-plan never gives work to a UAV that is out: dropped
+(by the request, or dead in the current plan for a sensor re-plan) or FAILED, LOST or LANDED
+by its own latest status. A request that changes nothing (the same UAVs out as the current
+plan, no sensor update waiting) does not re-plan: it is answered with the current plan, so a
+caller cannot reshuffle routes mid-flight and have a sensor that one UAV is reading given to
+another.
 """
 
 from __future__ import annotations
 
 import sys
+import time
+from functools import partial
 
 from nav_msgs.msg import Path
-from rcl_interfaces.msg import ParameterDescriptor
+from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from visualization_msgs.msg import MarkerArray
 
 from uav_fleet_msgs.msg import FleetPlan, Route, SensorNetwork, SensorNetworkUpdate, UavStatus
 from uav_fleet_msgs.srv import Replan
 
-from ..core.vehicle import TERMINAL_STATES, VehicleState
 from ..core.collection_points import CollectionPoint
 from ..core.default_scenario import load_default_scenario
-from ..core.pipeline import PlannerSettings, plan_mission
+from ..core.pipeline import ALGORITHMS, MODES, PlannerSettings, plan_mission
 from ..core.plan import Plan
 from ..core.replan import FleetState, UavState, battery_to_plan_with, replan
-from ..core.scenario import Scenario, ScenarioError, Sensor, load_scenario
+from ..core.scenario import MAX_SENSORS, Scenario, ScenarioError, Sensor, Uav, load_scenario
+from ..core.vehicle import TERMINAL_STATES, VehicleState
 from . import interfaces as itf
+from .parameters import Param, declare
+
+#: A steady stream of sensor updates is re-planned at least this often (wall s).
+MAX_BURST_S = 2.0
 
 
 class PlannerNode(Node):
-    """Plans on start-up, publishes the plan (latched) and re-plans on request."""
+    """Plans on start-up, publishes the plan (latched) and re-plans on request or sensor updates."""
+
+    PARAMETERS = (
+        Param("scenario_file", "", "Scenario YAML; empty = the built-in Mount Dandenong scenario"),
+        Param("mode", PlannerSettings.mode, "collaborative | non_collaborative (next re-plan)",
+              choices=MODES, read_only=False),
+        Param("algorithm", PlannerSettings.algorithm, "memetic (the project's) | paper (as published) "
+              "(next re-plan)", choices=ALGORITHMS, read_only=False),
+        Param("seed", PlannerSettings.seed, "Seed of every stochastic step (next re-plan)", 0, 2**31 - 1,
+              read_only=False),
+        Param("time_limit_s", 10.0, "Wall-clock cap of the first plan (s); the plan is reproducible when "
+              "generations end it first", 0.01, 3600.0),
+        Param("replan_time_limit_s", 0.5, "Wall-clock budget of a re-plan (s)", 0.01, 600.0, read_only=False),
+        Param("replan_margin_s", 60.0, "Battery (s) held back per airborne UAV in a re-plan for the flight "
+              "while it is computed and sent", 0.0, 3600.0, read_only=False),
+        Param("population", 30, "DE population size i_max (next re-plan)", 4, 10_000, read_only=False),
+        Param("generations", 20, "DE generations t_max (next re-plan)", 0, 1_000_000, read_only=False),
+        Param("f_m", PlannerSettings.f_m, "DE mutation scale F_M (next re-plan)", 0.0, 2.0, read_only=False),
+        Param("f_c", PlannerSettings.f_c, "DE crossover factor F_c (next re-plan)", 0.0, 1.0, read_only=False),
+        Param("sensor_batch_s", 0.25, "Wall seconds without a sensor update that end a burst and re-plan it",
+              0.0, 10.0, read_only=False),
+    )
 
     def __init__(self, **kwargs) -> None:
         super().__init__("planner", **kwargs)
-        d = ParameterDescriptor
-        self.declare_parameter("scenario_file", "", d(description="Scenario YAML; empty = built-in default"))
-        self.declare_parameter("mode", "collaborative", d(description="collaborative | non_collaborative"))
-        self.declare_parameter("algorithm", "memetic", d(description="memetic (improved) | paper (as published)"))
-        self.declare_parameter("seed", 0, d(description="Seed of every stochastic step"))
-        self.declare_parameter("time_limit_s", 10.0, d(
-            description="Wall-clock cap of the first plan (s); the plan is reproducible when generations end it first"))
-        self.declare_parameter("replan_time_limit_s", 0.5, d(description="Wall-clock budget of a re-plan (s)"))
-        self.declare_parameter("replan_margin_s", 60.0, d(
-            description="Battery (s) held back in a re-plan for the flight while it is computed and sent"))
-        self.declare_parameter("population", 30, d(description="DE population size i_max"))
-        self.declare_parameter("generations", 20, d(description="DE generations t_max"))
-        self.declare_parameter("f_m", 0.5, d(description="DE mutation scale F_M"))
-        self.declare_parameter("f_c", 0.9, d(description="DE crossover factor F_c"))
-
+        declare(self, self.PARAMETERS, check=_settings_problem)
         self.scenario = self._load_scenario()
+        self.uavs: dict[str, Uav] = {u.id: u for u in self.scenario.uavs}
         self.plans: list[Plan] = []  # every plan published, the current one last
         self.latest_status: dict[str, UavStatus] = {}
         self.added: list[Sensor] = []
         self.died: set[int] = set()
+        self._staged_added: dict[int, Sensor] = {}  # validated updates waiting for the batch re-plan
+        self._staged_died: set[int] = set()
+        self._burst = (0.0, 0.0)  # wall times of the first and the latest staged update
+        self._refused = 0
 
         self.plan_pub = self.create_publisher(FleetPlan, itf.FLEET_PLAN, itf.LATCHED)
         self.network_pub = self.create_publisher(SensorNetwork, itf.FLEET_NETWORK, itf.LATCHED)
         self.markers_pub = self.create_publisher(MarkerArray, itf.FLEET_MARKERS, itf.LATCHED)
-        self.route_pubs = {u.id: self.create_publisher(Route, itf.uav_topic(u.id, "route"), itf.LATCHED)
-                           for u in self.scenario.uavs}
-        self.path_pubs = {u.id: self.create_publisher(Path, itf.uav_topic(u.id, "path"), itf.LATCHED)
-                          for u in self.scenario.uavs}
-        for u in self.scenario.uavs:
-            self.create_subscription(UavStatus, itf.uav_topic(u.id, "status"), self.on_status, itf.STREAM)
-        self.create_subscription(SensorNetworkUpdate, itf.FLEET_SENSOR_UPDATES, self.on_sensor_update, 10)
+        self.route_pubs = {u: self.create_publisher(Route, itf.uav_topic(u, "route"), itf.LATCHED) for u in self.uavs}
+        self.path_pubs = {u: self.create_publisher(Path, itf.uav_topic(u, "path"), itf.LATCHED) for u in self.uavs}
+        for uav in self.scenario.uavs:
+            self.create_subscription(UavStatus, itf.uav_topic(uav.id, "status"), partial(self.on_status, uav=uav),
+                                     itf.STREAM)
+        self.create_subscription(SensorNetworkUpdate, itf.FLEET_SENSOR_UPDATES, self.on_sensor_update,
+                                 itf.SENSOR_UPDATES)
         self.create_service(Replan, itf.REPLAN_SERVICE, self.on_replan)
+        self.create_timer(0.05, self.flush_sensor_updates, clock=Clock(clock_type=ClockType.STEADY_TIME))
 
         settings = self.settings(self.get_parameter("time_limit_s").value)
         self.publish(plan_mission(self.scenario, settings, plan_id=0))
@@ -78,11 +109,7 @@ class PlannerNode(Node):
 
     def settings(self, time_limit: float) -> PlannerSettings:
         """The planner settings from the parameters, with the given time budget."""
-        p = self.get_parameter
-        return PlannerSettings(
-            algorithm=p("algorithm").value, mode=p("mode").value, seed=int(p("seed").value),
-            population=int(p("population").value), generations=int(p("generations").value),
-            f_m=float(p("f_m").value), f_c=float(p("f_c").value), time_limit=float(time_limit))
+        return _settings({n: self.get_parameter(n).value for n in _SETTINGS}, time_limit)
 
     def publish(self, plan: Plan) -> FleetPlan:
         """Publish ``plan`` on every plan topic; returns the FleetPlan message."""
@@ -94,7 +121,8 @@ class PlannerNode(Node):
         for uav_id, route in routes.items():
             self.route_pubs[uav_id].publish(route)
             self.path_pubs[uav_id].publish(itf.path_msg(route))
-        self.network_pub.publish(itf.network_msg(self.scenario, plan_collection_points([*self.scenario.sensors, *self.added], plan), stamp))
+        sensors = [*self.scenario.sensors, *self.added]
+        self.network_pub.publish(itf.network_msg(self.scenario, plan_collection_points(sensors, plan), stamp))
         self.markers_pub.publish(itf.markers_msg(self.scenario, plan, routes, stamp))
         m = plan.metrics
         self.get_logger().info(
@@ -102,55 +130,99 @@ class PlannerNode(Node):
             f"{len(plan.abandoned)} abandoned, collected priority {m.get('collected_priority', 0):.0f}")
         return msg
 
-    def on_status(self, msg: UavStatus) -> None:
-        problem = itf.check_status(msg)
-        if problem or msg.uav_id not in self.route_pubs:
-            self.get_logger().warning(f"ignoring status: {problem or f'unknown UAV id {msg.uav_id!r}'}")
+    # -- inputs ---------------------------------------------------------------------------
+
+    def on_status(self, msg: UavStatus, uav: Uav) -> None:
+        problem = itf.check_status(msg, uav)
+        if problem:
+            self._refuse(f"ignoring status: {problem}")
             return
-        self.latest_status[msg.uav_id] = msg
+        self.latest_status[uav.id] = msg
+
+    def _refuse(self, what: str) -> None:
+        """Log a refused input, throttled so that a flood writes a line a second, with the count."""
+        self._refused += 1
+        self.get_logger().warning(f"{what} ({self._refused} inputs refused so far)", throttle_duration_sec=1.0)
 
     def on_sensor_update(self, msg: SensorNetworkUpdate) -> None:
-        s = msg.sensor
-        known = {x.id for x in self.scenario.sensors} | {x.id for x in self.added}
-        if msg.event == SensorNetworkUpdate.DIED:
-            if s.id not in known:
-                self.get_logger().warning(f"ignoring sensor update: unknown sensor id {s.id}")
-                return
-            self.died.add(int(s.id))
-        elif msg.event == SensorNetworkUpdate.ADDED:
-            if s.id in known:
-                self.get_logger().warning(f"ignoring sensor update: sensor id {s.id} already exists")
-                return
-            self.added.append(Sensor(id=int(s.id), x=s.position.x, y=s.position.y,
-                                     data_priority=float(s.data_priority) or 50.0,
-                                     buffer_fill=float(s.buffer_fill), residual_energy=float(s.residual_energy) or 1.0,
-                                     priority=float(s.priority) if s.priority > 0 else None))
-        else:
-            self.get_logger().warning(f"ignoring sensor update with unknown event {msg.event}")
+        burst_on = self._staged
+        problem = self._stage(msg)
+        if problem:
+            self._refuse(f"refused sensor update: {problem}")
             return
+        now = time.monotonic()
+        self._burst = (self._burst[0] if burst_on else now, now)
+
+    @property
+    def _staged(self) -> bool:
+        return bool(self._staged_added or self._staged_died)
+
+    def _known_sensors(self) -> set[int]:
+        return {s.id for s in self.scenario.sensors} | {s.id for s in self.added} | set(self._staged_added)
+
+    def _stage(self, msg: SensorNetworkUpdate) -> str | None:
+        """Validate one sensor update and stage it for the next re-plan; why not, or None."""
+        sid = int(msg.sensor.id)
+        known = self._known_sensors()
+        if msg.event == SensorNetworkUpdate.DIED:
+            dead = {s.id for s in self.scenario.sensors if not s.alive} | self.died | self._staged_died
+            if sid not in known:
+                return f"DIED: unknown sensor id {sid}"
+            if sid in dead:
+                return f"DIED: sensor {sid} is already dead"
+            self._staged_died.add(sid)
+            return None
+        if msg.event != SensorNetworkUpdate.ADDED:
+            return f"unknown event {msg.event}"
+        if sid in known:
+            return f"ADDED: sensor id {sid} already exists"
+        if len(known) >= MAX_SENSORS:
+            return f"ADDED: sensor {sid}: the network already holds the limit of {MAX_SENSORS} sensors"
         try:
-            self.publish(self.replan(dropped=set(), collected=set(), statuses={}))
-        except (ScenarioError, ValueError) as e:
-            self.get_logger().error(f"re-plan after sensor update failed: {e}")
+            sensor = itf.sensor_from_msg(msg.sensor)
+            self.scenario.check_position("sensor.position", sensor.x, sensor.y)
+        except ValueError as exc:
+            return f"ADDED: sensor {sid}: {exc}"
+        self._staged_added[sid] = sensor
+        return None
+
+    def flush_sensor_updates(self) -> None:
+        """Re-plan the staged sensor updates once the burst is over (or has lasted MAX_BURST_S)."""
+        if not self._staged:
+            return
+        first, last = self._burst
+        now = time.monotonic()
+        if now - last < self.get_parameter("sensor_batch_s").value and now - first < MAX_BURST_S:
+            return
+        count = len(self._staged_added) + len(self._staged_died)
+        out = {u.uav_id for u in self.plans[-1].uavs if not u.alive}
+        try:
+            plan = self.replan(out, set(), {})
+        except ScenarioError as e:
+            self.get_logger().error(f"re-plan after {count} sensor updates failed: {e}")
+            return
+        self.get_logger().info(f"re-planned {count} sensor updates in one batch")
+        self.publish(plan)
 
     def on_replan(self, request: Replan.Request, response: Replan.Response) -> Replan.Response:
-        statuses = {}
-        for s in request.uav_states:
-            problem = itf.check_status(s)
-            if problem or s.uav_id not in self.route_pubs:
-                response.success = False
-                response.message = problem or f"unknown UAV id {s.uav_id!r}"
-                return response
-            statuses[s.uav_id] = s
-        unknown = [u for u in request.dropped_uav_ids if u not in self.route_pubs]
-        if unknown:
-            response.success = False
-            response.message = f"unknown UAV id(s) {unknown}"
+        problem, statuses = self._check_request(request)
+        if problem:
+            response.success, response.message = False, problem
+            self.get_logger().warning(f"refused re-plan request: {problem}")
+            return response
+        out = set(request.dropped_uav_ids) | self._terminal({**self.latest_status, **statuses})
+        current = self.plans[-1]
+        if out == {u.uav_id for u in current.uavs if not u.alive} and not self._staged:
+            response.success, response.plan = True, itf.fleet_plan_msg(self.scenario, current,
+                                                                        self.get_clock().now().to_msg())
+            response.message = f"nothing changed since plan {current.plan_id}: not re-planned"
+            self.get_logger().info(f"re-plan request ({request.reason or 'no reason given'}): {response.message}")
             return response
         try:
-            plan = self.replan(set(request.dropped_uav_ids), set(request.collected_sensor_ids), statuses)
-        except (ScenarioError, ValueError) as e:
+            plan = self.replan(out, set(request.collected_sensor_ids), statuses)
+        except ScenarioError as e:
             response.success, response.message = False, f"re-plan failed: {e}"
+            self.get_logger().error(response.message)
             return response
         self.get_logger().info(f"re-plan requested ({request.reason or 'no reason given'})")
         response.plan = self.publish(plan)
@@ -158,29 +230,85 @@ class PlannerNode(Node):
         response.message = f"plan {plan.plan_id}: {len(plan.abandoned)} sensors abandoned"
         return response
 
-    def replan(self, dropped: set[str], collected: set[int], statuses: dict[str, UavStatus]) -> Plan:
-        """A new plan from the latest known state of every UAV."""
-        known = {**self.latest_status, **statuses}
+    def _check_request(self, request: Replan.Request) -> tuple[str | None, dict[str, UavStatus]]:
+        """Why a re-plan request cannot be served (or None), and its usable statuses by UAV."""
+        statuses = {}
+        for s in request.uav_states:
+            if s.uav_id not in self.uavs:
+                return f"uav_states: unknown UAV id {s.uav_id!r}", {}
+            problem = itf.check_status(s, self.uavs[s.uav_id])
+            if problem:
+                return f"uav_states: {problem}", {}
+            statuses[s.uav_id] = s
+        unknown = sorted(set(request.dropped_uav_ids) - set(self.uavs))
+        if unknown:
+            return f"dropped_uav_ids: unknown UAV id(s) {unknown}", {}
+        unknown_sensors = sorted(set(request.collected_sensor_ids) - self._known_sensors())
+        if unknown_sensors:
+            more = f" and {len(unknown_sensors) - 5} more" if len(unknown_sensors) > 5 else ""
+            return f"collected_sensor_ids: unknown sensor id(s) {unknown_sensors[:5]}{more}", {}
+        return None, statuses
+
+    # -- planning -------------------------------------------------------------------------
+
+    @staticmethod
+    def _terminal(statuses: dict[str, UavStatus]) -> set[str]:
+        """UAVs whose status says FAILED, LOST or LANDED."""
+        return {u for u, s in statuses.items() if VehicleState(s.state) in TERMINAL_STATES}
+
+    def replan(self, out: set[str], collected: set[int], statuses: dict[str, UavStatus]) -> Plan:
+        """A new plan for the UAVs not ``out`` from the newest known status of each, with the
+        staged sensor updates (kept once the plan is made, dropped with an error if it fails)."""
+        known = dict(self.latest_status)
+        for uav_id, s in statuses.items():  # the request's status only when it is newer
+            if uav_id not in known or _stamp_s(s) >= _stamp_s(known[uav_id]):
+                known[uav_id] = s
+        out = out | self._terminal(known)
         now = self.get_clock().now().nanoseconds * 1e-9
         margin = float(self.get_parameter("replan_margin_s").value)
         uavs = []
         for u in self.scenario.uavs:
             s = known.get(u.id)
-            terminal = s is not None and VehicleState(s.state) in TERMINAL_STATES
-            alive = u.id not in dropped and not terminal
             if s is None:  # never heard of: still on the ground at its start
-                uavs.append(UavState(u.id, u.start_x, u.start_y, u.endurance_s, alive=alive, airborne=False))
-            else:
-                collected |= set(s.sensors_collected)
-                airborne = VehicleState(s.state) not in (VehicleState.IDLE, VehicleState.LANDED)
-                age = now - (s.header.stamp.sec + s.header.stamp.nanosec * 1e-9)
-                uavs.append(UavState(u.id, s.pose.position.x, s.pose.position.y,
-                                     battery_to_plan_with(s.battery_s, age, margin, airborne),
-                                     alive=alive, airborne=airborne))
-        state = FleetState(uavs=uavs, collected=sorted(collected), added=list(self.added),
-                           died=sorted(self.died), time_s=now)
+                uavs.append(UavState(u.id, u.start_x, u.start_y, u.endurance_s, alive=u.id not in out,
+                                     airborne=False))
+                continue
+            collected |= set(s.sensors_collected)
+            airborne = VehicleState(s.state) not in (VehicleState.IDLE, VehicleState.LANDED)
+            uavs.append(UavState(u.id, s.pose.position.x, s.pose.position.y,
+                                 battery_to_plan_with(s.battery_s, now - _stamp_s(s), margin, airborne),
+                                 alive=u.id not in out, airborne=airborne))
+        added = [*self.added, *self._staged_added.values()]
+        died = self.died | self._staged_died
+        self._staged_added, self._staged_died = {}, set()
+        state = FleetState(uavs=uavs, collected=sorted(collected), added=added, died=sorted(died), time_s=now)
         settings = self.settings(self.get_parameter("replan_time_limit_s").value)
-        return replan(self.scenario, self.plans[-1], state, settings)
+        plan = replan(self.scenario, self.plans[-1], state, settings)
+        self.added, self.died = added, died
+        return plan
+
+
+_SETTINGS = ("algorithm", "mode", "seed", "population", "generations", "f_m", "f_c")
+
+
+def _settings(values: dict[str, object], time_limit: float) -> PlannerSettings:
+    return PlannerSettings(
+        algorithm=values["algorithm"], mode=values["mode"], seed=int(values["seed"]),
+        population=int(values["population"]), generations=int(values["generations"]),
+        f_m=float(values["f_m"]), f_c=float(values["f_c"]), time_limit=float(time_limit))
+
+
+def _settings_problem(values: dict[str, object]) -> str | None:
+    """Why the parameters make no valid PlannerSettings (its ValueError text), or None."""
+    try:
+        _settings(values, float(values["replan_time_limit_s"]))
+    except ValueError as exc:
+        return str(exc)
+    return None
+
+
+def _stamp_s(msg: UavStatus) -> float:
+    return msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
 
 
 def plan_collection_points(sensors: list[Sensor], plan: Plan) -> list[CollectionPoint]:
@@ -193,7 +321,7 @@ def plan_collection_points(sensors: list[Sensor], plan: Plan) -> list[Collection
 
 
 def main(args=None) -> int:
-    return itf.run_node(PlannerNode, "planner", (ScenarioError, ValueError, OSError), args)
+    return itf.run_node(PlannerNode, "planner", args=args)
 
 
 if __name__ == "__main__":

@@ -9,13 +9,13 @@ from __future__ import annotations
 import sys
 import time
 
-from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock as ClockMsg
 
 from . import interfaces as itf
+from .parameters import Param, declare
 
 CLOCK_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
 
@@ -23,21 +23,31 @@ CLOCK_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
 class SimClockNode(Node):
     """Publishes /clock at ``rate_hz`` (wall), advancing ``time_scale`` simulated s per wall s."""
 
+    PARAMETERS = (
+        Param("time_scale", 100.0, "Simulated seconds per wall second (applied live)", 0.001, 100_000.0,
+              read_only=False),
+        Param("rate_hz", 50.0, "Wall-clock rate of /clock messages", 0.1, 1000.0),
+        Param("start_s", 0.0, "Simulated time of the first message (s)", 0.0, 1.0e9),
+    )
+
     def __init__(self, **kwargs) -> None:
         super().__init__("sim_clock", **kwargs)
-        d = ParameterDescriptor
-        self.declare_parameter("time_scale", 100.0, d(description="Simulated seconds per wall second"))
-        self.declare_parameter("rate_hz", 50.0, d(description="Wall-clock rate of /clock messages"))
-        self.declare_parameter("start_s", 0.0, d(description="Simulated time of the first message (s)"))
+        declare(self, self.PARAMETERS)
+        self.add_post_set_parameters_callback(self._apply_parameters)
         self.time_scale = float(self.get_parameter("time_scale").value)
-        if self.time_scale <= 0:
-            raise ValueError(f"time_scale must be > 0, got {self.time_scale}")
         self.sim_s = float(self.get_parameter("start_s").value)
         self._wall = time.monotonic()
         self.pub = self.create_publisher(ClockMsg, "/clock", CLOCK_QOS)
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         self.create_timer(1.0 / float(self.get_parameter("rate_hz").value), self.tick, clock=steady)
         self.tick()
+
+    def _apply_parameters(self, changed: list) -> None:
+        """A new ``time_scale`` applies from now on: the time flown so far keeps the old one."""
+        for p in changed:
+            if p.name == "time_scale":
+                self.tick()
+                self.time_scale = float(p.value)
 
     def tick(self) -> None:
         wall = time.monotonic()
@@ -50,7 +60,7 @@ class SimClockNode(Node):
 
 
 def main(args=None) -> int:
-    return itf.run_node(SimClockNode, "sim_clock", (ValueError,), args)
+    return itf.run_node(SimClockNode, "sim_clock", args=args)
 
 
 if __name__ == "__main__":

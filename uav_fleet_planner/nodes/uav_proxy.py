@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import math
 import sys
+from functools import partial
 
 from builtin_interfaces.msg import Time
 from geometry_msgs.msg import Pose, PoseStamped, Quaternion
@@ -39,11 +40,13 @@ from uav_fleet_msgs.msg import Route, SensorData, SensorHello, UavStatus
 from ..backends.base import VehicleBackend
 from ..core.vehicle import TERMINAL_STATES, FlightRoute, VehicleState, VehicleStatus
 from ..backends.sim import Faults, SimBackend, Upload
+from ..core.errors import ConfigError
 from ..core.default_scenario import DEFAULT_SCENARIO_PATH, DEFAULT_SEED, default_scenario, load_default_scenario
 from ..core.scenario import Scenario, ScenarioError, Uav, load_scenario
 from ..backends.sensor_field import SensorField, SimulatedSensor
 from . import interfaces as itf
-from .interfaces import LATCHED, STREAM, flight_route, header, point, status_msg, uav_topic
+from .interfaces import LATCHED, STREAM, flight_route, header, point, proxy_topic, status_msg
+from .parameters import Param, declare
 
 BACKENDS = ("sim", "mavlink")
 #: States in which the battery is being drained by flight.
@@ -52,12 +55,8 @@ _AIRBORNE = frozenset({VehicleState.TAKING_OFF, VehicleState.EN_ROUTE, VehicleSt
 _UINT32_MAX = 2**32 - 1
 
 
-class ProxyConfigError(ValueError):
+class ProxyConfigError(ConfigError):
     """The node's parameters cannot be used (unknown uav_id, backend, scenario...)."""
-
-
-def _described(description: str, read_only: bool = True) -> ParameterDescriptor:
-    return ParameterDescriptor(description=description, read_only=read_only)
 
 
 def stamp_of(t: float) -> Time:
@@ -116,34 +115,33 @@ class UavProxyNode(Node):
         except ParameterException as exc:  # its message quotes the value: keep the key out of it
             raise ProxyConfigError("bad parameter signing_key" if "signing_key" in str(exc) else str(exc)) from None
 
+    PARAMETERS = (
+        Param("uav_id", "", "Id of the UAV in the scenario; empty = the last token of the node's namespace"),
+        Param("backend", "sim", "Vehicle backend", choices=BACKENDS),
+        Param("scenario_file", "", "Scenario YAML; empty = the built-in default"),
+        Param("status_rate_hz", 10.0, "Status publication rate (Hz, wall clock)", 0.1, 1000.0),
+        Param("fail_at_s", -1.0, "sim: vehicle failure, s after take-off (negative = off)", -1.0e9, 1.0e9),
+        Param("battery_fault_at_s", -1.0, "sim: sudden battery drop, s after take-off (negative = off)",
+              -1.0e9, 1.0e9),
+        Param("battery_fault_drop_pct", 50.0, "sim: percentage points of endurance the battery fault drops",
+              0.0, 100.0),
+        Param("link_lost_at_s", -1.0, "sim: link loss, s after take-off (negative = off)", -1.0e9, 1.0e9),
+        Param("connection", "", "mavlink: pymavlink connection string, e.g. udpin:127.0.0.1:14550"),
+        Param("target_system", 1, "mavlink: system id of the vehicle", 1, 255),
+        Param("target_component", 1, "mavlink: component id of the autopilot", 0, 255),
+        Param("autopilot", "ardupilot", "mavlink: autopilot flavour", choices=("ardupilot", "px4")),
+        Param("heartbeat_timeout_s", 3.0, "mavlink: no HEARTBEAT for this long -> LOST (s)", 0.1, 600.0),
+    )
+
     def _declare_and_check(self) -> None:
-        p = self.declare_parameter
-        uav_id = p("uav_id", "", _described("Id of the UAV in the scenario (required)")).value
-        backend = p("backend", "sim", _described("Vehicle backend: sim | mavlink")).value
-        scenario_file = p("scenario_file", "", _described("Scenario YAML; empty = the built-in default")).value
-        rate = p("status_rate_hz", 10.0, _described("Status publication rate (Hz, wall clock)")).value
-        p("fail_at_s", -1.0, _described("sim: vehicle failure, s after take-off (negative = off)"))
-        p("battery_fault_at_s", -1.0, _described("sim: sudden battery drop, s after take-off (negative = off)"))
-        p("battery_fault_drop_pct", 50.0, _described("sim: percentage points of endurance the battery fault drops"))
-        p("link_lost_at_s", -1.0, _described("sim: link loss, s after take-off (negative = off)"))
-        p("connection", "", _described("mavlink: pymavlink connection string, e.g. udpin:127.0.0.1:14550"))
-        p("target_system", 1, _described("mavlink: system id of the vehicle"))
-        p("target_component", 1, _described("mavlink: component id of the autopilot"))
-        p("autopilot", "ardupilot", _described("mavlink: ardupilot | px4"))
-        p("signing_key", "", ParameterDescriptor(
+        values = declare(self, self.PARAMETERS)
+        self.declare_parameter("signing_key", "", ParameterDescriptor(
             description="mavlink: MAVLink 2 signing secret; empty = unsigned (never logged)", read_only=True,
             dynamic_typing=True))  # a numeric secret from a YAML file stays usable
-        p("heartbeat_timeout_s", 3.0, _described("mavlink: no HEARTBEAT for this long -> LOST (s)"))
-
+        uav_id = values["uav_id"] or self.get_namespace().rstrip("/").rsplit("/", 1)[-1]
+        backend, scenario_file, rate = values["backend"], values["scenario_file"], values["status_rate_hz"]
         if not uav_id:
-            raise ProxyConfigError("parameter uav_id is required")
-        if backend not in BACKENDS:
-            raise ProxyConfigError(f"parameter backend must be one of {', '.join(BACKENDS)}, not {backend!r}")
-        if not rate > 0 or not math.isfinite(rate):
-            raise ProxyConfigError(f"parameter status_rate_hz must be > 0, not {rate}")
-        drop = self.get_parameter("battery_fault_drop_pct").value
-        if not 0 <= drop <= 100:
-            raise ProxyConfigError(f"parameter battery_fault_drop_pct must be in [0, 100], not {drop}")
+            raise ProxyConfigError("parameter uav_id is required (or run the proxy in namespace /<uav_id>)")
         scenario = load_scenario(scenario_file) if scenario_file else self._default_scenario()
         known = [u.id for u in scenario.uavs]
         if uav_id not in known:
@@ -164,7 +162,7 @@ class UavProxyNode(Node):
         self._silent = False
         self._battery_frame = f"{uav_id}/base_link"
 
-        topic = lambda name: uav_topic(uav_id, name)  # noqa: E731
+        topic = partial(proxy_topic, self.get_namespace(), uav_id)
         self.status_pub = self.create_publisher(UavStatus, topic("status"), STREAM)
         self.pose_pub = self.create_publisher(PoseStamped, topic("pose"), STREAM)
         self.battery_pub = self.create_publisher(BatteryState, topic("battery"), STREAM)
@@ -334,7 +332,7 @@ class UavProxyNode(Node):
 
 
 def main(args=None) -> int:
-    return itf.run_node(UavProxyNode, "uav_proxy", (ProxyConfigError,), args)
+    return itf.run_node(UavProxyNode, "uav_proxy", args=args)
 
 
 if __name__ == "__main__":
