@@ -4,6 +4,8 @@ Runs the core pipeline (collection points, priority k-means, DE search) on the s
 by ``scenario_file`` (the built-in Mount Dandenong scenario when empty), serves
 ``planner/replan`` and re-plans when ``fleet/sensor_updates`` reports sensors added or dead.
 The first plan is made in the constructor, so the node serves nothing until it is published.
+Every plan, and the sensors added or dead, are committed to its mission store before they are
+published: a restarted planner republishes its latest plan and numbers the next one after it.
 
 Input is checked where it enters: a status only from its own UAV's topic and with sane
 values; a sensor update (id free for ADDED, known and alive for DIED, fields in range, on the
@@ -21,6 +23,7 @@ from __future__ import annotations
 
 import sys
 import time
+from dataclasses import asdict
 from functools import partial
 
 from nav_msgs.msg import Path
@@ -34,12 +37,15 @@ from uav_fleet_msgs.srv import Replan
 from ..core.collection_points import CollectionPoint
 from ..core.default_scenario import load_default_scenario
 from ..core.pipeline import ALGORITHMS, MODES, PlannerSettings, plan_mission
-from ..core.plan import Plan
+from ..core.plan import Plan, plan_from_json, plan_to_json
 from ..core.replan import FleetState, UavState, battery_to_plan_with, replan
 from ..core.scenario import MAX_SENSORS, Scenario, ScenarioError, Sensor, Uav, load_scenario
 from ..core.vehicle import TERMINAL_STATES, VehicleState
+from ..mission_store import StoreError
 from . import interfaces as itf
+from .diagnostics import OK, WARN, Diagnostics
 from .parameters import Param, declare
+from .state import open_node_store
 
 #: A steady stream of sensor updates is re-planned at least this often (wall s).
 MAX_BURST_S = 2.0
@@ -74,10 +80,12 @@ class PlannerNode(Node):
         declare(self, self.PARAMETERS, check=_settings_problem)
         self.scenario = self._load_scenario()
         self.uavs: dict[str, Uav] = {u.id: u for u in self.scenario.uavs}
-        self.plans: list[Plan] = []  # every plan published, the current one last
+        self.store = open_node_store(self)
+        self.plans: list[Plan] = [plan_from_json(text) for _, text in self.store.plans()]  # the current one last
         self.latest_status: dict[str, UavStatus] = {}
-        self.added: list[Sensor] = []
-        self.died: set[int] = set()
+        self.added: list[Sensor] = [Sensor(**s) for s in self.store.get("added", [])]
+        self.died: set[int] = set(self.store.get("died", []))
+        self.diagnostics = Diagnostics(self)
         self._staged_added: dict[int, Sensor] = {}  # validated updates waiting for the batch re-plan
         self._staged_died: set[int] = set()
         self._burst = (0.0, 0.0)  # wall times of the first and the latest staged update
@@ -96,8 +104,12 @@ class PlannerNode(Node):
         self.create_service(Replan, itf.REPLAN_SERVICE, self.on_replan)
         self.create_timer(0.05, self.flush_sensor_updates, clock=Clock(clock_type=ClockType.STEADY_TIME))
 
-        settings = self.settings(self.get_parameter("time_limit_s").value)
-        self.publish(plan_mission(self.scenario, settings, plan_id=0))
+        if self.plans:
+            self.get_logger().info(f"resumed with plan {self.plans[-1].plan_id} of {len(self.plans)}")
+            self.publish(self.plans.pop())
+        else:
+            settings = self.settings(self.get_parameter("time_limit_s").value)
+            self.publish(plan_mission(self.scenario, settings, plan_id=0))
 
     def _load_scenario(self) -> Scenario:
         path = self.get_parameter("scenario_file").value
@@ -112,7 +124,8 @@ class PlannerNode(Node):
         return _settings({n: self.get_parameter(n).value for n in _SETTINGS}, time_limit)
 
     def publish(self, plan: Plan) -> FleetPlan:
-        """Publish ``plan`` on every plan topic; returns the FleetPlan message."""
+        """Commit ``plan`` to the store, then publish it on every plan topic; returns the FleetPlan message."""
+        self.store.save_plan(plan.plan_id, plan_to_json(plan, indent=None))
         self.plans.append(plan)
         stamp = self.get_clock().now().to_msg()
         routes = itf.route_msgs(self.scenario, plan, stamp)
@@ -128,6 +141,7 @@ class PlannerNode(Node):
         self.get_logger().info(
             f"plan {plan.plan_id} ({plan.mode}, {plan.algorithm}): {len(plan.visited_sensors)} sensors on routes, "
             f"{len(plan.abandoned)} abandoned, collected priority {m.get('collected_priority', 0):.0f}")
+        self.diagnostics.set(OK, f"plan {plan.plan_id} published", plan_id=plan.plan_id)
         return msg
 
     # -- inputs ---------------------------------------------------------------------------
@@ -200,6 +214,7 @@ class PlannerNode(Node):
             plan = self.replan(out, set(), {})
         except ScenarioError as e:
             self.get_logger().error(f"re-plan after {count} sensor updates failed: {e}")
+            self.diagnostics.set(WARN, f"re-plan after {count} sensor updates failed: {e}")
             return
         self.get_logger().info(f"re-planned {count} sensor updates in one batch")
         self.publish(plan)
@@ -223,6 +238,7 @@ class PlannerNode(Node):
         except ScenarioError as e:
             response.success, response.message = False, f"re-plan failed: {e}"
             self.get_logger().error(response.message)
+            self.diagnostics.set(WARN, response.message)
             return response
         self.get_logger().info(f"re-plan requested ({request.reason or 'no reason given'})")
         response.plan = self.publish(plan)
@@ -285,6 +301,9 @@ class PlannerNode(Node):
         settings = self.settings(self.get_parameter("replan_time_limit_s").value)
         plan = replan(self.scenario, self.plans[-1], state, settings)
         self.added, self.died = added, died
+        with self.store.transaction():
+            self.store.put("added", [asdict(x) for x in self.added])
+            self.store.put("died", sorted(self.died))
         return plan
 
 
@@ -321,7 +340,7 @@ def plan_collection_points(sensors: list[Sensor], plan: Plan) -> list[Collection
 
 
 def main(args=None) -> int:
-    return itf.run_node(PlannerNode, "planner", args=args)
+    return itf.run_node(PlannerNode, "planner", (StoreError,), args)
 
 
 if __name__ == "__main__":
