@@ -36,10 +36,11 @@ from uav_fleet_msgs.srv import Replan
 
 from ..core.collection_points import CollectionPoint
 from ..core.default_scenario import load_default_scenario
-from ..core.pipeline import ALGORITHMS, MODES, PlannerSettings, plan_mission
+from ..core.pipeline import PlannerSettings, plan_mission
 from ..core.plan import Plan, plan_from_json, plan_to_json
 from ..core.replan import FleetState, UavState, battery_to_plan_with, replan
 from ..core.scenario import MAX_SENSORS, Scenario, ScenarioError, Sensor, Uav, load_scenario
+from ..core.search.settings import Algorithm, Mode, SearchSettings
 from ..core.vehicle import TERMINAL_STATES, VehicleState
 from ..mission_store import StoreError
 from . import interfaces as itf
@@ -49,6 +50,8 @@ from .state import open_node_store
 
 #: A steady stream of sensor updates is re-planned at least this often (wall s).
 MAX_BURST_S = 2.0
+#: The search's defaults, which the parameters take.
+_DEFAULT = SearchSettings()
 
 
 class PlannerNode(Node):
@@ -56,21 +59,22 @@ class PlannerNode(Node):
 
     PARAMETERS = (
         Param("scenario_file", "", "Scenario YAML; empty = the built-in Mount Dandenong scenario"),
-        Param("mode", PlannerSettings.mode, "collaborative | non_collaborative (next re-plan)",
-              choices=MODES, read_only=False),
-        Param("algorithm", PlannerSettings.algorithm, "memetic (the project's) | paper (as published) "
-              "(next re-plan)", choices=ALGORITHMS, read_only=False),
-        Param("seed", PlannerSettings.seed, "Seed of every stochastic step (next re-plan)", 0, 2**31 - 1,
-              read_only=False),
+        Param("mode", str(_DEFAULT.mode), "How the UAVs share the network (next re-plan)",
+              choices=tuple(m.value for m in Mode), read_only=False),
+        Param("algorithm", str(_DEFAULT.algorithm), "memetic (the project's) or paper (as published) "
+              "(next re-plan)", choices=tuple(a.value for a in Algorithm), read_only=False),
+        Param("seed", _DEFAULT.seed, "Seed of every stochastic step (next re-plan)", 0, 2**63 - 1, read_only=False),
         Param("time_limit_s", 10.0, "Wall-clock cap of the first plan (s); the plan is reproducible when "
               "generations end it first", 0.01, 3600.0),
         Param("replan_time_limit_s", 0.5, "Wall-clock budget of a re-plan (s)", 0.01, 600.0, read_only=False),
         Param("replan_margin_s", 60.0, "Battery (s) held back per airborne UAV in a re-plan for the flight "
               "while it is computed and sent", 0.0, 3600.0, read_only=False),
-        Param("population", 30, "DE population size i_max (next re-plan)", 4, 10_000, read_only=False),
-        Param("generations", 20, "DE generations t_max (next re-plan)", 0, 1_000_000, read_only=False),
-        Param("f_m", PlannerSettings.f_m, "DE mutation scale F_M (next re-plan)", 0.0, 2.0, read_only=False),
-        Param("f_c", PlannerSettings.f_c, "DE crossover factor F_c (next re-plan)", 0.0, 1.0, read_only=False),
+        Param("population", _DEFAULT.population, "DE population size i_max (next re-plan)", 4, 10_000,
+              read_only=False),
+        Param("generations", _DEFAULT.generations, "DE generations t_max (next re-plan)", 0, 1_000_000,
+              read_only=False),
+        Param("f_m", _DEFAULT.f_m, "DE mutation scale F_M, in (0, 2] (next re-plan)", 0.0, 2.0, read_only=False),
+        Param("f_c", _DEFAULT.f_c, "DE crossover factor F_c (next re-plan)", 0.0, 1.0, read_only=False),
         Param("sensor_batch_s", 0.25, "Wall seconds without a sensor update that end a burst and re-plan it",
               0.0, 10.0, read_only=False),
     )
@@ -311,10 +315,10 @@ _SETTINGS = ("algorithm", "mode", "seed", "population", "generations", "f_m", "f
 
 
 def _settings(values: dict[str, object], time_limit: float) -> PlannerSettings:
-    return PlannerSettings(
+    return PlannerSettings(SearchSettings(
         algorithm=values["algorithm"], mode=values["mode"], seed=int(values["seed"]),
         population=int(values["population"]), generations=int(values["generations"]),
-        f_m=float(values["f_m"]), f_c=float(values["f_c"]), time_limit=float(time_limit))
+        f_m=float(values["f_m"]), f_c=float(values["f_c"]), time_limit=float(time_limit)))
 
 
 def _settings_problem(values: dict[str, object]) -> str | None:
