@@ -21,13 +21,13 @@ setup(
     name=PACKAGE,
     version="0.1.0",
     packages=find_packages(exclude=["test", "test.*"]),
-    package_data={f"{PACKAGE}.web": ["static/*"]},  # the operator page (served by web_view)
     data_files=[
         ("share/ament_index/resource_index/packages", [f"resource/{PACKAGE}"]),
         (f"share/{PACKAGE}", ["package.xml"]),
         *config_files(),
     ],
     package_data={PACKAGE: ["py.typed"],
+                  f"{PACKAGE}.web": ["static/*"],  # the operator page (served by web_view)
                   f"{PACKAGE}.bench": ["data/top/*.md", "data/top/*.csv", "data/top/instances/*.txt"]},
     install_requires=["setuptools"],
     extras_require={"bench": ["ortools>=9.10", "pyvrp>=0.14"]},
