@@ -109,7 +109,7 @@ def test_runtime_sets_are_applied_or_refused_with_the_reason(ros_graph) -> None:
     ok, reason = set_one("f_c", float("nan"))
     assert not ok
     assert set_one("seed", 5)[0] and set_one("mode", "non_collaborative")[0]
-    settings = node.settings(0.5)  # what the next re-plan uses
+    settings = node.settings(0.5).search  # what the next re-plan uses
     assert (settings.seed, settings.mode) == (5, "non_collaborative")
 
 
