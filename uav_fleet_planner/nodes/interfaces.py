@@ -305,7 +305,7 @@ def run_node(node_class, name: str, config_errors: tuple[type[BaseException], ..
     own = argv[1:argv.index("--ros-args")] if "--ros-args" in argv else argv[1:]
     if "-h" in own or "--help" in own:
         summary = (sys.modules[node_class.__module__].__doc__ or "").strip().split("\n\n")[0]
-        print(usage(name, summary, node_class.PARAMETERS))
+        print(usage(name, summary, getattr(node_class, "PARAMETERS", ())))
         return 0
     stop: list[int] = []
     previous = {sig: signal.getsignal(sig) for sig in (signal.SIGINT, signal.SIGTERM)}
