@@ -78,6 +78,22 @@ if ! have_browser && [ ! -f "$VENV/.stamp-browser" ]; then
   touch "$VENV/.stamp-browser"
 fi
 
+# 1c. iptables for the fault campaign's UDP loss (`make faults`, only inside its loopback-only
+#     namespace): Debian's package, installed with apt where we are root and it is missing.
+if ! command -v iptables >/dev/null 2>&1 && [ ! -f "$VENV/.stamp-iptables" ]; then
+  if [ "$(id -u)" = 0 ] && command -v apt-get >/dev/null 2>&1; then
+    say "installing iptables with apt-get (for make faults; log in log/apt-iptables.log)"
+    mkdir -p log
+    { DEBIAN_FRONTEND=noninteractive apt-get install -y --no-install-recommends iptables ||
+      { apt-get update && DEBIAN_FRONTEND=noninteractive apt-get install -y --no-install-recommends iptables; }; } \
+      >log/apt-iptables.log 2>&1 ||
+      say "warning: apt-get could not install iptables; make faults will skip its UDP-loss rows"
+  else
+    say "no iptables and not root with apt-get: make faults will skip its UDP-loss rows"
+  fi
+  touch "$VENV/.stamp-iptables"
+fi
+
 # 2. colcon build of both packages (skipped when no build input changed; Python sources are
 #    symlinked, so editing them needs no rebuild).
 if [ "$MODE" = wheels ]; then
@@ -89,8 +105,12 @@ packages=$(find uav_fleet_planner -name __init__.py | sort)
 want=$(hash_of $inputs <(echo "$inputs $packages $MODE"))
 if [ "$(cat install/.stamp-build 2>/dev/null)" != "$want" ] || [ ! -f install/setup.bash ]; then
   say "colcon build --symlink-install --base-paths . msg_defs"
-  "$VENV/bin/python" -m colcon build --symlink-install --base-paths . msg_defs \
-    --event-handlers console_cohesion- summary+ 2>&1 | grep -v "^WARNING: Location\|local_setup.\*. files\|byte-compiling is disabled\|^--- stderr\|^---$\|^$" || true
+  # a failed build stops here (pipefail), even when an older install/ is still in place
+  if ! "$VENV/bin/python" -m colcon build --symlink-install --base-paths . msg_defs \
+    --event-handlers console_cohesion- summary+ 2>&1 |
+    { grep -v "^WARNING: Location\|local_setup.\*. files\|byte-compiling is disabled\|^--- stderr\|^---$\|^$" || true; }; then
+    die "colcon build failed (see log/latest_build)"
+  fi
   [ -x install/uav_fleet_planner/lib/uav_fleet_planner/planner ] || die "colcon build failed (see log/latest_build)"
   echo "$want" > install/.stamp-build
 fi

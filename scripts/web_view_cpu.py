@@ -37,7 +37,7 @@ def main() -> int:
     p.add_argument("--time-scale", type=float, default=120.0)
     p.add_argument("--no-browser", action="store_true", help="measure with no page connected")
     args = p.parse_args()
-    web = subprocess.Popen([str(LIB / "web_view"), "--ros-args", "-p", "port:=0", "-p", "use_sim_time:=true"],
+    web = subprocess.Popen([str(LIB / "web_view"), "--ros-args", "-p", "port:=0"],
                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     lines: list[str] = []
     url_seen, page_seen = threading.Event(), threading.Event()

@@ -3,9 +3,10 @@
 Listens to ``/fleet/plan``, every ``/<uav_id>/status`` and ``/<uav_id>/sensor_data``; keeps
 the sensor ledger (pending, assigned, collected, abandoned with a reason) and every upload
 (who, when, bytes), and publishes the ledger on ``/fleet/progress``. A UAV whose status goes
-silent, that reports FAILED or LOST, whose battery falls below what the rest of its route
-needs, or that never reports within ``startup_timeout_s``, is dropped: its sensors are
-released and ``/planner/replan`` is called for the survivors. A dropped UAV that comes back
+silent, that reports FAILED or LOST, or that never reports within ``startup_timeout_s``, is
+dropped: its sensors are released and ``/planner/replan`` is called for the survivors. A UAV
+whose battery falls below what the rest of its route needs is re-planned (once per plan) a
+route it can fly, staying in the mission. A dropped UAV that comes back
 is flown to the dock by its (empty) route of the re-plan; what it still reads is recorded, and
 a survivor's route that holds such a sensor is re-planned. When every UAV has landed or
 dropped out the mission is finalised: each sensor ends collected or abandoned with a reason.
@@ -20,9 +21,9 @@ from __future__ import annotations
 
 import sys
 import time
+from functools import partial
 
 from diagnostic_msgs.msg import DiagnosticArray
-from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 
@@ -40,10 +41,11 @@ from ..core.vehicle import TERMINAL_STATES, VehicleState
 from ..core.default_scenario import load_default_scenario
 from ..core.dropout import DropoutDetector, remaining_route_need
 from ..core.ledger import SensorLedger, SensorState
-from ..core.scenario import ScenarioError, load_scenario
+from ..core.scenario import Uav, load_scenario
 from ..mission_store import StoreError, UploadRecord
 from . import interfaces as itf
 from .diagnostics import DIAGNOSTICS, ERROR, OK, WARN, Diagnostics
+from .parameters import Param, declare
 from .state import open_node_store
 
 #: States in which the rest of the route still has to be flown (battery check applies).
@@ -53,20 +55,25 @@ FLYING_ROUTE = (VehicleState.TAKING_OFF, VehicleState.EN_ROUTE, VehicleState.COL
 class CoordinatorNode(Node):
     """The fleet's sensor ledger and drop-out watchdog."""
 
+    PARAMETERS = (
+        Param("scenario_file", "", "Scenario YAML; empty = the built-in default"),
+        Param("status_timeout_s", 3.0, "Wall seconds of status silence that drop a UAV", 0.1, 3600.0,
+              read_only=False),
+        Param("startup_timeout_s", 20.0, "Wall seconds after (re)start within which every UAV must report, "
+              "else it is dropped", 0.1, 3600.0),
+        Param("battery_margin_s", 30.0, "Battery below the rest of the route's need by more than this drops a UAV",
+              0.0, 3600.0, read_only=False),
+        Param("planner_timeout_s", 5.0, "Wall seconds without the planner's diagnostics (or a re-plan answer) "
+              "that make it silent", 0.1, 3600.0, read_only=False),
+        Param("clock_timeout_s", 2.0, "use_sim_time: wall seconds without /clock advancing that make the clock "
+              "stopped", 0.1, 3600.0, read_only=False),
+        Param("check_rate_hz", 5.0, "Wall-clock rate of drop-out checks and progress", 0.1, 1000.0),
+    )
+
     def __init__(self, **kwargs) -> None:
         super().__init__("coordinator", **kwargs)
-        d = ParameterDescriptor
-        self.declare_parameter("scenario_file", "", d(description="Scenario YAML; empty = built-in default"))
-        self.declare_parameter("status_timeout_s", 3.0, d(description="Wall seconds of status silence that drop a UAV"))
-        self.declare_parameter("startup_timeout_s", 20.0, d(
-            description="Wall seconds after (re)start within which every UAV must report, else it is dropped"))
-        self.declare_parameter("battery_margin_s", 30.0,
-                               d(description="Battery below the rest of the route's need by more than this drops a UAV"))
-        self.declare_parameter("planner_timeout_s", 5.0, d(
-            description="Wall seconds without the planner's diagnostics (or a re-plan answer) that make it silent"))
-        self.declare_parameter("clock_timeout_s", 2.0, d(
-            description="use_sim_time: wall seconds without /clock advancing that make the clock stopped"))
-        self.declare_parameter("check_rate_hz", 5.0, d(description="Wall-clock rate of drop-out checks and progress"))
+        declare(self, self.PARAMETERS)
+        self.add_post_set_parameters_callback(self._apply_parameters)
         path = self.get_parameter("scenario_file").value
         self.scenario = load_scenario(path) if path else load_default_scenario()
         self.uavs = {u.id: u for u in self.scenario.uavs}
@@ -91,6 +98,7 @@ class CoordinatorNode(Node):
         self.latest: dict[str, UavStatus] = {}
         self._seen: dict[str, float] = {}  # uav id -> wall time of its latest status
         self._returned: set[str] = set()  # dropped UAVs heard from again
+        self.short_of_battery: dict[str, int] = {}  # uav id -> plan whose route it was found short of battery for
         self.detector = DropoutDetector(
             self.status_timeout_s, float(self.get_parameter("startup_timeout_s").value), expected=self.uavs,
             started=time.monotonic(), dropped=self.dropped,
@@ -112,13 +120,26 @@ class CoordinatorNode(Node):
         self.create_subscription(FleetPlan, itf.FLEET_PLAN, self.on_plan, itf.LATCHED)
         self.create_subscription(SensorNetwork, itf.FLEET_NETWORK, self.on_network, itf.LATCHED)
         self.create_subscription(DiagnosticArray, DIAGNOSTICS, self.on_diagnostics, 10)
-        for uav_id in self.uavs:
-            self.create_subscription(UavStatus, itf.uav_topic(uav_id, "status"), self.on_status, itf.STREAM)
+        for uav_id, uav in self.uavs.items():
+            self.create_subscription(UavStatus, itf.uav_topic(uav_id, "status"), partial(self.on_status, uav=uav),
+                                     itf.STREAM)
             self.create_subscription(SensorData, itf.uav_topic(uav_id, "sensor_data"),
                                      lambda msg, u=uav_id: self.on_sensor_data(u, msg), itf.STREAM)
         self.replan_client = self.create_client(Replan, itf.REPLAN_SERVICE)
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         self.create_timer(1.0 / float(self.get_parameter("check_rate_hz").value), self.check, clock=steady)
+
+    def _apply_parameters(self, changed: list) -> None:
+        """Apply a runtime change of a timeout or the margin (their ranges were checked on set)."""
+        for p in changed:
+            if p.name == "status_timeout_s":
+                self.status_timeout_s = self.detector.status_timeout_s = float(p.value)
+            elif p.name == "battery_margin_s":
+                self.margin_s = float(p.value)
+            elif p.name == "planner_timeout_s":
+                self.planner_timeout_s = float(p.value)
+            elif p.name == "clock_timeout_s":
+                self.clock_timeout_s = float(p.value)
 
     # -- state on disk --------------------------------------------------------------------
 
@@ -169,10 +190,8 @@ class CoordinatorNode(Node):
         self.get_logger().info(f"plan {msg.plan_id}: {self.ledger.counts()}")
         self.publish_progress()
 
-    def on_status(self, msg: UavStatus) -> None:
-        problem = itf.check_status(msg)
-        if problem is None and msg.uav_id not in self.uavs:
-            problem = f"status from unknown UAV id {msg.uav_id!r}"
+    def on_status(self, msg: UavStatus, uav: Uav) -> None:
+        problem = itf.check_status(msg, uav)
         if problem:
             self.get_logger().warning(f"ignoring status: {problem}", throttle_duration_sec=2.0)
             return
@@ -254,6 +273,13 @@ class CoordinatorNode(Node):
     def check(self) -> None:
         now = time.monotonic()
         for drop in self.detector.check(now):
+            if drop.short:  # still flying: a re-plan gives it a route it can fly (once per plan)
+                if self.short_of_battery.get(drop.uav_id) != self.ledger.plan_id and not self.finished:
+                    self.short_of_battery[drop.uav_id] = self.ledger.plan_id
+                    self._replan_wanted = True
+                    self._save(replan_wanted=True)
+                    self.get_logger().warning(f"{drop.uav_id}: {drop.reason}; re-planning a route it can fly")
+                continue
             self.dropped[drop.uav_id] = drop.reason
             released = self.ledger.release_uav(drop.uav_id, drop.reason)
             self._replan_wanted = True
@@ -271,18 +297,20 @@ class CoordinatorNode(Node):
             self.request_replan()
         if not self.finished and self.mission_over():
             self.finished = True
-            ended = self.ledger.finalize("mission ended")
+            ended = self.ledger.finalize("mission ended" + ("; planner silent, no re-plan" if self._replan_wanted else ""))
             self._save(finished=True)
             self.get_logger().info(f"mission finished: {self.ledger.counts()}; {len(ended)} sensors abandoned at the end")
         self.report_health(now)
         self.publish_progress()
 
     def mission_over(self) -> bool:
-        """Every UAV of the fleet has landed or dropped out (and no re-plan is under way); a
-        dropped UAV that came back must land or go silent again first."""
-        if self._replan_wanted or self._replan_future is not None or self.ledger.plan_id < 0:
-            return False
+        """Every UAV of the fleet has landed or dropped out, and no re-plan is under way or
+        wanted (unless the planner is silent); a dropped UAV that came back must land or go
+        silent again first."""
         now = time.monotonic()
+        if self._replan_future is not None or self.ledger.plan_id < 0 or \
+                (self._replan_wanted and not self._planner_silent(now)):
+            return False
         for uav_id in self.uavs:
             state = self.last_state.get(uav_id)
             terminal = state is not None and VehicleState(state) in TERMINAL_STATES
@@ -292,6 +320,11 @@ class CoordinatorNode(Node):
             elif not terminal:
                 return False
         return True
+
+    def _planner_silent(self, now: float) -> bool:
+        """No planner diagnostics for ``planner_timeout_s`` (or none at all since the start)."""
+        heard = self._started if self._planner_heard is None else self._planner_heard
+        return now - heard > self.planner_timeout_s
 
     def request_replan(self) -> None:
         if not self.replan_client.service_is_ready():
@@ -303,7 +336,7 @@ class CoordinatorNode(Node):
             dropped_uav_ids=sorted(self.dropped),
             uav_states=[s for u, s in sorted(self.latest.items()) if u not in self.dropped],
             collected_sensor_ids=self.ledger.ids(SensorState.COLLECTED),
-            reason="; ".join(f"{u}: {r}" for u, r in sorted(self.dropped.items())) or "sensors read by a dropped UAV",
+            reason="; ".join(f"{u}: {r}" for u, r in sorted(self.dropped.items())) or "a route to shorten or re-check",
         )
         self._replan_started = time.monotonic()
         self._replan_future = self.replan_client.call_async(request)
@@ -382,7 +415,7 @@ class CoordinatorNode(Node):
 
 
 def main(args=None) -> int:
-    return itf.run_node(CoordinatorNode, "coordinator", (ScenarioError, StoreError, ValueError, OSError), args)
+    return itf.run_node(CoordinatorNode, "coordinator", (StoreError,), args)
 
 
 if __name__ == "__main__":
