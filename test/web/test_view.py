@@ -94,11 +94,12 @@ def test_flown_track_grows_by_steps_and_battery_comes_from_its_topic() -> None:
     assert view.delta() is None
 
 
-def test_warnings_from_diagnostics_and_logs_are_events_once() -> None:
+def test_warnings_from_diagnostics_and_logs_are_events_once_per_change() -> None:
     view = _view()
     diag = DiagnosticArray(status=[DiagnosticStatus(level=DiagnosticStatus.OK, name="planner", message="ok"),
                                    DiagnosticStatus(level=DiagnosticStatus.WARN, name="uav_1", message="link weak")])
     view.on_diagnostics(diag, wall=10.0)
+    diag.status[1].message = "link weak (3 s)"  # the same level again: no new event
     view.on_diagnostics(diag, wall=11.0)
     view.on_log(Log(level=Log.INFO, name="coordinator", msg="plan 0"), wall=12.0)
     view.on_log(Log(level=Log.ERROR, name="coordinator", msg="planner refused the re-plan: unknown UAV uav_9"),
@@ -106,6 +107,12 @@ def test_warnings_from_diagnostics_and_logs_are_events_once() -> None:
     events = view.delta()["events"]
     assert [(e["level"], e["text"]) for e in events] == [
         ("warn", "uav_1: link weak"), ("error", "coordinator: planner refused the re-plan: unknown UAV uav_9")]
+    diag.status[1].level = DiagnosticStatus.OK
+    view.on_diagnostics(diag, wall=12.0)
+    diag.status[1].level = DiagnosticStatus.ERROR
+    diag.status[1].message = "link lost"
+    view.on_diagnostics(diag, wall=13.0)
+    assert [e["text"] for e in view.delta()["events"]] == ["uav_1: link lost"], "back to OK, then ERROR: an event"
 
 
 def test_campaign_messages_flatten_to_printable_fields() -> None:

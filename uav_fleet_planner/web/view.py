@@ -28,7 +28,7 @@ TRACK_STEP_M = 5.0
 TRACK_MAX_POINTS = 4000
 #: Events kept (the oldest go first).
 EVENTS_MAX = 200
-#: The same log or diagnostic text from the same source is shown again only after this long (s).
+#: The same log line from the same node is shown again only after this long (s).
 REPEAT_S = 30.0
 #: Diagnostic levels (``diagnostic_msgs/DiagnosticStatus``) and log severities (``rcl_interfaces/Log``).
 DIAG_LEVELS = {1: "warn", 2: "error", 3: "error"}
@@ -83,6 +83,7 @@ class FleetView:
         self._new_events: list[dict] = []
         self._trigger_wall: float | None = None
         self._said: dict[tuple[str, str], float] = {}
+        self._diag_levels: dict[str, int] = {}
 
     # -- inputs -------------------------------------------------------------------------------
 
@@ -235,12 +236,15 @@ class FleetView:
             self._dirty_uavs.add(uav_id)
 
     def on_diagnostics(self, msg: Any, wall: float | None = None) -> None:
-        """``DiagnosticArray``: every status at WARN or worse becomes an event (a repeat only after a while)."""
+        """``DiagnosticArray``: a status that turns WARN or worse (from a lower level) becomes an event."""
+        wall = time.time() if wall is None else wall
         for status in msg.status:
-            level = DIAG_LEVELS.get(int.from_bytes(status.level, "little") if isinstance(status.level, bytes)
-                                    else int(status.level))
-            if level:
-                self.note("diagnostic", level, status.name, status.message, _stamp_s(msg), wall)
+            raw = int.from_bytes(status.level, "little") if isinstance(status.level, bytes) else int(status.level)
+            before = self._diag_levels.get(status.name, 0)
+            self._diag_levels[status.name] = raw
+            level = DIAG_LEVELS.get(raw)
+            if level and raw != before:
+                self.event("diagnostic", level, f"{status.name}: {status.message}", _stamp_s(msg), wall)
 
     def on_log(self, msg: Any, wall: float | None = None) -> None:
         """``rcl_interfaces/Log`` from ``/rosout`` at WARN or worse (refusals, ignored input) is an event."""
@@ -271,7 +275,7 @@ class FleetView:
         self._new_events.append(e)
 
     def note(self, kind: str, level: str, source: str, text: str, t: float | None, wall: float | None) -> None:
-        """An event from a log line or diagnostic, unless the same text came from ``source`` lately."""
+        """An event from a log line, unless the same text came from ``source`` lately."""
         wall = time.time() if wall is None else wall
         key = (source, text)
         if wall - self._said.get(key, -math.inf) < REPEAT_S:
