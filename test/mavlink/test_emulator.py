@@ -49,7 +49,7 @@ def test_heartbeat_1hz_and_no_streams_until_requested(port, vehicle, gcs):
 
 def test_position_zero_until_fix_then_guided_and_arming_allowed(port, vehicle, gcs, until):
     link = gcs(port)
-    vehicle(port, gps_fix_delay_s=1.5, ekf_settle_s=0.0)
+    vehicle(port, gps_fix_delay_s=1.5, ekf_settle_s=0.0, prearm_delay_s=0.0)
     assert link.wait_heartbeat(3)
     set_message_interval(link, mav.MAVLINK_MSG_ID_GLOBAL_POSITION_INT, 20.0)
     first = collect(link, {"GLOBAL_POSITION_INT"}, 0.3)
@@ -79,7 +79,7 @@ def test_guided_falls_back_while_ekf_settles(port, vehicle, gcs):
 
 def test_rerequests_on_timeout_and_invalid_sequence(port, vehicle, gcs):
     link = gcs(port)
-    vehicle(port, item_timeout_s=0.2)
+    vehicle(port, item_timeout_s=0.2, legacy_requests=False)
     assert link.wait_heartbeat(3)
     with link.subscribe({"MISSION_REQUEST_INT", "MISSION_ACK"}) as sub:
         link.send(link.conn.mav.mission_count_encode(1, 1, 3, mav.MAV_MISSION_TYPE_MISSION))
@@ -122,3 +122,42 @@ def test_runs_as_a_module(port, gcs):
     finally:
         proc.terminate()
         proc.wait(timeout=5)
+
+
+def test_prearm_checks_as_arducopter(port, vehicle, gcs, until):
+    """Pre-arm bit unhealthy and EKF flags 0xa7 until prearm_delay_s after the fix (then 0x33f);
+    an ARM before that is refused with a PreArm STATUSTEXT, as SITL does."""
+    link = gcs(port)
+    emu = vehicle(port, gps_fix_delay_s=0.0, ekf_settle_s=0.0, prearm_delay_s=1.5)
+    assert link.wait_heartbeat(3)
+    link.request_streams()
+    assert until(lambda: link.telemetry().ekf_flags is not None and link.telemetry().prearm_ok is not None, 2.0)
+    tel = link.telemetry()
+    assert tel.ekf_flags == 0xA7 and tel.prearm_ok is False and tel.position_valid and not tel.ready_to_arm
+    with link.subscribe({"STATUSTEXT"}) as sub:
+        with pytest.raises(CommandError, match="MAV_RESULT_FAILED"):
+            send_command(link, mav.MAV_CMD_COMPONENT_ARM_DISARM, (1,))
+        assert sub.get(1.0).text.startswith("PreArm:")
+    assert emu.arm_refusals == 1
+    assert until(lambda: link.telemetry().ready_to_arm, 3.0)
+    assert link.telemetry().ekf_flags == 0x33F
+
+
+def test_mission_download_and_legacy_requests_by_default(port, vehicle, gcs, route):
+    """ArduPilot flavour: uploads driven by the legacy MISSION_REQUEST; item 0 comes back as home."""
+    from uav_fleet_planner.mavlink.mission import build_mission
+    from uav_fleet_planner.mavlink.protocol import download_mission, upload_mission
+
+    emu = vehicle(port, home_alt=584.0)
+    link = gcs(port)
+    assert link.wait_heartbeat(3)
+    with link.subscribe({"MISSION_REQUEST", "MISSION_REQUEST_INT"}) as sub:
+        upload_mission(link, build_mission(route()).items)
+        kinds = set()
+        while (m := sub.get(0.0)) is not None:
+            kinds.add(m.get_type())
+    assert kinds == {"MISSION_REQUEST"}
+    got = download_mission(link)
+    assert len(got) == len(emu.mission) == 6
+    assert (got[0].frame, got[0].alt) == (mav.MAV_FRAME_GLOBAL, pytest.approx(584.0))
+    assert got[-1].command == mav.MAV_CMD_NAV_LAND

@@ -15,7 +15,7 @@ mav = mavutil.mavlink
 
 
 def test_qgc_plan_structure(route):
-    r = route(hover_s=2.5)
+    r = route(hover_s=2.5)  # uploaded as a 3 s hold (whole seconds, rounded up)
     doc = json.loads(json.dumps(to_qgc_plan(r, "px4")))
     assert doc["fileType"] == "Plan" and doc["version"] == 1
     m = doc["mission"]
@@ -28,7 +28,7 @@ def test_qgc_plan_structure(route):
     assert [i["doJumpId"] for i in items] == [1, 2, 3, 4, 5]
     for item, wp in zip(items[1:4], r.waypoints):
         assert item["frame"] == mav.MAV_FRAME_GLOBAL_RELATIVE_ALT and len(item["params"]) == 7
-        assert item["params"][0] == 2.5 and item["params"][4:] == [wp.lat, wp.lon, r.altitude_m]
+        assert item["params"][0] == 3.0 and item["params"][4:] == [wp.lat, wp.lon, r.altitude_m]
     assert to_qgc_plan(r)["mission"]["firmwareType"] == mav.MAV_AUTOPILOT_ARDUPILOTMEGA
 
 

@@ -17,19 +17,21 @@ def _check_items(emu, plan):
     assert [m.seq for m in emu.mission] == [it.seq for it in plan.items]
     assert [m.command for m in emu.mission] == [it.command for it in plan.items]
     for m, it in zip(emu.mission, plan.items):
+        if plan.autopilot == "ardupilot" and it.seq == 0:
+            continue  # ArduPilot keeps its own home at item 0
         assert m.x == int(round(it.lat * 1e7)) and m.y == int(round(it.lon * 1e7))
         assert m.param1 == pytest.approx(it.param1) and m.z == pytest.approx(it.alt)
 
 
 def test_mission_items_layout(route):
-    route = route(hover_s=4.5)
+    route = route(hover_s=4.2)
     ap, px4 = build_mission(route, "ardupilot"), build_mission(route, "px4")
     assert [i.command for i in ap.items] == [mav.MAV_CMD_NAV_WAYPOINT, mav.MAV_CMD_NAV_TAKEOFF] + \
         [mav.MAV_CMD_NAV_WAYPOINT] * 3 + [mav.MAV_CMD_NAV_LAND]
     assert ap.items[0].frame == mav.MAV_FRAME_GLOBAL and ap.items[0].lat == route.dock_lat  # home
     assert [i.command for i in px4.items] == [i.command for i in ap.items[1:]]
     assert ap.waypoint_seqs == (2, 3, 4) and px4.waypoint_seqs == (1, 2, 3)
-    assert all(ap.items[s].param1 == 4.5 for s in ap.waypoint_seqs)
+    assert all(ap.items[s].param1 == 5.0 for s in ap.waypoint_seqs)  # 4.2 s rounded up to whole seconds
     assert ap.items[ap.takeoff_seq].alt == route.altitude_m and ap.items[ap.land_seq].alt == 0
     assert ap.waypoint_index(3) == 1 and ap.waypoint_index(1) == -1 and ap.waypoint_index(5) == -1
 

@@ -23,6 +23,7 @@ from uav_fleet_planner.demo import MissionRecorder
 from uav_fleet_planner.mavlink import mavutil
 from uav_fleet_planner.mavlink.emulator import EmulatorConfig, VehicleEmulator
 from uav_fleet_planner.mavlink.export import write_route_files
+from uav_fleet_planner.mavlink.mission import hold_s
 from uav_fleet_planner.nodes import interfaces as itf
 from uav_fleet_planner.nodes.coordinator import CoordinatorNode
 from uav_fleet_planner.nodes.planner import PlannerNode
@@ -167,8 +168,7 @@ def mission_matches_route(f: Fleet, uav_id: str, route) -> None:
     items = waypoint_items(f, uav_id)
     assert [(it.x, it.y) for it in items] == [(round(w.latitude * 1e7), round(w.longitude * 1e7))
                                               for w in route.waypoints]
-    assert [it.param1 for it in items] == pytest.approx([w.departure_s - w.arrival_s for w in route.waypoints],
-                                                        abs=1e-3)
+    assert [it.param1 for it in items] == [hold_s(w.departure_s - w.arrival_s) for w in route.waypoints]
 
 
 # -- tests ----------------------------------------------------------------------------------------
@@ -188,7 +188,7 @@ def test_two_vehicles_fly_the_plan_over_mavlink_and_land(fleet, tmp_path) -> Non
         emu = f.emulators[uav_id]
         # every item from take-off to land reported reached, in order
         first = 1 if f.autopilot[uav_id] == "ardupilot" else 0
-        assert emu.reached == list(range(first, len(emu.mission))), emu.reached
+        assert emu.reached == list(range(first, len(emu.mission) - 1)), emu.reached  # none for NAV_LAND
         landed_at_dock(f, uav_id)
         planned = sorted(s for w in route.waypoints for s in w.sensor_ids)
         assert sorted(f.recorder.latest[uav_id].sensors_collected) == planned
@@ -247,7 +247,7 @@ def test_heartbeat_loss_drops_the_vehicle_and_the_survivor_flies_the_replan(flee
     # the survivor's emulator got plan 1 by the mission protocol and flew it to the end
     assert f.emulators[survivor].received.get("MISSION_COUNT", 0) >= 2
     mission_matches_route(f, survivor, new_route)
-    seqs = list(range(2, len(f.emulators[survivor].mission)))  # ArduPilot: home 0, take-off 1
+    seqs = list(range(2, len(f.emulators[survivor].mission) - 1))  # home 0, take-off 1; none for NAV_LAND
     assert f.emulators[survivor].reached[-len(seqs):] == seqs, f.emulators[survivor].reached
     landed_at_dock(f, survivor)
     no_sensor_lost(f.recorder.progress)
@@ -289,7 +289,7 @@ def undeclared_keys(params_file: Path, connection_override: str) -> dict[str, li
     doc = parameter_dict_from_yaml_file  # rclpy's own parsing of the node sections
     import yaml
 
-    nodes = sorted(yaml.safe_load(params_file.read_text()))
+    nodes = sorted(k for k in yaml.safe_load(params_file.read_text()) if k.endswith("/uav_proxy"))
     found = {}
     context = Context()
     rclpy.init(context=context, args=["--ros-args", "--params-file", str(params_file)])
@@ -323,7 +323,7 @@ def test_fleet_sitl_yaml_sets_only_declared_proxy_parameters(tmp_path) -> None:
     """rclpy ignores undeclared parameters silently: every key in the file must be one the proxy declares."""
     # tcp to a closed port: the backend retries in the background, nothing is contacted
     connection = f"tcp:127.0.0.1:{closed_tcp_port()}"
-    assert undeclared_keys(FLEET_SITL, connection) == {f"/uav_{i}/uav_proxy": [] for i in range(1, 5)}
+    assert undeclared_keys(FLEET_SITL, connection) == {f"/uav_{i}/uav_proxy": [] for i in range(1, 3)}
     # the check does catch a stray key
     bad = tmp_path / "bad.yaml"
     bad.write_text("/uav_1/uav_proxy:\n  ros__parameters:\n    uav_id: uav_1\n    backend: mavlink\n"

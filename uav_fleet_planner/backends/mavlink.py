@@ -4,13 +4,31 @@ A worker thread owns the link and runs the slow exchanges in order: connect, req
 streams, upload the mission (and, in flight, set the current item), the start sequence and
 return-to-dock. :meth:`MavlinkBackend.step` never blocks: it reads the telemetry snapshot.
 
-Start sequence, ArduCopter: wait for a valid position, GUIDED (confirmed by HEARTBEAT, as it
-may fall back to STABILIZE right after boot), arm, MAV_CMD_MISSION_START (ArduCopter switches
-to AUTO itself). PX4: wait for a position, arm, MAV_CMD_DO_SET_MODE AUTO.MISSION. Refusals
-that may clear (FAILED, TEMPORARILY_REJECTED, no ACK) are retried until ``arm_timeout_s``; others
-(DENIED, UNSUPPORTED, ...) fail at once. Any error puts the vehicle in FAILED, ``detail``
-naming the MAV_RESULT or MAV_MISSION_RESULT. No HEARTBEAT for ``heartbeat_timeout_s`` -> LOST
-(while it lasts). Link health uses the wall clock; ``now`` is not needed by this backend.
+Start sequence, ArduCopter: wait until the vehicle says it can arm (SYS_STATUS pre-arm bit
+healthy and EKF_STATUS_REPORT with an absolute position: on SITL ~30 s after a position first
+appears), GUIDED (confirmed by HEARTBEAT, as it may fall back to STABILIZE right after boot),
+arm, MAV_CMD_MISSION_START (ArduCopter switches to AUTO itself). PX4: the same wait, arm,
+MAV_CMD_DO_SET_MODE AUTO.MISSION. Refusals that may clear (FAILED, TEMPORARILY_REJECTED, no
+ACK) are retried every ``retry_period_s`` until ``arm_timeout_s``; others (DENIED, UNSUPPORTED,
+...) fail at once. Any refusal puts the vehicle in FAILED, ``detail`` naming the MAV_RESULT or
+MAV_MISSION_RESULT.
+
+Every upload is read back (mission download) and compared with the plan; a difference is a
+failure. A re-plan in flight never leaves the vehicle on a half-written or finished mission:
+the vehicle first holds where it is (GUIDED; PX4 AUTO.LOITER), the new mission goes up and is
+verified, the current item is set to the new first waypoint, then AUTO resumes there. (While
+AUTO flies, ArduCopter restarts each replaced item as it arrives and, if the running item ends
+mid-upload, ends the mission and loiters.)
+
+States follow the vehicle: IDLE until it is armed, TAKING_OFF until the take-off item is done,
+never back to TAKING_OFF afterwards (ArduCopter resets MISSION_CURRENT to 1 at touchdown before
+its HEARTBEAT shows it disarmed), LANDED once disarmed after flying. No HEARTBEAT for
+``heartbeat_timeout_s`` -> LOST (at any point, also while a command or an upload runs; the job
+resumes when the link is back); none ever within ``connect_timeout_s`` -> LOST. Link health uses
+the wall clock; ``now`` is not needed by this backend. Battery seconds: :mod:`.battery`.
+
+A proxy restarted mid-mission re-attaches: when the vehicle is already armed and its mission
+(downloaded) equals the route's, nothing is uploaded and flight continues from MISSION_CURRENT.
 """
 
 from __future__ import annotations
@@ -24,18 +42,27 @@ from typing import Callable
 import pymap3d
 
 from ..mavlink import mavutil
+from ..core.vehicle import FlightRoute, VehicleState, VehicleStatus
 from ..mavlink.link import DEFAULT_STREAMS, MavLink
-from ..mavlink.mission import AUTOPILOTS, MissionPlan, build_mission
-from ..mavlink.protocol import CommandError, MissionUploadError, send_command, set_current_item, upload_mission
+from ..mavlink.mission import AUTOPILOTS, MissionPlan, build_mission, mission_differences
+from ..mavlink.protocol import (
+    CommandError,
+    MissionDownloadError,
+    MissionUploadError,
+    download_mission,
+    send_command,
+    set_current_item,
+    upload_mission,
+)
 from ..mavlink.signing import SigningKey
-from .base import FlightRoute, VehicleState, VehicleStatus
+from .battery import BatteryEstimate
 
 mav = mavutil.mavlink
 
 #: Results worth retrying until the deadline (None: no COMMAND_ACK at all).
 RETRYABLE = {None, mav.MAV_RESULT_FAILED, mav.MAV_RESULT_TEMPORARILY_REJECTED}
 COPTER_GUIDED, COPTER_AUTO = 4, 3
-PX4_AUTO, PX4_MISSION = 4, 4
+PX4_AUTO, PX4_LOITER, PX4_MISSION = 4, 3, 4
 #: Within this horizontal distance (m) of its waypoint a vehicle counts as hovering there.
 AT_WAYPOINT_M = 3.0
 
@@ -49,7 +76,8 @@ class MavlinkBackend:
                  position_timeout_s: float = 120.0, arm_timeout_s: float = 60.0,
                  command_timeout_s: float = 1.0, command_retries: int = 3,
                  mission_timeout_s: float = 1.5, mission_retries: int = 5,
-                 battery_endurance_s: float = 1200.0, stream_rates: dict[int, float] | None = None):
+                 battery_capacity_s: float = 1200.0, retry_period_s: float = 2.0,
+                 stream_rates: dict[int, float] | None = None):
         if autopilot not in AUTOPILOTS:
             raise ValueError(f"autopilot must be one of {AUTOPILOTS}, not {autopilot!r}")
         self.uav_id, self.connection, self.autopilot = uav_id, connection, autopilot
@@ -59,7 +87,8 @@ class MavlinkBackend:
         self.position_timeout_s, self.arm_timeout_s = position_timeout_s, arm_timeout_s
         self._cmd_kw = {"timeout": command_timeout_s, "retries": command_retries}
         self._mission_kw = {"timeout": mission_timeout_s, "retries": mission_retries}
-        self.battery_endurance_s = battery_endurance_s
+        self.battery = BatteryEstimate(battery_capacity_s)
+        self.retry_period_s = retry_period_s
         self.stream_rates = DEFAULT_STREAMS if stream_rates is None else stream_rates
         self.link: MavLink | None = None
         self._lock = threading.Lock()
@@ -71,7 +100,9 @@ class MavlinkBackend:
         self._collected: list[int] = []
         self._missed: dict[int, str] = {}
         self._started = self._flying = self._returning = self._landed = self._switching = False
+        self._progress = -1  # highest mission item seen current in this plan while flying
         self._failed = ""
+        self._lost = ""  # set when the vehicle never answered
         self._thread = threading.Thread(target=self._work, name=f"mavlink-backend-{uav_id}", daemon=True)
         self._thread.start()
 
@@ -119,6 +150,8 @@ class MavlinkBackend:
         if tel is not None:
             lat, lon, z = tel.lat, tel.lon, tel.rel_alt
             pct = 100.0 if tel.battery_pct is None else tel.battery_pct
+            if state in (VehicleState.EN_ROUTE, VehicleState.COLLECTING) and tel.battery_time_s is not None:
+                self.battery.add(tel.battery_time_s, pct)  # cruise and hover only (see .battery)
             if plan is not None:
                 r = plan.route
                 if tel.position_valid:
@@ -127,12 +160,12 @@ class MavlinkBackend:
                 else:
                     x, y, lat, lon = r.dock_x, r.dock_y, r.dock_lat, r.dock_lon
                 if self._flying:
-                    wp = plan.waypoint_index(tel.mission_current)
+                    wp = plan.waypoint_index(max(tel.mission_current, self._progress))
                     if state == VehicleState.EN_ROUTE and wp >= 0:
                         w = r.waypoints[wp]
                         if math.hypot(w.x - x, w.y - y) <= AT_WAYPOINT_M:
                             state = VehicleState.COLLECTING
-        return VehicleStatus(self.uav_id, state, x, y, z, lat, lon, pct / 100.0 * self.battery_endurance_s, pct,
+        return VehicleStatus(self.uav_id, state, x, y, z, lat, lon, self.battery.seconds_left(pct), pct,
                              wp, collected, missed, detail)
 
     def close(self) -> None:
@@ -147,24 +180,27 @@ class MavlinkBackend:
     def _state(self, tel) -> tuple[VehicleState, str]:
         if self._failed:
             return VehicleState.FAILED, self._failed
+        if self._lost:
+            return VehicleState.LOST, self._lost
         if tel is None or tel.heartbeat_time is None:
             return VehicleState.IDLE, "waiting for the vehicle's HEARTBEAT"
         age = time.monotonic() - tel.heartbeat_time
         if age > self.heartbeat_timeout_s:
             return VehicleState.LOST, f"link lost: no HEARTBEAT for {age:.1f} s"
-        if not self._started:
-            return VehicleState.IDLE, ""
         if tel.armed:
-            self._flying = True
+            self._flying = self._flying or (self._started and self._plan is not None)
         elif self._flying:
             self._landed = True
         if self._landed:
             return VehicleState.LANDED, ""
         if not self._flying or self._plan is None:
-            return VehicleState.TAKING_OFF, ""
+            waiting = self._started and not tel.ready_to_arm
+            return VehicleState.IDLE, (f"waiting for pre-arm checks ({tel.status_text})" if waiting else "")
         if self._returning:
             return VehicleState.RETURNING, ""
-        seq = tel.mission_current
+        if not self._switching:
+            self._progress = max(self._progress, tel.mission_current)
+        seq = self._progress
         if seq <= self._plan.takeoff_seq:
             return VehicleState.TAKING_OFF, ""
         if self._plan.waypoint_index(seq) >= 0:
@@ -175,7 +211,7 @@ class MavlinkBackend:
         """Waypoints completed: MISSION_ITEM_REACHED, or MISSION_CURRENT already past them."""
         reached = set(tel.reached[self._reached_offset:])
         for i, seq in enumerate(plan.waypoint_seqs):
-            if i not in self._done and (seq in reached or tel.mission_current > seq):
+            if i not in self._done and (seq in reached or self._progress > seq):
                 self._done.add(i)
                 for sid in plan.route.waypoints[i].sensor_ids:
                     if sid not in self._collected and sid not in self._missed:
@@ -191,6 +227,10 @@ class MavlinkBackend:
     def _work(self) -> None:
         try:
             self._connect()
+        except TimeoutError as exc:
+            with self._lock:
+                self._lost = str(exc)
+            return
         except Exception as exc:  # noqa: BLE001 - any connection problem is reported, not raised
             self._fail(f"connect {self.connection}: {exc}")
             return
@@ -198,14 +238,32 @@ class MavlinkBackend:
             fn, arg = self._jobs.get()
             if fn is None or self._stop.is_set():
                 return
-            try:
-                fn(arg)
-            except (CommandError, MissionUploadError, TimeoutError) as exc:
-                self._fail(str(exc))
-                return
-            except Exception as exc:  # noqa: BLE001 - the worker reports, never dies silently
-                self._fail(f"{type(exc).__name__}: {exc}")
-                return
+            while not self._stop.is_set():
+                try:
+                    fn(arg)
+                    break
+                except (CommandError, MissionUploadError, MissionDownloadError, TimeoutError) as exc:
+                    if self._link_down():  # LOST meanwhile: run the job again once the vehicle is back
+                        self._wait_link()
+                        continue
+                    self._fail(str(exc))
+                    return
+                except Exception as exc:  # noqa: BLE001 - the worker reports, never dies silently
+                    self._fail(f"{type(exc).__name__}: {exc}")
+                    return
+
+    def _link_down(self) -> bool:
+        age = self.link.heartbeat_age() if self.link is not None else None
+        return age is None or age > self.heartbeat_timeout_s or not self.link.connected
+
+    def _wait_link(self) -> None:
+        """Until HEARTBEATs come again; then ask for the streams anew (a vehicle that rebooted
+        forgot them) and forget its health until it reports again."""
+        while self._link_down() and not self._stop.wait(0.1):
+            pass
+        if not self._stop.is_set():
+            self.link.forget_health()
+            self.link.request_streams(self.stream_rates, **self._cmd_kw)
 
     def _fail(self, detail: str) -> None:
         with self._lock:
@@ -216,33 +274,81 @@ class MavlinkBackend:
         while self.link is None:
             try:
                 self.link = MavLink(self.connection, self.target_system, self.target_component, signing_key=self._key)
-            except OSError:
+            except OSError as exc:
                 if time.monotonic() > deadline or self._stop.is_set():
-                    raise
+                    raise TimeoutError(f"no vehicle at {self.connection} in {self.connect_timeout_s:g} s: {exc}")
                 time.sleep(1.0)
         if not self.link.wait_heartbeat(max(0.0, deadline - time.monotonic())):
-            raise TimeoutError(f"no HEARTBEAT from system {self.target_system} in {self.connect_timeout_s:g} s")
+            raise TimeoutError(f"no HEARTBEAT from system {self.target_system} on {self.connection} "
+                               f"in {self.connect_timeout_s:g} s")
         self.link.request_streams(self.stream_rates, **self._cmd_kw)
+
+    def _verified_upload(self, plan: MissionPlan) -> None:
+        """Upload ``plan``, read it back and compare; raise MissionUploadError on a difference."""
+        upload_mission(self.link, plan.items, **self._mission_kw)
+        diffs = mission_differences(plan, download_mission(self.link, **self._mission_kw))
+        if diffs:
+            raise MissionUploadError(None, "the vehicle's mission differs from the plan: " + "; ".join(diffs[:3]))
 
     def _upload(self, plan: MissionPlan) -> None:
         link = self.link
+        tel = link.telemetry
         with self._lock:
             in_flight = self._flying and not self._landed
+            fresh = self._plan is None  # nothing of ours on the vehicle yet
+        if fresh and tel().armed:  # the proxy restarted while the vehicle flies
+            if self._attach(plan):
+                return
+            with self._lock:
+                self._started = self._flying = in_flight = True
+        with self._lock:
             self._switching = True  # MISSION_CURRENT may number items of either plan meanwhile
-        reached_before = len(link.telemetry().reached)
-        upload_mission(link, plan.items, **self._mission_kw)
+        reached_before = len(tel().reached)
+        first = plan.waypoint_seqs[0] if plan.waypoint_seqs else plan.land_seq
         if in_flight:
-            first = plan.waypoint_seqs[0] if plan.waypoint_seqs else plan.land_seq
+            self._set_mode(self._hold_mode(), time.monotonic() + self.arm_timeout_s)
+        self._verified_upload(plan)
+        if in_flight:
             set_current_item(link, first, **self._cmd_kw)
             deadline = time.monotonic() + 3.0
-            while link.telemetry().mission_current != first and time.monotonic() < deadline:
+            while tel().mission_current != first and time.monotonic() < deadline:
                 time.sleep(0.02)
-        with self._lock:
+        with self._lock:  # the new plan is the vehicle's from here on
             self._plan, self._reached_offset, self._done = plan, reached_before, set()
+            self._progress = first if in_flight else -1
             self._switching = False
+        if in_flight:
+            self._set_mode(self._mission_mode(), time.monotonic() + self.arm_timeout_s)
+
+    def _attach(self, plan: MissionPlan) -> bool:
+        """Re-attach to a vehicle already flying ``plan`` (proxy restarted): True when its mission
+        equals the plan, which is then adopted as it is, progress from MISSION_CURRENT."""
+        if mission_differences(plan, download_mission(self.link, **self._mission_kw)):
+            return False
+        with self._lock:
+            self._plan, self._reached_offset, self._done = plan, len(self.link.telemetry().reached), set()
+            self._started = self._flying = True
+            self._progress = self.link.telemetry().mission_current
+        return True
+
+    def _hold_mode(self) -> tuple[tuple, int]:
+        if self.autopilot == "ardupilot":
+            return (mav.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, COPTER_GUIDED), COPTER_GUIDED
+        return (mav.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, PX4_AUTO, PX4_LOITER), (PX4_LOITER << 24) | (PX4_AUTO << 16)
+
+    def _mission_mode(self) -> tuple[tuple, int]:
+        if self.autopilot == "ardupilot":
+            return (mav.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, COPTER_AUTO), COPTER_AUTO
+        return (mav.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, PX4_AUTO, PX4_MISSION), (PX4_MISSION << 24) | (PX4_AUTO << 16)
+
+    def _set_mode(self, mode: tuple[tuple, int], deadline: float) -> None:
+        params, custom = mode
+        tel = self.link.telemetry
+        self._command_until(mav.MAV_CMD_DO_SET_MODE, params, lambda: tel().custom_mode == custom, deadline)
 
     def _command_until(self, command: int, params: tuple, done: Callable[[], bool], deadline: float) -> None:
-        """Send ``command`` until ``done()`` holds (seen in a HEARTBEAT); retry :data:`RETRYABLE` until ``deadline``."""
+        """Send ``command`` until ``done()`` holds (seen in a HEARTBEAT); retry :data:`RETRYABLE`
+        every ``retry_period_s`` until ``deadline``."""
         while True:
             if done():
                 return
@@ -251,7 +357,7 @@ class MavlinkBackend:
             except CommandError as exc:
                 if exc.result not in RETRYABLE or time.monotonic() > deadline:
                     raise
-                time.sleep(0.5)
+                self._stop.wait(self.retry_period_s)
                 continue
             acked = time.monotonic()
             while time.monotonic() < acked + 2.5 and not self._stop.is_set():
@@ -264,13 +370,19 @@ class MavlinkBackend:
             if time.monotonic() > deadline or self._stop.is_set():
                 raise TimeoutError(f"{mav.enums['MAV_CMD'][command].name} accepted but not in effect")
 
-    def _wait_position(self) -> None:
+    def _wait_ready(self) -> None:
+        """Until the vehicle reports it can arm (see the module docstring); streams re-requested
+        every 3 s without position, as a rebooted vehicle has forgotten them."""
         deadline = time.monotonic() + self.position_timeout_s
         next_request = time.monotonic() + 3.0
-        while not self.link.telemetry().position_valid:
+        while not (tel := self.link.telemetry()).ready_to_arm:
+            if self._link_down():
+                self._wait_link()
+                continue
             if time.monotonic() > deadline or self._stop.is_set():
-                raise TimeoutError(f"no valid position in {self.position_timeout_s:g} s")
-            if time.monotonic() > next_request:  # the vehicle may have rebooted and forgotten the streams
+                why = "no valid position" if not tel.position_valid else f"pre-arm checks ({tel.status_text})"
+                raise TimeoutError(f"not ready to arm in {self.position_timeout_s:g} s: {why}")
+            if not tel.position_valid and time.monotonic() > next_request:
                 self.link.request_streams(self.stream_rates, **self._cmd_kw)
                 next_request = time.monotonic() + 3.0
             time.sleep(0.05)
@@ -278,14 +390,17 @@ class MavlinkBackend:
     def _start_sequence(self, _arg) -> None:
         if self._plan is None:
             raise RuntimeError("start before a route was loaded")
-        self._wait_position()
-        deadline = time.monotonic() + self.arm_timeout_s
         tel = self.link.telemetry
+        with self._lock:
+            attached = self._flying
+        if attached:  # re-attached to a vehicle in flight
+            return
+        self._wait_ready()
+        deadline = time.monotonic() + self.arm_timeout_s
         armed = (mav.MAV_CMD_COMPONENT_ARM_DISARM, (1,), lambda: tel().armed)
         if self.autopilot == "ardupilot":
             while not tel().armed:
-                self._command_until(mav.MAV_CMD_DO_SET_MODE, (mav.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, COPTER_GUIDED),
-                                    lambda: tel().custom_mode == COPTER_GUIDED, deadline)
+                self._set_mode(self._hold_mode(), deadline)
                 try:
                     self._command_until(*armed, deadline)
                 except (CommandError, TimeoutError):
@@ -294,10 +409,7 @@ class MavlinkBackend:
             self._command_until(mav.MAV_CMD_MISSION_START, (0, 0), lambda: tel().custom_mode == COPTER_AUTO, deadline)
         else:
             self._command_until(*armed, deadline)
-            mission_mode = (PX4_MISSION << 24) | (PX4_AUTO << 16)
-            self._command_until(mav.MAV_CMD_DO_SET_MODE,
-                                (mav.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, PX4_AUTO, PX4_MISSION),
-                                lambda: tel().custom_mode == mission_mode, deadline)
+            self._set_mode(self._mission_mode(), deadline)
         with self._lock:
             self._flying = True
 

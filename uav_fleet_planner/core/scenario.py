@@ -95,10 +95,14 @@ class HoverModel:
 
     link_rate_Bps: float = 250_000.0  # bytes/s
     hello_s: float = 2.0  # per-sensor hello/handshake (s)
+    hold_step_s: float = 0.0  # hovers rounded up to a multiple of this (s); 1 for ArduPilot, 0 = exact
 
     def hover_time(self, sensors: Iterable[Sensor]) -> float:
-        """Seconds of hover needed to read ``sensors``."""
-        return float(sum(self.hello_s + s.data_bytes / self.link_rate_Bps for s in sensors))
+        """Seconds of hover needed to read ``sensors`` (rounded up to ``hold_step_s``)."""
+        t = float(sum(self.hello_s + s.data_bytes / self.link_rate_Bps for s in sensors))
+        if self.hold_step_s > 0 and t > 0:
+            return float(math.ceil(t / self.hold_step_s - 1e-6) * self.hold_step_s)
+        return t
 
 
 @dataclass(frozen=True)
@@ -250,9 +254,10 @@ def scenario_from_dict(d: Any, source: str = "<dict>") -> Scenario:
     _in_bounds(dock, "x", dock_x, x_min, x_max)
     _in_bounds(dock, "y", dock_y, y_min, y_max)
     h = _Fields(top.get("hover", {}), "hover", source)
-    h.only("link_rate_Bps", "hello_s")
+    h.only("link_rate_Bps", "hello_s", "hold_step_s")
     hover = HoverModel(h.number("link_rate_Bps", HoverModel.link_rate_Bps, low=0.0, strict_low=True),
-                       h.number("hello_s", HoverModel.hello_s, low=0.0))
+                       h.number("hello_s", HoverModel.hello_s, low=0.0),
+                       h.number("hold_step_s", HoverModel.hold_step_s, low=0.0))
 
     uavs = []
     for u in top.items("uavs"):
@@ -356,7 +361,8 @@ def scenario_to_dict(scenario: Scenario) -> dict:
         "origin": {"lat": s.origin_lat, "lon": s.origin_lon, "alt": s.origin_alt},
         "dock": {"x": s.dock_x, "y": s.dock_y},
         "link_range_m": s.link_range_m,
-        "hover": {"link_rate_Bps": s.hover.link_rate_Bps, "hello_s": s.hover.hello_s},
+        "hover": {"link_rate_Bps": s.hover.link_rate_Bps, "hello_s": s.hover.hello_s,
+                  **({"hold_step_s": s.hover.hold_step_s} if s.hover.hold_step_s else {})},
         "uavs": [
             {"id": u.id, "start": {"x": u.start_x, "y": u.start_y}, "speed_mps": u.speed_mps,
              "endurance_s": u.endurance_s, "reserve_s": u.reserve_s, "t0_s": u.t0_s,

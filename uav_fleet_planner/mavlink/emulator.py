@@ -7,6 +7,16 @@ MISSION_REQUEST_INT (or legacy MISSION_REQUEST) with re-requests on timeout and
 INVALID_SEQUENCE for a wrong item; kinematic flight (time-scaled), holds, MISSION_ITEM_REACHED,
 battery drain; optional packet drop, signing, mission NACK and arming denial.
 
+What it learnt from ArduCopter 4.5.6 SITL (``../shared/sitl/README.md``): uploads are driven by
+the legacy MISSION_REQUEST; uploaded item 0 is discarded and home kept there (frame 0, MSL);
+NAV_WAYPOINT holds are stored as whole seconds (truncated); items are written as they arrive,
+so a mission replaced in AUTO is flown half-old, half-new, a replaced current item restarts,
+and if the running item ends mid-upload the mission completes and the vehicle loiters; after
+touchdown it disarms ``disarm_delay_s`` later and resets MISSION_CURRENT to 1 just before the
+HEARTBEAT shows it disarmed; pre-arm checks (SYS_STATUS pre-arm bit, EKF_STATUS_REPORT flags
+0xa7 -> 0x33f) pass ``prearm_delay_s`` after the position appears, and an ARM before that is
+refused (MAV_RESULT_FAILED + a "PreArm:" STATUSTEXT).
+
 Run standalone: ``python -m uav_fleet_planner.mavlink.emulator --connection udpout:127.0.0.1:14550``.
 """
 
@@ -32,7 +42,10 @@ COPTER_MODES = {"STABILIZE": 0, "AUTO": 3, "GUIDED": 4, "LOITER": 5, "RTL": 6, "
 PX4_MODES = {"STABILIZE": (3, 0), "GUIDED": (4, 3), "AUTO": (4, 4), "RTL": (4, 5), "LAND": (4, 6)}
 NEEDS_POSITION = {"GUIDED", "AUTO", "RTL", "LOITER"}
 STREAMABLE = {mav.MAVLINK_MSG_ID_GLOBAL_POSITION_INT, mav.MAVLINK_MSG_ID_SYS_STATUS,
-              mav.MAVLINK_MSG_ID_BATTERY_STATUS, mav.MAVLINK_MSG_ID_MISSION_CURRENT}
+              mav.MAVLINK_MSG_ID_BATTERY_STATUS, mav.MAVLINK_MSG_ID_MISSION_CURRENT,
+              mav.MAVLINK_MSG_ID_EKF_STATUS_REPORT}
+#: EKF_STATUS_REPORT flags ArduCopter SITL reports before and after its EKF uses GPS.
+EKF_NO_POSITION, EKF_POSITION = 0xA7, 0x33F
 TICK_S = 0.005
 
 
@@ -54,11 +67,13 @@ class EmulatorConfig:
     time_scale: float = 1.0  # simulated seconds per wall second
     gps_fix_delay_s: float = 0.5
     ekf_settle_s: float = 0.3  # after the fix: GUIDED accepted but falls back to STABILIZE
+    prearm_delay_s: float = 0.5  # after the fix: pre-arm checks fail, ARM refused
+    disarm_delay_s: float = 2.0  # simulated s from touchdown to disarm
     battery_drain_pct_s: float = 0.05  # per simulated second armed
     heartbeat_hz: float = 1.0
     item_timeout_s: float = 0.3  # re-request a mission item after this
     item_retries: int = 20
-    legacy_requests: bool = False  # MISSION_REQUEST instead of MISSION_REQUEST_INT
+    legacy_requests: bool | None = None  # MISSION_REQUEST instead of _INT; None = as the autopilot does (ArduPilot)
     drop_rate: float = 0.0  # each direction
     seed: int = 0
     signing_key: SigningKey | None = None
@@ -78,6 +93,9 @@ class VehicleEmulator:
         if config.signing_key is not None:
             enable_signing(self.conn, config.signing_key)
         self._rng = random.Random(config.seed)
+        self._legacy = config.autopilot == "ardupilot" if config.legacy_requests is None else config.legacy_requests
+        self.arm_refusals = 0  # ARM commands refused by the pre-arm checks
+        self._disarm_at: float | None = None  # simulated time of the disarm after touchdown
         self._first_item = 1 if config.autopilot == "ardupilot" else 0
         self.mode = "STABILIZE"
         self.armed = False
@@ -121,6 +139,10 @@ class VehicleEmulator:
     @property
     def position_valid(self) -> bool:
         return time.monotonic() - self._t0 >= self.cfg.gps_fix_delay_s
+
+    @property
+    def ready_to_arm(self) -> bool:
+        return time.monotonic() - self._t0 >= self.cfg.gps_fix_delay_s + self.cfg.prearm_delay_s
 
     @property
     def signatures_rejected(self) -> int:
@@ -190,7 +212,12 @@ class VehicleEmulator:
             return m.global_position_int_encode(boot_ms, int(lat * 1e7), int(lon * 1e7), int(alt * 1000),
                                                 int(self.u * 1000), 0, 0, 0, 65535)
         if msg_id == mav.MAVLINK_MSG_ID_SYS_STATUS:
-            return m.sys_status_encode(0, 0, 0, 0, int(10500 + 21 * pct), -1, pct, 0, 0, 0, 0, 0, 0)
+            pre = mav.MAV_SYS_STATUS_PREARM_CHECK
+            return m.sys_status_encode(pre, pre, pre if self.ready_to_arm else 0, 0, int(10500 + 21 * pct), -1, pct,
+                                       0, 0, 0, 0, 0, 0)
+        if msg_id == mav.MAVLINK_MSG_ID_EKF_STATUS_REPORT:
+            return m.ekf_status_report_encode(EKF_POSITION if self.ready_to_arm else EKF_NO_POSITION,
+                                              0.1, 0.1, 0.1, 0.1, 0.1)
         if msg_id == mav.MAVLINK_MSG_ID_BATTERY_STATUS:
             cells = [int(10500 + 21 * pct)] + [65535] * 9
             return m.battery_status_encode(0, mav.MAV_BATTERY_FUNCTION_ALL, mav.MAV_BATTERY_TYPE_LIPO,
@@ -223,7 +250,15 @@ class VehicleEmulator:
         elif kind == "MISSION_ITEM_INT" and msg.mission_type == mav.MAV_MISSION_TYPE_MISSION:
             self._mission_item(msg)
         elif kind == "MISSION_ACK":
-            self._upload = None  # the GCS cancelled
+            self._upload = None  # the GCS cancelled, or a download ended
+        elif kind == "MISSION_REQUEST_LIST" and msg.mission_type == mav.MAV_MISSION_TYPE_MISSION:
+            self._send(self.conn.mav.mission_count_encode(msg.get_srcSystem(), msg.get_srcComponent(),
+                                                          len(self.mission), mav.MAV_MISSION_TYPE_MISSION))
+        elif kind in ("MISSION_REQUEST_INT", "MISSION_REQUEST") and 0 <= msg.seq < len(self.mission):
+            it = self.mission[msg.seq]
+            self._send(self.conn.mav.mission_item_int_encode(
+                msg.get_srcSystem(), msg.get_srcComponent(), it.seq, it.frame, it.command, 0, it.autocontinue,
+                it.param1, it.param2, it.param3, it.param4, it.x, it.y, it.z, mav.MAV_MISSION_TYPE_MISSION))
         elif kind == "MISSION_SET_CURRENT" and 0 <= msg.seq < len(self.mission):
             self._set_current(msg.seq)
 
@@ -283,8 +318,12 @@ class VehicleEmulator:
             return mav.MAV_RESULT_ACCEPTED
         if self.cfg.deny_arming:
             return mav.MAV_RESULT_DENIED
-        if not self.position_valid or (self.cfg.autopilot == "ardupilot" and self.mode == "AUTO"):
-            return mav.MAV_RESULT_FAILED  # pre-arm check failed / mode not armable
+        if not self.ready_to_arm:
+            self.arm_refusals += 1
+            self._send(self.conn.mav.statustext_encode(mav.MAV_SEVERITY_CRITICAL, b"PreArm: Need Position Estimate"))
+            return mav.MAV_RESULT_FAILED
+        if self.cfg.autopilot == "ardupilot" and self.mode == "AUTO":
+            return mav.MAV_RESULT_FAILED  # mode not armable
         self.armed = True
         return mav.MAV_RESULT_ACCEPTED
 
@@ -292,7 +331,7 @@ class VehicleEmulator:
     def _request(self, seq: int) -> None:
         up = self._upload
         m = self.conn.mav
-        enc = m.mission_request_encode if self.cfg.legacy_requests else m.mission_request_int_encode
+        enc = m.mission_request_encode if self._legacy else m.mission_request_int_encode
         self._send(enc(up["sys"], up["comp"], seq, mav.MAV_MISSION_TYPE_MISSION))
         up["last"] = time.monotonic()
 
@@ -319,13 +358,32 @@ class VehicleEmulator:
             return
         up["items"].append(msg)
         up["tries"] = 0
+        self._store_item(msg)
         if len(up["items"]) < up["count"]:
             self._request(len(up["items"]))
             return
-        self.mission = up["items"]
+        del self.mission[up["count"]:]
         self._upload, self._last_upload_count = None, up["count"]
         self._mission_ack(mav.MAV_MISSION_ACCEPTED, msg)
-        self._set_current(min(max(self.current, self._first_item), len(self.mission) - 1))
+        if self.current >= len(self.mission):
+            self._set_current(len(self.mission) - 1)
+
+    def _store_item(self, msg) -> None:
+        """Write one received item in place, as ArduPilot does (home kept at 0, holds as whole s)."""
+        item = msg
+        if self.cfg.autopilot == "ardupilot":
+            if msg.seq == 0:
+                lat, lon, alt = self.cfg.home_lat, self.cfg.home_lon, self.cfg.home_alt
+                item = self.conn.mav.mission_item_int_encode(0, 0, 0, mav.MAV_FRAME_GLOBAL, mav.MAV_CMD_NAV_WAYPOINT,
+                                                             0, 1, 0, 0, 0, 0, int(lat * 1e7), int(lon * 1e7), alt, 0)
+            elif msg.command == mav.MAV_CMD_NAV_WAYPOINT:
+                item.param1 = float(min(65535, int(msg.param1)))
+        if msg.seq < len(self.mission):
+            self.mission[msg.seq] = item
+            if msg.seq == self.current and self.mode == "AUTO":
+                self._hold_end = None  # "Auto mission changed, restarted command"
+        else:
+            self.mission.append(item)
 
     def _upload_timeouts(self, now: float) -> None:
         up = self._upload
@@ -356,7 +414,16 @@ class VehicleEmulator:
         return False
 
     def _touchdown(self) -> None:
-        self.u, self.armed = 0.0, False
+        self.u = 0.0
+        if self._disarm_at is None:
+            self._disarm_at = self._sim_t + self.cfg.disarm_delay_s
+
+    def _disarm_after_touchdown(self) -> None:
+        """ArduCopter: MISSION_CURRENT back to 1 first, then the HEARTBEAT shows disarmed."""
+        self._disarm_at = None
+        if self.mode == "AUTO" and len(self.mission) > self._first_item:
+            self._set_current(self._first_item)
+        self.armed = False
 
     def _item_done(self) -> None:
         self.reached.append(self.current)
@@ -373,6 +440,10 @@ class VehicleEmulator:
             if self.mode == "GUIDED":
                 self.mode = "STABILIZE"
         if not self.armed:
+            return
+        if self._disarm_at is not None:
+            if self._sim_t >= self._disarm_at:
+                self._disarm_after_touchdown()
             return
         self.battery_pct = max(0.0, self.battery_pct - self.cfg.battery_drain_pct_s * dt)
         if self.mode == "AUTO":
@@ -406,7 +477,7 @@ class VehicleEmulator:
             there = math.hypot(e - self.e, n - self.n) < 0.01
             if there and self._move_to(e, n, 0.0, dt):
                 self._touchdown()
-                self._item_done()
+                self._complete = True  # no MISSION_ITEM_REACHED for NAV_LAND
             elif not there:
                 self._move_to(e, n, self.u, dt)
         else:
@@ -428,7 +499,8 @@ def main(argv: list[str] | None = None) -> None:
     p.add_argument("--signing-env", metavar="VAR", help="environment variable holding the signing secret")
     p.add_argument("--nack-mission", action="store_true", help="answer uploads with MAV_MISSION_NO_SPACE")
     p.add_argument("--deny-arming", action="store_true")
-    p.add_argument("--legacy-requests", action="store_true")
+    p.add_argument("--legacy-requests", action="store_true", default=None,
+                   help="MISSION_REQUEST instead of _INT (default: as the autopilot does)")
     p.add_argument("--duration", type=float, help="exit after this many seconds")
     a = p.parse_args(argv)
     cfg = EmulatorConfig(

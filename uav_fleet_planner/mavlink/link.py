@@ -1,4 +1,11 @@
-"""A MAVLink connection to one vehicle: reader thread, GCS heartbeat, link health, telemetry."""
+"""A MAVLink connection to one vehicle: reader thread, GCS heartbeat, link health, telemetry.
+
+The reader thread alone owns the pymavlink connection's lifetime: a stream link (TCP, serial)
+that breaks is closed and reopened by it every ``reconnect_period_s`` (pymavlink's own
+``autoreconnect`` is not used: it reconnects from whichever thread reads or writes, and two
+threads at once left ``port`` None -> ``AttributeError: 'NoneType' object has no attribute
+'connect'``). Sends while the link is down are dropped; the protocols' timeouts notice.
+"""
 
 from __future__ import annotations
 
@@ -11,7 +18,7 @@ from dataclasses import dataclass, field
 from typing import Iterable, Iterator
 
 from . import mavutil
-from .protocol import set_message_interval
+from .protocol import CommandError, set_message_interval
 from .signing import SigningKey, enable_signing, rejected_count
 
 mav = mavutil.mavlink
@@ -23,6 +30,14 @@ DEFAULT_STREAMS = {
     mav.MAVLINK_MSG_ID_BATTERY_STATUS: 1.0,
     mav.MAVLINK_MSG_ID_MISSION_CURRENT: 2.0,
 }
+#: Streams used when the vehicle has them (ArduPilot's EKF report); a refusal is not an error.
+OPTIONAL_STREAMS = {mav.MAVLINK_MSG_ID_EKF_STATUS_REPORT: 1.0}
+
+#: EKF_STATUS_REPORT flags an ArduPilot EKF needs before it can fly a mission: an absolute
+#: horizontal position; EKF_CONST_POS_MODE set means it has none yet (measured on SITL 4.5.6:
+#: 0xa7 for ~40 s after boot, then 0x33f).
+EKF_POSITION_OK = mav.EKF_ATTITUDE | mav.EKF_VELOCITY_HORIZ | mav.EKF_POS_HORIZ_ABS
+PREARM = mav.MAV_SYS_STATUS_PREARM_CHECK
 
 
 @dataclass
@@ -41,6 +56,11 @@ class Telemetry:
     rel_alt: float = 0.0
     position_time: float | None = None
     battery_pct: float | None = None
+    battery_time_s: float | None = None  # vehicle time (s since boot) of the battery reading
+    boot_s: float | None = None  # vehicle time of the latest timestamped message
+    prearm_ok: bool | None = None  # SYS_STATUS pre-arm bit; None: the vehicle does not report it
+    ekf_flags: int | None = None  # EKF_STATUS_REPORT.flags; None: not reported
+    status_text: str = ""  # the latest STATUSTEXT (e.g. why arming is refused)
     mission_current: int = -1
     reached: list[int] = field(default_factory=list)  # MISSION_ITEM_REACHED seqs, de-duplicated
     messages: int = 0
@@ -49,6 +69,14 @@ class Telemetry:
     def position_valid(self) -> bool:
         """GLOBAL_POSITION_INT reads 0,0 until GPS fix and EKF origin."""
         return self.position_time is not None and (self.lat != 0.0 or self.lon != 0.0)
+
+    @property
+    def ready_to_arm(self) -> bool:
+        """The vehicle says it can arm: its pre-arm checks pass and its EKF has a position, as far
+        as it reports either (a vehicle reporting neither: a valid position)."""
+        ekf_ok = self.ekf_flags is None or (self.ekf_flags & EKF_POSITION_OK == EKF_POSITION_OK
+                                            and not self.ekf_flags & mav.EKF_CONST_POS_MODE)
+        return self.position_valid and self.prearm_ok is not False and ekf_ok
 
 
 def update_telemetry(t: Telemetry, msg, now: float) -> None:
@@ -65,10 +93,16 @@ def update_telemetry(t: Telemetry, msg, now: float) -> None:
     elif kind == "GLOBAL_POSITION_INT":
         t.lat, t.lon = msg.lat * 1e-7, msg.lon * 1e-7
         t.alt_msl, t.rel_alt = msg.alt * 1e-3, msg.relative_alt * 1e-3
-        t.position_time = now
+        t.position_time, t.boot_s = now, msg.time_boot_ms * 1e-3
     elif kind in ("SYS_STATUS", "BATTERY_STATUS"):
+        if kind == "SYS_STATUS" and msg.onboard_control_sensors_present & PREARM:
+            t.prearm_ok = bool(msg.onboard_control_sensors_health & PREARM)
         if msg.battery_remaining >= 0 and getattr(msg, "id", 0) == 0:
-            t.battery_pct = float(msg.battery_remaining)
+            t.battery_pct, t.battery_time_s = float(msg.battery_remaining), t.boot_s
+    elif kind == "EKF_STATUS_REPORT":
+        t.ekf_flags = msg.flags
+    elif kind == "STATUSTEXT":
+        t.status_text = msg.text
     elif kind == "MISSION_CURRENT":
         t.mission_current = msg.seq
     elif kind == "MISSION_ITEM_REACHED" and msg.seq not in t.reached:
@@ -98,13 +132,15 @@ class MavLink:
 
     def __init__(self, connection: str, target_system: int = 1, target_component: int = 1,
                  source_system: int = 255, source_component: int = mav.MAV_COMP_ID_MISSIONPLANNER,
-                 signing_key: SigningKey | None = None, heartbeat_period_s: float = 1.0, baud: int = 57600):
+                 signing_key: SigningKey | None = None, heartbeat_period_s: float = 1.0, baud: int = 57600,
+                 reconnect_period_s: float = 1.0):
         self.connection, self.target_system, self.target_component = connection, target_system, target_component
-        self.conn = mavutil.mavlink_connection(connection, baud=baud, source_system=source_system,
-                                               source_component=source_component, autoreconnect=True)
-        if signing_key is not None:
-            enable_signing(self.conn, signing_key)
-        self.heartbeat_period_s = heartbeat_period_s
+        self._open_kw = {"baud": baud, "source_system": source_system, "source_component": source_component}
+        self._signing_key = signing_key
+        self.conn = self._open()  # raises OSError when a TCP peer is not listening
+        self.heartbeat_period_s, self.reconnect_period_s = heartbeat_period_s, reconnect_period_s
+        self.connected = True
+        self.reconnects = 0
         self._telemetry = Telemetry()
         self._lock = threading.Lock()
         self._send_lock = threading.Lock()
@@ -113,10 +149,23 @@ class MavLink:
         self._thread = threading.Thread(target=self._run, name=f"mavlink-{connection}", daemon=True)
         self._thread.start()
 
+    def _open(self):
+        conn = mavutil.mavlink_connection(self.connection, retries=0, reconnect_delay=0, **self._open_kw)
+        if self._signing_key is not None:
+            enable_signing(conn, self._signing_key)
+        if hasattr(conn, "handle_eof"):  # a stream link: report a broken stream, do not reconnect inside
+            conn.handle_eof = conn.handle_disconnect = _broken
+        return conn
+
     def send(self, msg) -> None:
-        """Send an encoded message (signed if signing is on)."""
+        """Send an encoded message (signed if signing is on); dropped while the link is down."""
         with self._send_lock:
-            self.conn.mav.send(msg)
+            if not self.connected:
+                return
+            try:
+                self.conn.mav.send(msg)
+            except OSError:
+                pass  # the reader thread sees the broken stream and reconnects
 
     @contextlib.contextmanager
     def subscribe(self, types: Iterable[str]) -> Iterator[Subscription]:
@@ -150,10 +199,23 @@ class MavLink:
             time.sleep(0.02)
         return self.heartbeat_age() is not None
 
+    def forget_health(self) -> None:
+        """Drop position, pre-arm and EKF state until the vehicle reports them again."""
+        with self._lock:
+            t = self._telemetry
+            t.position_time = t.prearm_ok = t.ekf_flags = None
+
     def request_streams(self, rates: dict[int, float] | None = None, **kw) -> None:
-        """Ask for each stream with MAV_CMD_SET_MESSAGE_INTERVAL (each ACK checked)."""
+        """Ask for each stream with MAV_CMD_SET_MESSAGE_INTERVAL (each ACK checked), then for the
+        :data:`OPTIONAL_STREAMS` (a refusal ignored)."""
         for msg_id, hz in (DEFAULT_STREAMS if rates is None else rates).items():
             set_message_interval(self, msg_id, hz, **kw)
+        for msg_id, hz in OPTIONAL_STREAMS.items():
+            try:
+                set_message_interval(self, msg_id, hz, **kw)
+            except CommandError as exc:
+                if exc.result is None:
+                    raise
 
     @property
     def signatures_rejected(self) -> int:
@@ -164,7 +226,9 @@ class MavLink:
         """Stop the reader thread and close the connection."""
         self._stop.set()
         self._thread.join(timeout=2.0)
-        self.conn.close()
+        with self._send_lock:
+            self.connected = False
+            _close(self.conn)
 
     def _send_heartbeat(self) -> None:
         self.send(self.conn.mav.heartbeat_encode(mav.MAV_TYPE_GCS, mav.MAV_AUTOPILOT_INVALID, 0, 0,
@@ -182,7 +246,7 @@ class MavLink:
             except OSError:
                 if self._stop.is_set():
                     return
-                time.sleep(0.05)
+                self._reconnect()
                 continue
             if msg is None or msg.get_type() == "BAD_DATA" or msg.get_srcSystem() != self.target_system:
                 continue
@@ -191,3 +255,29 @@ class MavLink:
                 subs = [s for s in self._subs if msg.get_type() in s.types]
             for s in subs:
                 s.put(msg)
+
+    def _reconnect(self) -> None:
+        """Close the broken connection and reopen it until it opens or the link is closed."""
+        with self._send_lock:
+            self.connected = False
+            _close(self.conn)
+        while not self._stop.wait(self.reconnect_period_s):
+            try:
+                conn = self._open()
+            except OSError:
+                continue
+            with self._send_lock:
+                self.conn, self.connected = conn, True
+                self.reconnects += 1
+            return
+
+
+def _broken() -> None:
+    raise ConnectionResetError("MAVLink stream closed by the vehicle")
+
+
+def _close(conn) -> None:
+    try:
+        conn.close()
+    except (OSError, AttributeError):  # pymavlink's close() of a never-connected TCP port
+        pass

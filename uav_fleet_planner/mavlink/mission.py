@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 from ..core.vehicle import FlightRoute
@@ -10,6 +11,14 @@ from . import mavutil
 mav = mavutil.mavlink
 
 AUTOPILOTS = ("ardupilot", "px4")
+#: ArduPilot stores a NAV_WAYPOINT hold as whole seconds (uint16): 122.2 s flies as 122 s.
+HOLD_STEP_S = 1.0
+
+
+def hold_s(hover_s: float) -> float:
+    """The hold uploaded for a planned hover: rounded *up* to whole seconds, never short of it
+    (float noise of 1e-6 s below a whole second is not a second more)."""
+    return float(math.ceil(hover_s / HOLD_STEP_S - 1e-6) * HOLD_STEP_S) if hover_s > 0 else 0.0
 
 
 @dataclass(frozen=True)
@@ -62,11 +71,32 @@ def build_mission(route: FlightRoute, autopilot: str = "ardupilot", home_alt_m: 
     wp_seqs = []
     for wp in route.waypoints:
         wp_seqs.append(len(items))
-        items.append(MissionItem(len(items), mav.MAV_CMD_NAV_WAYPOINT, rel, param1=float(wp.hover_s),
+        items.append(MissionItem(len(items), mav.MAV_CMD_NAV_WAYPOINT, rel, param1=hold_s(wp.hover_s),
                                  lat=wp.lat, lon=wp.lon, alt=route.altitude_m))
     land_seq = len(items)
     items.append(MissionItem(land_seq, mav.MAV_CMD_NAV_LAND, rel, lat=route.dock_lat, lon=route.dock_lon))
     return MissionPlan(route, autopilot, tuple(items), takeoff_seq, land_seq, tuple(wp_seqs))
+
+
+def mission_differences(plan: MissionPlan, downloaded: list[MissionItem]) -> list[str]:
+    """How the mission read back from the vehicle differs from ``plan`` (empty: the same).
+
+    ArduPilot's item 0 is its home, not what was uploaded, and is not compared; positions are
+    compared to 1e-7 degrees (the wire's resolution), altitudes to 1 cm, holds to 1 ms.
+    """
+    if len(downloaded) != len(plan.items):
+        return [f"{len(downloaded)} items on the vehicle, {len(plan.items)} planned"]
+    diffs = []
+    first = 1 if plan.autopilot == "ardupilot" else 0
+    for want, got in zip(plan.items[first:], downloaded[first:]):
+        if (want.command, want.frame) != (got.command, got.frame):
+            diffs.append(f"item {want.seq}: command/frame {got.command}/{got.frame}, planned {want.command}/{want.frame}")
+        elif abs(want.lat - got.lat) > 1.5e-7 or abs(want.lon - got.lon) > 1.5e-7 or abs(want.alt - got.alt) > 0.01:
+            diffs.append(f"item {want.seq}: at {got.lat:.7f},{got.lon:.7f},{got.alt:.2f}, "
+                         f"planned {want.lat:.7f},{want.lon:.7f},{want.alt:.2f}")
+        elif want.command == mav.MAV_CMD_NAV_WAYPOINT and abs(want.param1 - got.param1) > 1e-3:
+            diffs.append(f"item {want.seq}: hold {got.param1:g} s, planned {want.param1:g} s")
+    return diffs
 
 
 def encode_item(conn, item: MissionItem, target_system: int, target_component: int,

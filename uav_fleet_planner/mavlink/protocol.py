@@ -130,3 +130,56 @@ def upload_mission(link, items: Sequence[MissionItem], mission_type: int = mav.M
             last_sent = msg.seq
             link.send(encode_item(link.conn, items[msg.seq], link.target_system, link.target_component, mission_type))
             deadline = time.monotonic() + timeout
+
+
+class MissionDownloadError(RuntimeError):
+    """The mission could not be read back from the vehicle."""
+
+    def __init__(self, detail: str):
+        super().__init__(f"mission download failed: {detail}")
+
+
+def download_mission(link, mission_type: int = mav.MAV_MISSION_TYPE_MISSION, timeout: float = MISSION_TIMEOUT_S,
+                     retries: int = MISSION_RETRIES) -> list[MissionItem]:
+    """Read the vehicle's mission: MISSION_REQUEST_LIST -> MISSION_COUNT, MISSION_REQUEST_INT per
+    item -> MISSION_ITEM_INT, then MISSION_ACK; each request resent on timeout ``retries`` times."""
+    conn = link.conn.mav
+    ts, tc = link.target_system, link.target_component
+    items: list[MissionItem] = []
+    with link.subscribe({"MISSION_COUNT", "MISSION_ITEM_INT", "MISSION_ACK"}) as sub:
+        count = None
+        for _ in range(retries + 1):
+            link.send(conn.mission_request_list_encode(ts, tc, mission_type))
+            deadline = time.monotonic() + timeout
+            while count is None and (left := deadline - time.monotonic()) > 0:
+                msg = sub.get(left)
+                if msg is not None and _from_target(link, msg) and msg.get_type() == "MISSION_COUNT" \
+                        and getattr(msg, "mission_type", 0) == mission_type:
+                    count = msg.count
+                elif msg is not None and msg.get_type() == "MISSION_ACK" and _from_target(link, msg) \
+                        and msg.type != mav.MAV_MISSION_ACCEPTED:
+                    raise MissionDownloadError(enum_name("MAV_MISSION_RESULT", msg.type))
+            if count is not None:
+                break
+        if count is None:
+            raise MissionDownloadError(f"no MISSION_COUNT after {retries + 1} requests")
+        while len(items) < count:
+            seq = len(items)
+            for _ in range(retries + 1):
+                link.send(conn.mission_request_int_encode(ts, tc, seq, mission_type))
+                deadline = time.monotonic() + timeout
+                got = None
+                while got is None and (left := deadline - time.monotonic()) > 0:
+                    msg = sub.get(left)
+                    if msg is not None and msg.get_type() == "MISSION_ITEM_INT" and _from_target(link, msg) \
+                            and msg.seq == seq:
+                        got = msg
+                if got is not None:
+                    items.append(MissionItem(
+                        got.seq, got.command, got.frame, got.param1, got.param2, got.param3, got.param4,
+                        got.x * 1e-7, got.y * 1e-7, got.z, got.current, got.autocontinue))
+                    break
+            else:
+                raise MissionDownloadError(f"no item {seq} of {count} after {retries + 1} requests")
+        link.send(conn.mission_ack_encode(ts, tc, mav.MAV_MISSION_ACCEPTED, mission_type))
+    return items

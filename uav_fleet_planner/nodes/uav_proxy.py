@@ -134,6 +134,10 @@ class UavProxyNode(Node):
             description="mavlink: MAVLink 2 signing secret; empty = unsigned (never logged)", read_only=True,
             dynamic_typing=True))  # a numeric secret from a YAML file stays usable
         p("heartbeat_timeout_s", 3.0, _described("mavlink: no HEARTBEAT for this long -> LOST (s)"))
+        p("connect_timeout_s", 60.0, _described("mavlink: no HEARTBEAT at all this long after start-up -> LOST (s)"))
+        p("battery_capacity_s", -1.0, _described(
+            "mavlink: flight endurance of a full pack in vehicle seconds, until the observed drain is known; "
+            "negative = the scenario's endurance_s"))
 
         if not uav_id:
             raise ProxyConfigError("parameter uav_id is required")
@@ -198,13 +202,14 @@ class UavProxyNode(Node):
         if not g("connection"):
             raise ProxyConfigError("backend mavlink needs the parameter connection")
         key = g("signing_key")
+        capacity = float(g("battery_capacity_s"))
         try:
             return MavlinkBackend(
                 self.uav.id, g("connection"), target_system=int(g("target_system")),
                 target_component=int(g("target_component")), autopilot=g("autopilot"),
                 signing_key=str(key) if key not in (None, "") else None,
-                heartbeat_timeout_s=float(g("heartbeat_timeout_s")),
-                battery_endurance_s=self.uav.endurance_s,
+                heartbeat_timeout_s=float(g("heartbeat_timeout_s")), connect_timeout_s=float(g("connect_timeout_s")),
+                battery_capacity_s=capacity if capacity > 0 else self.uav.endurance_s,
             )
         except ValueError as exc:  # the message names the bad option, never the key
             raise ProxyConfigError(f"mavlink backend: {exc}") from None
