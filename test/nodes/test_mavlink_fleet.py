@@ -69,17 +69,20 @@ class Fleet:
         self.emulators: dict[str, VehicleEmulator] = {}
         self.autopilot: dict[str, str] = {}
         self.proxies: dict[str, UavProxyNode] = {}
+        self.proxy_params: dict[str, list[Parameter]] = {}
         dock_lat, dock_lon = SCENARIO.to_geodetic(SCENARIO.dock_x, SCENARIO.dock_y)
         for sysid, uav in enumerate(SCENARIO.uavs, start=1):
             cfg = {**EMU, **emulators[uav.id]}
             self.autopilot[uav.id] = cfg.get("autopilot", "ardupilot")
             port = free_udp_port()
-            self.proxies[uav.id] = ros_graph.add(UavProxyNode(context=ctx, namespace=uav.id, parameter_overrides=[
+            self.proxy_params[uav.id] = [
                 *common, Parameter("uav_id", value=uav.id), Parameter("backend", value="mavlink"),
                 Parameter("connection", value=f"udpin:127.0.0.1:{port}"), Parameter("target_system", value=sysid),
                 Parameter("autopilot", value=self.autopilot[uav.id]),
                 Parameter("heartbeat_timeout_s", value=float(heartbeat_timeout_s)),
-                Parameter("status_rate_hz", value=20.0)]))
+                Parameter("status_rate_hz", value=20.0)]
+            self.proxies[uav.id] = ros_graph.add(UavProxyNode(context=ctx, namespace=uav.id,
+                                                              parameter_overrides=self.proxy_params[uav.id]))
             start_lat, start_lon = SCENARIO.to_geodetic(uav.start_x, uav.start_y)
             assert (start_lat, start_lon) == (dock_lat, dock_lon)  # home = start = dock in this scenario
             self.emulators[uav.id] = VehicleEmulator(EmulatorConfig(
@@ -108,6 +111,12 @@ class Fleet:
         assert self.graph.spin_until(lambda: self.recorder.finished, timeout), \
             f"mission not finished: {self.states}"
         return time.monotonic() - self.t0
+
+    def restart_proxy(self, uav_id: str) -> None:
+        """Destroy the proxy of ``uav_id`` and start it again (same parameters and state folder)."""
+        self.graph.remove(self.proxies[uav_id])
+        self.proxies[uav_id] = self.graph.add(UavProxyNode(context=self.graph.context, namespace=uav_id,
+                                                           parameter_overrides=self.proxy_params[uav_id]))
 
     def route(self, plan_id: int, uav_id: str):
         plan = next(p for p in self.recorder.plans if p.plan_id == plan_id)
@@ -329,3 +338,23 @@ def test_fleet_sitl_yaml_sets_only_declared_proxy_parameters(tmp_path) -> None:
     bad.write_text("/uav_1/uav_proxy:\n  ros__parameters:\n    uav_id: uav_1\n    backend: mavlink\n"
                    "    connection: udpin:127.0.0.1:1\n    battery_endurance_s: 1200.0\n")
     assert undeclared_keys(bad, connection) == {"/uav_1/uav_proxy": ["battery_endurance_s"]}
+
+
+def test_restarted_proxy_reattaches_to_its_flying_vehicle(fleet) -> None:
+    """A mavlink proxy restarted mid-flight (same mission store) re-attaches: it downloads the
+    vehicle's mission, finds it is its route, uploads nothing, and every sensor is read once."""
+    f = fleet({"uav_1": dict(time_scale=4.0), "uav_2": dict(time_scale=4.0)})
+    uav = "uav_1"
+    flying = (UavStatus.EN_ROUTE, UavStatus.COLLECTING)
+    assert f.graph.spin_until(lambda: uav in f.recorder.latest and f.recorder.latest[uav].state in flying, 30), f.states
+    uploads = f.emulators[uav].received.get("MISSION_COUNT")
+    f.restart_proxy(uav)
+    f.fly()
+    assert f.emulators[uav].received.get("MISSION_COUNT") == uploads, "the route went up again"
+    assert f.emulators[uav].received.get("MISSION_REQUEST_LIST", 0) >= 2  # verified once, re-attached once
+    assert [p.plan_id for p in f.recorder.plans] == [0] and not f.recorder.progress.dropped_uavs
+    no_sensor_lost(f.recorder.progress)
+    assert f.recorder.progress.collected == len(SCENARIO.sensors)
+    ok = [d.sensor_id for d in f.data[uav] if d.ok]
+    assert sorted(ok) == sorted(s for w in f.route(0, uav).waypoints for s in w.sensor_ids)  # each once
+    landed_at_dock(f, uav)
