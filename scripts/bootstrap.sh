@@ -61,22 +61,27 @@ if [ "$(cat "$VENV/.stamp-pip" 2>/dev/null)" != "$want" ]; then
   echo "$want" > "$VENV/.stamp-pip"
 fi
 
-# 1b. The browser of the web view's test (test/web): Debian's chromium, installed with apt where we
-#     are root and none is found (tried once per venv; without one that test skips and says why).
-have_browser() { command -v chromium || command -v chromium-browser || command -v google-chrome; } >/dev/null 2>&1
-if ! have_browser && [ ! -f "$VENV/.stamp-browser" ]; then
+# 1b. Debian packages some tests need, installed with apt where we are root and none is found
+#     (tried once per venv; without one those tests skip and say why): chromium for the web
+#     view's browser test (test/web), iptables for the multi-host test's lossy links (test/sitl).
+apt_once() {  # apt_once PACKAGE PURPOSE
+  local pkg=$1 why=$2
+  [ -f "$VENV/.stamp-apt-$pkg" ] && return 0
   if [ "$(id -u)" = 0 ] && command -v apt-get >/dev/null 2>&1; then
-    say "installing chromium with apt-get (for the web view's browser test; log in log/apt-chromium.log)"
+    say "installing $pkg with apt-get (for $why; log in log/apt-$pkg.log)"
     mkdir -p log
-    if ! { apt-get update && DEBIAN_FRONTEND=noninteractive apt-get install -y --no-install-recommends chromium; } \
-        >log/apt-chromium.log 2>&1; then
-      say "warning: apt-get could not install chromium ($(tail -n 1 log/apt-chromium.log)); the browser test will skip"
+    if ! { apt-get update && DEBIAN_FRONTEND=noninteractive apt-get install -y --no-install-recommends "$pkg"; } \
+        >"log/apt-$pkg.log" 2>&1; then
+      say "warning: apt-get could not install $pkg ($(tail -n 1 "log/apt-$pkg.log")); $why will skip"
     fi
   else
-    say "no chromium found and not root with apt-get: the browser test will skip (apt-get install chromium)"
+    say "no $pkg found and not root with apt-get: $why will skip (apt-get install $pkg)"
   fi
-  touch "$VENV/.stamp-browser"
-fi
+  touch "$VENV/.stamp-apt-$pkg"
+}
+have_browser() { command -v chromium || command -v chromium-browser || command -v google-chrome; } >/dev/null 2>&1
+have_browser || apt_once chromium "the web view's browser test"
+command -v iptables >/dev/null 2>&1 || apt_once iptables "the multi-host test"
 
 # 2. colcon build of both packages (skipped when no build input changed; Python sources are
 #    symlinked, so editing them needs no rebuild).

@@ -87,6 +87,16 @@ class Sitl:
 
 
 @pytest.fixture
+def arducopter() -> Path:
+    """The SITL binary; skips the test, printing why, when there is none."""
+    binary, why = sitl_binary()
+    if binary is None:
+        print(f"SKIP: {why}")
+        pytest.skip(why)
+    return binary
+
+
+@pytest.fixture
 def sitl(tmp_path):
     """Factory ``sitl(instance, sysid, home, **kw)`` -> :class:`Sitl`; skips when no binary exists."""
     binary, why = sitl_binary()
