@@ -1,5 +1,5 @@
 # The two commands of the README are `make demo` and `make test`; both set up first.
-.PHONY: setup test demo bench campaign lock clean
+.PHONY: setup test demo bench campaign faults lock clean
 
 setup:
 	@scripts/bootstrap.sh
@@ -15,6 +15,9 @@ bench: setup
 
 campaign: setup
 	@scripts/loopback.sh uav-fleet campaign $(CAMPAIGN_ARGS)
+
+faults: setup
+	@scripts/loopback.sh python -m uav_fleet_planner.faults $(FAULTS_ARGS)
 
 lock:
 	@.venv/bin/python scripts/lock.py

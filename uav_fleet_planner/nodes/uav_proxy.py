@@ -22,9 +22,9 @@ The backend's ``now`` is the node clock in seconds (it follows /clock with ``use
 Its state (the route, what it has published, and a sim vehicle's whole state) is committed to
 its mission store before each status is published; restarted, it carries on. After a stall (a
 gap of more than ``stall_s`` wall seconds between its timer ticks: SIGSTOP, a restart) a sim
-vehicle has held where it was, and it keeps holding until its route topic has been re-read
-(at most ``stall_hold_s``), so that a re-plan made meanwhile takes effect before it reads a
-sensor given to someone else. ``/diagnostics``: the node and the UAV link.
+vehicle has stood still (it lives in this process), and it keeps standing still until its route
+topic has been re-read (at most ``stall_hold_s``), so that a re-plan made meanwhile takes
+effect before it reads a sensor given to someone else. ``/diagnostics``: the node and the UAV link.
 """
 
 from __future__ import annotations
@@ -148,7 +148,7 @@ class UavProxyNode(Node):
               0.1, 86400.0),
         Param("battery_capacity_s", -1.0, "mavlink: flight endurance of a full pack in vehicle seconds, until the "
               "observed drain is known; negative = the scenario's endurance_s", -1.0, 1.0e6),
-        Param("stall_s", 1.0, "Wall seconds between timer ticks that count as a stall", 0.01, 3600.0),
+        Param("stall_s", 2.0, "Wall seconds between timer ticks that count as a stall", 0.01, 3600.0),
         Param("stall_hold_s", 3.0, "After a stall or restart, longest hold (wall s) until the route topic has "
               "been re-read", 0.0, 3600.0),
     )
