@@ -98,4 +98,20 @@ if [ "$(cat install/.stamp-build 2>/dev/null)" != "$want" ] || [ ! -f install/se
   [ -x install/uav_fleet_planner/lib/uav_fleet_planner/planner ] || die "colcon build failed (see log/latest_build)"
   echo "$want" > install/.stamp-build
 fi
+# 3. Compile the planner's numba kernels into their cache (__pycache__ beside the sources, which the
+#    installed package runs from), so the first plan after setup takes seconds, not the minutes of a
+#    cold compile. Every algorithm and mode, on a tiny scenario; redone when the search code changes.
+kernels=$(find uav_fleet_planner/core/search -name '*.py' | sort)
+want=$(hash_of $kernels <(echo "$MODE"))
+if [ "$(cat install/.stamp-kernels 2>/dev/null)" != "$want" ]; then
+  say "compiling the planner's numba kernels into their cache (once per change of core/search)"
+  for algorithm in memetic paper; do
+    for mode in collaborative non_collaborative; do
+      "$VENV/bin/python" -c 'import sys; from uav_fleet_planner.cli import main; sys.exit(main(sys.argv[1:]))' \
+        plan test/core/fixtures/tiny.yaml --generations 2 --algorithm "$algorithm" --mode "$mode" >/dev/null ||
+        die "compiling the kernels failed (uav-fleet plan --algorithm $algorithm --mode $mode)"
+    done
+  done
+  echo "$want" > install/.stamp-kernels
+fi
 say "ready: source scripts/env.sh (or install/setup.bash) to use the workspace"

@@ -1,8 +1,8 @@
 # A hover position from which a UAV uploads every sensor in sensor_ids (affinity propagation).
-uint32 id
-geometry_msgs/Point position   # local ENU (m)
-float64 latitude
-float64 longitude
-uint32[] sensor_ids
+uint32 id                      # collection point id, unique within a plan
+geometry_msgs/Point position   # local ENU frame "map" (m); z = 0
+float64 latitude               # WGS84 (deg)
+float64 longitude              # WGS84 (deg)
+uint32[] sensor_ids            # sensors read from here (SensorNode.id)
 float64 hover_s                # hello + upload time of all its sensors (s)
-float64 priority               # summed rho of its sensors
+float64 priority               # summed collection priority rho of its sensors (1..100 each)

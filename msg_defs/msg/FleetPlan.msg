@@ -1,13 +1,13 @@
 # The plan of the whole fleet.
-std_msgs/Header header
-uint32 plan_id
-string scenario_name
-string mode                    # collaborative | non_collaborative
-string algorithm               # memetic | paper
-uint32 seed
-Route[] routes
-uint32[] abandoned_sensor_ids
-string[] abandoned_reasons     # one per abandoned_sensor_ids entry
-UavMetrics[] metrics
-float64 collected_priority
-float64 collected_priority_share   # 0..1 of the alive sensors' total priority
+std_msgs/Header header             # stamp: when the plan was published (sim time under use_sim_time); frame "map"
+uint32 plan_id                     # 0 = the first plan; +1 per re-plan
+string scenario_name               # Scenario.name of the scenario planned
+string mode                        # collaborative | non_collaborative
+string algorithm                   # memetic | paper
+uint32 seed                        # seed of every stochastic step (same seed, same plan)
+Route[] routes                     # one per UAV of the scenario (empty for a dropped UAV)
+uint32[] abandoned_sensor_ids      # alive sensors no route reads
+string[] abandoned_reasons         # one per abandoned_sensor_ids entry
+UavMetrics[] metrics               # Table 1 per UAV, in the order of routes
+float64 collected_priority         # summed priority rho of the sensors on the routes (= sum of metrics[].collected_priority)
+float64 collected_priority_share   # collected_priority over the priority of every alive sensor still to collect, 0..1

@@ -1,9 +1,9 @@
 # One stop of a route: hover at a collection point and read its sensors.
-uint32 cp_id
+uint32 cp_id                   # CollectionPoint.id
 geometry_msgs/Point position   # local ENU (m); z is the flight altitude
-float64 latitude
-float64 longitude
+float64 latitude               # WGS84 (deg)
+float64 longitude              # WGS84 (deg)
 float64 altitude               # above home (m)
-uint32[] sensor_ids
-float64 arrival_s              # planned, seconds from mission start
-float64 departure_s
+uint32[] sensor_ids            # sensors read while hovering here
+float64 arrival_s              # planned arrival, seconds from mission start (s)
+float64 departure_s            # planned departure (s); departure_s - arrival_s = hover time

@@ -3,7 +3,7 @@ uint8 PENDING=0
 uint8 ASSIGNED=1
 uint8 COLLECTED=2
 uint8 ABANDONED=3
-uint32 sensor_id
-uint8 state
-string uav_id                  # assigned to / collected by
-string reason                  # for ABANDONED
+uint32 sensor_id               # SensorNode.id
+uint8 state                    # PENDING, ASSIGNED, COLLECTED or ABANDONED
+string uav_id                  # assigned to / collected by; empty otherwise
+string reason                  # for ABANDONED: why; otherwise a note or empty

@@ -64,12 +64,13 @@ def test_flown_metrics_by_hand(scenario):
     assert [u.uav_id for u in m.uavs] == ["uav_1", "uav_2", "uav_3"]
     assert u1.operation_duration_s == pytest.approx(40.0)
     assert u1.operation_cost == pytest.approx(40.0)  # flight time
-    assert u1.time_difference_s == pytest.approx(560.0)
+    assert u1.time_difference_s == pytest.approx(500.0)  # routing budget 600 - 60 reserve, less T_U 40
+    assert u1.collected_priority == pytest.approx(30.0)
     assert u1.visited_sensors == 2
     assert u1.travelled_distance_m == pytest.approx(100.0)
     assert u1.time_violation_s == 0.0
     assert u2.operation_duration_s == pytest.approx(90.0)
-    assert u2.time_difference_s == pytest.approx(10.0)
+    assert u2.time_difference_s == pytest.approx(-10.0)  # 100 - 20 - 90: the violation, negated
     assert u2.time_violation_s == pytest.approx(10.0)
     assert u2.travelled_distance_m == pytest.approx(100.0)
     assert u2.visited_sensors == 1
@@ -100,7 +101,7 @@ def test_record_status_and_table(scenario):
     log.record_status(70, VehicleStatus("uav_3", S.IDLE, 0, 0, 0, math.nan, math.nan, 3600, 100, -1))
     text = flown_table1(log, scenario)
     assert "Operation duration T_U (s)" in text and "flown" in text
-    assert "40.0" in text and "+560.0" in text and "3/4" in text
+    assert "40.0" in text and "+500.0" in text and "3/4" in text
     both = table1(flown_metrics(log, scenario), flown_metrics(log, scenario), labels=["a", "b"])
     assert "Travelled distance (m)" in both
 

@@ -47,13 +47,17 @@ def test_metrics_match_the_plan_and_cost(case):
     m = compute_metrics(sc, plan, problem, routes)
     for k, u in enumerate(m.uavs):
         assert u.operation_duration_s == pytest.approx(problem.route_duration(k, routes[k]))
-        assert u.time_difference_s == pytest.approx(600 - u.operation_duration_s)  # T_max - T_U, eq. 13
+        # T_max - T_U (eq. 13) with T_max the routing budget, endurance 600 - reserve 60
+        assert u.time_difference_s == pytest.approx(540 - u.operation_duration_s)
         assert u.travelled_distance_m == pytest.approx(problem.route_distance(k, routes[k]))
         assert u.time_violation_s == 0.0
     assert [u.visited_sensors for u in m.uavs] == [3, 2] and m.visited_sensors == 5 and m.n_sensors == 6
     np.testing.assert_allclose([u.operation_cost for u in m.uavs], vehicle_costs(problem, routes, "collaborative"))
     rho = {s.id: s.rho for s in sc.sensors}
     assert m.collected_priority == pytest.approx(sum(rho[i] for i in (1, 2, 3, 4, 5)))
+    assert [u.collected_priority for u in m.uavs] == pytest.approx(
+        [sum(rho[i] for i in u.sensor_ids) for u in plan.uavs])
+    assert sum(u.collected_priority for u in m.uavs) == pytest.approx(m.collected_priority)
     assert m.total_priority == pytest.approx(sum(rho[i] for i in (1, 2, 3, 4, 5, 6)))
     assert 0 < m.collected_priority_share < 1
     assert Metrics.from_dict(m.to_dict()) == m
@@ -64,6 +68,7 @@ def test_time_violation_counts_seconds_over_budget(case):
     plan.uavs[0].budget_s = 200.0
     m = compute_metrics(sc, plan, problem, routes)
     assert m.uavs[0].time_violation_s == pytest.approx(m.uavs[0].operation_duration_s - 200.0)
+    assert m.uavs[0].time_difference_s == pytest.approx(-m.uavs[0].time_violation_s)  # one definition
 
 
 def test_tables(case):

@@ -5,6 +5,7 @@ from __future__ import annotations
 import subprocess
 from pathlib import Path
 
+import pytest
 import yaml
 
 from uav_fleet_planner.fleet.description import FleetArgs, fleet_nodes, fleet_scenario
@@ -48,6 +49,8 @@ def test_fleet_flies_two_uavs_with_a_failure_and_records_the_mission(tmp_path: P
     plans = [m for _, m in contents.messages["/fleet/plan"]]
     assert [p.plan_id for p in plans] == [0, 1], "the first plan and the re-plan after uav_2 failed"
     assert [r.uav_id for r in plans[0].routes] == ["uav_1", "uav_2"] and plans[0].routes[0].waypoints
+    per_uav = [m.collected_priority for m in plans[0].metrics]
+    assert all(p > 0 for p in per_uav) and sum(per_uav) == pytest.approx(plans[0].collected_priority)
     assert contents.count("/uav_1/route") == 2 and contents.count("/uav_1/path") == 2
     assert contents.count("/fleet/markers") == 2
     assert contents.count("/uav_1/status") > 20 and contents.count("/uav_1/pose") > 20

@@ -11,10 +11,12 @@ As flown, per UAV:
 
 * operation duration ``T_U``: from the first sample out of IDLE (take-off) to the first sample in
   a terminal state (LANDED, FAILED or LOST) after it; the last sample when there is none yet;
-* time difference ``T_max - T_U`` with ``T_max`` the scenario's ``endurance_s``;
+* time difference ``T_max - T_U`` with ``T_max`` the routing budget ``endurance_s - reserve_s``
+  (:mod:`.metrics`'s definition);
 * visited sensors: the sensors the UAV reports collected;
 * travelled distance: the sum of the horizontal sample-to-sample distances;
-* time violation ``max(0, T_U - (T_max - reserve))``;
+* time violation ``max(0, -T_diff)``;
+* collected priority: the summed priority of the alive sensors the UAV reports collected;
 * operation cost: there is no planner cost for a flight; it is the flight time ``T_U``.
 
 A UAV that never took off gets zeros. The precision is that of the sampling (the proxies publish
@@ -93,26 +95,29 @@ def flown_metrics(log: FlightLog, scenario: Scenario) -> Metrics:
     if unknown:
         raise ValueError(f"flight log has UAVs not in scenario {scenario.name!r}: {', '.join(unknown)} "
                          f"(known: {', '.join(known)})")
+    alive = scenario.alive_sensors
+    rho = {s.id: s.rho for s in alive}
     rows, collected = [], set()
     for u in scenario.uavs:
         track = log.track(u.id)
         window = flight_window(track)
         ids = set(track[-1].collected) if track else set()
         collected |= ids
+        priority = float(sum(rho.get(i, 0.0) for i in ids))
         if window is None:
-            rows.append(UavMetrics(u.id, 0.0, 0.0, 0.0, len(ids), travelled_distance(track), 0.0))
+            rows.append(UavMetrics(u.id, 0.0, 0.0, 0.0, len(ids), travelled_distance(track), 0.0, priority))
             continue
         duration = window[1] - window[0]
         rows.append(UavMetrics(
             uav_id=u.id,
             operation_cost=duration,
             operation_duration_s=duration,
-            time_difference_s=u.endurance_s - duration,
+            time_difference_s=u.budget_s - duration,
             visited_sensors=len(ids),
             travelled_distance_m=travelled_distance(track),
             time_violation_s=max(0.0, duration - u.budget_s),
+            collected_priority=priority,
         ))
-    alive = scenario.alive_sensors
     return Metrics(rows, len(alive), float(sum(s.rho for s in alive if s.id in collected)),
                    float(sum(s.rho for s in alive)))
 

@@ -1,10 +1,12 @@
 """The performance indices of Table 1, per UAV and in total, and their text/CSV/Markdown tables.
 
 Per UAV ``j``: operation cost ``Q(U_j)`` (:func:`.cost.vehicle_costs`), operation duration
-``T_U`` (take-off to landing), time difference ``T_diff = T_max - T_U`` (eq. 13; ``T_max`` is the
-battery the UAV starts the plan with), visited sensors, travelled distance and time violation
-``max(0, T_U - (T_max - reserve))``. For the fleet: the sums, plus the collected priority and its
-share of the priority still to collect. :data:`PAPER_TABLE1` holds the paper's figures.
+``T_U`` (take-off to landing), time difference ``T_diff = T_max - T_U`` (eq. 13) with ``T_max``
+the routing budget, i.e. the battery the UAV starts the plan with less its reserve
+(``endurance - reserve - duration`` for a first plan: the slack the search sees), visited
+sensors, travelled distance, time violation ``max(0, -T_diff)`` and the priority it collects.
+For the fleet: the sums, plus the collected priority and its share of the priority still to
+collect. :data:`PAPER_TABLE1` holds the paper's figures.
 """
 
 from __future__ import annotations
@@ -32,6 +34,7 @@ class UavMetrics:
     visited_sensors: int
     travelled_distance_m: float
     time_violation_s: float
+    collected_priority: float = 0.0  # summed rho of the sensors this UAV reads
 
 
 @dataclass
@@ -73,22 +76,22 @@ def compute_metrics(scenario: Scenario, plan: Plan, problem: Problem, routes: Ro
     if len(alive) != problem.q or len(routes) != problem.q:
         raise ValueError(f"{len(alive)} alive UAVs, {problem.q} vehicles and {len(routes)} routes differ")
     costs = iter(vehicle_costs(problem, routes, plan.mode)) if routes else iter(())
-    reserve = {u.id: u.reserve_s for u in scenario.uavs}
+    done = set(plan.collected)
+    todo = [s for s in scenario.sensors if s.alive and s.id not in done]
+    rho = {s.id: s.rho for s in todo}
     rows = []
     for u in plan.uavs:
-        t_max = u.budget_s + reserve.get(u.uav_id, 0.0)
         duration = u.duration_s
         rows.append(UavMetrics(
             uav_id=u.uav_id,
             operation_cost=float(next(costs)) if u.alive else 0.0,
             operation_duration_s=duration,
-            time_difference_s=t_max - duration if u.alive else 0.0,
+            time_difference_s=u.budget_s - duration if u.alive else 0.0,
             visited_sensors=len(u.sensor_ids),
             travelled_distance_m=u.distance_m,
             time_violation_s=max(0.0, duration - u.budget_s) if u.alive else 0.0,
+            collected_priority=float(sum(rho.get(i, 0.0) for i in u.sensor_ids)),
         ))
-    done = set(plan.collected)
-    todo = [s for s in scenario.sensors if s.alive and s.id not in done]
     visited = set(plan.visited_sensors)
     return Metrics(rows, len(todo), float(sum(s.rho for s in todo if s.id in visited)),
                    float(sum(s.rho for s in todo)))

@@ -44,6 +44,7 @@ from ..core.scenario import ScenarioError, load_scenario
 from ..mission_store import StoreError, UploadRecord
 from . import interfaces as itf
 from .diagnostics import DIAGNOSTICS, ERROR, OK, WARN, Diagnostics
+from .sim_time import ClockWatch
 from .state import open_node_store
 
 #: States in which the rest of the route still has to be flown (battery check applies).
@@ -108,6 +109,7 @@ class CoordinatorNode(Node):
                                    f"dropped {sorted(self.dropped) or 'none'}")
 
         self.diagnostics = Diagnostics(self)
+        self.clock_watch = ClockWatch(self)
         self.progress_pub = self.create_publisher(MissionProgress, itf.FLEET_PROGRESS, itf.LATCHED)
         self.create_subscription(FleetPlan, itf.FLEET_PLAN, self.on_plan, itf.LATCHED)
         self.create_subscription(SensorNetwork, itf.FLEET_NETWORK, self.on_network, itf.LATCHED)

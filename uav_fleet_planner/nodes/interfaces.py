@@ -108,6 +108,7 @@ def fleet_plan_msg(scenario: Scenario, plan: Plan, stamp: Time) -> FleetPlan:
                 time_difference_s=float(m["time_difference_s"]), visited_sensors=int(m["visited_sensors"]),
                 travelled_distance_m=float(m["travelled_distance_m"]),
                 time_violation_s=float(m["time_violation_s"]),
+                collected_priority=float(m.get("collected_priority", 0.0)),
             )
             for m in metrics.get("uavs", [])
         ],

@@ -31,6 +31,7 @@ from ..core.scenario import Scenario, ScenarioError, Sensor, load_scenario
 from ..mission_store import StoreError
 from . import interfaces as itf
 from .diagnostics import OK, WARN, Diagnostics
+from .sim_time import ClockWatch
 from .state import open_node_store
 
 
@@ -62,6 +63,7 @@ class PlannerNode(Node):
         self.added: list[Sensor] = [Sensor(**s) for s in self.store.get("added", [])]
         self.died: set[int] = set(self.store.get("died", []))
         self.diagnostics = Diagnostics(self)
+        self.clock_watch = ClockWatch(self)
 
         self.plan_pub = self.create_publisher(FleetPlan, itf.FLEET_PLAN, itf.LATCHED)
         self.network_pub = self.create_publisher(SensorNetwork, itf.FLEET_NETWORK, itf.LATCHED)

@@ -26,6 +26,7 @@ from ..core.default_scenario import load_default_scenario
 from ..core.scenario import ScenarioError, load_scenario
 from ..recording.bag import BagWriter, typestore
 from . import interfaces as itf
+from .sim_time import ClockWatch
 
 #: (topic, type, latched) of the fleet; per UAV, (name under its namespace, type, latched).
 FLEET_TOPICS = ((itf.FLEET_PLAN, FleetPlan, True), (itf.FLEET_NETWORK, SensorNetwork, True),
@@ -75,6 +76,7 @@ class RecorderNode(Node):
             self.bag.add_topic(name, type_name(msg_type), latched, profile.depth)
             self.create_subscription(msg_type, topic, lambda raw, name=name: self.on_message(name, raw),
                                      profile, raw=True)
+        self.clock_watch = ClockWatch(self)
         self.get_logger().info(f"recording {len(topics)} topics to {bag_path} (rosbag2, MCAP)")
 
     def on_message(self, topic: str, raw: bytes) -> None:

@@ -53,6 +53,7 @@ from ..backends.sensor_field import SensorField, SimulatedSensor
 from ..mission_store import StoreError
 from . import interfaces as itf
 from .diagnostics import ERROR, OK, WARN, Diagnostics
+from .sim_time import ClockWatch
 from .state import open_node_store
 from .interfaces import LATCHED, STREAM, flight_route, header, point, status_msg, uav_topic
 
@@ -185,6 +186,7 @@ class UavProxyNode(Node):
         self._last_tick: float | None = None
         self._restore()
         self.diagnostics = Diagnostics(self)
+        self.clock_watch = ClockWatch(self)
 
         topic = lambda name: uav_topic(uav_id, name)  # noqa: E731
         self.status_pub = self.create_publisher(UavStatus, topic("status"), STREAM)
