@@ -6,7 +6,7 @@
     mode: collaborative        # collaborative | non_collaborative
     algorithm: memetic         # memetic (the project's planner) | paper (section 3 / Algorithm 1 as published)
     seed: 0                    # every stochastic step; same seed + same settings -> same plan
-    time_limit_s: 10.0         # wall-clock cap of the first plan (s); generations normally end it first
+    time_limit_s: 0.0          # wall-clock cap of the first plan (s); 0 = none: it ends on generations (same seed, same plan)
     replan_time_limit_s: 0.5   # wall-clock budget of a re-plan (s)
     replan_margin_s: 60.0      # battery (s) held back in a re-plan for the flight while it is computed
     population: 30             # DE population i_max

@@ -12,7 +12,7 @@ import argparse
 import shutil
 import sys
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import rclpy
@@ -150,32 +150,53 @@ def run_mission(context, scenario_file: str = "", time_scale: float = 200.0,
     return recorder.result(planner, time.monotonic() - t0)
 
 
+def converged_at_once(history: list[dict]) -> bool:
+    """Within its first 5 % of generations (at least 2) the search made 99 % of its improvement."""
+    costs = [float(r["total_cost"]) for r in history]
+    if len(costs) < 2:
+        return True
+    near = next(i for i, c in enumerate(costs) if c - costs[-1] <= 0.01 * (costs[0] - costs[-1]))
+    return near <= max(2, len(costs) // 20)
+
+
 def write_figures(result: MissionResult, out_dir: Path) -> list[Path]:
-    """Routes as planned and the convergence of the first plan, as PNG files."""
-    import matplotlib
+    """The routes of the first and the final plan, and the convergence of the first plan (with the
+    paper's DE on the same settings beside it when the search converged at once), as PNG files."""
+    from matplotlib.figure import Figure
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    from .core.plotting import plot_convergence, plot_routes
+    from .core.pipeline import PlannerSettings, plan_mission
+    from .core.plotting import SERIES, plot_convergence, plot_routes
+    from .core.search.settings import SearchSettings
 
     out_dir.mkdir(parents=True, exist_ok=True)
     paths = []
-    planned = result.plans[0]
-    for plan, name in ((planned, "routes_planned.png"), (result.plans[-1], "routes_final_plan.png")):
-        fig, ax = plt.subplots(figsize=(7, 7))
+    planned, final = result.plans[0], result.plans[-1]
+    n = len(result.scenario.alive_sensors)
+    for plan, name, when in ((planned, "routes_planned.png", "as planned at take-off"),
+                             (final, "routes_final_plan.png", "final, after the re-plans" if final.plan_id else
+                              "final (no re-plan)")):
+        fig = Figure(figsize=(10, 7.5), layout="constrained")
+        ax = fig.subplots()
         plot_routes(ax, result.scenario, plan)
-        ax.set_title(f"plan {plan.plan_id}")
+        ax.set_title(f"Plan {plan.plan_id}, {when}: {len(plan.visited_sensors)} of {n} sensors on routes\n"
+                     f"({plan.mode}, {plan.algorithm})")
         paths.append(out_dir / name)
         fig.savefig(paths[-1], dpi=110)
-        plt.close(fig)
-    fig, axes = plt.subplots(2, 2, figsize=(11, 8))
-    for ax, what in zip(axes.flat, ("total_cost", "vehicle_cost", "violation", "time_difference")):
-        plot_convergence(ax, planned.history, what=what)
+    search = SearchSettings(**planned.settings["search"])
+    runs = [(str(planned.algorithm), planned.history)]
+    if converged_at_once(planned.history) and search.algorithm != "paper":
+        paper = plan_mission(result.scenario, PlannerSettings(replace(search, algorithm="paper", time_limit=None)))
+        runs.append(("paper's DE", paper.history))
+    fig = Figure(figsize=(20, 4.6 * len(runs)), layout="constrained")
+    for row, (label, history) in zip(fig.subplots(len(runs), len(SERIES), squeeze=False), runs):
+        for ax, what in zip(row, SERIES):
+            plot_convergence(ax, history, what=what, label=label)
+    fig.suptitle(f"Convergence of the first plan: best plan per generation ({planned.generations_run} "
+                 f"generations, population {search.population}, seed {search.seed})"
+                 + ("\nthe memetic search converged within a few generations, so the paper's DE on the same settings "
+                    "is shown below" if len(runs) > 1 else ""))
     paths.append(out_dir / "convergence.png")
-    fig.tight_layout()
     fig.savefig(paths[-1], dpi=110)
-    plt.close(fig)
     return paths
 
 

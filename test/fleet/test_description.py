@@ -66,6 +66,12 @@ def test_the_runner_and_launch_arguments_start_a_new_mission_unless_told_to_resu
         assert all((n.parameters["mission_id"], n.parameters["new_mission"]) == ("m7", new) for n in nodes)
 
 
+def test_a_fleet_namespace_holds_every_node_and_the_proxies_below_it(tmp_path: Path) -> None:
+    nodes = _nodes(FleetArgs.from_strings({"scenario": SCENARIO, "namespace": "/fleetA", "record": "b"}), tmp_path)
+    assert [n.namespace for n in nodes] == ["fleetA", "fleetA", "fleetA", "fleetA/uav_1", "fleetA/uav_2",
+                                            "fleetA/uav_3", "fleetA"]
+
+
 def test_faults_parse_with_their_kind() -> None:
     """``UAV:SECONDS[:KIND]``, comma-separated, kind defaults to a vehicle failure."""
     assert parse_faults("uav_2:1200, uav_3:900:battery,uav_3:950:link") == {

@@ -31,32 +31,34 @@ def test_commands_carry_every_parameter_of_the_description() -> None:
 
 
 def test_fleet_flies_two_uavs_with_a_failure_and_records_the_mission(tmp_path: Path) -> None:
-    """``fleet --count 2 --fail uav_2:300 --record BAG --exit-when-finished``: 6 processes, a re-plan,
-    and a rosbag2 (MCAP) holding plans, routes, paths, statuses, progress and markers."""
+    """``fleet --count 2 --fail uav_2:300 --namespace fleetA --record BAG --exit-when-finished``: 6
+    processes under /fleetA, a re-plan, and a rosbag2 (MCAP) holding plans, routes, paths,
+    statuses, progress and markers."""
     bag = tmp_path / "bag"
     run = subprocess.run([str(FLEET), "--scenario", SCENARIO, "--count", "2", "--fail", "uav_2:300",
-                          "--time-scale", "100", "--record", str(bag), "--exit-when-finished"],
+                          "--time-scale", "100", "--namespace", "fleetA", "--record", str(bag),
+                          "--exit-when-finished"],
                          capture_output=True, text=True, timeout=240)
     assert run.returncode == 0, run.stderr[-3000:]
     assert "fleet: mission finished:" in run.stdout and "dropped UAVs: uav_2" in run.stdout, run.stdout[-2000:]
     meta = yaml.safe_load((bag / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
     assert meta["storage_identifier"] == "mcap" and meta["relative_file_paths"] == ["bag.mcap"]
     contents = read_bag(bag, typestore(msg_folder()))
-    assert sorted(t for t in contents.types if t.startswith("/uav_")) == sorted(
-        f"/{u}/{n}" for u in ("uav_1", "uav_2")
+    assert sorted(t for t in contents.types if t.startswith("/fleetA/uav_")) == sorted(
+        f"/fleetA/{u}/{n}" for u in ("uav_1", "uav_2")
         for n in ("route", "path", "status", "pose", "battery", "sensor_hello", "sensor_data"))
-    assert contents.types["/fleet/plan"] == "uav_fleet_msgs/msg/FleetPlan"
-    plans = [m for _, m in contents.messages["/fleet/plan"]]
+    assert contents.types["/fleetA/fleet/plan"] == "uav_fleet_msgs/msg/FleetPlan"
+    plans = [m for _, m in contents.messages["/fleetA/fleet/plan"]]
     assert [p.plan_id for p in plans] == [0, 1], "the first plan and the re-plan after uav_2 failed"
     assert [r.uav_id for r in plans[0].routes] == ["uav_1", "uav_2"] and plans[0].routes[0].waypoints
     per_uav = [m.collected_priority for m in plans[0].metrics]
     assert all(p > 0 for p in per_uav) and sum(per_uav) == pytest.approx(plans[0].collected_priority)
-    assert contents.count("/uav_1/route") == 2 and contents.count("/uav_1/path") == 2
-    assert contents.count("/fleet/markers") == 2
-    assert contents.count("/uav_1/status") > 20 and contents.count("/uav_1/pose") > 20
-    assert contents.count("/uav_1/sensor_data") >= 1
-    assert contents.messages["/fleet/progress"][-1][1].finished
-    states = [m.state for _, m in contents.messages["/uav_2/status"]]
+    assert contents.count("/fleetA/uav_1/route") == 2 and contents.count("/fleetA/uav_1/path") == 2
+    assert contents.count("/fleetA/fleet/markers") == 2
+    assert contents.count("/fleetA/uav_1/status") > 20 and contents.count("/fleetA/uav_1/pose") > 20
+    assert contents.count("/fleetA/uav_1/sensor_data") >= 1
+    assert contents.messages["/fleetA/fleet/progress"][-1][1].finished
+    states = [m.state for _, m in contents.messages["/fleetA/uav_2/status"]]
     assert 6 in states, "uav_2's FAILED status is in the bag"
     assert sum(meta_t["message_count"] for meta_t in meta["topics_with_message_count"]) == meta["message_count"] \
         == sum(len(v) for v in contents.messages.values())

@@ -65,7 +65,7 @@ def test_an_integer_for_a_double_is_taken_when_exact() -> None:
 
 @pytest.mark.parametrize("module, ros_args, names", [
     (planner, ["-p", "population:=abc"], "population"),
-    (planner, ["-p", "time_limit_s:=0"], "time_limit_s"),
+    (planner, ["-p", "time_limit_s:=4000.0"], "time_limit_s"),
     (planner, ["-p", "time_limit_s:=-1.0"], "time_limit_s"),
     (planner, ["-p", "replan_time_limit_s:=-1.0"], "replan_time_limit_s"),
     (planner, ["-p", "f_m:=.nan"], "f_m"),

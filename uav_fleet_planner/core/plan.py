@@ -112,6 +112,11 @@ class Plan:
         return {u.uav_id: u for u in self.uavs}[uav_id]
 
     @property
+    def generations_run(self) -> int:
+        """Generations the search ran (its history's last record; 0 = the start only)."""
+        return int(self.history[-1]["generation"]) if self.history else 0
+
+    @property
     def visited_sensors(self) -> list[int]:
         """Sensors this plan reads, over all UAVs."""
         return [i for u in self.uavs for i in u.sensor_ids]

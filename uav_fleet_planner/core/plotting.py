@@ -6,6 +6,7 @@ from typing import Callable, Mapping, Sequence
 
 import numpy as np
 from matplotlib.axes import Axes
+from matplotlib.ticker import MaxNLocator
 
 from .plan import Plan
 from .scenario import Scenario
@@ -93,12 +94,14 @@ def plot_convergence(ax: Axes, history: Sequence[Mapping | object], what: str = 
     recs = [h if isinstance(h, Mapping) else vars(h) for h in history]
     gen = [r["generation"] for r in recs]
     values = np.array([r[what] for r in recs], dtype=float)
+    style = "o-" if len(gen) <= 12 else "-"  # a short run shows its generations as points
     if values.ndim == 1:
-        ax.plot(gen, values, "-", color="C0")
+        ax.plot(gen, values, style, color="C0", ms=4)
     else:
         for k in range(values.shape[1] if len(values) else 0):
-            ax.plot(gen, values[:, k], "-", color=f"C{k}", label=f"U_{k + 1}")
+            ax.plot(gen, values[:, k], style, color=f"C{k}", ms=4, label=f"U_{k + 1}")
         ax.legend(fontsize="x-small")
+    ax.xaxis.set_major_locator(MaxNLocator(integer=True))
     ax.set_xlabel("generation")
     ax.set_title(f"{_TITLES[what]} ({label})" if label else _TITLES[what])
     return ax

@@ -33,6 +33,8 @@ ARGUMENTS = (
                  "fail (default), battery, link; seconds after take-off (sim fleet only)"),
     ("record", "", "write the mission as a rosbag2 (MCAP) to this folder; empty = no recording"),
     ("seed", "0", "planner seed"),
+    ("namespace", "", "namespace of the whole fleet (e.g. fleetA: /fleetA/fleet/plan, /fleetA/uav_1/status); "
+                      "empty = the root"),
     ("mission_id", "fleet", "mission id of every node's saved state"),
     ("resume", "false", "true: carry on the saved state of mission_id; false: start that mission afresh"),
 )
@@ -49,7 +51,7 @@ class NodeEntry:
 
     executable: str
     name: str
-    namespace: str  # "" = the root namespace
+    namespace: str  # relative to the root; "" = the root namespace
     parameters: dict[str, bool | int | float | str] = field(default_factory=dict)
 
 
@@ -67,6 +69,7 @@ class FleetArgs:
     backend: str = "sim"
     sitl_config: str = ""  # mavlink: params file with each proxy's /<uav>/uav_proxy section
     status_rate_hz: float = 10.0
+    namespace: str = ""  # "" = the root; the proxies run in <namespace>/<uav id>
     mission_id: str = ""  # "" = the nodes' default mission id
     new_mission: bool = False  # every node forgets its earlier state of mission_id
 
@@ -86,7 +89,8 @@ class FleetArgs:
         v = {name: default for name, default, _ in ARGUMENTS} | values
         return cls(scenario_file=v["scenario"], uav_ids=_ids(v["uavs"]), count=_number(int, "count", v["count"]),
                    time_scale=_number(float, "time_scale", v["time_scale"]), faults=parse_faults(v["fail"]),
-                   record=v["record"], seed=_number(int, "seed", v["seed"]), mission_id=v["mission_id"],
+                   record=v["record"], seed=_number(int, "seed", v["seed"]), namespace=v["namespace"].strip("/"),
+                   mission_id=v["mission_id"],
                    new_mission=not _boolean("resume", v["resume"]), **fixed)
 
 
@@ -180,17 +184,18 @@ def fleet_nodes(args: FleetArgs, scenario: Scenario, scenario_file: str) -> list
     sim = args.backend == "sim"
     common = {"use_sim_time": sim, "scenario_file": scenario_file,
               **({"mission_id": args.mission_id, "new_mission": args.new_mission} if args.mission_id else {})}
-    nodes = [NodeEntry("recorder", "recorder", "", {**common, "bag_path": args.record})] if args.record else []
+    ns = args.namespace
+    nodes = [NodeEntry("recorder", "recorder", ns, {**common, "bag_path": args.record})] if args.record else []
     if sim:
         clock = {k: v for k, v in common.items() if k in ("mission_id", "new_mission")}
-        nodes.append(NodeEntry("sim_clock", "sim_clock", "", {**clock, "time_scale": float(args.time_scale)}))
-    nodes.append(NodeEntry("planner", "planner", "", {**common, "seed": int(args.seed)}))
+        nodes.append(NodeEntry("sim_clock", "sim_clock", ns, {**clock, "time_scale": float(args.time_scale)}))
+    nodes.append(NodeEntry("planner", "planner", ns, {**common, "seed": int(args.seed)}))
     for uav_id in ids:
         if sim:
             params = {"uav_id": uav_id, "backend": "sim", "status_rate_hz": float(args.status_rate_hz),
                       **args.faults.get(uav_id, {})}
         else:
             params = {**sitl_parameters(args.sitl_config, uav_id), "uav_id": uav_id, "backend": "mavlink"}
-        nodes.append(NodeEntry("uav_proxy", "uav_proxy", uav_id, {**common, **params}))
-    nodes.append(NodeEntry("coordinator", "coordinator", "", dict(common)))
+        nodes.append(NodeEntry("uav_proxy", "uav_proxy", f"{ns}/{uav_id}" if ns else uav_id, {**common, **params}))
+    nodes.append(NodeEntry("coordinator", "coordinator", ns, dict(common)))
     return nodes

@@ -24,7 +24,7 @@ def _nodes(context: LaunchContext, fixed: dict) -> list[Node]:
     args = FleetArgs.from_strings(values, **fixed)
     scenario = fleet_scenario(args)
     folder = Path(tempfile.mkdtemp(prefix="uav_fleet_")) if args.uav_ids or args.count else Path()
-    return [Node(package=PACKAGE, executable=e.executable, name=e.name, namespace=e.namespace or None,
+    return [Node(package=PACKAGE, executable=e.executable, name=e.name, namespace="/" + e.namespace,
                  parameters=[e.parameters], output="screen")
             for e in fleet_nodes(args, scenario, fleet_scenario_file(args, scenario, folder))]
 

@@ -121,7 +121,7 @@ class Fleet:
 class ProgressWatch:
     """Follows ``/fleet/progress`` in this process; :attr:`latest` is the last message."""
 
-    def __init__(self) -> None:
+    def __init__(self, namespace: str) -> None:
         import rclpy
         from rclpy.node import Node
 
@@ -131,7 +131,7 @@ class ProgressWatch:
 
         self.context = rclpy.Context()
         rclpy.init(context=self.context)
-        self.node = Node("fleet_monitor", context=self.context)
+        self.node = Node("fleet_monitor", namespace="/" + namespace, context=self.context)
         self.latest = None
         self.node.create_subscription(MissionProgress, itf.FLEET_PROGRESS, self._on_progress, itf.LATCHED)
         self.executor = rclpy.executors.SingleThreadedExecutor(context=self.context)
@@ -164,7 +164,7 @@ def main(argv: list[str] | None = None) -> int:
             print(" ".join(command(e, bin_dir)))
         return 0
     signal.signal(signal.SIGTERM, lambda *_: (_ for _ in ()).throw(KeyboardInterrupt()))
-    watch = ProgressWatch() if ns.exit_when_finished else None
+    watch = ProgressWatch(ns.namespace.strip("/")) if ns.exit_when_finished else None
     fleet = Fleet(entries, bin_dir)
     code = 0
     try:

@@ -65,8 +65,8 @@ class PlannerNode(Node):
         Param("algorithm", str(_DEFAULT.algorithm), "memetic (the project's) or paper (as published) "
               "(next re-plan)", choices=tuple(a.value for a in Algorithm), read_only=False),
         Param("seed", _DEFAULT.seed, "Seed of every stochastic step (next re-plan)", 0, 2**63 - 1, read_only=False),
-        Param("time_limit_s", 10.0, "Wall-clock cap of the first plan (s); the plan is reproducible when "
-              "generations end it first", 0.01, 3600.0),
+        Param("time_limit_s", 0.0, "Wall-clock cap of the first plan (s); 0 = none: the plan ends on "
+              "generations, so the same seed gives the same plan under any load", 0.0, 3600.0),
         Param("replan_time_limit_s", 0.5, "Wall-clock budget of a re-plan (s)", 0.01, 600.0, read_only=False),
         Param("replan_margin_s", 60.0, "Battery (s) held back per airborne UAV in a re-plan for the flight "
               "while it is computed and sent", 0.0, 3600.0, read_only=False),
@@ -115,7 +115,14 @@ class PlannerNode(Node):
             self.publish(self.plans.pop())
         else:
             settings = self.settings(self.get_parameter("time_limit_s").value)
-            self.publish(plan_mission(self.scenario, settings, plan_id=0))
+            plan = plan_mission(self.scenario, settings, plan_id=0)
+            limit = settings.search.generations
+            if limit is not None and plan.generations_run < limit:
+                self.get_logger().warning(
+                    f"time_limit_s ({settings.search.time_limit:g} s) ended the first plan after "
+                    f"{plan.generations_run} of {limit} generations: this plan depends on the machine's speed "
+                    "and load (time_limit_s 0 = no cap)")
+            self.publish(plan)
 
     def _load_scenario(self) -> Scenario:
         path = self.get_parameter("scenario_file").value
@@ -320,7 +327,7 @@ def _settings(values: dict[str, object], time_limit: float) -> PlannerSettings:
     return PlannerSettings(SearchSettings(
         algorithm=values["algorithm"], mode=values["mode"], seed=int(values["seed"]),
         population=int(values["population"]), generations=int(values["generations"]),
-        f_m=float(values["f_m"]), f_c=float(values["f_c"]), time_limit=float(time_limit)))
+        f_m=float(values["f_m"]), f_c=float(values["f_c"]), time_limit=float(time_limit) if time_limit > 0 else None))
 
 
 def _settings_problem(values: dict[str, object]) -> str | None:

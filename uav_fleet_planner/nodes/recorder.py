@@ -14,8 +14,8 @@ from pathlib import Path
 
 from geometry_msgs.msg import PoseStamped
 from nav_msgs.msg import Path as PathMsg
-from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy
 from sensor_msgs.msg import BatteryState
 from visualization_msgs.msg import MarkerArray
 
@@ -23,18 +23,20 @@ from uav_fleet_msgs.msg import (FleetPlan, MissionProgress, Route, SensorData, S
                                 SensorNetworkUpdate, UavStatus)
 
 from ..core.default_scenario import load_default_scenario
+from ..core.errors import ConfigError
 from ..core.scenario import ScenarioError, load_scenario
 from ..recording.bag import BagWriter, typestore
 from . import interfaces as itf
+from .parameters import Param, declare
 from .sim_time import ClockWatch
 
-#: (topic, type, latched) of the fleet; per UAV, (name under its namespace, type, latched).
-FLEET_TOPICS = ((itf.FLEET_PLAN, FleetPlan, True), (itf.FLEET_NETWORK, SensorNetwork, True),
-                (itf.FLEET_MARKERS, MarkerArray, True), (itf.FLEET_PROGRESS, MissionProgress, True),
-                (itf.FLEET_SENSOR_UPDATES, SensorNetworkUpdate, False))
-UAV_TOPICS = (("route", Route, True), ("path", PathMsg, True), ("status", UavStatus, False),
-              ("pose", PoseStamped, False), ("battery", BatteryState, False),
-              ("sensor_hello", SensorHello, False), ("sensor_data", SensorData, False))
+#: (topic, type, QoS) of the fleet; per UAV, (name under its namespace, type, QoS): the publishers'.
+FLEET_TOPICS = ((itf.FLEET_PLAN, FleetPlan, itf.LATCHED), (itf.FLEET_NETWORK, SensorNetwork, itf.LATCHED),
+                (itf.FLEET_MARKERS, MarkerArray, itf.LATCHED), (itf.FLEET_PROGRESS, MissionProgress, itf.LATCHED),
+                (itf.FLEET_SENSOR_UPDATES, SensorNetworkUpdate, itf.SENSOR_UPDATES))
+UAV_TOPICS = (("route", Route, itf.LATCHED), ("path", PathMsg, itf.LATCHED), ("status", UavStatus, itf.STREAM),
+              ("pose", PoseStamped, itf.STREAM), ("battery", BatteryState, itf.STREAM),
+              ("sensor_hello", SensorHello, itf.STREAM), ("sensor_data", SensorData, itf.STREAM))
 
 
 def type_name(msg_type: type) -> str:
@@ -55,25 +57,26 @@ def msg_folder() -> Path | None:
 class RecorderNode(Node):
     """Subscribes to every mission topic (serialised) and appends each message to the bag."""
 
+    PARAMETERS = (
+        Param("bag_path", "", "rosbag2 folder to create (required; must not exist)"),
+        Param("scenario_file", "", "Scenario YAML whose UAVs are recorded; empty = the built-in default"),
+    )
+
     def __init__(self, **kwargs) -> None:
         super().__init__("recorder", **kwargs)
-        d = ParameterDescriptor
-        self.declare_parameter("bag_path", "", d(description="rosbag2 folder to create (must not exist)",
-                                                 read_only=True))
-        self.declare_parameter("scenario_file", "", d(description="Scenario YAML whose UAVs are recorded; "
-                                                                  "empty = built-in default", read_only=True))
+        declare(self, self.PARAMETERS)
         bag_path = self.get_parameter("bag_path").value
         if not bag_path:
-            raise ValueError("parameter bag_path is required")
+            raise ConfigError("parameter bag_path is required")
         path = self.get_parameter("scenario_file").value
         scenario = load_scenario(path) if path else load_default_scenario()
         self.bag = BagWriter(bag_path, typestore(msg_folder()))
-        topics = [*FLEET_TOPICS, *((itf.uav_topic(u.id, n), t, latched) for u in scenario.uavs
-                                   for n, t, latched in UAV_TOPICS)]
-        for topic, msg_type, latched in topics:
-            profile = itf.LATCHED if latched else itf.STREAM
+        topics = [*FLEET_TOPICS, *((itf.uav_topic(u.id, n), t, profile) for u in scenario.uavs
+                                   for n, t, profile in UAV_TOPICS)]
+        for topic, msg_type, profile in topics:
             name = self.resolve_topic_name(topic)
-            self.bag.add_topic(name, type_name(msg_type), latched, profile.depth)
+            self.bag.add_topic(name, type_name(msg_type), profile.durability == DurabilityPolicy.TRANSIENT_LOCAL,
+                               profile.depth)
             self.create_subscription(msg_type, topic, lambda raw, name=name: self.on_message(name, raw),
                                      profile, raw=True)
         self.clock_watch = ClockWatch(self)
@@ -88,7 +91,7 @@ class RecorderNode(Node):
 
 
 def main(args=None) -> int:
-    return itf.run_node(RecorderNode, "recorder", (ScenarioError, ValueError, OSError), args)
+    return itf.run_node(RecorderNode, "recorder", (ScenarioError, OSError), args)
 
 
 if __name__ == "__main__":
