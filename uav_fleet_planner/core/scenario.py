@@ -76,6 +76,8 @@ class Sensor:
     buffer_fill: float = 0.5  # 0..1
     alive: bool = True
     priority: float | None = None  # explicit rho override, 1..100
+    data_rate_Bps: float | None = None  # campaigns: bytes produced per second (None: campaign default)
+    energy_drain_per_h: float | None = None  # campaigns: residual energy used per hour (None: campaign default)
 
     def __post_init__(self) -> None:
         if isinstance(self.id, bool) or not isinstance(self.id, int) or not 0 <= self.id <= UINT32_MAX:
@@ -90,6 +92,10 @@ class Sensor:
         _check("buffer_fill", self.buffer_fill, 0.0, 1.0)
         if self.priority is not None:
             _check("priority", self.priority, 1.0, 100.0)
+        if self.data_rate_Bps is not None:
+            _check("data_rate_Bps", self.data_rate_Bps, 0.0)
+        if self.energy_drain_per_h is not None:
+            _check("energy_drain_per_h", self.energy_drain_per_h, 0.0, 1.0)
 
     @property
     def rho(self) -> float:
@@ -374,7 +380,7 @@ def scenario_from_dict(d: Any, source: str = "<dict>") -> Scenario:
     sensors = []
     for s in sensor_items:
         s.only("id", "x", "y", "data_priority", "read_cycle_s", "residual_energy", "last_read_s",
-               "buffer_bytes", "buffer_fill", "alive", "priority")
+               "buffer_bytes", "buffer_fill", "alive", "priority", "data_rate_Bps", "energy_drain_per_h")
         sensors.append(s.build(
             Sensor, s.integer("id"), s.number("x"), s.number("y"),
             data_priority=s.number("data_priority", Sensor.data_priority),
@@ -385,6 +391,9 @@ def scenario_from_dict(d: Any, source: str = "<dict>") -> Scenario:
             buffer_fill=s.number("buffer_fill", Sensor.buffer_fill),
             alive=s.boolean("alive", Sensor.alive),
             priority=s.number("priority", None) if s.data.get("priority") is not None else None,
+            data_rate_Bps=s.number("data_rate_Bps", None) if s.data.get("data_rate_Bps") is not None else None,
+            energy_drain_per_h=(s.number("energy_drain_per_h", None)
+                                if s.data.get("energy_drain_per_h") is not None else None),
         ))
 
     return top.build(
@@ -467,8 +476,9 @@ def _sensor_dict(s: Sensor) -> dict:
     d = {"id": s.id, "x": s.x, "y": s.y, "data_priority": s.data_priority, "read_cycle_s": s.read_cycle_s,
          "residual_energy": s.residual_energy, "last_read_s": s.last_read_s, "buffer_bytes": s.buffer_bytes,
          "buffer_fill": s.buffer_fill, "alive": s.alive}
-    if s.priority is not None:
-        d["priority"] = s.priority
+    for key in ("priority", "data_rate_Bps", "energy_drain_per_h"):
+        if getattr(s, key) is not None:
+            d[key] = getattr(s, key)
     return d
 
 
