@@ -57,6 +57,7 @@ from . import interfaces as itf
 from .diagnostics import ERROR, OK, WARN, Diagnostics
 from .interfaces import LATCHED, STREAM, flight_route, header, point, proxy_topic, status_msg
 from .parameters import Param, declare
+from .sim_time import ClockWatch
 from .state import open_node_store
 
 BACKENDS = ("sim", "mavlink")
@@ -188,6 +189,7 @@ class UavProxyNode(Node):
         self._last_tick: float | None = None
         self._restore()
         self.diagnostics = Diagnostics(self)
+        self.clock_watch = ClockWatch(self)
 
         topic = partial(proxy_topic, self.get_namespace(), uav_id)
         self.status_pub = self.create_publisher(UavStatus, topic("status"), STREAM)
