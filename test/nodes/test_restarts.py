@@ -240,3 +240,33 @@ def test_the_battery_check_never_uses_a_route_the_uav_has_not_received(ros_graph
         ros_graph.spin_for(0.1)
     assert coordinator.short_of_battery == {"uav_1": 1}, "short of battery for plan 1's route: re-plan it"
     assert "uav_1" not in coordinator.dropped, "a UAV short of battery stays in the mission"
+
+
+def test_a_replan_with_nobody_new_out_is_made_only_for_a_short_battery_or_a_sensor_read_by_another(ros_graph) -> None:
+    """The coordinator's two reasons to re-plan with the same UAVs out are honoured; a call
+    that changes nothing is answered with the current plan."""
+    planner = ros_graph.add(PlannerNode(context=ros_graph.context, parameter_overrides=[
+        Parameter("scenario_file", value=SCENARIO), Parameter("time_limit_s", value=0.3)]))
+    probe = ros_graph.add(Node("short_probe", context=ros_graph.context))
+    client = probe.create_client(Replan, itf.REPLAN_SERVICE)
+    assert client.wait_for_service(timeout_sec=5)
+    plan0 = planner.plans[0]
+    first = plan0.uav("uav_1").stops[0]
+
+    def status(uav_id: str, battery_s: float) -> UavStatus:
+        s = UavStatus(uav_id=uav_id, plan_id=0, state=UavStatus.EN_ROUTE, battery_s=battery_s, current_waypoint=0)
+        s.header.stamp = planner.get_clock().now().to_msg()
+        s.pose.position.x, s.pose.position.y = first.x, first.y
+        return s
+
+    def call(**fields) -> int:
+        future = client.call_async(Replan.Request(reason="test", **fields))
+        assert ros_graph.spin_until(future.done, timeout=10) and future.result().success, future.result().message
+        return future.result().plan.plan_id
+
+    assert call(uav_states=[status("uav_1", 1100.0)]) == 0, "nothing changed: no new plan"
+    assert call(uav_states=[status("uav_1", 50.0)]) == 1, "uav_1 cannot fly its route: re-planned"
+    taken = planner.plans[1].uav("uav_2").sensor_ids[0]
+    assert call(collected_sensor_ids=[taken]) == 2, "a sensor on uav_2's route read by another UAV"
+    assert taken not in planner.plans[2].visited_sensors
+    assert call() == 2

@@ -39,7 +39,7 @@ from uav_fleet_msgs.srv import Replan
 
 from ..core.vehicle import TERMINAL_STATES, VehicleState
 from ..core.default_scenario import load_default_scenario
-from ..core.dropout import DropoutDetector, remaining_route_need
+from ..core.dropout import FLYING_ROUTE, DropoutDetector, remaining_route_need
 from ..core.ledger import SensorLedger, SensorState
 from ..core.scenario import Uav, load_scenario
 from ..mission_store import StoreError, UploadRecord
@@ -48,10 +48,6 @@ from .diagnostics import DIAGNOSTICS, ERROR, OK, WARN, Diagnostics
 from .parameters import Param, declare
 from .sim_time import ClockWatch
 from .state import open_node_store
-
-#: States in which the rest of the route still has to be flown (battery check applies).
-FLYING_ROUTE = (VehicleState.TAKING_OFF, VehicleState.EN_ROUTE, VehicleState.COLLECTING)
-
 
 class CoordinatorNode(Node):
     """The fleet's sensor ledger and drop-out watchdog."""

@@ -36,6 +36,7 @@ from uav_fleet_msgs.srv import Replan
 
 from ..core.collection_points import CollectionPoint
 from ..core.default_scenario import load_default_scenario
+from ..core.dropout import FLYING_ROUTE, remaining_route_need
 from ..core.pipeline import PlannerSettings, plan_mission
 from ..core.plan import Plan, plan_from_json, plan_to_json
 from ..core.replan import FleetState, UavState, battery_to_plan_with, replan
@@ -240,7 +241,8 @@ class PlannerNode(Node):
             return response
         out = set(request.dropped_uav_ids) | self._terminal({**self.latest_status, **statuses})
         current = self.plans[-1]
-        if out == {u.uav_id for u in current.uavs if not u.alive} and not self._staged:
+        if out == {u.uav_id for u in current.uavs if not u.alive} and not self._staged and \
+                not self._changes(request, {**self.latest_status, **statuses}, out):
             response.success, response.plan = True, itf.fleet_plan_msg(self.scenario, current,
                                                                         self.get_clock().now().to_msg())
             response.message = f"nothing changed since plan {current.plan_id}: not re-planned"
@@ -277,6 +279,28 @@ class PlannerNode(Node):
             more = f" and {len(unknown_sensors) - 5} more" if len(unknown_sensors) > 5 else ""
             return f"collected_sensor_ids: unknown sensor id(s) {unknown_sensors[:5]}{more}", {}
         return None, statuses
+
+    def _changes(self, request: Replan.Request, known: dict[str, UavStatus], out: set[str]) -> list[str]:
+        """What a request leaving the same UAVs out still changes: a sensor on a live UAV's
+        route read by another UAV (a dropped one that came back), or a UAV flying the current
+        plan whose battery is short of the rest of its route."""
+        current = self.plans[-1]
+        owner = {sid: u.uav_id for u in current.uavs if u.alive and u.uav_id not in out for sid in u.sensor_ids}
+        changes = [f"sensor {sid} on {owner[sid]}'s route was read by another UAV"
+                   for sid in sorted(set(request.collected_sensor_ids) & set(owner))
+                   if sid not in (known[owner[sid]].sensors_collected if owner[sid] in known else [])]
+        for uav_id, st in sorted(known.items()):
+            if uav_id in out or st.plan_id != current.plan_id or st.current_waypoint < 0 or \
+                    VehicleState(st.state) not in FLYING_ROUTE:
+                continue
+            u = self.scenario.uav(uav_id)
+            left = [(w.x, w.y, w.departure_s - w.arrival_s) for w in current.uav(uav_id).stops[st.current_waypoint:]]
+            need = remaining_route_need(st.pose.position.x, st.pose.position.y, left,
+                                        (self.scenario.dock_x, self.scenario.dock_y), u.speed_mps, u.t0_s / 2,
+                                        u.reserve_s, hovering=st.state == UavStatus.COLLECTING)
+            if st.battery_s < need:
+                changes.append(f"{uav_id}'s battery {st.battery_s:.0f} s is short of its route's {need:.0f} s")
+        return changes
 
     # -- planning -------------------------------------------------------------------------
 
