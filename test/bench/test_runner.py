@@ -138,3 +138,38 @@ def test_default_top_dir_is_shipped_in_the_package():
     assert len(list((DEFAULT_TOP_DIR / "instances").glob("p*.txt"))) == 387
     assert len((DEFAULT_TOP_DIR / "best_known.csv").read_text().splitlines()) == 388
     assert "Chao" in (DEFAULT_TOP_DIR / "README.md").read_text()
+
+
+def test_results_file_resumes_without_rerunning(tmp_path):
+    """Rows appended to a results file are reused: a second bench runs only what is missing."""
+    from uav_fleet_planner.bench.runner import append_result, read_results
+
+    path = str(tmp_path / "results.jsonl")
+    inst = Instance("line", "top", "p9", line_problem(), best_known=6.0)
+    calls = []
+
+    def counting(problem, time_limit, seed):
+        calls.append(seed)
+        return good(problem, time_limit, seed)
+
+    first = run_bench([inst], {"good": counting}, seeds=[0], time_limit=1.0,
+                      on_row=lambda r: append_result(path, r))
+    again = run_bench([inst], {"good": counting}, seeds=[0, 1], time_limit=1.0, done=read_results(path))
+    assert calls == [0, 1]
+    assert again[0] == first[0] and again[1].seed == 1 and again[1].budget == 1.0
+
+
+def test_hard_and_anytime_tables():
+    """Instances above 0.5 % are listed with every solver beside; the curve gives medians and ratios."""
+    from uav_fleet_planner.bench.runner import anytime_table, hard_table, top_set_table
+
+    rows = [row("a", "top", "p9", "memetic", 0, 99.0, 0.01), row("a", "top", "p9", "pyvrp", 0, 100.0, 0.0),
+            row("b", "top", "p9", "memetic", 0, 100.0, 0.0)]
+    assert hard_table(rows) == (["instance", "memetic", "pyvrp"], [["a", "1.00%", "0.00%"]])
+    sets = top_set_table(rows)[1]
+    assert sets[0] == ["p9", "memetic", "2", "0.50%", "1.00%", "1", "0"]
+    curve = [Row("s-0", "anytime", "s", solver, seed, score, 1, None, None, b, True, budget=b)
+             for solver, score in [("memetic", 10.0), ("pyvrp", 8.0)] for seed in (0, 1) for b in (1.0, 3.0)]
+    header, cells = anytime_table(curve)
+    assert header == ["shape", "budget s", "median memetic", "median pyvrp", "x pyvrp"]
+    assert cells == [["s", "1", "10", "8", "1.250"], ["s", "3", "10", "8", "1.250"]]

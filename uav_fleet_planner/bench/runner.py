@@ -10,6 +10,7 @@ from __future__ import annotations
 import contextlib
 import csv
 import importlib.util
+import json
 import os
 import statistics
 import time
@@ -66,6 +67,12 @@ class Row:
     wall_time: float
     feasible: bool
     reason: str = ""
+    budget: float = 0.0  # the run's time limit (s)
+
+    @property
+    def key(self) -> tuple[str, str, int, float]:
+        """What identifies a run in a results file: instance, solver, seed, budget."""
+        return self.instance, self.solver, self.seed, self.budget
 
 
 @dataclass(frozen=True)
@@ -88,10 +95,13 @@ def gap(score: float, best_known: float | None) -> float | None:
 
 
 def planner_solver(algorithm: str, problem: Problem, time_limit: float, seed: int) -> Routes:
-    """The project's planner with ``algorithm`` ("memetic" or "paper") in collaborative mode."""
+    """The project's planner with ``algorithm`` ("memetic" or "paper") in collaborative mode; the
+    memetic one runs until the time limit (no generation cap), the paper's for its t_max."""
     from ..core.search import SearchSettings, solve
 
-    settings = SearchSettings(algorithm=algorithm, mode="collaborative", seed=seed, time_limit=time_limit)
+    generations = None if algorithm == "memetic" else SearchSettings.generations
+    settings = SearchSettings(algorithm=algorithm, mode="collaborative", generations=generations, seed=seed,
+                              time_limit=time_limit)
     return solve(problem, settings).routes
 
 
@@ -164,7 +174,7 @@ def run_one(instance: Instance, name: str, solver: Solver, seed: int, time_limit
     sensors = None if instance.sensors is None else int(instance.sensors[visited].sum())
     return Row(
         instance.name, instance.suite, instance.group, name, seed, score, len(visited), sensors,
-        gap(score, instance.best_known), wall, feasible, "; ".join(errors[:3]),
+        gap(score, instance.best_known), wall, feasible, "; ".join(errors[:3]), time_limit,
     )
 
 
@@ -174,15 +184,37 @@ def run_bench(
     seeds: Sequence[int],
     time_limit: float,
     on_row: Callable[[Row], None] = lambda row: None,
+    done: Sequence[Row] = (),
 ) -> list[Row]:
-    """Every solver on every instance and seed, one after the other; ``on_row`` sees each row."""
+    """Every solver on every instance and seed, one after the other; ``on_row`` sees each new
+    row. A run whose :attr:`Row.key` is in ``done`` (a resumed results file) is not run again:
+    its row is reused."""
+    previous = {r.key: r for r in done}
     rows = []
     for instance in instances:
         for seed in seeds if instance.seeds is None else instance.seeds:
             for name, solver in solvers.items():
+                key = (instance.name, name, seed, time_limit)
+                if key in previous:
+                    rows.append(previous[key])
+                    continue
                 rows.append(run_one(instance, name, solver, seed, time_limit))
                 on_row(rows[-1])
     return rows
+
+
+def read_results(path: str) -> list[Row]:
+    """The rows of a results file written by :func:`append_result` (none when it is missing)."""
+    if not os.path.exists(path):
+        return []
+    with open(path) as f:
+        return [Row(**json.loads(line)) for line in f if line.strip()]
+
+
+def append_result(path: str, row: Row) -> None:
+    """Append ``row`` to the results file (JSON lines), flushed so an interrupted bench resumes."""
+    with open(path, "a") as f:
+        f.write(json.dumps(asdict(row)) + "\n")
 
 
 def summarize(rows: Sequence[Row]) -> list[SolverSummary]:
@@ -253,6 +285,67 @@ def summary_table(summaries: Sequence[SolverSummary]) -> tuple[list[str], list[l
         line += [f"{100 * s.top_gap[g]:.2f}%" if g in s.top_gap else "-" for g in groups]
         line += [f"{s.ratios[k]:.3f}" if k in s.ratios else "-" for k in ratios]
         cells.append(line)
+    return header, cells
+
+
+#: Gaps above this are "hard" instances: the TOP report lists them with every solver beside.
+HARD_GAP = 0.005
+
+
+def top_set_table(rows: Sequence[Row]) -> tuple[list[str], list[list[str]]]:
+    """Per TOP set and solver: instances, mean and max gap (over instances, each the mean over
+    its seeds) and how many are above 0.5 % and 1.5 %."""
+    header = ["set", "solver", "instances", "mean gap", "max gap", "> 0.5 %", "> 1.5 %"]
+    cells = []
+    per = instance_gaps(rows)
+    for group in sorted({r.group for r in rows if r.gap is not None}):
+        for solver in dict.fromkeys(r.solver for r in rows):
+            gaps = [g for (gr, sv, _), g in per.items() if gr == group and sv == solver]
+            if gaps:
+                cells.append([group, solver, str(len(gaps)), f"{100 * np.mean(gaps):.2f}%",
+                              f"{100 * max(gaps):.2f}%", str(sum(g > HARD_GAP for g in gaps)),
+                              str(sum(g > 0.015 for g in gaps))])
+    return header, cells
+
+
+def instance_gaps(rows: Sequence[Row]) -> dict[tuple[str, str, str], float]:
+    """(set, solver, instance) -> mean gap over the instance's seeds."""
+    out: dict[tuple[str, str, str], list[float]] = {}
+    for r in rows:
+        if r.gap is not None:
+            out.setdefault((r.group, r.solver, r.instance), []).append(r.gap)
+    return {k: float(np.mean(v)) for k, v in out.items()}
+
+
+def hard_instances(rows: Sequence[Row]) -> list[str]:
+    """TOP instances where some solver's mean gap is above :data:`HARD_GAP`, in bench order."""
+    return list(dict.fromkeys(inst for (_, _, inst), g in instance_gaps(rows).items() if g > HARD_GAP))
+
+
+def hard_table(rows: Sequence[Row]) -> tuple[list[str], list[list[str]]]:
+    """One line per hard instance, the mean gap of every solver that ran on it beside."""
+    per = instance_gaps(rows)
+    solvers = list(dict.fromkeys(r.solver for r in rows if r.gap is not None))
+    group = {r.instance: r.group for r in rows}
+    cells = [[inst] + [f"{100 * per[key]:.2f}%" if (key := (group[inst], s, inst)) in per else "-" for s in solvers]
+             for inst in hard_instances(rows)]
+    return ["instance", *solvers], cells
+
+
+def anytime_table(rows: Sequence[Row], reference: str = "memetic") -> tuple[list[str], list[list[str]]]:
+    """The anytime curve: per instance group and budget, each solver's median collected
+    priority over the seeds and ``reference``'s ratio to every other solver."""
+    solvers = list(dict.fromkeys(r.solver for r in rows))
+    others = [s for s in solvers if s != reference]
+    header = ["shape", "budget s", *[f"median {s}" for s in solvers], *[f"x {o}" for o in others]]
+    cells = []
+    for group in dict.fromkeys(r.group for r in rows):
+        for budget in sorted({r.budget for r in rows if r.group == group}):
+            med = {s: statistics.median(v) for s in solvers
+                   if (v := [r.score for r in rows if (r.group, r.solver, r.budget) == (group, s, budget)])}
+            line = [group, _number(budget), *[_number(med[s]) if s in med else "-" for s in solvers]]
+            line += [f"{med[reference] / med[o]:.3f}" if reference in med and med.get(o) else "-" for o in others]
+            cells.append(line)
     return header, cells
 
 

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 import time
 from pathlib import Path
@@ -13,14 +14,20 @@ from ..bench.runner import (
     ROW_HEADER,
     SOLVERS,
     Instance,
+    anytime_table,
+    append_result,
     available_solvers,
     format_text,
+    hard_instances,
+    hard_table,
+    read_results,
     row_cells,
     run_bench,
     single_thread,
     warm_up,
     summarize,
     summary_table,
+    top_set_table,
     write_csv,
     write_markdown,
 )
@@ -38,18 +45,21 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         description=__doc__.splitlines()[0] + " Every result is checked by check_routes; "
         "each solver runs with one thread and the same wall-clock budget.",
     )
-    p.add_argument("--suite", choices=("default", "top", "scale", "all"), default="all",
+    p.add_argument("--suite", choices=("default", "top", "scale", "anytime", "all"), default="all",
                    help="default: the default scenario, one instance per seed; "
                    "top: Chao et al. TOP instances, every seed on each; "
-                   "scale: --scale-sensors sensors and --scale-uavs UAVs, one instance per seed "
+                   "scale: --scale-sensors sensors and --scale-uavs UAVs, one instance per seed; "
+                   "anytime: five scenario shapes and the default scenario at every --budgets "
                    "(default: all = default + top)")
+    p.add_argument("--budgets", type=_floats, default=[1.0, 3.0, 10.0, 30.0],
+                   help="seconds per run of the anytime suite (default 1,3,10,30)")
     p.add_argument("--scale-sensors", type=int, default=2000, help="sensors of the scale suite (default 2000)")
     p.add_argument("--scale-uavs", type=int, default=20, help="UAVs of the scale suite (default 20)")
     pick = p.add_mutually_exclusive_group()
     pick.add_argument("--instances", type=_names, help="TOP instances, e.g. p4.2.a,p5.3.k")
     pick.add_argument("--sample", type=int, metavar="N",
                       help="N TOP instances spread evenly over --sets (default: every instance)")
-    p.add_argument("--sets", type=_ints, default=None, help="TOP sets, e.g. 4,5,7 (default: 1-7)")
+    p.add_argument("--sets", type=_sets, default=None, help="TOP sets, e.g. 4,5,7, or all (default: all)")
     p.add_argument("--solvers", type=_names, default=list(SOLVERS),
                    help=f"comma-separated, from {','.join(SOLVERS)} (default: all)")
     p.add_argument("--time-limit", type=float, default=10.0, help="seconds per run (default 10)")
@@ -57,6 +67,11 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--top-dir", type=Path, default=DEFAULT_TOP_DIR,
                    help="folder with instances/ and best_known.csv "
                    "(default: the copy shipped in uav_fleet_planner/bench/data/top)")
+    p.add_argument("--results", type=Path,
+                   help="results file (JSON lines): every run is appended as it ends, and runs already in "
+                   "it (same instance, solver, seed and time limit) are not run again, so a bench resumes")
+    p.add_argument("--peer-on-hard", metavar="SOLVER",
+                   help="after the TOP runs, run SOLVER too on every instance above a 0.5 %% gap")
     p.add_argument("--csv", type=Path, help="write every row to this CSV file")
     p.add_argument("--markdown", type=Path, help="write the rows and summary as markdown")
     p.set_defaults(func=run)
@@ -88,18 +103,87 @@ def run(args: argparse.Namespace) -> int:
         except (FileNotFoundError, TopFormatError) as e:
             return _fail(str(e))
         instances += [Instance.from_top(t) for t in tops]
+    if args.suite == "anytime":
+        instances += _anytime_instances(args.seeds)
+    if args.peer_on_hard and args.peer_on_hard not in SOLVERS:
+        return _fail(f"--peer-on-hard: unknown solver {args.peer_on_hard!r}; choose from {', '.join(SOLVERS)}")
+    done = read_results(str(args.results)) if args.results else []
     single_thread()
     warm_up(solvers)
-    print(_stream_line(ROW_HEADER), flush=True)
-    rows = run_bench(instances, solvers, args.seeds, args.time_limit,
-                     on_row=lambda row: print(_stream_line(row_cells(row)), flush=True))
+    print(f"load average at start: {_load()}", flush=True)
+    budgets = args.budgets if args.suite == "anytime" else [args.time_limit]
+    rows = _run(instances, solvers, args.seeds, budgets, done, args.results)
+    if args.peer_on_hard:
+        peer, _ = available_solvers([args.peer_on_hard])
+        hard = set(hard_instances(rows))
+        extra = [i for i in instances if i.name in hard]
+        if peer and extra:
+            print(f"\n{args.peer_on_hard} on the {len(extra)} instances above a 0.5 % gap:", flush=True)
+            warm_up(peer)
+            rows += _run(extra, peer, args.seeds, budgets, done, args.results)
+    print(f"\nload average at end: {_load()}")
     summaries = summarize(rows)
     print("\n" + format_text(*summary_table(summaries)))
+    if any(r.suite == "top" for r in rows):
+        print("\nTOP per set (gap of an instance = mean over its seeds):\n" + format_text(*top_set_table(rows)))
+        header, cells = hard_table(rows)
+        if cells:
+            print("\nTOP instances above a 0.5 % gap:\n" + format_text(header, cells))
+    if args.suite == "anytime":
+        print("\nAnytime curve (median collected priority over the seeds):\n"
+              + format_text(*anytime_table(rows)))
     if args.csv:
         write_csv(rows, str(args.csv))
     if args.markdown:
         write_markdown(rows, summaries, str(args.markdown))
     return 0
+
+
+def _run(instances: list[Instance], solvers: dict, seeds: list[int], budgets: list[float], done: list,
+         results: Path | None) -> list:
+    """Every run at every budget under a progress bar (on a terminal); each new row is printed
+    and appended to ``results``, rows found in ``done`` are reused."""
+    from tqdm import tqdm
+
+    planned = {(i.name, s, seed, b) for b in budgets for i in instances
+               for seed in (seeds if i.seeds is None else i.seeds) for s in solvers}
+    reused = len(planned & {r.key for r in done})
+    rows = []
+    with tqdm(total=len(planned), initial=reused, unit="run", disable=None, leave=False, file=sys.stderr) as bar:
+        def on_row(row) -> None:
+            bar.write(_stream_line(row_cells(row)), file=sys.stdout)
+            sys.stdout.flush()
+            if results:
+                append_result(str(results), row)
+            bar.update()
+
+        bar.write(_stream_line(ROW_HEADER), file=sys.stdout)
+        if reused:
+            bar.write(f"({reused} runs reused from {results})", file=sys.stdout)
+        for budget in budgets:
+            rows += run_bench(instances, solvers, seeds, budget, on_row=on_row, done=done)
+    return rows
+
+
+def _anytime_instances(seeds: list[int]) -> list[Instance]:
+    """Every scenario shape and the default scenario for each seed, solved with that seed only."""
+    from ..bench.shapes import SHAPES
+    from ..core.collection_points import collection_points
+    from ..core.default_scenario import default_scenario
+    from ..core.pipeline import build_problem
+
+    out = []
+    for name, make in [*SHAPES.items(), ("default", default_scenario)]:
+        for seed in seeds:
+            scenario = make(seed)
+            cps = collection_points(scenario, seed=seed)
+            out.append(Instance(f"{name}-s{seed}", "anytime", name, build_problem(scenario, cps),
+                                sensors=np.asarray([len(cp.sensor_ids) for cp in cps]), seeds=(seed,)))
+    return out
+
+
+def _load() -> str:
+    return " ".join(f"{x:.2f}" for x in os.getloadavg()) + " (1, 5, 15 min)"
 
 
 def _default_instances(seeds: list[int]) -> list[Instance]:
@@ -149,6 +233,17 @@ def _fail(message: str) -> int:
 
 def _names(text: str) -> list[str]:
     return [t.strip() for t in text.split(",") if t.strip()]
+
+
+def _floats(text: str) -> list[float]:
+    try:
+        return [float(t) for t in _names(text)]
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected comma-separated numbers, got {text!r}") from None
+
+
+def _sets(text: str) -> list[int] | None:
+    return None if text.strip() == "all" else _ints(text)
 
 
 def _ints(text: str) -> list[int]:

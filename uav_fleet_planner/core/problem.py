@@ -132,7 +132,9 @@ def check_routes(problem: Problem, routes: Routes, tolerance: float = FEASIBILIT
     """Every reason ``routes`` is not a feasible solution of ``problem`` (empty when feasible).
 
     The one feasibility check shared by the planner, the peers in the benchmark and the tests:
-    one route per vehicle, node ids in range, no node visited twice, every route within budget.
+    one route per vehicle, node ids in range, no node visited twice, every non-empty route within
+    budget. An empty route (the vehicle is not sent) is always feasible, even when its start is
+    farther from its end than the budget reaches: the empty plan is the trivially feasible one.
     """
     errors: list[str] = []
     if len(routes) != problem.q:
@@ -146,7 +148,7 @@ def check_routes(problem: Problem, routes: Routes, tolerance: float = FEASIBILIT
                 errors.append(f"route {k}: node {i} already visited by route {seen[int(i)]}")
             else:
                 seen[int(i)] = k
-        if k < problem.q and not any(e.startswith(f"route {k}: node") for e in errors):
+        if len(route) and k < problem.q and not any(e.startswith(f"route {k}: node") for e in errors):
             duration = problem.route_duration(k, route)
             if duration > problem.budget[k] + tolerance:
                 errors.append(

@@ -150,8 +150,8 @@ def solve(
         start = ev.empty_state(problem.n, problem.q, inst)
         if groups is not None and collaborative:
             grouped = inst[:6] + (group_mask(problem, groups),) + inst[7:]
-            ev.insert_unvisited(grouped, start, np.ones(problem.n))
-        ev.insert_unvisited(inst, start, np.ones(problem.n))
+            ev.insert_unvisited(grouped, start, np.ones(problem.n), 1.0)
+        ev.insert_unvisited(inst, start, np.ones(problem.n), 1.0)
         seeds.append(start)
         candidates = [ev.copy_state(s) for s in seeds]
         best = memetic_de(problem, inst, seeds, settings.population, settings.f_m, settings.f_c,

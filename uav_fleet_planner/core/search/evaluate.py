@@ -176,9 +176,10 @@ def fits(inst, state, k, extra):
 
 
 @njit(cache=True)
-def insert_unvisited(inst, state, bias):
+def insert_unvisited(inst, state, bias, power):
     """Greedy recreate: repeatedly insert the abandoned node with the best
-    ``prize * bias / extra time`` ratio at its cheapest feasible position; returns the count."""
+    ``prize * bias / extra time ** power`` ratio at its cheapest feasible position (``power`` < 1
+    favours high prizes over cheap detours); returns the count."""
     D, prize, service, speed, budget, fixed, allowed, near = inst
     rt, rl, dur, where, pos = state
     q, n = allowed.shape
@@ -200,7 +201,7 @@ def insert_unvisited(inst, state, bias):
             for k in range(q):
                 c = cost[k, v]
                 if c < np.inf and fits(inst, state, k, c):
-                    score = prize[v] * bias[v] / (c + 1e-6)
+                    score = prize[v] * bias[v] / (c + 1e-6) ** power
                     if score > best:
                         best = score
                         bv = v
