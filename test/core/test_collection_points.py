@@ -51,3 +51,25 @@ def test_default_scenario_cover_and_seed():
     assert again == cps
     sizes = np.bincount([len(cp.sensor_ids) for cp in cps])
     assert sizes[1] > 0 and sizes[2:].sum() > 0
+
+
+def test_large_component_is_tiled_and_still_covered(monkeypatch):
+    """A component above AP_MAX_SENSORS is clustered in tiles; every sensor stays in range of its CP."""
+    from uav_fleet_planner.core import collection_points as cp_module
+
+    sc = default_scenario(0)
+    whole = collection_points(sc, seed=0)
+    monkeypatch.setattr(cp_module, "AP_MAX_SENSORS", 16)
+    tiled = collection_points(sc, seed=0)
+    _check_cover(sc, tiled)
+    assert [c.sensor_ids for c in tiled] != [c.sensor_ids for c in whole]  # the tiles did change the CPs
+
+
+def test_past_deadline_clusters_greedily_and_covers_everything():
+    """With no time left every tile is clustered by the greedy cover, which is still a valid cover."""
+    import time
+
+    sc = default_scenario(0)
+    greedy = collection_points(sc, seed=0, deadline=time.perf_counter() - 1.0)
+    _check_cover(sc, greedy)
+    assert len(greedy) <= len(sc.alive_sensors)

@@ -10,16 +10,24 @@ sensor of a CP is readable from the CP's hover position. Dead sensors get no CP.
 
 from __future__ import annotations
 
+import time
 import warnings
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
+from scipy.spatial import cKDTree
 from scipy.spatial.distance import cdist
 from sklearn.cluster import AffinityPropagation
 from sklearn.exceptions import ConvergenceWarning
 
 from .scenario import Scenario, Sensor
+
+#: Most sensors affinity propagation clusters at once; larger components are tiled.
+AP_MAX_SENSORS = 400
+#: Assumed affinity-propagation seconds per similarity entry before one has been timed.
+AP_SECONDS_PER_ENTRY = 3e-6
 
 
 @dataclass(frozen=True)
@@ -34,13 +42,15 @@ class CollectionPoint:
     priority: float
 
 
-def collection_points(scenario: Scenario, seed: int = 0, sensors: list[Sensor] | None = None) -> list[CollectionPoint]:
-    """CPs covering every alive sensor of ``scenario`` (or of ``sensors``) exactly once, ids 0..m-1."""
+def collection_points(scenario: Scenario, seed: int = 0, sensors: list[Sensor] | None = None,
+                      deadline: float | None = None) -> list[CollectionPoint]:
+    """CPs covering every alive sensor of ``scenario`` (or of ``sensors``) exactly once, ids 0..m-1;
+    with a ``deadline`` (perf_counter s) tiles that would not be done in time are clustered greedily."""
     alive = [s for s in (scenario.sensors if sensors is None else sensors) if s.alive]
     if not alive:
         return []
     xy = np.array([(s.x, s.y) for s in alive])
-    members = _cluster(xy, scenario.link_range_m, seed)
+    members = _Clusterer(xy, scenario.link_range_m, seed, deadline).run(np.arange(len(xy)))
     members.sort(key=lambda m: min(alive[i].id for i in m[1]))
     cps = []
     for cp_id, (exemplar, idx) in enumerate(members):
@@ -53,21 +63,50 @@ def collection_points(scenario: Scenario, seed: int = 0, sensors: list[Sensor] |
     return cps
 
 
-def _cluster(xy: np.ndarray, link_range: float, seed: int) -> list[tuple[int, list[int]]]:
-    """(exemplar index, member indices) per CP; each connected component of the link graph apart."""
-    d = cdist(xy, xy)
-    n_comp, comp = connected_components(d <= link_range, directed=False)
-    out: list[tuple[int, list[int]]] = []
-    for c in range(n_comp):
-        out.extend(_affinity(xy, d, np.flatnonzero(comp == c), link_range, seed))
-    return out
+class _Clusterer:
+    """(exemplar index, member indices) per CP of the sensors at ``xy``."""
+
+    def __init__(self, xy: np.ndarray, link_range: float, seed: int, deadline: float | None) -> None:
+        self.xy, self.link_range, self.seed, self.deadline = xy, link_range, seed, deadline
+        self.rate = AP_SECONDS_PER_ENTRY
+
+    def run(self, idx: np.ndarray) -> list[tuple[int, list[int]]]:
+        """CPs of the sensors ``idx``: each connected component of the link graph apart, tiled."""
+        if len(idx) == 1:
+            return self._tile(idx)
+        pairs = cKDTree(self.xy[idx]).query_pairs(self.link_range, output_type="ndarray")
+        graph = coo_matrix((np.ones(len(pairs)), (pairs[:, 0], pairs[:, 1])), shape=(len(idx), len(idx)))
+        _, comp = connected_components(graph, directed=False)
+        order = np.argsort(comp, kind="stable")
+        cuts = np.flatnonzero(np.diff(comp[order])) + 1
+        out: list[tuple[int, list[int]]] = []
+        for members in np.split(idx[order], cuts):
+            for tile in _tiles(self.xy, members, AP_MAX_SENSORS):
+                out.extend(self._tile(tile))
+        return out
+
+    def _tile(self, idx: np.ndarray) -> list[tuple[int, list[int]]]:
+        if len(idx) <= 2:  # one sensor, or two linked ones (a component): one CP over the first
+            return [(int(idx[0]), [int(i) for i in idx])]
+        sub = cdist(self.xy[idx], self.xy[idx])
+        if self.deadline is not None and time.perf_counter() + self.rate * len(idx) ** 2 > self.deadline:
+            return [(int(idx[e]), [int(idx[i]) for i in m]) for e, m in _leader(sub, self.link_range)]
+        started = time.perf_counter()
+        labels, centres = _affinity(sub, self.link_range, self.seed)
+        self.rate = max(self.rate, (time.perf_counter() - started) / len(idx) ** 2)
+        out: list[tuple[int, list[int]]] = []
+        for label, centre in enumerate(centres):
+            local = np.flatnonzero(labels == label)
+            ok = local[sub[centre, local] <= self.link_range]
+            out.append((int(idx[centre]), [int(i) for i in idx[ok]]))
+            rest = np.setdiff1d(local, ok)
+            if len(rest):  # members out of range of the exemplar: cluster them again
+                out.extend(self.run(idx[rest]))
+        return out
 
 
-def _affinity(xy: np.ndarray, d: np.ndarray, idx: np.ndarray, link_range: float,
-              seed: int) -> list[tuple[int, list[int]]]:
-    if len(idx) <= 2:  # one sensor, or two within range of each other: one CP over the first
-        return [(int(idx[0]), [int(i) for i in idx])]
-    sub = d[np.ix_(idx, idx)]
+def _affinity(sub: np.ndarray, link_range: float, seed: int) -> tuple[np.ndarray, np.ndarray]:
+    """Affinity propagation labels and exemplars (local indices) of the distance matrix ``sub``."""
     far = sub > link_range
     similarity = -(sub**2)
     similarity[far] = -(sub[far] ** 2) - 1e3 * link_range**2
@@ -75,22 +114,30 @@ def _affinity(xy: np.ndarray, d: np.ndarray, idx: np.ndarray, link_range: float,
         warnings.simplefilter("ignore", ConvergenceWarning)
         ap = AffinityPropagation(affinity="precomputed", preference=-(link_range**2), damping=0.7,
                                  max_iter=1000, convergence_iter=30, random_state=seed).fit(similarity)
-    labels = ap.labels_
-    if np.any(labels < 0) or len(ap.cluster_centers_indices_) == 0:
-        labels, centres = np.arange(len(idx)), np.arange(len(idx))  # no convergence: one CP per sensor
-    else:
-        centres = ap.cluster_centers_indices_
-    out: list[tuple[int, list[int]]] = []
-    for label, centre in enumerate(centres):
-        local = np.flatnonzero(labels == label)
-        ok = local[sub[centre, local] <= link_range]
-        out.append((int(idx[centre]), [int(i) for i in idx[ok]]))
-        rest = np.setdiff1d(local, ok)
-        if len(rest):
-            out.extend(_cluster_subset(xy, idx[rest], link_range, seed))
+    if np.any(ap.labels_ < 0) or len(ap.cluster_centers_indices_) == 0:
+        return np.arange(len(sub)), np.arange(len(sub))  # no convergence: one CP per sensor
+    return ap.labels_, ap.cluster_centers_indices_
+
+
+def _leader(sub: np.ndarray, link_range: float) -> list[tuple[int, list[int]]]:
+    """Greedy cover: the sensor with the most unassigned sensors in range becomes an exemplar."""
+    near = sub <= link_range
+    free = np.ones(len(sub), dtype=bool)
+    out = []
+    while free.any():
+        e = int(np.argmax(np.where(free, (near & free).sum(axis=1), -1)))
+        members = np.flatnonzero(near[e] & free)
+        free[members] = False
+        out.append((e, [int(i) for i in members]))
     return out
 
 
-def _cluster_subset(xy: np.ndarray, idx: np.ndarray, link_range: float, seed: int) -> list[tuple[int, list[int]]]:
-    """Cluster the sensors ``idx`` again on their own (splitting a CP that broke the link range)."""
-    return [(int(idx[e]), [int(idx[i]) for i in m]) for e, m in _cluster(xy[idx], link_range, seed)]
+def _tiles(xy: np.ndarray, idx: np.ndarray, most: int) -> list[np.ndarray]:
+    """``idx`` cut by median splits along the longer side until no tile has more than ``most``."""
+    if len(idx) <= most:
+        return [idx]
+    pts = xy[idx]
+    axis = int(np.argmax(np.ptp(pts, axis=0)))
+    order = idx[np.argsort(pts[:, axis], kind="stable")]
+    half = len(order) // 2
+    return _tiles(xy, order[:half], most) + _tiles(xy, order[half:], most)

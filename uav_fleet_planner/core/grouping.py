@@ -11,6 +11,7 @@ The objective is minimised Lloyd-style (assign each point to the group of least
 
 from __future__ import annotations
 
+import time
 from typing import Sequence
 
 import numpy as np
@@ -18,8 +19,10 @@ from scipy.optimize import linear_sum_assignment
 
 
 def priority_kmeans(points_xy: np.ndarray, priority: np.ndarray, k: int, seed: int = 0,
-                    strength: float = 1.0, n_init: int = 10, max_iter: int = 100) -> np.ndarray:
-    """Group labels ``0..k-1`` (one per point) minimising eq. 5; ``k`` is capped at the point count."""
+                    strength: float = 1.0, n_init: int = 10, max_iter: int = 100,
+                    deadline: float | None = None) -> np.ndarray:
+    """Group labels ``0..k-1`` (one per point) minimising eq. 5; ``k`` is capped at the point count.
+    With a ``deadline`` (perf_counter s) no k-means++ start begins after it (the first always runs)."""
     x = np.asarray(points_xy, dtype=float).reshape(-1, 2)
     rho = np.asarray(priority, dtype=float).reshape(-1)
     if len(x) != len(rho):
@@ -32,7 +35,9 @@ def priority_kmeans(points_xy: np.ndarray, priority: np.ndarray, k: int, seed: i
     w = 1.0 + strength * (np.clip(rho, 1.0, 100.0) - 1.0) / 99.0
     rng = np.random.default_rng(seed)
     best, best_cost = None, np.inf
-    for _ in range(n_init):
+    for start in range(n_init):
+        if start and deadline is not None and time.perf_counter() >= deadline:
+            break
         labels = _lloyd(x, w, _kmeanspp(x, k, rng), max_iter)
         cost = eq5_cost(x, w, labels, k)
         if cost < best_cost - 1e-9:
@@ -67,18 +72,19 @@ def _lloyd(x: np.ndarray, w: np.ndarray, centres: np.ndarray, max_iter: int) -> 
     for _ in range(max_iter):
         d2 = ((x[:, None, :] - centres[None]) ** 2).sum(-1) * scale[None]
         new = d2.argmin(axis=1)
-        for i in range(k):  # keep every group non-empty: take the point that fits its group worst
-            if not np.any(new == i):
-                fit = d2[np.arange(len(x)), new]
-                fit[np.bincount(new, minlength=k)[new] < 2] = -1.0
-                new[int(np.argmax(fit))] = i
+        for i in np.flatnonzero(np.bincount(new, minlength=k) == 0):
+            # keep every group non-empty: take the point that fits its group worst
+            fit = d2[np.arange(len(x)), new]
+            fit[np.bincount(new, minlength=k)[new] < 2] = -1.0
+            new[int(np.argmax(fit))] = i
         if np.array_equal(new, labels):
             break
         labels = new
-        for i in range(k):
-            m = labels == i
-            centres[i] = np.average(x[m], axis=0, weights=w[m])
-            scale[i] = w[m].mean()
+        count = np.bincount(labels, minlength=k)
+        weight = np.bincount(labels, weights=w, minlength=k)
+        centres = np.stack([np.bincount(labels, weights=w * x[:, j], minlength=k) for j in (0, 1)], axis=1)
+        centres /= weight[:, None]
+        scale = weight / count
     return labels
 
 

@@ -42,12 +42,45 @@ class PlannerSettings:
         if not isinstance(self.search, SearchSettings):
             raise ValueError(f"search: expected SearchSettings, got {type(self.search).__name__}")
 
-    def search_after(self, started: float) -> SearchSettings:
-        """The search's settings with what is left of ``time_limit`` since ``started`` (perf_counter)."""
-        if self.search.time_limit is None:
+    def deadline(self, started: float, share: float = 1.0) -> float | None:
+        """perf_counter time by which ``share`` of ``time_limit`` since ``started`` is spent."""
+        return None if self.search.time_limit is None else started + share * self.search.time_limit
+
+    def search_until(self, deadline: float | None) -> SearchSettings:
+        """The search's settings with the time left until ``deadline`` (at least 1 us)."""
+        if deadline is None:
             return self.search
-        left = self.search.time_limit - (time.perf_counter() - started)
-        return replace(self.search, time_limit=max(left, 1e-6))
+        return replace(self.search, time_limit=max(deadline - time.perf_counter(), 1e-6))
+
+
+#: Shares of a time limit by which the collection points and the SN-groups should be done; the
+#: rest, less :func:`plan_reserve`, is the search's.
+CP_SHARE = 0.4
+GROUPS_SHARE = 0.5
+#: The note of a plan whose time limit ended before the search could insert anything.
+EMPTY_PLAN_NOTE = "time limit too short for a first feasible plan: the routes are empty (trivially feasible)"
+
+
+def plan_reserve(problem: Problem) -> float:
+    """Seconds kept back from the search to turn its routes into a :class:`Plan` (measured
+    about 0.1 ms per collection point, doubled)."""
+    return 0.02 + 2e-4 * problem.n
+
+
+def search_within(settings: PlannerSettings, started: float, problem: Problem, groups: list[list[int]],
+                  **kwargs) -> tuple[Routes, list, str]:
+    """:func:`solve` in what is left of the time limit since ``started`` less :func:`plan_reserve`:
+    the routes, their history and the plan's note (:data:`EMPTY_PLAN_NOTE` when the time ran
+    out with something to visit and nothing planned)."""
+    end = settings.deadline(started)
+    end = None if end is None else end - plan_reserve(problem)
+    if end is not None and time.perf_counter() >= end:
+        empty: Routes = [[] for _ in range(problem.q)]
+        return empty, [], EMPTY_PLAN_NOTE if problem.n and problem.q else ""
+    result = solve(problem, settings.search_until(end), groups=groups, **kwargs)
+    ran_out = end is not None and time.perf_counter() >= end
+    nothing = problem.n and problem.q and not any(result.routes)
+    return result.routes, result.history, EMPTY_PLAN_NOTE if ran_out and nothing else ""
 
 
 def build_problem(scenario: Scenario, cps: Sequence[CollectionPoint], uavs: Sequence[Uav] | None = None,
@@ -69,12 +102,13 @@ def build_problem(scenario: Scenario, cps: Sequence[CollectionPoint], uavs: Sequ
     )
 
 
-def sn_groups(problem: Problem, cps: Sequence[CollectionPoint], seed: int) -> list[list[int]]:
+def sn_groups(problem: Problem, cps: Sequence[CollectionPoint], seed: int,
+              deadline: float | None = None) -> list[list[int]]:
     """Node indices of the SN-group of every vehicle (precedence-based k-means, optimal assignment)."""
     if problem.n == 0 or problem.q == 0:
         return [[] for _ in range(problem.q)]
     mean_rho = np.array([c.priority / len(c.sensor_ids) for c in cps])
-    labels = priority_kmeans(problem.xy, mean_rho, problem.q, seed)
+    labels = priority_kmeans(problem.xy, mean_rho, problem.q, seed, deadline=deadline)
     members = [np.flatnonzero(labels == g) for g in range(labels.max() + 1)]
     owner = assign_groups([problem.xy[m] for m in members], problem.start_xy)
     return [members[g].tolist() if g >= 0 else [] for g in owner]
@@ -82,21 +116,27 @@ def sn_groups(problem: Problem, cps: Sequence[CollectionPoint], seed: int) -> li
 
 def plan_mission(scenario: Scenario, settings: PlannerSettings, plan_id: int = 0,
                  stop: Callable[[float], bool] | None = None, progress: Callable | None = None) -> Plan:
-    """Plan the whole mission of ``scenario`` from the UAVs' starts."""
+    """Plan the whole mission of ``scenario`` from the UAVs' starts.
+
+    ``settings.search.time_limit`` caps the whole call: collection points, grouping and search
+    each get a share of it and fall back to faster methods when they would overrun it, and the
+    plan says so (:attr:`Plan.note`) when not even a first feasible plan could be made.
+    """
     started = time.perf_counter()
-    cps = collection_points(scenario, settings.search.seed)
+    seed = settings.search.seed
+    cps = collection_points(scenario, seed, deadline=settings.deadline(started, CP_SHARE))
     problem = build_problem(scenario, cps)
-    groups = sn_groups(problem, cps, settings.search.seed)
-    result = solve(problem, settings.search_after(started), groups=groups, stop=stop, progress=progress)
+    groups = sn_groups(problem, cps, seed, deadline=settings.deadline(started, GROUPS_SHARE))
+    routes, history, note = search_within(settings, started, problem, groups, stop=stop, progress=progress)
     half = [u.t0_s / 2 for u in scenario.uavs]
-    return make_plan(scenario, settings, plan_id, cps, problem, result.routes, groups,
-                     uav_ids=[u.id for u in scenario.uavs], takeoff_s=half, history=result.history)
+    return make_plan(scenario, settings, plan_id, cps, problem, routes, groups,
+                     uav_ids=[u.id for u in scenario.uavs], takeoff_s=half, history=history, note=note)
 
 
 def make_plan(scenario: Scenario, settings: PlannerSettings, plan_id: int, cps: Sequence[CollectionPoint],
               problem: Problem, routes: Routes, groups: list[list[int]], uav_ids: list[str],
               takeoff_s: Sequence[float], history: list, dead_uavs: Sequence[str] = (),
-              collected: Sequence[int] = (), start_time_s: float = 0.0) -> Plan:
+              collected: Sequence[int] = (), start_time_s: float = 0.0, note: str = "") -> Plan:
     """The :class:`Plan` of ``routes`` (vehicle ``k`` of ``problem`` is UAV ``uav_ids[k]``), with
     planned times from ``start_time_s``, abandoned sensors with reasons, metrics and history."""
     uav_plans = []
@@ -122,7 +162,8 @@ def make_plan(scenario: Scenario, settings: PlannerSettings, plan_id: int, cps: 
                 seed=settings.search.seed, settings=asdict(settings), uavs=uav_plans,
                 abandoned=abandoned_sensors(scenario, cps, problem, routes, groups, settings.search.mode, collected),
                 history=[asdict(h) for h in history], collected=sorted(collected), start_time_s=start_time_s,
-                groups={u: sorted(i for n in g for i in cps[n].sensor_ids) for u, g in zip(uav_ids, groups)})
+                groups={u: sorted(i for n in g for i in cps[n].sensor_ids) for u, g in zip(uav_ids, groups)},
+                note=note)
     plan.metrics = compute_metrics(scenario, plan, problem, routes).to_dict()
     return plan
 

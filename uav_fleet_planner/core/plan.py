@@ -17,6 +17,7 @@ JSON (:func:`plan_to_json` / :func:`plan_from_json`), one object::
      "abandoned": {"17": "not enough battery in the fleet", ...},   # sensor id -> reason
      "collected": [5, 6],                          # sensors already read before this plan
      "groups": {"uav_1": [1, 2, 5], ...},          # SN-group (precedence-based k-means) per UAV
+     "note": "",                                   # e.g. why the routes are empty (time limit)
      "metrics": {...},                             # metrics.Metrics as a mapping
      "history": [{"generation": 0, "total_cost": .., "vehicle_cost": [..], "violation": [..],
                   "time_difference": [..]}, ...]}
@@ -106,6 +107,7 @@ class Plan:
     collected: list[int] = field(default_factory=list)
     start_time_s: float = 0.0
     groups: dict[str, list[int]] = field(default_factory=dict)  # uav id -> sensor ids of its SN-group
+    note: str = ""  # why the plan is less than a search result, e.g. the time limit ran out first
 
     def uav(self, uav_id: str) -> UavPlan:
         """The plan of UAV ``uav_id`` (KeyError if none)."""

@@ -14,6 +14,7 @@ from functools import cached_property
 from typing import Sequence
 
 import numpy as np
+from scipy.spatial.distance import cdist
 
 #: Slack allowed on the duration budget when checking a route (seconds / length units).
 FEASIBILITY_TOLERANCE = 1e-6
@@ -124,8 +125,7 @@ class Problem:
 def _pairwise(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     if len(a) == 0 or len(b) == 0:
         return np.zeros((len(a), len(b)))
-    diff = a[:, None, :] - b[None, :, :]
-    return np.sqrt((diff * diff).sum(axis=-1))
+    return cdist(a, b)
 
 
 def check_routes(problem: Problem, routes: Routes, tolerance: float = FEASIBILITY_TOLERANCE) -> list[str]:

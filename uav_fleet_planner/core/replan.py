@@ -17,10 +17,9 @@ from typing import Callable
 import numpy as np
 
 from .collection_points import CollectionPoint, collection_points
-from .pipeline import PlannerSettings, build_problem, make_plan, sn_groups
+from .pipeline import CP_SHARE, GROUPS_SHARE, PlannerSettings, build_problem, make_plan, search_within, sn_groups
 from .plan import Plan
 from .scenario import Scenario, ScenarioError, Sensor
-from .search import solve
 
 
 @dataclass
@@ -91,7 +90,8 @@ def replan(scenario: Scenario, previous: Plan, state: FleetState, settings: Plan
                                            sc.hover.hover_time(rest), float(sum(s.rho for s in rest))))
     covered = {i for c in cps for i in c.sensor_ids}
     leftover = [s for s in todo.values() if s.id not in covered]
-    cps += [replace(c, id=len(cps) + c.id) for c in collection_points(sc, settings.search.seed, sensors=leftover)]
+    new = collection_points(sc, settings.search.seed, sensors=leftover, deadline=settings.deadline(started, CP_SHARE))
+    cps += [replace(c, id=len(cps) + c.id) for c in new]
 
     by_id = {u.id: u for u in sc.uavs}
     unknown = [st.uav_id for st in state.uavs if st.uav_id not in by_id]
@@ -106,12 +106,13 @@ def replan(scenario: Scenario, previous: Plan, state: FleetState, settings: Plan
         budgets=np.array([max(0.0, st.battery_s - u.reserve_s) for st, u in zip(live, uavs)]),
         fixed_times=np.array([t + u.t0_s / 2 for t, u in zip(takeoff, uavs)]),
     )
-    groups = sn_groups(problem, cps, settings.search.seed)
+    groups = sn_groups(problem, cps, settings.search.seed, deadline=settings.deadline(started, GROUPS_SHARE))
     warm = [previous_route.get(u.id, []) for u in uavs]  # the search repairs what no longer fits
-    result = solve(problem, settings.search_after(started), groups=groups, warm_start=warm, stop=stop, progress=progress)
+    routes, history, note = search_within(settings, started, problem, groups, warm_start=warm, stop=stop,
+                                          progress=progress)
     live_ids = {st.uav_id for st in live}
-    return make_plan(sc, settings, previous.plan_id + 1, cps, problem, result.routes, groups,
-                     uav_ids=[u.id for u in uavs], takeoff_s=takeoff, history=result.history,
+    return make_plan(sc, settings, previous.plan_id + 1, cps, problem, routes, groups,
+                     uav_ids=[u.id for u in uavs], takeoff_s=takeoff, history=history, note=note,
                      dead_uavs=[u.id for u in sc.uavs if u.id not in live_ids], collected=sorted(collected),
                      start_time_s=state.time_s)
 

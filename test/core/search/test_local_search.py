@@ -36,7 +36,7 @@ def test_insert_takes_best_ratio_and_respects_budget():
                       end_xy=[0, 0], speed=1.0, budget=20.0)
     inst = ev.make_instance(problem)
     state = ev.empty_state(2, 1, inst)
-    assert ev.insert_unvisited(inst, state, np.ones(2), 1.0) == 1
+    assert ev.insert_unvisited(inst, state, np.ones(2), 1.0, np.inf) == 1
     assert ev.routes_of(state) == [[0]]
 
 
@@ -70,7 +70,7 @@ def test_local_search_and_ils_are_feasible_and_seeded():
                       speed=1.0, budget=180.0)
     inst = ev.make_instance(problem)
     state = ev.empty_state(40, 3, inst)
-    ev.insert_unvisited(inst, state, np.ones(40), 1.0)
+    ev.insert_unvisited(inst, state, np.ones(40), 1.0, np.inf)
     greedy = ev.collected(inst, state)
     ls.local_search(inst, state, np.inf)
     after = ev.collected(inst, state)

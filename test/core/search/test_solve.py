@@ -86,7 +86,10 @@ def test_feasible_deterministic_and_recorded(algorithm, mode):
     assert first.routes == second.routes
     assert first.generations == 3 and [h.generation for h in first.history] == [0, 1, 2, 3]
     costs = [h.total_cost for h in first.history]
-    assert costs == sorted(costs, reverse=True)  # the best plan never gets worse
+    # the best plan never gets worse: in Q_total for the paper's DE (its selection), in collected
+    # prize for the memetic one (its objective is prize first, then total time, not Q_total)
+    judged = costs if algorithm == "paper" else [h.total_cost - sum(h.vehicle_cost) for h in first.history]
+    assert judged == sorted(judged, reverse=True)
     assert costs[-1] == pytest.approx(total_cost(problem, first.routes, mode))
     last = first.history[-1]
     assert len(last.vehicle_cost) == len(last.violation) == len(last.time_difference) == problem.q

@@ -100,11 +100,13 @@ def solve(
     stop: StoppingCriterion | None = None,
     progress: Callable[[int, float], None] | None = None,
 ) -> SearchResult:
-    """Plan routes for ``problem``; the plan passes :func:`check_routes` unless some UAV cannot
-    even fly straight from its start to its end within budget (its route is then empty).
+    """Plan routes for ``problem``; the routes pass :func:`check_routes` (a UAV that cannot even
+    fly straight from its start to its end within budget gets an empty route).
 
     Runs until ``settings.generations``, ``settings.time_limit`` or ``stop`` ends it, and calls
-    ``progress(generation, best_total_cost)`` after every generation.
+    ``progress(generation, best_total_cost)`` after every generation. Anytime: when the time
+    limit passes, even inside the first greedy construction, the best feasible plan so far is
+    returned (at worst the empty one).
     """
     started = time.perf_counter()
     deadline = np.inf if settings.time_limit is None else started + settings.time_limit
@@ -150,8 +152,8 @@ def solve(
         start = ev.empty_state(problem.n, problem.q, inst)
         if groups is not None and collaborative:
             grouped = inst[:6] + (group_mask(problem, groups),) + inst[7:]
-            ev.insert_unvisited(grouped, start, np.ones(problem.n), 1.0)
-        ev.insert_unvisited(inst, start, np.ones(problem.n), 1.0)
+            ev.insert_unvisited(grouped, start, np.ones(problem.n), 1.0, deadline)
+        ev.insert_unvisited(inst, start, np.ones(problem.n), 1.0, deadline)
         seeds.append(start)
         candidates = [ev.copy_state(s) for s in seeds]
         best = memetic_de(problem, inst, seeds, settings.population, settings.f_m, settings.f_c,

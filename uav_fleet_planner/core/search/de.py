@@ -197,7 +197,7 @@ def decode_keys(inst: tuple, keys: np.ndarray, deadline: float) -> tuple:
     """Memetic decoding: greedy insertion biased by the keys, then local search."""
     n, q = len(inst[1]), len(inst[3])
     state = ev.empty_state(n, q, inst)
-    ev.insert_unvisited(inst, state, 0.5 + np.clip(keys, 0.0, 1.0), 1.0)
+    ev.insert_unvisited(inst, state, 0.5 + np.clip(keys, 0.0, 1.0), 1.0, deadline)
     local_search(inst, state, deadline)
     return state
 
@@ -237,7 +237,7 @@ def memetic_de(
     pop = list(seeds)
     while len(pop) < max(population, 4) and time.perf_counter() < deadline:
         pop.append(ev.empty_state(n, problem.q, inst))
-        ev.insert_unvisited(inst, pop[-1], 0.5 + rng.random(n), 1.0)
+        ev.insert_unvisited(inst, pop[-1], 0.5 + rng.random(n), 1.0, deadline)
     for s in pop:
         local_search(inst, s, deadline)
         if improves(s, best):

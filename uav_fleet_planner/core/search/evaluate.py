@@ -176,10 +176,11 @@ def fits(inst, state, k, extra):
 
 
 @njit(cache=True)
-def insert_unvisited(inst, state, bias, power):
+def insert_unvisited(inst, state, bias, power, deadline):
     """Greedy recreate: repeatedly insert the abandoned node with the best
     ``prize * bias / extra time ** power`` ratio at its cheapest feasible position (``power`` < 1
-    favours high prizes over cheap detours); returns the count."""
+    favours high prizes over cheap detours) until none fits or ``deadline`` (perf_counter)
+    passes; returns the count. Every step keeps the plan feasible, so a cut run is too."""
     D, prize, service, speed, budget, fixed, allowed, near = inst
     rt, rl, dur, where, pos = state
     q, n = allowed.shape
@@ -210,6 +211,8 @@ def insert_unvisited(inst, state, bias, power):
             return count
         insert_at(inst, state, bv, bk, at[bk, bv])
         count += 1
+        if now() >= deadline:
+            return count
         for v in range(n):
             if where[v] < 0 and prize[v] > 0 and allowed[bk, v]:
                 cost[bk, v], at[bk, v] = best_insertion(inst, state, v, bk)

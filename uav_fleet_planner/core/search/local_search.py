@@ -216,7 +216,7 @@ def local_search(inst, state, deadline):
                 optimised[k] = dur[k]
         changed = relocate_pass(inst, state)
         changed |= swap_pass(inst, state)
-        changed |= insert_unvisited(inst, state, ones, 1.0) > 0
+        changed |= insert_unvisited(inst, state, ones, 1.0, deadline) > 0
         changed |= replace_pass(inst, state)
 
 
@@ -264,7 +264,8 @@ def ils(inst, current, best, stale, iterations, max_remove, accept_gap, restart,
             break
         assign_state(cand, current)
         ruin(inst, cand, max_remove)
-        insert_unvisited(inst, cand, 0.5 + np.random.random(n), 1.0 if np.random.random() < 0.5 else np.random.random())
+        power = 1.0 if np.random.random() < 0.5 else np.random.random()
+        insert_unvisited(inst, cand, 0.5 + np.random.random(n), power, deadline)
         local_search(inst, cand, deadline)
         p, t = collected(inst, cand)
         if better(p, t, best_prize, best_time):
