@@ -78,6 +78,22 @@ if ! have_browser && [ ! -f "$VENV/.stamp-browser" ]; then
   touch "$VENV/.stamp-browser"
 fi
 
+# 1c. iptables for the fault campaign's UDP loss (`make faults`, only inside its loopback-only
+#     namespace): Debian's package, installed with apt where we are root and it is missing.
+if ! command -v iptables >/dev/null 2>&1 && [ ! -f "$VENV/.stamp-iptables" ]; then
+  if [ "$(id -u)" = 0 ] && command -v apt-get >/dev/null 2>&1; then
+    say "installing iptables with apt-get (for make faults; log in log/apt-iptables.log)"
+    mkdir -p log
+    { DEBIAN_FRONTEND=noninteractive apt-get install -y --no-install-recommends iptables ||
+      { apt-get update && DEBIAN_FRONTEND=noninteractive apt-get install -y --no-install-recommends iptables; }; } \
+      >log/apt-iptables.log 2>&1 ||
+      say "warning: apt-get could not install iptables; make faults will skip its UDP-loss rows"
+  else
+    say "no iptables and not root with apt-get: make faults will skip its UDP-loss rows"
+  fi
+  touch "$VENV/.stamp-iptables"
+fi
+
 # 2. colcon build of both packages (skipped when no build input changed; Python sources are
 #    symlinked, so editing them needs no rebuild).
 if [ "$MODE" = wheels ]; then
@@ -97,5 +113,21 @@ if [ "$(cat install/.stamp-build 2>/dev/null)" != "$want" ] || [ ! -f install/se
   fi
   [ -x install/uav_fleet_planner/lib/uav_fleet_planner/planner ] || die "colcon build failed (see log/latest_build)"
   echo "$want" > install/.stamp-build
+fi
+# 3. Compile the planner's numba kernels into their cache (__pycache__ beside the sources, which the
+#    installed package runs from), so the first plan after setup takes seconds, not the minutes of a
+#    cold compile. Every algorithm and mode, on a tiny scenario; redone when the search code changes.
+kernels=$(find uav_fleet_planner/core/search -name '*.py' | sort)
+want=$(hash_of $kernels <(echo "$MODE"))
+if [ "$(cat install/.stamp-kernels 2>/dev/null)" != "$want" ]; then
+  say "compiling the planner's numba kernels into their cache (once per change of core/search)"
+  for algorithm in memetic paper; do
+    for mode in collaborative non_collaborative; do
+      "$VENV/bin/python" -c 'import sys; from uav_fleet_planner.cli import main; sys.exit(main(sys.argv[1:]))' \
+        plan test/core/fixtures/tiny.yaml --generations 2 --algorithm "$algorithm" --mode "$mode" >/dev/null ||
+        die "compiling the kernels failed (uav-fleet plan --algorithm $algorithm --mode $mode)"
+    done
+  done
+  echo "$want" > install/.stamp-kernels
 fi
 say "ready: source scripts/env.sh (or install/setup.bash) to use the workspace"
