@@ -73,10 +73,12 @@ class Fleet:
         dock_lat, dock_lon = SCENARIO.to_geodetic(SCENARIO.dock_x, SCENARIO.dock_y)
         for sysid, uav in enumerate(SCENARIO.uavs, start=1):
             cfg = {**EMU, **emulators[uav.id]}
+            connect_timeout = cfg.pop("connect_timeout_s", 60.0)
             self.autopilot[uav.id] = cfg.get("autopilot", "ardupilot")
             port = free_udp_port()
             self.proxy_params[uav.id] = [
                 *common, Parameter("uav_id", value=uav.id), Parameter("backend", value="mavlink"),
+                Parameter("connect_timeout_s", value=float(connect_timeout)),
                 Parameter("connection", value=f"udpin:127.0.0.1:{port}"), Parameter("target_system", value=sysid),
                 Parameter("autopilot", value=self.autopilot[uav.id]),
                 Parameter("heartbeat_timeout_s", value=float(heartbeat_timeout_s)),
@@ -85,6 +87,8 @@ class Fleet:
                                                               parameter_overrides=self.proxy_params[uav.id]))
             start_lat, start_lon = SCENARIO.to_geodetic(uav.start_x, uav.start_y)
             assert (start_lat, start_lon) == (dock_lat, dock_lon)  # home = start = dock in this scenario
+            if cfg.pop("absent", False):
+                continue  # a vehicle that never comes up
             self.emulators[uav.id] = VehicleEmulator(EmulatorConfig(
                 f"udpout:127.0.0.1:{port}", system_id=sysid, home_lat=start_lat, home_lon=start_lon,
                 home_alt=SCENARIO.origin_alt, **cfg)).start()
@@ -358,3 +362,16 @@ def test_restarted_proxy_reattaches_to_its_flying_vehicle(fleet) -> None:
     ok = [d.sensor_id for d in f.data[uav] if d.ok]
     assert sorted(ok) == sorted(s for w in f.route(0, uav).waypoints for s in w.sensor_ids)  # each once
     landed_at_dock(f, uav)
+
+
+def test_a_vehicle_that_never_comes_up_is_dropped_and_the_mission_ends(fleet) -> None:
+    """uav_2's autopilot never answers: LOST after connect_timeout_s, dropped, re-planned; the
+    mission finishes with nothing pending (before: its sensors stayed ASSIGNED for ever)."""
+    f = fleet({"uav_1": dict(time_scale=5.0), "uav_2": dict(absent=True, connect_timeout_s=3.0)})
+    f.fly()
+    assert f.recorder.progress.dropped_uavs == ["uav_2"]
+    lost = [d for s, d in f.states["uav_2"] if s == UavStatus.LOST]
+    assert lost and "no HEARTBEAT from system 2" in lost[0], f.states["uav_2"]
+    assert not f.saw("uav_2", UavStatus.TAKING_OFF)
+    no_sensor_lost(f.recorder.progress)
+    assert f.recorder.latest["uav_1"].state == UavStatus.LANDED
