@@ -1,4 +1,4 @@
-# Two ArduCopter SITL vehicles (../shared/sitl/arducopter, V4.5.6, default 3.3 Ah pack: SIM_BATT_CAP_AH
+# Two ArduCopter SITL vehicles (arducopter V4.5.6 binary, see docs/sitl.md; default 3.3 Ah pack: SIM_BATT_CAP_AH
 # unchanged) over 8 sensors within 110 m of the dock: a mission of about 2.5 simulated minutes each.
 # Endurance matches the pack as measured: SYS_STATUS battery_remaining drops ~0.26 %/s in cruise and
 # hover (a full pack ~385 s; 360 s stated), take-off to 10 m costs ~2 %. speed_mps is below the

@@ -7,7 +7,7 @@ MISSION_REQUEST_INT (or legacy MISSION_REQUEST) with re-requests on timeout and
 INVALID_SEQUENCE for a wrong item; kinematic flight (time-scaled), holds, MISSION_ITEM_REACHED,
 battery drain; optional packet drop, signing, mission NACK and arming denial.
 
-What it learnt from ArduCopter 4.5.6 SITL (``../shared/sitl/README.md``): uploads are driven by
+What it learnt from ArduCopter 4.5.6 SITL (docs/sitl.md): uploads are driven by
 the legacy MISSION_REQUEST; uploaded item 0 is discarded and home kept there (frame 0, MSL);
 NAV_WAYPOINT holds are stored as whole seconds (truncated); items are written as they arrive,
 so a mission replaced in AUTO is flown half-old, half-new, a replaced current item restarts,
