@@ -28,7 +28,7 @@ SIM = [Parameter("use_sim_time", value=True), Parameter("scenario_file", value=S
 
 
 def _graph(ros_graph, time_scale: float = TIME_SCALE, **kwargs) -> dict:
-    nodes = mission_nodes(ros_graph.context, SCENARIO, time_scale, planner_params={"time_limit_s": 0.3}, **kwargs)
+    nodes = mission_nodes(ros_graph.context, SCENARIO, time_scale, planner_params={"generations": 5}, **kwargs)
     for n in nodes:
         ros_graph.add(n)
     kinds = {"clock": SimClockNode, "planner": PlannerNode, "coordinator": CoordinatorNode, "recorder": MissionRecorder}
@@ -108,7 +108,7 @@ def test_restarted_coordinator_keeps_what_a_dead_uav_read_and_drops_it(ros_graph
 
 def test_restarted_planner_numbers_its_plans_after_the_last_one(ros_graph) -> None:
     """Issue 8: plan 1, planner restarted, next re-plan is plan 2 (not a second, stale plan 1)."""
-    params = [Parameter("scenario_file", value=SCENARIO), Parameter("time_limit_s", value=0.3)]
+    params = [Parameter("scenario_file", value=SCENARIO), Parameter("generations", value=5)]
     planner = ros_graph.add(PlannerNode(context=ros_graph.context, parameter_overrides=params))
     probe = ros_graph.add(Node("replan_probe", context=ros_graph.context))
     client = probe.create_client(Replan, itf.REPLAN_SERVICE)
@@ -181,7 +181,7 @@ def test_every_node_reports_diagnostics_and_the_coordinator_sees_clock_and_plann
     clock = ros_graph.add(SimClockNode(context=ros_graph.context, parameter_overrides=[
         Parameter("time_scale", value=10.0)]))
     planner = ros_graph.add(PlannerNode(context=ros_graph.context, parameter_overrides=SIM + [
-        Parameter("time_limit_s", value=0.3)]))
+        Parameter("generations", value=5)]))
     ros_graph.add(CoordinatorNode(context=ros_graph.context, parameter_overrides=SIM + [
         Parameter("clock_timeout_s", value=1.0), Parameter("planner_timeout_s", value=2.0)]))
     _proxy(ros_graph, "uav_1")
@@ -246,7 +246,7 @@ def test_a_replan_with_nobody_new_out_is_made_only_for_a_short_battery_or_a_sens
     """The coordinator's two reasons to re-plan with the same UAVs out are honoured; a call
     that changes nothing is answered with the current plan."""
     planner = ros_graph.add(PlannerNode(context=ros_graph.context, parameter_overrides=[
-        Parameter("scenario_file", value=SCENARIO), Parameter("time_limit_s", value=0.3)]))
+        Parameter("scenario_file", value=SCENARIO), Parameter("generations", value=5)]))
     probe = ros_graph.add(Node("short_probe", context=ros_graph.context))
     client = probe.create_client(Replan, itf.REPLAN_SERVICE)
     assert client.wait_for_service(timeout_sec=5)
@@ -270,3 +270,49 @@ def test_a_replan_with_nobody_new_out_is_made_only_for_a_short_battery_or_a_sens
     assert call(collected_sensor_ids=[taken]) == 2, "a sensor on uav_2's route read by another UAV"
     assert taken not in planner.plans[2].visited_sensors
     assert call() == 2
+
+
+def test_real_kill_minus_nine_of_every_node_kind_then_restart_loses_nothing(ros_graph, tmp_path) -> None:
+    """The installed executables as processes; SIGKILL of sim_clock, planner, coordinator and
+    uav_1's proxy mid-mission, each started again with the same parameters: the mission finishes,
+    what was collected stays collected, nothing is pending or read twice."""
+    import signal
+    import subprocess
+
+    from .test_mission import ROOT
+
+    lib = ROOT / "install" / "uav_fleet_planner" / "lib" / "uav_fleet_planner"
+    common = ["-p", "use_sim_time:=true", "-p", f"scenario_file:={SCENARIO}"]
+    commands = {"sim_clock": [lib / "sim_clock", "--ros-args", "-p", "time_scale:=50.0"],
+                "planner": [lib / "planner", "--ros-args", *common, "-p", "generations:=5"],
+                "coordinator": [lib / "coordinator", "--ros-args", *common, "-p", "startup_timeout_s:=30.0"]}
+    commands.update({u: [lib / "uav_proxy", "--ros-args", "-r", f"__ns:=/{u}", *common, "-p", f"uav_id:={u}"]
+                     for u in ("uav_1", "uav_2", "uav_3")})
+    recorder = ros_graph.add(MissionRecorder(["uav_1", "uav_2", "uav_3"], context=ros_graph.context))
+    def start(kind: str) -> subprocess.Popen:
+        with open(tmp_path / f"{kind}.log", "a") as log:
+            return subprocess.Popen([str(c) for c in commands[kind]], stdout=log, stderr=subprocess.STDOUT)
+
+    procs = {kind: start(kind) for kind in commands}
+    try:
+        assert ros_graph.spin_until(lambda: recorder.progress is not None and recorder.progress.collected >= 4,
+                                    timeout=90)
+        before = {r.sensor_id for r in recorder.progress.sensors if r.state == SensorState.COLLECTED}
+        for kind in ("sim_clock", "planner", "coordinator", "uav_1"):
+            procs[kind].send_signal(signal.SIGKILL)
+            procs[kind].wait(10)
+            procs[kind] = start(kind)
+        assert ros_graph.spin_until(lambda: recorder.finished, timeout=120), [p.poll() for p in procs.values()]
+        _no_sensor_lost(recorder.progress)
+        by = _collected_once(recorder)
+        assert before <= set(by) and recorder.progress.plan_id == recorder.plans[0].plan_id == 0
+    finally:
+        for p in procs.values():
+            if p.poll() is None:
+                p.send_signal(signal.SIGINT)
+        for p in procs.values():
+            try:
+                p.wait(10)
+            except subprocess.TimeoutExpired:
+                p.kill()
+    assert all(p.returncode == 0 for p in procs.values()), {k: p.returncode for k, p in procs.items()}

@@ -21,7 +21,11 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     t0, load0 = time.monotonic(), os.getloadavg()[0]
     out = Path(args.out)
-    rows = run_campaign(args.time_scale, args.inject_after, args.row_timeout, args.rows, out / "logs")
+    try:
+        rows = run_campaign(args.time_scale, args.inject_after, args.row_timeout, args.rows, out / "logs")
+    except KeyboardInterrupt:  # the row's nodes are stopped by then
+        print("make faults: interrupted", file=sys.stderr)
+        return 130
     text = table(rows)
     out.mkdir(parents=True, exist_ok=True)
     (out / "table.md").write_text(text + "\n")

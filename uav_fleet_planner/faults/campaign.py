@@ -45,6 +45,8 @@ from ..nodes import interfaces as itf
 UAVS = ("uav_1", "uav_2", "uav_3", "uav_4")
 NODE_KINDS = ("sim_clock", "planner", "coordinator", *UAVS)
 TRANSPORTS = "FASTDDS_BUILTIN_TRANSPORTS"
+#: DE generations of the first plan: the campaign is about faults, not the last percent of the plan.
+GENERATIONS = 20
 AIRBORNE = (UavStatus.TAKING_OFF, UavStatus.EN_ROUTE, UavStatus.COLLECTING, UavStatus.RETURNING)
 
 
@@ -343,10 +345,10 @@ def run_row(fault: Fault, spin_for, obs: Observer, graph: Graph, inject_after: f
     for kind in NODE_KINDS:
         graph.start(kind)
     t_start = time.monotonic()
-    while obs.takeoff_wall is None and time.monotonic() - t_start < 60:
+    while obs.takeoff_wall is None and time.monotonic() - t_start < 120:
         spin_for(0.05)
     if obs.takeoff_wall is None:
-        row.note = "no take-off within 60 s"
+        row.note = "no take-off within 120 s"
         return row
     spin_for(max(0.0, obs.takeoff_wall + inject_after - time.monotonic()))
     plan0, t_fault = obs.last_plan_id(), time.monotonic()
@@ -391,7 +393,8 @@ def run_campaign(time_scale: float, inject_after: float, row_timeout: float, sel
         extra = {k: list(v) for k, v in fault.extra.items()}
         extra.setdefault("coordinator", []).extend(["-p", "status_timeout_s:=1.5", "-p", "startup_timeout_s:=6.0"])
         # a re-plan's round trip (~1 s wall) is flown meanwhile: hold that much battery back
-        extra.setdefault("planner", []).extend(["-p", f"replan_margin_s:={max(60.0, time_scale):.1f}"])
+        extra.setdefault("planner", []).extend(["-p", f"replan_margin_s:={max(60.0, time_scale):.1f}",
+                                                "-p", f"generations:={GENERATIONS}"])
         graph = Graph(f"faults-{i:02d}-{os.getpid()}", state_dir, time_scale, extra, env, log_dir)
         context = Context()
         rclpy.init(context=context)

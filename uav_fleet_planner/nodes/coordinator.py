@@ -370,7 +370,7 @@ class CoordinatorNode(Node):
             ns = self.get_clock().now().nanoseconds
             if ns != self._clock_seen[0]:
                 self._clock_seen = (ns, now)
-            elif now - self._clock_seen[1] > self.clock_timeout_s:
+            elif ns > 0 and now - self._clock_seen[1] > self.clock_timeout_s:
                 problems.append(f"/clock stopped at {ns * 1e-9:.1f} s for {now - self._clock_seen[1]:.1f} s")
         counts = self.ledger.counts()
         summary = (f"plan {self.ledger.plan_id}: {counts['collected']} collected, {counts['assigned']} assigned, "
