@@ -164,14 +164,19 @@ class HoverModel:
 
     link_rate_Bps: float = 250_000.0  # bytes/s
     hello_s: float = 2.0  # per-sensor hello/handshake (s)
+    hold_step_s: float = 0.0  # hovers rounded up to a multiple of this (s); 1 for ArduPilot, 0 = exact
 
     def __post_init__(self) -> None:
         _check("link_rate_Bps", self.link_rate_Bps, 0.0, strict_low=True)
         _check("hello_s", self.hello_s, 0.0)
+        _check("hold_step_s", self.hold_step_s, 0.0)
 
     def hover_time(self, sensors: Iterable[Sensor]) -> float:
-        """Seconds of hover needed to read ``sensors``."""
-        return float(sum(self.hello_s + s.data_bytes / self.link_rate_Bps for s in sensors))
+        """Seconds of hover needed to read ``sensors`` (rounded up to ``hold_step_s``)."""
+        t = float(sum(self.hello_s + s.data_bytes / self.link_rate_Bps for s in sensors))
+        if self.hold_step_s > 0 and t > 0:
+            return float(math.ceil(t / self.hold_step_s - 1e-6) * self.hold_step_s)
+        return t
 
 
 @dataclass(frozen=True)
@@ -359,9 +364,9 @@ def scenario_from_dict(d: Any, source: str = "<dict>") -> Scenario:
     dock = top.sub("dock")
     dock.only("x", "y")
     h = _Fields(top.get("hover", {}), "hover", source)
-    h.only("link_rate_Bps", "hello_s")
+    h.only("link_rate_Bps", "hello_s", "hold_step_s")
     hover = h.build(HoverModel, h.number("link_rate_Bps", HoverModel.link_rate_Bps),
-                    h.number("hello_s", HoverModel.hello_s))
+                    h.number("hello_s", HoverModel.hello_s), h.number("hold_step_s", HoverModel.hold_step_s))
 
     uavs = []
     for u in top.items("uavs"):
@@ -461,7 +466,8 @@ def scenario_to_dict(scenario: Scenario) -> dict:
         "origin": {"lat": s.origin_lat, "lon": s.origin_lon, "alt": s.origin_alt},
         "dock": {"x": s.dock_x, "y": s.dock_y},
         "link_range_m": s.link_range_m,
-        "hover": {"link_rate_Bps": s.hover.link_rate_Bps, "hello_s": s.hover.hello_s},
+        "hover": {"link_rate_Bps": s.hover.link_rate_Bps, "hello_s": s.hover.hello_s,
+                  **({"hold_step_s": s.hover.hold_step_s} if s.hover.hold_step_s else {})},
         "uavs": [
             {"id": u.id, "start": {"x": u.start_x, "y": u.start_y}, "speed_mps": u.speed_mps,
              "endurance_s": u.endurance_s, "reserve_s": u.reserve_s, "t0_s": u.t0_s,
