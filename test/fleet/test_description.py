@@ -68,13 +68,19 @@ def test_the_runner_and_launch_arguments_start_a_new_mission_unless_told_to_resu
 
 
 def test_the_runner_and_launch_arguments_add_a_web_view_unless_no_web(tmp_path: Path) -> None:
-    """``web_port`` (8080 by default) starts a web_view last, on the fleet's clock; ``no_web`` none."""
-    nodes = _nodes(FleetArgs.from_strings({"scenario": SCENARIO, "web_port": "0"}), tmp_path)
-    assert nodes[-1].executable == "web_view" and nodes[-1].parameters == {
-        "use_sim_time": True, "scenario_file": SCENARIO, "port": 0}
+    """``web_port`` (8080 by default) starts a web_view last, in the fleet's namespace; ``no_web`` none."""
+    nodes = _nodes(FleetArgs.from_strings({"scenario": SCENARIO, "web_port": "0", "namespace": "fleetA"}), tmp_path)
+    assert (nodes[-1].executable, nodes[-1].namespace) == ("web_view", "fleetA")
+    assert nodes[-1].parameters == {"scenario_file": SCENARIO, "port": 0}
     assert _nodes(FleetArgs.from_strings({"scenario": SCENARIO}), tmp_path)[-1].parameters["port"] == 8080
     assert "web_view" not in [n.executable for n in _nodes(FleetArgs.from_strings(
         {"scenario": SCENARIO, "no_web": "true"}), tmp_path)]
+
+
+def test_a_fleet_namespace_holds_every_node_and_the_proxies_below_it(tmp_path: Path) -> None:
+    nodes = _nodes(FleetArgs.from_strings({"scenario": SCENARIO, "namespace": "/fleetA", "record": "b"}), tmp_path)
+    assert [n.namespace for n in nodes] == ["fleetA", "fleetA", "fleetA", "fleetA/uav_1", "fleetA/uav_2",
+                                            "fleetA/uav_3", "fleetA", "fleetA"]  # ..., coordinator, web_view
 
 
 def test_faults_parse_with_their_kind() -> None:

@@ -36,6 +36,7 @@ from uav_fleet_msgs.srv import Replan
 
 from ..core.collection_points import CollectionPoint
 from ..core.default_scenario import load_default_scenario
+from ..core.dropout import FLYING_ROUTE, remaining_route_need
 from ..core.pipeline import PlannerSettings, plan_mission
 from ..core.plan import Plan, plan_from_json, plan_to_json
 from ..core.replan import FleetState, UavState, battery_to_plan_with, replan
@@ -46,6 +47,7 @@ from ..mission_store import StoreError
 from . import interfaces as itf
 from .diagnostics import OK, WARN, Diagnostics
 from .parameters import Param, declare
+from .sim_time import ClockWatch
 from .state import open_node_store
 
 #: A steady stream of sensor updates is re-planned at least this often (wall s).
@@ -64,8 +66,8 @@ class PlannerNode(Node):
         Param("algorithm", str(_DEFAULT.algorithm), "memetic (the project's) or paper (as published) "
               "(next re-plan)", choices=tuple(a.value for a in Algorithm), read_only=False),
         Param("seed", _DEFAULT.seed, "Seed of every stochastic step (next re-plan)", 0, 2**63 - 1, read_only=False),
-        Param("time_limit_s", 10.0, "Wall-clock cap of the first plan (s); the plan is reproducible when "
-              "generations end it first", 0.01, 3600.0),
+        Param("time_limit_s", 0.0, "Wall-clock cap of the first plan (s); 0 = none: the plan ends on "
+              "generations, so the same seed gives the same plan under any load", 0.0, 3600.0),
         Param("replan_time_limit_s", 0.5, "Wall-clock budget of a re-plan (s)", 0.01, 600.0, read_only=False),
         Param("replan_margin_s", 60.0, "Battery (s) held back per airborne UAV in a re-plan for the flight "
               "while it is computed and sent", 0.0, 3600.0, read_only=False),
@@ -94,6 +96,7 @@ class PlannerNode(Node):
         self._staged_died: set[int] = set()
         self._burst = (0.0, 0.0)  # wall times of the first and the latest staged update
         self._refused = 0
+        self.clock_watch = ClockWatch(self)
 
         self.plan_pub = self.create_publisher(FleetPlan, itf.FLEET_PLAN, itf.LATCHED)
         self.network_pub = self.create_publisher(SensorNetwork, itf.FLEET_NETWORK, itf.LATCHED)
@@ -113,7 +116,14 @@ class PlannerNode(Node):
             self.publish(self.plans.pop())
         else:
             settings = self.settings(self.get_parameter("time_limit_s").value)
-            self.publish(plan_mission(self.scenario, settings, plan_id=0))
+            plan = plan_mission(self.scenario, settings, plan_id=0)
+            limit = settings.search.generations
+            if limit is not None and plan.generations_run < limit:
+                self.get_logger().warning(
+                    f"time_limit_s ({settings.search.time_limit:g} s) ended the first plan after "
+                    f"{plan.generations_run} of {limit} generations: this plan depends on the machine's speed "
+                    "and load (time_limit_s 0 = no cap)")
+            self.publish(plan)
 
     def _load_scenario(self) -> Scenario:
         path = self.get_parameter("scenario_file").value
@@ -231,7 +241,8 @@ class PlannerNode(Node):
             return response
         out = set(request.dropped_uav_ids) | self._terminal({**self.latest_status, **statuses})
         current = self.plans[-1]
-        if out == {u.uav_id for u in current.uavs if not u.alive} and not self._staged:
+        if out == {u.uav_id for u in current.uavs if not u.alive} and not self._staged and \
+                not self._changes(request, {**self.latest_status, **statuses}, out):
             response.success, response.plan = True, itf.fleet_plan_msg(self.scenario, current,
                                                                         self.get_clock().now().to_msg())
             response.message = f"nothing changed since plan {current.plan_id}: not re-planned"
@@ -268,6 +279,28 @@ class PlannerNode(Node):
             more = f" and {len(unknown_sensors) - 5} more" if len(unknown_sensors) > 5 else ""
             return f"collected_sensor_ids: unknown sensor id(s) {unknown_sensors[:5]}{more}", {}
         return None, statuses
+
+    def _changes(self, request: Replan.Request, known: dict[str, UavStatus], out: set[str]) -> list[str]:
+        """What a request leaving the same UAVs out still changes: a sensor on a live UAV's
+        route read by another UAV (a dropped one that came back), or a UAV flying the current
+        plan whose battery is short of the rest of its route."""
+        current = self.plans[-1]
+        owner = {sid: u.uav_id for u in current.uavs if u.alive and u.uav_id not in out for sid in u.sensor_ids}
+        changes = [f"sensor {sid} on {owner[sid]}'s route was read by another UAV"
+                   for sid in sorted(set(request.collected_sensor_ids) & set(owner))
+                   if sid not in (known[owner[sid]].sensors_collected if owner[sid] in known else [])]
+        for uav_id, st in sorted(known.items()):
+            if uav_id in out or st.plan_id != current.plan_id or st.current_waypoint < 0 or \
+                    VehicleState(st.state) not in FLYING_ROUTE:
+                continue
+            u = self.scenario.uav(uav_id)
+            left = [(w.x, w.y, w.departure_s - w.arrival_s) for w in current.uav(uav_id).stops[st.current_waypoint:]]
+            need = remaining_route_need(st.pose.position.x, st.pose.position.y, left,
+                                        (self.scenario.dock_x, self.scenario.dock_y), u.speed_mps, u.t0_s / 2,
+                                        u.reserve_s, hovering=st.state == UavStatus.COLLECTING)
+            if st.battery_s < need:
+                changes.append(f"{uav_id}'s battery {st.battery_s:.0f} s is short of its route's {need:.0f} s")
+        return changes
 
     # -- planning -------------------------------------------------------------------------
 
@@ -318,7 +351,7 @@ def _settings(values: dict[str, object], time_limit: float) -> PlannerSettings:
     return PlannerSettings(SearchSettings(
         algorithm=values["algorithm"], mode=values["mode"], seed=int(values["seed"]),
         population=int(values["population"]), generations=int(values["generations"]),
-        f_m=float(values["f_m"]), f_c=float(values["f_c"]), time_limit=float(time_limit)))
+        f_m=float(values["f_m"]), f_c=float(values["f_c"]), time_limit=float(time_limit) if time_limit > 0 else None))
 
 
 def _settings_problem(values: dict[str, object]) -> str | None:
