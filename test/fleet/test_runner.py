@@ -2,7 +2,10 @@
 
 from __future__ import annotations
 
+import os
+import signal
 import subprocess
+import time
 from pathlib import Path
 
 import pytest
@@ -72,3 +75,30 @@ def test_bad_arguments_exit_2_with_one_line_naming_the_argument(tmp_path: Path) 
                              capture_output=True, text=True, timeout=60)
         assert run.returncode == 2 and run.stderr.strip().count("\n") == 0, run.stderr
         assert run.stderr.startswith("fleet: error: ") and message in run.stderr
+
+
+def test_sigint_stops_every_node_and_closes_the_bag(tmp_path: Path) -> None:
+    """Ctrl-C (SIGINT) to ``fleet``: every node exits, the recorder last, and the bag is complete."""
+    log = tmp_path / "fleet.log"
+    with log.open("w") as out:
+        fleet = subprocess.Popen([str(FLEET), "--scenario", SCENARIO, "--count", "1", "--time-scale", "20",
+                                  "--record", str(tmp_path / "bag")], stdout=out, stderr=subprocess.STDOUT,
+                                 preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_IGN))  # as from `cmd &`
+        try:
+            deadline = time.monotonic() + 120
+            while "taking off: plan 0" not in log.read_text() and time.monotonic() < deadline:
+                assert fleet.poll() is None, log.read_text()[-2000:]
+                time.sleep(0.2)
+            children = [int(p) for p in subprocess.run(["pgrep", "-P", str(fleet.pid)], capture_output=True,
+                                                       text=True).stdout.split()]
+            assert len(children) == 5, "recorder, sim_clock, planner, one proxy, coordinator"
+            fleet.send_signal(signal.SIGINT)
+            assert fleet.wait(timeout=60) == 0, log.read_text()[-2000:]
+        finally:
+            fleet.kill()
+    for pid in children:
+        with pytest.raises(ProcessLookupError):
+            os.kill(pid, 0)
+    meta = yaml.safe_load((tmp_path / "bag" / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
+    counts = {t["topic_metadata"]["name"]: t["message_count"] for t in meta["topics_with_message_count"]}
+    assert counts["/fleet/plan"] == 1 and counts["/uav_1/route"] == 1 and counts["/uav_1/status"] > 0

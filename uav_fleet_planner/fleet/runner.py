@@ -163,6 +163,8 @@ def main(argv: list[str] | None = None) -> int:
         for e in entries:
             print(" ".join(command(e, bin_dir)))
         return 0
+    # Ctrl-C and SIGTERM stop the fleet, also when started in the background (which ignores SIGINT)
+    signal.signal(signal.SIGINT, signal.default_int_handler)
     signal.signal(signal.SIGTERM, lambda *_: (_ for _ in ()).throw(KeyboardInterrupt()))
     watch = ProgressWatch(ns.namespace.strip("/")) if ns.exit_when_finished else None
     fleet = Fleet(entries, bin_dir)
