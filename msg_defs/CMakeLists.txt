@@ -21,6 +21,7 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/SensorData.msg"
   "msg/SensorState.msg"
   "msg/MissionProgress.msg"
+  "msg/CampaignStatus.msg"
   "srv/Replan.srv"
   DEPENDENCIES std_msgs geometry_msgs builtin_interfaces
 )

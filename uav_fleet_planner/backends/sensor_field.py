@@ -86,6 +86,12 @@ class SensorField:
         data, s.data_bytes = s.data_bytes, 0.0
         return data
 
+    def update(self, sensor_id: int, data_bytes: float, alive: bool) -> None:
+        """Set what a known sensor holds and whether it lives (unknown ids are ignored)."""
+        s = self._sensors.get(sensor_id)
+        if s is not None:
+            s.data_bytes, s.alive = float(data_bytes), bool(alive)
+
     def kill(self, sensor_id: int) -> None:
         """The sensor stops answering hellos."""
         self._get(sensor_id).alive = False

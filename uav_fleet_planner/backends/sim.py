@@ -156,10 +156,17 @@ class SimBackend:
 
     def load_route(self, route: FlightRoute, now: float) -> None:
         """Take ``route``; in flight, fly from here to its first waypoint (or climb back first
-        when already descending). A landed or failed vehicle denies the route."""
+        when already descending). A vehicle that landed at the end of its route takes a route with
+        waypoints as its next sortie (recharged, waiting for :meth:`start`); otherwise a landed or
+        failed vehicle denies the route."""
         self._advance(now)
         if not self._link_ok:
             return
+        if self._phase is _Phase.LANDED and route.waypoints and self._route is not None \
+                and self._next_wp >= len(self._route.waypoints):
+            self._battery = self.endurance_s  # landed at the end of its route: recharged, the next sortie
+            self._collected, self._missed, self._detail = [], {}, ""
+            self._enter(_Phase.IDLE)
         if self._phase in (_Phase.LANDED, _Phase.FAILED):
             self._detail = f"route {route.plan_id} denied: vehicle {_STATE[self._phase].name}"
             for wp in route.waypoints:

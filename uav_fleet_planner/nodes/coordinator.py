@@ -93,6 +93,7 @@ class CoordinatorNode(Node):
         self.dropped: dict[str, str] = {u: d.reason for u, d in self.store.dropped().items()}
         self.last_state: dict[str, int] = self.store.get("last_state", {})
         self.finished = bool(self.store.get("finished", False))
+        self.sortie_plan_id = int(self.store.get("sortie_plan_id", 0))  # first plan of the current sortie
         self._replan_wanted = bool(self.store.get("replan_wanted", False))
         self.latest: dict[str, UavStatus] = {}
         self._seen: dict[str, float] = {}  # uav id -> wall time of its latest status
@@ -170,6 +171,11 @@ class CoordinatorNode(Node):
         if len(msg.abandoned_sensor_ids) != len(msg.abandoned_reasons):
             self.get_logger().error(f"ignoring plan {msg.plan_id}: abandoned ids and reasons differ in length")
             return
+        if self.finished:  # a campaign's next sortie
+            self.ledger = SensorLedger.from_sensor_ids(r.sensor_id for r in self.ledger.as_rows())
+            self.finished, self.sortie_plan_id, self.last_state = False, msg.plan_id, {}
+            self._save(finished=False, sortie_plan_id=msg.plan_id, last_state={})
+            self.get_logger().info(f"plan {msg.plan_id} starts a new sortie")
         assignments = {r.uav_id: [s for w in r.waypoints for s in w.sensor_ids] for r in msg.routes}
         abandoned = dict(zip(msg.abandoned_sensor_ids, msg.abandoned_reasons))
         for sid in [*abandoned, *(s for ids in assignments.values() for s in ids)]:
@@ -194,11 +200,16 @@ class CoordinatorNode(Node):
             self.get_logger().warning(f"ignoring status: {problem}", throttle_duration_sec=2.0)
             return
         uav_id = msg.uav_id
-        self.latest[uav_id] = msg
         self._seen[uav_id] = time.monotonic()
+        # a status from before this sortie's plan reached the UAV: what it read was a former
+        # sortie's; its state counts only when this sortie leaves it on the ground
+        stale = msg.plan_id < self.sortie_plan_id
+        if stale and self.route_sensors.get(uav_id):
+            return
+        self.latest[uav_id] = msg
         t = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
         try:
-            new = self.ledger.mark_collected(uav_id, msg.sensors_collected, t)
+            new = [] if stale else self.ledger.mark_collected(uav_id, msg.sensors_collected, t)
             for sid, reason in zip(msg.sensors_missed, msg.missed_reasons):
                 self.ledger.mark_missed(uav_id, sid, reason, plan_id=msg.plan_id)
         except ValueError as e:
@@ -295,8 +306,9 @@ class CoordinatorNode(Node):
         self.publish_progress()
 
     def mission_over(self) -> bool:
-        """Every UAV of the fleet has landed or dropped out (and no re-plan is under way); a
-        dropped UAV that came back must land or go silent again first."""
+        """Every UAV of the fleet has landed, dropped out or stays on the ground with an empty
+        route (and no re-plan is under way); a dropped UAV that came back must land or go silent
+        again first."""
         if self._replan_wanted or self._replan_future is not None or self.ledger.plan_id < 0:
             return False
         now = time.monotonic()
@@ -306,8 +318,8 @@ class CoordinatorNode(Node):
             if uav_id in self.dropped:
                 if not terminal and now - self._seen.get(uav_id, -1e9) <= self.status_timeout_s:
                     return False  # back and still flying
-            elif not terminal:
-                return False
+            elif not terminal and not (state == VehicleState.IDLE and not self.route_sensors.get(uav_id)):
+                return False  # flying, or on the ground with a route still to fly
         return True
 
     def request_replan(self) -> None:

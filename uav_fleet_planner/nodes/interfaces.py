@@ -52,6 +52,7 @@ FLEET_NETWORK = "fleet/network"
 FLEET_MARKERS = "fleet/markers"
 FLEET_PROGRESS = "fleet/progress"
 FLEET_SENSOR_UPDATES = "fleet/sensor_updates"
+FLEET_CAMPAIGN = "fleet/campaign"
 REPLAN_SERVICE = "planner/replan"
 
 LATCHED = QoSProfile(
@@ -75,6 +76,14 @@ def proxy_topic(namespace: str, uav_id: str, name: str) -> str:
     """A UAV proxy's topic: ``name`` when the proxy runs in its own ``.../<uav_id>`` namespace,
     else ``<uav_id>/<name>``; both resolve to ``<fleet ns>/<uav_id>/<name>``."""
     return name if namespace.rstrip("/").rsplit("/", 1)[-1] == uav_id else uav_topic(uav_id, name)
+
+
+def fleet_topic_of_proxy(namespace: str, uav_id: str, name: str) -> str:
+    """A fleet topic (``fleet/...``) as a UAV proxy in ``namespace`` names it: absolute in the
+    fleet's namespace, the parent of the proxy's own ``.../<uav_id>`` namespace if it has one."""
+    ns = namespace.rstrip("/")
+    fleet = ns.rsplit("/", 1)[0] if ns.rsplit("/", 1)[-1] == uav_id else ns
+    return f"{fleet}/{name}"
 
 
 def header(stamp: Time, frame_id: str = FRAME_ID) -> Header:

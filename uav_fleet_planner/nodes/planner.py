@@ -17,6 +17,10 @@ by its own latest status. A request that changes nothing (the same UAVs out as t
 plan, no sensor update waiting) does not re-plan: it is answered with the current plan, so a
 caller cannot reshuffle routes mid-flight and have a sensor that one UAV is reading given to
 another.
+
+With ``campaign`` true the planner flies sortie after sortie (:mod:`.campaign`): the first plan
+and each next one come from the campaign's look-ahead, re-plans work on the network as it
+stood at the sortie's launch.
 """
 
 from __future__ import annotations
@@ -44,6 +48,7 @@ from ..core.search.settings import Algorithm, Mode, SearchSettings
 from ..core.vehicle import TERMINAL_STATES, VehicleState
 from ..mission_store import StoreError
 from . import interfaces as itf
+from .campaign import PARAMETERS as CAMPAIGN_PARAMETERS, CampaignRunner
 from .diagnostics import OK, WARN, Diagnostics
 from .parameters import Param, declare
 from .state import open_node_store
@@ -77,7 +82,7 @@ class PlannerNode(Node):
         Param("f_c", _DEFAULT.f_c, "DE crossover factor F_c (next re-plan)", 0.0, 1.0, read_only=False),
         Param("sensor_batch_s", 0.25, "Wall seconds without a sensor update that end a burst and re-plan it",
               0.0, 10.0, read_only=False),
-    )
+    ) + CAMPAIGN_PARAMETERS
 
     def __init__(self, **kwargs) -> None:
         super().__init__("planner", **kwargs)
@@ -107,10 +112,13 @@ class PlannerNode(Node):
                                  itf.SENSOR_UPDATES)
         self.create_service(Replan, itf.REPLAN_SERVICE, self.on_replan)
         self.create_timer(0.05, self.flush_sensor_updates, clock=Clock(clock_type=ClockType.STEADY_TIME))
+        self.campaign = CampaignRunner.attach(self, self.store, self.scenario, self.publish)
 
         if self.plans:
             self.get_logger().info(f"resumed with plan {self.plans[-1].plan_id} of {len(self.plans)}")
             self.publish(self.plans.pop())
+        elif self.campaign is not None:
+            self.campaign.launch_when_due()
         else:
             settings = self.settings(self.get_parameter("time_limit_s").value)
             self.publish(plan_mission(self.scenario, settings, plan_id=0))
@@ -132,15 +140,18 @@ class PlannerNode(Node):
         self.store.save_plan(plan.plan_id, plan_to_json(plan, indent=None))
         self.plans.append(plan)
         stamp = self.get_clock().now().to_msg()
-        routes = itf.route_msgs(self.scenario, plan, stamp)
-        msg = itf.fleet_plan_msg(self.scenario, plan, stamp)
+        scenario = self.current_scenario
+        routes = itf.route_msgs(scenario, plan, stamp)
+        msg = itf.fleet_plan_msg(scenario, plan, stamp)
         self.plan_pub.publish(msg)
         for uav_id, route in routes.items():
             self.route_pubs[uav_id].publish(route)
             self.path_pubs[uav_id].publish(itf.path_msg(route))
-        sensors = [*self.scenario.sensors, *self.added]
-        self.network_pub.publish(itf.network_msg(self.scenario, plan_collection_points(sensors, plan), stamp))
-        self.markers_pub.publish(itf.markers_msg(self.scenario, plan, routes, stamp))
+        sensors = [*scenario.sensors, *self.added]
+        self.network_pub.publish(itf.network_msg(scenario, plan_collection_points(sensors, plan), stamp))
+        self.markers_pub.publish(itf.markers_msg(scenario, plan, routes, stamp))
+        if self.campaign is not None:
+            self.campaign.noted(plan)
         m = plan.metrics
         self.get_logger().info(
             f"plan {plan.plan_id} ({plan.mode}, {plan.algorithm}): {len(plan.visited_sensors)} sensors on routes, "
@@ -271,6 +282,11 @@ class PlannerNode(Node):
 
     # -- planning -------------------------------------------------------------------------
 
+    @property
+    def current_scenario(self) -> Scenario:
+        """The scenario, or in a campaign the network as it stood at the latest launch."""
+        return self.scenario if self.campaign is None else self.campaign.scenario
+
     @staticmethod
     def _terminal(statuses: dict[str, UavStatus]) -> set[str]:
         """UAVs whose status says FAILED, LOST or LANDED."""
@@ -303,7 +319,7 @@ class PlannerNode(Node):
         self._staged_added, self._staged_died = {}, set()
         state = FleetState(uavs=uavs, collected=sorted(collected), added=added, died=sorted(died), time_s=now)
         settings = self.settings(self.get_parameter("replan_time_limit_s").value)
-        plan = replan(self.scenario, self.plans[-1], state, settings)
+        plan = replan(self.current_scenario, self.plans[-1], state, settings)
         self.added, self.died = added, died
         with self.store.transaction():
             self.store.put("added", [asdict(x) for x in self.added])

@@ -15,7 +15,9 @@ not flood): ``/<uav_id>/status`` (UavStatus), ``/<uav_id>/pose`` (PoseStamped, f
 ``/<uav_id>/battery`` (BatteryState), and for each hello/upload the backend finished
 ``/<uav_id>/sensor_hello`` (SensorHello) then ``/<uav_id>/sensor_data`` (SensorData). Once the
 backend's link is lost it publishes nothing more (the coordinator detects the silence). After
-LANDED it keeps publishing the final status for late listeners.
+LANDED it keeps publishing the final status for late listeners; a sim vehicle that landed at
+the end of its route takes a new route with waypoints as a campaign's next sortie (recharged).
+It follows ``/fleet/network`` for what a sim vehicle's sensors hold.
 
 The backend's ``now`` is the node clock in seconds (it follows /clock with ``use_sim_time``).
 
@@ -43,7 +45,7 @@ from rclpy.exceptions import ParameterException
 from rclpy.node import Node
 from sensor_msgs.msg import BatteryState
 
-from uav_fleet_msgs.msg import Route, SensorData, SensorHello, UavStatus
+from uav_fleet_msgs.msg import Route, SensorData, SensorHello, SensorNetwork, UavStatus
 
 from ..backends.base import VehicleBackend
 from ..core.vehicle import TERMINAL_STATES, FlightRoute, VehicleState, VehicleStatus, route_from_data, route_to_data
@@ -192,6 +194,9 @@ class UavProxyNode(Node):
         self.hello_pub = self.create_publisher(SensorHello, topic("sensor_hello"), STREAM)
         self.data_pub = self.create_publisher(SensorData, topic("sensor_data"), STREAM)
         self.route_sub = self.create_subscription(Route, topic("route"), self.on_route, LATCHED)
+        if isinstance(self.backend, SimBackend):
+            self.create_subscription(SensorNetwork, itf.fleet_topic_of_proxy(
+                self.get_namespace(), uav_id, itf.FLEET_NETWORK), self.on_network, LATCHED)
         self.timer = self.create_timer(1.0 / rate, self.on_timer, clock=Clock(clock_type=ClockType.STEADY_TIME))
         self.get_logger().info(
             f"{uav_id}: {backend} backend, scenario {scenario.name!r}, status at {rate:g} Hz on {topic('status')}")
@@ -302,6 +307,12 @@ class UavProxyNode(Node):
         else:
             log.info(f"route of plan {route.plan_id} held until the clock starts")
 
+    def on_network(self, msg: SensorNetwork) -> None:
+        """The planner's sensor network: a sim vehicle's sensors hold what it says (in a campaign,
+        the data waiting at the sortie's launch) and die when it says so."""
+        for s in msg.sensors:
+            self.backend.field.update(int(s.id), float(s.data_bytes), bool(s.alive))
+
     def _apply_pending(self) -> None:
         route, self._pending = self._pending, None
         now = self.now_s()
@@ -325,7 +336,11 @@ class UavProxyNode(Node):
         self._route = route
         self._hold_since = None  # the newest route is in: no need to hold any longer
         sensors = sum(len(w.sensor_ids) for w in route.waypoints)
-        if self._started:
+        if self._started and route.waypoints and self.backend.step(now).state is VehicleState.IDLE:
+            self.backend.start(now)  # landed, recharged and given the next sortie of a campaign
+            self.get_logger().info(f"next sortie: plan {route.plan_id}, {len(route.waypoints)} waypoints, "
+                                   f"{sensors} sensors")
+        elif self._started:
             self.get_logger().info(f"re-planned: plan {route.plan_id}, {len(route.waypoints)} waypoints")
         elif route.waypoints:
             self.backend.start(now)

@@ -1,0 +1,126 @@
+"""The planner's campaign mode: sortie after sortie, from the coordinator's ledger and the sensor model.
+
+The planner declares :data:`PARAMETERS` with its own. With ``campaign`` true, :class:`CampaignRunner` (held by the planner)
+plans every sortie with the look-ahead (:mod:`..core.campaign.live`) instead of the one-mission
+pipeline. When ``fleet/progress`` reports the sortie finished (every UAV landed or dropped),
+the sensors the ledger marks collected are read in the sensor model at their planned times,
+and the next sortie launches ``recharge_s`` after that landing, from the dock, with the UAVs
+not dropped, until ``campaign_horizon_s``. ``fleet/campaign`` (latched, CampaignStatus)
+reports the sortie, the bytes collected and lost so far and the next launch; times are
+seconds since the first launch. The campaign's state is committed to the planner's mission
+store before anything is published, so a restarted planner carries on.
+"""
+
+from __future__ import annotations
+
+from rclpy.clock import Clock, ClockType
+from rclpy.node import Node
+
+from uav_fleet_msgs.msg import CampaignStatus, MissionProgress, SensorState as SensorStateMsg
+
+from ..core.campaign import CampaignSettings
+from ..core.campaign.live import LiveCampaign
+from ..core.plan import Plan
+from ..core.scenario import Scenario
+from ..mission_store import MissionStore
+from . import interfaces as itf
+from .parameters import Param
+
+_DEFAULT = CampaignSettings()
+
+PARAMETERS = (
+    Param("campaign", False, "Fly sortie after sortie (a campaign) instead of one mission"),
+    Param("campaign_horizon_s", _DEFAULT.horizon_s, "Campaign: sorties launch before this time (s)", 1.0, 1e9),
+    Param("recharge_s", _DEFAULT.recharge_s, "Campaign: on the dock between the last landing and the next "
+          "take-off (s)", 0.0, 1e7),
+    Param("fill_cycles", _DEFAULT.fill_cycles, "Campaign: a sensor without data_rate_Bps fills its buffer in "
+          "this many read cycles", 1e-3, 1e6),
+    Param("energy_drain_per_h", _DEFAULT.energy_drain_per_h, "Campaign: battery share a sensor without "
+          "energy_drain_per_h uses per hour", 0.0, 1.0),
+)
+
+
+class CampaignRunner:
+    """The campaign of one planner node: when to launch, what the last sortie read, what to report."""
+
+    def __init__(self, node: Node, store: MissionStore, scenario: Scenario, publish_plan) -> None:
+        p = node.get_parameter
+        settings = CampaignSettings(
+            horizon_s=float(p("campaign_horizon_s").value), recharge_s=float(p("recharge_s").value),
+            fill_cycles=float(p("fill_cycles").value), energy_drain_per_h=float(p("energy_drain_per_h").value),
+            seed=int(p("seed").value))
+        self.node, self.store, self.publish_plan = node, store, publish_plan
+        saved = store.get("campaign")
+        self.campaign = (LiveCampaign.start(scenario, settings) if saved is None
+                         else LiveCampaign.from_json(scenario, settings, saved))
+        if saved is not None:
+            node.get_logger().info(f"resumed the campaign at sortie {self.campaign.sortie}")
+        self.dropped: set[str] = set()
+        self.status_pub = node.create_publisher(CampaignStatus, itf.FLEET_CAMPAIGN, itf.LATCHED)
+        node.create_subscription(MissionProgress, itf.FLEET_PROGRESS, self.on_progress, itf.LATCHED)
+        node.create_timer(0.1, self.launch_when_due, clock=Clock(clock_type=ClockType.STEADY_TIME))
+
+    @classmethod
+    def attach(cls, node: Node, store: MissionStore, scenario: Scenario, publish_plan) -> CampaignRunner | None:
+        """A runner when the node's (declared) ``campaign`` parameter is true, else None."""
+        return cls(node, store, scenario, publish_plan) if node.get_parameter("campaign").value else None
+
+    @property
+    def scenario(self) -> Scenario:
+        """The network as it stood at the latest launch, UAVs on the dock after the first sortie."""
+        return self.campaign.current
+
+    def time_s(self) -> float:
+        """Seconds since the campaign's first launch (kept in the store)."""
+        now = self.node.get_clock().now().nanoseconds * 1e-9
+        origin = self.store.get("campaign_origin_s")
+        if origin is None:
+            origin = now
+            self.store.put("campaign_origin_s", origin)
+        return now - origin
+
+    def launch_when_due(self) -> None:
+        """Plan and publish the next sortie once its launch time has come."""
+        c = self.campaign
+        now = self.time_s()
+        if c.flying or c.finished or now < c.next_launch_s:
+            return
+        uav_ids = [u.id for u in c.scenario.uavs if u.id not in self.dropped]
+        plan = c.plan_sortie(now, self.store.next_plan_id(), uav_ids)
+        with self.store.transaction():
+            self.store.put("campaign", c.to_json())
+            self.store.put("sortie_plan_id", plan.plan_id)
+        self.node.get_logger().info(f"campaign: sortie {c.sortie} launches at {now:.0f} s (plan {plan.plan_id})")
+        self.publish_plan(plan)
+        self.publish_status()
+
+    def noted(self, plan: Plan) -> None:
+        """A plan of the sortie under way was published: remember when it reads its sensors."""
+        if not self.campaign.flying:
+            return
+        sortie_plan = plan.plan_id == self.store.get("sortie_plan_id")  # a re-plan's times are the node clock's
+        self.campaign.note_plan(plan, 0.0 if sortie_plan else -self.store.get("campaign_origin_s", 0.0))
+        self.store.put("campaign", self.campaign.to_json())
+
+    def on_progress(self, msg: MissionProgress) -> None:
+        """The sortie is over when the coordinator finishes it: read its collected sensors in the model."""
+        self.dropped = set(msg.dropped_uavs)
+        c = self.campaign
+        if not (c.flying and msg.finished and msg.plan_id >= self.store.get("sortie_plan_id", 0)):
+            return
+        collected = [r.sensor_id for r in msg.sensors if r.state == SensorStateMsg.COLLECTED]
+        c.sortie_done(collected, self.time_s())
+        self.store.put("campaign", c.to_json())
+        r = c.report()
+        self.node.get_logger().info(
+            f"campaign: sortie {c.sortie - 1} landed, {len(collected)} sensors read, {r.bytes_lost:.0f} bytes lost "
+            "so far" + ("; campaign over" if r.finished else f"; next launch at {r.next_launch_s:.0f} s"))
+        self.publish_status()
+
+    def publish_status(self) -> None:
+        """The campaign's state on ``fleet/campaign``."""
+        r = self.campaign.report()
+        self.status_pub.publish(CampaignStatus(
+            header=itf.header(self.node.get_clock().now().to_msg()), sortie=r.sortie, flying=r.flying,
+            bytes_collected=r.bytes_collected, bytes_lost=r.bytes_lost, overflow_events=r.overflow_events,
+            sensors_dead=r.sensors_dead, next_launch_s=r.next_launch_s, finished=r.finished))
