@@ -1,5 +1,5 @@
 # The two commands of the README are `make demo` and `make test`; both set up first.
-.PHONY: setup test demo bench campaign lock clean
+.PHONY: setup test demo bench campaign campaign-demo lock clean
 
 setup:
 	@scripts/bootstrap.sh
@@ -15,6 +15,9 @@ bench: setup
 
 campaign: setup
 	@scripts/loopback.sh uav-fleet campaign $(CAMPAIGN_ARGS)
+
+campaign-demo: setup
+	@scripts/loopback.sh python -m uav_fleet_planner.campaign_demo $(CAMPAIGN_DEMO_ARGS)
 
 lock:
 	@.venv/bin/python scripts/lock.py

@@ -82,8 +82,10 @@ class CampaignRunner:
     def launch_when_due(self) -> None:
         """Plan and publish the next sortie once its launch time has come."""
         c = self.campaign
+        if c.flying or c.finished or self.node.get_clock().now().nanoseconds == 0:  # no /clock yet
+            return
         now = self.time_s()
-        if c.flying or c.finished or now < c.next_launch_s:
+        if now < c.next_launch_s:
             return
         uav_ids = [u.id for u in c.scenario.uavs if u.id not in self.dropped]
         plan = c.plan_sortie(now, self.store.next_plan_id(), uav_ids)
@@ -114,7 +116,7 @@ class CampaignRunner:
         r = c.report()
         self.node.get_logger().info(
             f"campaign: sortie {c.sortie - 1} landed, {len(collected)} sensors read, {r.bytes_lost:.0f} bytes lost "
-            "so far" + ("; campaign over" if r.finished else f"; next launch at {r.next_launch_s:.0f} s"))
+            "so far" + ("; campaign over" if r.finished else f"; next launch at {r.launch_s:.0f} s"))
         self.publish_status()
 
     def publish_status(self) -> None:
@@ -122,5 +124,6 @@ class CampaignRunner:
         r = self.campaign.report()
         self.status_pub.publish(CampaignStatus(
             header=itf.header(self.node.get_clock().now().to_msg()), sortie=r.sortie, flying=r.flying,
-            bytes_collected=r.bytes_collected, bytes_lost=r.bytes_lost, overflow_events=r.overflow_events,
-            sensors_dead=r.sensors_dead, next_launch_s=r.next_launch_s, finished=r.finished))
+            plan_id=int(self.store.get("sortie_plan_id", 0)), launch_s=r.launch_s, bytes_collected=r.bytes_collected,
+            bytes_lost=r.bytes_lost, overflow_events=r.overflow_events, sensors_dead=r.sensors_dead,
+            finished=r.finished))

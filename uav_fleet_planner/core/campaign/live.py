@@ -26,15 +26,15 @@ from .sortie import CollectionPointCache, method_prizes, plan_sortie, sortie_sce
 
 @dataclass(frozen=True)
 class CampaignReport:
-    """What ``/fleet/campaign`` says: the sortie under way (or next), losses so far, next launch."""
+    """What ``fleet/campaign`` says: the sortie under way (or the next), its launch, losses so far."""
 
     sortie: int
     flying: bool
+    launch_s: float  # of the sortie under way, else the next launch (inf once past the horizon)
     bytes_collected: float
     bytes_lost: float
     overflow_events: int
     sensors_dead: int
-    next_launch_s: float  # inf once the horizon is reached
     finished: bool
 
 
@@ -111,9 +111,9 @@ class LiveCampaign:
     def report(self) -> CampaignReport:
         """The figures ``/fleet/campaign`` publishes."""
         s = self.state
-        return CampaignReport(self.sortie, self.flying, float(s.collected.sum()), float(s.overflow.sum()),
-                              int(s.overflow_events.sum()), int((~s.alive).sum()),
-                              float("inf") if self.finished else self.next_launch_s, self.finished)
+        return CampaignReport(self.sortie, self.flying, float("inf") if self.finished else self.next_launch_s,
+                              float(s.collected.sum()), float(s.overflow.sum()), int(s.overflow_events.sum()),
+                              int((~s.alive).sum()), self.finished)
 
     def to_json(self) -> str:
         """The campaign's state (not the scenario nor the settings) as JSON."""

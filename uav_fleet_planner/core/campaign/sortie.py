@@ -25,6 +25,10 @@ from .network import NetworkState, SensorModel
 from .settings import CampaignSettings, Method
 
 
+#: Why the look-ahead leaves a sensor for a later sortie.
+CAN_WAIT = "can wait: its buffer holds out until a later sortie"
+
+
 @dataclass(frozen=True)
 class Sortie:
     """Sortie ``index`` launched at ``launch_s``; its last UAV lands at ``landing_s``."""
@@ -95,9 +99,13 @@ def plan_sortie(method: Method, sortie: Scenario, cps: list[CollectionPoint], se
         routes, history = result.routes, result.history
         if method is Method.LOOKAHEAD:
             routes = order_for_overflow(problem, routes, *_overflow_inputs(sortie, cps, rates))
-    return make_plan(sortie, PlannerSettings(search), index if plan_id is None else plan_id, cps, problem, routes, groups,
-                     uav_ids=[u.id for u in sortie.uavs], takeoff_s=[u.t0_s / 2 for u in sortie.uavs],
+    plan = make_plan(sortie, PlannerSettings(search), index if plan_id is None else plan_id, cps, problem, routes,
+                     groups, uav_ids=[u.id for u in sortie.uavs], takeoff_s=[u.t0_s / 2 for u in sortie.uavs],
                      history=history, start_time_s=launch_s)
+    if method is Method.LOOKAHEAD:  # left out because nothing is at risk, not for want of battery
+        plan.abandoned.update({i: CAN_WAIT for c in cps if c.priority == 0 for i in c.sensor_ids
+                               if i in plan.abandoned and sortie.sensor(i).alive})
+    return plan
 
 
 

@@ -1,0 +1,33 @@
+"""The campaign a real fleet flies: sortie plans, reads from the ledger, JSON for the store."""
+
+import pytest
+
+from uav_fleet_planner.core.campaign import CampaignSettings
+from uav_fleet_planner.core.campaign.live import LiveCampaign
+
+SETTINGS = CampaignSettings(horizon_s=1000.0, recharge_s=100.0, generations=2, population=4)
+
+
+def test_sorties_follow_landing_and_recharge_and_survive_json(two_sensors):
+    """Sortie 0 reads sensor 2 (about to overflow); its landing + recharge is the next launch; a
+    round trip through JSON mid-sortie changes nothing; past the horizon the campaign is over."""
+    c = LiveCampaign.start(two_sensors, SETTINGS)
+    plan = c.plan_sortie(0.0, plan_id=7, uav_ids=["uav_1"])
+    c.note_plan(plan)
+    assert plan.plan_id == 7 and plan.visited_sensors == [2] and c.flying
+    again = LiveCampaign.from_json(two_sensors, SETTINGS, c.to_json())
+    assert again.read_times == c.read_times and again.report() == c.report()
+    landing = plan.uavs[0].duration_s
+    assert again.sortie_done([2], landing) == pytest.approx(landing + 100.0)
+    assert again.state.collected[1] == pytest.approx(90_000.0) and again.state.collected[0] == 0
+    assert again.report().sortie == 1 and not again.report().flying
+    late = LiveCampaign.from_json(two_sensors, SETTINGS, again.to_json())
+    late.plan_sortie(950.0, plan_id=8, uav_ids=["uav_1"])
+    late.sortie_done([], 1100.0)
+    assert late.finished and late.report().launch_s == float("inf")
+
+
+def test_the_lookahead_says_why_a_sensor_waits(two_sensors):
+    """Sensor 1 can wait: it is left out with that reason, not for want of battery."""
+    plan = LiveCampaign.start(two_sensors, SETTINGS).plan_sortie(0.0, plan_id=0, uav_ids=["uav_1"])
+    assert plan.abandoned[1].startswith("can wait")
