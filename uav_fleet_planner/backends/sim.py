@@ -151,19 +151,19 @@ class SimBackend:
         self._detail = ""
         self._link_ok = True
         self._pending_faults: list[tuple[float, Callable[[], None]]] = []
+        self._recalled = False  # return_to_dock was called: no further sortie
 
     # -- VehicleBackend -------------------------------------------------------------------
 
     def load_route(self, route: FlightRoute, now: float) -> None:
         """Take ``route``; in flight, fly from here to its first waypoint (or climb back first
-        when already descending). A vehicle that landed at the end of its route takes a route with
-        waypoints as its next sortie (recharged, waiting for :meth:`start`); otherwise a landed or
-        failed vehicle denies the route."""
+        when already descending). A vehicle that landed without being recalled takes a route with
+        waypoints as a campaign's next sortie (recharged on the dock, waiting for :meth:`start`);
+        a recalled or failed vehicle denies the route."""
         self._advance(now)
         if not self._link_ok:
             return
-        if self._phase is _Phase.LANDED and route.waypoints and self._route is not None \
-                and self._next_wp >= len(self._route.waypoints):
+        if self._phase is _Phase.LANDED and route.waypoints and not self._recalled:
             self._battery = self.endurance_s  # landed at the end of its route: recharged, the next sortie
             self._collected, self._missed, self._detail = [], {}, ""
             self._enter(_Phase.IDLE)
@@ -222,6 +222,7 @@ class SimBackend:
         self._advance(now)
         if not self._link_ok:
             return
+        self._recalled = True
         if self._phase is _Phase.IDLE:
             self._abandon_rest(reason)
             self._detail = reason
@@ -257,7 +258,7 @@ class SimBackend:
             "detail": self._detail, "link_ok": self._link_ok,
             "faults": [[at, apply.__name__] for at, apply in self._pending_faults],
             "transitions": [[t, int(state)] for t, state in self.transitions],
-            "uploads": [asdict(u) for u in self.uploads],
+            "uploads": [asdict(u) for u in self.uploads], "recalled": self._recalled,
         }
 
     def restore(self, snap: dict) -> None:
@@ -274,6 +275,7 @@ class SimBackend:
         self._pending_faults = [(at, getattr(self, name)) for at, name in snap["faults"]]
         self.transitions = [(t, VehicleState(state)) for t, state in snap["transitions"]]
         self.uploads = [Upload(**u) for u in snap["uploads"]]
+        self._recalled = bool(snap.get("recalled", False))
         for sid in self._collected:
             self.field.collect(sid)
 
