@@ -1,5 +1,5 @@
 # The two commands of the README are `make demo` and `make test`; both set up first.
-.PHONY: setup test demo bench campaign campaign-demo lock clean
+.PHONY: setup test demo bench campaign campaign-demo faults lock clean
 
 setup:
 	@scripts/bootstrap.sh
@@ -18,6 +18,9 @@ campaign: setup
 
 campaign-demo: setup
 	@scripts/loopback.sh python -m uav_fleet_planner.campaign_demo $(CAMPAIGN_DEMO_ARGS)
+
+faults: setup
+	@scripts/loopback.sh python -m uav_fleet_planner.faults $(FAULTS_ARGS)
 
 lock:
 	@.venv/bin/python scripts/lock.py

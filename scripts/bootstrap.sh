@@ -61,21 +61,42 @@ if [ "$(cat "$VENV/.stamp-pip" 2>/dev/null)" != "$want" ]; then
   echo "$want" > "$VENV/.stamp-pip"
 fi
 
-# 1b. The browser of the web view's test (test/web): Debian's chromium, installed with apt where we
-#     are root and none is found (tried once per venv; without one that test skips and says why).
-have_browser() { command -v chromium || command -v chromium-browser || command -v google-chrome; } >/dev/null 2>&1
-if ! have_browser && [ ! -f "$VENV/.stamp-browser" ]; then
+# 1b. Debian packages some tests need, installed with apt where we are root and none is found
+#     (tried once per venv; without one those tests skip and say why): chromium for the web
+#     view's browser test (test/web), iptables for the multi-host test's lossy links (test/sitl).
+apt_once() {  # apt_once PACKAGE PURPOSE
+  local pkg=$1 why=$2
+  [ -f "$VENV/.stamp-apt-$pkg" ] && return 0
   if [ "$(id -u)" = 0 ] && command -v apt-get >/dev/null 2>&1; then
-    say "installing chromium with apt-get (for the web view's browser test; log in log/apt-chromium.log)"
+    say "installing $pkg with apt-get (for $why; log in log/apt-$pkg.log)"
     mkdir -p log
-    if ! { apt-get update && DEBIAN_FRONTEND=noninteractive apt-get install -y --no-install-recommends chromium; } \
-        >log/apt-chromium.log 2>&1; then
-      say "warning: apt-get could not install chromium ($(tail -n 1 log/apt-chromium.log)); the browser test will skip"
+    if ! { apt-get update && DEBIAN_FRONTEND=noninteractive apt-get install -y --no-install-recommends "$pkg"; } \
+        >"log/apt-$pkg.log" 2>&1; then
+      say "warning: apt-get could not install $pkg ($(tail -n 1 "log/apt-$pkg.log")); $why will skip"
     fi
   else
-    say "no chromium found and not root with apt-get: the browser test will skip (apt-get install chromium)"
+    say "no $pkg found and not root with apt-get: $why will skip (apt-get install $pkg)"
   fi
-  touch "$VENV/.stamp-browser"
+  touch "$VENV/.stamp-apt-$pkg"
+}
+have_browser() { command -v chromium || command -v chromium-browser || command -v google-chrome; } >/dev/null 2>&1
+have_browser || apt_once chromium "the web view's browser test"
+command -v iptables >/dev/null 2>&1 || apt_once iptables "the multi-host test"
+
+# 1c. iptables for the fault campaign's UDP loss (`make faults`, only inside its loopback-only
+#     namespace): Debian's package, installed with apt where we are root and it is missing.
+if ! command -v iptables >/dev/null 2>&1 && [ ! -f "$VENV/.stamp-iptables" ]; then
+  if [ "$(id -u)" = 0 ] && command -v apt-get >/dev/null 2>&1; then
+    say "installing iptables with apt-get (for make faults; log in log/apt-iptables.log)"
+    mkdir -p log
+    { DEBIAN_FRONTEND=noninteractive apt-get install -y --no-install-recommends iptables ||
+      { apt-get update && DEBIAN_FRONTEND=noninteractive apt-get install -y --no-install-recommends iptables; }; } \
+      >log/apt-iptables.log 2>&1 ||
+      say "warning: apt-get could not install iptables; make faults will skip its UDP-loss rows"
+  else
+    say "no iptables and not root with apt-get: make faults will skip its UDP-loss rows"
+  fi
+  touch "$VENV/.stamp-iptables"
 fi
 
 # 2. colcon build of both packages (skipped when no build input changed; Python sources are
@@ -97,5 +118,21 @@ if [ "$(cat install/.stamp-build 2>/dev/null)" != "$want" ] || [ ! -f install/se
   fi
   [ -x install/uav_fleet_planner/lib/uav_fleet_planner/planner ] || die "colcon build failed (see log/latest_build)"
   echo "$want" > install/.stamp-build
+fi
+# 3. Compile the planner's numba kernels into their cache (__pycache__ beside the sources, which the
+#    installed package runs from), so the first plan after setup takes seconds, not the minutes of a
+#    cold compile. Every algorithm and mode, on a tiny scenario; redone when the search code changes.
+kernels=$(find uav_fleet_planner/core/search -name '*.py' | sort)
+want=$(hash_of $kernels <(echo "$MODE"))
+if [ "$(cat install/.stamp-kernels 2>/dev/null)" != "$want" ]; then
+  say "compiling the planner's numba kernels into their cache (once per change of core/search)"
+  for algorithm in memetic paper; do
+    for mode in collaborative non_collaborative; do
+      "$VENV/bin/python" -c 'import sys; from uav_fleet_planner.cli import main; sys.exit(main(sys.argv[1:]))' \
+        plan test/core/fixtures/tiny.yaml --generations 2 --algorithm "$algorithm" --mode "$mode" >/dev/null ||
+        die "compiling the kernels failed (uav-fleet plan --algorithm $algorithm --mode $mode)"
+    done
+  done
+  echo "$want" > install/.stamp-kernels
 fi
 say "ready: source scripts/env.sh (or install/setup.bash) to use the workspace"

@@ -23,6 +23,7 @@ from uav_fleet_planner.demo import MissionRecorder
 from uav_fleet_planner.mavlink import mavutil
 from uav_fleet_planner.mavlink.emulator import EmulatorConfig, VehicleEmulator
 from uav_fleet_planner.mavlink.export import write_route_files
+from uav_fleet_planner.mavlink.mission import hold_s
 from uav_fleet_planner.nodes import interfaces as itf
 from uav_fleet_planner.nodes.coordinator import CoordinatorNode
 from uav_fleet_planner.nodes.planner import PlannerNode
@@ -68,19 +69,26 @@ class Fleet:
         self.emulators: dict[str, VehicleEmulator] = {}
         self.autopilot: dict[str, str] = {}
         self.proxies: dict[str, UavProxyNode] = {}
+        self.proxy_params: dict[str, list[Parameter]] = {}
         dock_lat, dock_lon = SCENARIO.to_geodetic(SCENARIO.dock_x, SCENARIO.dock_y)
         for sysid, uav in enumerate(SCENARIO.uavs, start=1):
             cfg = {**EMU, **emulators[uav.id]}
+            connect_timeout = cfg.pop("connect_timeout_s", 60.0)
             self.autopilot[uav.id] = cfg.get("autopilot", "ardupilot")
             port = free_udp_port()
-            self.proxies[uav.id] = ros_graph.add(UavProxyNode(context=ctx, namespace=uav.id, parameter_overrides=[
+            self.proxy_params[uav.id] = [
                 *common, Parameter("uav_id", value=uav.id), Parameter("backend", value="mavlink"),
+                Parameter("connect_timeout_s", value=float(connect_timeout)),
                 Parameter("connection", value=f"udpin:127.0.0.1:{port}"), Parameter("target_system", value=sysid),
                 Parameter("autopilot", value=self.autopilot[uav.id]),
                 Parameter("heartbeat_timeout_s", value=float(heartbeat_timeout_s)),
-                Parameter("status_rate_hz", value=20.0)]))
+                Parameter("status_rate_hz", value=20.0)]
+            self.proxies[uav.id] = ros_graph.add(UavProxyNode(context=ctx, namespace=uav.id,
+                                                              parameter_overrides=self.proxy_params[uav.id]))
             start_lat, start_lon = SCENARIO.to_geodetic(uav.start_x, uav.start_y)
             assert (start_lat, start_lon) == (dock_lat, dock_lon)  # home = start = dock in this scenario
+            if cfg.pop("absent", False):
+                continue  # a vehicle that never comes up
             self.emulators[uav.id] = VehicleEmulator(EmulatorConfig(
                 f"udpout:127.0.0.1:{port}", system_id=sysid, home_lat=start_lat, home_lon=start_lon,
                 home_alt=SCENARIO.origin_alt, **cfg)).start()
@@ -107,6 +115,12 @@ class Fleet:
         assert self.graph.spin_until(lambda: self.recorder.finished, timeout), \
             f"mission not finished: {self.states}"
         return time.monotonic() - self.t0
+
+    def restart_proxy(self, uav_id: str) -> None:
+        """Destroy the proxy of ``uav_id`` and start it again (same parameters and state folder)."""
+        self.graph.remove(self.proxies[uav_id])
+        self.proxies[uav_id] = self.graph.add(UavProxyNode(context=self.graph.context, namespace=uav_id,
+                                                           parameter_overrides=self.proxy_params[uav_id]))
 
     def route(self, plan_id: int, uav_id: str):
         plan = next(p for p in self.recorder.plans if p.plan_id == plan_id)
@@ -167,8 +181,7 @@ def mission_matches_route(f: Fleet, uav_id: str, route) -> None:
     items = waypoint_items(f, uav_id)
     assert [(it.x, it.y) for it in items] == [(round(w.latitude * 1e7), round(w.longitude * 1e7))
                                               for w in route.waypoints]
-    assert [it.param1 for it in items] == pytest.approx([w.departure_s - w.arrival_s for w in route.waypoints],
-                                                        abs=1e-3)
+    assert [it.param1 for it in items] == [hold_s(w.departure_s - w.arrival_s) for w in route.waypoints]
 
 
 # -- tests ----------------------------------------------------------------------------------------
@@ -188,7 +201,7 @@ def test_two_vehicles_fly_the_plan_over_mavlink_and_land(fleet, tmp_path) -> Non
         emu = f.emulators[uav_id]
         # every item from take-off to land reported reached, in order
         first = 1 if f.autopilot[uav_id] == "ardupilot" else 0
-        assert emu.reached == list(range(first, len(emu.mission))), emu.reached
+        assert emu.reached == list(range(first, len(emu.mission) - 1)), emu.reached  # none for NAV_LAND
         landed_at_dock(f, uav_id)
         planned = sorted(s for w in route.waypoints for s in w.sensor_ids)
         assert sorted(f.recorder.latest[uav_id].sensors_collected) == planned
@@ -247,7 +260,7 @@ def test_heartbeat_loss_drops_the_vehicle_and_the_survivor_flies_the_replan(flee
     # the survivor's emulator got plan 1 by the mission protocol and flew it to the end
     assert f.emulators[survivor].received.get("MISSION_COUNT", 0) >= 2
     mission_matches_route(f, survivor, new_route)
-    seqs = list(range(2, len(f.emulators[survivor].mission)))  # ArduPilot: home 0, take-off 1
+    seqs = list(range(2, len(f.emulators[survivor].mission) - 1))  # home 0, take-off 1; none for NAV_LAND
     assert f.emulators[survivor].reached[-len(seqs):] == seqs, f.emulators[survivor].reached
     landed_at_dock(f, survivor)
     no_sensor_lost(f.recorder.progress)
@@ -289,7 +302,7 @@ def undeclared_keys(params_file: Path, connection_override: str) -> dict[str, li
     doc = parameter_dict_from_yaml_file  # rclpy's own parsing of the node sections
     import yaml
 
-    nodes = sorted(yaml.safe_load(params_file.read_text()))
+    nodes = sorted(k for k in yaml.safe_load(params_file.read_text()) if k.endswith("/uav_proxy"))
     found = {}
     context = Context()
     rclpy.init(context=context, args=["--ros-args", "--params-file", str(params_file)])
@@ -323,9 +336,42 @@ def test_fleet_sitl_yaml_sets_only_declared_proxy_parameters(tmp_path) -> None:
     """rclpy ignores undeclared parameters silently: every key in the file must be one the proxy declares."""
     # tcp to a closed port: the backend retries in the background, nothing is contacted
     connection = f"tcp:127.0.0.1:{closed_tcp_port()}"
-    assert undeclared_keys(FLEET_SITL, connection) == {f"/uav_{i}/uav_proxy": [] for i in range(1, 5)}
+    assert undeclared_keys(FLEET_SITL, connection) == {f"/uav_{i}/uav_proxy": [] for i in range(1, 3)}
     # the check does catch a stray key
     bad = tmp_path / "bad.yaml"
     bad.write_text("/uav_1/uav_proxy:\n  ros__parameters:\n    uav_id: uav_1\n    backend: mavlink\n"
                    "    connection: udpin:127.0.0.1:1\n    battery_endurance_s: 1200.0\n")
     assert undeclared_keys(bad, connection) == {"/uav_1/uav_proxy": ["battery_endurance_s"]}
+
+
+def test_restarted_proxy_reattaches_to_its_flying_vehicle(fleet) -> None:
+    """A mavlink proxy restarted mid-flight (same mission store) re-attaches: it downloads the
+    vehicle's mission, finds it is its route, uploads nothing, and every sensor is read once."""
+    f = fleet({"uav_1": dict(time_scale=4.0), "uav_2": dict(time_scale=4.0)})
+    uav = "uav_1"
+    flying = (UavStatus.EN_ROUTE, UavStatus.COLLECTING)
+    assert f.graph.spin_until(lambda: uav in f.recorder.latest and f.recorder.latest[uav].state in flying, 30), f.states
+    uploads = f.emulators[uav].received.get("MISSION_COUNT")
+    f.restart_proxy(uav)
+    f.fly()
+    assert f.emulators[uav].received.get("MISSION_COUNT") == uploads, "the route went up again"
+    assert f.emulators[uav].received.get("MISSION_REQUEST_LIST", 0) >= 2  # verified once, re-attached once
+    assert [p.plan_id for p in f.recorder.plans] == [0] and not f.recorder.progress.dropped_uavs
+    no_sensor_lost(f.recorder.progress)
+    assert f.recorder.progress.collected == len(SCENARIO.sensors)
+    ok = [d.sensor_id for d in f.data[uav] if d.ok]
+    assert sorted(ok) == sorted(s for w in f.route(0, uav).waypoints for s in w.sensor_ids)  # each once
+    landed_at_dock(f, uav)
+
+
+def test_a_vehicle_that_never_comes_up_is_dropped_and_the_mission_ends(fleet) -> None:
+    """uav_2's autopilot never answers: LOST after connect_timeout_s, dropped, re-planned; the
+    mission finishes with nothing pending (before: its sensors stayed ASSIGNED for ever)."""
+    f = fleet({"uav_1": dict(time_scale=5.0), "uav_2": dict(absent=True, connect_timeout_s=3.0)})
+    f.fly()
+    assert f.recorder.progress.dropped_uavs == ["uav_2"]
+    lost = [d for s, d in f.states["uav_2"] if s == UavStatus.LOST]
+    assert lost and "no HEARTBEAT from system 2" in lost[0], f.states["uav_2"]
+    assert not f.saw("uav_2", UavStatus.TAKING_OFF)
+    no_sensor_lost(f.recorder.progress)
+    assert f.recorder.latest["uav_1"].state == UavStatus.LANDED
