@@ -1,5 +1,5 @@
 # A campaign of sorties (planner, fleet/campaign, latched). Times are seconds since the first launch.
-std_msgs/Header header
+std_msgs/Header header         # stamp: the planner's clock (sim time under use_sim_time)
 uint32 sortie                  # the sortie under way, or the next one when none flies
 bool flying                    # sortie is under way
 uint32 plan_id                 # the first plan of the sortie under way, or of the last one flown
