@@ -18,8 +18,8 @@ from rclpy.node import Node
 
 from uav_fleet_msgs.msg import CampaignStatus, MissionProgress, SensorState as SensorStateMsg
 
-from ..core.campaign import CampaignSettings
 from ..core.campaign.live import LiveCampaign
+from ..core.campaign.settings import CampaignSettings
 from ..core.plan import Plan
 from ..core.scenario import Scenario
 from ..mission_store import MissionStore
