@@ -238,10 +238,12 @@ def test_unrounded_hold_is_a_verification_failure(port, vehicle, gcs, route):
     assert mission_differences(plan, download_mission(link)) == []
 
 
-def test_in_flight_replan_holds_position_during_the_upload(port, vehicle, backend, route):
-    """No mission item is written while the vehicle flies AUTO: it holds in GUIDED meanwhile."""
-    b = backend(port)
-    emu = vehicle(port, **FAST)
+@pytest.mark.parametrize("autopilot", ["ardupilot", "px4"])
+def test_in_flight_replan_holds_position_during_the_upload(port, vehicle, backend, route, autopilot):
+    """No mission item is written while the vehicle flies AUTO: it holds in GUIDED (PX4:
+    AUTO.LOITER) meanwhile, then resumes the new mission."""
+    b = backend(port, autopilot=autopilot)
+    emu = vehicle(port, autopilot=autopilot, **FAST)
     written_in_auto = []
     store = emu._store_item
     emu._store_item = lambda msg: (written_in_auto.append(msg.seq) if emu.mode == "AUTO" and emu.armed else None,
