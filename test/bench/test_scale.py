@@ -12,9 +12,33 @@ def test_large_scenario_is_valid_sized_and_seeded() -> None:
     assert all(1.0 <= s.rho <= 100.0 for s in a.sensors)
 
 
-def test_bench_scale_suite_runs_and_checks_every_result(capsys) -> None:
-    code = main(["bench", "--suite", "scale", "--scale-sensors", "120", "--scale-uavs", "3", "--seeds", "1",
-                 "--time-limit", "0.5", "--solvers", "memetic"])
-    out = capsys.readouterr()
+def test_bench_scale_suite_times_the_pipeline_and_runs_the_peers(capsys) -> None:
+    """Each size gets a whole-pipeline row (wall time, peak memory, checked plan), and a peer row."""
+    code = main(["bench", "--suite", "scale", "--scale-sizes", "120x3", "--seeds", "1",
+                 "--time-limit", "0.5", "--solvers", "memetic,paper"])
+    out = capsys.readouterr().out
     assert code == 0
-    assert "scale_120x3-s1" in out.out and "yes" in out.out and "collection points" in out.err
+    line = next(x for x in out.splitlines() if x.startswith("scale_120x3 "))
+    cells = line.split()
+    assert cells[1:4] == ["120", "3", "0.5"] and cells[10] == "yes"  # wall time and "within" are printed
+    assert any(x.startswith("scale_120x3-s1") and "paper" in x and x.endswith("yes") for x in out.splitlines())
+    assert "of 1 runs within limit + max(5 %, 0.2 s)" in out
+
+
+def test_bench_limits_suite_reports_every_run_against_its_allowance(capsys) -> None:
+    """The limits suite runs the whole pipeline on every shape and size at every limit."""
+    code = main(["bench", "--suite", "limits", "--scale-sizes", "300x4", "--seeds", "0", "--limits", "0.3",
+                 "--solvers", "memetic"])
+    out = capsys.readouterr().out
+    assert code == 0
+    assert "of 7 runs within limit" in out  # 5 shapes, the default scenario, 1 scale size
+    assert "0 infeasible" in out
+
+
+def test_pipeline_with_no_time_left_says_the_plan_is_empty() -> None:
+    """A limit far too short for even the collection points gives the empty plan, and says so."""
+    from uav_fleet_planner.bench.pipeline import run_pipeline
+    from uav_fleet_planner.core.pipeline import EMPTY_PLAN_NOTE
+
+    row = run_pipeline(large_scenario(3000, 10, seed=0), 1e-4, seed=0)
+    assert row.feasible and row.visited == 0 and row.note == EMPTY_PLAN_NOTE

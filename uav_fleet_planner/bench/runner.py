@@ -153,6 +153,10 @@ def warm_up(solvers: dict[str, Solver], time_limit: float = 0.2) -> None:
     are not charged to the first benchmarked run; errors surface in the benchmarked runs."""
     tiny = Problem(xy=[[1, 0], [1, 1], [0, 1]], prize=[1, 2, 3], service=[0.1, 0.1, 0.1],
                    start_xy=[[0, 0], [0, 0]], end_xy=[0, 0], speed=1.0, budget=3.0, name="warm-up")
+    if {"memetic", "paper"} & set(solvers):
+        from ..core.search import warm_up as load_kernels
+
+        load_kernels()
     for solver in solvers.values():
         with contextlib.suppress(Exception):
             solver(tiny, time_limit, 0)

@@ -7,6 +7,7 @@ import os
 import sys
 import time
 from pathlib import Path
+from typing import Sequence
 
 import numpy as np
 
@@ -35,6 +36,7 @@ from ..bench.top import DEFAULT_TOP_DIR, TopFormatError, load_top
 
 #: Column widths of the rows printed while the bench runs.
 STREAM_WIDTHS = (16, 8, 4, 8, 9, 8, 7, 0)
+PIPELINE_WIDTHS = (24, 7, 4, 7, 6, 9, 6, 7, 8, 7, 8, 0)
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -45,16 +47,20 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         description=__doc__.splitlines()[0] + " Every result is checked by check_routes; "
         "each solver runs with one thread and the same wall-clock budget.",
     )
-    p.add_argument("--suite", choices=("default", "top", "scale", "anytime", "all"), default="all",
+    p.add_argument("--suite", choices=("default", "top", "scale", "anytime", "limits", "all"), default="all",
                    help="default: the default scenario, one instance per seed; "
                    "top: Chao et al. TOP instances, every seed on each; "
-                   "scale: --scale-sensors sensors and --scale-uavs UAVs, one instance per seed; "
-                   "anytime: five scenario shapes and the default scenario at every --budgets "
-                   "(default: all = default + top)")
+                   "scale: every --scale-sizes, the whole memetic pipeline under --time-limit (time, peak "
+                   "memory) and the other solvers on its collection points; "
+                   "anytime: five scenario shapes and the default scenario at every --budgets; "
+                   "limits: the whole pipeline on the shapes, the default scenario and the scale sizes at "
+                   "every --limits, against limit + max(5 %%, 0.2 s) (default: all = default + top)")
+    p.add_argument("--limits", type=_floats, default=[0.1, 0.5, 1.0, 3.0],
+                   help="time limits (s) of the limits suite (default 0.1,0.5,1,3)")
     p.add_argument("--budgets", type=_floats, default=[1.0, 3.0, 10.0, 30.0],
                    help="seconds per run of the anytime suite (default 1,3,10,30)")
-    p.add_argument("--scale-sensors", type=int, default=2000, help="sensors of the scale suite (default 2000)")
-    p.add_argument("--scale-uavs", type=int, default=20, help="UAVs of the scale suite (default 20)")
+    p.add_argument("--scale-sizes", type=_sizes, default=[(2000, 20), (10000, 50)],
+                   help="SENSORSxUAVS of the scale suite, e.g. 2000x20,10000x50 (the default)")
     pick = p.add_mutually_exclusive_group()
     pick.add_argument("--instances", type=_names, help="TOP instances, e.g. p4.2.a,p5.3.k")
     pick.add_argument("--sample", type=int, metavar="N",
@@ -95,8 +101,8 @@ def run(args: argparse.Namespace) -> int:
             if args.suite == "default":
                 return _fail(f"the default scenario is not available: {e}")
             print(f"default scenario not available ({e}); skipping the default suite", file=sys.stderr)
-    if args.suite == "scale":
-        instances += _scale_instances(args.seeds, args.scale_sensors, args.scale_uavs)
+    if args.suite in ("scale", "limits"):
+        return _pipelines(args, solvers)
     if args.suite in ("top", "all"):
         try:
             tops = load_top(args.top_dir, args.instances, args.sample, args.sets)
@@ -203,27 +209,56 @@ def _default_instances(seeds: list[int]) -> list[Instance]:
     return out
 
 
-def _scale_instances(seeds: list[int], n_sensors: int, n_uavs: int) -> list[Instance]:
-    """The large scenario for each seed; prints how long the collection points took, which the
-    solvers' wall time does not include."""
+def _pipelines(args: argparse.Namespace, solvers: dict) -> int:
+    """The scale and limits suites: whole-pipeline runs (and, for scale, the peers on the same
+    collection points), with the load average."""
+    from ..bench.pipeline import PIPELINE_HEADER, pipeline_cells, run_pipelines
+    from ..bench.scale import large_scenario
+    from ..bench.shapes import SHAPES
+    from ..core.default_scenario import default_scenario
+
+    single_thread()
+    warm_up(solvers)
+    print(f"load average at start: {_load()}", flush=True)
+    sizes = sorted(args.scale_sizes)  # small to large: the process's peak memory is the largest's
+    rows = []
+    for seed in args.seeds:
+        scale = [large_scenario(n, q, seed) for n, q in sizes]
+        if args.suite == "limits":
+            scenarios, limits = [*(make(seed) for make in SHAPES.values()), default_scenario(seed), *scale], args.limits
+        else:
+            scenarios, limits = scale if "memetic" in solvers else [], [args.time_limit]
+        print(_stream_line(PIPELINE_HEADER, PIPELINE_WIDTHS), flush=True)
+        rows += run_pipelines(scenarios, limits, seed,
+                              on_row=lambda r: print(_stream_line(pipeline_cells(r), PIPELINE_WIDTHS), flush=True))
+        peers = {k: v for k, v in solvers.items() if k != "memetic"}
+        if args.suite == "scale" and peers:
+            instances = [_scale_instance(sc, seed) for sc in scale]
+            print(_stream_line(ROW_HEADER), flush=True)
+            run_bench(instances, peers, [seed], args.time_limit,
+                      on_row=lambda row: print(_stream_line(row_cells(row)), flush=True))
+    print(f"\nload average at end: {_load()}")
+    late = [r for r in rows if not r.within]
+    worst = max(rows, key=lambda r: r.wall_time - r.limit, default=None)
+    if worst is not None:
+        print(f"{len(rows) - len(late)} of {len(rows)} runs within limit + max(5 %, 0.2 s); largest overrun "
+              f"{worst.wall_time - worst.limit:+.2f} s ({worst.scenario}, limit {worst.limit:g} s); "
+              f"{sum(not r.feasible for r in rows)} infeasible")
+    return 0
+
+
+def _scale_instance(scenario, seed: int) -> Instance:
+    """The routing problem of a scale scenario's collection points, for the peers."""
     from ..core.collection_points import collection_points
     from ..core.pipeline import build_problem
-    from ..bench.scale import large_scenario
 
-    out = []
-    for seed in seeds:
-        scenario = large_scenario(n_sensors, n_uavs, seed)
-        started = time.perf_counter()
-        cps = collection_points(scenario, seed=seed)
-        print(f"{scenario.name}-s{seed}: {len(cps)} collection points in {time.perf_counter() - started:.1f} s",
-              file=sys.stderr)
-        out.append(Instance(f"{scenario.name}-s{seed}", "scale", "scale", build_problem(scenario, cps),
-                            sensors=np.asarray([len(cp.sensor_ids) for cp in cps]), seeds=(seed,)))
-    return out
+    cps = collection_points(scenario, seed=seed)
+    return Instance(f"{scenario.name}-s{seed}", "scale", "scale", build_problem(scenario, cps),
+                    sensors=np.asarray([len(cp.sensor_ids) for cp in cps]), seeds=(seed,))
 
 
-def _stream_line(cells: tuple[str, ...]) -> str:
-    return "  ".join(c.ljust(w) for c, w in zip(cells, STREAM_WIDTHS)).rstrip()
+def _stream_line(cells: Sequence[str], widths: Sequence[int] = STREAM_WIDTHS) -> str:
+    return "  ".join(c.ljust(w) for c, w in zip(cells, widths)).rstrip()
 
 
 def _fail(message: str) -> int:
@@ -240,6 +275,13 @@ def _floats(text: str) -> list[float]:
         return [float(t) for t in _names(text)]
     except ValueError:
         raise argparse.ArgumentTypeError(f"expected comma-separated numbers, got {text!r}") from None
+
+
+def _sizes(text: str) -> list[tuple[int, int]]:
+    try:
+        return [(int(a), int(b)) for a, b in (t.lower().split("x") for t in _names(text))]
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected SENSORSxUAVS,..., e.g. 2000x20, got {text!r}") from None
 
 
 def _sets(text: str) -> list[int] | None:

@@ -84,11 +84,20 @@ def run(args: argparse.Namespace) -> int:
     except ValueError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
+    if settings.search.time_limit is not None:  # the limit is the planning's, not the kernels' loading
+        from ..core.search import warm_up
+
+        started = time.perf_counter()
+        warm_up()
+        print(f"compiled kernels loaded in {time.perf_counter() - started:.2f} s (before the time limit starts)")
     timings: dict = {}
     plan = plan_with_progress(scenario, settings, timings)
+    first = timings.get("first_feasible_s")
     print(f"{scenario.name}: {args.mode} {args.algorithm}, seed {args.seed}; first feasible plan after "
-          f"{timings['first_feasible_s']:.3f} s, plan after {timings['total_s']:.3f} s "
-          f"({len(plan.history) - 1} generations)")
+          f"{'-' if first is None else f'{first:.3f}'} s, plan after {timings['total_s']:.3f} s "
+          f"({max(len(plan.history) - 1, 0)} generations)")
+    if plan.note:
+        print(f"note: {plan.note}")
     print(table1(plan))
     if args.out:
         args.out.write_text(plan_to_json(plan))

@@ -26,7 +26,7 @@ from ..problem import Problem, Routes
 from ..stop import FirstOf, MaxIterations, StoppingCriterion
 from .settings import Algorithm, Mode, SearchSettings
 
-__all__ = ["Algorithm", "GenerationRecord", "Mode", "SearchResult", "SearchSettings", "solve"]
+__all__ = ["Algorithm", "GenerationRecord", "Mode", "SearchResult", "SearchSettings", "solve", "warm_up"]
 
 
 @dataclass
@@ -162,3 +162,13 @@ def solve(
     routes = min((ev.routes_of(s) for s in candidates), key=lambda r: total_cost(problem, r, settings.mode))
     return SearchResult(routes=routes, history=history, wall_time=time.perf_counter() - started,
                         generations=done[0])
+
+
+def warm_up() -> None:
+    """Load every compiled kernel (from numba's cache, or compile it) by solving a tiny problem
+    with each algorithm and mode, so that a later time limit is not charged for it."""
+    tiny = Problem(xy=[[1, 0], [1, 1], [0, 1], [2, 1], [2, 0]], prize=[1, 2, 3, 2, 1], service=[0.1] * 5,
+                   start_xy=[[0, 0], [0, 0]], end_xy=[0, 0], speed=1.0, budget=4.0, name="warm-up")
+    for algorithm in Algorithm:
+        for mode in Mode:
+            solve(tiny, SearchSettings(algorithm=algorithm, mode=mode, population=4, generations=3))
