@@ -1,10 +1,10 @@
 """web_view node: the fleet live in a browser (``http://127.0.0.1:8080/`` by default).
 
-Subscribes to ``fleet/plan``, ``fleet/network``, ``fleet/progress``, every ``<uav_id>/route``,
-``<uav_id>/status`` and ``<uav_id>/battery``, ``/diagnostics``, ``/rosout`` (WARN and
-worse: refusals, ignored input) and ``fleet/campaign`` once it appears (names relative to the
-node's namespace); keeps the page's state in a :class:`~uav_fleet_planner.web.view.FleetView`
-and pushes what changed ``frame_rate_hz`` times a second to every page over a WebSocket
+Subscribes to ``fleet/plan``, ``fleet/network``, ``fleet/progress``, ``fleet/campaign``, every
+``<uav_id>/route``, ``<uav_id>/status`` and ``<uav_id>/battery`` (names relative to the node's
+namespace), ``/diagnostics`` and ``/rosout`` (WARN and worse: refusals, ignored input); keeps the
+page's state in a :class:`~uav_fleet_planner.web.view.FleetView` and pushes what changed
+``frame_rate_hz`` times a second to every page over a WebSocket
 (:class:`~uav_fleet_planner.web.server.PushServer`, its own thread: a slow or vanished page
 never slows the callbacks). Spun by rclpy's EventsExecutor where there is one: at 4 UAVs the
 status and battery streams cost a few percent of a core less than on the SingleThreadedExecutor.
@@ -12,7 +12,6 @@ status and battery streams cost a few percent of a core less than on the SingleT
 
 from __future__ import annotations
 
-import importlib
 import json
 import sys
 import time
@@ -23,7 +22,7 @@ from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from sensor_msgs.msg import BatteryState
 
-from uav_fleet_msgs.msg import FleetPlan, MissionProgress, Route, SensorNetwork, UavStatus
+from uav_fleet_msgs.msg import CampaignStatus, FleetPlan, MissionProgress, Route, SensorNetwork, UavStatus
 
 from ..core.default_scenario import load_default_scenario
 from ..core.scenario import load_scenario
@@ -33,11 +32,8 @@ from . import interfaces as itf
 from .diagnostics import DIAGNOSTICS, OK, WARN, Diagnostics
 from .parameters import Param, declare
 
-CAMPAIGN_TOPIC = "fleet/campaign"
 #: Frames dropped within this many wall seconds make the node's diagnostic a WARN.
 DROP_WARN_S = 10.0
-#: Wall seconds between looks for the campaign topic in the graph.
-CAMPAIGN_LOOK_S = 2.0
 
 
 def _compact(frame: dict) -> str:
@@ -83,9 +79,7 @@ class WebViewNode(Node):
             self.create_subscription(BatteryState, itf.uav_topic(u.id, "battery"),
                                      lambda msg, uav_id=u.id: self.view.on_battery(uav_id, msg.percentage),
                                      itf.STREAM)
-        self.campaign_topic = self.resolve_topic_name(CAMPAIGN_TOPIC)
-        self._campaign = None
-        self._campaign_look = 0.0
+        self.create_subscription(CampaignStatus, itf.FLEET_CAMPAIGN, self.on_campaign, itf.LATCHED)
         self.diagnostics = Diagnostics(self)
         self._dropped, self._dropped_at = 0, -DROP_WARN_S
         steady = Clock(clock_type=ClockType.STEADY_TIME)
@@ -95,29 +89,12 @@ class WebViewNode(Node):
         if msg.name != self.get_logger().name:
             self.view.on_log(msg)
 
-    def on_campaign(self, msg) -> None:
+    def on_campaign(self, msg: CampaignStatus) -> None:
         self.view.on_campaign(flatten((n, getattr(msg, n)) for n in msg.get_fields_and_field_types()))
-
-    def find_campaign(self) -> None:
-        """Subscribe to the campaign topic (latched) once some node offers it, whatever its type."""
-        types = dict(self.get_topic_names_and_types()).get(self.campaign_topic)
-        if not types:
-            return
-        package, _, name = types[0].partition("/msg/")
-        try:
-            msg_type = getattr(importlib.import_module(f"{package}.msg"), name)
-        except (ImportError, AttributeError):
-            self.get_logger().warning(f"{self.campaign_topic} has type {types[0]}, which is not installed here")
-            msg_type = None
-        self._campaign = self.create_subscription(msg_type, self.campaign_topic, self.on_campaign, itf.LATCHED) \
-            if msg_type else False
 
     def push(self) -> None:
         """Hand what changed to the server (pages that need a whole state get a snapshot)."""
         now = time.monotonic()
-        if self._campaign is None and now - self._campaign_look >= CAMPAIGN_LOOK_S:
-            self._campaign_look = now
-            self.find_campaign()
         dropped, pages = self.server.dropped_frames, self.server.clients
         self.view.set_server(dropped, pages)
         if dropped > self._dropped:

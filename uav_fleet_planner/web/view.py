@@ -252,7 +252,7 @@ class FleetView:
             self.note("log", "error" if int(msg.level) > LOG_WARN else "warn", msg.name, msg.msg, None, wall)
 
     def on_campaign(self, fields: dict) -> None:
-        """The latest ``/fleet/campaign`` message as a flat field -> value dict."""
+        """The latest ``fleet/campaign`` message as a flat field -> value dict."""
         if fields != self.campaign:
             self.campaign = fields
             self._dirty.add("campaign")
