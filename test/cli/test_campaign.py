@@ -37,6 +37,8 @@ def test_bad_options_exit_2_with_one_line(tmp_path, capsys):
     assert main(["campaign", path, "--recharge-s", "-5", "--no-fleet-search"]) == 2
     err = capsys.readouterr().err.strip()
     assert "recharge_s" in err and len(err.splitlines()) == 1
+    assert main(["campaign", path, "--uavs", "0"]) == 2
+    assert "--uavs" in capsys.readouterr().err
     assert main(["campaign", path, "--methods", "lookahead,greedy"]) == 2
     assert "--methods" in capsys.readouterr().err
     assert main(["campaign", str(tmp_path / "missing.yaml")]) == 2

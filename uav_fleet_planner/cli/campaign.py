@@ -66,9 +66,10 @@ def run(args: argparse.Namespace) -> int:
                                     fill_cycles=args.fill_cycles, energy_drain_per_h=args.energy_drain_per_h,
                                     lookahead_sorties=args.lookahead_sorties, population=args.population,
                                     generations=args.generations, seed=args.seed)
+        for name, value in (("--uavs", args.uavs), ("--max-uavs", args.max_uavs)):
+            if value is not None and value < 1:
+                raise ValueError(f"{name}: must be >= 1 (got {value})")
         fleet = fleet_of(scenario, args.uavs) if args.uavs is not None else scenario
-        if args.max_uavs < 1:
-            raise ValueError(f"--max-uavs: must be >= 1 (got {args.max_uavs})")
     except ValueError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
