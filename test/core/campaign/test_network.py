@@ -5,6 +5,7 @@ import pytest
 
 from uav_fleet_planner.core.campaign import CampaignSettings, NetworkState, SensorModel
 from uav_fleet_planner.core.campaign.network import grow, read
+from uav_fleet_planner.core.campaign.order import overflow_onset
 
 from .conftest import make
 
@@ -15,9 +16,9 @@ def one_sensor(**fields):
 
 
 def test_buffer_overflows_exactly_when_predicted():
-    """400 of 1000 bytes at 10 B/s: full at 60 s, nothing lost before, 10 B/s lost after, one event."""
+    """400 of 1000 bytes at 10 B/s: predicted full at 60 s; nothing lost before, 10 B/s after, one event."""
     model, state = one_sensor()
-    assert model.fill_time_s(state.level)[0] == pytest.approx(60.0)
+    assert overflow_onset(state.level, model.rate, model.capacity)[0] == pytest.approx(60.0)
     at_full = grow(model, state, 60.0)
     assert at_full.level[0] == pytest.approx(1000.0) and at_full.overflow[0] == 0 and at_full.overflow_events[0] == 0
     later = grow(model, grow(model, at_full, 65.0), 70.0)
@@ -45,9 +46,9 @@ def test_a_sensor_without_energy_is_dead_from_the_start():
 def test_read_takes_the_launch_snapshot_and_resets_the_data_age():
     """Launch at 0 with 400 bytes, read at 30 s: 400 delivered, the 300 produced since stay; age = 30 s."""
     model, state = one_sensor(last_read_s=500)
-    assert state.age_s()[0] == pytest.approx(500.0)
+    assert state.time_s - state.fresh_s[0] == pytest.approx(500.0)
     state, got = read(grow(model, state, 30.0), 0, 400.0, 0.0)
     assert got == pytest.approx(400.0)
     assert state.level[0] == pytest.approx(300.0)
-    assert state.age_s()[0] == pytest.approx(30.0)
+    assert state.time_s - state.fresh_s[0] == pytest.approx(30.0)
     assert np.isclose(grow(model, state, 40.0).worst_age_s[0], 530.0)

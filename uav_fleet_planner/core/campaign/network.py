@@ -51,11 +51,6 @@ class SensorModel:
         """Number of sensors."""
         return len(self.ids)
 
-    def fill_time_s(self, level: np.ndarray) -> np.ndarray:
-        """(n,) seconds until buffers at ``level`` are full (inf for a sensor producing nothing)."""
-        with np.errstate(divide="ignore", invalid="ignore"):
-            return np.where(self.rate > 0, np.maximum(self.capacity - level, 0.0) / self.rate, np.inf)
-
 
 @dataclass(frozen=True, eq=False)
 class NetworkState:
@@ -71,7 +66,6 @@ class NetworkState:
     overflow_events: np.ndarray  # (n,) times the buffer started refusing data
     stranded: np.ndarray  # (n,) bytes left in the buffer when the sensor died
     collected: np.ndarray  # (n,) bytes delivered to UAVs
-    reads: np.ndarray  # (n,) successful reads
     age_integral: np.ndarray  # (n,) integral of the data age over the time alive (s^2)
     worst_age_s: np.ndarray  # (n,) largest data age while alive
     dead_at_start: np.ndarray  # (n,) bool
@@ -86,11 +80,7 @@ class NetworkState:
         zeros = np.zeros(len(s))
         return cls(time_s, np.array([x.data_bytes for x in s], dtype=float), energy, alive, fresh,
                    np.zeros(len(s), dtype=bool), zeros, np.zeros(len(s), dtype=int), zeros, zeros,
-                   np.zeros(len(s), dtype=int), zeros, np.where(alive, time_s - fresh, 0.0), ~alive)
-
-    def age_s(self) -> np.ndarray:
-        """(n,) data age at ``time_s`` (NaN for a dead sensor)."""
-        return np.where(self.alive, self.time_s - self.fresh_s, np.nan)
+                   zeros, np.where(alive, time_s - fresh, 0.0), ~alive)
 
 
 def grow(model: SensorModel, state: NetworkState, t: float) -> NetworkState:
@@ -125,11 +115,10 @@ def read(state: NetworkState, index: int, snapshot_bytes: float, launch_s: float
         return state, 0.0
     take = float(min(state.level[index], snapshot_bytes))
     level, collected, fresh = state.level.copy(), state.collected.copy(), state.fresh_s.copy()
-    spilling, reads = state.spilling.copy(), state.reads.copy()
+    spilling = state.spilling.copy()
     level[index] -= take
     collected[index] += take
     fresh[index] = max(fresh[index], launch_s)
-    reads[index] += 1
     if take > 0:
         spilling[index] = False
-    return replace(state, level=level, collected=collected, fresh_s=fresh, spilling=spilling, reads=reads), take
+    return replace(state, level=level, collected=collected, fresh_s=fresh, spilling=spilling), take

@@ -95,7 +95,7 @@ def run_campaign(scenario: Scenario, settings: CampaignSettings, method: Method 
             if t > settings.horizon_s:
                 break
             state, _ = read(advance(state, t), i, snapshot, launch)
-        sorties.append(Sortie(len(sorties), launch, landing, sortie, plan, tuple(float(p) for p in prizes)))
+        sorties.append(Sortie(len(sorties), launch, landing, sortie, plan))
         if len(sorties) == 1:
             state = advance(state, min(landing, settings.horizon_s))
             lost_first = float(state.overflow.sum())

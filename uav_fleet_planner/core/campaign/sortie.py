@@ -38,7 +38,6 @@ class Sortie:
     landing_s: float
     scenario: Scenario  # the network at the launch, UAVs at their take-off points
     plan: Plan
-    prizes: tuple[float, ...]  # per sensor of the scenario, as the method valued it
 
 
 def sortie_scenario(scenario: Scenario, state: NetworkState, from_dock: bool) -> Scenario:
@@ -112,14 +111,15 @@ def plan_sortie(method: Method, sortie: Scenario, cps: list[CollectionPoint], se
 def _overflow_inputs(sortie: Scenario, cps: list[CollectionPoint],
                      rates: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Per sensor on a CP: its node, overflow onset relative to the CP's arrival, and rate."""
-    rate = {s.id: float(r) for s, r in zip(sortie.sensors, rates)}
+    index = {s.id: k for k, s in enumerate(sortie.sensors)}
+    full = overflow_onset(np.array([s.data_bytes for s in sortie.sensors]), np.asarray(rates, dtype=float),
+                          np.array([s.buffer_bytes for s in sortie.sensors]))
     node_of, onset, rate_of = [], [], []
     for v, c in enumerate(cps):
         done = 0.0
         for i in c.sensor_ids:
-            s = sortie.sensor(i)
-            done += sortie.hover.hello_s + s.data_bytes / sortie.hover.link_rate_Bps
+            done += sortie.hover.hello_s + sortie.sensor(i).data_bytes / sortie.hover.link_rate_Bps
             node_of.append(v)
-            onset.append(float(overflow_onset(np.array(s.data_bytes), np.array(rate[i]), np.array(s.buffer_bytes))) - done)
-            rate_of.append(rate[i])
+            onset.append(full[index[i]] - done)
+            rate_of.append(rates[index[i]])
     return np.array(node_of, dtype=int), np.array(onset), np.array(rate_of)
