@@ -214,7 +214,7 @@ def test_oversized_files_and_sensor_counts_are_refused_with_the_limit(tmp_path, 
     with big.open("wb") as f:
         f.truncate(MAX_FILE_BYTES + 1)
     started = time.perf_counter()
-    with pytest.raises(ScenarioError, match=r"big\.yaml: 16\.0 MiB, larger than the limit of a scenario file, 16 MiB"):
+    with pytest.raises(ScenarioError, match=r"big\.yaml: 8\.0 MiB, larger than the limit of a scenario file, 8 MiB"):
         load_scenario(big)
     assert time.perf_counter() - started < 1.0
     d = copy.deepcopy(tiny_dict)

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 import time
 from pathlib import Path
@@ -56,6 +57,21 @@ def load(path: Path) -> Scenario | None:
         return None
 
 
+def output_problem(path: Path | None, option: str) -> str | None:
+    """Why ``path`` cannot be written (its folder is missing or not writable, or it is a
+    folder), or None; checked before planning so that no plan is lost."""
+    if path is None:
+        return None
+    folder = path.parent if str(path.parent) else Path(".")
+    if path.is_dir():
+        return f"{option}: {path} is a folder, not a file"
+    if not folder.is_dir():
+        return f"{option}: folder {folder} does not exist"
+    if not os.access(folder, os.W_OK):
+        return f"{option}: folder {folder} is not writable"
+    return None
+
+
 def plan_with_progress(scenario: Scenario, settings: PlannerSettings, timings: dict | None = None) -> Plan:
     """:func:`plan_mission` with a tqdm bar over the generations (shown on a terminal only);
     ``timings`` receives ``first_feasible_s`` (generation 0) and ``total_s`` from the call."""
@@ -84,6 +100,11 @@ def run(args: argparse.Namespace) -> int:
     except ValueError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
+    for path, option in ((args.out, "--out"), (args.figure, "--figure")):
+        problem = output_problem(path, option)
+        if problem:
+            print(f"error: {problem}", file=sys.stderr)
+            return 2
     timings: dict = {}
     plan = plan_with_progress(scenario, settings, timings)
     print(f"{scenario.name}: {args.mode} {args.algorithm}, seed {args.seed}; first feasible plan after "

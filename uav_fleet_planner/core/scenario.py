@@ -267,8 +267,9 @@ def _kind(v: Any) -> str:
 
 
 _MISSING = object()
-#: Scenario files larger than this are refused before parsing (10,000 sensors take about 2 MB).
-MAX_FILE_BYTES = 16 * 2**20
+#: Scenario files larger than this are refused before parsing (10,000 sensors take about 2.3 MiB;
+#: parsing 8 MiB, then refusing its sensor count, takes about 10 s).
+MAX_FILE_BYTES = 8 * 2**20
 #: Most sensors a scenario file may hold: the pipeline plans 10,000 within about a minute.
 MAX_SENSORS = 10_000
 
