@@ -1,0 +1,133 @@
+"""Input from the graph is checked where it enters the planner and the coordinator.
+
+Each test shows one defect of the reliability issue at the smallest size: a status sent on
+another UAV's topic, a NaN sensor, a burst of sensor updates, a re-plan giving work to a
+dropped UAV, a re-plan request with unknown ids or nothing new, a flood of bad statuses.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+
+from uav_fleet_msgs.msg import SensorNetworkUpdate, SensorNode, UavStatus
+from uav_fleet_msgs.srv import Replan
+from uav_fleet_planner.nodes import interfaces as itf
+from uav_fleet_planner.nodes.coordinator import CoordinatorNode
+from uav_fleet_planner.nodes.planner import PlannerNode
+
+SCENARIO = str(Path(__file__).parent / "fixtures" / "mission_scenario.yaml")
+
+
+@pytest.fixture
+def planner(ros_graph) -> PlannerNode:
+    return ros_graph.add(PlannerNode(context=ros_graph.context, parameter_overrides=[
+        Parameter("scenario_file", value=SCENARIO), Parameter("time_limit_s", value=0.3),
+        Parameter("replan_time_limit_s", value=0.3)]))
+
+
+@pytest.fixture
+def probe(ros_graph) -> Node:
+    return ros_graph.add(Node("input_probe", context=ros_graph.context))
+
+
+def _added(sensor_id: int, x: float, y: float) -> SensorNetworkUpdate:
+    sensor = SensorNode(id=sensor_id, priority=60.0, buffer_fill=0.5, residual_energy=1.0, alive=True)
+    sensor.position.x, sensor.position.y = x, y
+    return SensorNetworkUpdate(event=SensorNetworkUpdate.ADDED, sensor=sensor)
+
+
+def _call(ros_graph, probe: Node, request: Replan.Request) -> Replan.Response:
+    client = probe.create_client(Replan, itf.REPLAN_SERVICE)
+    assert client.wait_for_service(timeout_sec=5)
+    future = client.call_async(request)
+    assert ros_graph.spin_until(future.done, timeout=15)
+    return future.result()
+
+
+def test_a_status_on_another_uavs_topic_grounds_nobody(ros_graph, planner, probe) -> None:
+    """/uav_1/status saying uav_2 FAILED, or a battery beyond the endurance, is refused by both nodes."""
+    coordinator = ros_graph.add(CoordinatorNode(context=ros_graph.context, parameter_overrides=[
+        Parameter("scenario_file", value=SCENARIO)]))
+    assert ros_graph.spin_until(lambda: coordinator.ledger.plan_id == 0, timeout=10)
+    pub = probe.create_publisher(UavStatus, itf.uav_topic("uav_1", "status"), itf.STREAM)
+    assert ros_graph.spin_until(lambda: pub.get_subscription_count() >= 2, timeout=5)
+    forged = UavStatus(uav_id="uav_2", state=UavStatus.FAILED, battery_s=500.0)
+    overfull = UavStatus(uav_id="uav_1", state=UavStatus.EN_ROUTE, battery_s=1e9)
+    for msg in (forged, overfull):
+        pub.publish(msg)
+    ros_graph.spin_for(1.0)
+    assert "uav_2" not in planner.latest_status and "uav_1" not in planner.latest_status
+    assert "uav_2" not in coordinator.latest and "uav_2" not in coordinator.dropped
+    assert "uav_1" not in coordinator.latest
+    good = UavStatus(uav_id="uav_1", state=UavStatus.EN_ROUTE, battery_s=1000.0)
+    pub.publish(good)
+    assert ros_graph.spin_until(lambda: "uav_1" in planner.latest_status and "uav_1" in coordinator.latest)
+
+
+def test_a_nan_sensor_is_refused_and_later_replans_still_work(ros_graph, planner, probe) -> None:
+    pub = probe.create_publisher(SensorNetworkUpdate, itf.FLEET_SENSOR_UPDATES, itf.SENSOR_UPDATES)
+    assert ros_graph.spin_until(lambda: pub.get_subscription_count() > 0, timeout=5)
+    pub.publish(_added(501, float("nan"), 500.0))
+    pub.publish(_added(502, 5000.0, 500.0))  # off the 2 km map
+    ros_graph.spin_for(1.0)
+    assert len(planner.plans) == 1 and not planner.added
+    pub.publish(_added(503, 1000.0, 900.0))
+    assert ros_graph.spin_until(lambda: len(planner.plans) == 2, timeout=10)
+    assert [s.id for s in planner.added] == [503]
+    assert 503 in planner.plans[1].visited_sensors or 503 in planner.plans[1].abandoned
+
+
+def test_a_burst_of_sensor_updates_is_one_replan_and_none_is_lost(ros_graph, planner, probe) -> None:
+    """1,000 ADDs published back to back: every one reaches the plan, in one or two re-plans."""
+    pub = probe.create_publisher(SensorNetworkUpdate, itf.FLEET_SENSOR_UPDATES, itf.SENSOR_UPDATES)
+    assert ros_graph.spin_until(lambda: pub.get_subscription_count() > 0, timeout=5)
+    ids = range(1000, 2000)
+    for n, sid in enumerate(ids):
+        pub.publish(_added(sid, 100.0 + (n % 40) * 45.0, 100.0 + (n // 40) * 70.0))
+    assert ros_graph.spin_until(lambda: len(planner.plans) >= 2 and not planner._staged, timeout=60)
+    ros_graph.spin_for(0.5)
+    assert len(planner.plans) <= 3, "a burst must not start a re-plan per message"
+    assert {s.id for s in planner.added} == set(ids)
+    last = planner.plans[-1]
+    assert set(ids) <= set(last.visited_sensors) | set(last.abandoned)
+
+
+def test_a_sensor_replan_gives_nothing_to_a_dropped_uav(ros_graph, planner, probe) -> None:
+    """A UAV dropped by the coordinator (e.g. killed: silent, no FAILED status) stays out."""
+    response = _call(ros_graph, probe, Replan.Request(dropped_uav_ids=["uav_2"], reason="uav_2: silent"))
+    assert response.success and not planner.plans[-1].uav("uav_2").alive
+    pub = probe.create_publisher(SensorNetworkUpdate, itf.FLEET_SENSOR_UPDATES, itf.SENSOR_UPDATES)
+    assert ros_graph.spin_until(lambda: pub.get_subscription_count() > 0, timeout=5)
+    pub.publish(_added(600, 1800.0, 300.0))  # next to uav_2's start
+    assert ros_graph.spin_until(lambda: len(planner.plans) == 3, timeout=10)
+    dead = planner.plans[-1].uav("uav_2")
+    assert not dead.alive and not dead.stops
+
+
+def test_replan_requests_name_known_ids_and_change_something(ros_graph, planner, probe) -> None:
+    response = _call(ros_graph, probe, Replan.Request(collected_sensor_ids=[1, 4242, 77777]))
+    assert not response.success and "collected_sensor_ids: unknown sensor id(s) [4242, 77777]" in response.message
+    forged = UavStatus(uav_id="uav_1", state=UavStatus.EN_ROUTE, battery_s=-5.0)
+    response = _call(ros_graph, probe, Replan.Request(uav_states=[forged]))
+    assert not response.success and "battery -5 s outside [0, 1200]" in response.message
+    response = _call(ros_graph, probe, Replan.Request(collected_sensor_ids=[1], reason="just because"))
+    assert response.success and "nothing changed since plan 0" in response.message
+    assert len(planner.plans) == 1 and response.plan.plan_id == 0
+
+
+def test_a_flood_of_bad_statuses_writes_throttled_warnings(ros_graph, planner, probe, capfd) -> None:
+    pub = probe.create_publisher(UavStatus, itf.uav_topic("uav_1", "status"), itf.SENSOR_UPDATES)
+    assert ros_graph.spin_until(lambda: pub.get_subscription_count() > 0, timeout=5)
+    capfd.readouterr()
+    for _ in range(200):
+        for _ in range(10):
+            pub.publish(UavStatus(uav_id="uav_3", state=UavStatus.EN_ROUTE, battery_s=100.0))
+        ros_graph.spin_for(0.01)
+    assert ros_graph.spin_until(lambda: planner._refused >= 200, timeout=20)
+    lines = [line for line in capfd.readouterr().err.splitlines() if "ignoring status" in line]
+    assert 1 <= len(lines) <= 25, len(lines)
+    assert "inputs refused so far" in lines[-1]
