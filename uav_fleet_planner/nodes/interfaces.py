@@ -287,6 +287,10 @@ def check_status(msg: UavStatus, uav: Uav) -> str | None:
     return None
 
 
+def _interrupt(signum: int, frame: object) -> None:
+    raise KeyboardInterrupt
+
+
 def run_node(node_class, name: str, config_errors: tuple[type[BaseException], ...] = (), args=None) -> int:
     """The ``main`` of every node: ``--help``, init, construct, spin until Ctrl-C, clean up.
 
@@ -311,6 +315,8 @@ def run_node(node_class, name: str, config_errors: tuple[type[BaseException], ..
     previous = {sig: signal.getsignal(sig) for sig in (signal.SIGINT, signal.SIGTERM)}
     rclpy.init(args=argv, signal_handler_options=SignalHandlerOptions.NO)
     node, executor, code = None, None, 0
+    for sig in previous:  # during start-up (a first plan may take seconds) both interrupt it
+        signal.signal(sig, _interrupt)
     try:
         node = node_class()
         for sig in previous:
