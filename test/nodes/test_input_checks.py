@@ -108,15 +108,31 @@ def test_a_sensor_replan_gives_nothing_to_a_dropped_uav(ros_graph, planner, prob
     assert not dead.alive and not dead.stops
 
 
-def test_replan_requests_name_known_ids_and_change_something(ros_graph, planner, probe) -> None:
+def test_replan_requests_name_known_ids(ros_graph, planner, probe) -> None:
     response = _call(ros_graph, probe, Replan.Request(collected_sensor_ids=[1, 4242, 77777]))
     assert not response.success and "collected_sensor_ids: unknown sensor id(s) [4242, 77777]" in response.message
     forged = UavStatus(uav_id="uav_1", state=UavStatus.EN_ROUTE, battery_s=-5.0)
     response = _call(ros_graph, probe, Replan.Request(uav_states=[forged]))
     assert not response.success and "battery -5 s outside [0, 1200]" in response.message
-    response = _call(ros_graph, probe, Replan.Request(collected_sensor_ids=[1], reason="just because"))
-    assert response.success and "nothing changed since plan 0" in response.message
-    assert len(planner.plans) == 1 and response.plan.plan_id == 0
+    assert len(planner.plans) == 1
+
+
+def test_a_request_replans_only_when_the_plan_is_out_of_date(ros_graph, planner, probe) -> None:
+    """Nothing new: the current plan stands. A dropped UAV stays out. A sensor read by another UAV,
+    or a UAV short of battery for its route, does re-plan."""
+    response = _call(ros_graph, probe, Replan.Request(reason="just because"))
+    assert response.success and "nothing changed since plan 0" in response.message and response.plan.plan_id == 0
+    assert _call(ros_graph, probe, Replan.Request(dropped_uav_ids=["uav_2"])).plan.plan_id == 1
+    response = _call(ros_graph, probe, Replan.Request(dropped_uav_ids=[]))  # cannot bring uav_2 back
+    assert "nothing changed since plan 1" in response.message and not planner.plans[-1].uav("uav_2").alive
+    on_route = planner.plans[-1].uav("uav_1").sensor_ids[0]
+    response = _call(ros_graph, probe, Replan.Request(collected_sensor_ids=[on_route]))
+    assert response.plan.plan_id == 2 and on_route not in planner.plans[-1].visited_sensors
+    uav_1 = planner.plans[-1].uav("uav_1")
+    short = UavStatus(uav_id="uav_1", plan_id=2, state=UavStatus.EN_ROUTE, battery_s=30.0, current_waypoint=0)
+    short.pose.position.x, short.pose.position.y = uav_1.start_x, uav_1.start_y
+    response = _call(ros_graph, probe, Replan.Request(uav_states=[short]))
+    assert response.plan.plan_id == 3 and not planner.plans[-1].uav("uav_1").stops
 
 
 def test_a_flood_of_bad_statuses_writes_throttled_warnings(ros_graph, planner, probe, capfd) -> None:

@@ -11,12 +11,11 @@ Input is checked where it enters: a status only from its own UAV's topic and wit
 values; a sensor update (id free for ADDED, known and alive for DIED, fields in range, on the
 map) before it is staged; a re-plan request only with known UAV and sensor ids. Sensor updates
 are batched: one re-plan when ``sensor_batch_s`` passes without another (or after
-``MAX_BURST_S`` of a steady stream). A re-plan never gives work to a UAV that is out: dropped
-(by the request, or dead in the current plan for a sensor re-plan) or FAILED, LOST or LANDED
-by its own latest status. A request that changes nothing (the same UAVs out as the current
-plan, no sensor update waiting) does not re-plan: it is answered with the current plan, so a
-caller cannot reshuffle routes mid-flight and have a sensor that one UAV is reading given to
-another.
+``MAX_BURST_S`` of a steady stream). A re-plan never gives work to a UAV that is out: dead in
+the current plan (out stays out), dropped by the request, or FAILED, LOST or LANDED by its
+newest status. A request re-plans only when the current plan is out of date (see
+:meth:`PlannerNode._why_replan`); otherwise it is answered with the current plan, so a caller
+cannot reshuffle routes mid-flight and have a sensor that one UAV is reading given to another.
 """
 
 from __future__ import annotations
@@ -36,6 +35,7 @@ from uav_fleet_msgs.srv import Replan
 
 from ..core.collection_points import CollectionPoint
 from ..core.default_scenario import load_default_scenario
+from ..core.dropout import remaining_route_need
 from ..core.pipeline import PlannerSettings, plan_mission
 from ..core.plan import Plan, plan_from_json, plan_to_json
 from ..core.replan import FleetState, UavState, battery_to_plan_with, replan
@@ -229,22 +229,24 @@ class PlannerNode(Node):
             response.success, response.message = False, problem
             self.get_logger().warning(f"refused re-plan request: {problem}")
             return response
-        out = set(request.dropped_uav_ids) | self._terminal({**self.latest_status, **statuses})
         current = self.plans[-1]
-        if out == {u.uav_id for u in current.uavs if not u.alive} and not self._staged:
+        out = set(request.dropped_uav_ids) | {u.uav_id for u in current.uavs if not u.alive}
+        collected = set(request.collected_sensor_ids)
+        why = self._why_replan(out, collected, self._newest(dict(self.latest_status), statuses))
+        if why is None:
             response.success, response.plan = True, itf.fleet_plan_msg(self.scenario, current,
                                                                         self.get_clock().now().to_msg())
             response.message = f"nothing changed since plan {current.plan_id}: not re-planned"
             self.get_logger().info(f"re-plan request ({request.reason or 'no reason given'}): {response.message}")
             return response
         try:
-            plan = self.replan(out, set(request.collected_sensor_ids), statuses)
+            plan = self.replan(out, collected, statuses)
         except ScenarioError as e:
             response.success, response.message = False, f"re-plan failed: {e}"
             self.get_logger().error(response.message)
             self.diagnostics.set(WARN, response.message)
             return response
-        self.get_logger().info(f"re-plan requested ({request.reason or 'no reason given'})")
+        self.get_logger().info(f"re-plan requested ({request.reason or 'no reason given'}): {why}")
         response.plan = self.publish(plan)
         response.success = True
         response.message = f"plan {plan.plan_id}: {len(plan.abandoned)} sensors abandoned"
@@ -276,13 +278,45 @@ class PlannerNode(Node):
         """UAVs whose status says FAILED, LOST or LANDED."""
         return {u for u, s in statuses.items() if VehicleState(s.state) in TERMINAL_STATES}
 
+    @staticmethod
+    def _newest(known: dict[str, UavStatus], statuses: dict[str, UavStatus]) -> dict[str, UavStatus]:
+        """``known`` updated with those of ``statuses`` that are not older."""
+        for uav_id, s in statuses.items():
+            if uav_id not in known or _stamp_s(s) >= _stamp_s(known[uav_id]):
+                known[uav_id] = s
+        return known
+
+    def _why_replan(self, out: set[str], collected: set[int], statuses: dict[str, UavStatus]) -> str | None:
+        """What makes the current plan out of date, or None: a UAV newly out (dropped, FAILED,
+        LOST, LANDED), sensor updates waiting, a sensor collected by someone else still on a
+        live UAV's route, or a live UAV short of battery for the rest of its route."""
+        plan = self.plans[-1]
+        newly_out = (out | self._terminal(statuses)) - {u.uav_id for u in plan.uavs if not u.alive}
+        if newly_out:
+            return f"{', '.join(sorted(newly_out))} out"
+        if self._staged:
+            return "sensor updates"
+        for u in (u for u in plan.uavs if u.alive):
+            s = statuses.get(u.uav_id)
+            current = s is not None and s.plan_id == plan.plan_id and s.current_waypoint >= 0
+            left = u.stops[s.current_waypoint:] if current else u.stops
+            taken = {i for st in left for i in st.sensor_ids} & collected - set(s.sensors_collected if s else ())
+            if taken:
+                return f"sensors {sorted(taken)[:5]} on {u.uav_id}'s route were collected by another UAV"
+            if current and VehicleState(s.state) not in (VehicleState.IDLE, *TERMINAL_STATES):
+                uav = self.uavs[u.uav_id]
+                need = remaining_route_need(
+                    s.pose.position.x, s.pose.position.y, [(st.x, st.y, st.departure_s - st.arrival_s) for st in left],
+                    (u.dock_x, u.dock_y), uav.speed_mps, uav.t0_s / 2, uav.reserve_s,
+                    hovering=s.state == UavStatus.COLLECTING)
+                if s.battery_s < need:
+                    return f"{u.uav_id} has {s.battery_s:.0f} s of battery for a route needing {need:.0f} s"
+        return None
+
     def replan(self, out: set[str], collected: set[int], statuses: dict[str, UavStatus]) -> Plan:
         """A new plan for the UAVs not ``out`` from the newest known status of each, with the
         staged sensor updates (kept once the plan is made, dropped with an error if it fails)."""
-        known = dict(self.latest_status)
-        for uav_id, s in statuses.items():  # the request's status only when it is newer
-            if uav_id not in known or _stamp_s(s) >= _stamp_s(known[uav_id]):
-                known[uav_id] = s
+        known = self._newest(dict(self.latest_status), statuses)  # the request's status only when newer
         out = out | self._terminal(known)
         now = self.get_clock().now().nanoseconds * 1e-9
         margin = float(self.get_parameter("replan_margin_s").value)
