@@ -41,6 +41,7 @@ from ..core.errors import ConfigError
 from ..core.plan import Plan
 from ..core.scenario import MAX_SENSORS, Scenario, Sensor, Uav
 from ..core.vehicle import FlightRoute, FlightWaypoint, VehicleState, VehicleStatus
+from .entry import interrupt
 from .parameters import usage
 
 if TYPE_CHECKING:  # sklearn (behind collection_points) costs seconds at every proxy start
@@ -287,10 +288,6 @@ def check_status(msg: UavStatus, uav: Uav) -> str | None:
     return None
 
 
-def _interrupt(signum: int, frame: object) -> None:
-    raise KeyboardInterrupt
-
-
 def run_node(node_class, name: str, config_errors: tuple[type[BaseException], ...] = (), args=None) -> int:
     """The ``main`` of every node: ``--help``, init, construct, spin until Ctrl-C, clean up.
 
@@ -316,7 +313,7 @@ def run_node(node_class, name: str, config_errors: tuple[type[BaseException], ..
     rclpy.init(args=argv, signal_handler_options=SignalHandlerOptions.NO)
     node, executor, code = None, None, 0
     for sig in previous:  # during start-up (a first plan may take seconds) both interrupt it
-        signal.signal(sig, _interrupt)
+        signal.signal(sig, interrupt)
     try:
         node = node_class()
         for sig in previous:
