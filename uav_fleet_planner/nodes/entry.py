@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import importlib
 import signal
+from functools import partial
 
 
 def interrupt(signum: int, frame: object) -> None:
@@ -27,25 +28,10 @@ def _run(module: str) -> int:
     return main()
 
 
-def planner() -> int:
-    return _run("planner")
-
-
-def uav_proxy() -> int:
-    return _run("uav_proxy")
-
-
-def coordinator() -> int:
-    return _run("coordinator")
-
-
-def sim_clock() -> int:
-    return _run("sim_clock")
-
-
-def recorder() -> int:
-    return _run("recorder")
-
-
-def web_view() -> int:
-    return _run("web_view")
+#: One entry point per node executable (``setup.py`` console_scripts).
+planner = partial(_run, "planner")
+uav_proxy = partial(_run, "uav_proxy")
+coordinator = partial(_run, "coordinator")
+sim_clock = partial(_run, "sim_clock")
+recorder = partial(_run, "recorder")
+web_view = partial(_run, "web_view")
