@@ -39,18 +39,15 @@ from uav_fleet_msgs.srv import Replan
 
 from ..core.vehicle import TERMINAL_STATES, VehicleState
 from ..core.default_scenario import load_default_scenario
-from ..core.dropout import DropoutDetector, remaining_route_need
+from ..core.dropout import FLYING_ROUTE, DropoutDetector, remaining_route_need
 from ..core.ledger import SensorLedger, SensorState
 from ..core.scenario import Uav, load_scenario
 from ..mission_store import StoreError, UploadRecord
 from . import interfaces as itf
 from .diagnostics import DIAGNOSTICS, ERROR, OK, WARN, Diagnostics
 from .parameters import Param, declare
+from .sim_time import ClockWatch
 from .state import open_node_store
-
-#: States in which the rest of the route still has to be flown (battery check applies).
-FLYING_ROUTE = (VehicleState.TAKING_OFF, VehicleState.EN_ROUTE, VehicleState.COLLECTING)
-
 
 class CoordinatorNode(Node):
     """The fleet's sensor ledger and drop-out watchdog."""
@@ -116,6 +113,7 @@ class CoordinatorNode(Node):
                                    f"dropped {sorted(self.dropped) or 'none'}")
 
         self.diagnostics = Diagnostics(self)
+        self.clock_watch = ClockWatch(self)
         self.progress_pub = self.create_publisher(MissionProgress, itf.FLEET_PROGRESS, itf.LATCHED)
         self.create_subscription(FleetPlan, itf.FLEET_PLAN, self.on_plan, itf.LATCHED)
         self.create_subscription(SensorNetwork, itf.FLEET_NETWORK, self.on_network, itf.LATCHED)

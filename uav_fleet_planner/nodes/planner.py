@@ -35,7 +35,7 @@ from uav_fleet_msgs.srv import Replan
 
 from ..core.collection_points import CollectionPoint
 from ..core.default_scenario import load_default_scenario
-from ..core.dropout import remaining_route_need
+from ..core.dropout import FLYING_ROUTE, remaining_route_need
 from ..core.pipeline import PlannerSettings, plan_mission
 from ..core.plan import Plan, plan_from_json, plan_to_json
 from ..core.replan import FleetState, UavState, battery_to_plan_with, replan
@@ -46,6 +46,7 @@ from ..mission_store import StoreError
 from . import interfaces as itf
 from .diagnostics import OK, WARN, Diagnostics
 from .parameters import Param, declare
+from .sim_time import ClockWatch
 from .state import open_node_store
 
 #: A steady stream of sensor updates is re-planned at least this often (wall s).
@@ -64,8 +65,8 @@ class PlannerNode(Node):
         Param("algorithm", str(_DEFAULT.algorithm), "memetic (the project's) or paper (as published) "
               "(next re-plan)", choices=tuple(a.value for a in Algorithm), read_only=False),
         Param("seed", _DEFAULT.seed, "Seed of every stochastic step (next re-plan)", 0, 2**63 - 1, read_only=False),
-        Param("time_limit_s", 10.0, "Wall-clock cap of the first plan (s); the plan is reproducible when "
-              "generations end it first", 0.01, 3600.0),
+        Param("time_limit_s", 0.0, "Wall-clock cap of the first plan (s); 0 = none: the plan ends on "
+              "generations, so the same seed gives the same plan under any load", 0.0, 3600.0),
         Param("replan_time_limit_s", 0.5, "Wall-clock budget of a re-plan (s)", 0.01, 600.0, read_only=False),
         Param("replan_margin_s", 60.0, "Battery (s) held back per airborne UAV in a re-plan for the flight "
               "while it is computed and sent", 0.0, 3600.0, read_only=False),
@@ -94,6 +95,7 @@ class PlannerNode(Node):
         self._staged_died: set[int] = set()
         self._burst = (0.0, 0.0)  # wall times of the first and the latest staged update
         self._refused = 0
+        self.clock_watch = ClockWatch(self)
 
         self.plan_pub = self.create_publisher(FleetPlan, itf.FLEET_PLAN, itf.LATCHED)
         self.network_pub = self.create_publisher(SensorNetwork, itf.FLEET_NETWORK, itf.LATCHED)
@@ -113,7 +115,14 @@ class PlannerNode(Node):
             self.publish(self.plans.pop())
         else:
             settings = self.settings(self.get_parameter("time_limit_s").value)
-            self.publish(plan_mission(self.scenario, settings, plan_id=0))
+            plan = plan_mission(self.scenario, settings, plan_id=0)
+            limit = settings.search.generations
+            if limit is not None and plan.generations_run < limit:
+                self.get_logger().warning(
+                    f"time_limit_s ({settings.search.time_limit:g} s) ended the first plan after "
+                    f"{plan.generations_run} of {limit} generations: this plan depends on the machine's speed "
+                    "and load (time_limit_s 0 = no cap)")
+            self.publish(plan)
 
     def _load_scenario(self) -> Scenario:
         path = self.get_parameter("scenario_file").value
@@ -303,7 +312,7 @@ class PlannerNode(Node):
             taken = {i for st in left for i in st.sensor_ids} & collected - set(s.sensors_collected if s else ())
             if taken:
                 return f"sensors {sorted(taken)[:5]} on {u.uav_id}'s route were collected by another UAV"
-            if current and VehicleState(s.state) not in (VehicleState.IDLE, *TERMINAL_STATES):
+            if current and VehicleState(s.state) in FLYING_ROUTE:
                 uav = self.uavs[u.uav_id]
                 need = remaining_route_need(
                     s.pose.position.x, s.pose.position.y, [(st.x, st.y, st.departure_s - st.arrival_s) for st in left],
@@ -352,7 +361,7 @@ def _settings(values: dict[str, object], time_limit: float) -> PlannerSettings:
     return PlannerSettings(SearchSettings(
         algorithm=values["algorithm"], mode=values["mode"], seed=int(values["seed"]),
         population=int(values["population"]), generations=int(values["generations"]),
-        f_m=float(values["f_m"]), f_c=float(values["f_c"]), time_limit=float(time_limit)))
+        f_m=float(values["f_m"]), f_c=float(values["f_c"]), time_limit=float(time_limit) if time_limit > 0 else None))
 
 
 def _settings_problem(values: dict[str, object]) -> str | None:

@@ -57,6 +57,7 @@ from . import interfaces as itf
 from .diagnostics import ERROR, OK, WARN, Diagnostics
 from .interfaces import LATCHED, STREAM, flight_route, header, point, proxy_topic, status_msg
 from .parameters import Param, declare
+from .sim_time import ClockWatch
 from .state import open_node_store
 
 BACKENDS = ("sim", "mavlink")
@@ -144,6 +145,10 @@ class UavProxyNode(Node):
         Param("target_component", 1, "mavlink: component id of the autopilot", 0, 255),
         Param("autopilot", "ardupilot", "mavlink: autopilot flavour", choices=("ardupilot", "px4")),
         Param("heartbeat_timeout_s", 3.0, "mavlink: no HEARTBEAT for this long -> LOST (s)", 0.1, 600.0),
+        Param("connect_timeout_s", 60.0, "mavlink: no HEARTBEAT at all this long after start-up -> LOST (s)",
+              0.1, 86400.0),
+        Param("battery_capacity_s", -1.0, "mavlink: flight endurance of a full pack in vehicle seconds, until the "
+              "observed drain is known; negative = the scenario's endurance_s", -1.0, 1.0e6),
         Param("stall_s", 2.0, "Wall seconds between timer ticks that count as a stall", 0.01, 3600.0),
         Param("stall_hold_s", 3.0, "After a stall or restart, longest hold (wall s) until the route topic has "
               "been re-read", 0.0, 3600.0),
@@ -184,6 +189,7 @@ class UavProxyNode(Node):
         self._last_tick: float | None = None
         self._restore()
         self.diagnostics = Diagnostics(self)
+        self.clock_watch = ClockWatch(self)
 
         topic = partial(proxy_topic, self.get_namespace(), uav_id)
         self.status_pub = self.create_publisher(UavStatus, topic("status"), STREAM)
@@ -211,6 +217,12 @@ class UavProxyNode(Node):
         if vehicle is not None and isinstance(self.backend, SimBackend):
             self.backend.restore(vehicle)
             self._hold_since = time.monotonic()  # it stood still while this node was down
+        elif self._route is not None and not isinstance(self.backend, SimBackend):
+            # a real vehicle flew on meanwhile: re-attach (its mission is downloaded and, when it
+            # is this route's, adopted at MISSION_CURRENT; otherwise the route goes up again)
+            self.backend.load_route(self._route, self.now_s())
+            if self._started:
+                self.backend.start(self.now_s())
         self.get_logger().info(f"{self.uav_id}: resumed plan {self._route.plan_id if self._route else '-'}")
 
     def _save(self) -> None:
@@ -261,13 +273,14 @@ class UavProxyNode(Node):
         if not g("connection"):
             raise ProxyConfigError("backend mavlink needs the parameter connection")
         key = g("signing_key")
+        capacity = float(g("battery_capacity_s"))
         try:
             return MavlinkBackend(
                 self.uav.id, g("connection"), target_system=int(g("target_system")),
                 target_component=int(g("target_component")), autopilot=g("autopilot"),
                 signing_key=str(key) if key not in (None, "") else None,
-                heartbeat_timeout_s=float(g("heartbeat_timeout_s")),
-                battery_endurance_s=self.uav.endurance_s,
+                heartbeat_timeout_s=float(g("heartbeat_timeout_s")), connect_timeout_s=float(g("connect_timeout_s")),
+                battery_capacity_s=capacity if capacity > 0 else self.uav.endurance_s,
             )
         except ValueError as exc:  # the message names the bad option, never the key
             raise ProxyConfigError(f"mavlink backend: {exc}") from None
@@ -372,10 +385,12 @@ class UavProxyNode(Node):
         level = ERROR if status.state in (VehicleState.FAILED, VehicleState.LOST) else WARN if holding else OK
         self.diagnostics.set(level, f"{state}, plan {plan}, battery {status.battery_s:.0f} s"
                              + (", holding after a stall" if holding else ""), battery_s=round(status.battery_s, 1))
-        if getattr(self.backend, "link_ok", True):
-            self.diagnostics.set(OK, "link up", link=self.uav_id)
-        else:
+        if not getattr(self.backend, "link_ok", True):
             self.diagnostics.set(ERROR, "link lost", link=self.uav_id)
+        elif status.state == VehicleState.LOST:  # the vehicle's MAVLink link, the node still up
+            self.diagnostics.set(ERROR, f"link lost ({status.detail})", link=self.uav_id)
+        else:
+            self.diagnostics.set(OK, "link up", link=self.uav_id)
 
     def _outcomes(self, status: VehicleStatus) -> list[Upload]:
         """Upload outcomes not yet published: the backend's ``.uploads`` when it keeps them (sim),
