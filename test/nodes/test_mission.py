@@ -147,7 +147,7 @@ def test_installed_executables_fly_a_mission_as_separate_processes(ros_graph) ->
     scenario = load_scenario(SCENARIO)
     common = ["-p", "use_sim_time:=true", "-p", f"scenario_file:={SCENARIO}"]
     commands = [[lib / "sim_clock", "--ros-args", "-p", f"time_scale:={TIME_SCALE}"],
-                [lib / "planner", "--ros-args", *common, "-p", "time_limit_s:=0.5"],
+                [lib / "planner", "--ros-args", *common, "-p", "generations:=20"],
                 [lib / "coordinator", "--ros-args", *common]]
     commands += [[lib / "uav_proxy", "--ros-args", "-r", f"__ns:=/{u.id}", *common, "-p", f"uav_id:={u.id}"]
                  for u in scenario.uavs]
