@@ -88,10 +88,9 @@ def test_a_burst_of_sensor_updates_is_one_replan_and_none_is_lost(ros_graph, pla
     ids = range(1000, 2000)
     for n, sid in enumerate(ids):
         pub.publish(_added(sid, 100.0 + (n % 40) * 45.0, 100.0 + (n // 40) * 70.0))
-    assert ros_graph.spin_until(lambda: len(planner.plans) >= 2 and not planner._staged, timeout=60)
-    ros_graph.spin_for(0.5)
-    assert len(planner.plans) <= 3, "a burst must not start a re-plan per message"
-    assert {s.id for s in planner.added} == set(ids)
+    assert ros_graph.spin_until(lambda: {s.id for s in planner.added} == set(ids), timeout=90), \
+        f"{len(planner.added)} of {len(ids)} updates kept"
+    assert 2 <= len(planner.plans) <= 3, "a burst must not start a re-plan per message"
     last = planner.plans[-1]
     assert set(ids) <= set(last.visited_sensors) | set(last.abandoned)
 

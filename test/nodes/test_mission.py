@@ -171,7 +171,7 @@ def test_installed_executables_fly_a_mission_as_separate_processes(ros_graph) ->
                 p.wait(timeout=max(0.1, deadline - time.monotonic()))
             except subprocess.TimeoutExpired:
                 p.kill()
-    assert all(p.returncode == 0 for p in procs), [(p.args[0], p.returncode, p.stderr.read()[-500:]) for p in procs]
+    assert all(p.returncode == 0 for p in procs), [(p.args[0], p.returncode, p.stderr.read()[-1500:]) for p in procs if p.returncode]
 
 
 def test_sensor_updates_trigger_a_replan(ros_graph) -> None:

@@ -41,7 +41,7 @@ from ..core.errors import ConfigError
 from ..core.plan import Plan
 from ..core.scenario import MAX_SENSORS, Scenario, Sensor, Uav
 from ..core.vehicle import FlightRoute, FlightWaypoint, VehicleState, VehicleStatus
-from .entry import interrupt
+from .entry import interrupt, received
 from .parameters import usage
 
 if TYPE_CHECKING:  # sklearn (behind collection_points) costs seconds at every proxy start
@@ -309,7 +309,7 @@ def run_node(node_class, name: str, config_errors: tuple[type[BaseException], ..
         summary = (sys.modules[node_class.__module__].__doc__ or "").strip().split("\n\n")[0]
         print(usage(name, summary, getattr(node_class, "PARAMETERS", ())))
         return 0
-    stop: list[int] = []
+    stop = received  # signals since start-up, also those a library swallowed during imports
     previous = {sig: signal.getsignal(sig) for sig in (signal.SIGINT, signal.SIGTERM)}
     rclpy.init(args=argv, signal_handler_options=SignalHandlerOptions.NO)
     node, executor, code = None, None, 0
@@ -328,6 +328,10 @@ def run_node(node_class, name: str, config_errors: tuple[type[BaseException], ..
         code = 2
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
+    except Exception:
+        if not stop:
+            raise
+        # else: a signal surfaced as another error inside a library call: it is a Ctrl-C too
     finally:
         for sig in previous:
             signal.signal(sig, signal.SIG_IGN)  # a second Ctrl-C must not cut the clean-up short
