@@ -45,7 +45,7 @@ def _no_sensor_lost(progress: MissionProgress) -> None:
 
 
 def test_full_mission_lands_every_uav_and_flies_the_plan(ros_context) -> None:
-    result = run_mission(ros_context, SCENARIO, TIME_SCALE, planner_params={"time_limit_s": 0.5})
+    result = run_mission(ros_context, SCENARIO, TIME_SCALE, planner_params={"generations": 20})
     assert result.finished, "mission did not finish"
     ids = [u.id for u in result.scenario.uavs]
     _landed_within_battery(result, ids)
@@ -62,7 +62,7 @@ def test_full_mission_lands_every_uav_and_flies_the_plan(ros_context) -> None:
 
 def test_uav_dropping_out_has_its_sensors_reassigned_and_none_lost(ros_context) -> None:
     result = run_mission(ros_context, SCENARIO, TIME_SCALE, faults={"uav_2": {"fail_at_s": 120.0}},
-                         planner_params={"time_limit_s": 0.5})
+                         planner_params={"generations": 20})
     assert result.finished
     assert list(result.progress.dropped_uavs) == ["uav_2"]
     assert len(result.plans) >= 2 and not result.plans[-1].uav("uav_2").alive
@@ -121,7 +121,7 @@ def test_malformed_messages_and_unknown_ids_are_rejected_without_a_crash(ros_gra
 
 
 def test_coordinator_rebuilds_its_state_after_a_restart(ros_graph) -> None:
-    nodes = mission_nodes(ros_graph.context, SCENARIO, TIME_SCALE, planner_params={"time_limit_s": 0.3})
+    nodes = mission_nodes(ros_graph.context, SCENARIO, TIME_SCALE, planner_params={"generations": 20})
     for n in nodes:
         ros_graph.add(n)
     coordinator = next(n for n in nodes if isinstance(n, CoordinatorNode))
