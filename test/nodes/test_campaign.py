@@ -9,6 +9,7 @@ from rclpy.parameter import Parameter
 from uav_fleet_msgs.msg import SensorState
 from uav_fleet_planner.campaign_demo import CampaignRecorder
 from uav_fleet_planner.demo import mission_nodes
+from uav_fleet_planner.nodes.coordinator import CoordinatorNode
 from uav_fleet_planner.nodes.planner import PlannerNode
 
 SCENARIO = str(Path(__file__).parent / "fixtures" / "campaign_scenario.yaml")
@@ -19,8 +20,8 @@ CAMPAIGN = {"campaign": True, "campaign_horizon_s": 1500.0, "recharge_s": 60.0, 
 def test_campaign_flies_three_sorties_and_loses_nothing(ros_graph) -> None:
     """Three or more sorties through planner, coordinator and sim proxies, the planner killed and
     started again after the first: each sortie ends with no sensor pending or assigned and every
-    one collected or left with a reason, later sorties take off from the dock after the recharge,
-    the data is read, and no byte overflows."""
+    one collected or left with a reason (and the coordinator keeps that ledger), later sorties
+    take off from the dock after the recharge, the data is read, and no byte overflows."""
     nodes = mission_nodes(ros_graph.context, SCENARIO, 200.0, planner_params=CAMPAIGN)
     for n in nodes:
         ros_graph.add(n)
@@ -44,6 +45,10 @@ def test_campaign_flies_three_sorties_and_loses_nothing(ros_graph) -> None:
             assert all((r.start.x, r.start.y) == (500.0, 500.0) for r in plans[launch.plan_id].routes)
         if after is not None:
             assert after.launch_s >= launch.launch_s + 60.0, "the next sortie did not wait for the recharge"
+    coordinator = next(n for n in nodes if isinstance(n, CoordinatorNode))
+    for launch, progress in sorties[:-1]:  # the coordinator keeps every finished sortie's ledger
+        kept = coordinator.store.get(f"sortie_ledger_{launch.plan_id}")
+        assert [(sid, state) for sid, state, _, _ in kept] == [(r.sensor_id, r.state) for r in progress.sensors]
     last = recorder.reports[-1]
     assert last.bytes_lost == 0 and last.overflow_events == 0
     assert last.bytes_collected > 8 * 100_000

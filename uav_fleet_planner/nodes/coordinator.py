@@ -10,6 +10,9 @@ route it can fly, staying in the mission. A dropped UAV that comes back
 is flown to the dock by its (empty) route of the re-plan; what it still reads is recorded, and
 a survivor's route that holds such a sensor is re-planned. When every UAV has landed or
 dropped out the mission is finalised: each sensor ends collected or abandoned with a reason.
+A plan with a route to fly that arrives after that starts the next sortie of a campaign: the
+finished ledger is kept in the store (``sortie_ledger_<first plan id>``: sensor, state, UAV,
+reason), a fresh one starts, and only statuses of that plan or later count.
 
 Its state (ledger, uploads, routes, dropped UAVs and why, the last state of each UAV) is in
 its mission store, committed before anything is published: a restarted coordinator carries on.
@@ -171,10 +174,13 @@ class CoordinatorNode(Node):
         if len(msg.abandoned_sensor_ids) != len(msg.abandoned_reasons):
             self.get_logger().error(f"ignoring plan {msg.plan_id}: abandoned ids and reasons differ in length")
             return
-        if self.finished:  # a campaign's next sortie
+        if self.finished and any(r.waypoints for r in msg.routes):  # a campaign's next sortie: the
+            # finished ledger is kept, a fresh one starts (a plan with nothing to fly changes nothing)
+            ended = {f"sortie_ledger_{self.sortie_plan_id}": [[r.sensor_id, int(r.state), r.uav_id, r.reason]
+                                                               for r in self.ledger.as_rows()]}
             self.ledger = SensorLedger.from_sensor_ids(r.sensor_id for r in self.ledger.as_rows())
             self.finished, self.sortie_plan_id, self.last_state = False, msg.plan_id, {}
-            self._save(finished=False, sortie_plan_id=msg.plan_id, last_state={})
+            self._save(finished=False, sortie_plan_id=msg.plan_id, last_state={}, **ended)
             self.get_logger().info(f"plan {msg.plan_id} starts a new sortie")
         assignments = {r.uav_id: [s for w in r.waypoints for s in w.sensor_ids] for r in msg.routes}
         abandoned = dict(zip(msg.abandoned_sensor_ids, msg.abandoned_reasons))
