@@ -34,9 +34,9 @@ def test_commands_carry_every_parameter_of_the_description() -> None:
 
 
 def test_fleet_flies_two_uavs_with_a_failure_and_records_the_mission(tmp_path: Path) -> None:
-    """``fleet --count 2 --fail uav_2:300 --namespace fleetA --record BAG --exit-when-finished``: 6
-    processes under /fleetA, a re-plan, and a rosbag2 (MCAP) holding plans, routes, paths,
-    statuses, progress and markers."""
+    """``fleet --count 2 --fail uav_2:300 --namespace fleetA --record BAG --exit-when-finished``: 7
+    processes under /fleetA (the web_view printing its URL among them), a re-plan, and a rosbag2 (MCAP)
+    holding plans, routes, paths, statuses, progress and markers."""
     bag = tmp_path / "bag"
     run = subprocess.run([str(FLEET), "--scenario", SCENARIO, "--count", "2", "--fail", "uav_2:300",
                           "--time-scale", "100", "--namespace", "fleetA", "--record", str(bag),
@@ -44,6 +44,7 @@ def test_fleet_flies_two_uavs_with_a_failure_and_records_the_mission(tmp_path: P
                          capture_output=True, text=True, timeout=240)
     assert run.returncode == 0, run.stderr[-3000:]
     assert "fleet: mission finished:" in run.stdout and "dropped UAVs: uav_2" in run.stdout, run.stdout[-2000:]
+    assert "fleet: operator page at http://127.0.0.1:8080/" in run.stdout
     meta = yaml.safe_load((bag / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
     assert meta["storage_identifier"] == "mcap" and meta["relative_file_paths"] == ["bag.mcap"]
     contents = read_bag(bag, typestore(msg_folder()))
@@ -91,7 +92,7 @@ def test_sigint_stops_every_node_and_closes_the_bag(tmp_path: Path) -> None:
                 time.sleep(0.2)
             children = [int(p) for p in subprocess.run(["pgrep", "-P", str(fleet.pid)], capture_output=True,
                                                        text=True).stdout.split()]
-            assert len(children) == 5, "recorder, sim_clock, planner, one proxy, coordinator"
+            assert len(children) == 6, "recorder, sim_clock, planner, one proxy, coordinator, web_view"
             fleet.send_signal(signal.SIGINT)
             assert fleet.wait(timeout=60) == 0, log.read_text()[-2000:]
         finally:

@@ -20,12 +20,14 @@ from typing import Callable
 
 from aiohttp import WSMsgType, web
 
+from ..core.errors import ConfigError
+
 STATIC = Path(__file__).resolve().parent / "static"
 #: Hosts that keep the server on this machine.
 LOOPBACK = {"127.0.0.1", "localhost", "::1"}
 
 
-class WebViewError(ValueError):
+class WebViewError(ConfigError):
     """The server cannot start (address in use, bad host)."""
 
 
