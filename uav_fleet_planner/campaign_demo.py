@@ -23,6 +23,10 @@ from uav_fleet_msgs.msg import CampaignStatus, FleetPlan, MissionProgress, Senso
 from .demo import mission_nodes
 from .nodes import interfaces as itf
 
+#: Wall seconds of status silence before the coordinator drops a UAV: in one process the planning
+#: of a sortie holds the executor, and every proxy with it, for a few seconds on a loaded machine.
+SILENCE_S = 30.0
+
 
 class CampaignRecorder(Node):
     """Keeps every campaign report, plan, and the first finished progress of each plan."""
@@ -66,7 +70,7 @@ class CampaignRecorder(Node):
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="make campaign-demo", description=__doc__.splitlines()[0])
     parser.add_argument("--scenario", default="", help="scenario YAML (default: the built-in one)")
-    parser.add_argument("--time-scale", type=float, default=600.0, help="simulated s per wall s")
+    parser.add_argument("--time-scale", type=float, default=300.0, help="simulated s per wall s")
     parser.add_argument("--horizon-s", type=float, default=12_000.0, help="sorties launch before this time")
     parser.add_argument("--recharge-s", type=float, default=1_800.0, help="on the dock between sorties (s)")
     parser.add_argument("--timeout-s", type=float, default=300.0, help="wall seconds before giving up")
@@ -79,7 +83,8 @@ def main(argv: list[str] | None = None) -> int:
         context = rclpy.get_default_context()
         nodes = mission_nodes(context, args.scenario, args.time_scale, new_mission_id="campaign_demo",
                               planner_params={"campaign": True, "campaign_horizon_s": args.horizon_s,
-                                              "recharge_s": args.recharge_s, "time_limit_s": 5.0})
+                                              "recharge_s": args.recharge_s, "time_limit_s": 5.0},
+                              coordinator_params={"status_timeout_s": SILENCE_S, "startup_timeout_s": SILENCE_S})
         recorder = CampaignRecorder(context=context)
         executor = rclpy.executors.SingleThreadedExecutor(context=context)
         for n in [*nodes, recorder]:

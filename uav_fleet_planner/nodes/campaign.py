@@ -13,6 +13,8 @@ store before anything is published, so a restarted planner carries on.
 
 from __future__ import annotations
 
+import math
+
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 
@@ -88,6 +90,12 @@ class CampaignRunner:
         if now < c.next_launch_s:
             return
         uav_ids = [u.id for u in c.scenario.uavs if u.id not in self.dropped]
+        if not uav_ids:
+            self.node.get_logger().error(f"campaign: every UAV has dropped out; the campaign ends at sortie {c.sortie}")
+            c.next_launch_s = math.inf
+            self.store.put("campaign", c.to_json())
+            self.publish_status()
+            return
         plan = c.plan_sortie(now, self.store.next_plan_id(), uav_ids)
         with self.store.transaction():
             self.store.put("campaign", c.to_json())
