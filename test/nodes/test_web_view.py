@@ -41,20 +41,17 @@ def test_a_late_web_view_gets_the_latched_plan_and_a_restarted_planner_adds_no_e
     assert {s["id"] for s in view.sensors.values() if s["s"] == "assigned"} == assigned
 
 
-def test_campaign_topic_is_shown_whatever_its_type_once_it_appears(ros_graph) -> None:
+def test_the_campaign_status_is_shown(ros_graph) -> None:
     from rclpy.node import Node
-    from std_msgs.msg import String
 
+    from uav_fleet_msgs.msg import CampaignStatus
     from uav_fleet_planner.nodes import interfaces as itf
-    from uav_fleet_planner.nodes.web_view import CAMPAIGN_TOPIC
 
     web = ros_graph.add(WebViewNode(context=ros_graph.context, parameter_overrides=[
         Parameter("scenario_file", value=SCENARIO), Parameter("port", value=0)]))
-    ros_graph.spin_for(0.3)
-    assert web.view.campaign is None
     probe = ros_graph.add(Node("campaign_probe", context=ros_graph.context))
-    probe.create_publisher(String, CAMPAIGN_TOPIC, itf.LATCHED).publish(String(data="mission 2 of 5"))
-    assert ros_graph.spin_until(lambda: web.view.campaign == {"data": "mission 2 of 5"}, timeout=10), web.view.campaign
+    probe.create_publisher(CampaignStatus, itf.FLEET_CAMPAIGN, itf.LATCHED).publish(CampaignStatus(sortie=2))
+    assert ros_graph.spin_until(lambda: web.view.campaign and web.view.campaign["sortie"] == 2, timeout=10)
 
 
 def _start(*args: str) -> subprocess.Popen:

@@ -298,7 +298,8 @@ def check_status(msg: UavStatus, uav: Uav) -> str | None:
     return None
 
 
-def run_node(node_class, name: str, config_errors: tuple[type[BaseException], ...] = (), args=None) -> int:
+def run_node(node_class, name: str, config_errors: tuple[type[BaseException], ...] = (), args=None,
+             make_executor=None) -> int:
     """The ``main`` of every node: ``--help``, init, construct, spin until Ctrl-C, clean up.
 
     ``-h``/``--help`` before ``--ros-args`` prints the usage (``node_class.PARAMETERS``) and
@@ -306,6 +307,7 @@ def run_node(node_class, name: str, config_errors: tuple[type[BaseException], ..
     parameter, or one of ``config_errors``) is logged as one FATAL line and gives exit code 2.
     SIGINT and SIGTERM, also during start-up, exit 0: once the node runs they only set a flag
     that the spin loop checks between callbacks, so shutdown never cuts into a callback.
+    ``make_executor`` makes the executor (default: a SingleThreadedExecutor).
     """
     import rclpy
     from rclpy.exceptions import ParameterException
@@ -328,7 +330,7 @@ def run_node(node_class, name: str, config_errors: tuple[type[BaseException], ..
         node = node_class()
         for sig in previous:
             signal.signal(sig, lambda signum, frame: stop.append(signum))
-        executor = SingleThreadedExecutor()
+        executor = (make_executor or SingleThreadedExecutor)()
         executor.add_node(node)
         while not stop:
             executor.spin_once(timeout_sec=0.1)
