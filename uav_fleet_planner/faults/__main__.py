@@ -26,6 +26,9 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:  # the row's nodes are stopped by then
         print("make faults: interrupted", file=sys.stderr)
         return 130
+    except FileNotFoundError as e:  # an executable not installed
+        print(f"make faults: {e}", file=sys.stderr)
+        return 2
     text = table(rows)
     out.mkdir(parents=True, exist_ok=True)
     (out / "table.md").write_text(text + "\n")
