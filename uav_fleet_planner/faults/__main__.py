@@ -36,8 +36,7 @@ def main(argv: list[str] | None = None) -> int:
     print(text)
     print(f"\n{len(rows)} rows in {time.monotonic() - t0:.0f} s wall at {args.time_scale:g}x; "
           f"load average {load0:.1f} at the start, {os.getloadavg()[0]:.1f} at the end; table in {out / 'table.md'}")
-    bad = [r.fault for r in rows if r.pending > 0 or r.assigned > 0 or r.twice > 0]
-    return 1 if bad else 0
+    return 1 if any(r.bad for r in rows if not r.note.startswith("not run")) else 0
 
 
 if __name__ == "__main__":

@@ -203,6 +203,12 @@ class Row:
     twice: int = 0
     recovery_s: float | None = None
     note: str = ""
+    expected_unfinished: bool = False  # the fault leaves nobody to finish the mission
+
+    @property
+    def bad(self) -> bool:
+        """A sensor pending, assigned or collected twice where the mission should have finished."""
+        return self.twice > 0 or (not self.expected_unfinished and (self.pending != 0 or self.assigned != 0))
 
 
 @dataclass(frozen=True)
@@ -367,6 +373,7 @@ def run_row(fault: Fault, spin_for, obs: Observer, graph: Graph, inject_after: f
         row.collected, row.pending, row.assigned = p.collected, p.pending, p.assigned
         row.abandoned = Counter(_reason_kind(s.reason) for s in p.sensors if s.state == s.ABANDONED)
     row.twice = sum(1 for uavs in obs.read_by.values() if len(uavs) > 1)
+    row.expected_unfinished = not fault.finishes
     if not fault.finishes and not row.finished:
         row.note = (row.note + "; " if row.note else "") + "nobody left to finish it (expected)"
     return row
