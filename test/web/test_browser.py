@@ -39,13 +39,14 @@ def test_page_follows_a_mission_with_a_dropout_and_survives_a_reload(ros_graph, 
     web = ros_graph.add(WebViewNode(context=ros_graph.context, parameter_overrides=sim + [Parameter("port", value=0)]))
     browser.open(web.url)
     nodes = mission_nodes(ros_graph.context, SCENARIO, time_scale=60.0, faults={"uav_2": {"fail_at_s": 150.0}},
-                          planner_params={"time_limit_s": 0.5})
+                          planner_params={"time_limit_s": 10.0, "generations": 10})  # ended by generations
     for n in nodes:
         ros_graph.add(n)
     recorder = nodes[-1]
     assert _wait_page(ros_graph, browser, "document.querySelectorAll('#sensors circle').length === 30"), \
         "the page never drew the 30 sensors"
-    assert _wait_page(ros_graph, browser, "document.querySelectorAll('#routes polyline').length === 3")
+    assert _wait_page(ros_graph, browser, "document.querySelectorAll('#routes polyline').length === 3"), \
+        web.view.routes
 
     first = _wait_page(ros_graph, browser, UAV_1, timeout=20)
     assert first, "uav_1 never appeared on the map"

@@ -52,6 +52,7 @@ FLEET_NETWORK = "fleet/network"
 FLEET_MARKERS = "fleet/markers"
 FLEET_PROGRESS = "fleet/progress"
 FLEET_SENSOR_UPDATES = "fleet/sensor_updates"
+FLEET_CAMPAIGN = "fleet/campaign"
 REPLAN_SERVICE = "planner/replan"
 
 LATCHED = QoSProfile(
@@ -75,6 +76,14 @@ def proxy_topic(namespace: str, uav_id: str, name: str) -> str:
     """A UAV proxy's topic: ``name`` when the proxy runs in its own ``.../<uav_id>`` namespace,
     else ``<uav_id>/<name>``; both resolve to ``<fleet ns>/<uav_id>/<name>``."""
     return name if namespace.rstrip("/").rsplit("/", 1)[-1] == uav_id else uav_topic(uav_id, name)
+
+
+def fleet_topic_of_proxy(namespace: str, uav_id: str, name: str) -> str:
+    """A fleet topic (``fleet/...``) as a UAV proxy in ``namespace`` names it: absolute in the
+    fleet's namespace, the parent of the proxy's own ``.../<uav_id>`` namespace if it has one."""
+    ns = namespace.rstrip("/")
+    fleet = ns.rsplit("/", 1)[0] if ns.rsplit("/", 1)[-1] == uav_id else ns
+    return f"{fleet}/{name}"
 
 
 def header(stamp: Time, frame_id: str = FRAME_ID) -> Header:
@@ -288,7 +297,8 @@ def check_status(msg: UavStatus, uav: Uav) -> str | None:
     return None
 
 
-def run_node(node_class, name: str, config_errors: tuple[type[BaseException], ...] = (), args=None) -> int:
+def run_node(node_class, name: str, config_errors: tuple[type[BaseException], ...] = (), args=None,
+             make_executor=None) -> int:
     """The ``main`` of every node: ``--help``, init, construct, spin until Ctrl-C, clean up.
 
     ``-h``/``--help`` before ``--ros-args`` prints the usage (``node_class.PARAMETERS``) and
@@ -296,6 +306,7 @@ def run_node(node_class, name: str, config_errors: tuple[type[BaseException], ..
     parameter, or one of ``config_errors``) is logged as one FATAL line and gives exit code 2.
     SIGINT and SIGTERM, also during start-up, exit 0: once the node runs they only set a flag
     that the spin loop checks between callbacks, so shutdown never cuts into a callback.
+    ``make_executor`` makes the executor (default: a SingleThreadedExecutor).
     """
     import rclpy
     from rclpy.exceptions import ParameterException
@@ -316,7 +327,7 @@ def run_node(node_class, name: str, config_errors: tuple[type[BaseException], ..
         node = node_class()
         for sig in previous:
             signal.signal(sig, lambda signum, frame: stop.append(signum))
-        executor = SingleThreadedExecutor()
+        executor = (make_executor or SingleThreadedExecutor)()
         executor.add_node(node)
         while not stop:
             executor.spin_once(timeout_sec=0.1)

@@ -1,36 +1,37 @@
 """web_view node: the fleet live in a browser (``http://127.0.0.1:8080/`` by default).
 
-Subscribes to ``/fleet/plan``, ``/fleet/network``, ``/fleet/progress``, every ``/<uav_id>/route``,
-``/<uav_id>/status`` and ``/<uav_id>/battery``, ``/diagnostics``, ``/rosout`` (WARN and worse:
-refusals, ignored input) and ``/fleet/campaign`` once it appears; keeps the page's state in a
-:class:`~uav_fleet_planner.web.view.FleetView` and pushes what changed ``frame_rate_hz`` times a
-second to every page over a WebSocket (:class:`~uav_fleet_planner.web.server.PushServer`, its
-own thread: a slow or vanished page never slows the callbacks).
+Subscribes to ``fleet/plan``, ``fleet/network``, ``fleet/progress``, ``fleet/campaign``, every
+``<uav_id>/route``, ``<uav_id>/status`` and ``<uav_id>/battery`` (names relative to the node's
+namespace), ``/diagnostics`` and ``/rosout`` (WARN and worse: refusals, ignored input); keeps the
+page's state in a :class:`~uav_fleet_planner.web.view.FleetView` and pushes what changed
+``frame_rate_hz`` times a second to every page over a WebSocket
+(:class:`~uav_fleet_planner.web.server.PushServer`, its own thread: a slow or vanished page
+never slows the callbacks). Spun by rclpy's EventsExecutor where there is one: at 4 UAVs the
+status and battery streams cost a few percent of a core less than on the SingleThreadedExecutor.
 """
 
 from __future__ import annotations
 
-import importlib
 import json
 import sys
 import time
 
 from diagnostic_msgs.msg import DiagnosticArray
-from rcl_interfaces.msg import IntegerRange, FloatingPointRange, Log, ParameterDescriptor
+from rcl_interfaces.msg import Log
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from sensor_msgs.msg import BatteryState
 
-from uav_fleet_msgs.msg import FleetPlan, MissionProgress, Route, SensorNetwork, UavStatus
+from uav_fleet_msgs.msg import CampaignStatus, FleetPlan, MissionProgress, Route, SensorNetwork, UavStatus
 
 from ..core.default_scenario import load_default_scenario
-from ..core.scenario import ScenarioError, load_scenario
-from ..web.server import LOOPBACK, PushServer, WebViewError
+from ..core.scenario import load_scenario
+from ..web.server import LOOPBACK, PushServer
 from ..web.view import FleetView, flatten
 from . import interfaces as itf
-from .diagnostics import OK, WARN, Diagnostics
+from .diagnostics import DIAGNOSTICS, OK, WARN, Diagnostics
+from .parameters import Param, declare
 
-CAMPAIGN_TOPIC = "/fleet/campaign"
 #: Frames dropped within this many wall seconds make the node's diagnostic a WARN.
 DROP_WARN_S = 10.0
 
@@ -42,23 +43,18 @@ def _compact(frame: dict) -> str:
 class WebViewNode(Node):
     """Serves the operator page and feeds it the fleet's topics."""
 
+    PARAMETERS = (
+        Param("host", "127.0.0.1", "Address the page is served on; anything but loopback exposes it to the network"),
+        Param("port", 8080, "TCP port of the page; 0 = any free port", 0, 65535),
+        Param("scenario_file", "", "Scenario YAML (map bounds, UAV ids); empty = the built-in default"),
+        Param("frame_rate_hz", 5.0, "Wall-clock rate at which changes are pushed to the pages", 0.5, 50.0),
+        Param("client_queue", 16, "Frames queued per page before frames for it are dropped (it then gets a "
+              "snapshot)", 1, 1000),
+    )
+
     def __init__(self, **kwargs) -> None:
         super().__init__("web_view", **kwargs)
-        d = ParameterDescriptor
-        self.declare_parameter("host", "127.0.0.1", d(
-            description="Address the page is served on; anything but loopback exposes it to the network",
-            read_only=True))
-        self.declare_parameter("port", 8080, d(description="TCP port of the page; 0 = any free port",
-                                               integer_range=[IntegerRange(from_value=0, to_value=65535, step=1)],
-                                               read_only=True))
-        self.declare_parameter("scenario_file", "", d(description="Scenario YAML (map bounds, UAV ids); empty = "
-                                                                  "built-in default", read_only=True))
-        self.declare_parameter("frame_rate_hz", 5.0, d(
-            description="Wall-clock rate at which changes are pushed to the pages",
-            floating_point_range=[FloatingPointRange(from_value=0.5, to_value=50.0, step=0.0)], read_only=True))
-        self.declare_parameter("client_queue", 16, d(
-            description="Frames queued per page before frames for it are dropped (it then gets a snapshot)",
-            integer_range=[IntegerRange(from_value=1, to_value=1000, step=1)], read_only=True))
+        declare(self, self.PARAMETERS)
         path = self.get_parameter("scenario_file").value
         scenario = load_scenario(path) if path else load_default_scenario()
         self.view = FleetView(scenario)
@@ -75,7 +71,7 @@ class WebViewNode(Node):
         self.create_subscription(FleetPlan, itf.FLEET_PLAN, self.view.on_plan, itf.LATCHED)
         self.create_subscription(SensorNetwork, itf.FLEET_NETWORK, self.view.on_network, itf.LATCHED)
         self.create_subscription(MissionProgress, itf.FLEET_PROGRESS, self.view.on_progress, itf.LATCHED)
-        self.create_subscription(DiagnosticArray, "/diagnostics", self.view.on_diagnostics, itf.STREAM)
+        self.create_subscription(DiagnosticArray, DIAGNOSTICS, self.view.on_diagnostics, itf.STREAM)
         self.create_subscription(Log, "/rosout", self.on_log, itf.STREAM)
         for u in scenario.uavs:
             self.create_subscription(Route, itf.uav_topic(u.id, "route"), self.view.on_route, itf.LATCHED)
@@ -83,39 +79,24 @@ class WebViewNode(Node):
             self.create_subscription(BatteryState, itf.uav_topic(u.id, "battery"),
                                      lambda msg, uav_id=u.id: self.view.on_battery(uav_id, msg.percentage),
                                      itf.STREAM)
-        self._campaign = None
+        self.create_subscription(CampaignStatus, itf.FLEET_CAMPAIGN, self.on_campaign, itf.LATCHED)
         self.diagnostics = Diagnostics(self)
         self._dropped, self._dropped_at = 0, -DROP_WARN_S
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         self.create_timer(1.0 / float(self.get_parameter("frame_rate_hz").value), self.push, clock=steady)
-        self._campaign_timer = self.create_timer(2.0, self.find_campaign, clock=steady)
 
     def on_log(self, msg: Log) -> None:
         if msg.name != self.get_logger().name:
             self.view.on_log(msg)
 
-    def on_campaign(self, msg) -> None:
+    def on_campaign(self, msg: CampaignStatus) -> None:
         self.view.on_campaign(flatten((n, getattr(msg, n)) for n in msg.get_fields_and_field_types()))
-
-    def find_campaign(self) -> None:
-        """Subscribe to ``/fleet/campaign`` (latched) once some node offers it, whatever its type."""
-        types = dict(self.get_topic_names_and_types()).get(CAMPAIGN_TOPIC)
-        if not types:
-            return
-        package, _, name = types[0].partition("/msg/")
-        try:
-            msg_type = getattr(importlib.import_module(f"{package}.msg"), name)
-        except (ImportError, AttributeError):
-            self.get_logger().warning(f"{CAMPAIGN_TOPIC} has type {types[0]}, which is not installed here")
-        else:
-            self._campaign = self.create_subscription(msg_type, CAMPAIGN_TOPIC, self.on_campaign, itf.LATCHED)
-        self._campaign_timer.cancel()
 
     def push(self) -> None:
         """Hand what changed to the server (pages that need a whole state get a snapshot)."""
+        now = time.monotonic()
         dropped, pages = self.server.dropped_frames, self.server.clients
         self.view.set_server(dropped, pages)
-        now = time.monotonic()
         if dropped > self._dropped:
             self._dropped, self._dropped_at = dropped, now
         lagging = now - self._dropped_at < DROP_WARN_S
@@ -130,8 +111,17 @@ class WebViewNode(Node):
         super().destroy_node()
 
 
+def events_executor():
+    """rclpy's EventsExecutor (C++ dispatch: a fraction of the per-message cost), where this rclpy has it."""
+    try:
+        from rclpy.experimental import EventsExecutor
+    except ImportError:
+        from rclpy.executors import SingleThreadedExecutor as EventsExecutor
+    return EventsExecutor()
+
+
 def main(args=None) -> int:
-    return itf.run_node(WebViewNode, "web_view", (WebViewError, ScenarioError, ValueError, OSError), args)
+    return itf.run_node(WebViewNode, "web_view", args=args, make_executor=events_executor)
 
 
 if __name__ == "__main__":
