@@ -222,9 +222,9 @@ def markers_msg(scenario: Scenario, plan: Plan, routes: dict[str, Route], stamp:
 
 def sensor_from_msg(msg: SensorNode) -> Sensor:
     """The core Sensor of a SensorNode message (an ADDED update); raises ValueError naming the
-    field out of range. Fields left 0 that cannot be 0 (``data_priority``, ``read_cycle_s``,
-    ``priority``) take the Sensor defaults (``priority`` 0: derived); so does an unset
-    ``residual_energy`` (0 means unset here, as in older senders)."""
+    field out of range. A field left 0 that means "not given" takes the Sensor default:
+    ``data_priority``, ``read_cycle_s`` and ``residual_energy`` (as senders leave them), and
+    ``priority`` (0: derived from the inputs)."""
     return Sensor(
         id=int(msg.id), x=float(msg.position.x), y=float(msg.position.y),
         data_priority=float(msg.data_priority) or Sensor.data_priority,
