@@ -41,6 +41,7 @@ from ..core.errors import ConfigError
 from ..core.plan import Plan
 from ..core.scenario import MAX_SENSORS, Scenario, Sensor, Uav
 from ..core.vehicle import FlightRoute, FlightWaypoint, VehicleState, VehicleStatus
+from .entry import interrupt, received
 from .parameters import usage
 
 if TYPE_CHECKING:  # sklearn (behind collection_points) costs seconds at every proxy start
@@ -221,9 +222,9 @@ def markers_msg(scenario: Scenario, plan: Plan, routes: dict[str, Route], stamp:
 
 def sensor_from_msg(msg: SensorNode) -> Sensor:
     """The core Sensor of a SensorNode message (an ADDED update); raises ValueError naming the
-    field out of range. Fields left 0 that cannot be 0 (``data_priority``, ``read_cycle_s``,
-    ``priority``) take the Sensor defaults (``priority`` 0: derived); so does an unset
-    ``residual_energy`` (0 means unset here, as in older senders)."""
+    field out of range. A field left 0 that means "not given" takes the Sensor default:
+    ``data_priority``, ``read_cycle_s`` and ``residual_energy`` (as senders leave them), and
+    ``priority`` (0: derived from the inputs)."""
     return Sensor(
         id=int(msg.id), x=float(msg.position.x), y=float(msg.position.y),
         data_priority=float(msg.data_priority) or Sensor.data_priority,
@@ -319,10 +320,12 @@ def run_node(node_class, name: str, config_errors: tuple[type[BaseException], ..
         summary = (sys.modules[node_class.__module__].__doc__ or "").strip().split("\n\n")[0]
         print(usage(name, summary, getattr(node_class, "PARAMETERS", ())))
         return 0
-    stop: list[int] = []
+    stop = received  # signals since start-up, also those a library swallowed during imports
     previous = {sig: signal.getsignal(sig) for sig in (signal.SIGINT, signal.SIGTERM)}
     rclpy.init(args=argv, signal_handler_options=SignalHandlerOptions.NO)
     node, executor, code = None, None, 0
+    for sig in previous:  # during start-up (a first plan may take seconds) both interrupt it
+        signal.signal(sig, interrupt)
     try:
         node = node_class()
         for sig in previous:
@@ -336,6 +339,10 @@ def run_node(node_class, name: str, config_errors: tuple[type[BaseException], ..
         code = 2
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
+    except Exception:
+        if not stop:
+            raise
+        # else: a signal surfaced as another error inside a library call: it is a Ctrl-C too
     finally:
         for sig in previous:
             signal.signal(sig, signal.SIG_IGN)  # a second Ctrl-C must not cut the clean-up short
