@@ -6,6 +6,6 @@ uint32 plan_id                 # the first plan of the sortie under way, or of t
 float64 launch_s               # when sortie took off (flying) or takes off (the next launch; inf past the horizon)
 float64 bytes_collected        # delivered to the UAVs so far
 float64 bytes_lost             # lost to buffer overflow so far
-uint32 overflow_events
-uint32 sensors_dead
+uint32 overflow_events         # times a buffer started to overflow, so far
+uint32 sensors_dead            # sensors whose battery is empty (dead from the start included)
 bool finished                  # no sortie flies and the next would launch past the horizon
