@@ -42,3 +42,15 @@ def test_pipeline_with_no_time_left_says_the_plan_is_empty() -> None:
 
     row = run_pipeline(large_scenario(3000, 10, seed=0), 1e-4, seed=0)
     assert row.feasible and row.visited == 0 and row.note == EMPTY_PLAN_NOTE
+
+
+def test_replan_after_a_failure_is_checked_against_the_new_state() -> None:
+    """The re-plan row is for the fleet half-way through its plan with the first UAV failed."""
+    from uav_fleet_planner.bench.pipeline import mid_mission, run_replan
+    from uav_fleet_planner.core import PlannerSettings, SearchSettings, plan_mission
+
+    sc = large_scenario(150, 4, seed=2)
+    state = mid_mission(plan_mission(sc, PlannerSettings(SearchSettings(generations=2))))
+    assert [u.alive for u in state.uavs] == [False, True, True, True]
+    row = run_replan(sc, 0.3, seed=2)
+    assert row.scenario == "replan scale_150x4" and row.feasible and row.visited > 0

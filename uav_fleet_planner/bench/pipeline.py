@@ -14,7 +14,8 @@ from dataclasses import dataclass
 from typing import Callable, Sequence
 
 from ..core.pipeline import PlannerSettings, plan_mission
-from ..core.plan import check_plan
+from ..core.plan import Plan, check_plan
+from ..core.replan import FleetState, UavState, replan, updated_scenario
 from ..core.scenario import Scenario
 from ..core.search.settings import SearchSettings
 
@@ -55,6 +56,32 @@ def run_pipeline(scenario: Scenario, limit: float, seed: int) -> PipelineRow:
     return PipelineRow(scenario.name, len(scenario.sensors), len(scenario.uavs), limit, wall, peak,
                        float(plan.metrics.get("collected_priority", 0.0)), len(plan.visited_sensors),
                        not check_plan(scenario, plan), plan.note)
+
+
+def mid_mission(plan: Plan) -> FleetState:
+    """The fleet half-way through ``plan``: every UAV at the middle stop of its route (its start
+    when it has none) with half its budget left, the first UAV failed, nothing collected yet."""
+    uavs = []
+    for k, u in enumerate(plan.uavs):
+        stop = u.stops[len(u.stops) // 2] if u.stops else None
+        x, y = (stop.x, stop.y) if stop else (u.start_x, u.start_y)
+        uavs.append(UavState(u.uav_id, x, y, u.budget_s / 2, alive=k > 0))
+    return FleetState(uavs=uavs, time_s=1.0)
+
+
+def run_replan(scenario: Scenario, limit: float, seed: int) -> PipelineRow:
+    """A re-plan of ``scenario`` under ``limit`` after its first UAV failed mid-mission
+    (:func:`mid_mission` of a 20-generation plan)."""
+    first = plan_mission(scenario, PlannerSettings(SearchSettings(generations=20, seed=seed)))
+    state = mid_mission(first)
+    settings = PlannerSettings(SearchSettings(generations=None, time_limit=limit, seed=seed))
+    started = time.perf_counter()
+    plan = replan(scenario, first, state, settings)
+    wall = time.perf_counter() - started
+    peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+    return PipelineRow(f"replan {scenario.name}", len(scenario.sensors), len(scenario.uavs), limit, wall, peak,
+                       float(plan.metrics.get("collected_priority", 0.0)), len(plan.visited_sensors),
+                       not check_plan(updated_scenario(scenario, state), plan), plan.note)
 
 
 def run_pipelines(scenarios: Sequence[Scenario], limits: Sequence[float], seed: int,

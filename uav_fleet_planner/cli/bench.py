@@ -47,14 +47,17 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         description=__doc__.splitlines()[0] + " Every result is checked by check_routes; "
         "each solver runs with one thread and the same wall-clock budget.",
     )
-    p.add_argument("--suite", choices=("default", "top", "scale", "anytime", "limits", "all"), default="all",
+    p.add_argument("--suite", choices=("default", "top", "scale", "anytime", "limits", "replan", "all"),
+                   default="all",
                    help="default: the default scenario, one instance per seed; "
                    "top: Chao et al. TOP instances, every seed on each; "
                    "scale: every --scale-sizes, the whole memetic pipeline under --time-limit (time, peak "
                    "memory) and the other solvers on its collection points; "
                    "anytime: five scenario shapes and the default scenario at every --budgets; "
                    "limits: the whole pipeline on the shapes, the default scenario and the scale sizes at "
-                   "every --limits, against limit + max(5 %%, 0.2 s) (default: all = default + top)")
+                   "every --limits, against limit + max(5 %%, 0.2 s); replan: a re-plan of every "
+                   "--scale-sizes after a UAV failed mid-mission, under --time-limit "
+                   "(default: all = default + top)")
     p.add_argument("--limits", type=_floats, default=[0.1, 0.5, 1.0, 3.0],
                    help="time limits (s) of the limits suite (default 0.1,0.5,1,3)")
     p.add_argument("--budgets", type=_floats, default=[1.0, 3.0, 10.0, 30.0],
@@ -101,7 +104,7 @@ def run(args: argparse.Namespace) -> int:
             if args.suite == "default":
                 return _fail(f"the default scenario is not available: {e}")
             print(f"default scenario not available ({e}); skipping the default suite", file=sys.stderr)
-    if args.suite in ("scale", "limits"):
+    if args.suite in ("scale", "limits", "replan"):
         return _pipelines(args, solvers)
     if args.suite in ("top", "all"):
         try:
@@ -212,7 +215,7 @@ def _default_instances(seeds: list[int]) -> list[Instance]:
 def _pipelines(args: argparse.Namespace, solvers: dict) -> int:
     """The scale and limits suites: whole-pipeline runs (and, for scale, the peers on the same
     collection points), with the load average."""
-    from ..bench.pipeline import PIPELINE_HEADER, pipeline_cells, run_pipelines
+    from ..bench.pipeline import PIPELINE_HEADER, pipeline_cells, run_pipelines, run_replan
     from ..bench.scale import large_scenario
     from ..bench.shapes import SHAPES
     from ..core.default_scenario import default_scenario
@@ -229,8 +232,13 @@ def _pipelines(args: argparse.Namespace, solvers: dict) -> int:
         else:
             scenarios, limits = scale if "memetic" in solvers else [], [args.time_limit]
         print(_stream_line(PIPELINE_HEADER, PIPELINE_WIDTHS), flush=True)
-        rows += run_pipelines(scenarios, limits, seed,
-                              on_row=lambda r: print(_stream_line(pipeline_cells(r), PIPELINE_WIDTHS), flush=True))
+        show = lambda r: print(_stream_line(pipeline_cells(r), PIPELINE_WIDTHS), flush=True)  # noqa: E731
+        if args.suite == "replan":
+            for sc in scale:
+                rows.append(run_replan(sc, args.time_limit, seed))
+                show(rows[-1])
+            continue
+        rows += run_pipelines(scenarios, limits, seed, on_row=show)
         peers = {k: v for k, v in solvers.items() if k != "memetic"}
         if args.suite == "scale" and peers:
             instances = [_scale_instance(sc, seed) for sc in scale]
