@@ -62,9 +62,10 @@ EMPTY_PLAN_NOTE = "time limit too short for a first feasible plan: the routes ar
 
 
 def plan_reserve(problem: Problem) -> float:
-    """Seconds kept back from the search to turn its routes into a :class:`Plan` (measured
-    about 0.1 ms per collection point, doubled)."""
-    return 0.02 + 2e-4 * problem.n
+    """Seconds kept back from the search for the local-search pass under way at the deadline and
+    for turning the routes into a :class:`Plan`: 1 ms per collection point (10,000 sensors x 50
+    UAVs overran by 3.4 s with 0.2 ms at load 14)."""
+    return 0.02 + 1e-3 * problem.n
 
 
 def search_within(settings: PlannerSettings, started: float, problem: Problem, groups: list[list[int]],
