@@ -71,8 +71,8 @@ def mid_mission(plan: Plan) -> FleetState:
 
 def run_replan(scenario: Scenario, limit: float, seed: int) -> PipelineRow:
     """A re-plan of ``scenario`` under ``limit`` after its first UAV failed mid-mission
-    (:func:`mid_mission` of a 20-generation plan)."""
-    first = plan_mission(scenario, PlannerSettings(SearchSettings(generations=20, seed=seed)))
+    (:func:`mid_mission` of a plan made in 10 s or 20 generations)."""
+    first = plan_mission(scenario, PlannerSettings(SearchSettings(generations=20, seed=seed, time_limit=10.0)))
     state = mid_mission(first)
     settings = PlannerSettings(SearchSettings(generations=None, time_limit=limit, seed=seed))
     started = time.perf_counter()

@@ -61,21 +61,22 @@ GROUPS_SHARE = 0.5
 EMPTY_PLAN_NOTE = "time limit too short for a first feasible plan: the routes are empty (trivially feasible)"
 
 
-def plan_reserve(problem: Problem) -> float:
+def plan_reserve(problem: Problem, limit: float) -> float:
     """Seconds kept back from the search for the local-search pass under way at the deadline and
     for turning the routes into a :class:`Plan`: 1 ms per collection point (10,000 sensors x 50
-    UAVs overran by 3.4 s with 0.2 ms at load 14)."""
-    return 0.02 + 1e-3 * problem.n
+    UAVs overran by 3.4 s with 0.2 ms at load 14), at most a fifth of the ``limit``."""
+    return min(0.02 + 1e-3 * problem.n, 0.2 * limit)
 
 
 def search_within(settings: PlannerSettings, started: float, problem: Problem, groups: list[list[int]],
                   **kwargs) -> tuple[Routes, list, str]:
     """:func:`solve` in what is left of the time limit since ``started`` less :func:`plan_reserve`:
     the routes, their history and the plan's note (:data:`EMPTY_PLAN_NOTE` when the time ran
-    out with something to visit and nothing planned)."""
+    out with something to visit and nothing planned). With no time left a ``warm_start`` (a
+    re-plan's previous routes) is still repaired and returned, rather than nothing."""
     end = settings.deadline(started)
-    end = None if end is None else end - plan_reserve(problem)
-    if end is not None and time.perf_counter() >= end:
+    end = None if end is None else end - plan_reserve(problem, settings.search.time_limit)
+    if end is not None and time.perf_counter() >= end and kwargs.get("warm_start") is None:
         empty: Routes = [[] for _ in range(problem.q)]
         return empty, [], EMPTY_PLAN_NOTE if problem.n and problem.q else ""
     result = solve(problem, settings.search_until(end), groups=groups, **kwargs)
