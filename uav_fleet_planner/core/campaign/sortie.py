@@ -25,6 +25,10 @@ from .network import NetworkState, SensorModel
 from .settings import CampaignSettings, Method
 
 
+#: Why the look-ahead leaves a sensor for a later sortie.
+CAN_WAIT = "can wait: its buffer holds out until a later sortie"
+
+
 @dataclass(frozen=True)
 class Sortie:
     """Sortie ``index`` launched at ``launch_s``; its last UAV lands at ``landing_s``."""
@@ -34,7 +38,6 @@ class Sortie:
     landing_s: float
     scenario: Scenario  # the network at the launch, UAVs at their take-off points
     plan: Plan
-    prizes: tuple[float, ...]  # per sensor of the scenario, as the method valued it
 
 
 def sortie_scenario(scenario: Scenario, state: NetworkState, from_dock: bool) -> Scenario:
@@ -95,23 +98,28 @@ def plan_sortie(method: Method, sortie: Scenario, cps: list[CollectionPoint], se
         routes, history = result.routes, result.history
         if method is Method.LOOKAHEAD:
             routes = order_for_overflow(problem, routes, *_overflow_inputs(sortie, cps, rates))
-    return make_plan(sortie, PlannerSettings(search), index if plan_id is None else plan_id, cps, problem, routes, groups,
-                     uav_ids=[u.id for u in sortie.uavs], takeoff_s=[u.t0_s / 2 for u in sortie.uavs],
+    plan = make_plan(sortie, PlannerSettings(search), index if plan_id is None else plan_id, cps, problem, routes,
+                     groups, uav_ids=[u.id for u in sortie.uavs], takeoff_s=[u.t0_s / 2 for u in sortie.uavs],
                      history=history, start_time_s=launch_s)
+    if method is Method.LOOKAHEAD:  # left out because nothing is at risk, not for want of battery
+        plan.abandoned.update({i: CAN_WAIT for c in cps if c.priority == 0 for i in c.sensor_ids
+                               if i in plan.abandoned and sortie.sensor(i).alive})
+    return plan
 
 
 
 def _overflow_inputs(sortie: Scenario, cps: list[CollectionPoint],
                      rates: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Per sensor on a CP: its node, overflow onset relative to the CP's arrival, and rate."""
-    rate = {s.id: float(r) for s, r in zip(sortie.sensors, rates)}
+    index = {s.id: k for k, s in enumerate(sortie.sensors)}
+    full = overflow_onset(np.array([s.data_bytes for s in sortie.sensors]), np.asarray(rates, dtype=float),
+                          np.array([s.buffer_bytes for s in sortie.sensors]))
     node_of, onset, rate_of = [], [], []
     for v, c in enumerate(cps):
         done = 0.0
         for i in c.sensor_ids:
-            s = sortie.sensor(i)
-            done += sortie.hover.hello_s + s.data_bytes / sortie.hover.link_rate_Bps
+            done += sortie.hover.hello_s + sortie.sensor(i).data_bytes / sortie.hover.link_rate_Bps
             node_of.append(v)
-            onset.append(float(overflow_onset(np.array(s.data_bytes), np.array(rate[i]), np.array(s.buffer_bytes))) - done)
-            rate_of.append(rate[i])
+            onset.append(full[index[i]] - done)
+            rate_of.append(rates[index[i]])
     return np.array(node_of, dtype=int), np.array(onset), np.array(rate_of)
