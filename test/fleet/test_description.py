@@ -59,6 +59,22 @@ def test_sitl_fleet_takes_each_proxys_mavlink_parameters_from_the_sitl_config(tm
     assert not any(n.parameters["use_sim_time"] for n in nodes)
 
 
+def test_sitl_fleet_flies_the_sitl_configs_scenario_with_its_planner_and_coordinator_sections(tmp_path: Path) -> None:
+    """With no scenario given, every node reads the scenario named under ``/**`` of fleet_sitl.yaml
+    (a budget SITL's pack can fly), and the planner/coordinator get their sections of it."""
+    args = FleetArgs(backend="mavlink", sitl_config=str(ROOT / "config" / "fleet_sitl.yaml"))
+    nodes = _nodes(args, tmp_path)
+    sitl_scenario = str(ROOT / "config" / "scenarios" / "sitl_copter.yaml")
+    assert {n.parameters["scenario_file"] for n in nodes} == {sitl_scenario}
+    assert fleet_scenario(args) == load_scenario(sitl_scenario)
+    by_name = {n.executable: n.parameters for n in nodes}
+    assert by_name["planner"]["mode"] == "non_collaborative"
+    assert by_name["coordinator"]["status_timeout_s"] == 3.0
+    given = FleetArgs(backend="mavlink", sitl_config=args.sitl_config, scenario_file=SCENARIO, count=2)
+    (flown,) = {n.parameters["scenario_file"] for n in _nodes(given, tmp_path)}
+    assert load_scenario(flown).sensors == load_scenario(SCENARIO).sensors  # a scenario given wins
+
+
 def test_the_runner_and_launch_arguments_start_a_new_mission_unless_told_to_resume(tmp_path: Path) -> None:
     """Every stateful node gets ``mission_id`` and ``new_mission`` (true unless ``resume:=true``)."""
     for resume, new in (("false", True), ("true", False)):

@@ -2,8 +2,9 @@
 
 :func:`fleet_nodes` turns :class:`FleetArgs` into :class:`NodeEntry` items (executable, node
 name, namespace, parameters). A simulated fleet is sim_clock, planner, coordinator and one sim
-``uav_proxy`` per UAV on simulated time; a SITL fleet has no sim_clock and takes each proxy's
-MAVLink parameters from ``config/fleet_sitl.yaml``. With ``record`` set, a ``recorder`` writes
+``uav_proxy`` per UAV on simulated time; a SITL fleet has no sim_clock and takes its scenario
+(unless one is given), the planner's and coordinator's sections and each proxy's MAVLink
+parameters from ``config/fleet_sitl.yaml``. With ``record`` set, a ``recorder`` writes
 the mission to a rosbag2 (MCAP) folder; with ``web_port`` set (the runner's and launch files'
 default, unless ``no_web``), a ``web_view`` serves the operator page. :data:`ARGUMENTS` lists the arguments with their
 defaults, for both argparse and ``DeclareLaunchArgument``.
@@ -135,9 +136,21 @@ def parse_faults(text: str) -> dict[str, dict[str, float]]:
     return faults
 
 
+def scenario_path(args: FleetArgs) -> str:
+    """``args.scenario_file``; for a SITL fleet without one, the ``/**`` ``scenario_file`` of its
+    params file (a relative one is taken from the folder above the file's ``config/``); "" = built-in."""
+    if args.scenario_file or args.backend != "mavlink" or not args.sitl_config:
+        return args.scenario_file
+    named = str(sitl_section(args.sitl_config, "/**").get("scenario_file", ""))
+    if not named or Path(named).is_absolute():
+        return named
+    return str(Path(args.sitl_config).absolute().parent.parent / named)
+
+
 def fleet_scenario(args: FleetArgs) -> Scenario:
     """The scenario named by ``args`` (raises :class:`ScenarioError` with the file and field)."""
-    return load_scenario(args.scenario_file) if args.scenario_file else load_default_scenario()
+    path = scenario_path(args)
+    return load_scenario(path) if path else load_default_scenario()
 
 
 def flown_uavs(args: FleetArgs, scenario: Scenario) -> list[str]:
@@ -163,7 +176,7 @@ def fleet_scenario_file(args: FleetArgs, scenario: Scenario, folder: Path) -> st
     copy of the scenario with those UAVs alone written to ``folder``."""
     ids = flown_uavs(args, scenario)
     if ids == [u.id for u in scenario.uavs]:
-        return args.scenario_file
+        return scenario_path(args)
     folder.mkdir(parents=True, exist_ok=True)
     path = folder / f"{scenario.name}-{'-'.join(ids)}.yaml"
     subset = replace(scenario, uavs=tuple(u for u in scenario.uavs if u.id in ids))
@@ -171,17 +184,28 @@ def fleet_scenario_file(args: FleetArgs, scenario: Scenario, folder: Path) -> st
     return str(path)
 
 
-def sitl_parameters(path: str, uav_id: str) -> dict:
-    """The ``/<uav_id>/uav_proxy`` parameters of a SITL params file."""
+def sitl_section(path: str, key: str, required: bool = False) -> dict:
+    """The ``key: ros__parameters`` of a SITL params file ({} when absent and not ``required``)."""
     try:
         data = yaml.safe_load(Path(path).read_text())
     except (OSError, yaml.YAMLError) as e:
         raise FleetError(f"{path}: cannot read: {e}") from None
-    key = f"/{uav_id}/uav_proxy"
     try:
         return dict(data[key]["ros__parameters"])
     except (KeyError, TypeError):
-        raise FleetError(f"{path}: no {key}: ros__parameters section") from None
+        if required:
+            raise FleetError(f"{path}: no {key}: ros__parameters section") from None
+        return {}
+
+
+def sitl_parameters(path: str, uav_id: str) -> dict:
+    """The ``/<uav_id>/uav_proxy`` parameters of a SITL params file."""
+    return sitl_section(path, f"/{uav_id}/uav_proxy", required=True)
+
+
+def _sitl_node_parameters(args: FleetArgs, name: str) -> dict:
+    """The ``/<name>`` section of a SITL fleet's params file ({} for a sim fleet)."""
+    return sitl_section(args.sitl_config, f"/{name}") if args.backend == "mavlink" else {}
 
 
 def fleet_nodes(args: FleetArgs, scenario: Scenario, scenario_file: str) -> list[NodeEntry]:
@@ -196,7 +220,8 @@ def fleet_nodes(args: FleetArgs, scenario: Scenario, scenario_file: str) -> list
     if sim:
         clock = {k: v for k, v in common.items() if k in ("mission_id", "new_mission")}
         nodes.append(NodeEntry("sim_clock", "sim_clock", ns, {**clock, "time_scale": float(args.time_scale)}))
-    nodes.append(NodeEntry("planner", "planner", ns, {**common, "seed": int(args.seed)}))
+    nodes.append(NodeEntry("planner", "planner", ns, {**common, **_sitl_node_parameters(args, "planner"),
+                                                      "seed": int(args.seed)}))
     for uav_id in ids:
         if sim:
             params = {"uav_id": uav_id, "backend": "sim", "status_rate_hz": float(args.status_rate_hz),
@@ -204,7 +229,7 @@ def fleet_nodes(args: FleetArgs, scenario: Scenario, scenario_file: str) -> list
         else:
             params = {**sitl_parameters(args.sitl_config, uav_id), "uav_id": uav_id, "backend": "mavlink"}
         nodes.append(NodeEntry("uav_proxy", "uav_proxy", f"{ns}/{uav_id}" if ns else uav_id, {**common, **params}))
-    nodes.append(NodeEntry("coordinator", "coordinator", ns, dict(common)))
+    nodes.append(NodeEntry("coordinator", "coordinator", ns, {**common, **_sitl_node_parameters(args, "coordinator")}))
     if args.web_port is not None:  # on wall time: the page's mission times come from the messages' stamps
         nodes.append(NodeEntry("web_view", "web_view", ns, {"scenario_file": scenario_file,
                                                             "port": int(args.web_port)}))
