@@ -17,10 +17,12 @@ def test_bench_scale_suite_times_the_pipeline_and_runs_the_peers(capsys) -> None
     code = main(["bench", "--suite", "scale", "--scale-sizes", "120x3", "--seeds", "1",
                  "--time-limit", "0.5", "--solvers", "memetic,paper"])
     out = capsys.readouterr().out
-    assert code == 0
     line = next(x for x in out.splitlines() if x.startswith("scale_120x3 "))
     cells = line.split()
-    assert cells[1:4] == ["120", "3", "0.5"] and cells[10] == "yes"  # wall time and "within" are printed
+    assert cells[1:4] == ["120", "3", "0.5"] and cells[11] == "yes"  # feasible
+    wall, allowed, over = float(cells[4]), float(cells[5]), float(cells[6])
+    assert allowed == 0.7 and abs(wall - allowed - over) <= 0.011
+    assert code == (0 if cells[7] == "yes" else 1) and (cells[7] == "yes") == (over <= 0.005)
     assert any(x.startswith("scale_120x3-s1") and "paper" in x and x.endswith("yes") for x in out.splitlines())
     assert "of 1 runs within limit + max(5 %, 0.2 s)" in out
 
@@ -30,9 +32,26 @@ def test_bench_limits_suite_reports_every_run_against_its_allowance(capsys) -> N
     code = main(["bench", "--suite", "limits", "--scale-sizes", "300x4", "--seeds", "0", "--limits", "0.3",
                  "--solvers", "memetic"])
     out = capsys.readouterr().out
-    assert code == 0
-    assert "of 7 runs within limit" in out  # 5 shapes, the default scenario, 1 scale size
-    assert "0 infeasible" in out
+    rows = [x.split() for x in out.splitlines() if x.split()[3:4] == ["0.3"]]
+    assert len(rows) == 7  # 5 shapes, the default scenario, 1 scale size
+    within = sum(r[7] == "yes" for r in rows)
+    assert f"{within} of 7 runs within limit" in out and "0 infeasible" in out
+    assert code == (0 if within == 7 else 1)
+
+
+def test_verdict_fails_the_bench_on_a_late_or_infeasible_run() -> None:
+    """The pipeline suites exit 1 when a run passed limit + max(5 %, 0.2 s) or was infeasible."""
+    from uav_fleet_planner.bench.pipeline import PipelineRow, verdict
+
+    def row(wall: float, feasible: bool = True) -> PipelineRow:
+        return PipelineRow("s", 10, 2, 1.0, wall, 100.0, 5.0, 3, feasible, "")
+
+    assert verdict([row(1.1), row(1.2)]) == (
+        "2 of 2 runs within limit + max(5 %, 0.2 s); closest to or past its allowance: +0.00 s (s, limit 1 s); "
+        "0 infeasible", 0)
+    text, code = verdict([row(1.1), row(1.25)])
+    assert code == 1 and text.startswith("1 of 2 runs within") and "+0.05 s" in text
+    assert verdict([row(1.0, feasible=False)])[1] == 1
 
 
 def test_pipeline_with_no_time_left_says_the_plan_is_empty() -> None:

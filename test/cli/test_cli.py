@@ -36,6 +36,13 @@ def test_plan_default_scenario(capsys):
     assert "first feasible plan after" in out and "(2 generations)" in out
 
 
+def test_plan_says_when_the_limit_was_too_short_for_any_plan(capsys):
+    assert main(["plan", "--time-limit", "0.0001"]) == 0
+    out = capsys.readouterr().out
+    assert "note: time limit too short for a first feasible plan: the routes are empty (trivially feasible)" in out
+    assert "0/128" in out
+
+
 def test_plan_bad_scenario_exits_2(capsys):
     assert main(["plan", str(FIXTURES / "bad_nan.yaml")]) == 2
     assert "bad_nan.yaml: sensors[3].x: not a finite number (nan)" in capsys.readouterr().err

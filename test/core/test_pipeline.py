@@ -10,7 +10,8 @@ from uav_fleet_planner.core.default_scenario import load_default_scenario
 from uav_fleet_planner.core.metrics import Metrics
 from uav_fleet_planner.core.search.settings import SearchSettings
 from uav_fleet_planner.core.pipeline import (
-    FLEET_SHORT, OUT_OF_REACH, PlannerSettings, build_problem, plan_mission, sn_groups,
+    EMPTY_PLAN_NOTE, FLEET_SHORT, OUT_OF_REACH, TIME_SHORT, PlannerSettings, build_problem, plan_mission,
+    sn_groups,
 )
 from uav_fleet_planner.core.plan import check_plan, plan_to_json
 from uav_fleet_planner.core.scenario import load_scenario, scenario_from_dict, scenario_to_dict
@@ -102,3 +103,17 @@ def test_default_scenario_collaboration_covers_more():
     non, col = (Metrics.from_dict(plans[m].metrics) for m in ("non_collaborative", "collaborative"))
     assert col.visited_sensors >= 120 and non.visited_sensors <= 110  # paper: 126 and 99 of 128
     assert col.total("time_difference_s") < 0.25 * non.total("time_difference_s")  # paper: 210 vs 3675 s
+
+
+def test_a_limit_too_short_for_any_plan_gives_empty_routes_and_says_so():
+    """100 us cannot even build the collection points of 128 sensors: the plan's routes are empty
+    (trivially feasible), its note says so, and every sensor is abandoned with a reason."""
+    scenario = load_default_scenario()
+    plan = plan_mission(scenario, PlannerSettings(SearchSettings(time_limit=1e-4, generations=None)))
+    assert plan.note == EMPTY_PLAN_NOTE and all(not u.stops for u in plan.uavs)
+    assert check_plan(scenario, plan) == []
+    alive = {s.id for s in scenario.sensors if s.alive}
+    assert set(plan.abandoned) == {s.id for s in scenario.sensors}
+    assert {plan.abandoned[i] for i in alive} <= {TIME_SHORT, OUT_OF_REACH} and TIME_SHORT in plan.abandoned.values()
+    enough = plan_mission(scenario, PlannerSettings(SearchSettings(time_limit=30.0, generations=2)))
+    assert enough.note == "" and TIME_SHORT not in enough.abandoned.values() and enough.visited_sensors

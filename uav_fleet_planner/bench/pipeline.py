@@ -95,12 +95,26 @@ def run_pipelines(scenarios: Sequence[Scenario], limits: Sequence[float], seed: 
     return rows
 
 
-PIPELINE_HEADER = ("scenario", "sensors", "uavs", "limit s", "wall s", "allowed s", "within", "peak MB",
-                   "priority", "visited", "feasible", "note")
+PIPELINE_HEADER = ("scenario", "sensors", "uavs", "limit s", "wall s", "allowed s", "over s", "within",
+                   "peak MB", "priority", "visited", "feasible", "note")
 
 
 def pipeline_cells(row: PipelineRow) -> list[str]:
     """The printed cells of a pipeline row."""
     return [row.scenario, str(row.sensors), str(row.uavs), f"{row.limit:g}", f"{row.wall_time:.2f}",
-            f"{allowance(row.limit):.2f}", "yes" if row.within else "NO", f"{row.peak_mb:.0f}",
+            f"{allowance(row.limit):.2f}", f"{row.wall_time - allowance(row.limit):+.2f}", "yes" if row.within else "NO", f"{row.peak_mb:.0f}",
             f"{row.priority:.0f}", str(row.visited), "yes" if row.feasible else "NO", row.note]
+
+
+def verdict(rows: Sequence[PipelineRow]) -> tuple[str, int]:
+    """The summary line of ``rows`` and the bench's exit code: 1 when any run was over its
+    :func:`allowance` or infeasible, else 0."""
+    if not rows:
+        return "no runs", 0
+    late = [r for r in rows if not r.within]
+    infeasible = sum(not r.feasible for r in rows)
+    worst = max(rows, key=lambda r: r.wall_time - allowance(r.limit))
+    text = (f"{len(rows) - len(late)} of {len(rows)} runs within limit + max(5 %, 0.2 s); closest to or past "
+            f"its allowance: {worst.wall_time - allowance(worst.limit):+.2f} s ({worst.scenario}, limit "
+            f"{worst.limit:g} s); {infeasible} infeasible")
+    return text, int(bool(late) or bool(infeasible))

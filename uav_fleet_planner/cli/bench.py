@@ -36,7 +36,7 @@ from ..bench.top import DEFAULT_TOP_DIR, TopFormatError, load_top
 
 #: Column widths of the rows printed while the bench runs.
 STREAM_WIDTHS = (16, 8, 4, 8, 9, 8, 7, 0)
-PIPELINE_WIDTHS = (24, 7, 4, 7, 6, 9, 6, 7, 8, 7, 8, 0)
+PIPELINE_WIDTHS = (24, 7, 4, 7, 6, 9, 6, 6, 7, 8, 7, 8, 0)
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -215,7 +215,7 @@ def _default_instances(seeds: list[int]) -> list[Instance]:
 def _pipelines(args: argparse.Namespace, solvers: dict) -> int:
     """The scale and limits suites: whole-pipeline runs (and, for scale, the peers on the same
     collection points), with the load average."""
-    from ..bench.pipeline import PIPELINE_HEADER, pipeline_cells, run_pipelines, run_replan
+    from ..bench.pipeline import PIPELINE_HEADER, pipeline_cells, run_pipelines, run_replan, verdict
     from ..bench.scale import large_scenario
     from ..bench.shapes import SHAPES
     from ..core.default_scenario import default_scenario
@@ -246,13 +246,9 @@ def _pipelines(args: argparse.Namespace, solvers: dict) -> int:
             run_bench(instances, peers, [seed], args.time_limit,
                       on_row=lambda row: print(_stream_line(row_cells(row)), flush=True))
     print(f"\nload average at end: {_load()}")
-    late = [r for r in rows if not r.within]
-    worst = max(rows, key=lambda r: r.wall_time - r.limit, default=None)
-    if worst is not None:
-        print(f"{len(rows) - len(late)} of {len(rows)} runs within limit + max(5 %, 0.2 s); largest overrun "
-              f"{worst.wall_time - worst.limit:+.2f} s ({worst.scenario}, limit {worst.limit:g} s); "
-              f"{sum(not r.feasible for r in rows)} infeasible")
-    return 0
+    text, code = verdict(rows)
+    print(text)
+    return code
 
 
 def _scale_instance(scenario, seed: int) -> Instance:

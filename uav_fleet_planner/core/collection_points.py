@@ -45,7 +45,8 @@ class CollectionPoint:
 def collection_points(scenario: Scenario, seed: int = 0, sensors: list[Sensor] | None = None,
                       deadline: float | None = None) -> list[CollectionPoint]:
     """CPs covering every alive sensor of ``scenario`` (or of ``sensors``) exactly once, ids 0..m-1;
-    with a ``deadline`` (perf_counter s) tiles that would not be done in time are clustered greedily."""
+    with a ``deadline`` (perf_counter s) tiles that affinity propagation would not finish in time
+    are clustered greedily, and once it has passed each remaining sensor is its own CP."""
     alive = [s for s in (scenario.sensors if sensors is None else sensors) if s.alive]
     if not alive:
         return []
@@ -88,8 +89,11 @@ class _Clusterer:
     def _tile(self, idx: np.ndarray) -> list[tuple[int, list[int]]]:
         if len(idx) <= 2:  # one sensor, or two linked ones (a component): one CP over the first
             return [(int(idx[0]), [int(i) for i in idx])]
+        now = time.perf_counter()
+        if self.deadline is not None and now >= self.deadline:  # time is up: one CP per sensor
+            return [(int(i), [int(i)]) for i in idx]
         sub = cdist(self.xy[idx], self.xy[idx])
-        if self.deadline is not None and time.perf_counter() + self.rate * len(idx) ** 2 > self.deadline:
+        if self.deadline is not None and now + self.rate * len(idx) ** 2 > self.deadline:
             return [(int(idx[e]), [int(idx[i]) for i in m]) for e, m in _leader(sub, self.link_range)]
         started = time.perf_counter()
         labels, centres = _affinity(sub, self.link_range, self.seed)

@@ -22,7 +22,8 @@ def priority_kmeans(points_xy: np.ndarray, priority: np.ndarray, k: int, seed: i
                     strength: float = 1.0, n_init: int = 10, max_iter: int = 100,
                     deadline: float | None = None) -> np.ndarray:
     """Group labels ``0..k-1`` (one per point) minimising eq. 5; ``k`` is capped at the point count.
-    With a ``deadline`` (perf_counter s) no k-means++ start begins after it (the first always runs)."""
+    With a ``deadline`` (perf_counter s) no k-means++ start begins after it, and the first stops
+    its Lloyd iterations there (after at least one assignment)."""
     x = np.asarray(points_xy, dtype=float).reshape(-1, 2)
     rho = np.asarray(priority, dtype=float).reshape(-1)
     if len(x) != len(rho):
@@ -38,7 +39,7 @@ def priority_kmeans(points_xy: np.ndarray, priority: np.ndarray, k: int, seed: i
     for start in range(n_init):
         if start and deadline is not None and time.perf_counter() >= deadline:
             break
-        labels = _lloyd(x, w, _kmeanspp(x, k, rng), max_iter)
+        labels = _lloyd(x, w, _kmeanspp(x, k, rng), max_iter, deadline)
         cost = eq5_cost(x, w, labels, k)
         if cost < best_cost - 1e-9:
             best, best_cost = labels, cost
@@ -58,18 +59,23 @@ def eq5_cost(x: np.ndarray, w: np.ndarray, labels: np.ndarray, k: int) -> float:
 
 def _kmeanspp(x: np.ndarray, k: int, rng: np.random.Generator) -> np.ndarray:
     centres = [x[rng.integers(len(x))]]
+    d2 = ((x - centres[0]) ** 2).sum(-1)
     for _ in range(1, k):
-        d2 = ((x[:, None, :] - np.array(centres)[None]) ** 2).sum(-1).min(axis=1)
-        p = d2 / d2.sum() if d2.sum() > 0 else np.full(len(x), 1.0 / len(x))
+        total = d2.sum()
+        p = d2 / total if total > 0 else np.full(len(x), 1.0 / len(x))
         centres.append(x[rng.choice(len(x), p=p)])
+        d2 = np.minimum(d2, ((x - centres[-1]) ** 2).sum(-1))
     return np.array(centres)
 
 
-def _lloyd(x: np.ndarray, w: np.ndarray, centres: np.ndarray, max_iter: int) -> np.ndarray:
+def _lloyd(x: np.ndarray, w: np.ndarray, centres: np.ndarray, max_iter: int,
+           deadline: float | None = None) -> np.ndarray:
     k = len(centres)
     scale = np.ones(k)
     labels = np.full(len(x), -1)
-    for _ in range(max_iter):
+    for it in range(max_iter):
+        if it and deadline is not None and time.perf_counter() >= deadline:
+            break
         d2 = ((x[:, None, :] - centres[None]) ** 2).sum(-1) * scale[None]
         new = d2.argmin(axis=1)
         for i in np.flatnonzero(np.bincount(new, minlength=k) == 0):

@@ -29,6 +29,7 @@ FLEET_SHORT = "not enough battery in the fleet"
 GROUP_SHORT = "not enough battery in its group's UAV"
 GROUP_OUT_OF_REACH = "outside its group's UAV's reach"
 NO_UAV = "no UAV left"
+TIME_SHORT = "time limit too short to plan it"
 
 
 @dataclass(frozen=True)
@@ -162,7 +163,8 @@ def make_plan(scenario: Scenario, settings: PlannerSettings, plan_id: int, cps: 
                                  uav.speed_mps, 0.0, 0.0, 0.0, alive=False))
     plan = Plan(plan_id=plan_id, scenario_name=scenario.name, mode=str(settings.search.mode), algorithm=str(settings.search.algorithm),
                 seed=settings.search.seed, settings=asdict(settings), uavs=uav_plans,
-                abandoned=abandoned_sensors(scenario, cps, problem, routes, groups, settings.search.mode, collected),
+                abandoned=abandoned_sensors(scenario, cps, problem, routes, groups, settings.search.mode, collected,
+                                            unplanned=note == EMPTY_PLAN_NOTE),
                 history=[asdict(h) for h in history], collected=sorted(collected), start_time_s=start_time_s,
                 groups={u: sorted(i for n in g for i in cps[n].sensor_ids) for u, g in zip(uav_ids, groups)},
                 note=note)
@@ -171,8 +173,10 @@ def make_plan(scenario: Scenario, settings: PlannerSettings, plan_id: int, cps: 
 
 
 def abandoned_sensors(scenario: Scenario, cps: Sequence[CollectionPoint], problem: Problem, routes: Routes,
-                      groups: list[list[int]], mode: str, collected: Sequence[int] = ()) -> dict[int, str]:
-    """Sensor id -> why it is not on any route, for every sensor not visited nor ``collected``."""
+                      groups: list[list[int]], mode: str, collected: Sequence[int] = (),
+                      unplanned: bool = False) -> dict[int, str]:
+    """Sensor id -> why it is not on any route, for every sensor not visited nor ``collected``;
+    ``unplanned``: the time limit ended before the search (:data:`TIME_SHORT` for those in reach)."""
     visited = {i for r in routes for i in r}
     owner = {i: k for k, g in enumerate(groups) for i in g}
     reach = (problem.fixed_time[:, None] + (problem.dist_start + problem.dist_end) / problem.speed[:, None]
@@ -185,6 +189,8 @@ def abandoned_sensors(scenario: Scenario, cps: Sequence[CollectionPoint], proble
             reason = NO_UAV
         elif not reach[:, i].any():
             reason = OUT_OF_REACH
+        elif unplanned:
+            reason = TIME_SHORT
         elif mode == "non_collaborative" and i in owner:
             reason = GROUP_SHORT if reach[owner[i], i] else GROUP_OUT_OF_REACH
         else:

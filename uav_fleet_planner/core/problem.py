@@ -103,7 +103,7 @@ class Problem:
         if len(route) == 0:
             return float(self.dist_start_end[k])
         r = np.asarray(route, dtype=int)
-        inner = float(self.dist[r[:-1], r[1:]].sum()) if len(r) > 1 else 0.0
+        inner = float(np.hypot(*np.diff(self.xy[r], axis=0).T).sum()) if len(r) > 1 else 0.0
         return float(self.dist_start[k, r[0]]) + inner + float(self.dist_end[k, r[-1]])
 
     def route_duration(self, k: int, route: Sequence[int]) -> float:

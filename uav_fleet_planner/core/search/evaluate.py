@@ -18,6 +18,8 @@ import time
 
 import numpy as np
 from numba import njit, objmode
+from scipy.spatial import cKDTree
+from scipy.spatial.distance import cdist
 
 from ..problem import Problem, Routes
 
@@ -32,21 +34,12 @@ NEIGHBOURS = 20
 def make_instance(problem: Problem, allowed: np.ndarray | None = None) -> tuple:
     """Arrays of ``problem`` for the compiled kernels; ``allowed[k, v]``: vehicle k may visit v."""
     n, q = problem.n, problem.q
-    D = np.zeros((n + 2 * q, n + 2 * q))
-    D[:n, :n] = problem.dist
-    for k in range(q):
-        D[n + k, :n] = D[:n, n + k] = problem.dist_start[k]
-        D[n + q + k, :n] = D[:n, n + q + k] = problem.dist_end[k]
-        D[n + k, n + q + k] = D[n + q + k, n + k] = problem.dist_start_end[k]
+    points = np.vstack([problem.xy, problem.start_xy, problem.end_xy]).reshape(-1, 2)
+    D = cdist(points, points) if len(points) else np.zeros((0, 0))  # one (n + 2q)^2 pass
     if allowed is None:
         allowed = np.ones((q, n), dtype=np.bool_)
-    K = min(NEIGHBOURS, max(n - 1, 0))
-    near = np.zeros((n, K), dtype=np.int64)
-    if K:
-        dist = problem.dist + np.diag(np.full(n, np.inf))
-        near = np.argpartition(dist, K - 1, axis=1)[:, :K]
-        near = np.take_along_axis(near, np.argsort(np.take_along_axis(dist, near, 1), 1, kind="stable"), 1)
     return (
+
         D,
         problem.prize.astype(np.float64),
         problem.service.astype(np.float64),
@@ -54,8 +47,22 @@ def make_instance(problem: Problem, allowed: np.ndarray | None = None) -> tuple:
         problem.budget.astype(np.float64),
         problem.fixed_time.astype(np.float64),
         np.ascontiguousarray(allowed, dtype=np.bool_),
-        np.ascontiguousarray(near, dtype=np.int64),
+        nearest(problem.xy, min(NEIGHBOURS, max(n - 1, 0))),
     )
+
+
+def nearest(xy: np.ndarray, k: int) -> np.ndarray:
+    """(n, k) indices of each point's ``k`` nearest other points, by distance then index (a k-d
+    tree query, not a sort of the (n, n) matrix: 10,000 sensors give 3,000+ nodes)."""
+    n = len(xy)
+    if k == 0:
+        return np.zeros((n, 0), dtype=np.int64)
+    dist, idx = cKDTree(xy).query(xy, k=k + 1)
+    own = idx == np.arange(n)[:, None]
+    own[~own.any(axis=1), -1] = True  # a row whose own point was crowded out by coincident ones
+    dist, idx = dist[~own].reshape(n, k), idx[~own].reshape(n, k)
+    order = np.lexsort((idx, dist), axis=1)
+    return np.ascontiguousarray(np.take_along_axis(idx, order, 1), dtype=np.int64)
 
 
 @njit(cache=True)
