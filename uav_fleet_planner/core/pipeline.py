@@ -62,6 +62,11 @@ GROUPS_SHARE = 0.5
 EMPTY_PLAN_NOTE = "time limit too short for a first feasible plan: the routes are empty (trivially feasible)"
 
 
+#: Seconds per entry of the search's (n + 2q)^2 distance matrix, allocation included: 4-25 ns
+#: measured on 3,440 nodes (the first allocation of the 95 MB is the slowest).
+MATRIX_SECONDS_PER_ENTRY = 2e-8
+
+
 def plan_reserve(problem: Problem, limit: float) -> float:
     """Seconds kept back from the search for the local-search pass under way at the deadline and
     for turning the routes into a :class:`Plan`: 1 ms per collection point (10,000 sensors x 50
@@ -69,15 +74,33 @@ def plan_reserve(problem: Problem, limit: float) -> float:
     return min(0.02 + 1e-3 * problem.n, 0.2 * limit)
 
 
+def matrix_seconds(problem: Problem) -> float:
+    """Predicted seconds to build the search's distance matrix of ``problem``."""
+    return MATRIX_SECONDS_PER_ENTRY * (problem.n + 2 * problem.q) ** 2
+
+
+def search_end(settings: PlannerSettings, started: float, problem: Problem) -> float | None:
+    """perf_counter time at which the search must stop: the limit less :func:`plan_reserve`."""
+    end = settings.deadline(started)
+    return None if end is None else end - plan_reserve(problem, settings.search.time_limit)
+
+
+def groups_deadline(settings: PlannerSettings, started: float, problem: Problem) -> float | None:
+    """When the SN-groups must be done: by :data:`GROUPS_SHARE` of the limit, and early enough to
+    leave the search time to build its distance matrix."""
+    end = search_end(settings, started, problem)
+    return None if end is None else min(settings.deadline(started, GROUPS_SHARE), end - matrix_seconds(problem))
+
+
 def search_within(settings: PlannerSettings, started: float, problem: Problem, groups: list[list[int]],
                   **kwargs) -> tuple[Routes, list, str]:
     """:func:`solve` in what is left of the time limit since ``started`` less :func:`plan_reserve`:
     the routes, their history and the plan's note (:data:`EMPTY_PLAN_NOTE` when the time ran
-    out with something to visit and nothing planned). With no time left a ``warm_start`` (a
-    re-plan's previous routes) is still repaired and returned, rather than nothing."""
-    end = settings.deadline(started)
-    end = None if end is None else end - plan_reserve(problem, settings.search.time_limit)
-    if end is not None and time.perf_counter() >= end and kwargs.get("warm_start") is None:
+    out with something to visit and nothing planned, or when what is left would not even build the
+    search's distance matrix). With no time left a ``warm_start`` (a re-plan's previous routes)
+    is still repaired and returned, rather than nothing."""
+    end = search_end(settings, started, problem)
+    if end is not None and time.perf_counter() + matrix_seconds(problem) >= end and kwargs.get("warm_start") is None:
         empty: Routes = [[] for _ in range(problem.q)]
         return empty, [], EMPTY_PLAN_NOTE if problem.n and problem.q else ""
     result = solve(problem, settings.search_until(end), groups=groups, **kwargs)
@@ -129,7 +152,7 @@ def plan_mission(scenario: Scenario, settings: PlannerSettings, plan_id: int = 0
     seed = settings.search.seed
     cps = collection_points(scenario, seed, deadline=settings.deadline(started, CP_SHARE))
     problem = build_problem(scenario, cps)
-    groups = sn_groups(problem, cps, seed, deadline=settings.deadline(started, GROUPS_SHARE))
+    groups = sn_groups(problem, cps, seed, deadline=groups_deadline(settings, started, problem))
     routes, history, note = search_within(settings, started, problem, groups, stop=stop, progress=progress)
     half = [u.t0_s / 2 for u in scenario.uavs]
     return make_plan(scenario, settings, plan_id, cps, problem, routes, groups,

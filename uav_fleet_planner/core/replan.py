@@ -16,7 +16,7 @@ from typing import Callable
 import numpy as np
 
 from .collection_points import CollectionPoint, collection_points
-from .pipeline import CP_SHARE, GROUPS_SHARE, PlannerSettings, build_problem, make_plan, search_within, sn_groups
+from .pipeline import CP_SHARE, PlannerSettings, build_problem, groups_deadline, make_plan, search_within, sn_groups
 from .plan import Plan
 from .scenario import Scenario, ScenarioError, Sensor
 
@@ -102,7 +102,7 @@ def replan(scenario: Scenario, previous: Plan, state: FleetState, settings: Plan
         budgets=np.array([max(0.0, st.battery_s - u.reserve_s) for st, u in zip(live, uavs)]),
         fixed_times=np.array([t + u.t0_s / 2 for t, u in zip(takeoff, uavs)]),
     )
-    groups = sn_groups(problem, cps, settings.search.seed, deadline=settings.deadline(started, GROUPS_SHARE))
+    groups = sn_groups(problem, cps, settings.search.seed, deadline=groups_deadline(settings, started, problem))
     warm = [previous_route.get(u.id, []) for u in uavs]  # the search repairs what no longer fits
     routes, history, note = search_within(settings, started, problem, groups, warm_start=warm, stop=stop,
                                           progress=progress)
