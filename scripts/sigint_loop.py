@@ -2,9 +2,13 @@
 
 Each run starts the installed sim_clock, planner, coordinator and one uav_proxy per UAV of the
 scenario as separate processes (own state folder, ``new_mission``), waits a random 0.5-``--max-wait``
-wall seconds (start-up, first plan, mid-flight), sends SIGINT to all at once and waits for them.
-Prints, per node kind, the runs, exits with code 0, other codes and runs whose stderr holds a
-Python traceback. Run it on loopback: ``scripts/loopback.sh python scripts/sigint_loop.py --runs 30``.
+wall seconds (start-up, first plan, mid-flight), sends SIGINT to all at once and waits for them;
+one still running 20 s later gets a second SIGINT, and is killed 10 s after that. Odd runs start
+the processes as a terminal does (SIGINT default), even runs as a bash script's background jobs
+(``planner &``: SIGINT ignored at exec, which a node overrides once its handler is installed).
+Prints, per start and node kind, the processes, exits with code 0 on the first signal, those
+that needed a second, other exit codes and runs whose stderr holds a Python traceback. Run it on
+loopback: ``scripts/loopback.sh python scripts/sigint_loop.py --runs 40``.
 """
 
 from __future__ import annotations
@@ -38,24 +42,36 @@ def fleet_commands(scenario: Path, state_dir: str) -> list[tuple[str, list[str]]
     return commands
 
 
-def one_run(scenario: Path, wait_s: float) -> list[tuple[str, int, bool]]:
-    """(node kind, exit code, traceback seen) of every process of one run."""
+def _ignore_sigint() -> None:
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+def one_run(scenario: Path, wait_s: float, sigint_ignored: bool) -> list[tuple[str, int, bool, int]]:
+    """(node kind, exit code, traceback seen, SIGINTs sent) of every process of one run."""
     with tempfile.TemporaryDirectory(prefix="sigint_loop_") as state_dir:
-        procs = [(kind, subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True))
+        procs = [(kind, subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,
+                                         preexec_fn=_ignore_sigint if sigint_ignored else None))
                  for kind, cmd in fleet_commands(scenario, state_dir)]
         time.sleep(wait_s)
         for _, p in procs:
             p.send_signal(signal.SIGINT)
         results = []
         for kind, p in procs:
+            sent = 1
             try:
                 _, err = p.communicate(timeout=20)
             except subprocess.TimeoutExpired:
-                p.kill()
-                _, err = p.communicate()
-            results.append((kind, p.returncode, "Traceback" in err))
-            if p.returncode != 0 or "Traceback" in err:
-                print(f"  {kind}: exit {p.returncode} after {wait_s:.1f} s: {err.strip().splitlines()[-1:]}")
+                p.send_signal(signal.SIGINT)
+                sent = 2
+                try:
+                    _, err = p.communicate(timeout=10)
+                except subprocess.TimeoutExpired:
+                    p.kill()
+                    _, err = p.communicate()
+            results.append((kind, p.returncode, "Traceback" in err, sent))
+            if p.returncode != 0 or "Traceback" in err or sent > 1:
+                print(f"  {kind}: exit {p.returncode} after {wait_s:.1f} s, {sent} SIGINT: "
+                      f"{err.strip().splitlines()[-1:]}")
         return results
 
 
@@ -67,19 +83,26 @@ def main() -> None:
     parser.add_argument("--scenario", type=Path, default=SCENARIO)
     args = parser.parse_args()
     rng = random.Random(args.seed)
-    runs, ok, bad_code, tracebacks = Counter(), Counter(), Counter(), Counter()
-    started = time.monotonic()
+    runs, ok, second, bad_code, tracebacks = Counter(), Counter(), Counter(), Counter(), Counter()
+    started, load = time.monotonic(), os.getloadavg()[0]
     for n in range(args.runs):
-        for kind, code, tb in one_run(args.scenario, rng.uniform(0.5, args.max_wait)):
-            runs[kind] += 1
-            ok[kind] += code == 0 and not tb
-            bad_code[kind] += code != 0
-            tracebacks[kind] += tb
-        print(f"run {n + 1}/{args.runs} done")
-    print(f"\n{args.runs} runs in {time.monotonic() - started:.0f} s, load {os.getloadavg()[0]:.1f}")
-    print(f"{'node':<12} {'processes':>9} {'exit 0':>7} {'exit != 0':>9} {'traceback':>9}")
-    for kind in runs:
-        print(f"{kind:<12} {runs[kind]:>9} {ok[kind]:>7} {bad_code[kind]:>9} {tracebacks[kind]:>9}")
+        start = "SIGINT ignored" if n % 2 else "terminal"
+        for kind, code, tb, sent in one_run(args.scenario, rng.uniform(0.5, args.max_wait), n % 2 == 1):
+            key = (start, kind)
+            runs[key] += 1
+            ok[key] += code == 0 and not tb and sent == 1
+            second[key] += sent > 1
+            bad_code[key] += code != 0
+            tracebacks[key] += tb
+        print(f"run {n + 1}/{args.runs} ({start}) done")
+    print(f"\n{args.runs} runs in {time.monotonic() - started:.0f} s, load {load:.1f} at the start, "
+          f"{os.getloadavg()[0]:.1f} at the end")
+    print(f"{'start':<15} {'node':<12} {'processes':>9} {'exit 0':>7} {'2nd SIGINT':>10} {'exit != 0':>9} "
+          f"{'traceback':>9}")
+    for start, kind in runs:
+        key = (start, kind)
+        print(f"{start:<15} {kind:<12} {runs[key]:>9} {ok[key]:>7} {second[key]:>10} {bad_code[key]:>9} "
+              f"{tracebacks[key]:>9}")
 
 
 if __name__ == "__main__":

@@ -27,6 +27,10 @@ if [ -f "$_uav_venv/share/ament_index/resource_index/packages/rclpy" ] && [ -f "
     _uav_prepend LD_LIBRARY_PATH "$_uav_lib"
   done
   export ROS_AUTOMATIC_DISCOVERY_RANGE="${ROS_AUTOMATIC_DISCOVERY_RANGE:-LOCALHOST}"
+  # LD_LIBRARY_PATH now holds what the wheels' ros_wheels_bootstrapper .pth would re-exec every
+  # Python process to set: tell it so, which halves each start-up (and a node's first moments,
+  # in which a Ctrl-C to a process started with SIGINT ignored is lost, see nodes/entry.py)
+  export _ROS_WHEELS_BOOTSTRAP_COMPLETE=1
 fi
 unset _uav_now _uav_python _uav_venv _uav_version _uav_site _uav_lib
 unset -f _uav_prepend

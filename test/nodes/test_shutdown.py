@@ -21,6 +21,11 @@ def _start(executable: str, *ros_args: str) -> subprocess.Popen:
                             stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
 
 
+def _ignore_sigint() -> None:
+    """What a non-interactive bash does for a background job (``planner &`` in a script)."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
 def _wait_for(proc: subprocess.Popen, text: str, timeout: float = 60.0) -> list[str]:
     """Lines of the process's output up to the first holding ``text``."""
     lines, deadline = [], time.monotonic() + timeout
@@ -63,3 +68,24 @@ def test_the_planner_exits_0_when_stopped_during_its_first_plan() -> None:
         proc.kill()
     out = "".join(lines) + out
     assert proc.returncode == 0 and "Traceback" not in out and "plan 0" not in out, out[-2000:]
+
+
+@pytest.mark.parametrize("when, ready", [("planning", "scenario 'mount_dandenong_128'"), ("idle", "plan 0")])
+def test_a_planner_started_with_sigint_ignored_exits_0_on_the_first_sigint(when, ready) -> None:
+    """A bash script's ``planner & ...; kill -INT $!`` starts the node with SIGINT ignored (SIG_IGN
+    inherited through exec); one SIGINT still ends it with exit 0, during the first plan (200
+    generations of the default scenario, seconds of numba kernels) and once it spins idle."""
+    proc = subprocess.Popen([str(LIB / "planner"), "--ros-args", "-p", "new_mission:=true"],
+                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, preexec_fn=_ignore_sigint)
+    try:
+        lines = _wait_for(proc, ready)
+        proc.send_signal(signal.SIGINT)
+        try:
+            out, _ = proc.communicate(timeout=20)
+        except subprocess.TimeoutExpired:
+            pytest.fail(f"the planner ({when}) did not exit within 20 s of the first SIGINT")
+    finally:
+        proc.kill()
+    out = "".join(lines) + out
+    assert proc.returncode == 0 and "Traceback" not in out, out[-2000:]
+    assert ("plan 0" in out) == (when == "idle"), out[-2000:]

@@ -322,11 +322,11 @@ def run_node(node_class, name: str, config_errors: tuple[type[BaseException], ..
         return 0
     stop = received  # signals since start-up, also those a library swallowed during imports
     previous = {sig: signal.getsignal(sig) for sig in (signal.SIGINT, signal.SIGTERM)}
-    rclpy.init(args=argv, signal_handler_options=SignalHandlerOptions.NO)
     node, executor, code = None, None, 0
-    for sig in previous:  # during start-up (a first plan may take seconds) both interrupt it
+    for sig in previous:  # during start-up (rcl_init, a first plan may take seconds) both interrupt it
         signal.signal(sig, interrupt)
     try:
+        rclpy.init(args=argv, signal_handler_options=SignalHandlerOptions.NO)
         node = node_class()
         for sig in previous:
             signal.signal(sig, lambda signum, frame: stop.append(signum))
