@@ -3,7 +3,9 @@
 Runs the core pipeline (collection points, priority k-means, DE search) on the scenario named
 by ``scenario_file`` (the built-in Mount Dandenong scenario when empty), serves
 ``planner/replan`` and re-plans when ``fleet/sensor_updates`` reports sensors added or dead.
-The first plan is made in the constructor, so the node serves nothing until it is published.
+The first plan is made in the constructor, so the node serves nothing until it is published;
+before it every compiled search kernel is loaded (:func:`.core.search.warm_up`), so that no
+time-limited plan, the first re-plan included, is charged for loading or compiling one.
 Every plan, and the sensors added or dead, are committed to its mission store before they are
 published: a restarted planner republishes its latest plan and numbers the next one after it.
 
@@ -44,6 +46,7 @@ from ..core.pipeline import PlannerSettings, plan_mission
 from ..core.plan import Plan, plan_from_json, plan_to_json
 from ..core.replan import FleetState, UavState, battery_to_plan_with, replan
 from ..core.scenario import MAX_SENSORS, Scenario, ScenarioError, Sensor, Uav, load_scenario
+from ..core.search import warm_up
 from ..core.search.settings import Algorithm, Mode, SearchSettings
 from ..core.vehicle import TERMINAL_STATES, VehicleState
 from ..mission_store import StoreError
@@ -116,6 +119,7 @@ class PlannerNode(Node):
         self.create_timer(0.05, self.flush_sensor_updates, clock=Clock(clock_type=ClockType.STEADY_TIME))
         self.campaign = CampaignRunner.attach(self, self.store, self.scenario, self.publish)
 
+        warm_up()  # every compiled kernel loaded now, so no time-limited plan pays for it
         if self.plans:
             self.get_logger().info(f"resumed with plan {self.plans[-1].plan_id} of {len(self.plans)}")
             self.publish(self.plans.pop())
@@ -244,6 +248,7 @@ class PlannerNode(Node):
         self.publish(plan)
 
     def on_replan(self, request: Replan.Request, response: Replan.Response) -> Replan.Response:
+        started = time.monotonic()
         problem, statuses = self._check_request(request)
         if problem:
             response.success, response.message = False, problem
@@ -260,6 +265,7 @@ class PlannerNode(Node):
             self.get_logger().info(f"re-plan request ({request.reason or 'no reason given'}): {response.message}")
             return response
         try:
+            checked = time.monotonic()
             plan = self.replan(out, collected, statuses)
         except ScenarioError as e:
             response.success, response.message = False, f"re-plan failed: {e}"
@@ -267,7 +273,11 @@ class PlannerNode(Node):
             self.diagnostics.set(WARN, response.message)
             return response
         self.get_logger().info(f"re-plan requested ({request.reason or 'no reason given'}): {why}")
+        planned = time.monotonic()
         response.plan = self.publish(plan)
+        self.get_logger().info(f"re-plan {plan.plan_id} served in {time.monotonic() - started:.3f} s: request "
+                               f"checks {checked - started:.3f} s, re-plan {planned - checked:.3f} s, publish "
+                               f"{time.monotonic() - planned:.3f} s")
         response.success = True
         response.message = f"plan {plan.plan_id}: {len(plan.abandoned)} sensors abandoned"
         return response
