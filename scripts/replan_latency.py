@@ -38,7 +38,7 @@ from uav_fleet_planner.nodes import interfaces as itf
 ROOT = Path(__file__).resolve().parents[1]
 LIB = ROOT / "install" / "uav_fleet_planner" / "lib" / "uav_fleet_planner"
 SERVED = re.compile(r"re-plan (\d+) served in ([\d.]+) s: request checks ([\d.]+) s, re-plan ([\d.]+) s, "
-                    r"publish ([\d.]+) s")
+                    r"store and fleet/plan ([\d.]+) s, routes, network, markers ([\d.]+) s")
 
 
 class Fleet(Node):
@@ -144,8 +144,8 @@ def main() -> int:
                 m = served.get(expected)
                 rows.append((uav_id, expected, latency, *((float(x) for x in m.groups()[1:]) if m else ())))
                 print(f"  {uav_id} failed -> plan {expected} on fleet/plan after {latency:.3f} s"
-                      + (f" (planner: served in {m[2]} s = checks {m[3]} + re-plan {m[4]} + publish {m[5]})"
-                         if m else ""), flush=True)
+                      + (f" (planner: checks {m[3]} s, re-plan {m[4]} s, store and fleet/plan {m[5]} s; then "
+                         f"routes, network, markers {m[6]} s)" if m else ""), flush=True)
         finally:
             for p in procs:
                 p.send_signal(2)
@@ -162,12 +162,14 @@ def main() -> int:
     print(f"\n{scenario.name}, {len(rows)} failures, replan_time_limit_s {args.limit:g}: failure -> new plan "
           f"median {statistics.median(latencies):.3f} s, max {max(latencies):.3f} s (budget {args.limit + 0.3:g} s); "
           f"load {load_start:.1f} at the start, {os.getloadavg()[0]:.1f} at the end")
-    full = [r for r in rows if len(r) == 7]
+    full = [r for r in rows if len(r) == 8]
     if full:
-        print("planner medians: served {:.3f} s = checks {:.3f} + re-plan {:.3f} + publish {:.3f}; "
-              "outside the planner (coordinator, DDS) {:.3f} s".format(
-                  *(statistics.median(r[i] for r in full) for i in (3, 4, 5, 6)),
-                  statistics.median(r[2] - r[3] for r in full)))
+        print("medians: planner request checks {:.3f} s, re-plan {:.3f} s, store and fleet/plan {:.3f} s; the rest "
+              "(coordinator: status to request; DDS; this subscriber) {:.3f} s; after fleet/plan the planner "
+              "publishes routes, network, markers in {:.3f} s".format(
+                  *(statistics.median(r[i] for r in full) for i in (4, 5, 6)),
+                  statistics.median(r[2] - r[4] - r[5] - r[6] for r in full),
+                  statistics.median(r[7] for r in full)))
     return 0
 
 

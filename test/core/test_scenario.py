@@ -220,3 +220,12 @@ def test_oversized_files_and_sensor_counts_are_refused_with_the_limit(tmp_path, 
     d = copy.deepcopy(tiny_dict)
     d["sensors"] = [dict(d["sensors"][0], id=i) for i in range(MAX_SENSORS + 1)]
     assert _error(d) == f"s.yaml: sensors: {MAX_SENSORS + 1} sensors, more than the limit of {MAX_SENSORS}"
+
+
+def test_to_geodetic_many_gives_to_geodetic_of_each_point() -> None:
+    """The vectorised conversion (the network message's 1,000 sensors) equals the one-point one."""
+    sc = load_scenario(FIXTURES / "tiny.yaml")
+    points = [(s.x, s.y) for s in sc.sensors] + [(sc.x_max, sc.y_min)]
+    assert sc.to_geodetic_many(points) == [sc.to_geodetic(x, y) for x, y in points]
+    assert sc.to_geodetic_many(points[:1]) == [sc.to_geodetic(*points[0])]
+    assert sc.to_geodetic_many([]) == []

@@ -15,8 +15,9 @@ import re
 from dataclasses import dataclass, field
 from functools import cached_property
 from pathlib import Path
-from typing import Any, Iterable
+from typing import Any, Iterable, Sequence
 
+import numpy as np
 import pymap3d
 import yaml
 
@@ -234,6 +235,14 @@ class Scenario:
         """(lat, lon) in degrees of local ENU ``(x, y)`` metres."""
         lat, lon, _ = pymap3d.enu2geodetic(x, y, 0.0, self.origin_lat, self.origin_lon, self.origin_alt)
         return float(lat), float(lon)
+
+    def to_geodetic_many(self, xy: Sequence[tuple[float, float]]) -> list[tuple[float, float]]:
+        """:meth:`to_geodetic` of many points in one vectorised call (the same values, far faster)."""
+        if not xy:
+            return []
+        x, y = np.asarray(xy, dtype=float).T
+        lat, lon, _ = pymap3d.enu2geodetic(x, y, 0.0, self.origin_lat, self.origin_lon, self.origin_alt)
+        return [(float(a), float(b)) for a, b in zip(np.atleast_1d(lat), np.atleast_1d(lon))]
 
     def to_local(self, lat: float, lon: float) -> tuple[float, float]:
         """Local ENU ``(x, y)`` metres of (lat, lon) degrees."""

@@ -235,6 +235,8 @@ class CoordinatorNode(Node):
         checkable = state in FLYING_ROUTE and msg.plan_id == self.ledger.plan_id
         self.detector.observe(uav_id, state, msg.battery_s, time.monotonic(),
                               self.route_need(msg) if checkable else None, msg.detail)
+        if state in (VehicleState.FAILED, VehicleState.LOST) and uav_id not in self.dropped:
+            self.check()  # dropped and re-planned now, not at the next check tick (up to 1/check_rate_hz later)
 
     def on_sensor_data(self, topic_uav: str, msg: SensorData) -> None:
         """An upload report: kept in the ledger with its bytes (only from the UAV's own topic)."""

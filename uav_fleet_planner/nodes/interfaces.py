@@ -166,8 +166,8 @@ def path_msg(route: Route) -> Path:
 def network_msg(scenario: Scenario, cps: list[CollectionPoint], stamp: Time) -> SensorNetwork:
     """The sensor network and its collection points."""
     sensors = []
-    for s in scenario.sensors:
-        lat, lon = scenario.to_geodetic(s.x, s.y)
+    geodetic = scenario.to_geodetic_many([(s.x, s.y) for s in scenario.sensors])
+    for s, (lat, lon) in zip(scenario.sensors, geodetic):
         sensors.append(SensorNode(
             id=int(s.id), position=point(s.x, s.y), latitude=float(lat), longitude=float(lon),
             data_priority=float(s.data_priority), priority=float(s.rho), read_cycle_s=float(s.read_cycle_s),
@@ -175,8 +175,7 @@ def network_msg(scenario: Scenario, cps: list[CollectionPoint], stamp: Time) -> 
             data_bytes=int(s.data_bytes), alive=bool(s.alive),
         ))
     points = []
-    for c in cps:
-        lat, lon = scenario.to_geodetic(c.x, c.y)
+    for c, (lat, lon) in zip(cps, scenario.to_geodetic_many([(c.x, c.y) for c in cps])):
         points.append(CollectionPointMsg(
             id=int(c.id), position=point(c.x, c.y), latitude=float(lat), longitude=float(lon),
             sensor_ids=[int(i) for i in c.sensor_ids], hover_s=float(c.hover_s), priority=float(c.priority),

@@ -103,6 +103,7 @@ class PlannerNode(Node):
         self._staged_died: set[int] = set()
         self._burst = (0.0, 0.0)  # wall times of the first and the latest staged update
         self._refused = 0
+        self.plan_sent = 0.0  # monotonic time the latest plan went out on fleet/plan
         self.clock_watch = ClockWatch(self)
 
         self.plan_pub = self.create_publisher(FleetPlan, itf.FLEET_PLAN, itf.LATCHED)
@@ -157,6 +158,7 @@ class PlannerNode(Node):
         routes = itf.route_msgs(scenario, plan, stamp)
         msg = itf.fleet_plan_msg(scenario, plan, stamp)
         self.plan_pub.publish(msg)
+        self.plan_sent = time.monotonic()
         for uav_id, route in routes.items():
             self.route_pubs[uav_id].publish(route)
             self.path_pubs[uav_id].publish(itf.path_msg(route))
@@ -276,8 +278,9 @@ class PlannerNode(Node):
         planned = time.monotonic()
         response.plan = self.publish(plan)
         self.get_logger().info(f"re-plan {plan.plan_id} served in {time.monotonic() - started:.3f} s: request "
-                               f"checks {checked - started:.3f} s, re-plan {planned - checked:.3f} s, publish "
-                               f"{time.monotonic() - planned:.3f} s")
+                               f"checks {checked - started:.3f} s, re-plan {planned - checked:.3f} s, store and "
+                               f"fleet/plan {self.plan_sent - planned:.3f} s, routes, network, markers "
+                               f"{time.monotonic() - self.plan_sent:.3f} s")
         response.success = True
         response.message = f"plan {plan.plan_id}: {len(plan.abandoned)} sensors abandoned"
         return response
