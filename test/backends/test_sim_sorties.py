@@ -1,5 +1,7 @@
 """A sim vehicle flies a campaign's sorties: landed, it takes the next route recharged."""
 
+from dataclasses import replace
+
 from uav_fleet_planner.core.vehicle import VehicleState as S
 
 from .test_sim import flown, make_sim, route, wp
@@ -11,7 +13,7 @@ def test_landed_vehicle_takes_the_next_sortie_recharged():
     sim = flown(make_sim(), route(wp(0, 100, 0, 1)), 0)
     first = sim.step(400)
     assert first.state == S.LANDED and first.collected == [1] and first.battery_s < 1000
-    sim.field.update(1, 1000.0, True)  # the buffer has filled again by the next launch
+    sim.field.update(replace(sim.field.sensor(1), data_bytes=1000.0))  # the buffer has filled again by the next launch
     sim.load_route(route(wp(0, 100, 0, 1), plan_id=2), 500)
     ready = sim.step(500)
     assert ready.state == S.IDLE and ready.battery_s == 1000 and ready.collected == []

@@ -2,7 +2,8 @@
 
 A sensor sleeps until it hears a hello from a UAV within ``link_range_m`` (horizontal
 distance), answers, and uploads its buffer at ``link_rate_Bps`` over the line-of-sight link.
-Everything is deterministic; the node builds the field from the scenario.
+Everything is deterministic; the node builds the field from the scenario and keeps it to
+the planner's network (sensors added or dead at run time).
 """
 
 from __future__ import annotations
@@ -86,11 +87,13 @@ class SensorField:
         data, s.data_bytes = s.data_bytes, 0.0
         return data
 
-    def update(self, sensor_id: int, data_bytes: float, alive: bool) -> None:
-        """Set what a known sensor holds and whether it lives (unknown ids are ignored)."""
-        s = self._sensors.get(sensor_id)
-        if s is not None:
-            s.data_bytes, s.alive = float(data_bytes), bool(alive)
+    def __contains__(self, sensor_id: int) -> bool:
+        return sensor_id in self._sensors
+
+    def update(self, sensor: SimulatedSensor) -> None:
+        """Set what a sensor holds, where it is and whether it lives; an unknown id joins the
+        field (a sensor added to the network at run time)."""
+        self._sensors[sensor.id] = replace(sensor, data_bytes=float(sensor.data_bytes), alive=bool(sensor.alive))
 
     def kill(self, sensor_id: int) -> None:
         """The sensor stops answering hellos."""

@@ -271,7 +271,8 @@ class SimBackend:
         self.uploads = [Upload(**u) for u in snap["uploads"]]
         self._recalled = bool(snap.get("recalled", False))
         for sid in self._collected:
-            self.field.collect(sid)
+            if sid in self.field:  # a sensor added at run time joins again with the network
+                self.field.collect(sid)
 
     @property
     def link_ok(self) -> bool:

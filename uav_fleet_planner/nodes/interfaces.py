@@ -17,7 +17,7 @@ from __future__ import annotations
 import math
 import signal
 import sys
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Sequence
 
 from builtin_interfaces.msg import Time
 from geometry_msgs.msg import Point, Pose, PoseStamped, Quaternion
@@ -163,12 +163,13 @@ def path_msg(route: Route) -> Path:
     return Path(header=route.header, poses=poses)
 
 
-def network_msg(scenario: Scenario, cps: list[CollectionPoint], stamp: Time) -> SensorNetwork:
-    """The sensor network and its collection points."""
-    sensors = []
-    for s in scenario.sensors:
+def network_msg(scenario: Scenario, cps: list[CollectionPoint], stamp: Time,
+                sensors: Sequence[Sensor] | None = None) -> SensorNetwork:
+    """The sensor network (``sensors``, default the scenario's) and its collection points."""
+    nodes = []
+    for s in scenario.sensors if sensors is None else sensors:
         lat, lon = scenario.to_geodetic(s.x, s.y)
-        sensors.append(SensorNode(
+        nodes.append(SensorNode(
             id=int(s.id), position=point(s.x, s.y), latitude=float(lat), longitude=float(lon),
             data_priority=float(s.data_priority), priority=float(s.rho), read_cycle_s=float(s.read_cycle_s),
             residual_energy=float(s.residual_energy), buffer_fill=float(s.buffer_fill),
@@ -184,7 +185,7 @@ def network_msg(scenario: Scenario, cps: list[CollectionPoint], stamp: Time) -> 
     return SensorNetwork(
         header=header(stamp), scenario_name=scenario.name, origin_latitude=scenario.origin_lat,
         origin_longitude=scenario.origin_lon, origin_altitude=scenario.origin_alt,
-        link_range_m=float(scenario.link_range_m), sensors=sensors, collection_points=points,
+        link_range_m=float(scenario.link_range_m), sensors=nodes, collection_points=points,
     )
 
 

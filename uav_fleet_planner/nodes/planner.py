@@ -26,7 +26,7 @@ from __future__ import annotations
 
 import sys
 import time
-from dataclasses import asdict
+from dataclasses import asdict, replace
 from functools import partial
 
 from nav_msgs.msg import Path
@@ -156,8 +156,8 @@ class PlannerNode(Node):
         for uav_id, route in routes.items():
             self.route_pubs[uav_id].publish(route)
             self.path_pubs[uav_id].publish(itf.path_msg(route))
-        sensors = [*scenario.sensors, *self.added]
-        self.network_pub.publish(itf.network_msg(scenario, plan_collection_points(sensors, plan), stamp))
+        sensors = [replace(s, alive=False) if s.id in self.died else s for s in (*scenario.sensors, *self.added)]
+        self.network_pub.publish(itf.network_msg(scenario, plan_collection_points(sensors, plan), stamp, sensors))
         self.markers_pub.publish(itf.markers_msg(scenario, plan, routes, stamp))
         if self.campaign is not None:
             self.campaign.noted(plan)

@@ -322,9 +322,11 @@ class UavProxyNode(Node):
 
     def on_network(self, msg: SensorNetwork) -> None:
         """The planner's sensor network: a sim vehicle's sensors hold what it says (in a campaign,
-        the data waiting at the sortie's launch) and die when it says so."""
+        the data waiting at the sortie's launch), die when it says so, and a sensor added at run
+        time joins the simulated field."""
         for s in msg.sensors:
-            self.backend.field.update(int(s.id), float(s.data_bytes), bool(s.alive))
+            self.backend.field.update(SimulatedSensor(int(s.id), float(s.position.x), float(s.position.y),
+                                                      float(s.data_bytes), bool(s.alive)))
 
     def _apply_pending(self) -> None:
         route, self._pending = self._pending, None

@@ -1,0 +1,43 @@
+"""Sensors that change at run time on a live graph: an ADDED sensor is read by a sim proxy, and a
+read that fails leaves its sensor to a re-plan (issue 8, smallest size that shows it)."""
+
+from __future__ import annotations
+
+from rclpy.node import Node
+
+from uav_fleet_msgs.msg import SensorNetworkUpdate, SensorNode
+from uav_fleet_planner.core.ledger import SensorState as Ledger
+from uav_fleet_planner.nodes import interfaces as itf
+
+from .test_mission import _no_sensor_lost
+from .test_restarts import _collected_once, _graph
+
+NEW_ID = 5001
+
+
+def _added(sensor_id: int, x: float, y: float) -> SensorNetworkUpdate:
+    sensor = SensorNode(id=sensor_id, priority=100.0, buffer_fill=0.5, residual_energy=1.0, alive=True)
+    sensor.position.x, sensor.position.y = x, y
+    return SensorNetworkUpdate(event=SensorNetworkUpdate.ADDED, sensor=sensor)
+
+
+def test_a_sensor_added_mid_mission_is_read_by_a_sim_proxy(ros_graph) -> None:
+    """ADD one sensor beside the dock once the UAVs fly: the re-plan puts it on a route, that sim
+    proxy reads it (it joined its simulated field through /fleet/network), and the coordinator's
+    ledger and upload records say collected."""
+    g = _graph(ros_graph)
+    coordinator, recorder = g["coordinator"], g["recorder"]
+    probe = ros_graph.add(Node("add_probe", context=ros_graph.context))
+    pub = probe.create_publisher(SensorNetworkUpdate, itf.FLEET_SENSOR_UPDATES, itf.SENSOR_UPDATES)
+    assert ros_graph.spin_until(lambda: coordinator.ledger.counts()["collected"] >= 1, timeout=60)
+    pub.publish(_added(NEW_ID, 1000.0, 960.0))
+    assert ros_graph.spin_until(lambda: any(NEW_ID in u.sensor_ids for u in g["planner"].plans[-1].uavs),
+                                timeout=20), "the re-plan left the new sensor off every route"
+    assert ros_graph.spin_until(lambda: recorder.finished, timeout=90)
+    _no_sensor_lost(recorder.progress)
+    record = coordinator.ledger.get(NEW_ID)
+    assert record.state == Ledger.COLLECTED, record
+    assert _collected_once(recorder)[NEW_ID] == record.uav_id
+    assert NEW_ID in g[record.uav_id].backend.field
+    uploads = {u.sensor_id: u for u in coordinator.store.uploads()}
+    assert uploads[NEW_ID].uav_id == record.uav_id and uploads[NEW_ID].data_bytes > 0
