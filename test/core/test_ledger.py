@@ -123,3 +123,15 @@ def test_never_lose_a_sensor_on_random_operations(seed):
     assert all(r.reason for r in rows if r.state == X)
     assert all(r.uav_id and r.time >= 0 for r in rows if r.state == C)
     assert {r.sensor_id for r in rows if r.state == C} == set(collected)
+
+
+def test_abandon_gives_up_only_a_pending_sensor() -> None:
+    """A sensor missed too often is abandoned with its reason; an assigned or collected one is not."""
+    led = SensorLedger.from_sensor_ids([1, 2, 3])
+    led.apply_plan(0, {"uav_1": [1, 2, 3]}, {})
+    led.mark_collected("uav_1", [3], 5.0)
+    assert led.mark_missed("uav_1", 1, "sensor 1 dead", plan_id=0)
+    assert led.abandon(1, "not read: missed 2 times")
+    assert not led.abandon(2, "x") and not led.abandon(3, "x")
+    assert (led.get(1).state, led.get(1).reason) == (SensorState.ABANDONED, "not read: missed 2 times")
+    assert led.get(2).state == SensorState.ASSIGNED and led.get(3).state == SensorState.COLLECTED

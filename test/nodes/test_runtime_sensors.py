@@ -3,6 +3,8 @@ read that fails leaves its sensor to a re-plan (issue 8, smallest size that show
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 from rclpy.node import Node
 
 from uav_fleet_msgs.msg import SensorNetworkUpdate, SensorNode
@@ -41,3 +43,26 @@ def test_a_sensor_added_mid_mission_is_read_by_a_sim_proxy(ros_graph) -> None:
     assert NEW_ID in g[record.uav_id].backend.field
     uploads = {u.sensor_id: u for u in coordinator.store.uploads()}
     assert uploads[NEW_ID].uav_id == record.uav_id and uploads[NEW_ID].data_bytes > 0
+
+
+def test_a_failed_read_is_replanned_not_left_to_the_mission_end(ros_graph) -> None:
+    """A sensor that does not answer uav_1 (dead in its simulated field only) goes back to the
+    re-plan: it ends collected by someone, or abandoned with the true reason, never "mission ended"."""
+    g = _graph(ros_graph)
+    coordinator, recorder, planner = g["coordinator"], g["recorder"], g["planner"]
+    assert ros_graph.spin_until(lambda: coordinator.ledger.counts()["collected"] >= 1, timeout=60)
+    route = planner.plans[-1].uav("uav_1").sensor_ids
+    victim = route[-1]
+    assert coordinator.ledger.get(victim).state == Ledger.ASSIGNED
+    field = g["uav_1"].backend.field
+    field.update(replace(field.sensor(victim), alive=False))
+    plans_before = len(planner.plans)
+    assert ros_graph.spin_until(lambda: recorder.finished, timeout=90)
+    _no_sensor_lost(recorder.progress)
+    record = coordinator.ledger.get(victim)
+    assert record.state in (Ledger.COLLECTED, Ledger.ABANDONED), record
+    assert "mission ended" not in record.reason, record
+    assert "missed by uav_1" in record.note, record
+    assert len(planner.plans) > plans_before, "the miss was not re-planned"
+    if record.state == Ledger.ABANDONED:
+        assert record.reason.startswith("not read") or record.reason in planner.plans[-1].abandoned.values(), record

@@ -157,6 +157,14 @@ class SensorLedger:
         self._set(r, SensorState.PENDING, note=f"missed by {uav_id}: {reason}")
         return True
 
+    def abandon(self, sensor_id: int, reason: str) -> bool:
+        """Give up a PENDING sensor with ``reason``; False (nothing changed) when it is not pending."""
+        r = self.get(sensor_id)
+        if r.state != SensorState.PENDING:
+            return False
+        self._set(r, SensorState.ABANDONED, reason=reason)
+        return True
+
     def release_uav(self, uav_id: str, reason: str) -> list[int]:
         """A UAV drops out: its still-assigned sensors go back to PENDING; returns their ids."""
         released = self.assigned_to(uav_id)

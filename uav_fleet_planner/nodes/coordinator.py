@@ -52,6 +52,10 @@ from .parameters import Param, declare
 from .sim_time import ClockWatch
 from .state import open_node_store
 
+#: Failed reads of one sensor after which it is abandoned rather than re-planned once more.
+MAX_MISSES = 2
+
+
 class CoordinatorNode(Node):
     """The fleet's sensor ledger and drop-out watchdog."""
 
@@ -96,6 +100,7 @@ class CoordinatorNode(Node):
         self.finished = bool(self.store.get("finished", False))
         self.sortie_plan_id = int(self.store.get("sortie_plan_id", 0))  # first plan of the current sortie
         self._replan_wanted = bool(self.store.get("replan_wanted", False))
+        self.misses: dict[int, int] = {int(k): v for k, v in self.store.get("misses", {}).items()}
         self.latest: dict[str, UavStatus] = {}
         self._seen: dict[str, float] = {}  # uav id -> wall time of its latest status
         self._returned: set[str] = set()  # dropped UAVs heard from again
@@ -179,8 +184,8 @@ class CoordinatorNode(Node):
             ended = {f"sortie_ledger_{self.sortie_plan_id}": [[r.sensor_id, int(r.state), r.uav_id, r.reason]
                                                                for r in self.ledger.as_rows()]}
             self.ledger = SensorLedger.from_sensor_ids(r.sensor_id for r in self.ledger.as_rows())
-            self.finished, self.sortie_plan_id, self.last_state = False, msg.plan_id, {}
-            self._save(finished=False, sortie_plan_id=msg.plan_id, last_state={}, **ended)
+            self.finished, self.sortie_plan_id, self.last_state, self.misses = False, msg.plan_id, {}, {}
+            self._save(finished=False, sortie_plan_id=msg.plan_id, last_state={}, misses={}, **ended)
             self.get_logger().info(f"plan {msg.plan_id} starts a new sortie")
         assignments = {r.uav_id: [s for w in r.waypoints for s in w.sensor_ids] for r in msg.routes}
         abandoned = dict(zip(msg.abandoned_sensor_ids, msg.abandoned_reasons))
@@ -216,11 +221,11 @@ class CoordinatorNode(Node):
         t = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
         try:
             new = [] if stale else self.ledger.mark_collected(uav_id, msg.sensors_collected, t)
-            for sid, reason in zip(msg.sensors_missed, msg.missed_reasons):
-                self.ledger.mark_missed(uav_id, sid, reason, plan_id=msg.plan_id)
+            missed = [(sid, reason) for sid, reason in zip(msg.sensors_missed, msg.missed_reasons)
+                      if self.ledger.mark_missed(uav_id, sid, reason, plan_id=msg.plan_id)]
         except ValueError as e:
             self.get_logger().warning(f"status of {uav_id}: {e}", throttle_duration_sec=2.0)
-            new = []
+            new, missed = [], []
         state = VehicleState(msg.state)
         with self.store.transaction():
             for sid in new:  # the sensor_data report, when it arrives, replaces these figures
@@ -230,6 +235,8 @@ class CoordinatorNode(Node):
                 self.store.put("last_state", self.last_state)
             if uav_id in self.dropped:
                 self._came_back(msg, new)
+            if missed and not self.finished:
+                self._missed_reads(uav_id, missed)
             self._save()
         # the battery check needs the route the status refers to: the latest plan's
         checkable = state in FLYING_ROUTE and msg.plan_id == self.ledger.plan_id
@@ -251,6 +258,24 @@ class CoordinatorNode(Node):
             self.store.add_upload(UploadRecord(msg.sensor_id, topic_uav, t, msg.data_bytes, msg.upload_s,
                                                record.plan_id), replace=True)
             self._save()
+
+    def _missed_reads(self, uav_id: str, missed: list[tuple[int, str]]) -> None:
+        """Sensors ``uav_id`` failed to read went back to PENDING: a re-plan gives them to a UAV
+        again; a sensor missed ``MAX_MISSES`` times is abandoned with its last reason."""
+        again = []
+        for sid, reason in missed:
+            self.misses[sid] = self.misses.get(sid, 0) + 1
+            if self.misses[sid] >= MAX_MISSES:
+                self.ledger.abandon(sid, f"not read: missed {self.misses[sid]} times, last by {uav_id}: {reason}")
+            else:
+                again.append(sid)
+        if again:
+            self._replan_wanted = True
+            self.get_logger().warning(f"{uav_id} could not read sensors {again[:5]}"
+                                      f"{' and more' if len(again) > 5 else ''}; re-planning them",
+                                      throttle_duration_sec=1.0)
+        self.store.put("misses", {str(k): v for k, v in self.misses.items()})
+        self.store.put("replan_wanted", self._replan_wanted)  # in the caller's transaction
 
     def _came_back(self, msg: UavStatus, new: list[int]) -> None:
         """A dropped UAV reports again: say so once; re-plan when it read someone else's sensor."""

@@ -314,7 +314,8 @@ class PlannerNode(Node):
     def _why_replan(self, out: set[str], collected: set[int], statuses: dict[str, UavStatus]) -> str | None:
         """What makes the current plan out of date, or None: a UAV newly out (dropped, FAILED,
         LOST, LANDED), sensor updates waiting, a sensor collected by someone else still on a
-        live UAV's route, or a live UAV short of battery for the rest of its route."""
+        live UAV's route, a sensor of a live UAV's route that it failed to read under this plan,
+        or a live UAV short of battery for the rest of its route."""
         plan = self.plans[-1]
         newly_out = (out | self._terminal(statuses)) - {u.uav_id for u in plan.uavs if not u.alive}
         if newly_out:
@@ -328,6 +329,9 @@ class PlannerNode(Node):
             taken = {i for st in left for i in st.sensor_ids} & collected - set(s.sensors_collected if s else ())
             if taken:
                 return f"sensors {sorted(taken)[:5]} on {u.uav_id}'s route were collected by another UAV"
+            missed = set(s.sensors_missed) & set(u.sensor_ids) - collected if s and s.plan_id == plan.plan_id else ()
+            if missed:
+                return f"{u.uav_id} could not read sensors {sorted(missed)[:5]} of its route"
             if current and VehicleState(s.state) in FLYING_ROUTE:
                 uav = self.uavs[u.uav_id]
                 need = remaining_route_need(
