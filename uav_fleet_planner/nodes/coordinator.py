@@ -3,10 +3,11 @@
 Listens to ``/fleet/plan``, every ``/<uav_id>/status`` and ``/<uav_id>/sensor_data``; keeps
 the sensor ledger (pending, assigned, collected, abandoned with a reason) and every upload
 (who, when, bytes), and publishes the ledger on ``/fleet/progress``. A UAV whose status goes
-silent, that reports FAILED or LOST, or that never reports within ``startup_timeout_s``, is
-dropped: its sensors are released and ``/planner/replan`` is called for the survivors. A UAV
-whose battery falls below what the rest of its route needs is re-planned (once per plan) a
-route it can fly, staying in the mission. A dropped UAV that comes back
+silent, that reports FAILED or LOST, or that never reports within ``startup_timeout_s`` of the
+first plan (of the restart when it had one; nobody flies before it), is dropped: its sensors
+are released and ``/planner/replan`` is called for the survivors. A failed read sends its sensor
+back to a re-plan (abandoned after ``MAX_MISSES``). A UAV whose battery falls below what the rest
+of its route needs is re-planned (once per plan) a route it can fly, staying in the mission. A dropped UAV that comes back
 is flown to the dock by its (empty) route of the re-plan; what it still reads is recorded, and
 a survivor's route that holds such a sensor is re-planned. When every UAV has landed or
 dropped out the mission is finalised: each sensor ends collected or abandoned with a reason.
@@ -17,13 +18,15 @@ reason), a fresh one starts, and only statuses of that plan or later count.
 Its state (ledger, uploads, routes, dropped UAVs and why, the last state of each UAV) is in
 its mission store, committed before anything is published: a restarted coordinator carries on.
 ``/diagnostics`` reports the node (planner heard from, ``/clock`` running, re-plans) and each
-UAV link.
+UAV link (its status rate; WARN when statuses came more than half of ``status_timeout_s`` apart).
 """
 
 from __future__ import annotations
 
+import math
 import sys
 import time
+from collections import deque
 from functools import partial
 
 from diagnostic_msgs.msg import DiagnosticArray
@@ -54,6 +57,9 @@ from .state import open_node_store
 
 #: Failed reads of one sensor after which it is abandoned rather than re-planned once more.
 MAX_MISSES = 2
+#: Wall seconds over which a UAV link is judged: a status gap in it longer than half of
+#: ``status_timeout_s`` reports the link degraded (WARN); only a whole timeout of silence drops it.
+LINK_WINDOW_S = 10.0
 
 
 class CoordinatorNode(Node):
@@ -63,8 +69,8 @@ class CoordinatorNode(Node):
         Param("scenario_file", "", "Scenario YAML; empty = the built-in default"),
         Param("status_timeout_s", 3.0, "Wall seconds of status silence that drop a UAV", 0.1, 3600.0,
               read_only=False),
-        Param("startup_timeout_s", 20.0, "Wall seconds after (re)start within which every UAV must report, "
-              "else it is dropped", 0.1, 3600.0),
+        Param("startup_timeout_s", 20.0, "Wall seconds after the first plan (or a restart with a plan) within "
+              "which every UAV must report, else it is dropped", 0.1, 3600.0),
         Param("battery_margin_s", 30.0, "Battery below the rest of the route's need by more than this drops a UAV",
               0.0, 3600.0, read_only=False),
         Param("planner_timeout_s", 5.0, "Wall seconds without the planner's diagnostics (or a re-plan answer) "
@@ -103,11 +109,12 @@ class CoordinatorNode(Node):
         self.misses: dict[int, int] = {int(k): v for k, v in self.store.get("misses", {}).items()}
         self.latest: dict[str, UavStatus] = {}
         self._seen: dict[str, float] = {}  # uav id -> wall time of its latest status
+        self._arrivals: dict[str, deque[float]] = {}  # uav id -> wall times of its statuses in the window
         self._returned: set[str] = set()  # dropped UAVs heard from again
         self.short_of_battery: dict[str, int] = {}  # uav id -> plan whose route it was found short of battery for
         self.detector = DropoutDetector(
             self.status_timeout_s, float(self.get_parameter("startup_timeout_s").value), expected=self.uavs,
-            started=time.monotonic(), dropped=self.dropped,
+            started=time.monotonic() if self.ledger.plan_id >= 0 else math.inf, dropped=self.dropped,
             landed=[u for u, s in self.last_state.items() if s == VehicleState.LANDED])
         self._save()
         self._replan_future = None
@@ -187,6 +194,7 @@ class CoordinatorNode(Node):
             self.finished, self.sortie_plan_id, self.last_state, self.misses = False, msg.plan_id, {}, {}
             self._save(finished=False, sortie_plan_id=msg.plan_id, last_state={}, misses={}, **ended)
             self.get_logger().info(f"plan {msg.plan_id} starts a new sortie")
+        first = self.ledger.plan_id < 0
         assignments = {r.uav_id: [s for w in r.waypoints for s in w.sensor_ids] for r in msg.routes}
         abandoned = dict(zip(msg.abandoned_sensor_ids, msg.abandoned_reasons))
         for sid in [*abandoned, *(s for ids in assignments.values() for s in ids)]:
@@ -196,6 +204,8 @@ class CoordinatorNode(Node):
         except ValueError as e:
             self.get_logger().error(f"ignoring plan {msg.plan_id}: {e}")
             return
+        if first:  # nobody flies before the first plan: the start-up timeout counts from here
+            self.detector.started = time.monotonic()
         self.routes = {r.uav_id: [(w.position.x, w.position.y, w.departure_s - w.arrival_s) for w in r.waypoints]
                        for r in msg.routes}
         self.route_sensors = {u: list(ids) for u, ids in assignments.items()}
@@ -212,6 +222,7 @@ class CoordinatorNode(Node):
             return
         uav_id = msg.uav_id
         self._seen[uav_id] = time.monotonic()
+        self._arrivals.setdefault(uav_id, deque()).append(self._seen[uav_id])
         # a status from before this sortie's plan reached the UAV: what it read was a former
         # sortie's; its state counts only when this sortie leaves it on the ground
         stale = msg.plan_id < self.sortie_plan_id
@@ -433,8 +444,23 @@ class CoordinatorNode(Node):
             elif status is None:
                 self.diagnostics.set(WARN, f"no status yet ({now - self._started:.0f} s)", link=uav_id)
             else:
-                self.diagnostics.set(OK, f"{VehicleState(status.state).name}, battery {status.battery_s:.0f} s, "
-                                     f"status {now - seen:.1f} s ago", link=uav_id, plan_id=status.plan_id)
+                rate, gap = self.link_quality(uav_id, now)
+                degraded = gap > self.status_timeout_s / 2
+                self.diagnostics.set(WARN if degraded else OK,
+                                     f"{VehicleState(status.state).name}, battery {status.battery_s:.0f} s, "
+                                     f"status {now - seen:.1f} s ago, {rate:.1f}/s"
+                                     + (f": link degraded, statuses {gap:.1f} s apart" if degraded else ""),
+                                     link=uav_id, plan_id=status.plan_id, rate_hz=round(rate, 2),
+                                     longest_gap_s=round(gap, 2))
+
+    def link_quality(self, uav_id: str, now: float) -> tuple[float, float]:
+        """Statuses per wall second from ``uav_id`` over the last ``LINK_WINDOW_S``, and the
+        longest wall gap between them (the silence since the latest one included)."""
+        arrivals = self._arrivals.get(uav_id, deque())
+        while len(arrivals) > 1 and now - arrivals[1] > LINK_WINDOW_S:  # keep the one before the window
+            arrivals.popleft()
+        walls = [*arrivals, now]
+        return len(arrivals) / LINK_WINDOW_S, max((b - a for a, b in zip(walls, walls[1:])), default=0.0)
 
     def publish_progress(self) -> None:
         counts = self.ledger.counts()
