@@ -166,6 +166,8 @@ def make_plan(scenario: Scenario, settings: PlannerSettings, plan_id: int, cps: 
     """The :class:`Plan` of ``routes`` (vehicle ``k`` of ``problem`` is UAV ``uav_ids[k]``), with
     planned times from ``start_time_s``, abandoned sensors with reasons, metrics and history."""
     uav_plans = []
+    visited = [i for route in routes for i in route]
+    geodetic = dict(zip(visited, scenario.to_geodetic_many([(cps[i].x, cps[i].y) for i in visited])))
     for k, (uav_id, route) in enumerate(zip(uav_ids, routes)):
         landing = float(problem.fixed_time[k] - takeoff_s[k])
         t = start_time_s + float(takeoff_s[k])
@@ -174,7 +176,7 @@ def make_plan(scenario: Scenario, settings: PlannerSettings, plan_id: int, cps: 
         for i in route:
             cp = cps[i]
             t += float(np.hypot(*(problem.xy[i] - pos))) / float(problem.speed[k])
-            lat, lon = scenario.to_geodetic(cp.x, cp.y)
+            lat, lon = geodetic[i]
             stops.append(Stop(cp.id, list(cp.sensor_ids), cp.x, cp.y, lat, lon, t, t + cp.hover_s))
             t, pos = t + cp.hover_s, problem.xy[i]
         uav_plans.append(UavPlan(uav_id, stops, float(problem.start_xy[k, 0]), float(problem.start_xy[k, 1]),
