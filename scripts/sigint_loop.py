@@ -1,8 +1,8 @@
 """Print how the node executables exit on Ctrl-C: a loop of whole-fleet runs, SIGINT at a random moment.
 
 Each run starts the installed sim_clock, planner, coordinator and one uav_proxy per UAV of the
-scenario as separate processes (own state folder, ``new_mission``), waits a random 0.5-``--max-wait``
-wall seconds (start-up, first plan, mid-flight), sends SIGINT to all at once and waits for them;
+scenario as separate processes (own state folder, ``new_mission``), waits a random ``--min-wait`` to
+``--max-wait`` wall seconds (default 0.5-8: start-up, first plan, mid-flight), sends SIGINT to all at once and waits for them;
 one still running 20 s later gets a second SIGINT, and is killed 10 s after that. Odd runs start
 the processes as a terminal does (SIGINT default), even runs as a bash script's background jobs
 (``planner &``: SIGINT ignored at exec, which a node overrides once its handler is installed).
@@ -78,6 +78,7 @@ def one_run(scenario: Path, wait_s: float, sigint_ignored: bool) -> list[tuple[s
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--runs", type=int, default=30)
+    parser.add_argument("--min-wait", type=float, default=0.5, help="earliest SIGINT, wall s after the start")
     parser.add_argument("--max-wait", type=float, default=8.0, help="latest SIGINT, wall s after the start")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--scenario", type=Path, default=SCENARIO)
@@ -87,7 +88,7 @@ def main() -> None:
     started, load = time.monotonic(), os.getloadavg()[0]
     for n in range(args.runs):
         start = "SIGINT ignored" if n % 2 else "terminal"
-        for kind, code, tb, sent in one_run(args.scenario, rng.uniform(0.5, args.max_wait), n % 2 == 1):
+        for kind, code, tb, sent in one_run(args.scenario, rng.uniform(args.min_wait, args.max_wait), n % 2 == 1):
             key = (start, kind)
             runs[key] += 1
             ok[key] += code == 0 and not tb and sent == 1
