@@ -3,10 +3,11 @@
 Listens to ``/fleet/plan``, every ``/<uav_id>/status`` and ``/<uav_id>/sensor_data``; keeps
 the sensor ledger (pending, assigned, collected, abandoned with a reason) and every upload
 (who, when, bytes), and publishes the ledger on ``/fleet/progress``. A UAV whose status goes
-silent, that reports FAILED or LOST, or that never reports within ``startup_timeout_s``, is
-dropped: its sensors are released and ``/planner/replan`` is called for the survivors. A UAV
-whose battery falls below what the rest of its route needs is re-planned (once per plan) a
-route it can fly, staying in the mission. A dropped UAV that comes back
+silent, that reports FAILED or LOST, or that never reports within ``startup_timeout_s`` of the
+first plan (of the restart when it had one; nobody flies before it), is dropped: its sensors
+are released and ``/planner/replan`` is called for the survivors. A failed read sends its sensor
+back to a re-plan (abandoned after ``MAX_MISSES``). A UAV whose battery falls below what the rest
+of its route needs is re-planned (once per plan) a route it can fly, staying in the mission. A dropped UAV that comes back
 is flown to the dock by its (empty) route of the re-plan; what it still reads is recorded, and
 a survivor's route that holds such a sensor is re-planned. When every UAV has landed or
 dropped out the mission is finalised: each sensor ends collected or abandoned with a reason.
@@ -17,13 +18,15 @@ reason), a fresh one starts, and only statuses of that plan or later count.
 Its state (ledger, uploads, routes, dropped UAVs and why, the last state of each UAV) is in
 its mission store, committed before anything is published: a restarted coordinator carries on.
 ``/diagnostics`` reports the node (planner heard from, ``/clock`` running, re-plans) and each
-UAV link.
+UAV link (its status rate; WARN when statuses came more than half of ``status_timeout_s`` apart).
 """
 
 from __future__ import annotations
 
+import math
 import sys
 import time
+from collections import deque
 from functools import partial
 
 from diagnostic_msgs.msg import DiagnosticArray
@@ -52,6 +55,13 @@ from .parameters import Param, declare
 from .sim_time import ClockWatch
 from .state import open_node_store
 
+#: Failed reads of one sensor after which it is abandoned rather than re-planned once more.
+MAX_MISSES = 2
+#: Wall seconds over which a UAV link is judged: a status gap in it longer than half of
+#: ``status_timeout_s`` reports the link degraded (WARN); only a whole timeout of silence drops it.
+LINK_WINDOW_S = 10.0
+
+
 class CoordinatorNode(Node):
     """The fleet's sensor ledger and drop-out watchdog."""
 
@@ -59,8 +69,8 @@ class CoordinatorNode(Node):
         Param("scenario_file", "", "Scenario YAML; empty = the built-in default"),
         Param("status_timeout_s", 3.0, "Wall seconds of status silence that drop a UAV", 0.1, 3600.0,
               read_only=False),
-        Param("startup_timeout_s", 20.0, "Wall seconds after (re)start within which every UAV must report, "
-              "else it is dropped", 0.1, 3600.0),
+        Param("startup_timeout_s", 20.0, "Wall seconds after the first plan (or a restart with a plan) within "
+              "which every UAV must report, else it is dropped", 0.1, 3600.0),
         Param("battery_margin_s", 30.0, "Battery below the rest of the route's need by more than this drops a UAV",
               0.0, 3600.0, read_only=False),
         Param("planner_timeout_s", 5.0, "Wall seconds without the planner's diagnostics (or a re-plan answer) "
@@ -96,13 +106,15 @@ class CoordinatorNode(Node):
         self.finished = bool(self.store.get("finished", False))
         self.sortie_plan_id = int(self.store.get("sortie_plan_id", 0))  # first plan of the current sortie
         self._replan_wanted = bool(self.store.get("replan_wanted", False))
+        self.misses: dict[int, int] = {int(k): v for k, v in self.store.get("misses", {}).items()}
         self.latest: dict[str, UavStatus] = {}
         self._seen: dict[str, float] = {}  # uav id -> wall time of its latest status
+        self._arrivals: dict[str, deque[float]] = {}  # uav id -> wall times of its statuses in the window
         self._returned: set[str] = set()  # dropped UAVs heard from again
         self.short_of_battery: dict[str, int] = {}  # uav id -> plan whose route it was found short of battery for
         self.detector = DropoutDetector(
             self.status_timeout_s, float(self.get_parameter("startup_timeout_s").value), expected=self.uavs,
-            started=time.monotonic(), dropped=self.dropped,
+            started=time.monotonic() if self.ledger.plan_id >= 0 else math.inf, dropped=self.dropped,
             landed=[u for u, s in self.last_state.items() if s == VehicleState.LANDED])
         self._save()
         self._replan_future = None
@@ -179,9 +191,10 @@ class CoordinatorNode(Node):
             ended = {f"sortie_ledger_{self.sortie_plan_id}": [[r.sensor_id, int(r.state), r.uav_id, r.reason]
                                                                for r in self.ledger.as_rows()]}
             self.ledger = SensorLedger.from_sensor_ids(r.sensor_id for r in self.ledger.as_rows())
-            self.finished, self.sortie_plan_id, self.last_state = False, msg.plan_id, {}
-            self._save(finished=False, sortie_plan_id=msg.plan_id, last_state={}, **ended)
+            self.finished, self.sortie_plan_id, self.last_state, self.misses = False, msg.plan_id, {}, {}
+            self._save(finished=False, sortie_plan_id=msg.plan_id, last_state={}, misses={}, **ended)
             self.get_logger().info(f"plan {msg.plan_id} starts a new sortie")
+        first = self.ledger.plan_id < 0
         assignments = {r.uav_id: [s for w in r.waypoints for s in w.sensor_ids] for r in msg.routes}
         abandoned = dict(zip(msg.abandoned_sensor_ids, msg.abandoned_reasons))
         for sid in [*abandoned, *(s for ids in assignments.values() for s in ids)]:
@@ -191,6 +204,8 @@ class CoordinatorNode(Node):
         except ValueError as e:
             self.get_logger().error(f"ignoring plan {msg.plan_id}: {e}")
             return
+        if first:  # nobody flies before the first plan: the start-up timeout counts from here
+            self.detector.started = time.monotonic()
         self.routes = {r.uav_id: [(w.position.x, w.position.y, w.departure_s - w.arrival_s) for w in r.waypoints]
                        for r in msg.routes}
         self.route_sensors = {u: list(ids) for u, ids in assignments.items()}
@@ -207,6 +222,7 @@ class CoordinatorNode(Node):
             return
         uav_id = msg.uav_id
         self._seen[uav_id] = time.monotonic()
+        self._arrivals.setdefault(uav_id, deque()).append(self._seen[uav_id])
         # a status from before this sortie's plan reached the UAV: what it read was a former
         # sortie's; its state counts only when this sortie leaves it on the ground
         stale = msg.plan_id < self.sortie_plan_id
@@ -216,11 +232,11 @@ class CoordinatorNode(Node):
         t = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
         try:
             new = [] if stale else self.ledger.mark_collected(uav_id, msg.sensors_collected, t)
-            for sid, reason in zip(msg.sensors_missed, msg.missed_reasons):
-                self.ledger.mark_missed(uav_id, sid, reason, plan_id=msg.plan_id)
+            missed = [(sid, reason) for sid, reason in zip(msg.sensors_missed, msg.missed_reasons)
+                      if self.ledger.mark_missed(uav_id, sid, reason, plan_id=msg.plan_id)]
         except ValueError as e:
             self.get_logger().warning(f"status of {uav_id}: {e}", throttle_duration_sec=2.0)
-            new = []
+            new, missed = [], []
         state = VehicleState(msg.state)
         with self.store.transaction():
             for sid in new:  # the sensor_data report, when it arrives, replaces these figures
@@ -230,11 +246,15 @@ class CoordinatorNode(Node):
                 self.store.put("last_state", self.last_state)
             if uav_id in self.dropped:
                 self._came_back(msg, new)
+            if missed and not self.finished:
+                self._missed_reads(uav_id, missed)
             self._save()
         # the battery check needs the route the status refers to: the latest plan's
         checkable = state in FLYING_ROUTE and msg.plan_id == self.ledger.plan_id
         self.detector.observe(uav_id, state, msg.battery_s, time.monotonic(),
                               self.route_need(msg) if checkable else None, msg.detail)
+        if state in (VehicleState.FAILED, VehicleState.LOST) and uav_id not in self.dropped:
+            self.check()  # dropped and re-planned now, not at the next check tick (up to 1/check_rate_hz later)
 
     def on_sensor_data(self, topic_uav: str, msg: SensorData) -> None:
         """An upload report: kept in the ledger with its bytes (only from the UAV's own topic)."""
@@ -251,6 +271,24 @@ class CoordinatorNode(Node):
             self.store.add_upload(UploadRecord(msg.sensor_id, topic_uav, t, msg.data_bytes, msg.upload_s,
                                                record.plan_id), replace=True)
             self._save()
+
+    def _missed_reads(self, uav_id: str, missed: list[tuple[int, str]]) -> None:
+        """Sensors ``uav_id`` failed to read went back to PENDING: a re-plan gives them to a UAV
+        again; a sensor missed ``MAX_MISSES`` times is abandoned with its last reason."""
+        again = []
+        for sid, reason in missed:
+            self.misses[sid] = self.misses.get(sid, 0) + 1
+            if self.misses[sid] >= MAX_MISSES:
+                self.ledger.abandon(sid, f"not read: missed {self.misses[sid]} times, last by {uav_id}: {reason}")
+            else:
+                again.append(sid)
+        if again:
+            self._replan_wanted = True
+            self.get_logger().warning(f"{uav_id} could not read sensors {again[:5]}"
+                                      f"{' and more' if len(again) > 5 else ''}; re-planning them",
+                                      throttle_duration_sec=1.0)
+        self.store.put("misses", {str(k): v for k, v in self.misses.items()})
+        self.store.put("replan_wanted", self._replan_wanted)  # in the caller's transaction
 
     def _came_back(self, msg: UavStatus, new: list[int]) -> None:
         """A dropped UAV reports again: say so once; re-plan when it read someone else's sensor."""
@@ -408,8 +446,23 @@ class CoordinatorNode(Node):
             elif status is None:
                 self.diagnostics.set(WARN, f"no status yet ({now - self._started:.0f} s)", link=uav_id)
             else:
-                self.diagnostics.set(OK, f"{VehicleState(status.state).name}, battery {status.battery_s:.0f} s, "
-                                     f"status {now - seen:.1f} s ago", link=uav_id, plan_id=status.plan_id)
+                rate, gap = self.link_quality(uav_id, now)
+                degraded = gap > self.status_timeout_s / 2
+                self.diagnostics.set(WARN if degraded else OK,
+                                     f"{VehicleState(status.state).name}, battery {status.battery_s:.0f} s, "
+                                     f"status {now - seen:.1f} s ago, {rate:.1f}/s"
+                                     + (f": link degraded, statuses {gap:.1f} s apart" if degraded else ""),
+                                     link=uav_id, plan_id=status.plan_id, rate_hz=round(rate, 2),
+                                     longest_gap_s=round(gap, 2))
+
+    def link_quality(self, uav_id: str, now: float) -> tuple[float, float]:
+        """Statuses per wall second from ``uav_id`` over the last ``LINK_WINDOW_S``, and the
+        longest wall gap between them (the silence since the latest one included)."""
+        arrivals = self._arrivals.get(uav_id, deque())
+        while len(arrivals) > 1 and now - arrivals[1] > LINK_WINDOW_S:  # keep the one before the window
+            arrivals.popleft()
+        walls = [*arrivals, now]
+        return len(arrivals) / LINK_WINDOW_S, max((b - a for a, b in zip(walls, walls[1:])), default=0.0)
 
     def publish_progress(self) -> None:
         counts = self.ledger.counts()

@@ -3,7 +3,9 @@
 Runs the core pipeline (collection points, priority k-means, DE search) on the scenario named
 by ``scenario_file`` (the built-in Mount Dandenong scenario when empty), serves
 ``planner/replan`` and re-plans when ``fleet/sensor_updates`` reports sensors added or dead.
-The first plan is made in the constructor, so the node serves nothing until it is published.
+The first plan is made in the constructor, so the node serves nothing until it is published;
+before it every compiled search kernel is loaded (:func:`.core.search.warm_up`), so that no
+time-limited plan, the first re-plan included, is charged for loading or compiling one.
 Every plan, and the sensors added or dead, are committed to its mission store before they are
 published: a restarted planner republishes its latest plan and numbers the next one after it.
 
@@ -26,7 +28,7 @@ from __future__ import annotations
 
 import sys
 import time
-from dataclasses import asdict
+from dataclasses import asdict, replace
 from functools import partial
 
 from nav_msgs.msg import Path
@@ -44,6 +46,7 @@ from ..core.pipeline import PlannerSettings, plan_mission
 from ..core.plan import Plan, plan_from_json, plan_to_json
 from ..core.replan import FleetState, UavState, battery_to_plan_with, replan
 from ..core.scenario import MAX_SENSORS, Scenario, ScenarioError, Sensor, Uav, load_scenario
+from ..core.search import warm_up
 from ..core.search.settings import Algorithm, Mode, SearchSettings
 from ..core.vehicle import TERMINAL_STATES, VehicleState
 from ..mission_store import StoreError
@@ -100,6 +103,7 @@ class PlannerNode(Node):
         self._staged_died: set[int] = set()
         self._burst = (0.0, 0.0)  # wall times of the first and the latest staged update
         self._refused = 0
+        self.plan_sent = 0.0  # monotonic time the latest plan went out on fleet/plan
         self.clock_watch = ClockWatch(self)
 
         self.plan_pub = self.create_publisher(FleetPlan, itf.FLEET_PLAN, itf.LATCHED)
@@ -116,6 +120,7 @@ class PlannerNode(Node):
         self.create_timer(0.05, self.flush_sensor_updates, clock=Clock(clock_type=ClockType.STEADY_TIME))
         self.campaign = CampaignRunner.attach(self, self.store, self.scenario, self.publish)
 
+        warm_up()  # every compiled kernel loaded now, so no time-limited plan pays for it
         if self.plans:
             self.get_logger().info(f"resumed with plan {self.plans[-1].plan_id} of {len(self.plans)}")
             self.publish(self.plans.pop())
@@ -153,11 +158,12 @@ class PlannerNode(Node):
         routes = itf.route_msgs(scenario, plan, stamp)
         msg = itf.fleet_plan_msg(scenario, plan, stamp)
         self.plan_pub.publish(msg)
+        self.plan_sent = time.monotonic()
         for uav_id, route in routes.items():
             self.route_pubs[uav_id].publish(route)
             self.path_pubs[uav_id].publish(itf.path_msg(route))
-        sensors = [*scenario.sensors, *self.added]
-        self.network_pub.publish(itf.network_msg(scenario, plan_collection_points(sensors, plan), stamp))
+        sensors = [replace(s, alive=False) if s.id in self.died else s for s in (*scenario.sensors, *self.added)]
+        self.network_pub.publish(itf.network_msg(scenario, plan_collection_points(sensors, plan), stamp, sensors))
         self.markers_pub.publish(itf.markers_msg(scenario, plan, routes, stamp))
         if self.campaign is not None:
             self.campaign.noted(plan)
@@ -244,6 +250,7 @@ class PlannerNode(Node):
         self.publish(plan)
 
     def on_replan(self, request: Replan.Request, response: Replan.Response) -> Replan.Response:
+        started = time.monotonic()
         problem, statuses = self._check_request(request)
         if problem:
             response.success, response.message = False, problem
@@ -260,6 +267,7 @@ class PlannerNode(Node):
             self.get_logger().info(f"re-plan request ({request.reason or 'no reason given'}): {response.message}")
             return response
         try:
+            checked = time.monotonic()
             plan = self.replan(out, collected, statuses)
         except ScenarioError as e:
             response.success, response.message = False, f"re-plan failed: {e}"
@@ -267,7 +275,12 @@ class PlannerNode(Node):
             self.diagnostics.set(WARN, response.message)
             return response
         self.get_logger().info(f"re-plan requested ({request.reason or 'no reason given'}): {why}")
+        planned = time.monotonic()
         response.plan = self.publish(plan)
+        self.get_logger().info(f"re-plan {plan.plan_id} served in {time.monotonic() - started:.3f} s: request "
+                               f"checks {checked - started:.3f} s, re-plan {planned - checked:.3f} s, store and "
+                               f"fleet/plan {self.plan_sent - planned:.3f} s, routes, network, markers "
+                               f"{time.monotonic() - self.plan_sent:.3f} s")
         response.success = True
         response.message = f"plan {plan.plan_id}: {len(plan.abandoned)} sensors abandoned"
         return response
@@ -314,7 +327,8 @@ class PlannerNode(Node):
     def _why_replan(self, out: set[str], collected: set[int], statuses: dict[str, UavStatus]) -> str | None:
         """What makes the current plan out of date, or None: a UAV newly out (dropped, FAILED,
         LOST, LANDED), sensor updates waiting, a sensor collected by someone else still on a
-        live UAV's route, or a live UAV short of battery for the rest of its route."""
+        live UAV's route, a sensor of a live UAV's route that it failed to read under this plan,
+        or a live UAV short of battery for the rest of its route."""
         plan = self.plans[-1]
         newly_out = (out | self._terminal(statuses)) - {u.uav_id for u in plan.uavs if not u.alive}
         if newly_out:
@@ -328,6 +342,9 @@ class PlannerNode(Node):
             taken = {i for st in left for i in st.sensor_ids} & collected - set(s.sensors_collected if s else ())
             if taken:
                 return f"sensors {sorted(taken)[:5]} on {u.uav_id}'s route were collected by another UAV"
+            missed = set(s.sensors_missed) & set(u.sensor_ids) - collected if s and s.plan_id == plan.plan_id else ()
+            if missed:
+                return f"{u.uav_id} could not read sensors {sorted(missed)[:5]} of its route"
             if current and VehicleState(s.state) in FLYING_ROUTE:
                 uav = self.uavs[u.uav_id]
                 need = remaining_route_need(
