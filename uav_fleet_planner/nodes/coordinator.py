@@ -60,6 +60,9 @@ MAX_MISSES = 2
 #: Wall seconds over which a UAV link is judged: a status gap in it longer than half of
 #: ``status_timeout_s`` reports the link degraded (WARN); only a whole timeout of silence drops it.
 LINK_WINDOW_S = 10.0
+#: Wall seconds after a re-plan request beyond which a heartbeat of the planner without its answer
+#: means the request was lost (a planner busy re-planning publishes no heartbeat meanwhile).
+REPLAN_LOST_S = 2.0
 
 
 class CoordinatorNode(Node):
@@ -177,8 +180,18 @@ class CoordinatorNode(Node):
         self._save()
 
     def on_diagnostics(self, msg: DiagnosticArray) -> None:
-        if any(s.name == self._planner_name for s in msg.status):
-            self._planner_heard = time.monotonic()
+        """The planner's heartbeat; one heard well after a re-plan request went out unanswered
+        means the planner spins but never got it (sent to a planner killed and started again):
+        ask again at once rather than after ``planner_timeout_s``."""
+        if not any(s.name == self._planner_name for s in msg.status):
+            return
+        self._planner_heard = now = time.monotonic()
+        if self._replan_future is not None and now - self._replan_started > REPLAN_LOST_S:
+            self.replan_client.remove_pending_request(self._replan_future)
+            self._replan_future = None
+            self._replan_wanted = True
+            self.get_logger().warning(f"the planner is up but did not answer the re-plan sent "
+                                      f"{now - self._replan_started:.1f} s ago; asking again")
 
     def on_plan(self, msg: FleetPlan) -> None:
         if msg.plan_id <= self.ledger.plan_id:
