@@ -8,7 +8,8 @@ import numpy as np
 import pytest
 
 from uav_fleet_planner.core.vehicle import FlightRoute, FlightWaypoint, VehicleState
-from uav_fleet_planner.backends.sim import RESERVE_REACHED, Faults, SimBackend, Upload
+from uav_fleet_planner.backends.outcomes import Upload
+from uav_fleet_planner.backends.sim import RESERVE_REACHED, Faults, SimBackend
 from uav_fleet_planner.backends.sensor_field import SensorField, SimulatedSensor
 
 S = VehicleState

@@ -34,6 +34,7 @@ from typing import Callable
 
 import pymap3d
 
+from .outcomes import Upload
 from .sensor_field import SensorField
 from ..core.vehicle import FlightRoute, VehicleState, VehicleStatus, route_from_data, route_to_data
 
@@ -56,18 +57,6 @@ class Faults:
     battery_fault_at_s: float | None = None  # the battery suddenly loses ...
     battery_fault_drop_pct: float = 50.0  # ... this many percentage points of endurance
     link_lost_at_s: float | None = None  # the vehicle stops hearing and being heard
-
-
-@dataclass(frozen=True)
-class Upload:
-    """The outcome of one hello/upload at a waypoint (what ``SensorData`` publishes)."""
-
-    t: float  # when it ended
-    sensor_id: int
-    ok: bool
-    data_bytes: float  # bytes read (0 unless ok)
-    upload_s: float  # hover time it took
-    reason: str = ""  # why not ok
 
 
 @dataclass

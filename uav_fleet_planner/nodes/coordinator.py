@@ -53,7 +53,7 @@ from . import interfaces as itf
 from .diagnostics import DIAGNOSTICS, ERROR, OK, WARN, Diagnostics
 from .parameters import Param, declare
 from .sim_time import ClockWatch
-from .state import open_node_store
+from .state import close_node_store, open_node_store
 
 #: Failed reads of one sensor after which it is abandoned rather than re-planned once more.
 MAX_MISSES = 2
@@ -486,10 +486,7 @@ class CoordinatorNode(Node):
             dropped_uavs=sorted(self.dropped), sensors=rows, finished=self.finished))
 
     def destroy_node(self) -> None:
-        store = getattr(self, "store", None)
-        if store is not None:
-            store.close()
-            self.store = None
+        close_node_store(self)
         super().destroy_node()
 
 

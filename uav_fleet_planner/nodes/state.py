@@ -27,3 +27,11 @@ def open_node_store(node: Node) -> MissionStore:
     node.get_logger().info(f"mission {mission_id}: state in {store.path}"
                            + (" (resumed)" if store.resumed else ""))
     return store
+
+
+def close_node_store(node: Node) -> None:
+    """Close the store :func:`open_node_store` gave ``node`` (its ``store``), if any, once."""
+    store = getattr(node, "store", None)
+    if store is not None:
+        store.close()
+        node.store = None

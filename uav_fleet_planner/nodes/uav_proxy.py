@@ -49,7 +49,8 @@ from uav_fleet_msgs.msg import Route, SensorData, SensorHello, SensorNetwork, Ua
 
 from ..backends.base import VehicleBackend
 from ..core.vehicle import TERMINAL_STATES, FlightRoute, VehicleState, VehicleStatus, route_from_data, route_to_data
-from ..backends.sim import Faults, SimBackend, Upload
+from ..backends.outcomes import UploadOutcomes
+from ..backends.sim import Faults, SimBackend
 from ..core.errors import ConfigError
 from ..core.default_scenario import DEFAULT_SCENARIO_PATH, DEFAULT_SEED, default_scenario, load_default_scenario
 from ..core.scenario import Scenario, ScenarioError, Uav, load_scenario
@@ -60,7 +61,7 @@ from .diagnostics import ERROR, OK, WARN, Diagnostics
 from .interfaces import LATCHED, STREAM, flight_route, header, point, proxy_topic, status_msg
 from .parameters import Param, declare
 from .sim_time import ClockWatch
-from .state import open_node_store
+from .state import close_node_store, open_node_store
 
 BACKENDS = ("sim", "mavlink")
 #: States in which the battery is being drained by flight.
@@ -174,15 +175,13 @@ class UavProxyNode(Node):
         self.uav_id = uav_id
         self.scenario = scenario
         self.uav = scenario.uav(uav_id)
-        self._sensor_ids = {s.id for s in scenario.sensors}
         self.backend: VehicleBackend = self._make_backend(backend)
 
         self._route: FlightRoute | None = None  # the route loaded on the backend
         self._pending: FlightRoute | None = None  # accepted, waiting for the clock to start
         self._started = False
         self._cp_of: dict[int, int] = {}  # sensor id -> cp id of the latest route visiting it
-        self._uploads_seen = 0
-        self._reported: set[tuple[int, bool, str]] = set()  # outcomes published (backends without .uploads)
+        self.outcomes = UploadOutcomes({s.id: s.data_bytes for s in scenario.sensors})
         self._silent = False
         self._battery_frame = f"{uav_id}/base_link"
         self.store = open_node_store(self)
@@ -216,8 +215,7 @@ class UavProxyNode(Node):
         self._route = None if saved["route"] is None else route_from_data(saved["route"])
         self._started = saved["started"]
         self._cp_of = {int(k): v for k, v in saved["cp_of"].items()}
-        self._uploads_seen = saved["uploads_seen"]
-        self._reported = {tuple(r) for r in saved["reported"]}
+        self.outcomes.restore(saved)
         vehicle = self.store.get("vehicle")
         if vehicle is not None and isinstance(self.backend, SimBackend):
             self.backend.restore(vehicle)
@@ -235,8 +233,7 @@ class UavProxyNode(Node):
         with self.store.transaction():
             self.store.put("proxy", {
                 "route": None if self._route is None else route_to_data(self._route), "started": self._started,
-                "cp_of": {str(k): v for k, v in self._cp_of.items()}, "uploads_seen": self._uploads_seen,
-                "reported": sorted(self._reported)})
+                "cp_of": {str(k): v for k, v in self._cp_of.items()}, **self.outcomes.to_data()})
             if isinstance(self.backend, SimBackend):
                 self.store.put("vehicle", self.backend.snapshot())
 
@@ -409,27 +406,8 @@ class UavProxyNode(Node):
         else:
             self.diagnostics.set(OK, "link up", link=self.uav_id)
 
-    def _outcomes(self, status: VehicleStatus) -> list[Upload]:
-        """Upload outcomes not yet published: the backend's ``.uploads`` when it keeps them (sim),
-        else the sensors newly collected or missed in ``status`` (sizes from the scenario)."""
-        uploads = getattr(self.backend, "uploads", None)
-        if uploads is not None:
-            new, self._uploads_seen = uploads[self._uploads_seen:], len(uploads)
-            return list(new)
-        new = []
-        for sid in status.collected:
-            if (sid, True, "") not in self._reported:
-                self._reported.add((sid, True, ""))
-                size = self.scenario.sensor(sid).data_bytes if sid in self._sensor_ids else 0.0
-                new.append(Upload(self.now_s(), sid, True, size, 0.0))
-        for sid, reason in sorted(status.missed.items()):
-            if (sid, False, reason) not in self._reported:
-                self._reported.add((sid, False, reason))
-                new.append(Upload(self.now_s(), sid, False, 0.0, 0.0, reason))
-        return new
-
     def _publish_uploads(self, status: VehicleStatus) -> None:
-        for up in self._outcomes(status):
+        for up in self.outcomes.new(self.backend, status, self.now_s()):
             cp_id = self._cp_of.get(up.sensor_id, 0)
             self.hello_pub.publish(SensorHello(
                 header=header(stamp_of(up.t - up.upload_s)), uav_id=self.uav_id, sensor_id=up.sensor_id,
@@ -449,10 +427,7 @@ class UavProxyNode(Node):
         if backend is not None:
             backend.close()
             self.backend = None
-        store = getattr(self, "store", None)
-        if store is not None:
-            store.close()
-            self.store = None
+        close_node_store(self)
         super().destroy_node()
 
 

@@ -1,0 +1,38 @@
+"""UploadOutcomes: each read or miss is handed to the proxy once, from a backend's own
+``.uploads`` or from what its statuses say, and survives a restart through its data."""
+
+from __future__ import annotations
+
+from types import SimpleNamespace
+
+from uav_fleet_planner.backends.outcomes import Upload, UploadOutcomes
+from uav_fleet_planner.core.vehicle import VehicleState, VehicleStatus
+
+
+def _status(collected: list[int], missed: dict[int, str]) -> VehicleStatus:
+    return VehicleStatus("uav_1", VehicleState.EN_ROUTE, 0.0, 0.0, 10.0, 0.0, 0.0, 500.0, 50.0, 1,
+                         collected=collected, missed=missed)
+
+
+def test_statuses_give_each_read_and_miss_once_with_its_size() -> None:
+    """A backend without ``.uploads`` (MAVLink): cumulative statuses turn into one Upload per
+    sensor read (bytes from ``sizes``, 0 when unknown) and per (sensor, reason) missed."""
+    outcomes = UploadOutcomes({1: 1000.0})
+    backend = SimpleNamespace()
+    first = outcomes.new(backend, _status([1], {2: "sensor 2 dead"}), 5.0)
+    assert first == [Upload(5.0, 1, True, 1000.0, 0.0), Upload(5.0, 2, False, 0.0, 0.0, "sensor 2 dead")]
+    assert outcomes.new(backend, _status([1], {2: "sensor 2 dead"}), 6.0) == []
+    later = outcomes.new(backend, _status([1, 7], {2: "sensor 2 dead"}), 7.0)
+    assert later == [Upload(7.0, 7, True, 0.0, 0.0)]
+
+
+def test_a_backends_own_uploads_are_handed_over_in_order_and_resume_after_a_restart() -> None:
+    """The sim keeps ``.uploads``: only the new ones come out; restored from its data, a fresh
+    UploadOutcomes does not repeat what was handed over before."""
+    backend = SimpleNamespace(uploads=[Upload(1.0, 1, True, 10.0, 2.0)])
+    outcomes = UploadOutcomes({})
+    assert outcomes.new(backend, _status([], {}), 1.0) == backend.uploads
+    backend.uploads.append(Upload(2.0, 2, False, 0.0, 1.0, "out of range"))
+    again = UploadOutcomes({})
+    again.restore(outcomes.to_data())
+    assert again.new(backend, _status([], {}), 2.0) == [backend.uploads[1]]

@@ -1,0 +1,62 @@
+"""The hello/upload outcomes a proxy has still to report, whatever its backend keeps.
+
+A backend that keeps every :class:`Upload` (``.uploads``, the sim) hands them over in order;
+for one that only reports what its status says (MAVLink: ``collected`` and ``missed``), each
+sensor read or missed is turned into one Upload, once. :class:`UploadOutcomes` remembers what
+was handed over, as JSON-ready data for the proxy's mission store.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Mapping
+
+from ..core.vehicle import VehicleStatus
+
+
+@dataclass(frozen=True)
+class Upload:
+    """The outcome of one hello/upload at a waypoint (what ``SensorData`` publishes)."""
+
+    t: float  # when it ended
+    sensor_id: int
+    ok: bool
+    data_bytes: float  # bytes read (0 unless ok)
+    upload_s: float  # hover time it took
+    reason: str = ""  # why not ok
+
+
+@dataclass
+class UploadOutcomes:
+    """What of a backend's outcomes has been handed over; ``sizes`` (sensor id -> bytes) gives
+    the bytes of a read known only from a status."""
+
+    sizes: Mapping[int, float]
+    uploads_seen: int = 0  # of the backend's ``.uploads``
+    reported: set[tuple[int, bool, str]] = field(default_factory=set)  # (sensor, ok, reason) from statuses
+
+    def new(self, backend: object, status: VehicleStatus, now: float) -> list[Upload]:
+        """The outcomes not handed over yet: the backend's ``.uploads`` when it keeps them, else
+        the sensors newly collected or missed in ``status`` (at ``now``, no hover time)."""
+        uploads = getattr(backend, "uploads", None)
+        if uploads is not None:
+            new, self.uploads_seen = uploads[self.uploads_seen:], len(uploads)
+            return list(new)
+        new = []
+        for sid in status.collected:
+            if (sid, True, "") not in self.reported:
+                self.reported.add((sid, True, ""))
+                new.append(Upload(now, sid, True, self.sizes.get(sid, 0.0), 0.0))
+        for sid, reason in sorted(status.missed.items()):
+            if (sid, False, reason) not in self.reported:
+                self.reported.add((sid, False, reason))
+                new.append(Upload(now, sid, False, 0.0, 0.0, reason))
+        return new
+
+    def to_data(self) -> dict:
+        return {"uploads_seen": self.uploads_seen, "reported": sorted(self.reported)}
+
+    def restore(self, data: Mapping) -> None:
+        """Put back what :meth:`to_data` saved."""
+        self.uploads_seen = data["uploads_seen"]
+        self.reported = {tuple(r) for r in data["reported"]}
