@@ -244,6 +244,7 @@ class CoordinatorNode(Node):
         self.latest[uav_id] = msg
         t = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
         try:
+            owners = {} if stale else self._owners(msg.sensors_collected)
             new = [] if stale else self.ledger.mark_collected(uav_id, msg.sensors_collected, t)
             missed = [(sid, reason) for sid, reason in zip(msg.sensors_missed, msg.missed_reasons)
                       if self.ledger.mark_missed(uav_id, sid, reason, plan_id=msg.plan_id)]
@@ -259,6 +260,8 @@ class CoordinatorNode(Node):
                 self.store.put("last_state", self.last_state)
             if uav_id in self.dropped:
                 self._came_back(msg, new)
+            else:
+                self._replan_if_read_for_others(uav_id, [sid for sid in new if owners.get(sid, uav_id) != uav_id])
             if missed and not self.finished:
                 self._missed_reads(uav_id, missed)
             self._save()
@@ -300,6 +303,26 @@ class CoordinatorNode(Node):
                                       throttle_duration_sec=1.0)
         self.store.put("misses", {str(k): v for k, v in self.misses.items()})
         self.store.put("replan_wanted", self._replan_wanted)  # in the caller's transaction
+
+    def _owners(self, sensor_ids) -> dict[int, str]:
+        """Sensor id -> the live UAV it is assigned to, for those of ``sensor_ids`` so assigned."""
+        owners = {}
+        for sid in sensor_ids:
+            try:
+                r = self.ledger.get(sid)
+            except (KeyError, ValueError):  # unknown: mark_collected says so
+                continue
+            if r.state == SensorState.ASSIGNED and r.uav_id not in self.dropped:
+                owners[sid] = r.uav_id
+        return owners
+
+    def _replan_if_read_for_others(self, uav_id: str, taken: list[int]) -> None:
+        """A live UAV read sensors a later plan gave to another live UAV (the re-plan came while
+        it was reading them): re-plan, so that the other one does not fly there for nothing."""
+        if taken and not self.finished:
+            self.get_logger().warning(f"{uav_id} read sensors {taken[:5]} assigned to another UAV; re-planning")
+            self._replan_wanted = True
+            self.store.put("replan_wanted", True)
 
     def _came_back(self, msg: UavStatus, new: list[int]) -> None:
         """A dropped UAV reports again: say so once; re-plan when it read someone else's sensor."""

@@ -24,9 +24,9 @@ The backend's ``now`` is the node clock in seconds (it follows /clock with ``use
 Its state (the route, what it has published, and a sim vehicle's whole state) is committed to
 its mission store before each status is published; restarted, it carries on. After a stall (a
 gap of more than ``stall_s`` wall seconds between its timer ticks: SIGSTOP, a restart) a sim
-vehicle has stood still (it lives in this process), and it keeps standing still until its route
-topic has been re-read (at most ``stall_hold_s``), so that a re-plan made meanwhile takes
-effect before it reads a sensor given to someone else. ``/diagnostics``: the node and the UAV link.
+vehicle has stood still (it lives in this process), and it keeps standing still until a route
+message has been read since (at most ``stall_hold_s``, and while the clock has not started),
+so that a re-plan made meanwhile takes effect before it reads a sensor given to someone else. ``/diagnostics``: the node and the UAV link.
 """
 
 from __future__ import annotations
@@ -68,8 +68,6 @@ BACKENDS = ("sim", "mavlink")
 _AIRBORNE = frozenset({VehicleState.TAKING_OFF, VehicleState.EN_ROUTE, VehicleState.COLLECTING,
                        VehicleState.RETURNING})
 _UINT32_MAX = 2**32 - 1
-#: Wall seconds the route topic must have had a publisher before a hold after a stall ends.
-ROUTE_SETTLE_S = 0.3
 
 
 class ProxyConfigError(ConfigError):
@@ -153,8 +151,8 @@ class UavProxyNode(Node):
         Param("battery_capacity_s", -1.0, "mavlink: flight endurance of a full pack in vehicle seconds, until the "
               "observed drain is known; negative = the scenario's endurance_s", -1.0, 1.0e6),
         Param("stall_s", 2.0, "Wall seconds between timer ticks that count as a stall", 0.01, 3600.0),
-        Param("stall_hold_s", 3.0, "After a stall or restart, longest hold (wall s) until the route topic has "
-              "been re-read", 0.0, 3600.0),
+        Param("stall_hold_s", 5.0, "After a stall or restart, longest hold (wall s) until a route message has "
+              "been read", 0.0, 3600.0),
     )
 
     def _declare_and_check(self) -> None:
@@ -186,7 +184,7 @@ class UavProxyNode(Node):
         self._battery_frame = f"{uav_id}/base_link"
         self.store = open_node_store(self)
         self._hold_since: float | None = None  # wall time a hold after a stall began
-        self._route_seen: float | None = None  # wall time the route topic last got a publisher
+        self._route_heard: float | None = None  # wall time of the latest route message for this UAV
         self._last_tick: float | None = None
         self._restore()
         self.diagnostics = Diagnostics(self)
@@ -238,17 +236,16 @@ class UavProxyNode(Node):
                 self.store.put("vehicle", self.backend.snapshot())
 
     def _holding(self, wall: float) -> bool:
-        """Whether a sim vehicle still holds after a stall: until the route topic has had a
-        publisher for a moment (the latched route is then in), at most ``stall_hold_s``."""
+        """Whether a sim vehicle still holds after a stall: until a route message has been read
+        since the stall began (a restarted node's subscription gets the latched one; a stopped
+        one, the re-plan made meanwhile; a stale one proves nothing newer is out) and the clock
+        runs, at most ``stall_hold_s`` (a stall too short to be re-planned costs that much)."""
         if self._hold_since is None:
             return False
-        if self.route_sub.get_publisher_count() == 0:
-            self._route_seen = None
-        elif self._route_seen is None:
-            self._route_seen = wall
-        heard = self._route_seen is not None and wall - max(self._route_seen, self._hold_since) >= ROUTE_SETTLE_S
-        if heard or wall - self._hold_since >= self.stall_hold_s:
-            self.get_logger().info(f"{self.uav_id}: hold after stall ended after {wall - self._hold_since:.1f} s")
+        heard = self._route_heard is not None and self._route_heard >= self._hold_since and self._pending is None
+        if self._clock_started() and (heard or wall - self._hold_since >= self.stall_hold_s):
+            self.get_logger().info(f"{self.uav_id}: hold after stall ended after {wall - self._hold_since:.1f} s"
+                                   + ("" if heard else " without a route message"))
             self._hold_since = None
         return self._hold_since is not None
 
@@ -299,6 +296,8 @@ class UavProxyNode(Node):
     def on_route(self, msg: Route) -> None:
         """Validate a route and load it (or hold it until the clock starts)."""
         log = self.get_logger()
+        if msg.uav_id == self.uav_id:
+            self._route_heard = time.monotonic()
         if msg.uav_id != self.uav_id:
             log.warning(f"ignored a route for {msg.uav_id!r} (plan {msg.plan_id}) on {self.uav_id}'s topic")
             return
@@ -367,8 +366,8 @@ class UavProxyNode(Node):
         wall = time.monotonic()
         if self._last_tick is not None and wall - self._last_tick > self.stall_s and self._started:
             self.get_logger().warning(f"{self.uav_id}: stalled for {wall - self._last_tick:.1f} s wall; "
-                                      "holding until the route topic is re-read")
-            self._hold_since = wall
+                                      "holding until a route message is read")
+            self._hold_since = self._last_tick  # a route read since the stall began counts
         self._last_tick = wall
         if self._pending is not None and self._clock_started():
             self._apply_pending()
