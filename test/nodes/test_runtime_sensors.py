@@ -66,3 +66,31 @@ def test_a_failed_read_is_replanned_not_left_to_the_mission_end(ros_graph) -> No
     assert len(planner.plans) > plans_before, "the miss was not re-planned"
     if record.state == Ledger.ABANDONED:
         assert record.reason.startswith("not read") or record.reason in planner.plans[-1].abandoned.values(), record
+
+
+def test_a_sensor_read_by_another_live_uav_is_replanned_off_its_owners_route(ros_graph) -> None:
+    """uav_1 reports reading a sensor that the plan gives to uav_2 (a re-plan came while it was
+    reading): the coordinator has it re-planned, and uav_2's new route no longer holds it."""
+    from rclpy.parameter import Parameter
+
+    from uav_fleet_msgs.msg import UavStatus
+    from uav_fleet_planner.nodes.coordinator import CoordinatorNode
+    from uav_fleet_planner.nodes.planner import PlannerNode
+
+    from .test_mission import SCENARIO
+
+    params = [Parameter("scenario_file", value=SCENARIO)]
+    planner = ros_graph.add(PlannerNode(context=ros_graph.context, parameter_overrides=params + [
+        Parameter("time_limit_s", value=0.3), Parameter("replan_time_limit_s", value=0.3)]))
+    coordinator = ros_graph.add(CoordinatorNode(context=ros_graph.context, parameter_overrides=params))
+    probe = ros_graph.add(Node("reader_probe", context=ros_graph.context))
+    assert ros_graph.spin_until(lambda: coordinator.ledger.plan_id == 0, timeout=10)
+    theirs = planner.plans[0].uav("uav_2").sensor_ids[-1]
+    pub = probe.create_publisher(UavStatus, itf.uav_topic("uav_1", "status"), itf.STREAM)
+    assert ros_graph.spin_until(lambda: pub.get_subscription_count() >= 2, timeout=5)
+    status = UavStatus(uav_id="uav_1", plan_id=0, state=UavStatus.EN_ROUTE, battery_s=1000.0, current_waypoint=0,
+                       sensors_collected=[theirs])
+    status.pose.position.x, status.pose.position.y = 100.0, 100.0
+    assert ros_graph.spin_until(lambda: (pub.publish(status), len(planner.plans) >= 2)[1], timeout=15)
+    assert theirs not in planner.plans[-1].uav("uav_2").sensor_ids
+    assert coordinator.ledger.get(theirs).uav_id == "uav_1"

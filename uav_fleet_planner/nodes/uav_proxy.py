@@ -185,6 +185,7 @@ class UavProxyNode(Node):
         self.store = open_node_store(self)
         self._hold_since: float | None = None  # wall time a hold after a stall began
         self._route_heard: float | None = None  # wall time of the latest route message for this UAV
+        self._stall_began = 0.0  # wall time of the last tick before the stall being held out
         self._last_tick: float | None = None
         self._restore()
         self.diagnostics = Diagnostics(self)
@@ -217,7 +218,7 @@ class UavProxyNode(Node):
         vehicle = self.store.get("vehicle")
         if vehicle is not None and isinstance(self.backend, SimBackend):
             self.backend.restore(vehicle)
-            self._hold_since = time.monotonic()  # it stood still while this node was down
+            self._hold_since = self._stall_began = time.monotonic()  # it stood still while this node was down
         elif self._route is not None and not isinstance(self.backend, SimBackend):
             # a real vehicle flew on meanwhile: re-attach (its mission is downloaded and, when it
             # is this route's, adopted at MISSION_CURRENT; otherwise the route goes up again)
@@ -242,7 +243,7 @@ class UavProxyNode(Node):
         runs, at most ``stall_hold_s`` (a stall too short to be re-planned costs that much)."""
         if self._hold_since is None:
             return False
-        heard = self._route_heard is not None and self._route_heard >= self._hold_since and self._pending is None
+        heard = self._route_heard is not None and self._route_heard >= self._stall_began and self._pending is None
         if self._clock_started() and (heard or wall - self._hold_since >= self.stall_hold_s):
             self.get_logger().info(f"{self.uav_id}: hold after stall ended after {wall - self._hold_since:.1f} s"
                                    + ("" if heard else " without a route message"))
@@ -324,7 +325,16 @@ class UavProxyNode(Node):
             self.backend.field.update(SimulatedSensor(int(s.id), float(s.position.x), float(s.position.y),
                                                       float(s.data_bytes), bool(s.alive)))
 
+    def _note_stall(self, wall: float) -> None:
+        """Start a hold when the node has not run for ``stall_s`` (timer or route callback)."""
+        if self._last_tick is not None and wall - self._last_tick > self.stall_s and self._started:
+            self.get_logger().warning(f"{self.uav_id}: stalled for {wall - self._last_tick:.1f} s wall; "
+                                      "holding until a route message is read")
+            self._hold_since, self._stall_began = wall, self._last_tick  # a route read since the stall began counts
+        self._last_tick = wall
+
     def _apply_pending(self) -> None:
+        self._note_stall(time.monotonic())  # a route read first after a stall: the time stood still
         route, self._pending = self._pending, None
         now = self.now_s()
         if self._hold_since is not None and isinstance(self.backend, SimBackend):
@@ -364,11 +374,7 @@ class UavProxyNode(Node):
     def on_timer(self) -> None:
         """Step the backend to the node clock and publish status, pose, battery and uploads."""
         wall = time.monotonic()
-        if self._last_tick is not None and wall - self._last_tick > self.stall_s and self._started:
-            self.get_logger().warning(f"{self.uav_id}: stalled for {wall - self._last_tick:.1f} s wall; "
-                                      "holding until a route message is read")
-            self._hold_since = self._last_tick  # a route read since the stall began counts
-        self._last_tick = wall
+        self._note_stall(wall)
         if self._pending is not None and self._clock_started():
             self._apply_pending()
         now = self.now_s()
