@@ -167,8 +167,8 @@ def network_msg(scenario: Scenario, cps: list[CollectionPoint], stamp: Time,
                 sensors: Sequence[Sensor] | None = None) -> SensorNetwork:
     """The sensor network (``sensors``, default the scenario's) and its collection points."""
     nodes = []
-    for s in scenario.sensors if sensors is None else sensors:
-        lat, lon = scenario.to_geodetic(s.x, s.y)
+    sensors = scenario.sensors if sensors is None else sensors
+    for s, (lat, lon) in zip(sensors, scenario.to_geodetic_many([(s.x, s.y) for s in sensors])):
         nodes.append(SensorNode(
             id=int(s.id), position=point(s.x, s.y), latitude=float(lat), longitude=float(lon),
             data_priority=float(s.data_priority), priority=float(s.rho), read_cycle_s=float(s.read_cycle_s),
@@ -176,8 +176,7 @@ def network_msg(scenario: Scenario, cps: list[CollectionPoint], stamp: Time,
             data_bytes=int(s.data_bytes), alive=bool(s.alive),
         ))
     points = []
-    for c in cps:
-        lat, lon = scenario.to_geodetic(c.x, c.y)
+    for c, (lat, lon) in zip(cps, scenario.to_geodetic_many([(c.x, c.y) for c in cps])):
         points.append(CollectionPointMsg(
             id=int(c.id), position=point(c.x, c.y), latitude=float(lat), longitude=float(lon),
             sensor_ids=[int(i) for i in c.sensor_ids], hover_s=float(c.hover_s), priority=float(c.priority),
@@ -323,11 +322,11 @@ def run_node(node_class, name: str, config_errors: tuple[type[BaseException], ..
         return 0
     stop = received  # signals since start-up, also those a library swallowed during imports
     previous = {sig: signal.getsignal(sig) for sig in (signal.SIGINT, signal.SIGTERM)}
-    rclpy.init(args=argv, signal_handler_options=SignalHandlerOptions.NO)
     node, executor, code = None, None, 0
-    for sig in previous:  # during start-up (a first plan may take seconds) both interrupt it
+    for sig in previous:  # during start-up (rcl_init, a first plan may take seconds) both interrupt it
         signal.signal(sig, interrupt)
     try:
+        rclpy.init(args=argv, signal_handler_options=SignalHandlerOptions.NO)
         node = node_class()
         for sig in previous:
             signal.signal(sig, lambda signum, frame: stop.append(signum))
