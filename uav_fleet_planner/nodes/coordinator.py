@@ -9,7 +9,8 @@ are released and ``/planner/replan`` is called for the survivors. A failed read 
 back to a re-plan (abandoned after ``MAX_MISSES``). A UAV whose battery falls below what the rest
 of its route needs is re-planned (once per plan) a route it can fly, staying in the mission. A dropped UAV that comes back
 is flown to the dock by its (empty) route of the re-plan; what it still reads is recorded, and
-a survivor's route that holds such a sensor is re-planned. When every UAV has landed or
+a survivor's route that holds such a sensor is re-planned (as is one holding a sensor another
+live UAV read while a re-plan was made). When every UAV has landed or
 dropped out the mission is finalised: each sensor ends collected or abandoned with a reason.
 A plan with a route to fly that arrives after that starts the next sortie of a campaign: the
 finished ledger is kept in the store (``sortie_ledger_<first plan id>``: sensor, state, UAV,
