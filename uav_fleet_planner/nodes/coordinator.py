@@ -9,7 +9,8 @@ are released and ``/planner/replan`` is called for the survivors. A failed read 
 back to a re-plan (abandoned after ``MAX_MISSES``). A UAV whose battery falls below what the rest
 of its route needs is re-planned (once per plan) a route it can fly, staying in the mission. A dropped UAV that comes back
 is flown to the dock by its (empty) route of the re-plan; what it still reads is recorded, and
-a survivor's route that holds such a sensor is re-planned. When every UAV has landed or
+a survivor's route that holds such a sensor is re-planned (as is one holding a sensor another
+live UAV read while a re-plan was made). When every UAV has landed or
 dropped out the mission is finalised: each sensor ends collected or abandoned with a reason.
 A plan with a route to fly that arrives after that starts the next sortie of a campaign: the
 finished ledger is kept in the store (``sortie_ledger_<first plan id>``: sensor, state, UAV,
@@ -53,13 +54,16 @@ from . import interfaces as itf
 from .diagnostics import DIAGNOSTICS, ERROR, OK, WARN, Diagnostics
 from .parameters import Param, declare
 from .sim_time import ClockWatch
-from .state import open_node_store
+from .state import close_node_store, open_node_store
 
 #: Failed reads of one sensor after which it is abandoned rather than re-planned once more.
 MAX_MISSES = 2
 #: Wall seconds over which a UAV link is judged: a status gap in it longer than half of
 #: ``status_timeout_s`` reports the link degraded (WARN); only a whole timeout of silence drops it.
 LINK_WINDOW_S = 10.0
+#: Wall seconds after a re-plan request beyond which a heartbeat of the planner without its answer
+#: means the request was lost (a planner busy re-planning publishes no heartbeat meanwhile).
+REPLAN_LOST_S = 2.0
 
 
 class CoordinatorNode(Node):
@@ -177,8 +181,18 @@ class CoordinatorNode(Node):
         self._save()
 
     def on_diagnostics(self, msg: DiagnosticArray) -> None:
-        if any(s.name == self._planner_name for s in msg.status):
-            self._planner_heard = time.monotonic()
+        """The planner's heartbeat; one heard well after a re-plan request went out unanswered
+        means the planner spins but never got it (sent to a planner killed and started again):
+        ask again at once rather than after ``planner_timeout_s``."""
+        if not any(s.name == self._planner_name for s in msg.status):
+            return
+        self._planner_heard = now = time.monotonic()
+        if self._replan_future is not None and now - self._replan_started > REPLAN_LOST_S:
+            self.replan_client.remove_pending_request(self._replan_future)
+            self._replan_future = None
+            self._replan_wanted = True
+            self.get_logger().warning(f"the planner is up but did not answer the re-plan sent "
+                                      f"{now - self._replan_started:.1f} s ago; asking again")
 
     def on_plan(self, msg: FleetPlan) -> None:
         if msg.plan_id <= self.ledger.plan_id:
@@ -231,6 +245,7 @@ class CoordinatorNode(Node):
         self.latest[uav_id] = msg
         t = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
         try:
+            owners = {} if stale else self._owners(msg.sensors_collected)
             new = [] if stale else self.ledger.mark_collected(uav_id, msg.sensors_collected, t)
             missed = [(sid, reason) for sid, reason in zip(msg.sensors_missed, msg.missed_reasons)
                       if self.ledger.mark_missed(uav_id, sid, reason, plan_id=msg.plan_id)]
@@ -246,6 +261,8 @@ class CoordinatorNode(Node):
                 self.store.put("last_state", self.last_state)
             if uav_id in self.dropped:
                 self._came_back(msg, new)
+            else:
+                self._replan_if_read_for_others(uav_id, [sid for sid in new if owners.get(sid, uav_id) != uav_id])
             if missed and not self.finished:
                 self._missed_reads(uav_id, missed)
             self._save()
@@ -289,6 +306,26 @@ class CoordinatorNode(Node):
                                       throttle_duration_sec=1.0)
         self.store.put("misses", {str(k): v for k, v in self.misses.items()})
         self.store.put("replan_wanted", self._replan_wanted)  # in the caller's transaction
+
+    def _owners(self, sensor_ids) -> dict[int, str]:
+        """Sensor id -> the live UAV it is assigned to, for those of ``sensor_ids`` so assigned."""
+        owners = {}
+        for sid in sensor_ids:
+            try:
+                r = self.ledger.get(sid)
+            except (KeyError, ValueError):  # unknown: mark_collected says so
+                continue
+            if r.state == SensorState.ASSIGNED and r.uav_id not in self.dropped:
+                owners[sid] = r.uav_id
+        return owners
+
+    def _replan_if_read_for_others(self, uav_id: str, taken: list[int]) -> None:
+        """A live UAV read sensors a later plan gave to another live UAV (the re-plan came while
+        it was reading them): re-plan, so that the other one does not fly there for nothing."""
+        if taken and not self.finished:
+            self.get_logger().warning(f"{uav_id} read sensors {taken[:5]} assigned to another UAV; re-planning")
+            self._replan_wanted = True
+            self.store.put("replan_wanted", True)
 
     def _came_back(self, msg: UavStatus, new: list[int]) -> None:
         """A dropped UAV reports again: say so once; re-plan when it read someone else's sensor."""
@@ -475,10 +512,7 @@ class CoordinatorNode(Node):
             dropped_uavs=sorted(self.dropped), sensors=rows, finished=self.finished))
 
     def destroy_node(self) -> None:
-        store = getattr(self, "store", None)
-        if store is not None:
-            store.close()
-            self.store = None
+        close_node_store(self)
         super().destroy_node()
 
 

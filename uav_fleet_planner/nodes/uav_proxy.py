@@ -24,9 +24,9 @@ The backend's ``now`` is the node clock in seconds (it follows /clock with ``use
 Its state (the route, what it has published, and a sim vehicle's whole state) is committed to
 its mission store before each status is published; restarted, it carries on. After a stall (a
 gap of more than ``stall_s`` wall seconds between its timer ticks: SIGSTOP, a restart) a sim
-vehicle has stood still (it lives in this process), and it keeps standing still until its route
-topic has been re-read (at most ``stall_hold_s``), so that a re-plan made meanwhile takes
-effect before it reads a sensor given to someone else. ``/diagnostics``: the node and the UAV link.
+vehicle has stood still (it lives in this process), and it keeps standing still until a route
+message has been read since (at most ``stall_hold_s``, and while the clock has not started),
+so that a re-plan made meanwhile takes effect before it reads a sensor given to someone else. ``/diagnostics``: the node and the UAV link.
 """
 
 from __future__ import annotations
@@ -49,7 +49,8 @@ from uav_fleet_msgs.msg import Route, SensorData, SensorHello, SensorNetwork, Ua
 
 from ..backends.base import VehicleBackend
 from ..core.vehicle import TERMINAL_STATES, FlightRoute, VehicleState, VehicleStatus, route_from_data, route_to_data
-from ..backends.sim import Faults, SimBackend, Upload
+from ..backends.outcomes import UploadOutcomes
+from ..backends.sim import Faults, SimBackend
 from ..core.errors import ConfigError
 from ..core.default_scenario import DEFAULT_SCENARIO_PATH, DEFAULT_SEED, default_scenario, load_default_scenario
 from ..core.scenario import Scenario, ScenarioError, Uav, load_scenario
@@ -60,15 +61,13 @@ from .diagnostics import ERROR, OK, WARN, Diagnostics
 from .interfaces import LATCHED, STREAM, flight_route, header, point, proxy_topic, status_msg
 from .parameters import Param, declare
 from .sim_time import ClockWatch
-from .state import open_node_store
+from .state import close_node_store, open_node_store
 
 BACKENDS = ("sim", "mavlink")
 #: States in which the battery is being drained by flight.
 _AIRBORNE = frozenset({VehicleState.TAKING_OFF, VehicleState.EN_ROUTE, VehicleState.COLLECTING,
                        VehicleState.RETURNING})
 _UINT32_MAX = 2**32 - 1
-#: Wall seconds the route topic must have had a publisher before a hold after a stall ends.
-ROUTE_SETTLE_S = 0.3
 
 
 class ProxyConfigError(ConfigError):
@@ -152,8 +151,8 @@ class UavProxyNode(Node):
         Param("battery_capacity_s", -1.0, "mavlink: flight endurance of a full pack in vehicle seconds, until the "
               "observed drain is known; negative = the scenario's endurance_s", -1.0, 1.0e6),
         Param("stall_s", 2.0, "Wall seconds between timer ticks that count as a stall", 0.01, 3600.0),
-        Param("stall_hold_s", 3.0, "After a stall or restart, longest hold (wall s) until the route topic has "
-              "been re-read", 0.0, 3600.0),
+        Param("stall_hold_s", 5.0, "After a stall or restart, longest hold (wall s) until a route message has "
+              "been read", 0.0, 3600.0),
     )
 
     def _declare_and_check(self) -> None:
@@ -174,20 +173,19 @@ class UavProxyNode(Node):
         self.uav_id = uav_id
         self.scenario = scenario
         self.uav = scenario.uav(uav_id)
-        self._sensor_ids = {s.id for s in scenario.sensors}
         self.backend: VehicleBackend = self._make_backend(backend)
 
         self._route: FlightRoute | None = None  # the route loaded on the backend
         self._pending: FlightRoute | None = None  # accepted, waiting for the clock to start
         self._started = False
         self._cp_of: dict[int, int] = {}  # sensor id -> cp id of the latest route visiting it
-        self._uploads_seen = 0
-        self._reported: set[tuple[int, bool, str]] = set()  # outcomes published (backends without .uploads)
+        self.outcomes = UploadOutcomes({s.id: s.data_bytes for s in scenario.sensors})
         self._silent = False
         self._battery_frame = f"{uav_id}/base_link"
         self.store = open_node_store(self)
         self._hold_since: float | None = None  # wall time a hold after a stall began
-        self._route_seen: float | None = None  # wall time the route topic last got a publisher
+        self._route_heard: float | None = None  # wall time of the latest route message for this UAV
+        self._stall_began = 0.0  # wall time of the last tick before the stall being held out
         self._last_tick: float | None = None
         self._restore()
         self.diagnostics = Diagnostics(self)
@@ -216,12 +214,11 @@ class UavProxyNode(Node):
         self._route = None if saved["route"] is None else route_from_data(saved["route"])
         self._started = saved["started"]
         self._cp_of = {int(k): v for k, v in saved["cp_of"].items()}
-        self._uploads_seen = saved["uploads_seen"]
-        self._reported = {tuple(r) for r in saved["reported"]}
+        self.outcomes.restore(saved)
         vehicle = self.store.get("vehicle")
         if vehicle is not None and isinstance(self.backend, SimBackend):
             self.backend.restore(vehicle)
-            self._hold_since = time.monotonic()  # it stood still while this node was down
+            self._hold_since = self._stall_began = time.monotonic()  # it stood still while this node was down
         elif self._route is not None and not isinstance(self.backend, SimBackend):
             # a real vehicle flew on meanwhile: re-attach (its mission is downloaded and, when it
             # is this route's, adopted at MISSION_CURRENT; otherwise the route goes up again)
@@ -235,23 +232,21 @@ class UavProxyNode(Node):
         with self.store.transaction():
             self.store.put("proxy", {
                 "route": None if self._route is None else route_to_data(self._route), "started": self._started,
-                "cp_of": {str(k): v for k, v in self._cp_of.items()}, "uploads_seen": self._uploads_seen,
-                "reported": sorted(self._reported)})
+                "cp_of": {str(k): v for k, v in self._cp_of.items()}, **self.outcomes.to_data()})
             if isinstance(self.backend, SimBackend):
                 self.store.put("vehicle", self.backend.snapshot())
 
     def _holding(self, wall: float) -> bool:
-        """Whether a sim vehicle still holds after a stall: until the route topic has had a
-        publisher for a moment (the latched route is then in), at most ``stall_hold_s``."""
+        """Whether a sim vehicle still holds after a stall: until a route message has been read
+        since the stall began (a restarted node's subscription gets the latched one; a stopped
+        one, the re-plan made meanwhile; a stale one proves nothing newer is out) and the clock
+        runs, at most ``stall_hold_s`` (a stall too short to be re-planned costs that much)."""
         if self._hold_since is None:
             return False
-        if self.route_sub.get_publisher_count() == 0:
-            self._route_seen = None
-        elif self._route_seen is None:
-            self._route_seen = wall
-        heard = self._route_seen is not None and wall - max(self._route_seen, self._hold_since) >= ROUTE_SETTLE_S
-        if heard or wall - self._hold_since >= self.stall_hold_s:
-            self.get_logger().info(f"{self.uav_id}: hold after stall ended after {wall - self._hold_since:.1f} s")
+        heard = self._route_heard is not None and self._route_heard >= self._stall_began and self._pending is None
+        if self._clock_started() and (heard or wall - self._hold_since >= self.stall_hold_s):
+            self.get_logger().info(f"{self.uav_id}: hold after stall ended after {wall - self._hold_since:.1f} s"
+                                   + ("" if heard else " without a route message"))
             self._hold_since = None
         return self._hold_since is not None
 
@@ -302,6 +297,8 @@ class UavProxyNode(Node):
     def on_route(self, msg: Route) -> None:
         """Validate a route and load it (or hold it until the clock starts)."""
         log = self.get_logger()
+        if msg.uav_id == self.uav_id:
+            self._route_heard = time.monotonic()
         if msg.uav_id != self.uav_id:
             log.warning(f"ignored a route for {msg.uav_id!r} (plan {msg.plan_id}) on {self.uav_id}'s topic")
             return
@@ -328,7 +325,16 @@ class UavProxyNode(Node):
             self.backend.field.update(SimulatedSensor(int(s.id), float(s.position.x), float(s.position.y),
                                                       float(s.data_bytes), bool(s.alive)))
 
+    def _note_stall(self, wall: float) -> None:
+        """Start a hold when the node has not run for ``stall_s`` (timer or route callback)."""
+        if self._last_tick is not None and wall - self._last_tick > self.stall_s and self._started:
+            self.get_logger().warning(f"{self.uav_id}: stalled for {wall - self._last_tick:.1f} s wall; "
+                                      "holding until a route message is read")
+            self._hold_since, self._stall_began = wall, self._last_tick  # a route read since the stall began counts
+        self._last_tick = wall
+
     def _apply_pending(self) -> None:
+        self._note_stall(time.monotonic())  # a route read first after a stall: the time stood still
         route, self._pending = self._pending, None
         now = self.now_s()
         if self._hold_since is not None and isinstance(self.backend, SimBackend):
@@ -368,11 +374,7 @@ class UavProxyNode(Node):
     def on_timer(self) -> None:
         """Step the backend to the node clock and publish status, pose, battery and uploads."""
         wall = time.monotonic()
-        if self._last_tick is not None and wall - self._last_tick > self.stall_s and self._started:
-            self.get_logger().warning(f"{self.uav_id}: stalled for {wall - self._last_tick:.1f} s wall; "
-                                      "holding until the route topic is re-read")
-            self._hold_since = wall
-        self._last_tick = wall
+        self._note_stall(wall)
         if self._pending is not None and self._clock_started():
             self._apply_pending()
         now = self.now_s()
@@ -409,27 +411,8 @@ class UavProxyNode(Node):
         else:
             self.diagnostics.set(OK, "link up", link=self.uav_id)
 
-    def _outcomes(self, status: VehicleStatus) -> list[Upload]:
-        """Upload outcomes not yet published: the backend's ``.uploads`` when it keeps them (sim),
-        else the sensors newly collected or missed in ``status`` (sizes from the scenario)."""
-        uploads = getattr(self.backend, "uploads", None)
-        if uploads is not None:
-            new, self._uploads_seen = uploads[self._uploads_seen:], len(uploads)
-            return list(new)
-        new = []
-        for sid in status.collected:
-            if (sid, True, "") not in self._reported:
-                self._reported.add((sid, True, ""))
-                size = self.scenario.sensor(sid).data_bytes if sid in self._sensor_ids else 0.0
-                new.append(Upload(self.now_s(), sid, True, size, 0.0))
-        for sid, reason in sorted(status.missed.items()):
-            if (sid, False, reason) not in self._reported:
-                self._reported.add((sid, False, reason))
-                new.append(Upload(self.now_s(), sid, False, 0.0, 0.0, reason))
-        return new
-
     def _publish_uploads(self, status: VehicleStatus) -> None:
-        for up in self._outcomes(status):
+        for up in self.outcomes.new(self.backend, status, self.now_s()):
             cp_id = self._cp_of.get(up.sensor_id, 0)
             self.hello_pub.publish(SensorHello(
                 header=header(stamp_of(up.t - up.upload_s)), uav_id=self.uav_id, sensor_id=up.sensor_id,
@@ -449,10 +432,7 @@ class UavProxyNode(Node):
         if backend is not None:
             backend.close()
             self.backend = None
-        store = getattr(self, "store", None)
-        if store is not None:
-            store.close()
-            self.store = None
+        close_node_store(self)
         super().destroy_node()
 
 
