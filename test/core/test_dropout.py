@@ -7,7 +7,7 @@ import math
 import pytest
 
 from uav_fleet_planner.core.vehicle import VehicleState as S
-from uav_fleet_planner.core.dropout import Dropout, DropoutDetector, remaining_route_need
+from uav_fleet_planner.core.dropout import Dropout, DropoutDetector, LinkQuality, remaining_route_need
 
 
 def test_silence_is_a_dropout_reported_once():
@@ -78,3 +78,14 @@ def test_uavs_dropped_before_a_restart_are_not_dropped_again():
     det = DropoutDetector(3.0, startup_timeout_s=1.0, expected=["a"], dropped=["a"])
     det.observe("a", S.FAILED, 0.0, 0.5, None)
     assert det.check(50.0) == [] and det.dropped == {"a"}
+
+
+def test_link_quality_is_the_rate_and_longest_gap_over_the_window():
+    """Arrivals older than the window stop counting; the silence since the last one is a gap."""
+    links = LinkQuality(window_s=10.0)
+    assert links.quality("a", 5.0) == (0.0, 0.0)
+    for t in (0.0, 1.0, 2.0, 6.0, 7.0):
+        links.heard("a", t)
+    assert links.quality("a", 8.0) == (pytest.approx(0.5), pytest.approx(4.0))
+    rate, gap = links.quality("a", 15.0)  # 0.0 and 1.0 left the window; 2.0 is kept as the one before it
+    assert rate == pytest.approx(0.3) and gap == pytest.approx(8.0)

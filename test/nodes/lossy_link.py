@@ -69,7 +69,7 @@ def main() -> int:
                     first.setdefault(u, time.monotonic() - t0)
                 if sample:
                     levels[u].add(ord(coordinator.diagnostics.level(link=u) or b"\0"))
-                    gaps[u] = max(gaps[u], coordinator.link_quality(u, time.monotonic())[1])
+                    gaps[u] = max(gaps[u], coordinator.links.quality(u, time.monotonic())[1])
             if until():
                 return True
         return False

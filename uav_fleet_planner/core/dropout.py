@@ -10,6 +10,7 @@ dropped: it still flies and needs a shorter route (reported at every check while
 from __future__ import annotations
 
 import math
+from collections import deque
 from dataclasses import dataclass
 from typing import Iterable, Sequence
 
@@ -104,6 +105,27 @@ class DropoutDetector:
                 found.append(Dropout(uav_id, f"battery {obs.battery_s:.0f} s below the {obs.need_s:.0f} s the rest "
                                              "of its route needs", short=True))
         return found
+
+
+class LinkQuality:
+    """Each UAV link's status arrivals over the last ``window_s`` wall seconds: their rate and
+    the longest gap between them (the silence since the latest one included)."""
+
+    def __init__(self, window_s: float = 10.0) -> None:
+        self.window_s = window_s
+        self._arrivals: dict[str, deque[float]] = {}
+
+    def heard(self, uav_id: str, now: float) -> None:
+        """A status from ``uav_id`` arrived at wall time ``now``."""
+        self._arrivals.setdefault(uav_id, deque()).append(now)
+
+    def quality(self, uav_id: str, now: float) -> tuple[float, float]:
+        """Statuses per second from ``uav_id`` over the window, and the longest gap in it."""
+        arrivals = self._arrivals.get(uav_id, deque())
+        while len(arrivals) > 1 and now - arrivals[1] > self.window_s:  # keep the one before the window
+            arrivals.popleft()
+        walls = [*arrivals, now]
+        return len(arrivals) / self.window_s, max((b - a for a, b in zip(walls, walls[1:])), default=0.0)
 
 
 def _reason(obs: _Observation, now: float, timeout_s: float) -> str:

@@ -27,7 +27,6 @@ from __future__ import annotations
 import math
 import sys
 import time
-from collections import deque
 from functools import partial
 
 from diagnostic_msgs.msg import DiagnosticArray
@@ -46,7 +45,7 @@ from uav_fleet_msgs.srv import Replan
 
 from ..core.vehicle import TERMINAL_STATES, VehicleState
 from ..core.default_scenario import load_default_scenario
-from ..core.dropout import FLYING_ROUTE, DropoutDetector, remaining_route_need
+from ..core.dropout import FLYING_ROUTE, DropoutDetector, LinkQuality, remaining_route_need
 from ..core.ledger import SensorLedger, SensorState
 from ..core.scenario import Uav, load_scenario
 from ..mission_store import StoreError, UploadRecord
@@ -113,7 +112,7 @@ class CoordinatorNode(Node):
         self.misses: dict[int, int] = {int(k): v for k, v in self.store.get("misses", {}).items()}
         self.latest: dict[str, UavStatus] = {}
         self._seen: dict[str, float] = {}  # uav id -> wall time of its latest status
-        self._arrivals: dict[str, deque[float]] = {}  # uav id -> wall times of its statuses in the window
+        self.links = LinkQuality(LINK_WINDOW_S)  # each UAV link's status rate and longest gap
         self._returned: set[str] = set()  # dropped UAVs heard from again
         self.short_of_battery: dict[str, int] = {}  # uav id -> plan whose route it was found short of battery for
         self.detector = DropoutDetector(
@@ -236,7 +235,7 @@ class CoordinatorNode(Node):
             return
         uav_id = msg.uav_id
         self._seen[uav_id] = time.monotonic()
-        self._arrivals.setdefault(uav_id, deque()).append(self._seen[uav_id])
+        self.links.heard(uav_id, self._seen[uav_id])
         # a status from before this sortie's plan reached the UAV: what it read was a former
         # sortie's; its state counts only when this sortie leaves it on the ground
         stale = msg.plan_id < self.sortie_plan_id
@@ -483,7 +482,7 @@ class CoordinatorNode(Node):
             elif status is None:
                 self.diagnostics.set(WARN, f"no status yet ({now - self._started:.0f} s)", link=uav_id)
             else:
-                rate, gap = self.link_quality(uav_id, now)
+                rate, gap = self.links.quality(uav_id, now)
                 degraded = gap > self.status_timeout_s / 2
                 self.diagnostics.set(WARN if degraded else OK,
                                      f"{VehicleState(status.state).name}, battery {status.battery_s:.0f} s, "
@@ -491,15 +490,6 @@ class CoordinatorNode(Node):
                                      + (f": link degraded, statuses {gap:.1f} s apart" if degraded else ""),
                                      link=uav_id, plan_id=status.plan_id, rate_hz=round(rate, 2),
                                      longest_gap_s=round(gap, 2))
-
-    def link_quality(self, uav_id: str, now: float) -> tuple[float, float]:
-        """Statuses per wall second from ``uav_id`` over the last ``LINK_WINDOW_S``, and the
-        longest wall gap between them (the silence since the latest one included)."""
-        arrivals = self._arrivals.get(uav_id, deque())
-        while len(arrivals) > 1 and now - arrivals[1] > LINK_WINDOW_S:  # keep the one before the window
-            arrivals.popleft()
-        walls = [*arrivals, now]
-        return len(arrivals) / LINK_WINDOW_S, max((b - a for a, b in zip(walls, walls[1:])), default=0.0)
 
     def publish_progress(self) -> None:
         counts = self.ledger.counts()
