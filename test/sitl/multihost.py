@@ -21,6 +21,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import signal
 import subprocess
 import sys
 import threading
@@ -94,6 +95,17 @@ class Checker:
             else:
                 self.events.append(ev)
 
+    def stop(self) -> None:
+        """SIGINT, then SIGKILL after 10 s: a checker slow to leave DDS under load must not fail the run;
+        everything it printed has been read by then."""
+        self.proc.send_signal(signal.SIGINT)
+        try:
+            self.proc.wait(timeout=10)
+        except subprocess.TimeoutExpired:
+            self.proc.kill()
+            self.proc.wait()
+        self._thread.join(timeout=10)
+
     def latest(self, uav: str) -> dict | None:
         return next((e for e in reversed(self.events) if e["kind"] == "status" and e["uav"] == uav), None)
 
@@ -108,6 +120,7 @@ class Checker:
 
 CHECKER = '''
 import json, sys, rclpy
+from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from uav_fleet_msgs.msg import MissionProgress, UavStatus
 from uav_fleet_planner.nodes import interfaces as itf
@@ -132,7 +145,7 @@ for u in {uavs}:
 n.create_subscription(MissionProgress, itf.FLEET_PROGRESS, on_progress, itf.LATCHED)
 try:
     rclpy.spin(n)
-except KeyboardInterrupt:
+except (KeyboardInterrupt, ExternalShutdownException):
     pass
 '''
 
@@ -216,8 +229,7 @@ def main() -> int:
                 proc.wait(timeout=10)
             except subprocess.TimeoutExpired:
                 proc.kill()
-        checker.proc.terminate()
-        checker.proc.wait(timeout=10)
+        checker.stop()
         report["events"], report["progress"] = checker.events, checker.progress
         Path(a.out).write_text(json.dumps(report))
     return 0
