@@ -47,7 +47,7 @@ class MissionRecorder(Node):
         self.log = FlightLog()
         self.first_failure_wall: float | None = None
         self.replan_latency_s: list[float] = []
-        self.create_subscription(FleetPlan, itf.FLEET_PLAN, self.on_plan, itf.LATCHED)
+        self.create_subscription(FleetPlan, itf.FLEET_PLAN, self.on_plan, itf.PLANS_IN)
         self.create_subscription(MissionProgress, itf.FLEET_PROGRESS, self.on_progress, itf.LATCHED)
         for uav_id in uav_ids:
             self.create_subscription(UavStatus, itf.uav_topic(uav_id, "status"), self.on_status, itf.STREAM)

@@ -81,7 +81,7 @@ class Observer(Node):
         self.events: dict[str, list[float]] = {}  # "progress", "clock", "diag:<name>", "status:<uav>" -> walls
         self.takeoff_wall: float | None = None
         self.create_subscription(MissionProgress, itf.FLEET_PROGRESS, self.on_progress, itf.LATCHED)
-        self.create_subscription(FleetPlan, itf.FLEET_PLAN, self.on_plan, itf.LATCHED)
+        self.create_subscription(FleetPlan, itf.FLEET_PLAN, self.on_plan, itf.PLANS_IN)
         self.create_subscription(Clock, "/clock", self.on_clock, QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE))
         self.create_subscription(DiagnosticArray, "/diagnostics", self.on_diagnostics, 10)
         for uav_id in UAVS:

@@ -10,7 +10,12 @@ back to a re-plan (abandoned after ``MAX_MISSES``). A UAV whose battery falls be
 of its route needs is re-planned (once per plan) a route it can fly, staying in the mission. A dropped UAV that comes back
 is flown to the dock by its (empty) route of the re-plan; what it still reads is recorded, and
 a survivor's route that holds such a sensor is re-planned (as is one holding a sensor another
-live UAV read while a re-plan was made). When every UAV has landed or
+live UAV read while a re-plan was made). When a re-plan is needed and the planner has been silent for ``planner_timeout_s``
+(no heartbeat on ``/diagnostics``, or the request unanswered), the coordinator re-plans itself
+with the planning core (:func:`.core.replan.replan`, collaborative mode, the plan's seed,
+``fallback_time_limit_s``): the survivors take the orphaned sensors. That plan is committed and
+published as the planner would (:class:`.plan_io.PlanPublishers`, the next plan id); a planner
+that comes back adopts it and numbers on from it. When every UAV has landed or
 dropped out the mission is finalised: each sensor ends collected or abandoned with a reason.
 A plan with a route to fly that arrives after that starts the next sortie of a campaign: the
 finished ledger is kept in the store (``sortie_ledger_<first plan id>``: sensor, state, UAV,
@@ -27,6 +32,7 @@ from __future__ import annotations
 import math
 import sys
 import time
+from dataclasses import asdict, replace
 from functools import partial
 
 from diagnostic_msgs.msg import DiagnosticArray
@@ -47,11 +53,17 @@ from ..core.vehicle import TERMINAL_STATES, VehicleState
 from ..core.default_scenario import load_default_scenario
 from ..core.dropout import FLYING_ROUTE, DropoutDetector, LinkQuality, remaining_route_need
 from ..core.ledger import SensorLedger, SensorState
-from ..core.scenario import Uav, load_scenario
+from ..core.pipeline import PlannerSettings
+from ..core.plan import Plan, plan_from_json, plan_to_json
+from ..core.replan import replan
+from ..core.scenario import ScenarioError, Sensor, Uav, load_scenario
+from ..core.search import warm_up
+from ..core.search.settings import Mode, SearchSettings
 from ..mission_store import StoreError, UploadRecord
 from . import interfaces as itf
 from .diagnostics import DIAGNOSTICS, ERROR, OK, WARN, Diagnostics
 from .parameters import Param, declare
+from .plan_io import PlanPublishers, fleet_state, plan_from_msg
 from .sim_time import ClockWatch
 from .state import close_node_store, open_node_store
 
@@ -81,6 +93,12 @@ class CoordinatorNode(Node):
         Param("clock_timeout_s", 2.0, "use_sim_time: wall seconds without /clock advancing that make the clock "
               "stopped", 0.1, 3600.0, read_only=False),
         Param("check_rate_hz", 5.0, "Wall-clock rate of drop-out checks and progress", 0.1, 1000.0),
+        Param("fallback_replan", True, "Re-plan with the planning core itself (collaborative, the plan's seed) "
+              "when a re-plan is needed and the planner has been silent for planner_timeout_s", read_only=False),
+        Param("fallback_time_limit_s", 0.5, "Wall-clock budget of a fallback re-plan (s)", 0.01, 600.0,
+              read_only=False),
+        Param("replan_margin_s", 60.0, "Battery (s) held back per airborne UAV in a fallback re-plan for the "
+              "flight while it is computed and sent (as the planner's)", 0.0, 3600.0, read_only=False),
     )
 
     def __init__(self, **kwargs) -> None:
@@ -110,6 +128,13 @@ class CoordinatorNode(Node):
         self.sortie_plan_id = int(self.store.get("sortie_plan_id", 0))  # first plan of the current sortie
         self._replan_wanted = bool(self.store.get("replan_wanted", False))
         self.misses: dict[int, int] = {int(k): v for k, v in self.store.get("misses", {}).items()}
+        plans = self.store.plans()
+        self.plan: Plan | None = plan_from_json(plans[-1][1]) if plans else None  # the latest applied
+        self.fallback_plan_id = int(self.store.get("fallback_plan_id", -1))  # the latest plan made here
+        self._fallback_failed: tuple[int, str] | None = None  # (plan id, why) of a fallback that failed
+        network = self.store.get("network", {})
+        self.added: list[Sensor] = [Sensor(**s) for s in network.get("added", [])]  # sensors not in the scenario
+        self.died: list[int] = list(network.get("died", []))  # scenario sensors dead
         self.latest: dict[str, UavStatus] = {}
         self._seen: dict[str, float] = {}  # uav id -> wall time of its latest status
         self.links = LinkQuality(LINK_WINDOW_S)  # each UAV link's status rate and longest gap
@@ -134,7 +159,7 @@ class CoordinatorNode(Node):
         self.diagnostics = Diagnostics(self)
         self.clock_watch = ClockWatch(self)
         self.progress_pub = self.create_publisher(MissionProgress, itf.FLEET_PROGRESS, itf.LATCHED)
-        self.create_subscription(FleetPlan, itf.FLEET_PLAN, self.on_plan, itf.LATCHED)
+        self.create_subscription(FleetPlan, itf.FLEET_PLAN, self.on_plan, itf.PLANS_IN)
         self.create_subscription(SensorNetwork, itf.FLEET_NETWORK, self.on_network, itf.LATCHED)
         self.create_subscription(DiagnosticArray, DIAGNOSTICS, self.on_diagnostics, 10)
         for uav_id, uav in self.uavs.items():
@@ -143,6 +168,8 @@ class CoordinatorNode(Node):
             self.create_subscription(SensorData, itf.uav_topic(uav_id, "sensor_data"),
                                      lambda msg, u=uav_id: self.on_sensor_data(u, msg), itf.STREAM)
         self.replan_client = self.create_client(Replan, itf.REPLAN_SERVICE)
+        self.plan_out = PlanPublishers(self, self.uavs)
+        warm_up()  # the search's kernels loaded now, not inside a fallback re-plan's time limit
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         self.create_timer(1.0 / float(self.get_parameter("check_rate_hz").value), self.check, clock=steady)
 
@@ -173,11 +200,24 @@ class CoordinatorNode(Node):
     # -- inputs ---------------------------------------------------------------------------
 
     def on_network(self, msg: SensorNetwork) -> None:
+        """The network as the planner last published it: sensors that joined go into the ledger;
+        those and the dead ones are kept for a fallback re-plan."""
+        known = {s.id for s in self.scenario.sensors}
+        try:
+            added = [replace(itf.sensor_from_msg(s), alive=bool(s.alive)) for s in msg.sensors if s.id not in known]
+        except ValueError as e:
+            self.get_logger().error(f"ignoring fleet/network: {e}")
+            return
+        died = sorted(int(s.id) for s in msg.sensors if s.id in known and not s.alive)
         for s in msg.sensors:
             if self.ledger.add_sensor(s.id):
                 self.data_bytes.setdefault(int(s.id), int(s.data_bytes))
                 self.get_logger().info(f"sensor {s.id} joined the network")
-        self._save()
+        if added != self.added or died != self.died:
+            self.added, self.died = added, died
+            self._save(network={"added": [asdict(a) for a in added], "died": died})
+        else:
+            self._save()
 
     def on_diagnostics(self, msg: DiagnosticArray) -> None:
         """The planner's heartbeat; one heard well after a re-plan request went out unanswered
@@ -193,7 +233,8 @@ class CoordinatorNode(Node):
             self.get_logger().warning(f"the planner is up but did not answer the re-plan sent "
                                       f"{now - self._replan_started:.1f} s ago; asking again")
 
-    def on_plan(self, msg: FleetPlan) -> None:
+    def on_plan(self, msg: FleetPlan, plan: Plan | None = None) -> None:
+        """Apply a newer plan (``plan``: its core Plan when made here) to the ledger."""
         if msg.plan_id <= self.ledger.plan_id:
             return
         if len(msg.abandoned_sensor_ids) != len(msg.abandoned_reasons):
@@ -213,6 +254,7 @@ class CoordinatorNode(Node):
         for sid in [*abandoned, *(s for ids in assignments.values() for s in ids)]:
             self.ledger.add_sensor(sid)
         try:
+            plan = plan or plan_from_msg(msg, self.scenario)
             self.ledger.apply_plan(msg.plan_id, assignments, abandoned)
         except ValueError as e:
             self.get_logger().error(f"ignoring plan {msg.plan_id}: {e}")
@@ -224,7 +266,10 @@ class CoordinatorNode(Node):
         self.route_sensors = {u: list(ids) for u, ids in assignments.items()}
         # sensors a dropped UAV read after the plan was made are not flown to again
         self._replan_if_taken_from_others(self.dropped)
-        self._save(plan_id=self.ledger.plan_id, routes=self.routes, route_sensors=self.route_sensors)
+        self.plan, self._fallback_failed = plan, None
+        with self.store.transaction():
+            self.store.save_plan(plan.plan_id, plan_to_json(plan, indent=None))
+            self._save(plan_id=self.ledger.plan_id, routes=self.routes, route_sensors=self.route_sensors)
         self.get_logger().info(f"plan {msg.plan_id}: {self.ledger.counts()}")
         self.publish_progress()
 
@@ -377,6 +422,8 @@ class CoordinatorNode(Node):
                 self._save(replan_wanted=True)
             self.get_logger().warning(f"{drop.uav_id} dropped out ({drop.reason}); {len(released)} sensors released, "
                                       f"{len(self.ledger.ids(SensorState.PENDING))} pending for re-planning")
+        if self._fallback_due(now):
+            self.fallback_replan()
         if self._replan_future is not None and now - self._replan_started > self.planner_timeout_s:
             self.replan_client.remove_pending_request(self._replan_future)
             self._replan_future = None
@@ -386,7 +433,9 @@ class CoordinatorNode(Node):
             self.request_replan()
         if not self.finished and self.mission_over():
             self.finished = True
-            ended = self.ledger.finalize("mission ended" + ("; planner silent, no re-plan" if self._replan_wanted else ""))
+            why = "" if not self._replan_wanted else "; planner silent, no re-plan" + (
+                f" (fallback re-plan failed: {self._fallback_failed[1]})" if self._fallback_failed else "")
+            ended = self.ledger.finalize("mission ended" + why)
             self._save(finished=True)
             self.get_logger().info(f"mission finished: {self.ledger.counts()}; {len(ended)} sensors abandoned at the end")
         self.report_health(now)
@@ -409,6 +458,47 @@ class CoordinatorNode(Node):
             elif not terminal and not (state == VehicleState.IDLE and not self.route_sensors.get(uav_id)):
                 return False  # flying, or on the ground with a route still to fly
         return True
+
+    def _fallback_due(self, now: float) -> bool:
+        """A re-plan is needed, the planner has been silent for ``planner_timeout_s`` (or left the
+        request that long unanswered) and the fallback is on and has not failed on this plan."""
+        unanswered = self._replan_future is not None and now - self._replan_started > self.planner_timeout_s
+        return (bool(self.get_parameter("fallback_replan").value) and not self.finished and self.plan is not None
+                and (self._replan_wanted or self._replan_future is not None)
+                and (self._planner_silent(now) or unanswered)
+                and (self._fallback_failed is None or self._fallback_failed[0] != self.ledger.plan_id))
+
+    def fallback_replan(self) -> None:
+        """Re-plan in the planner's place (the collaborative mode: survivors with battery to spare
+        take the sensors the others leave), commit the plan, publish it as the planner does."""
+        if self._replan_future is not None:
+            self.replan_client.remove_pending_request(self._replan_future)
+            self._replan_future = None
+        started = time.monotonic()
+        state = fleet_state(self.scenario, self.latest, set(self.dropped), self.ledger.ids(SensorState.COLLECTED),
+                            self.added, self.died, self.now_s(), float(self.get_parameter("replan_margin_s").value))
+        settings = PlannerSettings(SearchSettings(
+            algorithm=self.plan.algorithm, mode=Mode.COLLABORATIVE, seed=self.plan.seed,
+            time_limit=float(self.get_parameter("fallback_time_limit_s").value)))
+        try:
+            plan = replan(self.scenario, self.plan, state, settings)
+        except (ScenarioError, ValueError) as e:
+            self._fallback_failed = (self.ledger.plan_id, str(e))
+            self.get_logger().error(f"planner silent and the fallback re-plan failed: {e}")
+            return
+        self._replan_wanted = False
+        self.fallback_plan_id = plan.plan_id
+        self.store.put("fallback_plan_id", plan.plan_id)
+        sensors = [*self.scenario.sensors, *self.added]
+        died = set(self.died)
+        sensors = [replace(s, alive=False) if s.id in died else s for s in sensors]
+        msg = self.plan_out.publish(self.scenario, plan, self.get_clock().now().to_msg(), sensors)
+        self.get_logger().warning(
+            f"planner silent: fallback plan {plan.plan_id} by the coordinator in {time.monotonic() - started:.3f} s: "
+            f"{len(plan.visited_sensors)} sensors on the routes of {sum(u.alive for u in plan.uavs)} UAVs, "
+            f"{len(plan.abandoned)} abandoned")
+        self.on_plan(msg, plan)
+        self._save(replan_wanted=self._replan_wanted)
 
     def _planner_silent(self, now: float) -> bool:
         """No planner diagnostics for ``planner_timeout_s`` (or none at all since the start)."""
@@ -452,7 +542,9 @@ class CoordinatorNode(Node):
     def report_health(self, now: float) -> None:
         """The node's and each UAV link's diagnostics; problems are logged when they start."""
         problems = []
-        if self._planner_heard is None:
+        if self.fallback_plan_id == self.ledger.plan_id >= 0 and self._planner_silent(now):
+            problems.append(f"planner silent: fallback plan {self.fallback_plan_id} by the coordinator")
+        elif self._planner_heard is None:
             if now - self._started > self.planner_timeout_s and self.ledger.plan_id < 0:
                 problems.append(f"planner not heard from in {now - self._started:.0f} s")
         elif now - self._planner_heard > self.planner_timeout_s:

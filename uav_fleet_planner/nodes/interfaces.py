@@ -62,6 +62,15 @@ LATCHED = QoSProfile(
     reliability=ReliabilityPolicy.RELIABLE,
     durability=DurabilityPolicy.TRANSIENT_LOCAL,
 )
+#: Subscriptions to plans and routes: TRANSIENT_LOCAL as LATCHED, but deep enough that plans of two
+#: publishers arriving together (a restarted planner's latest and the coordinator's fallback) are
+#: both taken, not the one overwritten by the other in a history of one.
+PLANS_IN = QoSProfile(
+    depth=10,
+    history=HistoryPolicy.KEEP_LAST,
+    reliability=ReliabilityPolicy.RELIABLE,
+    durability=DurabilityPolicy.TRANSIENT_LOCAL,
+)
 STREAM = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.VOLATILE)
 #: Sensor updates: deep enough for a burst the size of the largest network; publish with it too.
 SENSOR_UPDATES = QoSProfile(depth=MAX_SENSORS, reliability=ReliabilityPolicy.RELIABLE,
@@ -131,6 +140,8 @@ def fleet_plan_msg(scenario: Scenario, plan: Plan, stamp: Time) -> FleetPlan:
         routes=list(route_msgs(scenario, plan, stamp).values()),
         abandoned_sensor_ids=[int(i) for i, _ in abandoned],
         abandoned_reasons=[str(r) for _, r in abandoned],
+        dead_uav_ids=[u.uav_id for u in plan.uavs if not u.alive],
+        collected_sensor_ids=[int(i) for i in plan.collected],
         metrics=[
             UavMetricsMsg(
                 uav_id=m["uav_id"], operation_cost=float(m["operation_cost"]),

@@ -31,29 +31,27 @@ import time
 from dataclasses import asdict, replace
 from functools import partial
 
-from nav_msgs.msg import Path
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
-from visualization_msgs.msg import MarkerArray
 
-from uav_fleet_msgs.msg import FleetPlan, Route, SensorNetwork, SensorNetworkUpdate, UavStatus
+from uav_fleet_msgs.msg import FleetPlan, SensorNetworkUpdate, UavStatus
 from uav_fleet_msgs.srv import Replan
 
-from ..core.collection_points import CollectionPoint
 from ..core.default_scenario import load_default_scenario
 from ..core.dropout import FLYING_ROUTE, remaining_route_need
 from ..core.pipeline import PlannerSettings, plan_mission
 from ..core.plan import Plan, plan_from_json, plan_to_json
-from ..core.replan import FleetState, UavState, battery_to_plan_with, replan
+from ..core.replan import replan
 from ..core.scenario import MAX_SENSORS, Scenario, ScenarioError, Sensor, Uav, load_scenario
 from ..core.search import warm_up
 from ..core.search.settings import Algorithm, Mode, SearchSettings
-from ..core.vehicle import TERMINAL_STATES, VehicleState
+from ..core.vehicle import VehicleState
 from ..mission_store import StoreError
 from . import interfaces as itf
 from .campaign import PARAMETERS as CAMPAIGN_PARAMETERS, CampaignRunner
 from .diagnostics import OK, WARN, Diagnostics
 from .parameters import Param, declare
+from .plan_io import PlanPublishers, assignments, fleet_state, plan_from_msg, stamp_s, terminal
 from .sim_time import ClockWatch
 from .state import open_node_store
 
@@ -103,20 +101,16 @@ class PlannerNode(Node):
         self._staged_died: set[int] = set()
         self._burst = (0.0, 0.0)  # wall times of the first and the latest staged update
         self._refused = 0
-        self.plan_sent = 0.0  # monotonic time the latest plan went out on fleet/plan
         self.clock_watch = ClockWatch(self)
 
-        self.plan_pub = self.create_publisher(FleetPlan, itf.FLEET_PLAN, itf.LATCHED)
-        self.network_pub = self.create_publisher(SensorNetwork, itf.FLEET_NETWORK, itf.LATCHED)
-        self.markers_pub = self.create_publisher(MarkerArray, itf.FLEET_MARKERS, itf.LATCHED)
-        self.route_pubs = {u: self.create_publisher(Route, itf.uav_topic(u, "route"), itf.LATCHED) for u in self.uavs}
-        self.path_pubs = {u: self.create_publisher(Path, itf.uav_topic(u, "path"), itf.LATCHED) for u in self.uavs}
+        self.plan_out = PlanPublishers(self, self.uavs)
         for uav in self.scenario.uavs:
             self.create_subscription(UavStatus, itf.uav_topic(uav.id, "status"), partial(self.on_status, uav=uav),
                                      itf.STREAM)
         self.create_subscription(SensorNetworkUpdate, itf.FLEET_SENSOR_UPDATES, self.on_sensor_update,
                                  itf.SENSOR_UPDATES)
         self.create_service(Replan, itf.REPLAN_SERVICE, self.on_replan)
+        self.create_subscription(FleetPlan, itf.FLEET_PLAN, self.on_fleet_plan, itf.PLANS_IN)
         self.create_timer(0.05, self.flush_sensor_updates, clock=Clock(clock_type=ClockType.STEADY_TIME))
         self.campaign = CampaignRunner.attach(self, self.store, self.scenario, self.publish)
 
@@ -153,18 +147,9 @@ class PlannerNode(Node):
         """Commit ``plan`` to the store, then publish it on every plan topic; returns the FleetPlan message."""
         self.store.save_plan(plan.plan_id, plan_to_json(plan, indent=None))
         self.plans.append(plan)
-        stamp = self.get_clock().now().to_msg()
-        scenario = self.current_scenario
-        routes = itf.route_msgs(scenario, plan, stamp)
-        msg = itf.fleet_plan_msg(scenario, plan, stamp)
-        self.plan_pub.publish(msg)
-        self.plan_sent = time.monotonic()
-        for uav_id, route in routes.items():
-            self.route_pubs[uav_id].publish(route)
-            self.path_pubs[uav_id].publish(itf.path_msg(route))
-        sensors = [replace(s, alive=False) if s.id in self.died else s for s in (*scenario.sensors, *self.added)]
-        self.network_pub.publish(itf.network_msg(scenario, plan_collection_points(sensors, plan), stamp, sensors))
-        self.markers_pub.publish(itf.markers_msg(scenario, plan, routes, stamp))
+        sensors = [replace(s, alive=False) if s.id in self.died else s
+                   for s in (*self.current_scenario.sensors, *self.added)]
+        msg = self.plan_out.publish(self.current_scenario, plan, self.get_clock().now().to_msg(), sensors)
         if self.campaign is not None:
             self.campaign.noted(plan)
         m = plan.metrics
@@ -249,6 +234,36 @@ class PlannerNode(Node):
         self.get_logger().info(f"re-planned {count} sensor updates in one batch")
         self.publish(plan)
 
+    def on_fleet_plan(self, msg: FleetPlan) -> None:
+        """A plan on ``fleet/plan`` newer than this planner's latest was made by another node (the
+        coordinator's fallback while this planner was down): adopt it, so the next plan numbers on
+        from it. One of the same id with other routes (made while this planner was busy or before
+        it heard of it) leaves the UAVs split between two plans: re-plan at once, as plan id + 1."""
+        latest = self.plans[-1] if self.plans else None
+        if latest is None or msg.plan_id < latest.plan_id:
+            return
+        if msg.plan_id == latest.plan_id and assignments(msg) == {u.uav_id: u.sensor_ids for u in latest.uavs}:
+            return  # this planner's own plan
+        try:
+            adopted = plan_from_msg(msg, self.current_scenario)
+        except ValueError as e:
+            self.get_logger().error(f"ignoring fleet/plan {msg.plan_id}: {e}")
+            return
+        if msg.plan_id > latest.plan_id:
+            self.publish(adopted)  # committed, and latched here again (the same id changes nothing downstream)
+            self.get_logger().warning(f"adopted plan {adopted.plan_id} from fleet/plan (made by another node); "
+                                      f"the next plan is {adopted.plan_id + 1}")
+            self.diagnostics.set(WARN, f"adopted plan {adopted.plan_id} made by another node",
+                                 plan_id=adopted.plan_id)
+            return
+        self.get_logger().warning(f"plan {msg.plan_id} on fleet/plan differs from this planner's plan "
+                                  f"{latest.plan_id}: re-planning so that every UAV flies one plan")
+        out = {u.uav_id for p in (latest, adopted) for u in p.uavs if not u.alive}
+        try:
+            self.publish(self.replan(out, set(adopted.collected), {}))
+        except ScenarioError as e:
+            self.get_logger().error(f"re-plan after two plans {msg.plan_id} failed: {e}")
+
     def on_replan(self, request: Replan.Request, response: Replan.Response) -> Replan.Response:
         started = time.monotonic()
         problem, statuses = self._check_request(request)
@@ -279,8 +294,8 @@ class PlannerNode(Node):
         response.plan = self.publish(plan)
         self.get_logger().info(f"re-plan {plan.plan_id} served in {time.monotonic() - started:.3f} s: request "
                                f"checks {checked - started:.3f} s, re-plan {planned - checked:.3f} s, store and "
-                               f"fleet/plan {self.plan_sent - planned:.3f} s, routes, network, markers "
-                               f"{time.monotonic() - self.plan_sent:.3f} s")
+                               f"fleet/plan {self.plan_out.sent - planned:.3f} s, routes, network, "
+                               f"markers {time.monotonic() - self.plan_out.sent:.3f} s")
         response.success = True
         response.message = f"plan {plan.plan_id}: {len(plan.abandoned)} sensors abandoned"
         return response
@@ -312,15 +327,10 @@ class PlannerNode(Node):
         return self.scenario if self.campaign is None else self.campaign.scenario
 
     @staticmethod
-    def _terminal(statuses: dict[str, UavStatus]) -> set[str]:
-        """UAVs whose status says FAILED, LOST or LANDED."""
-        return {u for u, s in statuses.items() if VehicleState(s.state) in TERMINAL_STATES}
-
-    @staticmethod
     def _newest(known: dict[str, UavStatus], statuses: dict[str, UavStatus]) -> dict[str, UavStatus]:
         """``known`` updated with those of ``statuses`` that are not older."""
         for uav_id, s in statuses.items():
-            if uav_id not in known or _stamp_s(s) >= _stamp_s(known[uav_id]):
+            if uav_id not in known or stamp_s(s) >= stamp_s(known[uav_id]):
                 known[uav_id] = s
         return known
 
@@ -330,7 +340,7 @@ class PlannerNode(Node):
         live UAV's route, a sensor of a live UAV's route that it failed to read under this plan,
         or a live UAV short of battery for the rest of its route."""
         plan = self.plans[-1]
-        newly_out = (out | self._terminal(statuses)) - {u.uav_id for u in plan.uavs if not u.alive}
+        newly_out = (out | terminal(statuses)) - {u.uav_id for u in plan.uavs if not u.alive}
         if newly_out:
             return f"{', '.join(sorted(newly_out))} out"
         if self._staged:
@@ -359,25 +369,11 @@ class PlannerNode(Node):
         """A new plan for the UAVs not ``out`` from the newest known status of each, with the
         staged sensor updates (kept once the plan is made, dropped with an error if it fails)."""
         known = self._newest(dict(self.latest_status), statuses)  # the request's status only when newer
-        out = out | self._terminal(known)
-        now = self.get_clock().now().nanoseconds * 1e-9
-        margin = float(self.get_parameter("replan_margin_s").value)
-        uavs = []
-        for u in self.scenario.uavs:
-            s = known.get(u.id)
-            if s is None:  # never heard of: still on the ground at its start
-                uavs.append(UavState(u.id, u.start_x, u.start_y, u.endurance_s, alive=u.id not in out,
-                                     airborne=False))
-                continue
-            collected |= set(s.sensors_collected)
-            airborne = VehicleState(s.state) not in (VehicleState.IDLE, VehicleState.LANDED)
-            uavs.append(UavState(u.id, s.pose.position.x, s.pose.position.y,
-                                 battery_to_plan_with(s.battery_s, now - _stamp_s(s), margin, airborne),
-                                 alive=u.id not in out, airborne=airborne))
         added = [*self.added, *self._staged_added.values()]
         died = self.died | self._staged_died
         self._staged_added, self._staged_died = {}, set()
-        state = FleetState(uavs=uavs, collected=sorted(collected), added=added, died=sorted(died), time_s=now)
+        state = fleet_state(self.scenario, known, out, collected, added, died, self.get_clock().now().nanoseconds * 1e-9,
+                            float(self.get_parameter("replan_margin_s").value))
         settings = self.settings(self.get_parameter("replan_time_limit_s").value)
         plan = replan(self.current_scenario, self.plans[-1], state, settings)
         self.added, self.died = added, died
@@ -404,19 +400,6 @@ def _settings_problem(values: dict[str, object]) -> str | None:
     except ValueError as exc:
         return str(exc)
     return None
-
-
-def _stamp_s(msg: UavStatus) -> float:
-    return msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
-
-
-def plan_collection_points(sensors: list[Sensor], plan: Plan) -> list[CollectionPoint]:
-    """The collection points a plan's stops hover at (for the network message)."""
-    rho = {s.id: s.rho for s in sensors}
-    hover = {s.cp_id: s for u in plan.uavs for s in u.stops}
-    return [CollectionPoint(id=cp_id, x=s.x, y=s.y, sensor_ids=tuple(s.sensor_ids),
-                            hover_s=s.departure_s - s.arrival_s, priority=sum(rho.get(i, 0.0) for i in s.sensor_ids))
-            for cp_id, s in sorted(hover.items())]
 
 
 def main(args=None) -> int:

@@ -197,7 +197,7 @@ class UavProxyNode(Node):
         self.battery_pub = self.create_publisher(BatteryState, topic("battery"), STREAM)
         self.hello_pub = self.create_publisher(SensorHello, topic("sensor_hello"), STREAM)
         self.data_pub = self.create_publisher(SensorData, topic("sensor_data"), STREAM)
-        self.route_sub = self.create_subscription(Route, topic("route"), self.on_route, LATCHED)
+        self.route_sub = self.create_subscription(Route, topic("route"), self.on_route, itf.PLANS_IN)
         if isinstance(self.backend, SimBackend):
             self.create_subscription(SensorNetwork, itf.fleet_topic_of_proxy(
                 self.get_namespace(), uav_id, itf.FLEET_NETWORK), self.on_network, LATCHED)

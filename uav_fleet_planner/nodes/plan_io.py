@@ -1,0 +1,141 @@
+"""What the planner and the coordinator's fallback re-plan share: the fleet state from UAV
+statuses, a plan read back from its FleetPlan message, and the plan's publishers.
+
+A plan goes out the same way whoever made it: ``fleet/plan``, every ``<uav_id>/route`` and
+``<uav_id>/path``, ``fleet/network`` and ``fleet/markers``, all latched (:data:`.interfaces.LATCHED`).
+This module imports the planning core (sklearn, numba), which :mod:`.interfaces` keeps out of
+the UAV proxies.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from typing import Iterable, Mapping
+
+from builtin_interfaces.msg import Time
+from nav_msgs.msg import Path
+from rclpy.node import Node
+from visualization_msgs.msg import MarkerArray
+
+from uav_fleet_msgs.msg import FleetPlan, Route, SensorNetwork, UavStatus
+
+from ..core.collection_points import CollectionPoint
+from ..core.plan import Plan, Stop, UavPlan
+from ..core.replan import FleetState, UavState, battery_to_plan_with
+from ..core.scenario import Scenario, Sensor
+from ..core.vehicle import TERMINAL_STATES, VehicleState
+from . import interfaces as itf
+
+
+def stamp_s(msg: UavStatus) -> float:
+    """A status's stamp in seconds."""
+    return msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
+
+
+def terminal(statuses: Mapping[str, UavStatus]) -> set[str]:
+    """UAVs whose status says FAILED, LOST or LANDED."""
+    return {u for u, s in statuses.items() if VehicleState(s.state) in TERMINAL_STATES}
+
+
+def fleet_state(scenario: Scenario, statuses: Mapping[str, UavStatus], out: set[str], collected: Iterable[int],
+                added: list[Sensor], died: Iterable[int], now_s: float, margin_s: float) -> FleetState:
+    """The :class:`.core.replan.FleetState` of a re-plan at mission time ``now_s``: each UAV where
+    its newest status puts it (a UAV never heard of is on the ground at its start), with the battery
+    it may spend (:func:`.core.replan.battery_to_plan_with`); those ``out`` or terminal are dead;
+    what any status says collected counts as collected."""
+    out = out | terminal(statuses)
+    collected = set(collected)
+    uavs = []
+    for u in scenario.uavs:
+        s = statuses.get(u.id)
+        if s is None:
+            uavs.append(UavState(u.id, u.start_x, u.start_y, u.endurance_s, alive=u.id not in out, airborne=False))
+            continue
+        collected |= set(s.sensors_collected)
+        airborne = VehicleState(s.state) not in (VehicleState.IDLE, VehicleState.LANDED)
+        uavs.append(UavState(u.id, s.pose.position.x, s.pose.position.y,
+                             battery_to_plan_with(s.battery_s, now_s - stamp_s(s), margin_s, airborne),
+                             alive=u.id not in out, airborne=airborne))
+    return FleetState(uavs=uavs, collected=sorted(collected), added=list(added), died=sorted(died), time_s=now_s)
+
+
+def assignments(msg: FleetPlan) -> dict[str, list[int]]:
+    """UAV id -> the sensors its route reads, in order, for every route of ``msg``."""
+    return {r.uav_id: [int(s) for w in r.waypoints for s in w.sensor_ids] for r in msg.routes}
+
+
+def plan_from_msg(msg: FleetPlan, scenario: Scenario) -> Plan:
+    """The :class:`.core.plan.Plan` a FleetPlan message carries (to re-plan from a plan another
+    node made): routes, dead UAVs, abandoned and collected sensors exactly; each UAV's take-off
+    time and budget from its route's duration and Table 1 row; no search history. Raises
+    ValueError naming a UAV the scenario does not have."""
+    dead = set(msg.dead_uav_ids)
+    rows = {m.uav_id: m for m in msg.metrics}
+    uavs, start_time = [], None
+    for r in msg.routes:
+        try:
+            uav = scenario.uav(r.uav_id)
+        except KeyError:
+            raise ValueError(f"plan {msg.plan_id}: routes: unknown UAV id {r.uav_id!r}") from None
+        stops = [Stop(int(w.cp_id), [int(i) for i in w.sensor_ids], w.position.x, w.position.y, w.latitude,
+                      w.longitude, w.arrival_s, w.departure_s) for w in r.waypoints]
+        alive = r.uav_id not in dead
+        landing = uav.t0_s / 2 if alive else 0.0
+        hover = sum(s.departure_s - s.arrival_s for s in stops)
+        takeoff = max(0.0, r.planned_duration_s - r.planned_distance_m / uav.speed_mps - hover - landing) \
+            if alive else 0.0
+        row = rows.get(r.uav_id)
+        budget = (row.time_difference_s + r.planned_duration_s if row is not None else uav.budget_s) if alive else 0.0
+        if stops and start_time is None:
+            start_time = stops[0].arrival_s - takeoff - math.dist((r.start.x, r.start.y),
+                                                                   (stops[0].x, stops[0].y)) / uav.speed_mps
+        uavs.append(UavPlan(r.uav_id, stops, r.start.x, r.start.y, r.dock.x, r.dock.y, uav.speed_mps, takeoff,
+                            landing, budget, alive=alive))
+    share = msg.collected_priority_share
+    metrics = {"uavs": [{f: getattr(m, f) for f in ("uav_id", "operation_cost", "operation_duration_s",
+                                                     "time_difference_s", "visited_sensors", "travelled_distance_m",
+                                                     "time_violation_s", "collected_priority")} for m in msg.metrics],
+               "collected_priority": msg.collected_priority,
+               "total_priority": msg.collected_priority / share if share > 0 else 0.0}
+    return Plan(plan_id=int(msg.plan_id), scenario_name=msg.scenario_name, mode=msg.mode, algorithm=msg.algorithm,
+                seed=int(msg.seed), settings={}, uavs=uavs,
+                abandoned={int(i): str(r) for i, r in zip(msg.abandoned_sensor_ids, msg.abandoned_reasons)},
+                metrics=metrics, collected=sorted(int(i) for i in msg.collected_sensor_ids),
+                start_time_s=float(start_time if start_time is not None else
+                                   msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9))
+
+
+def plan_collection_points(sensors: list[Sensor], plan: Plan) -> list[CollectionPoint]:
+    """The collection points a plan's stops hover at (for the network message)."""
+    rho = {s.id: s.rho for s in sensors}
+    hover = {s.cp_id: s for u in plan.uavs for s in u.stops}
+    return [CollectionPoint(id=cp_id, x=s.x, y=s.y, sensor_ids=tuple(s.sensor_ids),
+                            hover_s=s.departure_s - s.arrival_s, priority=sum(rho.get(i, 0.0) for i in s.sensor_ids))
+            for cp_id, s in sorted(hover.items())]
+
+
+class PlanPublishers:
+    """The latched publishers a plan goes out on, created on ``node`` for the UAVs ``uav_ids``."""
+
+    def __init__(self, node: Node, uav_ids: Iterable[str]) -> None:
+        self.plan = node.create_publisher(FleetPlan, itf.FLEET_PLAN, itf.LATCHED)
+        self.network = node.create_publisher(SensorNetwork, itf.FLEET_NETWORK, itf.LATCHED)
+        self.markers = node.create_publisher(MarkerArray, itf.FLEET_MARKERS, itf.LATCHED)
+        self.routes = {u: node.create_publisher(Route, itf.uav_topic(u, "route"), itf.LATCHED) for u in uav_ids}
+        self.paths = {u: node.create_publisher(Path, itf.uav_topic(u, "path"), itf.LATCHED) for u in uav_ids}
+        self.sent = 0.0  # monotonic time the latest plan went out on fleet/plan
+
+    def publish(self, scenario: Scenario, plan: Plan, stamp: Time, sensors: list[Sensor]) -> FleetPlan:
+        """Publish ``plan`` (already committed by the caller): ``fleet/plan`` first, then each
+        UAV's route and path, the network of ``sensors`` and the markers; returns the FleetPlan."""
+        routes = itf.route_msgs(scenario, plan, stamp)
+        msg = itf.fleet_plan_msg(scenario, plan, stamp)
+        self.plan.publish(msg)
+        self.sent = time.monotonic()
+        for uav_id, route in routes.items():
+            self.routes[uav_id].publish(route)
+            self.paths[uav_id].publish(itf.path_msg(route))
+        self.network.publish(itf.network_msg(scenario, plan_collection_points(sensors, plan), stamp, sensors))
+        self.markers.publish(itf.markers_msg(scenario, plan, routes, stamp))
+        return msg
