@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from uav_fleet_planner.core.ledger import SensorLedger, SensorState
+from uav_fleet_planner.core.ledger import MAX_MISSES, SensorLedger, SensorState
 
 P, A, C, X = SensorState.PENDING, SensorState.ASSIGNED, SensorState.COLLECTED, SensorState.ABANDONED
 
@@ -125,13 +125,43 @@ def test_never_lose_a_sensor_on_random_operations(seed):
     assert {r.sensor_id for r in rows if r.state == C} == set(collected)
 
 
-def test_abandon_gives_up_only_a_pending_sensor() -> None:
-    """A sensor missed too often is abandoned with its reason; an assigned or collected one is not."""
+def test_misses_are_counted_per_sensor_and_the_last_one_abandons_it() -> None:
+    """Each miss is counted on the sensor's record (kept through re-plans and restored with the
+    ledger); the first sends it back to PENDING, the MAX_MISSES-th abandons it with the reason."""
     led = SensorLedger.from_sensor_ids([1, 2, 3])
     led.apply_plan(0, {"uav_1": [1, 2, 3]}, {})
     led.mark_collected("uav_1", [3], 5.0)
-    assert led.mark_missed("uav_1", 1, "sensor 1 dead", plan_id=0)
-    assert led.abandon(1, "not read: missed 2 times")
-    assert not led.abandon(2, "x") and not led.abandon(3, "x")
-    assert (led.get(1).state, led.get(1).reason) == (SensorState.ABANDONED, "not read: missed 2 times")
-    assert led.get(2).state == SensorState.ASSIGNED and led.get(3).state == SensorState.COLLECTED
+    assert MAX_MISSES == 2
+    assert led.mark_missed("uav_1", 1, "no answer", plan_id=0)
+    assert (led.get(1).state, led.get(1).misses) == (P, 1)
+    led.apply_plan(1, {"uav_2": [1]}, {})
+    restored = SensorLedger.restore(led.as_rows(), led.plan_id)  # as a restarted coordinator has it
+    assert (restored.get(1).state, restored.get(1).misses) == (A, 1)
+    assert not restored.mark_missed("uav_2", 3, "collected already")  # not assigned: nothing counted
+    assert restored.mark_missed("uav_2", 1, "hello refused", plan_id=1)
+    r = restored.get(1)
+    assert (r.state, r.misses, r.reason) == (X, 2, "not read: missed 2 times, last by uav_2: hello refused")
+    assert restored.get(2).misses == 0 and restored.get(3).state == C
+
+
+def test_the_store_keeps_the_miss_count(tmp_path) -> None:
+    """The miss count is persisted with the record (a file of an older schema gains the column)."""
+    import sqlite3
+
+    from uav_fleet_planner.mission_store import MissionStore
+
+    old = tmp_path / "old.sqlite"
+    db = sqlite3.connect(old)
+    db.execute("CREATE TABLE sensors (sensor_id INTEGER PRIMARY KEY, state INTEGER NOT NULL, uav_id TEXT NOT NULL, "
+               "plan_id INTEGER NOT NULL, time REAL NOT NULL, reason TEXT NOT NULL, note TEXT NOT NULL)")
+    db.execute("INSERT INTO sensors VALUES (1, 0, '', -1, -1.0, '', '')")
+    db.commit()
+    db.close()
+    store = MissionStore(old)
+    assert store.records()[0].misses == 0
+    led = SensorLedger.restore(store.records(), -1)
+    led.apply_plan(0, {"uav_1": [1]}, {})
+    led.mark_missed("uav_1", 1, "no answer")
+    store.save_records(led.take_changes())
+    store.close()
+    assert MissionStore(old).records()[0].misses == 1

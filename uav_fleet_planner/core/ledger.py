@@ -3,7 +3,8 @@
 Each sensor is PENDING (waiting for a plan), ASSIGNED to a UAV by a plan, COLLECTED by a
 UAV at a time, or ABANDONED with a reason. A collected sensor stays collected whatever
 happens later; :meth:`SensorLedger.finalize` ends every other sensor ABANDONED with a
-reason. Unknown sensor ids raise ``ValueError`` naming the id.
+reason. Each record counts the failed reads of its sensor: a sensor missed :data:`MAX_MISSES`
+times is abandoned rather than re-planned once more. Unknown sensor ids raise ``ValueError`` naming the id.
 """
 
 from __future__ import annotations
@@ -11,6 +12,10 @@ from __future__ import annotations
 import enum
 from dataclasses import dataclass, replace
 from typing import Iterable, Mapping
+
+
+#: Failed reads of one sensor after which it is abandoned rather than re-planned once more.
+MAX_MISSES = 2
 
 
 class SensorState(enum.IntEnum):
@@ -33,6 +38,7 @@ class SensorRecord:
     time: float = -1.0  # COLLECTED: when it was read
     reason: str = ""  # ABANDONED: why
     note: str = ""  # the latest irregularity: a miss, a release, an unassigned collection
+    misses: int = 0  # failed reads so far, whatever the state
 
 
 class SensorLedger:
@@ -143,8 +149,11 @@ class SensorLedger:
             new.append(sid)
         return new
 
-    def mark_missed(self, uav_id: str, sensor_id: int, reason: str, plan_id: int | None = None) -> bool:
-        """A UAV could not read a sensor assigned to it: back to PENDING for re-planning.
+    def mark_missed(self, uav_id: str, sensor_id: int, reason: str, plan_id: int | None = None,
+                    give_up_after: int = MAX_MISSES) -> bool:
+        """A UAV could not read a sensor assigned to it: counted, and back to PENDING for
+        re-planning, or ABANDONED ("not read: missed N times, last by …") at the
+        ``give_up_after``-th miss; returns True when recorded.
 
         Ignored (returns False) unless the sensor is assigned to ``uav_id`` (and, when
         ``plan_id`` is given, by that plan), so stale or repeated reports change nothing.
@@ -154,15 +163,12 @@ class SensorLedger:
             return False
         if plan_id is not None and plan_id != r.plan_id:
             return False
-        self._set(r, SensorState.PENDING, note=f"missed by {uav_id}: {reason}")
-        return True
-
-    def abandon(self, sensor_id: int, reason: str) -> bool:
-        """Give up a PENDING sensor with ``reason``; False (nothing changed) when it is not pending."""
-        r = self.get(sensor_id)
-        if r.state != SensorState.PENDING:
-            return False
-        self._set(r, SensorState.ABANDONED, reason=reason)
+        misses, note = r.misses + 1, f"missed by {uav_id}: {reason}"
+        if misses >= give_up_after:
+            self._set(r, SensorState.ABANDONED, note=note, misses=misses,
+                      reason=f"not read: missed {misses} times, last by {uav_id}: {reason}")
+        else:
+            self._set(r, SensorState.PENDING, note=note, misses=misses)
         return True
 
     def release_uav(self, uav_id: str, reason: str) -> list[int]:
@@ -200,9 +206,9 @@ class SensorLedger:
         return sid
 
     def _set(self, r: SensorRecord, state: SensorState, **fields) -> None:
-        """Replace ``r`` with a record in ``state``; fields not given are reset (note kept)."""
+        """Replace ``r`` with a record in ``state``; fields not given are reset (note and misses kept)."""
         self._records[r.sensor_id] = replace(
-            SensorRecord(r.sensor_id, state, note=r.note), **fields
+            SensorRecord(r.sensor_id, state, note=r.note, misses=r.misses), **fields
         )
         self._changed.add(r.sensor_id)
 

@@ -6,7 +6,7 @@ the sensor ledger (pending, assigned, collected, abandoned with a reason) and ev
 silent, that reports FAILED or LOST, or that never reports within ``startup_timeout_s`` of the
 first plan (of the restart when it had one; nobody flies before it), is dropped: its sensors
 are released and ``/planner/replan`` is called for the survivors. A failed read sends its sensor
-back to a re-plan (abandoned after ``MAX_MISSES``). A UAV whose battery falls below what the rest
+back to a re-plan (the ledger abandons it after :data:`.core.ledger.MAX_MISSES`). A UAV whose battery falls below what the rest
 of its route needs is re-planned (once per plan) a route it can fly, staying in the mission. A dropped UAV that comes back
 is flown to the dock by its (empty) route of the re-plan; what it still reads is recorded, and
 a survivor's route that holds such a sensor is re-planned (as is one holding a sensor another
@@ -67,8 +67,6 @@ from .plan_io import PlanPublishers, fleet_state, plan_from_msg
 from .sim_time import ClockWatch
 from .state import close_node_store, open_node_store
 
-#: Failed reads of one sensor after which it is abandoned rather than re-planned once more.
-MAX_MISSES = 2
 #: Wall seconds over which a UAV link is judged: a status gap in it longer than half of
 #: ``status_timeout_s`` reports the link degraded (WARN); only a whole timeout of silence drops it.
 LINK_WINDOW_S = 10.0
@@ -127,7 +125,6 @@ class CoordinatorNode(Node):
         self.finished = bool(self.store.get("finished", False))
         self.sortie_plan_id = int(self.store.get("sortie_plan_id", 0))  # first plan of the current sortie
         self._replan_wanted = bool(self.store.get("replan_wanted", False))
-        self.misses: dict[int, int] = {int(k): v for k, v in self.store.get("misses", {}).items()}
         plans = self.store.plans()
         self.plan: Plan | None = plan_from_json(plans[-1][1]) if plans else None  # the latest applied
         self.fallback_plan_id = int(self.store.get("fallback_plan_id", -1))  # the latest plan made here
@@ -245,8 +242,8 @@ class CoordinatorNode(Node):
             ended = {f"sortie_ledger_{self.sortie_plan_id}": [[r.sensor_id, int(r.state), r.uav_id, r.reason]
                                                                for r in self.ledger.as_rows()]}
             self.ledger = SensorLedger.from_sensor_ids(r.sensor_id for r in self.ledger.as_rows())
-            self.finished, self.sortie_plan_id, self.last_state, self.misses = False, msg.plan_id, {}, {}
-            self._save(finished=False, sortie_plan_id=msg.plan_id, last_state={}, misses={}, **ended)
+            self.finished, self.sortie_plan_id, self.last_state = False, msg.plan_id, {}
+            self._save(finished=False, sortie_plan_id=msg.plan_id, last_state={}, **ended)
             self.get_logger().info(f"plan {msg.plan_id} starts a new sortie")
         first = self.ledger.plan_id < 0
         assignments = {r.uav_id: [s for w in r.waypoints for s in w.sensor_ids] for r in msg.routes}
@@ -334,22 +331,15 @@ class CoordinatorNode(Node):
             self._save()
 
     def _missed_reads(self, uav_id: str, missed: list[tuple[int, str]]) -> None:
-        """Sensors ``uav_id`` failed to read went back to PENDING: a re-plan gives them to a UAV
-        again; a sensor missed ``MAX_MISSES`` times is abandoned with its last reason."""
-        again = []
-        for sid, reason in missed:
-            self.misses[sid] = self.misses.get(sid, 0) + 1
-            if self.misses[sid] >= MAX_MISSES:
-                self.ledger.abandon(sid, f"not read: missed {self.misses[sid]} times, last by {uav_id}: {reason}")
-            else:
-                again.append(sid)
+        """Sensors ``uav_id`` failed to read (counted in the ledger) went back to PENDING: a
+        re-plan gives them to a UAV again (those the ledger gave up on are abandoned)."""
+        again = [sid for sid, _ in missed if self.ledger.get(sid).state == SensorState.PENDING]
         if again:
             self._replan_wanted = True
             self.get_logger().warning(f"{uav_id} could not read sensors {again[:5]}"
                                       f"{' and more' if len(again) > 5 else ''}; re-planning them",
                                       throttle_duration_sec=1.0)
-        self.store.put("misses", {str(k): v for k, v in self.misses.items()})
-        self.store.put("replan_wanted", self._replan_wanted)  # in the caller's transaction
+            self.store.put("replan_wanted", True)  # in the caller's transaction
 
     def _owners(self, sensor_ids) -> dict[int, str]:
         """Sensor id -> the live UAV it is assigned to, for those of ``sensor_ids`` so assigned."""
