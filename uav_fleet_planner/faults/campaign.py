@@ -7,7 +7,8 @@ declares the mission finished (or after ``--row-timeout``). An observer node in 
 listens to ``/fleet/progress``, ``/fleet/plan``, every ``/<uav>/status`` and ``sensor_data``,
 ``/clock`` and ``/diagnostics``: *collected twice* counts sensors that two UAVs report read,
 *recovery* is the wall time from the fault to the graph being whole again (the restarted node
-heard, or the re-plan published).
+heard, or the re-plan published), *reads not in the ledger* counts (sensor, UAV) reads that the
+coordinator's mission store has no upload record of.
 
 UDP loss uses ``iptables -m statistic`` on ``lo`` and only inside a network namespace that has
 nothing but loopback (the one ``scripts/loopback.sh`` makes); DDS is then held to UDPv4
@@ -40,6 +41,7 @@ from rosgraph_msgs.msg import Clock
 from uav_fleet_msgs.msg import FleetPlan, MissionProgress, SensorData, SensorNetworkUpdate, SensorNode, UavStatus
 from uav_fleet_msgs.srv import Replan
 
+from ..mission_store import MissionStore
 from ..nodes import interfaces as itf
 
 UAVS = ("uav_1", "uav_2", "uav_3", "uav_4")
@@ -201,14 +203,17 @@ class Row:
     pending: int = -1
     assigned: int = -1
     twice: int = 0
+    unrecorded: int = 0  # (sensor, UAV) reads seen that the coordinator's store has no upload of
     recovery_s: float | None = None
     note: str = ""
     expected_unfinished: bool = False  # the fault leaves nobody to finish the mission
 
     @property
     def bad(self) -> bool:
-        """A sensor pending, assigned or collected twice where the mission should have finished."""
-        return self.twice > 0 or (not self.expected_unfinished and (self.pending != 0 or self.assigned != 0))
+        """A sensor collected twice, or where the mission should have finished: one pending,
+        assigned, ended "mission ended" or read without an upload in the ledger."""
+        return self.twice > 0 or (not self.expected_unfinished and (
+            self.pending != 0 or self.assigned != 0 or self.unrecorded > 0 or self.abandoned["mission ended"] > 0))
 
 
 @dataclass(frozen=True)
@@ -317,7 +322,7 @@ def faults(spin: Callable[[float], None]) -> list[Fault]:
 
     return [
         Fault("none", lambda g, o: ""),
-        Fault("kill -9 planner, then uav_3 fails", kill("planner"), extra=fail_3),
+        Fault("kill -9 planner, then uav_3 fails", kill("planner"), _replanned, extra=fail_3),
         Fault("kill -9 planner + restart, then uav_3 fails", kill("planner", 0.5), _again("diag:/planner"), extra=fail_3),
         Fault("kill -9 coordinator", kill("coordinator"), finishes=False),
         Fault("kill -9 coordinator + restart", kill("coordinator", 0.5), _again("progress")),
@@ -398,10 +403,11 @@ def run_campaign(time_scale: float, inject_after: float, row_timeout: float, sel
             os.environ[TRANSPORTS] = "UDPv4"
         env = dict(os.environ)
         extra = {k: list(v) for k, v in fault.extra.items()}
-        extra.setdefault("coordinator", []).extend(["-p", "status_timeout_s:=1.5", "-p", "startup_timeout_s:=6.0"])
         # a re-plan's round trip (~1 s wall) is flown meanwhile: hold that much battery back
-        extra.setdefault("planner", []).extend(["-p", f"replan_margin_s:={max(60.0, time_scale):.1f}",
-                                                "-p", f"generations:={GENERATIONS}"])
+        margin = ["-p", f"replan_margin_s:={max(60.0, time_scale):.1f}"]
+        extra.setdefault("coordinator", []).extend(["-p", "status_timeout_s:=1.5", "-p", "startup_timeout_s:=6.0",
+                                                    *margin])
+        extra.setdefault("planner", []).extend([*margin, "-p", f"generations:={GENERATIONS}"])
         graph = Graph(f"faults-{i:02d}-{os.getpid()}", state_dir, time_scale, extra, env, log_dir)
         context = Context()
         rclpy.init(context=context)
@@ -433,13 +439,18 @@ def run_campaign(time_scale: float, inject_after: float, row_timeout: float, sel
                 os.environ.pop(TRANSPORTS, None)
             else:
                 os.environ[TRANSPORTS] = saved
+        uploads = MissionStore.open(graph.mission_id, "coordinator", state_dir)
+        recorded = {(u.sensor_id, u.uav_id) for u in uploads.uploads()}
+        uploads.close()
+        row.unrecorded = sum(1 for sid, uavs in obs.read_by.items() for u in uavs if (sid, u) not in recorded)
         crashed = [k for k, c in codes.items() if c not in (0, -signal.SIGKILL, None)]
         if crashed:
             row.note = (row.note + "; " if row.note else "") + "exit codes " + ", ".join(
                 f"{k} {codes[k]}" for k in crashed)
         rows.append(row)
         print(f"{row.fault}: {'finished' if row.finished else 'NOT finished'}, {row.collected} collected, "
-              f"{row.pending}/{row.assigned} pending/assigned, {row.twice} twice", flush=True)
+              f"{row.pending}/{row.assigned} pending/assigned, {row.twice} twice, {row.unrecorded} reads not in "
+              "the ledger", flush=True)
     return rows
 
 
@@ -459,12 +470,12 @@ def _iptables(action: str, probability: float) -> None:
 def table(rows: list[Row]) -> str:
     """The campaign's Markdown table."""
     out = ["| fault | mission finished | collected | abandoned by reason | pending/assigned | collected twice "
-           "| recovery (s) | note |", "|---|---|---|---|---|---|---|---|"]
+           "| reads not in the ledger | recovery (s) | note |", "|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
         abandoned = ", ".join(f"{k} {n}" for k, n in sorted(r.abandoned.items())) or "0"
         pa = f"{r.pending}/{r.assigned}" if r.pending >= 0 else "-"
         rec = f"{r.recovery_s:.1f}" if r.recovery_s is not None else "-"
         out.append(f"| {r.fault} | {'yes' if r.finished else 'no'} | {r.collected} | {abandoned} | {pa} | {r.twice} "
-                   f"| {rec} | {r.note} |")
+                   f"| {r.unrecorded} | {rec} | {r.note} |")
     return "\n".join(out)
 
