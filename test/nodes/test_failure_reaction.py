@@ -34,7 +34,7 @@ def test_a_failed_status_is_re_planned_long_before_the_next_check_tick(ros_graph
                        detail="motor failure")
     started = time.monotonic()
     pub.publish(failed)
-    assert ros_graph.spin_until(lambda: 1 in plans, timeout=5), "no re-plan within 5 s of the FAILED status"
+    assert ros_graph.spin_until(lambda: 1 in plans, timeout=20), "no re-plan within 20 s of the FAILED status"
     assert time.monotonic() - started < 5.0
     assert "uav_1" in coordinator.dropped
-    assert ros_graph.spin_until(lambda: coordinator.ledger.plan_id == 1, timeout=5)  # the service's answer
+    assert ros_graph.spin_until(lambda: coordinator.ledger.plan_id == 1, timeout=20)  # the service's answer

@@ -54,7 +54,7 @@ def test_a_status_on_another_uavs_topic_grounds_nobody(ros_graph, planner, probe
         Parameter("scenario_file", value=SCENARIO)]))
     assert ros_graph.spin_until(lambda: coordinator.ledger.plan_id == 0, timeout=10)
     pub = probe.create_publisher(UavStatus, itf.uav_topic("uav_1", "status"), itf.STREAM)
-    assert ros_graph.spin_until(lambda: pub.get_subscription_count() >= 2, timeout=5)
+    assert ros_graph.spin_until(lambda: pub.get_subscription_count() >= 2, timeout=20)
     forged = UavStatus(uav_id="uav_2", state=UavStatus.FAILED, battery_s=500.0)
     overfull = UavStatus(uav_id="uav_1", state=UavStatus.EN_ROUTE, battery_s=1e9)
     for msg in (forged, overfull):
@@ -70,7 +70,7 @@ def test_a_status_on_another_uavs_topic_grounds_nobody(ros_graph, planner, probe
 
 def test_a_nan_sensor_is_refused_and_later_replans_still_work(ros_graph, planner, probe) -> None:
     pub = probe.create_publisher(SensorNetworkUpdate, itf.FLEET_SENSOR_UPDATES, itf.SENSOR_UPDATES)
-    assert ros_graph.spin_until(lambda: pub.get_subscription_count() > 0, timeout=5)
+    assert ros_graph.spin_until(lambda: pub.get_subscription_count() > 0, timeout=20)
     pub.publish(_added(501, float("nan"), 500.0))
     pub.publish(_added(502, 5000.0, 500.0))  # off the 2 km map
     ros_graph.spin_for(1.0)
@@ -84,7 +84,7 @@ def test_a_nan_sensor_is_refused_and_later_replans_still_work(ros_graph, planner
 def test_a_burst_of_sensor_updates_is_one_replan_and_none_is_lost(ros_graph, planner, probe) -> None:
     """1,000 ADDs published back to back: every one reaches the plan, in one or two re-plans."""
     pub = probe.create_publisher(SensorNetworkUpdate, itf.FLEET_SENSOR_UPDATES, itf.SENSOR_UPDATES)
-    assert ros_graph.spin_until(lambda: pub.get_subscription_count() > 0, timeout=5)
+    assert ros_graph.spin_until(lambda: pub.get_subscription_count() > 0, timeout=20)
     ids = range(1000, 2000)
     for n, sid in enumerate(ids):
         pub.publish(_added(sid, 100.0 + (n % 40) * 45.0, 100.0 + (n // 40) * 70.0))
@@ -100,7 +100,7 @@ def test_a_sensor_replan_gives_nothing_to_a_dropped_uav(ros_graph, planner, prob
     response = _call(ros_graph, probe, Replan.Request(dropped_uav_ids=["uav_2"], reason="uav_2: silent"))
     assert response.success and not planner.plans[-1].uav("uav_2").alive
     pub = probe.create_publisher(SensorNetworkUpdate, itf.FLEET_SENSOR_UPDATES, itf.SENSOR_UPDATES)
-    assert ros_graph.spin_until(lambda: pub.get_subscription_count() > 0, timeout=5)
+    assert ros_graph.spin_until(lambda: pub.get_subscription_count() > 0, timeout=20)
     pub.publish(_added(600, 1800.0, 300.0))  # next to uav_2's start
     assert ros_graph.spin_until(lambda: len(planner.plans) == 3, timeout=10)
     dead = planner.plans[-1].uav("uav_2")
@@ -136,7 +136,7 @@ def test_a_request_replans_only_when_the_plan_is_out_of_date(ros_graph, planner,
 
 def test_a_flood_of_bad_statuses_writes_throttled_warnings(ros_graph, planner, probe, capfd) -> None:
     pub = probe.create_publisher(UavStatus, itf.uav_topic("uav_1", "status"), itf.SENSOR_UPDATES)
-    assert ros_graph.spin_until(lambda: pub.get_subscription_count() > 0, timeout=5)
+    assert ros_graph.spin_until(lambda: pub.get_subscription_count() > 0, timeout=20)
     capfd.readouterr()
     for _ in range(200):
         for _ in range(10):

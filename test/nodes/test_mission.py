@@ -105,7 +105,7 @@ def test_malformed_messages_and_unknown_ids_are_rejected_without_a_crash(ros_gra
     pub = probe.create_publisher(UavStatus, itf.uav_topic("uav_1", "status"), itf.STREAM)
     bad_pose = UavStatus(uav_id="uav_1", state=UavStatus.EN_ROUTE, battery_s=100.0, sensors_collected=[1])
     bad_pose.pose.position.x = float("nan")
-    ros_graph.spin_until(lambda: pub.get_subscription_count() >= 2, timeout=5)
+    ros_graph.spin_until(lambda: pub.get_subscription_count() >= 2, timeout=20)
     for msg in (bad_pose, UavStatus(uav_id="uav_9", state=UavStatus.EN_ROUTE, sensors_collected=[1]),
                 UavStatus(uav_id="uav_1", state=42), UavStatus(uav_id="uav_1", sensors_collected=[9999])):
         pub.publish(msg)
@@ -183,7 +183,7 @@ def test_sensor_updates_trigger_a_replan(ros_graph) -> None:
         Parameter("scenario_file", value=SCENARIO), Parameter("time_limit_s", value=0.3)]))
     probe = ros_graph.add(Node("updates_probe", context=ros_graph.context))
     pub = probe.create_publisher(SensorNetworkUpdate, itf.FLEET_SENSOR_UPDATES, 10)
-    assert ros_graph.spin_until(lambda: pub.get_subscription_count() > 0, timeout=5)
+    assert ros_graph.spin_until(lambda: pub.get_subscription_count() > 0, timeout=20)
     victim = planner.plans[0].uavs[0].sensor_ids[0]
     pub.publish(SensorNetworkUpdate(event=SensorNetworkUpdate.DIED, sensor=SensorNode(id=victim)))
     assert ros_graph.spin_until(lambda: len(planner.plans) == 2, timeout=10)

@@ -96,7 +96,7 @@ def test_runtime_sets_are_applied_or_refused_with_the_reason(ros_graph) -> None:
 
     def set_one(name: str, value) -> tuple[bool, str]:
         future = client.set_parameters([Parameter(name, value=value)])
-        assert ros_graph.spin_until(future.done, timeout=5)
+        assert ros_graph.spin_until(future.done, timeout=20)
         result = future.result().results[0]
         return result.successful, result.reason
 

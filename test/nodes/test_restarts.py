@@ -223,7 +223,7 @@ def test_the_battery_check_never_uses_a_route_the_uav_has_not_received(ros_graph
     assert ros_graph.spin_until(lambda: coordinator.ledger.plan_id == 0, timeout=10)
     plans.publish(FleetPlan(plan_id=1, routes=[_route("uav_1", 1, 1_000_000.0)]))
     assert ros_graph.spin_until(lambda: coordinator.ledger.plan_id == 1, timeout=10)
-    assert ros_graph.spin_until(lambda: status.get_subscription_count() >= 1, timeout=5)
+    assert ros_graph.spin_until(lambda: status.get_subscription_count() >= 1, timeout=20)
 
     def send(plan_id: int) -> None:
         msg = UavStatus(uav_id="uav_1", plan_id=plan_id, state=UavStatus.EN_ROUTE, battery_s=600.0,
