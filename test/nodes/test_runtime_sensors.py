@@ -94,3 +94,40 @@ def test_a_sensor_read_by_another_live_uav_is_replanned_off_its_owners_route(ros
     assert ros_graph.spin_until(lambda: (pub.publish(status), len(planner.plans) >= 2)[1], timeout=15)
     assert theirs not in planner.plans[-1].uav("uav_2").sensor_ids
     assert coordinator.ledger.get(theirs).uav_id == "uav_1"
+
+
+def test_a_plan_giving_a_sensor_already_read_to_another_uav_is_replanned(ros_graph) -> None:
+    """uav_1 reads a sensor of its route; a plan made from older statuses then gives it to uav_2 (the
+    race of a re-plan: in the fault campaign uav_4 read sensor 96 again): the coordinator has it
+    re-planned at once, and uav_2's next route no longer holds it."""
+    from rclpy.parameter import Parameter
+
+    from uav_fleet_msgs.msg import FleetPlan, UavStatus
+    from uav_fleet_planner.nodes.coordinator import CoordinatorNode
+    from uav_fleet_planner.nodes.planner import PlannerNode
+
+    from .test_mission import SCENARIO
+
+    params = [Parameter("scenario_file", value=SCENARIO)]
+    planner = ros_graph.add(PlannerNode(context=ros_graph.context, parameter_overrides=params + [
+        Parameter("time_limit_s", value=0.3), Parameter("replan_time_limit_s", value=0.3)]))
+    coordinator = ros_graph.add(CoordinatorNode(context=ros_graph.context, parameter_overrides=params + [
+        Parameter("status_timeout_s", value=120.0), Parameter("startup_timeout_s", value=120.0)]))  # nobody drops
+    probe = ros_graph.add(Node("race_probe", context=ros_graph.context))
+    assert ros_graph.spin_until(lambda: coordinator.ledger.plan_id == 0, timeout=20)
+    mine = planner.plans[0].uav("uav_1").sensor_ids[0]
+    pub = probe.create_publisher(UavStatus, itf.uav_topic("uav_1", "status"), itf.STREAM)
+    assert ros_graph.spin_until(lambda: pub.get_subscription_count() >= 2, timeout=20)
+    status = UavStatus(uav_id="uav_1", plan_id=0, state=UavStatus.EN_ROUTE, battery_s=1000.0, current_waypoint=1,
+                       sensors_collected=[mine])
+    status.pose.position.x, status.pose.position.y = 100.0, 100.0
+    assert ros_graph.spin_until(lambda: (pub.publish(status), coordinator.ledger.get(mine).state == Ledger.COLLECTED)[1],
+                                timeout=10)
+    late = itf.fleet_plan_msg(planner.scenario, planner.plans[0], probe.get_clock().now().to_msg())
+    late.plan_id = 1
+    one, two = (next(r for r in late.routes if r.uav_id == u) for u in ("uav_1", "uav_2"))
+    one.uav_id, two.uav_id = "uav_2", "uav_1"  # uav_1's stops, its sensor read already among them, to uav_2
+    probe.create_publisher(FleetPlan, itf.FLEET_PLAN, itf.LATCHED).publish(late)
+    assert ros_graph.spin_until(lambda: planner.plans[-1].plan_id >= 2, timeout=20), "not re-planned"
+    assert mine not in planner.plans[-1].uav("uav_2").sensor_ids
+    assert coordinator.ledger.get(mine).uav_id == "uav_1"

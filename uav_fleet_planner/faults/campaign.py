@@ -377,7 +377,11 @@ def run_row(fault: Fault, spin_for, obs: Observer, graph: Graph, inject_after: f
     if p is not None:
         row.collected, row.pending, row.assigned = p.collected, p.pending, p.assigned
         row.abandoned = Counter(_reason_kind(s.reason) for s in p.sensors if s.state == s.ABANDONED)
-    row.twice = sum(1 for uavs in obs.read_by.values() if len(uavs) > 1)
+    twice = {sid: sorted(uavs) for sid, uavs in sorted(obs.read_by.items()) if len(uavs) > 1}
+    row.twice = len(twice)
+    if twice:
+        row.note = (row.note + "; " if row.note else "") + "read twice: " + ", ".join(
+            f"{sid} by {' and '.join(u)}" for sid, u in list(twice.items())[:4])
     row.expected_unfinished = not fault.finishes
     if not fault.finishes and not row.finished:
         row.note = (row.note + "; " if row.note else "") + "nobody left to finish it (expected)"

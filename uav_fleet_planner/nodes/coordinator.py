@@ -261,8 +261,8 @@ class CoordinatorNode(Node):
         self.routes = {r.uav_id: [(w.position.x, w.position.y, w.departure_s - w.arrival_s) for w in r.waypoints]
                        for r in msg.routes}
         self.route_sensors = {u: list(ids) for u, ids in assignments.items()}
-        # sensors a dropped UAV read after the plan was made are not flown to again
-        self._replan_if_taken_from_others(self.dropped)
+        # sensors read by another UAV (a dropped one, or a live one while the plan was made) are not flown to again
+        self._replan_if_taken_from_others()
         self.plan, self._fallback_failed = plan, None
         with self.store.transaction():
             self.store.save_plan(plan.plan_id, plan_to_json(plan, indent=None))
@@ -370,15 +370,15 @@ class CoordinatorNode(Node):
                 f"{uav_id} is back after being dropped ({self.dropped[uav_id]}); it takes no part in plan "
                 f"{self.ledger.plan_id}, whose empty route sends it to the dock")
         if new:
-            self._replan_if_taken_from_others({uav_id: ""})
+            self._replan_if_taken_from_others()
 
-    def _replan_if_taken_from_others(self, readers) -> None:
-        """Re-plan when a sensor read by one of ``readers`` is still on a live UAV's route."""
-        routes_of_others = {sid for u, ids in self.route_sensors.items() if u not in self.dropped for sid in ids}
-        taken = [r.sensor_id for r in self.ledger.as_rows() if r.state == SensorState.COLLECTED
-                 and r.uav_id in readers and r.sensor_id in routes_of_others]
+    def _replan_if_taken_from_others(self) -> None:
+        """Re-plan when a sensor already collected is on the route of a live UAV that did not
+        read it (read by a dropped UAV, or by another while the plan was being made)."""
+        taken = sorted(sid for u, ids in self.route_sensors.items() if u not in self.dropped for sid in ids
+                       if self.ledger.get(sid).state == SensorState.COLLECTED and self.ledger.get(sid).uav_id != u)
         if taken and not self.finished:
-            self.get_logger().warning(f"sensors {taken} were read by a dropped UAV; re-planning the others' routes")
+            self.get_logger().warning(f"sensors {taken[:5]} on live routes were read by another UAV; re-planning")
             self._replan_wanted = True
             self.store.put("replan_wanted", True)
 
