@@ -1,9 +1,11 @@
 """Ctrl-C (SIGINT) and SIGTERM end every node executable with exit code 0 and no traceback,
-while it runs and while it is still starting (the planner's first plan).
+while it runs, while it is still starting (the planner's first plan) and from its exec on (the
+shebang blocks both signals until the entry point has its handler); nothing it runs keeps them blocked.
 ``scripts/sigint_loop.py`` repeats this over many whole-fleet runs."""
 
 from __future__ import annotations
 
+import os
 import signal
 import subprocess
 import time
@@ -14,6 +16,11 @@ import pytest
 ROOT = Path(__file__).resolve().parents[2]
 LIB = ROOT / "install" / "uav_fleet_planner" / "lib" / "uav_fleet_planner"
 SCENARIO = str(Path(__file__).parent / "fixtures" / "mission_scenario.yaml")
+SIGNAL_BITS = 1 << (signal.SIGINT - 1) | 1 << (signal.SIGTERM - 1)
+#: Every executable whose entry point catches the signals, with arguments that start it fully.
+EXECUTABLES = {exe: ["--ros-args", "-p", f"scenario_file:={SCENARIO}", "-p", "uav_id:=uav_1"]
+               for exe in ("planner", "uav_proxy", "coordinator", "sim_clock", "recorder", "web_view")}
+EXECUTABLES["fleet"] = ["--scenario", SCENARIO, "--dry-run"]  # never starts a fleet, even if the test fails
 
 
 def _start(executable: str, *ros_args: str) -> subprocess.Popen:
@@ -24,6 +31,45 @@ def _start(executable: str, *ros_args: str) -> subprocess.Popen:
 def _ignore_sigint() -> None:
     """What a non-interactive bash does for a background job (``planner &`` in a script)."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+def _status(pid: int) -> tuple[int, int]:
+    """(blocked, caught) signal masks of the main thread of process ``pid``; (0, 0) once it has gone."""
+    try:
+        lines = Path(f"/proc/{pid}/status").read_text().splitlines()
+    except OSError:
+        return 0, 0
+    fields = dict(line.split(":", 1) for line in lines if line.startswith(("SigBlk", "SigCgt")))
+    return int(fields["SigBlk"], 16), int(fields["SigCgt"], 16)
+
+
+def _blocked(pid: int) -> int:
+    """The SIGINT/SIGTERM bits that the main thread of process ``pid`` blocks.
+
+    Threads and child processes start with the mask of the thread that makes them; library worker
+    threads (BLAS, numba) block every signal on purpose, so only the main thread is looked at."""
+    return _status(pid)[0] & SIGNAL_BITS
+
+
+def _catches_sigterm(pid: int) -> bool:
+    """True once the entry point has its handler (Python itself leaves SIGTERM alone)."""
+    return bool(_status(pid)[1] & 1 << (signal.SIGTERM - 1))
+
+
+def _interrupt_before_the_interpreter(executable: str, sigint_ignored: bool) -> subprocess.Popen:
+    """Start ``executable`` and send it SIGINT while its main thread blocks exactly SIGINT and SIGTERM
+    and its entry point has no handler yet: between the shebang's ``env`` and the entry point (a
+    library may block every signal for a moment later on, hence "exactly")."""
+    for _ in range(5):  # that lasts the interpreter's start-up (~0.1 s); a poll starved by load may miss it
+        proc = subprocess.Popen([str(LIB / executable), *EXECUTABLES[executable]], stdout=subprocess.PIPE,
+                                stderr=subprocess.STDOUT, text=True, preexec_fn=_ignore_sigint if sigint_ignored else None)
+        while proc.poll() is None and not _catches_sigterm(proc.pid):
+            if _status(proc.pid)[0] == SIGNAL_BITS:
+                proc.send_signal(signal.SIGINT)
+                return proc
+        proc.kill()
+        proc.communicate()
+    pytest.fail(f"{executable} never ran with SIGINT and SIGTERM blocked before its entry point's handler")
 
 
 def _wait_for(proc: subprocess.Popen, text: str, timeout: float = 60.0) -> list[str]:
@@ -49,11 +95,55 @@ def test_a_running_node_exits_0_on_a_signal(executable, ready, sig) -> None:
     proc = _start(executable, *(["-p", "uav_id:=uav_1"] if executable == "uav_proxy" else []))
     try:
         _wait_for(proc, ready)
+        blocked = _blocked(proc.pid)
         proc.send_signal(sig)
         out, _ = proc.communicate(timeout=20)
     finally:
         proc.kill()
     assert proc.returncode == 0 and "Traceback" not in out, out[-2000:]
+    assert blocked == 0, f"the running {executable} blocks SIGINT/SIGTERM (mask bits {blocked:#x})"
+
+
+@pytest.mark.parametrize("start", ["terminal", "SIGINT ignored"])
+@pytest.mark.parametrize("executable", sorted(EXECUTABLES))
+def test_a_sigint_from_the_first_millisecond_ends_the_executable_with_exit_0(executable, start) -> None:
+    """SIGINT sent as soon as the shebang's ``env`` has blocked it, i.e. before the interpreter even
+    started (~1 ms after exec), stays pending and ends the process with exit 0 once the entry point
+    unblocks it: also where SIGINT is ignored at exec, which would otherwise discard it."""
+    proc = _interrupt_before_the_interpreter(executable, start == "SIGINT ignored")
+    try:
+        out, _ = proc.communicate(timeout=60)
+    except subprocess.TimeoutExpired:
+        pytest.fail(f"{executable} ({start}) still runs 60 s after the first SIGINT")
+    finally:
+        proc.kill()
+    assert proc.returncode == 0 and "Traceback" not in out, f"exit {proc.returncode}: {out[-2000:]}"
+
+
+def test_the_fleet_and_every_node_it_starts_run_with_the_signals_unblocked() -> None:
+    """The fleet runner unblocks SIGINT/SIGTERM before it starts a child, and each node unblocks
+    them in its own process, so none keeps them blocked; Ctrl-C then stops all."""
+    fleet = subprocess.Popen([str(LIB / "fleet"), "--scenario", SCENARIO, "--count", "1", "--no-web",
+                              "--time-scale", "20"], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    children: list[int] = []
+    try:
+        deadline = time.monotonic() + 120
+        while True:
+            children = [int(p) for p in Path(f"/proc/{fleet.pid}/task/{fleet.pid}/children").read_text().split()]
+            masks = {pid: _blocked(pid) for pid in [fleet.pid, *children]}
+            if len(children) == 4 and all(map(_catches_sigterm, children)) and not any(masks.values()):
+                break  # sim_clock, planner, uav_1's proxy, coordinator, each past its entry point's unblock
+            assert fleet.poll() is None and time.monotonic() < deadline, f"{children=}, blocked: {masks}"
+            time.sleep(0.1)
+        fleet.send_signal(signal.SIGINT)
+        assert fleet.wait(timeout=60) == 0
+    finally:
+        fleet.kill()
+        for pid in children:  # the fleet kills its nodes after STOP_WAIT_S; here only when it was killed itself
+            try:
+                os.kill(pid, signal.SIGKILL)
+            except ProcessLookupError:
+                pass
 
 
 def test_the_planner_exits_0_when_stopped_during_its_first_plan() -> None:

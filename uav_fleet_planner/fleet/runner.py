@@ -20,6 +20,7 @@ import time
 from pathlib import Path
 
 from ..core.scenario import ScenarioError
+from ..nodes.entry import guarded
 from .description import ARGUMENTS, FleetArgs, FleetError, NodeEntry, fleet_nodes, fleet_scenario, \
     fleet_scenario_file
 
@@ -163,9 +164,6 @@ def main(argv: list[str] | None = None) -> int:
         for e in entries:
             print(" ".join(command(e, bin_dir)))
         return 0
-    # Ctrl-C and SIGTERM stop the fleet, also when started in the background (which ignores SIGINT)
-    signal.signal(signal.SIGINT, signal.default_int_handler)
-    signal.signal(signal.SIGTERM, lambda *_: (_ for _ in ()).throw(KeyboardInterrupt()))
     watch = ProgressWatch(ns.namespace.strip("/")) if ns.exit_when_finished else None
     fleet = Fleet(entries, bin_dir)
     for e in entries:
@@ -198,5 +196,11 @@ def main(argv: list[str] | None = None) -> int:
     return code
 
 
+def run() -> int:
+    """The ``fleet`` executable: :func:`main`, with Ctrl-C and SIGTERM raising KeyboardInterrupt from the
+    start, also when started in the background (which ignores SIGINT), and exit code 0 on them."""
+    return guarded(main)
+
+
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(run())
