@@ -6,8 +6,9 @@ scenario as separate processes (own state folder, ``new_mission``), waits a rand
 one still running 20 s later gets a second SIGINT, and is killed 10 s after that. Odd runs start
 the processes as a terminal does (SIGINT default), even runs as a bash script's background jobs
 (``planner &``: SIGINT ignored at exec, which a node overrides once its handler is installed).
-Prints, per start and node kind, the processes, exits with code 0 on the first signal, those
-that needed a second, other exit codes and runs whose stderr holds a Python traceback. Run it on
+Prints, per start and node kind, the processes, those signalled within 0.1 s of their exec (the
+interpreter's start-up, covered by the shebang's blocked signals), exits with code 0 on the first
+signal, those that needed a second, other exit codes and runs whose stderr holds a Python traceback. Run it on
 loopback: ``scripts/loopback.sh python scripts/sigint_loop.py --runs 40``.
 """
 
@@ -46,17 +47,21 @@ def _ignore_sigint() -> None:
     signal.signal(signal.SIGINT, signal.SIG_IGN)
 
 
-def one_run(scenario: Path, wait_s: float, sigint_ignored: bool) -> list[tuple[str, int, bool, int]]:
-    """(node kind, exit code, traceback seen, SIGINTs sent) of every process of one run."""
+def one_run(scenario: Path, wait_s: float, sigint_ignored: bool) -> list[tuple[str, int, bool, int, float]]:
+    """(node kind, exit code, traceback seen, SIGINTs sent, s from exec to SIGINT) of every process of one run."""
     with tempfile.TemporaryDirectory(prefix="sigint_loop_") as state_dir:
-        procs = [(kind, subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,
-                                         preexec_fn=_ignore_sigint if sigint_ignored else None))
-                 for kind, cmd in fleet_commands(scenario, state_dir)]
+        procs, execs = [], []
+        for kind, cmd in fleet_commands(scenario, state_dir):
+            procs.append((kind, subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,
+                                                 preexec_fn=_ignore_sigint if sigint_ignored else None)))
+            execs.append(time.monotonic())  # Popen returns once the child has exec'd
         time.sleep(wait_s)
-        for _, p in procs:
+        since_exec = []
+        for (_, p), started in zip(procs, execs):
             p.send_signal(signal.SIGINT)
+            since_exec.append(time.monotonic() - started)
         results = []
-        for kind, p in procs:
+        for (kind, p), after in zip(procs, since_exec):
             sent = 1
             try:
                 _, err = p.communicate(timeout=20)
@@ -68,9 +73,9 @@ def one_run(scenario: Path, wait_s: float, sigint_ignored: bool) -> list[tuple[s
                 except subprocess.TimeoutExpired:
                     p.kill()
                     _, err = p.communicate()
-            results.append((kind, p.returncode, "Traceback" in err, sent))
+            results.append((kind, p.returncode, "Traceback" in err, sent, after))
             if p.returncode != 0 or "Traceback" in err or sent > 1:
-                print(f"  {kind}: exit {p.returncode} after {wait_s:.1f} s, {sent} SIGINT: "
+                print(f"  {kind}: exit {p.returncode}, signalled {after:.3f} s after its exec, {sent} SIGINT: "
                       f"{err.strip().splitlines()[-1:]}")
         return results
 
@@ -84,13 +89,15 @@ def main() -> None:
     parser.add_argument("--scenario", type=Path, default=SCENARIO)
     args = parser.parse_args()
     rng = random.Random(args.seed)
-    runs, ok, second, bad_code, tracebacks = Counter(), Counter(), Counter(), Counter(), Counter()
+    runs, early, ok, second, bad_code, tracebacks = Counter(), Counter(), Counter(), Counter(), Counter(), Counter()
     started, load = time.monotonic(), os.getloadavg()[0]
     for n in range(args.runs):
         start = "SIGINT ignored" if n % 2 else "terminal"
-        for kind, code, tb, sent in one_run(args.scenario, rng.uniform(args.min_wait, args.max_wait), n % 2 == 1):
+        for kind, code, tb, sent, after in one_run(args.scenario, rng.uniform(args.min_wait, args.max_wait),
+                                                   n % 2 == 1):
             key = (start, kind)
             runs[key] += 1
+            early[key] += after < 0.1
             ok[key] += code == 0 and not tb and sent == 1
             second[key] += sent > 1
             bad_code[key] += code != 0
@@ -98,12 +105,12 @@ def main() -> None:
         print(f"run {n + 1}/{args.runs} ({start}) done")
     print(f"\n{args.runs} runs in {time.monotonic() - started:.0f} s, load {load:.1f} at the start, "
           f"{os.getloadavg()[0]:.1f} at the end")
-    print(f"{'start':<15} {'node':<12} {'processes':>9} {'exit 0':>7} {'2nd SIGINT':>10} {'exit != 0':>9} "
-          f"{'traceback':>9}")
+    print(f"{'start':<15} {'node':<12} {'processes':>9} {'< 0.1 s':>7} {'exit 0':>7} {'2nd SIGINT':>10} "
+          f"{'exit != 0':>9} {'traceback':>9}")
     for start, kind in runs:
         key = (start, kind)
-        print(f"{start:<15} {kind:<12} {runs[key]:>9} {ok[key]:>7} {second[key]:>10} {bad_code[key]:>9} "
-              f"{tracebacks[key]:>9}")
+        print(f"{start:<15} {kind:<12} {runs[key]:>9} {early[key]:>7} {ok[key]:>7} {second[key]:>10} "
+              f"{bad_code[key]:>9} {tracebacks[key]:>9}")
 
 
 if __name__ == "__main__":
