@@ -62,7 +62,8 @@ def _interrupt_before_the_interpreter(executable: str, sigint_ignored: bool) -> 
     library may block every signal for a moment later on, hence "exactly")."""
     for _ in range(5):  # that lasts the interpreter's start-up (~0.1 s); a poll starved by load may miss it
         proc = subprocess.Popen([str(LIB / executable), *EXECUTABLES[executable]], stdout=subprocess.PIPE,
-                                stderr=subprocess.STDOUT, text=True, preexec_fn=_ignore_sigint if sigint_ignored else None)
+                                stderr=subprocess.STDOUT, text=True,
+                                preexec_fn=_ignore_sigint if sigint_ignored else None)
         while proc.poll() is None and not _catches_sigterm(proc.pid):
             if _status(proc.pid)[0] == SIGNAL_BITS:
                 proc.send_signal(signal.SIGINT)
@@ -70,6 +71,16 @@ def _interrupt_before_the_interpreter(executable: str, sigint_ignored: bool) -> 
         proc.kill()
         proc.communicate()
     pytest.fail(f"{executable} never ran with SIGINT and SIGTERM blocked before its entry point's handler")
+
+
+def _output_after_the_signal(proc: subprocess.Popen, what: str, timeout: float) -> str:
+    """The rest of the output of a process just signalled, once it has exited (killed after ``timeout`` s)."""
+    try:
+        return proc.communicate(timeout=timeout)[0]
+    except subprocess.TimeoutExpired:
+        pytest.fail(f"{what} still runs {timeout:g} s after the first signal")
+    finally:
+        proc.kill()
 
 
 def _wait_for(proc: subprocess.Popen, text: str, timeout: float = 60.0) -> list[str]:
@@ -111,12 +122,7 @@ def test_a_sigint_from_the_first_millisecond_ends_the_executable_with_exit_0(exe
     started (~1 ms after exec), stays pending and ends the process with exit 0 once the entry point
     unblocks it: also where SIGINT is ignored at exec, which would otherwise discard it."""
     proc = _interrupt_before_the_interpreter(executable, start == "SIGINT ignored")
-    try:
-        out, _ = proc.communicate(timeout=60)
-    except subprocess.TimeoutExpired:
-        pytest.fail(f"{executable} ({start}) still runs 60 s after the first SIGINT")
-    finally:
-        proc.kill()
+    out = _output_after_the_signal(proc, f"{executable} ({start})", 60)
     assert proc.returncode == 0 and "Traceback" not in out, f"exit {proc.returncode}: {out[-2000:]}"
 
 
@@ -170,10 +176,7 @@ def test_a_planner_started_with_sigint_ignored_exits_0_on_the_first_sigint(when,
     try:
         lines = _wait_for(proc, ready)
         proc.send_signal(signal.SIGINT)
-        try:
-            out, _ = proc.communicate(timeout=20)
-        except subprocess.TimeoutExpired:
-            pytest.fail(f"the planner ({when}) did not exit within 20 s of the first SIGINT")
+        out = _output_after_the_signal(proc, f"the planner ({when})", 20)
     finally:
         proc.kill()
     out = "".join(lines) + out
