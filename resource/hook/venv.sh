@@ -12,7 +12,8 @@ _uav_prepend() {  # NAME VALUE: VALUE first in the colon-separated list NAME, un
     *) if [ -n "$_uav_now" ]; then eval "export $1=\"\$2:\$_uav_now\""; else eval "export $1=\"\$2\""; fi ;;
   esac
 }
-_uav_python=$(sed -n '1s/^#!//p' "$COLCON_CURRENT_PREFIX/lib/uav_fleet_planner/planner" 2>/dev/null)
+# the interpreter: the last word of the shebang (setup.py writes "#!/usr/bin/env -S --block-signal=... PYTHON")
+_uav_python=$(sed -n '1{s/^#!//;s/.* //;p;}' "$COLCON_CURRENT_PREFIX/lib/uav_fleet_planner/planner" 2>/dev/null)
 _uav_venv=$(dirname "$(dirname "${_uav_python:-/none/bin/python}")")
 if [ -f "$_uav_venv/share/ament_index/resource_index/packages/rclpy" ] && [ -f "$_uav_venv/pyvenv.cfg" ]; then
   _uav_version=$(sed -n 's/^version[_info]* *= *\([0-9]*\.[0-9]*\).*/\1/p' "$_uav_venv/pyvenv.cfg")
@@ -28,8 +29,7 @@ if [ -f "$_uav_venv/share/ament_index/resource_index/packages/rclpy" ] && [ -f "
   done
   export ROS_AUTOMATIC_DISCOVERY_RANGE="${ROS_AUTOMATIC_DISCOVERY_RANGE:-LOCALHOST}"
   # LD_LIBRARY_PATH now holds what the wheels' ros_wheels_bootstrapper .pth would re-exec every
-  # Python process to set: tell it so, which halves each start-up (and a node's first moments,
-  # in which a Ctrl-C to a process started with SIGINT ignored is lost, see nodes/entry.py)
+  # Python process to set: tell it so, which halves each start-up
   export _ROS_WHEELS_BOOTSTRAP_COMPLETE=1
 fi
 unset _uav_now _uav_python _uav_venv _uav_version _uav_site _uav_lib
