@@ -22,6 +22,16 @@ def test_console_scripts_are_installed_where_ros2_run_looks(exe: str) -> None:
     assert os.access(path, os.X_OK)
 
 
+def test_node_executables_start_with_the_signals_blocked_and_the_cli_does_not() -> None:
+    """setup.py runs the nodes' interpreter through ``env --block-signal`` (``nodes/entry.py`` unblocks);
+    the ``uav-fleet`` CLI has no such entry point and keeps the plain shebang, so Ctrl-C is never held there."""
+    for exe in ("planner", "uav_proxy", "coordinator", "sim_clock", "web_view", "recorder", "fleet", "uav-fleet"):
+        first = (LIB / exe).read_text().splitlines()[0]
+        blocked = "#!/usr/bin/env -S --block-signal=INT --block-signal=TERM "
+        assert first.startswith(blocked) == (exe != "uav-fleet"), (exe, first)
+        assert Path(first.split()[-1]).name.startswith("python"), (exe, first)
+
+
 def test_colcon_finds_both_packages_with_the_documented_command() -> None:
     out = subprocess.run([sys.executable, "-m", "colcon", "list", "--base-paths", ".", "msg_defs"],
                          cwd=ROOT, capture_output=True, text=True, check=True).stdout

@@ -73,6 +73,14 @@ def _interrupt_before_the_interpreter(executable: str, sigint_ignored: bool) -> 
     pytest.fail(f"{executable} never ran with SIGINT and SIGTERM blocked before its entry point's handler")
 
 
+def _session(pid: int) -> int:
+    """The session id of process ``pid`` (-1 once it has gone)."""
+    try:
+        return int(Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[3])
+    except (OSError, IndexError, ValueError):
+        return -1
+
+
 def _output_after_the_signal(proc: subprocess.Popen, what: str, timeout: float) -> str:
     """The rest of the output of a process just signalled, once it has exited (killed after ``timeout`` s)."""
     try:
@@ -150,6 +158,26 @@ def test_the_fleet_and_every_node_it_starts_run_with_the_signals_unblocked() -> 
                 os.kill(pid, signal.SIGKILL)
             except ProcessLookupError:
                 pass
+
+
+def test_a_sigint_while_the_fleet_starts_its_nodes_stops_those_already_started() -> None:
+    """SIGINT as soon as ``fleet`` has started its first node, while it starts the others: it exits 0
+    and leaves no node running (each node was stopped with SIGINT, or never started)."""
+    fleet = subprocess.Popen([str(LIB / "fleet"), "--scenario", SCENARIO, "--count", "1", "--no-web"],
+                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
+    try:
+        deadline = time.monotonic() + 60
+        while not Path(f"/proc/{fleet.pid}/task/{fleet.pid}/children").read_text().split():
+            assert fleet.poll() is None and time.monotonic() < deadline, "the fleet started no node"
+        fleet.send_signal(signal.SIGINT)
+        code = fleet.wait(timeout=60)
+        left = [d.name for d in Path("/proc").iterdir() if d.name.isdigit() and _session(int(d.name)) == fleet.pid]
+        assert code == 0 and not left, f"exit {code}, processes of the fleet left running: {left}"
+    finally:
+        try:
+            os.killpg(fleet.pid, signal.SIGKILL)
+        except ProcessLookupError:
+            pass
 
 
 def test_the_planner_exits_0_when_stopped_during_its_first_plan() -> None:

@@ -20,7 +20,7 @@ import time
 from pathlib import Path
 
 from ..core.scenario import ScenarioError
-from ..nodes.entry import guarded
+from ..nodes.entry import SIGNALS, guarded
 from .description import ARGUMENTS, FleetArgs, FleetError, NodeEntry, fleet_nodes, fleet_scenario, \
     fleet_scenario_file
 
@@ -92,8 +92,18 @@ class Fleet:
 
     def __init__(self, entries: list[NodeEntry], bin_dir: Path) -> None:
         self.procs: list[tuple[NodeEntry, subprocess.Popen]] = []
-        for e in entries:
-            self.procs.append((e, subprocess.Popen(command(e, bin_dir))))
+        try:
+            for e in entries:
+                # SIGINT/SIGTERM wait until the child is on the list (the nodes start with both
+                # blocked anyway, see setup.py, and unblock them in their entry point)
+                unblocked = signal.pthread_sigmask(signal.SIG_BLOCK, SIGNALS)
+                try:
+                    self.procs.append((e, subprocess.Popen(command(e, bin_dir))))
+                finally:
+                    signal.pthread_sigmask(signal.SIG_SETMASK, unblocked)
+        except BaseException:  # e.g. Ctrl-C while starting: stop the nodes already started
+            self.stop()
+            raise
 
     def failed(self) -> tuple[NodeEntry, int] | None:
         """A node that exited with an error, and its code."""
@@ -166,13 +176,13 @@ def main(argv: list[str] | None = None) -> int:
         return 0
     watch = ProgressWatch(ns.namespace.strip("/")) if ns.exit_when_finished else None
     fleet = Fleet(entries, bin_dir)
-    for e in entries:
-        if e.executable == "web_view":
-            port = e.parameters["port"]
-            print(f"fleet: operator page at http://127.0.0.1:{port}/" if port else
-                  "fleet: operator page on a free port: see web_view's 'operator page at' line", flush=True)
     code = 0
     try:
+        for e in entries:
+            if e.executable == "web_view":
+                port = e.parameters["port"]
+                print(f"fleet: operator page at http://127.0.0.1:{port}/" if port else
+                      "fleet: operator page on a free port: see web_view's 'operator page at' line", flush=True)
         while True:
             if watch is not None and watch.spin(0.2):
                 p = watch.latest
