@@ -3,6 +3,10 @@
 from __future__ import annotations
 
 import random
+import signal
+import subprocess
+import sys
+import time
 from pathlib import Path
 
 import pytest
@@ -71,3 +75,23 @@ def test_a_600000_sensor_file_is_refused_by_its_size_with_the_limit(tmp_path, ca
     assert path.stat().st_size > MAX_FILE_BYTES
     assert main(["plan", str(path), *QUICK]) == 2
     assert "larger than the limit of a scenario file, 8 MiB" in _one_error_line(capsys)
+
+
+def test_ctrl_c_while_planning_is_one_line_and_exit_130(tmp_path) -> None:
+    """A SIGINT to ``uav-fleet plan`` mid-search ends it with one line on stderr, no traceback."""
+    started = tmp_path / "started"
+    code = ("import sys, pathlib, uav_fleet_planner.core.search as s; from uav_fleet_planner.cli import main; "
+            f"pathlib.Path({str(started)!r}).touch(); sys.exit(main(sys.argv[1:]))")
+    proc = subprocess.Popen([sys.executable, "-c", code, "plan", str(TINY), "--generations", "100000",
+                             "--time-limit", "600"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    deadline = time.monotonic() + 120
+    while not started.exists() and proc.poll() is None and time.monotonic() < deadline:
+        time.sleep(0.05)
+    time.sleep(1.0)  # into the plan
+    proc.send_signal(signal.SIGINT)
+    try:
+        out, err = proc.communicate(timeout=60)
+    except subprocess.TimeoutExpired:
+        proc.kill()
+        raise
+    assert proc.returncode == 130 and err.strip() == "uav-fleet plan: interrupted", err

@@ -24,7 +24,23 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: list[str] | None = None) -> int:
     """Entry point of ``uav-fleet``; returns the process exit code."""
     args = build_parser().parse_args(argv)
-    return int(args.func(args) or 0)
+    try:
+        return int(args.func(args) or 0)
+    except BaseException as exc:  # Ctrl-C: one line, the shell's 128 + SIGINT, no traceback
+        if not _interrupted(exc):
+            raise
+        print(f"uav-fleet {args.command}: interrupted", file=sys.stderr)
+        return 130
+
+
+def _interrupted(exc: BaseException | None) -> bool:
+    """True if ``exc`` is a KeyboardInterrupt or was raised while one was handled (numba's
+    compiled search turns one raised in its clock callback into a SystemError)."""
+    while exc is not None:
+        if isinstance(exc, KeyboardInterrupt):
+            return True
+        exc = exc.__cause__ or exc.__context__
+    return False
 
 
 if __name__ == "__main__":
