@@ -409,8 +409,10 @@ def run_campaign(time_scale: float, inject_after: float, row_timeout: float, sel
         extra = {k: list(v) for k, v in fault.extra.items()}
         # a re-plan's round trip (~1 s wall) is flown meanwhile: hold that much battery back
         margin = ["-p", f"replan_margin_s:={max(60.0, time_scale):.1f}"]
-        extra.setdefault("coordinator", []).extend(["-p", "status_timeout_s:=1.5", "-p", "startup_timeout_s:=6.0",
-                                                    *margin])
+        # a short start-up timeout ends a row quickly if a UAV never starts; under loss, discovery
+        # itself takes longer, so those rows keep the node's default
+        startup = [] if fault.loss else ["-p", "startup_timeout_s:=6.0"]
+        extra.setdefault("coordinator", []).extend(["-p", "status_timeout_s:=1.5", *startup, *margin])
         extra.setdefault("planner", []).extend([*margin, "-p", f"generations:={GENERATIONS}"])
         graph = Graph(f"faults-{i:02d}-{os.getpid()}", state_dir, time_scale, extra, env, log_dir)
         context = Context()
