@@ -166,11 +166,15 @@ def test_installed_executables_fly_a_mission_as_separate_processes(ros_graph) ->
             if p.poll() is None:
                 p.send_signal(signal.SIGINT)
         deadline = time.monotonic() + 10
+        killed = []
         for p in procs:
             try:
                 p.wait(timeout=max(0.1, deadline - time.monotonic()))
             except subprocess.TimeoutExpired:
                 p.kill()
+                p.wait()
+                killed.append(p.args[0])
+    assert not killed, f"still running 10 s after SIGINT: {killed}"
     assert all(p.returncode == 0 for p in procs), [(p.args[0], p.returncode, p.stderr.read()[-1500:]) for p in procs if p.returncode]
 
 

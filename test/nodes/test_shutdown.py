@@ -8,6 +8,7 @@ from __future__ import annotations
 import os
 import signal
 import subprocess
+import sys
 import time
 from pathlib import Path
 
@@ -210,3 +211,36 @@ def test_a_planner_started_with_sigint_ignored_exits_0_on_the_first_sigint(when,
     out = "".join(lines) + out
     assert proc.returncode == 0 and "Traceback" not in out, out[-2000:]
     assert ("plan 0" in out) == (when == "idle"), out[-2000:]
+
+
+HANGING_NODE = """
+import sys, threading, time
+from rclpy.node import Node
+from uav_fleet_planner.nodes.interfaces import run_node
+
+class Hanging(Node):
+    def __init__(self):
+        super().__init__("hanging")
+        print("ready", flush=True)
+
+    def destroy_node(self):
+        threading.Event().wait()  # a teardown that never returns
+
+sys.exit(run_node(Hanging, "hanging", args=sys.argv))
+"""
+
+
+def test_a_clean_up_that_hangs_still_ends_the_node_with_exit_0() -> None:
+    """A node whose clean-up never returns after Ctrl-C exits 0 after CLEANUP_TIMEOUT_S, with one line saying so."""
+    from uav_fleet_planner.nodes.interfaces import CLEANUP_TIMEOUT_S
+
+    proc = subprocess.Popen([sys.executable, "-c", HANGING_NODE], stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                            text=True)
+    try:
+        _wait_for(proc, "ready")
+        proc.send_signal(signal.SIGINT)
+        out = _output_after_the_signal(proc, "a node with a hanging clean-up", CLEANUP_TIMEOUT_S + 30)
+    finally:
+        proc.kill()
+    assert proc.returncode == 0, out
+    assert "clean-up took over" in out and "Traceback" not in out, out

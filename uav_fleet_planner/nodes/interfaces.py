@@ -15,8 +15,10 @@ VOLATILE, depth 10.
 from __future__ import annotations
 
 import math
+import os
 import signal
 import sys
+import threading
 from typing import TYPE_CHECKING, Sequence
 
 from builtin_interfaces.msg import Time
@@ -317,7 +319,8 @@ def run_node(node_class, name: str, config_errors: tuple[type[BaseException], ..
     returns 0 without starting anything. A configuration error (ConfigError, a refused
     parameter, or one of ``config_errors``) is logged as one FATAL line and gives exit code 2.
     SIGINT and SIGTERM, also during start-up, exit 0: once the node runs they only set a flag
-    that the spin loop checks between callbacks, so shutdown never cuts into a callback.
+    that the spin loop checks between callbacks, so shutdown never cuts into a callback. A
+    clean-up stuck for ``CLEANUP_TIMEOUT_S`` ends the process anyway, with the same exit code.
     ``make_executor`` makes the executor (default: a SingleThreadedExecutor).
     """
     import rclpy
@@ -357,11 +360,28 @@ def run_node(node_class, name: str, config_errors: tuple[type[BaseException], ..
     finally:
         for sig in previous:
             signal.signal(sig, signal.SIG_IGN)  # a second Ctrl-C must not cut the clean-up short
+        watchdog = threading.Timer(CLEANUP_TIMEOUT_S, _cleanup_overdue, (name, code))
+        watchdog.daemon = True
+        watchdog.start()
         if executor is not None:
             executor.shutdown(timeout_sec=1.0)
         if node is not None:
             node.destroy_node()
         rclpy.try_shutdown()
+        watchdog.cancel()
         for sig, handler in previous.items():
             signal.signal(sig, handler)
     return code
+
+
+#: Wall seconds the clean-up after a stop may take before the process exits anyway.
+CLEANUP_TIMEOUT_S = 5.0
+
+
+def _cleanup_overdue(name: str, code: int) -> None:
+    """A clean-up stuck past CLEANUP_TIMEOUT_S (seen rarely in DDS teardown on a loaded machine):
+    say so and exit with the code the node would have had; the node's state is already on disk
+    (every change is committed before it is published)."""
+    sys.stderr.write(f"[{name}] clean-up took over {CLEANUP_TIMEOUT_S:g} s; exiting without waiting for it\n")
+    sys.stderr.flush()
+    os._exit(code)
