@@ -1,6 +1,7 @@
 """The bench loop: infeasible or crashing solvers are reported, gaps and summaries, the CLI."""
 
 import argparse
+import json
 import os
 
 import numpy as np
@@ -173,3 +174,23 @@ def test_hard_and_anytime_tables():
     header, cells = anytime_table(curve)
     assert header == ["shape", "budget s", "median memetic", "median pyvrp", "x pyvrp"]
     assert cells == [["s", "1", "10", "8", "1.250"], ["s", "3", "10", "8", "1.250"]]
+
+
+def test_cli_anytime_shapes_filter_runs_only_the_named_shapes(tmp_path, capsys, monkeypatch):
+    for var in THREAD_VARIABLES:
+        monkeypatch.setenv(var, os.environ.get(var, ""))
+    results = tmp_path / "anytime.jsonl"
+    args = parse(["bench", "--suite", "anytime", "--shapes", "far_starts", "--solvers", "memetic",
+                  "--budgets", "0.3", "--seeds", "0", "--results", str(results)])
+    assert args.func(args) == 0
+    rows = [json.loads(line) for line in results.read_text().splitlines()]
+    assert [(r["group"], r["solver"], r["feasible"]) for r in rows] == [("far_starts", "memetic", True)]
+    assert "far_starts" in capsys.readouterr().out
+
+
+def test_cli_anytime_unknown_shape_is_a_one_line_error(capsys):
+    args = parse(["bench", "--suite", "anytime", "--shapes", "clustred", "--solvers", "memetic"])
+    assert args.func(args) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err == ["uav-fleet bench: error: --shapes: unknown shape 'clustred'; choose from uniform, clustered, "
+                   "far_starts, mixed_fleet, far_dock, default"]

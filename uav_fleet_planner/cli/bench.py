@@ -62,6 +62,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                    help="time limits (s) of the limits suite (default 0.1,0.5,1,3)")
     p.add_argument("--budgets", type=_floats, default=[1.0, 3.0, 10.0, 30.0],
                    help="seconds per run of the anytime suite (default 1,3,10,30)")
+    p.add_argument("--shapes", type=_names, default=None,
+                   help="shapes of the anytime suite, from uniform,clustered,far_starts,mixed_fleet,far_dock,"
+                   "default (default: all six)")
     p.add_argument("--scale-sizes", type=_sizes, default=[(2000, 20), (10000, 50)],
                    help="SENSORSxUAVS of the scale suite, e.g. 2000x20,10000x50 (the default)")
     pick = p.add_mutually_exclusive_group()
@@ -113,7 +116,10 @@ def run(args: argparse.Namespace) -> int:
             return _fail(str(e))
         instances += [Instance.from_top(t) for t in tops]
     if args.suite == "anytime":
-        instances += _anytime_instances(args.seeds)
+        try:
+            instances += _anytime_instances(args.seeds, args.shapes)
+        except ValueError as e:
+            return _fail(str(e))
     if args.peer_on_hard and args.peer_on_hard not in SOLVERS:
         return _fail(f"--peer-on-hard: unknown solver {args.peer_on_hard!r}; choose from {', '.join(SOLVERS)}")
     done = read_results(str(args.results)) if args.results else []
@@ -174,15 +180,22 @@ def _run(instances: list[Instance], solvers: dict, seeds: list[int], budgets: li
     return rows
 
 
-def _anytime_instances(seeds: list[int]) -> list[Instance]:
-    """Every scenario shape and the default scenario for each seed, solved with that seed only."""
+def _anytime_instances(seeds: list[int], shapes: list[str] | None = None) -> list[Instance]:
+    """Every scenario shape (or those named in ``shapes``) and the default scenario for each seed,
+    solved with that seed only; raises ValueError naming an unknown shape."""
     from ..bench.shapes import SHAPES
     from ..core.collection_points import collection_points
     from ..core.default_scenario import default_scenario
     from ..core.pipeline import build_problem
 
+    makers = {**SHAPES, "default": default_scenario}
+    unknown = [s for s in shapes or () if s not in makers]
+    if unknown:
+        raise ValueError(f"--shapes: unknown shape {unknown[0]!r}; choose from {', '.join(makers)}")
     out = []
-    for name, make in [*SHAPES.items(), ("default", default_scenario)]:
+    for name, make in makers.items():
+        if shapes is not None and name not in shapes:
+            continue
         for seed in seeds:
             scenario = make(seed)
             cps = collection_points(scenario, seed=seed)
