@@ -18,6 +18,7 @@ from rclpy.context import Context
 from rclpy.parameter import Parameter, parameter_dict_from_yaml_file
 
 from uav_fleet_msgs.msg import MissionProgress, SensorData, SensorState, UavStatus
+from uav_fleet_planner.backends.mavlink import STALL_REASON
 from uav_fleet_planner.core.scenario import load_scenario
 from uav_fleet_planner.demo import MissionRecorder
 from uav_fleet_planner.mavlink import mavutil
@@ -375,3 +376,72 @@ def test_a_vehicle_that_never_comes_up_is_dropped_and_the_mission_ends(fleet) ->
     assert not f.saw("uav_2", UavStatus.TAKING_OFF)
     no_sensor_lost(f.recorder.progress)
     assert f.recorder.latest["uav_1"].state == UavStatus.LANDED
+
+
+# -- a proxy frozen in flight (its companion computer stalled, the autopilot flying on) --------------
+
+def freeze_proxy_until_dropped(f: Fleet, uav_id: str) -> tuple[set[int], int]:
+    """Stop running ``uav_id``'s proxy (as under SIGSTOP: its timer and callbacks stand still,
+    the autopilot flies AUTO on) once it has read a sensor, until the coordinator has dropped it,
+    re-planned and its vehicle has passed another waypoint; then run it again. Returns the sensors
+    it reported read before and the number of items its vehicle had reached when frozen."""
+    proxy, emu = f.proxies[uav_id], f.emulators[uav_id]
+    assert f.graph.spin_until(lambda: any(d.ok for d in f.data[uav_id]), 40), f.states
+    f.graph.executor.remove_node(proxy)
+    read_before, reached = {d.sensor_id for d in f.data[uav_id] if d.ok}, len(emu.reached)
+    assert f.graph.spin_until(lambda: uav_id in f.coordinator.dropped and f.coordinator.ledger.plan_id >= 1
+                              and len(emu.reached) > reached, 30), (f.coordinator.dropped, emu.reached)
+    assert emu.mode == "AUTO" and emu.armed, "the vehicle must still be flying its mission"
+    f.graph.executor.add_node(proxy)
+    return read_before, reached
+
+
+def collected_once(f: Fleet) -> dict[int, str]:
+    """Who read each sensor (sensor_data reports), asserting that no sensor was read by two UAVs."""
+    by: dict[int, str] = {}
+    for uav_id, data in f.data.items():
+        for d in data:
+            if d.ok:
+                assert by.setdefault(d.sensor_id, uav_id) == uav_id, f"sensor {d.sensor_id} read by {by[d.sensor_id]} and {uav_id}"
+    return by
+
+
+def test_a_frozen_proxy_reports_no_read_on_resume_holds_the_vehicle_and_sends_it_to_the_dock(fleet) -> None:
+    """Issue 8: while uav_1's proxy is frozen its vehicle flies on past a waypoint, and uav_1 is
+    dropped and re-planned. On resume the proxy notices the stall, reports what was passed
+    meanwhile as not read, puts the vehicle in BRAKE, then flies its empty route to the dock:
+    nothing read after the freeze, no sensor read twice, none lost (before: the waypoints passed
+    while frozen were reported read)."""
+    f = fleet({"uav_1": dict(time_scale=2.0), "uav_2": dict(time_scale=4.0)})
+    uav, emu = "uav_1", f.emulators["uav_1"]
+    read_before, reached = freeze_proxy_until_dropped(f, uav)
+    f.fly()
+    assert {d.sensor_id for d in f.data[uav] if d.ok} == read_before, "uav_1 reported reads it could not make"
+    passed = {s for w in f.route(0, uav).waypoints for s in w.sensor_ids} - read_before
+    stalled = {d.sensor_id for d in f.data[uav] if not d.ok and d.reason == STALL_REASON}
+    assert stalled and stalled <= passed, [(d.sensor_id, d.reason) for d in f.data[uav]]
+    modes = emu.modes[emu.modes.index("AUTO"):]
+    assert "BRAKE" in modes and "AUTO" in modes[modes.index("BRAKE"):], emu.modes  # held, then flown to the dock
+    assert f.recorder.latest[uav].plan_id >= 1 and not f.route(f.recorder.latest[uav].plan_id, uav).waypoints
+    mission_matches_route(f, uav, f.route(f.recorder.latest[uav].plan_id, uav))
+    by = collected_once(f)
+    assert {s for s, u in by.items() if u == uav} == read_before
+    landed_at_dock(f, uav)
+    no_sensor_lost(f.recorder.progress)
+    print(f"\nfrozen proxy: {len(emu.reached) - reached} items passed while frozen or held, "
+          f"{len(stalled)} sensors reported not read ({STALL_REASON}); modes {emu.modes}")
+
+
+def test_a_refused_hold_after_a_stall_fails_the_vehicle_naming_it_and_still_reads_nothing(fleet) -> None:
+    """The vehicle refuses BRAKE (MAV_RESULT_DENIED) after the freeze: FAILED, the detail names
+    the command, the result and the hold; still nothing read after the freeze, none lost."""
+    f = fleet({"uav_1": dict(time_scale=2.0, deny_modes=("BRAKE",)), "uav_2": dict(time_scale=4.0)})
+    uav = "uav_1"
+    read_before, _ = freeze_proxy_until_dropped(f, uav)
+    assert f.graph.spin_until(lambda: f.saw(uav, UavStatus.FAILED), 10), f.states[uav]
+    failed = next(d for s, d in f.states[uav] if s == UavStatus.FAILED)
+    assert failed == "MAV_CMD_DO_SET_MODE: MAV_RESULT_DENIED (hold after a stall: BRAKE)", failed
+    f.fly()
+    assert {d.sensor_id for d in f.data[uav] if d.ok} == read_before
+    collected_once(f)
+    no_sensor_lost(f.recorder.progress)

@@ -30,6 +30,13 @@ class VehicleBackend(Protocol):
     def step(self, now: float) -> VehicleStatus:
         """Advance (simulator) or poll (autopilot) to time ``now`` and report the status."""
 
+    def hold(self, now: float) -> VehicleStatus:
+        """Its proxy stalled: the vehicle holds where it is, reading nothing, until :meth:`resume`
+        or a new route; report the status."""
+
+    def resume(self, now: float) -> None:
+        """End a :meth:`hold` without a new route: fly on along the current one."""
+
     def return_to_dock(self, now: float, reason: str) -> None:
         """Abandon the rest of the route and fly to the dock."""
 

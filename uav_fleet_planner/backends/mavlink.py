@@ -29,6 +29,12 @@ the wall clock; ``now`` is not needed by this backend. Battery seconds: :mod:`.b
 
 A proxy restarted mid-mission re-attaches: when the vehicle is already armed and its mission
 (downloaded) equals the route's, nothing is uploaded and flight continues from MISSION_CURRENT.
+
+A proxy that stalled (its companion computer frozen: the autopilot flew AUTO on meanwhile) calls
+:meth:`MavlinkBackend.hold`: the vehicle holds where it is (ArduCopter BRAKE, PX4 AUTO.LOITER), and
+the waypoints it passed while the proxy could not read, up to the hold, are not reads (missed,
+:data:`STALL_REASON`). A new route ends the hold by the swap above; :meth:`MavlinkBackend.resume`
+ends it without one (AUTO again, at MISSION_CURRENT).
 """
 
 from __future__ import annotations
@@ -61,10 +67,12 @@ mav = mavutil.mavlink
 
 #: Results worth retrying until the deadline (None: no COMMAND_ACK at all).
 RETRYABLE = {None, mav.MAV_RESULT_FAILED, mav.MAV_RESULT_TEMPORARILY_REJECTED}
-COPTER_GUIDED, COPTER_AUTO = 4, 3
+COPTER_GUIDED, COPTER_AUTO, COPTER_BRAKE = 4, 3, 17
 PX4_AUTO, PX4_LOITER, PX4_MISSION = 4, 3, 4
 #: Within this horizontal distance (m) of its waypoint a vehicle counts as hovering there.
 AT_WAYPOINT_M = 3.0
+#: Why a waypoint the vehicle passed while its proxy was stalled is not a read.
+STALL_REASON = "passed while its proxy was stalled"
 
 
 class MavlinkBackend:
@@ -100,6 +108,7 @@ class MavlinkBackend:
         self._collected: list[int] = []
         self._missed: dict[int, str] = {}
         self._started = self._flying = self._returning = self._landed = self._switching = False
+        self._stalled = False  # after hold(): waypoints done are not reads, until resume or a new plan
         self._progress = -1  # highest mission item seen current in this plan while flying
         self._failed = ""
         self._lost = ""  # set when the vehicle never answered
@@ -124,6 +133,23 @@ class MavlinkBackend:
             for sid in self._pending_sensors():
                 self._missed.setdefault(sid, reason)
         self._jobs.put((self._rtl, None))
+
+    def hold(self, now: float) -> VehicleStatus:
+        """Its proxy stalled: hold the vehicle where it is (ArduCopter BRAKE, PX4 AUTO.LOITER; a
+        refusal is a failure naming it) until :meth:`resume` or a new route; waypoints passed
+        until then are missed for :data:`STALL_REASON`. Returns the status (non-blocking)."""
+        with self._lock:
+            first, self._stalled = not self._stalled, True
+        if first:
+            self._jobs.put((self._stall_hold, None))
+        return self.step(now)
+
+    def resume(self, now: float) -> None:
+        """End a :meth:`hold` without a new route: AUTO again on the mission on board."""
+        with self._lock:
+            stalled = self._stalled
+        if stalled:
+            self._jobs.put((self._stall_resume, None))
 
     def step(self, now: float) -> VehicleStatus:
         """The status from the latest telemetry (non-blocking)."""
@@ -215,7 +241,11 @@ class MavlinkBackend:
             if i not in self._done and (seq in reached or self._progress > seq):
                 self._done.add(i)
                 for sid in plan.route.waypoints[i].sensor_ids:
-                    if sid not in self._collected and sid not in self._missed:
+                    if sid in self._collected or sid in self._missed:
+                        continue
+                    if self._stalled:
+                        self._missed[sid] = STALL_REASON
+                    else:
                         self._collected.append(sid)
 
     def _pending_sensors(self) -> list[int]:
@@ -304,10 +334,10 @@ class MavlinkBackend:
                 self._started = self._flying = in_flight = True
         with self._lock:
             self._switching = True  # MISSION_CURRENT may number items of either plan meanwhile
-        reached_before = len(tel().reached)
         first = plan.waypoint_seqs[0] if plan.waypoint_seqs else plan.land_seq
         if in_flight:
             self._set_mode(self._hold_mode(), time.monotonic() + self.arm_timeout_s)
+        reached_before = len(tel().reached)  # once held: what arrives before the HEARTBEAT showing it is older
         self._verified_upload(plan)
         if in_flight:
             set_current_item(link, first, **self._cmd_kw)
@@ -317,7 +347,7 @@ class MavlinkBackend:
         with self._lock:  # the new plan is the vehicle's from here on
             self._plan, self._reached_offset, self._done = plan, reached_before, set()
             self._progress = first if in_flight else -1
-            self._switching = False
+            self._switching = self._stalled = False
         if in_flight:
             self._set_mode(self._mission_mode(), time.monotonic() + self.arm_timeout_s)
 
@@ -413,6 +443,37 @@ class MavlinkBackend:
             self._set_mode(self._mission_mode(), deadline)
         with self._lock:
             self._flying = True
+
+    def _airborne(self) -> bool:
+        with self._lock:
+            return self._flying and not self._landed and not self._returning
+
+    def _stall_hold(self, _arg) -> None:
+        if not self._airborne():
+            return
+        mode = ((mav.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, COPTER_BRAKE), COPTER_BRAKE) \
+            if self.autopilot == "ardupilot" else self._hold_mode()
+        try:
+            self._set_mode(mode, time.monotonic() + self.arm_timeout_s)
+        except CommandError as exc:
+            raise CommandError(exc.command, exc.result, "hold after a stall: " + ("BRAKE" if self.autopilot ==
+                                                                                  "ardupilot" else "AUTO.LOITER"))
+        except TimeoutError as exc:
+            raise TimeoutError(f"hold after a stall: {exc}") from None
+
+    def _stall_resume(self, _arg) -> None:
+        """Waypoints passed up to now were passed in the stall (the hold is in effect: the mode
+        change's HEARTBEAT came after them); then AUTO again."""
+        tel = self.link.telemetry()
+        with self._lock:
+            if not self._stalled:  # a new plan went up meanwhile and resumed
+                return
+            if self._plan is not None and self._flying and not self._switching:
+                self._state(tel)
+                self._update_done(tel, self._plan)
+            self._stalled = False
+        if self._airborne():
+            self._set_mode(self._mission_mode(), time.monotonic() + self.arm_timeout_s)
 
     def _rtl(self, _arg) -> None:
         with self._lock:

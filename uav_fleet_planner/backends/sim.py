@@ -229,6 +229,9 @@ class SimBackend:
         self._t = max(self._t, now)
         return self._status()
 
+    def resume(self, now: float) -> None:
+        """End a :meth:`hold`: nothing to do, the next :meth:`step` flies on."""
+
     def snapshot(self) -> dict:
         """The vehicle's state as JSON-ready data (see :meth:`restore`)."""
         return {

@@ -37,10 +37,10 @@ from .signing import SigningKey, enable_signing, rejected_count
 
 mav = mavutil.mavlink
 
-COPTER_MODES = {"STABILIZE": 0, "AUTO": 3, "GUIDED": 4, "LOITER": 5, "RTL": 6, "LAND": 9}
+COPTER_MODES = {"STABILIZE": 0, "AUTO": 3, "GUIDED": 4, "LOITER": 5, "RTL": 6, "LAND": 9, "BRAKE": 17}
 #: Internal (ArduCopter) mode name -> PX4 (main mode, sub mode).
 PX4_MODES = {"STABILIZE": (3, 0), "GUIDED": (4, 3), "AUTO": (4, 4), "RTL": (4, 5), "LAND": (4, 6)}
-NEEDS_POSITION = {"GUIDED", "AUTO", "RTL", "LOITER"}
+NEEDS_POSITION = {"GUIDED", "AUTO", "RTL", "LOITER", "BRAKE"}
 STREAMABLE = {mav.MAVLINK_MSG_ID_GLOBAL_POSITION_INT, mav.MAVLINK_MSG_ID_SYS_STATUS,
               mav.MAVLINK_MSG_ID_BATTERY_STATUS, mav.MAVLINK_MSG_ID_MISSION_CURRENT,
               mav.MAVLINK_MSG_ID_EKF_STATUS_REPORT}
@@ -79,6 +79,7 @@ class EmulatorConfig:
     signing_key: SigningKey | None = None
     mission_result: int = mav.MAV_MISSION_ACCEPTED  # e.g. MAV_MISSION_NO_SPACE to NACK uploads
     deny_arming: bool = False
+    deny_modes: tuple[str, ...] = ()  # modes DO_SET_MODE refuses with MAV_RESULT_DENIED (e.g. "BRAKE")
 
 
 class VehicleEmulator:
@@ -98,6 +99,7 @@ class VehicleEmulator:
         self._disarm_at: float | None = None  # simulated time of the disarm after touchdown
         self._first_item = 1 if config.autopilot == "ardupilot" else 0
         self.mode = "STABILIZE"
+        self.modes: list[str] = [self.mode]  # every mode set by a command, in order
         self.armed = False
         self.e = self.n = self.u = 0.0
         self.battery_pct = 100.0
@@ -269,6 +271,10 @@ class VehicleEmulator:
             return mav.MAV_RESULT_FAILED
         if name == "AUTO" and not self.mission:
             return mav.MAV_RESULT_FAILED
+        if name in self.cfg.deny_modes:
+            return mav.MAV_RESULT_DENIED
+        if name != self.mode:
+            self.modes.append(name)
         self.mode, self._hold_end = name, None
         if name == "AUTO" and self.current < self._first_item:
             self._set_current(self._first_item)

@@ -23,10 +23,12 @@ The backend's ``now`` is the node clock in seconds (it follows /clock with ``use
 
 Its state (the route, what it has published, and a sim vehicle's whole state) is committed to
 its mission store before each status is published; restarted, it carries on. After a stall (a
-gap of more than ``stall_s`` wall seconds between its timer ticks: SIGSTOP, a restart) a sim
-vehicle has stood still (it lives in this process), and it keeps standing still until a route
-message has been read since (at most ``stall_hold_s``, and while the clock has not started),
-so that a re-plan made meanwhile takes effect before it reads a sensor given to someone else. ``/diagnostics``: the node and the UAV link.
+gap of more than ``stall_s`` wall seconds between its timer ticks: SIGSTOP, a restart) the
+vehicle holds until a route message has been read since (at most ``stall_hold_s``, and while the
+clock has not started), so that a re-plan made meanwhile takes effect before it reads a sensor
+given to someone else: a sim vehicle (it lives in this process) has stood still and stands on; a
+MAVLink vehicle, which flew on, is put in a hold mode, and what it passed meanwhile is reported
+not read (``backends.mavlink.STALL_REASON``). ``/diagnostics``: the node and the UAV link.
 """
 
 from __future__ import annotations
@@ -180,7 +182,7 @@ class UavProxyNode(Node):
         self._started = False
         self._cp_of: dict[int, int] = {}  # sensor id -> cp id of the latest route visiting it
         self.outcomes = UploadOutcomes({s.id: s.data_bytes for s in scenario.sensors})
-        self._silent = False
+        self._silent = self._failed = False
         self._battery_frame = f"{uav_id}/base_link"
         self.store = open_node_store(self)
         self._hold_since: float | None = None  # wall time a hold after a stall began
@@ -237,7 +239,7 @@ class UavProxyNode(Node):
                 self.store.put("vehicle", self.backend.snapshot())
 
     def _holding(self, wall: float) -> bool:
-        """Whether a sim vehicle still holds after a stall: until a route message has been read
+        """Whether the vehicle still holds after a stall: until a route message has been read
         since the stall began (a restarted node's subscription gets the latched one; a stopped
         one, the re-plan made meanwhile; a stale one proves nothing newer is out) and the clock
         runs, at most ``stall_hold_s`` (a stall too short to be re-planned costs that much)."""
@@ -248,6 +250,7 @@ class UavProxyNode(Node):
             self.get_logger().info(f"{self.uav_id}: hold after stall ended after {wall - self._hold_since:.1f} s"
                                    + ("" if heard else " without a route message"))
             self._hold_since = None
+            self.backend.resume(self.now_s())  # on the route it has
         return self._hold_since is not None
 
     def _default_scenario(self) -> Scenario:
@@ -331,14 +334,15 @@ class UavProxyNode(Node):
             self.get_logger().warning(f"{self.uav_id}: stalled for {wall - self._last_tick:.1f} s wall; "
                                       "holding until a route message is read")
             self._hold_since, self._stall_began = wall, self._last_tick  # a route read since the stall began counts
+            self.backend.hold(self.now_s())  # before any step: what a MAVLink vehicle did meanwhile is no read
         self._last_tick = wall
 
     def _apply_pending(self) -> None:
         self._note_stall(time.monotonic())  # a route read first after a stall: the time stood still
         route, self._pending = self._pending, None
         now = self.now_s()
-        if self._hold_since is not None and isinstance(self.backend, SimBackend):
-            self.backend.hold(now)  # the time since the stall was spent holding, not flying
+        if self._hold_since is not None:
+            self.backend.hold(now)  # the time since the stall or restart was spent holding, not flying
         if self._started and not route.waypoints:
             state = self.backend.step(now).state
             if state in TERMINAL_STATES:  # e.g. an empty re-plan for a LOST vehicle: nothing to send
@@ -378,9 +382,12 @@ class UavProxyNode(Node):
         if self._pending is not None and self._clock_started():
             self._apply_pending()
         now = self.now_s()
-        holding = isinstance(self.backend, SimBackend) and self._holding(wall)
+        holding = self._holding(wall)
         status = self.backend.hold(now) if holding else self.backend.step(now)
         self._save()
+        if status.state is VehicleState.FAILED and not self._failed:
+            self._failed = True
+            self.get_logger().error(f"{self.uav_id}: vehicle FAILED: {status.detail}")
         self._report_health(status, holding)
         if not getattr(self.backend, "link_ok", True):
             if not self._silent:
