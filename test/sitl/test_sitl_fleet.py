@@ -18,6 +18,7 @@ import yaml
 from rclpy.parameter import Parameter
 
 from uav_fleet_msgs.msg import SensorState, UavStatus
+from uav_fleet_planner.backends.mavlink import COPTER_AUTO, COPTER_BRAKE, STALL_REASON
 from uav_fleet_planner.core.scenario import load_scenario
 from uav_fleet_planner.demo import MissionRecorder
 from uav_fleet_planner.mavlink import mavutil
@@ -187,3 +188,56 @@ def test_two_vehicles_one_killed_mid_flight_is_replanned(ros_graph, sitl):
     print(f"\nSITL x{vehicles['uav_1'].speedup:g}, 2 vehicles: uav_2 LOST {lost_after:.1f} s after its SITL was killed, plan "
           f"{new_plan} gave uav_1 {len(taken)}/{len(orphans)} of its orphans; {p.collected} collected, "
           f"{p.abandoned} abandoned of {p.total}; mission {time.monotonic() - m.t0:.1f} s wall")
+
+
+def test_a_frozen_proxy_holds_its_vehicle_on_resume_and_reports_nothing_it_did_not_read(ros_graph, sitl):
+    """Issue 8 on the real autopilot: uav_1's proxy stops running (its companion computer frozen)
+    once it has read a sensor; ArduCopter flies AUTO on past a waypoint, the coordinator drops
+    uav_1 and re-plans (nobody left: an empty route). On resume the proxy reports the waypoints
+    passed meanwhile as not read, puts the vehicle in BRAKE (seen in its HEARTBEATs on SERIAL1),
+    then flies the empty route: it lands at the dock with the plan-1 mission on board."""
+    sc = load_scenario(ONE)
+    u = sc.uavs[0]
+    lat, lon = sc.to_geodetic(u.start_x, u.start_y)
+    v = sitl(0, 1, (lat, lon, sc.origin_alt))
+    m = SitlMission(ros_graph, ONE, {"uav_1": [
+        Parameter("uav_id", value="uav_1"), Parameter("backend", value="mavlink"),
+        Parameter("connection", value=f"tcp:127.0.0.1:{v.port}"), Parameter("target_system", value=1),
+        Parameter("battery_capacity_s", value=u.endurance_s)]})
+    proxy = next(n for n in ros_graph.nodes if isinstance(n, UavProxyNode))
+    assert ros_graph.spin_until(lambda: "uav_1" in m.recorder.latest and m.recorder.latest["uav_1"].sensors_collected,
+                                300), m.timeline
+    link = vehicle_link(v)
+    try:
+        set_message_interval(link, mav.MAVLINK_MSG_ID_MISSION_CURRENT, 4.0)
+        assert ros_graph.spin_until(lambda: link.telemetry().mission_current > 0, 10)
+        ros_graph.executor.remove_node(proxy)
+        frozen = time.monotonic()
+        read_before = set(m.recorder.latest["uav_1"].sensors_collected)
+        current = link.telemetry().mission_current
+        assert ros_graph.spin_until(lambda: "uav_1" in (m.recorder.progress.dropped_uavs if m.recorder.progress else [])
+                                    and len(m.recorder.plans) >= 2 and link.telemetry().mission_current > current,
+                                    60), (link.telemetry().mission_current, current)
+        assert link.telemetry().custom_mode == COPTER_AUTO, "the vehicle must fly AUTO on while its proxy is frozen"
+        with link.subscribe(["HEARTBEAT"]) as beats:
+            ros_graph.executor.add_node(proxy)
+            resumed = time.monotonic()
+            # the coordinator may finish while uav_1 is frozen (its only UAV dropped): wait for the vehicle too
+            assert ros_graph.spin_until(lambda: m.recorder.latest["uav_1"].state == UavStatus.LANDED
+                                        and m.recorder.finished, 300), m.timeline
+            modes = []
+            while (hb := beats.get(0.0)) is not None:
+                if hb.get_srcSystem() == 1 and (not modes or modes[-1] != hb.custom_mode):
+                    modes.append(hb.custom_mode)
+    finally:
+        link.close()
+    last = m.recorder.latest["uav_1"]
+    assert set(last.sensors_collected) == read_before, "reads reported that the frozen proxy could not make"
+    stalled = {sid for sid, why in zip(last.sensors_missed, last.missed_reasons) if why == STALL_REASON}
+    assert stalled, list(zip(last.sensors_missed, last.missed_reasons))
+    assert COPTER_BRAKE in modes and COPTER_AUTO in modes[modes.index(COPTER_BRAKE):], modes
+    assert last.state == UavStatus.LANDED and last.plan_id >= 1 and not m.route(last.plan_id, "uav_1").waypoints
+    nothing_pending(m.recorder.progress)
+    check_on_the_vehicle(m, v, "uav_1", last.plan_id)  # the empty route's mission, disarmed at the dock
+    print(f"\nSITL x{v.speedup:g}, frozen proxy: frozen {resumed - frozen:.1f} s wall, {len(stalled)} sensors passed "
+          f"and reported not read, modes after resume {modes}; landed at the dock on plan {last.plan_id}")
