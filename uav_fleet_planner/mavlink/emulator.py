@@ -5,7 +5,8 @@ GLOBAL_POSITION_INT reads 0,0 until a GPS fix; GUIDED and arming are refused bef
 position (and GUIDED falls back to STABILIZE while the EKF settles); mission upload driven by
 MISSION_REQUEST_INT (or legacy MISSION_REQUEST) with re-requests on timeout and
 INVALID_SEQUENCE for a wrong item; kinematic flight (time-scaled), holds, MISSION_ITEM_REACHED,
-battery drain; optional packet drop, signing, mission NACK and arming denial.
+battery drain; GUIDED, LOITER and BRAKE hold where the vehicle is; optional packet drop, signing,
+mission NACK, arming denial and refused modes (``deny_modes``).
 
 What it learnt from ArduCopter 4.5.6 SITL (docs/sitl.md): uploads are driven by
 the legacy MISSION_REQUEST; uploaded item 0 is discarded and home kept there (frame 0, MSL);
