@@ -7,7 +7,16 @@ from pathlib import Path
 
 import pytest
 
-from uav_fleet_planner.core.plan import Plan, Stop, UavPlan, check_plan, plan_from_json, plan_to_json
+from uav_fleet_planner.core.plan import (
+    Plan,
+    Stop,
+    UavPlan,
+    check_plan,
+    plan_from_json,
+    plan_to_json,
+    start_time_of,
+    uav_plan_from_route,
+)
 from uav_fleet_planner.core.scenario import load_scenario
 
 FIXTURES = Path(__file__).parent / "fixtures"
@@ -94,3 +103,28 @@ def test_budget_violation_of_a_long_route(sc):
     p = Plan(0, "tiny", "collaborative", "memetic", 0, {}, [u], {7: "sensor dead"})
     assert u.duration_s > u.budget_s
     assert check_plan(sc, p) == [f"uav_1: duration {u.duration_s:.3f} s exceeds budget 540.000 s"]
+
+
+def test_a_uav_plan_rebuilt_from_its_route_figures_is_the_same(sc, plan):
+    """Take-off, landing and budget come back from the route's stops, duration, distance and time
+    difference (as a published route carries them); without a time difference the UAV's budget."""
+    for u in plan.uavs:
+        uav = sc.uav(u.uav_id)
+        back = uav_plan_from_route(uav, u.stops, (u.start_x, u.start_y), (u.dock_x, u.dock_y), u.duration_s,
+                                   u.distance_m, u.budget_s - u.duration_s - 7.0)
+        assert back == replace(u, takeoff_s=pytest.approx(u.takeoff_s), budget_s=pytest.approx(u.budget_s - 7.0))
+        assert uav_plan_from_route(uav, u.stops, (u.start_x, u.start_y), (u.dock_x, u.dock_y), u.duration_s,
+                                   u.distance_m, None).budget_s == uav.budget_s
+
+
+def test_a_dead_uav_rebuilt_from_its_route_has_no_time_and_no_budget(sc):
+    back = uav_plan_from_route(sc.uav("uav_1"), [], (0.0, 0.0), (sc.dock_x, sc.dock_y), 0.0, 0.0, 50.0, alive=False)
+    assert (back.takeoff_s, back.landing_s, back.budget_s, back.alive) == (0.0, 0.0, 0.0, False)
+
+
+def test_the_start_time_is_the_first_route_s_first_arrival_less_take_off_and_first_leg(sc, plan):
+    later = [replace(u, stops=[replace(s, arrival_s=s.arrival_s + 30, departure_s=s.departure_s + 30)
+                               for s in u.stops]) for u in plan.uavs]
+    assert start_time_of(plan.uavs) == pytest.approx(0.0)
+    assert start_time_of(later) == pytest.approx(30.0)
+    assert start_time_of([replace(u, stops=[]) for u in plan.uavs]) is None

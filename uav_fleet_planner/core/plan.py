@@ -31,7 +31,7 @@ import json
 import math
 from dataclasses import asdict, dataclass, field
 
-from .scenario import Scenario
+from .scenario import Scenario, Uav
 
 #: Slack (s, m) allowed when checking a plan's timing.
 TIME_TOLERANCE = 1e-6
@@ -122,6 +122,31 @@ class Plan:
     def visited_sensors(self) -> list[int]:
         """Sensors this plan reads, over all UAVs."""
         return [i for u in self.uavs for i in u.sensor_ids]
+
+
+def uav_plan_from_route(uav: Uav, stops: list[Stop], start: tuple[float, float], dock: tuple[float, float],
+                        duration_s: float, distance_m: float, time_difference_s: float | None,
+                        alive: bool = True) -> UavPlan:
+    """The :class:`UavPlan` of a route known only by its stops and figures (a published route):
+    landing ``t0_s / 2``; take-off what ``duration_s`` leaves after flying ``distance_m``, the
+    hovers and the landing; budget ``duration_s + time_difference_s`` (Table 1's T_diff = budget
+    - duration), the UAV's own without it. A dead UAV's are all 0."""
+    landing = uav.t0_s / 2 if alive else 0.0
+    hover = sum(s.departure_s - s.arrival_s for s in stops)
+    takeoff = max(0.0, duration_s - distance_m / uav.speed_mps - hover - landing) if alive else 0.0
+    budget = (uav.budget_s if time_difference_s is None else time_difference_s + duration_s) if alive else 0.0
+    return UavPlan(uav.id, stops, start[0], start[1], dock[0], dock[1], uav.speed_mps, takeoff, landing, budget,
+                   alive=alive)
+
+
+def start_time_of(uavs: list[UavPlan]) -> float | None:
+    """The mission time a plan of ``uavs`` starts at: the first route with a stop arrives there
+    after its take-off and first leg; None when no route has a stop."""
+    u = next((u for u in uavs if u.stops), None)
+    if u is None:
+        return None
+    first = u.stops[0]
+    return first.arrival_s - u.takeoff_s - math.dist((u.start_x, u.start_y), (first.x, first.y)) / u.speed_mps
 
 
 def plan_to_json(plan: Plan, indent: int | None = 1) -> str:

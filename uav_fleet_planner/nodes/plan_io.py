@@ -9,7 +9,6 @@ the UAV proxies.
 
 from __future__ import annotations
 
-import math
 import time
 from typing import Iterable, Mapping
 
@@ -21,7 +20,7 @@ from visualization_msgs.msg import MarkerArray
 from uav_fleet_msgs.msg import FleetPlan, Route, SensorNetwork, UavStatus
 
 from ..core.collection_points import CollectionPoint
-from ..core.plan import Plan, Stop, UavPlan
+from ..core.plan import Plan, Stop, start_time_of, uav_plan_from_route
 from ..core.replan import FleetState, UavState, battery_to_plan_with
 from ..core.scenario import Scenario, Sensor
 from ..core.vehicle import TERMINAL_STATES, VehicleState
@@ -68,11 +67,11 @@ def assignments(msg: FleetPlan) -> dict[str, list[int]]:
 def plan_from_msg(msg: FleetPlan, scenario: Scenario) -> Plan:
     """The :class:`.core.plan.Plan` a FleetPlan message carries (to re-plan from a plan another
     node made): routes, dead UAVs, abandoned and collected sensors exactly; each UAV's take-off
-    time and budget from its route's duration and Table 1 row; no search history. Raises
+    time and budget by :func:`.core.plan.uav_plan_from_route`; no search history. Raises
     ValueError naming a UAV the scenario does not have."""
     dead = set(msg.dead_uav_ids)
     rows = {m.uav_id: m for m in msg.metrics}
-    uavs, start_time = [], None
+    uavs = []
     for r in msg.routes:
         try:
             uav = scenario.uav(r.uav_id)
@@ -80,24 +79,18 @@ def plan_from_msg(msg: FleetPlan, scenario: Scenario) -> Plan:
             raise ValueError(f"plan {msg.plan_id}: routes: unknown UAV id {r.uav_id!r}") from None
         stops = [Stop(int(w.cp_id), [int(i) for i in w.sensor_ids], w.position.x, w.position.y, w.latitude,
                       w.longitude, w.arrival_s, w.departure_s) for w in r.waypoints]
-        alive = r.uav_id not in dead
-        landing = uav.t0_s / 2 if alive else 0.0
-        hover = sum(s.departure_s - s.arrival_s for s in stops)
-        takeoff = max(0.0, r.planned_duration_s - r.planned_distance_m / uav.speed_mps - hover - landing) \
-            if alive else 0.0
         row = rows.get(r.uav_id)
-        budget = (row.time_difference_s + r.planned_duration_s if row is not None else uav.budget_s) if alive else 0.0
-        if stops and start_time is None:
-            start_time = stops[0].arrival_s - takeoff - math.dist((r.start.x, r.start.y),
-                                                                   (stops[0].x, stops[0].y)) / uav.speed_mps
-        uavs.append(UavPlan(r.uav_id, stops, r.start.x, r.start.y, r.dock.x, r.dock.y, uav.speed_mps, takeoff,
-                            landing, budget, alive=alive))
+        uavs.append(uav_plan_from_route(uav, stops, (r.start.x, r.start.y), (r.dock.x, r.dock.y),
+                                        r.planned_duration_s, r.planned_distance_m,
+                                        row.time_difference_s if row is not None else None,
+                                        alive=r.uav_id not in dead))
     share = msg.collected_priority_share
     metrics = {"uavs": [{f: getattr(m, f) for f in ("uav_id", "operation_cost", "operation_duration_s",
                                                      "time_difference_s", "visited_sensors", "travelled_distance_m",
                                                      "time_violation_s", "collected_priority")} for m in msg.metrics],
                "collected_priority": msg.collected_priority,
                "total_priority": msg.collected_priority / share if share > 0 else 0.0}
+    start_time = start_time_of(uavs)
     return Plan(plan_id=int(msg.plan_id), scenario_name=msg.scenario_name, mode=msg.mode, algorithm=msg.algorithm,
                 seed=int(msg.seed), settings={}, uavs=uavs,
                 abandoned={int(i): str(r) for i, r in zip(msg.abandoned_sensor_ids, msg.abandoned_reasons)},
