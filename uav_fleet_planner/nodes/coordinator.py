@@ -166,7 +166,7 @@ class CoordinatorNode(Node):
                                      lambda msg, u=uav_id: self.on_sensor_data(u, msg), itf.STREAM)
         self.replan_client = self.create_client(Replan, itf.REPLAN_SERVICE)
         self.plan_out = PlanPublishers(self, self.uavs)
-        warm_up()  # the search's kernels loaded now, not inside a fallback re-plan's time limit
+        self._warmed = False  # the search's kernels loaded (see _warm_up)
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         self.create_timer(1.0 / float(self.get_parameter("check_rate_hz").value), self.check, clock=steady)
 
@@ -412,6 +412,8 @@ class CoordinatorNode(Node):
                 self._save(replan_wanted=True)
             self.get_logger().warning(f"{drop.uav_id} dropped out ({drop.reason}); {len(released)} sensors released, "
                                       f"{len(self.ledger.ids(SensorState.PENDING))} pending for re-planning")
+        if not self._warmed and self.get_parameter("fallback_replan").value and self._planner_silent(now):
+            self._warm_up()  # ahead of the fallback re-plan it may soon need
         if self._fallback_due(now):
             self.fallback_replan()
         if self._replan_future is not None and now - self._replan_started > self.planner_timeout_s:
@@ -464,6 +466,7 @@ class CoordinatorNode(Node):
         if self._replan_future is not None:
             self.replan_client.remove_pending_request(self._replan_future)
             self._replan_future = None
+        self._warm_up()
         started = time.monotonic()
         state = fleet_state(self.scenario, self.latest, set(self.dropped), self.ledger.ids(SensorState.COLLECTED),
                             self.added, self.died, self.now_s(), float(self.get_parameter("replan_margin_s").value))
@@ -489,6 +492,18 @@ class CoordinatorNode(Node):
             f"{len(plan.abandoned)} abandoned")
         self.on_plan(msg, plan)
         self._save(replan_wanted=self._replan_wanted)
+
+    def _warm_up(self) -> None:
+        """Load the search's compiled kernels once, when the planner is first found silent (or a
+        fallback re-plan is due), so that no fallback's time limit is spent loading them; a
+        coordinator whose planner answers never pays for it."""
+        if self._warmed:
+            return
+        started = time.monotonic()
+        warm_up()
+        self._warmed = True
+        self.get_logger().info(f"planner silent: search kernels loaded in {time.monotonic() - started:.2f} s "
+                               "for a fallback re-plan")
 
     def _planner_silent(self, now: float) -> bool:
         """No planner diagnostics for ``planner_timeout_s`` (or none at all since the start)."""
