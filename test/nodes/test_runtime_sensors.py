@@ -131,3 +131,33 @@ def test_a_plan_giving_a_sensor_already_read_to_another_uav_is_replanned(ros_gra
     assert ros_graph.spin_until(lambda: planner.plans[-1].plan_id >= 2, timeout=20), "not re-planned"
     assert mine not in planner.plans[-1].uav("uav_2").sensor_ids
     assert coordinator.ledger.get(mine).uav_id == "uav_1"
+
+
+def test_an_upload_report_of_a_sensor_assigned_to_another_uav_is_replanned(ros_graph) -> None:
+    """uav_1's sensor_data reports a sensor that the plan gives uav_2, before any status says so
+    (the order they arrived in the fault campaign's fallback row, where uav_1 then read sensor 27
+    again): the coordinator has it re-planned, and uav_2's next route no longer holds it."""
+    from rclpy.parameter import Parameter
+
+    from uav_fleet_msgs.msg import SensorData
+    from uav_fleet_planner.nodes.coordinator import CoordinatorNode
+    from uav_fleet_planner.nodes.planner import PlannerNode
+
+    from .test_mission import SCENARIO
+
+    params = [Parameter("scenario_file", value=SCENARIO)]
+    planner = ros_graph.add(PlannerNode(context=ros_graph.context, parameter_overrides=params + [
+        Parameter("time_limit_s", value=0.3), Parameter("replan_time_limit_s", value=0.3)]))
+    coordinator = ros_graph.add(CoordinatorNode(context=ros_graph.context, parameter_overrides=params + [
+        Parameter("status_timeout_s", value=120.0), Parameter("startup_timeout_s", value=120.0)]))  # nobody drops
+    probe = ros_graph.add(Node("race_probe", context=ros_graph.context))
+    assert ros_graph.spin_until(lambda: coordinator.ledger.plan_id == 0, timeout=20)
+    theirs = planner.plans[0].uav("uav_2").sensor_ids[0]
+    pub = probe.create_publisher(SensorData, itf.uav_topic("uav_1", "sensor_data"), itf.STREAM)
+    assert ros_graph.spin_until(lambda: pub.get_subscription_count() >= 1, timeout=20)
+    data = SensorData(uav_id="uav_1", sensor_id=theirs, ok=True, data_bytes=1000, upload_s=1.0)
+    assert ros_graph.spin_until(lambda: (pub.publish(data), coordinator.ledger.get(theirs).state == Ledger.COLLECTED)[1],
+                                timeout=10)
+    assert ros_graph.spin_until(lambda: planner.plans[-1].plan_id >= 1, timeout=20), "not re-planned"
+    assert theirs not in planner.plans[-1].uav("uav_2").sensor_ids
+    assert coordinator.ledger.get(theirs).uav_id == "uav_1"

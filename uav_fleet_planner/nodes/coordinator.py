@@ -31,6 +31,7 @@ from __future__ import annotations
 
 import math
 import sys
+import threading
 import time
 from dataclasses import asdict, replace
 from functools import partial
@@ -73,6 +74,32 @@ LINK_WINDOW_S = 10.0
 #: Wall seconds after a re-plan request beyond which a heartbeat of the planner without its answer
 #: means the request was lost (a planner busy re-planning publishes no heartbeat meanwhile).
 REPLAN_LOST_S = 2.0
+
+
+class _KernelLoader:
+    """The search's compiled kernels (:func:`.core.search.warm_up`, about 0.5 s from numba's
+    cache), loaded once per process in a thread of their own: a coordinator's start is not
+    slowed, nor its executor blocked, and no fallback re-plan's time limit is spent on them."""
+
+    def __init__(self) -> None:
+        self._lock = threading.Lock()
+        self._thread: threading.Thread | None = None
+
+    def start(self) -> None:
+        with self._lock:
+            if self._thread is None:
+                self._thread = threading.Thread(target=warm_up, name="search-warm-up", daemon=True)
+                self._thread.start()
+
+    def wait(self) -> float:
+        """Until they are loaded (started now if need be); the seconds waited."""
+        self.start()
+        started = time.monotonic()
+        self._thread.join()
+        return time.monotonic() - started
+
+
+_KERNELS = _KernelLoader()
 
 
 class CoordinatorNode(Node):
@@ -166,7 +193,8 @@ class CoordinatorNode(Node):
                                      lambda msg, u=uav_id: self.on_sensor_data(u, msg), itf.STREAM)
         self.replan_client = self.create_client(Replan, itf.REPLAN_SERVICE)
         self.plan_out = PlanPublishers(self, self.uavs)
-        self._warmed = False  # the search's kernels loaded (see _warm_up)
+        if self.get_parameter("fallback_replan").value:
+            _KERNELS.start()  # loaded beside the executor, for a fallback re-plan
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         self.create_timer(1.0 / float(self.get_parameter("check_rate_hz").value), self.check, clock=steady)
 
@@ -301,9 +329,8 @@ class CoordinatorNode(Node):
                 self.last_state[uav_id] = int(state)
                 self.store.put("last_state", self.last_state)
             if uav_id in self.dropped:
-                self._came_back(msg, new)
-            else:
-                self._replan_if_read_for_others(uav_id, [sid for sid in new if owners.get(sid, uav_id) != uav_id])
+                self._came_back(msg)
+            self._read_by(uav_id, new, owners)
             if missed and not self.finished:
                 self._missed_reads(uav_id, missed)
             self._save()
@@ -320,7 +347,8 @@ class CoordinatorNode(Node):
             return
         t = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
         try:
-            self.ledger.mark_collected(topic_uav, [msg.sensor_id], t)
+            owners = self._owners([msg.sensor_id])
+            new = self.ledger.mark_collected(topic_uav, [msg.sensor_id], t)
         except ValueError as e:
             self.get_logger().warning(f"sensor_data of {topic_uav}: {e}", throttle_duration_sec=2.0)
             return
@@ -328,6 +356,7 @@ class CoordinatorNode(Node):
         with self.store.transaction():
             self.store.add_upload(UploadRecord(msg.sensor_id, topic_uav, t, msg.data_bytes, msg.upload_s,
                                                record.plan_id), replace=True)
+            self._read_by(topic_uav, new, owners)  # this report may come before the status saying so
             self._save()
 
     def _missed_reads(self, uav_id: str, missed: list[tuple[int, str]]) -> None:
@@ -361,16 +390,23 @@ class CoordinatorNode(Node):
             self._replan_wanted = True
             self.store.put("replan_wanted", True)
 
-    def _came_back(self, msg: UavStatus, new: list[int]) -> None:
-        """A dropped UAV reports again: say so once; re-plan when it read someone else's sensor."""
+    def _read_by(self, uav_id: str, new: list[int], owners: dict[int, str]) -> None:
+        """Sensors ``uav_id`` newly read (``owners``: the live UAV each was assigned to): re-plan
+        when one is on another live UAV's route."""
+        if uav_id in self.dropped:
+            if new:
+                self._replan_if_taken_from_others()
+        else:
+            self._replan_if_read_for_others(uav_id, [sid for sid in new if owners.get(sid, uav_id) != uav_id])
+
+    def _came_back(self, msg: UavStatus) -> None:
+        """A dropped UAV reports again: say so once."""
         uav_id = msg.uav_id
         if uav_id not in self._returned and VehicleState(msg.state) not in TERMINAL_STATES:
             self._returned.add(uav_id)
             self.get_logger().warning(
                 f"{uav_id} is back after being dropped ({self.dropped[uav_id]}); it takes no part in plan "
                 f"{self.ledger.plan_id}, whose empty route sends it to the dock")
-        if new:
-            self._replan_if_taken_from_others()
 
     def _replan_if_taken_from_others(self) -> None:
         """Re-plan when a sensor already collected is on the route of a live UAV that did not
@@ -412,8 +448,6 @@ class CoordinatorNode(Node):
                 self._save(replan_wanted=True)
             self.get_logger().warning(f"{drop.uav_id} dropped out ({drop.reason}); {len(released)} sensors released, "
                                       f"{len(self.ledger.ids(SensorState.PENDING))} pending for re-planning")
-        if not self._warmed and self.get_parameter("fallback_replan").value and self._planner_silent(now):
-            self._warm_up()  # ahead of the fallback re-plan it may soon need
         if self._fallback_due(now):
             self.fallback_replan()
         if self._replan_future is not None and now - self._replan_started > self.planner_timeout_s:
@@ -466,7 +500,9 @@ class CoordinatorNode(Node):
         if self._replan_future is not None:
             self.replan_client.remove_pending_request(self._replan_future)
             self._replan_future = None
-        self._warm_up()
+        waited = _KERNELS.wait()
+        if waited > 0.01:
+            self.get_logger().info(f"fallback re-plan waited {waited:.2f} s for the search's kernels to load")
         started = time.monotonic()
         state = fleet_state(self.scenario, self.latest, set(self.dropped), self.ledger.ids(SensorState.COLLECTED),
                             self.added, self.died, self.now_s(), float(self.get_parameter("replan_margin_s").value))
@@ -492,18 +528,6 @@ class CoordinatorNode(Node):
             f"{len(plan.abandoned)} abandoned")
         self.on_plan(msg, plan)
         self._save(replan_wanted=self._replan_wanted)
-
-    def _warm_up(self) -> None:
-        """Load the search's compiled kernels once, when the planner is first found silent (or a
-        fallback re-plan is due), so that no fallback's time limit is spent loading them; a
-        coordinator whose planner answers never pays for it."""
-        if self._warmed:
-            return
-        started = time.monotonic()
-        warm_up()
-        self._warmed = True
-        self.get_logger().info(f"planner silent: search kernels loaded in {time.monotonic() - started:.2f} s "
-                               "for a fallback re-plan")
 
     def _planner_silent(self, now: float) -> bool:
         """No planner diagnostics for ``planner_timeout_s`` (or none at all since the start)."""
