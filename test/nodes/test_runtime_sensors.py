@@ -96,13 +96,11 @@ def test_a_sensor_read_by_another_live_uav_is_replanned_off_its_owners_route(ros
     assert coordinator.ledger.get(theirs).uav_id == "uav_1"
 
 
-def test_a_plan_giving_a_sensor_already_read_to_another_uav_is_replanned(ros_graph) -> None:
-    """uav_1 reads a sensor of its route; a plan made from older statuses then gives it to uav_2 (the
-    race of a re-plan: in the fault campaign uav_4 read sensor 96 again): the coordinator has it
-    re-planned at once, and uav_2's next route no longer holds it."""
+def _planner_coordinator_and_probe(ros_graph):
+    """A planner and a coordinator on the test scenario (nobody is dropped: long timeouts) with
+    plan 0 applied, and a bare node to publish from."""
     from rclpy.parameter import Parameter
 
-    from uav_fleet_msgs.msg import FleetPlan, UavStatus
     from uav_fleet_planner.nodes.coordinator import CoordinatorNode
     from uav_fleet_planner.nodes.planner import PlannerNode
 
@@ -115,6 +113,16 @@ def test_a_plan_giving_a_sensor_already_read_to_another_uav_is_replanned(ros_gra
         Parameter("status_timeout_s", value=120.0), Parameter("startup_timeout_s", value=120.0)]))  # nobody drops
     probe = ros_graph.add(Node("race_probe", context=ros_graph.context))
     assert ros_graph.spin_until(lambda: coordinator.ledger.plan_id == 0, timeout=20)
+    return planner, coordinator, probe
+
+
+def test_a_plan_giving_a_sensor_already_read_to_another_uav_is_replanned(ros_graph) -> None:
+    """uav_1 reads a sensor of its route; a plan made from older statuses then gives it to uav_2 (the
+    race of a re-plan: in the fault campaign uav_4 read sensor 96 again): the coordinator has it
+    re-planned at once, and uav_2's next route no longer holds it."""
+    from uav_fleet_msgs.msg import FleetPlan, UavStatus
+
+    planner, coordinator, probe = _planner_coordinator_and_probe(ros_graph)
     mine = planner.plans[0].uav("uav_1").sensor_ids[0]
     pub = probe.create_publisher(UavStatus, itf.uav_topic("uav_1", "status"), itf.STREAM)
     assert ros_graph.spin_until(lambda: pub.get_subscription_count() >= 2, timeout=20)
@@ -137,21 +145,9 @@ def test_an_upload_report_of_a_sensor_assigned_to_another_uav_is_replanned(ros_g
     """uav_1's sensor_data reports a sensor that the plan gives uav_2, before any status says so
     (the order they arrived in the fault campaign's fallback row, where uav_1 then read sensor 27
     again): the coordinator has it re-planned, and uav_2's next route no longer holds it."""
-    from rclpy.parameter import Parameter
-
     from uav_fleet_msgs.msg import SensorData
-    from uav_fleet_planner.nodes.coordinator import CoordinatorNode
-    from uav_fleet_planner.nodes.planner import PlannerNode
 
-    from .test_mission import SCENARIO
-
-    params = [Parameter("scenario_file", value=SCENARIO)]
-    planner = ros_graph.add(PlannerNode(context=ros_graph.context, parameter_overrides=params + [
-        Parameter("time_limit_s", value=0.3), Parameter("replan_time_limit_s", value=0.3)]))
-    coordinator = ros_graph.add(CoordinatorNode(context=ros_graph.context, parameter_overrides=params + [
-        Parameter("status_timeout_s", value=120.0), Parameter("startup_timeout_s", value=120.0)]))  # nobody drops
-    probe = ros_graph.add(Node("race_probe", context=ros_graph.context))
-    assert ros_graph.spin_until(lambda: coordinator.ledger.plan_id == 0, timeout=20)
+    planner, coordinator, probe = _planner_coordinator_and_probe(ros_graph)
     theirs = planner.plans[0].uav("uav_2").sensor_ids[0]
     pub = probe.create_publisher(SensorData, itf.uav_topic("uav_1", "sensor_data"), itf.STREAM)
     assert ros_graph.spin_until(lambda: pub.get_subscription_count() >= 1, timeout=20)
