@@ -79,23 +79,9 @@ def test_local_search_and_ils_are_feasible_and_seeded():
     runs = []
     for _ in range(2):
         current, best = ev.copy_state(state), ev.copy_state(state)
-        ls.ils(inst, current, best, np.zeros(1, dtype=np.int64), 200, 5, 0.02, 50, np.inf, 11, 0.25)
+        ls.ils(inst, current, best, np.zeros(1, dtype=np.int64), 200, 5, 0.02, 50, np.inf, 11)
         runs.append(ev.routes_of(best))
         assert not check_routes(problem, ev.routes_of(current))
     assert runs[0] == runs[1]
     assert not check_routes(problem, runs[0])
     assert ev.collected(inst, best)[0] > after[0]
-
-
-def test_reseed_moves_a_route_to_an_abandoned_node_it_can_reach():
-    # One UAV visits the two cheap nodes east; the prize-5 node north is abandoned, the far one
-    # out of reach: the reseeded route starts again from the northern node alone.
-    problem = Problem(xy=[[10, 0], [11, 0], [0, 10], [0, 90]], prize=[1, 1, 5, 9], service=[0] * 4,
-                      start_xy=[[0, 0]], end_xy=[0, 0], speed=1.0, budget=25.0)
-    inst = ev.make_instance(problem)
-    state = ev.state_from_routes(inst, [[0, 1]])
-    ls.reseed(inst, state)
-    assert ev.routes_of(state) == [[2]]
-    assert list(state[3]) == [-1, -1, 0, -1] and not check_routes(problem, ev.routes_of(state))
-    ls.ruin(inst, state, 2, 1.0)  # share 1: always a reseed, from a node abandoned before it (not 2)
-    assert ev.routes_of(state) in ([[0]], [[1]])

@@ -52,9 +52,6 @@ ELITE_ILS = 400
 RESTART = 2000
 #: Fraction of the best prize a worse ILS step may lose and still be accepted.
 ACCEPT_GAP = 0.02
-#: Share of ruin steps that empty a whole route and restart it from an abandoned node
-#: (``local_search.reseed``): moves a UAV to another part of the field.
-RESEED_SHARE = 0.25
 #: Most nodes one ruin step abandons (also capped at n / 5).
 MAX_REMOVE = 20
 
@@ -232,7 +229,7 @@ def memetic_de(
 
     def run_ils(current: tuple, best: tuple, stale: np.ndarray, iterations: int, restart: int) -> None:
         ils(inst, current, best, stale, iterations, max_remove, ACCEPT_GAP, restart, deadline,
-            int(rng.integers(2**31)), RESEED_SHARE)
+            int(rng.integers(2**31)))
 
     best = ev.copy_state(max(seeds, key=rank))
     if on_generation(0, best):

@@ -9,10 +9,6 @@ less total time), so :func:`local_search` terminates:
   lowers the total time;
 - with abandoned nodes: insert them by best prize / extra-time ratio, and replace a visited node
   by a nearby abandoned one of higher prize (or equal prize and less time).
-
-The ILS's ruin abandons a spatial cluster or a stretch of one route, or (a share of its steps)
-empties a whole route and restarts it from an abandoned node, so a UAV can move to another part
-of the field (clumps nobody serves, the other side of a TOP instance).
 """
 
 from __future__ import annotations
@@ -225,36 +221,13 @@ def local_search(inst, state, deadline):
 
 
 @njit(cache=True)
-def reseed(inst, state):
-    """Empty a random route and start it again from a random abandoned node it can reach (the
-    recreate then fills it around that node): moves a UAV to another part of the field."""
-    prize, allowed = inst[1], inst[6]
-    rl, where, pos = state[1], state[3], state[4]
-    routes = np.flatnonzero(rl > 0)
-    if len(routes) == 0:
-        return
-    k = routes[np.random.randint(len(routes))]
-    free = np.flatnonzero((where < 0) & (prize > 0) & allowed[k])
-    while rl[k] > 0:
-        remove_at(inst, state, k, 1)
-    for u in np.random.permutation(free):
-        c, p = best_insertion(inst, state, u, k)
-        if fits(inst, state, k, c):
-            insert_at(inst, state, u, k, p)
-            return
-
-
-@njit(cache=True)
-def ruin(inst, state, max_remove, reseed_share):
+def ruin(inst, state, max_remove):
     """Abandon up to ``max_remove`` nodes: a random node and its visited neighbours, or a random
-    stretch of one route; or, with probability ``reseed_share``, :func:`reseed` a whole route."""
+    stretch of one route."""
     near = inst[7]
     rl, where, pos = state[1], state[3], state[4]
     visited = np.flatnonzero(where >= 0)
     if len(visited) == 0:
-        return
-    if np.random.random() < reseed_share:
-        reseed(inst, state)
         return
     m = np.random.randint(1, max_remove + 1)
     if np.random.random() < 0.5:
@@ -276,12 +249,11 @@ def ruin(inst, state, max_remove, reseed_share):
 
 
 @njit(cache=True)
-def ils(inst, current, best, stale, iterations, max_remove, accept_gap, restart, deadline, seed, reseed_share):
+def ils(inst, current, best, stale, iterations, max_remove, accept_gap, restart, deadline, seed):
     """Iterated local search: ruin & recreate ``current``, improve it, and keep the step when its
     prize is at least the current prize minus ``accept_gap`` times the best prize. ``current``
     (the walk), ``best`` and ``stale`` (steps since ``best`` improved) are updated in place;
-    the walk restarts from ``best`` after ``restart`` non-improving steps. A share ``reseed_share``
-    of the ruins is a :func:`reseed`. Stops at ``deadline``."""
+    the walk restarts from ``best`` after ``restart`` non-improving steps. Stops at ``deadline``."""
     np.random.seed(seed)
     n = len(current[3])
     best_prize, best_time = collected(inst, best)
@@ -291,7 +263,7 @@ def ils(inst, current, best, stale, iterations, max_remove, accept_gap, restart,
         if now() >= deadline:
             break
         assign_state(cand, current)
-        ruin(inst, cand, max_remove, reseed_share)
+        ruin(inst, cand, max_remove)
         power = 1.0 if np.random.random() < 0.5 else np.random.random()
         insert_unvisited(inst, cand, 0.5 + np.random.random(n), power, deadline)
         local_search(inst, cand, deadline)
