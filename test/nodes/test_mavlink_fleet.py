@@ -380,19 +380,27 @@ def test_a_vehicle_that_never_comes_up_is_dropped_and_the_mission_ends(fleet) ->
 
 # -- a proxy frozen in flight (its companion computer stalled, the autopilot flying on) --------------
 
-def freeze_proxy_until_dropped(f: Fleet, uav_id: str) -> tuple[set[int], int]:
+def freeze_proxy_until_dropped(f: Fleet, uav_id: str, restart: bool = False) -> tuple[set[int], int]:
     """Stop running ``uav_id``'s proxy (as under SIGSTOP: its timer and callbacks stand still,
-    the autopilot flies AUTO on) once it has read a sensor, until the coordinator has dropped it,
-    re-planned and its vehicle has passed another waypoint; then run it again. Returns the sensors
-    it reported read before and the number of items its vehicle had reached when frozen."""
+    the autopilot flies AUTO on; with ``restart``, destroy it as kill -9 does) once it has read a
+    sensor, until the coordinator has dropped it, re-planned and its vehicle has passed another
+    waypoint; then run it again (``restart``: a new proxy on the same mission store). Returns the
+    sensors it reported read before and the number of items its vehicle had reached when stopped."""
     proxy, emu = f.proxies[uav_id], f.emulators[uav_id]
     assert f.graph.spin_until(lambda: any(d.ok for d in f.data[uav_id]), 40), f.states
-    f.graph.executor.remove_node(proxy)
+    if restart:
+        f.graph.remove(proxy)
+    else:
+        f.graph.executor.remove_node(proxy)
     read_before, reached = {d.sensor_id for d in f.data[uav_id] if d.ok}, len(emu.reached)
     assert f.graph.spin_until(lambda: uav_id in f.coordinator.dropped and f.coordinator.ledger.plan_id >= 1
                               and len(emu.reached) > reached, 30), (f.coordinator.dropped, emu.reached)
     assert emu.mode == "AUTO" and emu.armed, "the vehicle must still be flying its mission"
-    f.graph.executor.add_node(proxy)
+    if restart:
+        f.proxies[uav_id] = f.graph.add(UavProxyNode(context=f.graph.context, namespace=uav_id,
+                                                     parameter_overrides=f.proxy_params[uav_id]))
+    else:
+        f.graph.executor.add_node(proxy)
     return read_before, reached
 
 
@@ -406,15 +414,16 @@ def collected_once(f: Fleet) -> dict[int, str]:
     return by
 
 
-def test_a_frozen_proxy_reports_no_read_on_resume_holds_the_vehicle_and_sends_it_to_the_dock(fleet) -> None:
-    """Issue 8: while uav_1's proxy is frozen its vehicle flies on past a waypoint, and uav_1 is
-    dropped and re-planned. On resume the proxy notices the stall, reports what was passed
-    meanwhile as not read, puts the vehicle in BRAKE, then flies its empty route to the dock:
-    nothing read after the freeze, no sensor read twice, none lost (before: the waypoints passed
-    while frozen were reported read)."""
+@pytest.mark.parametrize("restart", [False, True], ids=["frozen", "killed and restarted"])
+def test_a_stalled_proxy_reports_no_read_on_resume_holds_the_vehicle_and_sends_it_to_the_dock(fleet, restart) -> None:
+    """Issue 8: while uav_1's proxy is frozen (or dead, then restarted) its vehicle flies on past a
+    waypoint, and uav_1 is dropped and re-planned. On resume the proxy notices the stall, reports
+    what was passed meanwhile as not read, puts the vehicle in BRAKE, then flies its empty route
+    to the dock: nothing read after the stall, no sensor read twice, none lost (before: the
+    waypoints passed meanwhile were reported read)."""
     f = fleet({"uav_1": dict(time_scale=2.0), "uav_2": dict(time_scale=4.0)})
     uav, emu = "uav_1", f.emulators["uav_1"]
-    read_before, reached = freeze_proxy_until_dropped(f, uav)
+    read_before, reached = freeze_proxy_until_dropped(f, uav, restart)
     f.fly()
     assert {d.sensor_id for d in f.data[uav] if d.ok} == read_before, "uav_1 reported reads it could not make"
     passed = {s for w in f.route(0, uav).waypoints for s in w.sensor_ids} - read_before
@@ -428,7 +437,7 @@ def test_a_frozen_proxy_reports_no_read_on_resume_holds_the_vehicle_and_sends_it
     assert {s for s, u in by.items() if u == uav} == read_before
     landed_at_dock(f, uav)
     no_sensor_lost(f.recorder.progress)
-    print(f"\nfrozen proxy: {len(emu.reached) - reached} items passed while frozen or held, "
+    print(f"\n{'restarted' if restart else 'frozen'} proxy: {len(emu.reached) - reached} items passed while stalled or held, "
           f"{len(stalled)} sensors reported not read ({STALL_REASON}); modes {emu.modes}")
 
 

@@ -151,6 +151,12 @@ class MavlinkBackend:
         if stalled:
             self._jobs.put((self._stall_resume, None))
 
+    def restore_reads(self, sensor_ids: list[int]) -> None:
+        """Sensors its proxy reported read before it restarted: collected, whatever the vehicle
+        is found to have done meanwhile."""
+        with self._lock:
+            self._collected = list(dict.fromkeys([*self._collected, *sensor_ids]))
+
     def step(self, now: float) -> VehicleStatus:
         """The status from the latest telemetry (non-blocking)."""
         link = self.link

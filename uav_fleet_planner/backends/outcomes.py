@@ -53,6 +53,10 @@ class UploadOutcomes:
                 new.append(Upload(now, sid, False, 0.0, 0.0, reason))
         return new
 
+    def read(self) -> list[int]:
+        """Sensors reported read, from statuses."""
+        return sorted(sid for sid, ok, _ in self.reported if ok)
+
     def to_data(self) -> dict:
         return {"uploads_seen": self.uploads_seen, "reported": sorted(self.reported)}
 

@@ -23,7 +23,8 @@ The backend's ``now`` is the node clock in seconds (it follows /clock with ``use
 
 Its state (the route, what it has published, and a sim vehicle's whole state) is committed to
 its mission store before each status is published; restarted, it carries on. After a stall (a
-gap of more than ``stall_s`` wall seconds between its timer ticks: SIGSTOP, a restart) the
+gap of more than ``stall_s`` wall seconds between its timer ticks: SIGSTOP, a restart; for a
+MAVLink vehicle, a restart after more than ``stall_s`` down) the
 vehicle holds until a route message has been read since (at most ``stall_hold_s``, and while the
 clock has not started), so that a re-plan made meanwhile takes effect before it reads a sensor
 given to someone else: a sim vehicle (it lives in this process) has stood still and stands on; a
@@ -224,9 +225,16 @@ class UavProxyNode(Node):
         elif self._route is not None and not isinstance(self.backend, SimBackend):
             # a real vehicle flew on meanwhile: re-attach (its mission is downloaded and, when it
             # is this route's, adopted at MISSION_CURRENT; otherwise the route goes up again)
+            self.backend.restore_reads(self.outcomes.read())
             self.backend.load_route(self._route, self.now_s())
             if self._started:
                 self.backend.start(self.now_s())
+                down = time.time() - saved.get("saved_at", -math.inf)  # wall clock: across processes
+                if down > self.stall_s:  # a stall: held, and what it passed meanwhile is no read
+                    self.get_logger().warning(f"{self.uav_id}: down for {down:.1f} s wall; holding until a "
+                                              "route message is read")
+                    self._hold_since = self._stall_began = time.monotonic()
+                    self.backend.hold(self.now_s())
         self.get_logger().info(f"{self.uav_id}: resumed plan {self._route.plan_id if self._route else '-'}")
 
     def _save(self) -> None:
@@ -234,7 +242,8 @@ class UavProxyNode(Node):
         with self.store.transaction():
             self.store.put("proxy", {
                 "route": None if self._route is None else route_to_data(self._route), "started": self._started,
-                "cp_of": {str(k): v for k, v in self._cp_of.items()}, **self.outcomes.to_data()})
+                "cp_of": {str(k): v for k, v in self._cp_of.items()}, "saved_at": time.time(),
+                **self.outcomes.to_data()})
             if isinstance(self.backend, SimBackend):
                 self.store.put("vehicle", self.backend.snapshot())
 
@@ -403,7 +412,8 @@ class UavProxyNode(Node):
         self.pose_pub.publish(PoseStamped(header=msg.header, pose=Pose(
             position=point(status.x, status.y, status.z), orientation=Quaternion(w=1.0))))
         self.battery_pub.publish(battery_msg(status, stamp, self._battery_frame))
-        self._publish_uploads(status)
+        if self._publish_uploads(status):
+            self._save()  # what was reported, so that a restarted node knows (a MAVLink one: what it read)
 
     def _report_health(self, status: VehicleStatus, holding: bool) -> None:
         state = status.state.name + (f" ({status.detail})" if status.detail else "")
@@ -418,8 +428,10 @@ class UavProxyNode(Node):
         else:
             self.diagnostics.set(OK, "link up", link=self.uav_id)
 
-    def _publish_uploads(self, status: VehicleStatus) -> None:
-        for up in self.outcomes.new(self.backend, status, self.now_s()):
+    def _publish_uploads(self, status: VehicleStatus) -> int:
+        """Publish the hello and upload of each outcome not reported yet; returns how many."""
+        uploads = self.outcomes.new(self.backend, status, self.now_s())
+        for up in uploads:
             cp_id = self._cp_of.get(up.sensor_id, 0)
             self.hello_pub.publish(SensorHello(
                 header=header(stamp_of(up.t - up.upload_s)), uav_id=self.uav_id, sensor_id=up.sensor_id,
@@ -433,6 +445,7 @@ class UavProxyNode(Node):
                                         f"in {up.upload_s:.1f} s")
             else:
                 self.get_logger().warning(f"sensor {up.sensor_id} at cp {cp_id}: not read ({up.reason})")
+        return len(uploads)
 
     def destroy_node(self) -> None:
         backend = getattr(self, "backend", None)
