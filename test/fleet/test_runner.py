@@ -86,10 +86,15 @@ def test_sigint_stops_every_node_and_closes_the_bag(tmp_path: Path) -> None:
                                   "--record", str(tmp_path / "bag")], stdout=out, stderr=subprocess.STDOUT,
                                  preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_IGN))  # as from `cmd &`
         try:
+            # the recorder has the latched plan and route in its bag (its DDS discovery of the
+            # planner can end after the proxy's: CI once sent SIGINT before it had them)
+            awaited = ("taking off: plan 0", "[recorder]: first message on /fleet/plan",
+                       "[recorder]: first message on /uav_1/route")
             deadline = time.monotonic() + 120
-            while "taking off: plan 0" not in log.read_text() and time.monotonic() < deadline:
+            while not all(a in log.read_text() for a in awaited) and time.monotonic() < deadline:
                 assert fleet.poll() is None, log.read_text()[-2000:]
                 time.sleep(0.2)
+            assert all(a in log.read_text() for a in awaited), log.read_text()[-2000:]
             children = [int(p) for p in subprocess.run(["pgrep", "-P", str(fleet.pid)], capture_output=True,
                                                        text=True).stdout.split()]
             assert len(children) == 6, "recorder, sim_clock, planner, one proxy, coordinator, web_view"

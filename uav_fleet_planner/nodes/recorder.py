@@ -80,10 +80,14 @@ class RecorderNode(Node):
             self.create_subscription(msg_type, topic, lambda raw, name=name: self.on_message(name, raw),
                                      profile, raw=True)
         self.clock_watch = ClockWatch(self)
+        self._heard: set[str] = set()  # topics with a message in the bag
         self.get_logger().info(f"recording {len(topics)} topics to {bag_path} (rosbag2, MCAP)")
 
     def on_message(self, topic: str, raw: bytes) -> None:
         self.bag.write(topic, self.get_clock().now().nanoseconds, raw)
+        if topic not in self._heard:  # as `ros2 bag record` says what it records, once per topic
+            self._heard.add(topic)
+            self.get_logger().info(f"first message on {topic}")
 
     def destroy_node(self) -> None:
         self.bag.close()
