@@ -221,6 +221,10 @@ from uav_fleet_planner.nodes.interfaces import run_node
 class Hanging(Node):
     def __init__(self):
         super().__init__("hanging")
+        self.timer = self.create_timer(0.05, self.on_timer)  # "ready" once spinning: the node is built
+
+    def on_timer(self):
+        self.timer.cancel()
         print("ready", flush=True)
 
     def destroy_node(self):
