@@ -248,3 +248,39 @@ def test_a_clean_up_that_hangs_still_ends_the_node_with_exit_0() -> None:
         proc.kill()
     assert proc.returncode == 0, out
     assert "clean-up took over" in out and "Traceback" not in out, out
+
+
+STUCK_CALLBACK_NODE = """
+import sys, threading
+from rclpy.node import Node
+from uav_fleet_planner.nodes.interfaces import run_node
+
+class Stuck(Node):
+    def __init__(self):
+        super().__init__("stuck")
+        self.timer = self.create_timer(0.05, self.on_timer)
+
+    def on_timer(self):
+        self.timer.cancel()
+        print("ready", flush=True)
+        threading.Event().wait()  # a callback that never returns: the spin loop never sees the stop
+
+sys.exit(run_node(Stuck, "stuck", args=sys.argv))
+"""
+
+
+def test_a_callback_that_never_returns_still_ends_the_node_with_exit_0() -> None:
+    """A SIGINT while a callback is stuck (the main thread never gets back to the spin loop):
+    the process still exits 0 STOP_TIMEOUT_S after the signal, with one line saying so."""
+    from uav_fleet_planner.nodes.interfaces import STOP_TIMEOUT_S
+
+    proc = subprocess.Popen([sys.executable, "-c", STUCK_CALLBACK_NODE], stdout=subprocess.PIPE,
+                            stderr=subprocess.STDOUT, text=True)
+    try:
+        _wait_for(proc, "ready")
+        proc.send_signal(signal.SIGINT)
+        out = _output_after_the_signal(proc, "a node with a stuck callback", STOP_TIMEOUT_S + 30)
+    finally:
+        proc.kill()
+    assert proc.returncode == 0, out
+    assert f"still running {STOP_TIMEOUT_S:g} s after the stop signal" in out and "Traceback" not in out, out

@@ -17,6 +17,7 @@ from __future__ import annotations
 import math
 import os
 import signal
+import socket
 import sys
 import threading
 from typing import TYPE_CHECKING, Sequence
@@ -336,7 +337,7 @@ def run_node(node_class, name: str, config_errors: tuple[type[BaseException], ..
         return 0
     stop = received  # signals since start-up, also those a library swallowed during imports
     previous = {sig: signal.getsignal(sig) for sig in (signal.SIGINT, signal.SIGTERM)}
-    node, executor, code = None, None, 0
+    node, executor, watch, code = None, None, None, 0
     for sig in previous:  # during start-up (rcl_init, a first plan may take seconds) both interrupt it
         signal.signal(sig, interrupt)
     try:
@@ -344,6 +345,7 @@ def run_node(node_class, name: str, config_errors: tuple[type[BaseException], ..
         node = node_class()
         for sig in previous:
             signal.signal(sig, lambda signum, frame: stop.append(signum))
+        watch = _StopWatch(name)
         executor = (make_executor or SingleThreadedExecutor)()
         executor.add_node(node)
         while not stop:
@@ -369,6 +371,8 @@ def run_node(node_class, name: str, config_errors: tuple[type[BaseException], ..
             node.destroy_node()
         rclpy.try_shutdown()
         watchdog.cancel()
+        if watch is not None:
+            watch.close()
         for sig, handler in previous.items():
             signal.signal(sig, handler)
     return code
@@ -376,6 +380,42 @@ def run_node(node_class, name: str, config_errors: tuple[type[BaseException], ..
 
 #: Wall seconds the clean-up after a stop may take before the process exits anyway.
 CLEANUP_TIMEOUT_S = 5.0
+
+
+#: Wall seconds from a SIGINT/SIGTERM to the process's end, whatever its main thread is doing.
+STOP_TIMEOUT_S = 8.0
+
+
+class _StopWatch:
+    """Ends the process STOP_TIMEOUT_S after its first SIGINT/SIGTERM, with exit code 0 and one
+    line, even when the main thread never gets back to the spin loop (a callback stuck in C code
+    defers Python's signal handler; CPython's C handler still writes the signal to the wakeup fd,
+    which a thread of this watch reads)."""
+
+    def __init__(self, name: str) -> None:
+        self._read, self._write = socket.socketpair()
+        self._write.setblocking(False)
+        self._closed = threading.Event()
+        self._previous = signal.set_wakeup_fd(self._write.fileno(), warn_on_full_buffer=False)
+        threading.Thread(target=self._watch, args=(name,), name="stop-watch", daemon=True).start()
+
+    def _watch(self, name: str) -> None:
+        try:
+            while (data := self._read.recv(16)) and not {signal.SIGINT, signal.SIGTERM} & set(data):
+                pass
+        except OSError:  # closed: the node ended
+            return
+        if data and not self._closed.wait(STOP_TIMEOUT_S):
+            sys.stderr.write(f"[{name}] still running {STOP_TIMEOUT_S:g} s after the stop signal; exiting\n")
+            sys.stderr.flush()
+            os._exit(0)
+
+    def close(self) -> None:
+        """The node ended in time: stop watching."""
+        self._closed.set()
+        signal.set_wakeup_fd(self._previous)
+        self._read.shutdown(socket.SHUT_RDWR)  # wakes the watch thread, which returns
+        self._write.close()
 
 
 def _cleanup_overdue(name: str, code: int) -> None:
