@@ -213,44 +213,7 @@ def test_a_planner_started_with_sigint_ignored_exits_0_on_the_first_sigint(when,
     assert ("plan 0" in out) == (when == "idle"), out[-2000:]
 
 
-HANGING_NODE = """
-import sys, threading, time
-from rclpy.node import Node
-from uav_fleet_planner.nodes.interfaces import run_node
-
-class Hanging(Node):
-    def __init__(self):
-        super().__init__("hanging")
-        self.timer = self.create_timer(0.05, self.on_timer)  # "ready" once spinning: the node is built
-
-    def on_timer(self):
-        self.timer.cancel()
-        print("ready", flush=True)
-
-    def destroy_node(self):
-        threading.Event().wait()  # a teardown that never returns
-
-sys.exit(run_node(Hanging, "hanging", args=sys.argv))
-"""
-
-
-def test_a_clean_up_that_hangs_still_ends_the_node_with_exit_0() -> None:
-    """A node whose clean-up never returns after Ctrl-C exits 0 after CLEANUP_TIMEOUT_S, with one line saying so."""
-    from uav_fleet_planner.nodes.interfaces import CLEANUP_TIMEOUT_S
-
-    proc = subprocess.Popen([sys.executable, "-c", HANGING_NODE], stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
-                            text=True)
-    try:
-        _wait_for(proc, "ready")
-        proc.send_signal(signal.SIGINT)
-        out = _output_after_the_signal(proc, "a node with a hanging clean-up", CLEANUP_TIMEOUT_S + 30)
-    finally:
-        proc.kill()
-    assert proc.returncode == 0, out
-    assert "clean-up took over" in out and "Traceback" not in out, out
-
-
-STUCK_CALLBACK_NODE = """
+STUCK_NODE = """
 import sys, threading
 from rclpy.node import Node
 from uav_fleet_planner.nodes.interfaces import run_node
@@ -258,29 +221,40 @@ from uav_fleet_planner.nodes.interfaces import run_node
 class Stuck(Node):
     def __init__(self):
         super().__init__("stuck")
-        self.timer = self.create_timer(0.05, self.on_timer)
+        self.timer = self.create_timer(0.05, self.on_timer)  # "ready" once spinning: the node is built
 
     def on_timer(self):
         self.timer.cancel()
         print("ready", flush=True)
-        threading.Event().wait()  # a callback that never returns: the spin loop never sees the stop
+        if "callback" in sys.argv:
+            threading.Event().wait()  # a callback that never returns: the spin loop never sees the stop
+
+    def destroy_node(self):
+        if "clean-up" in sys.argv:
+            threading.Event().wait()  # a teardown that never returns
 
 sys.exit(run_node(Stuck, "stuck", args=sys.argv))
 """
 
 
-def test_a_callback_that_never_returns_still_ends_the_node_with_exit_0() -> None:
-    """A SIGINT while a callback is stuck (the main thread never gets back to the spin loop):
-    the process still exits 0 STOP_TIMEOUT_S after the signal, with one line saying so."""
-    from uav_fleet_planner.nodes.interfaces import STOP_TIMEOUT_S
+@pytest.mark.parametrize("stuck, timeout, line", [
+    ("clean-up", "CLEANUP_TIMEOUT_S", "clean-up took over {} s"),
+    ("callback", "STOP_TIMEOUT_S", "still running {} s after the stop signal"),
+])
+def test_a_node_stuck_after_ctrl_c_still_ends_with_exit_0(stuck, timeout, line) -> None:
+    """A SIGINT to a node whose clean-up never returns (ends after CLEANUP_TIMEOUT_S), or whose
+    callback never returns so that its loop never sees the stop (ends STOP_TIMEOUT_S after the
+    signal): exit 0 anyway, with one line saying so."""
+    from uav_fleet_planner.nodes import interfaces
 
-    proc = subprocess.Popen([sys.executable, "-c", STUCK_CALLBACK_NODE], stdout=subprocess.PIPE,
+    limit = getattr(interfaces, timeout)
+    proc = subprocess.Popen([sys.executable, "-c", STUCK_NODE, stuck], stdout=subprocess.PIPE,
                             stderr=subprocess.STDOUT, text=True)
     try:
         _wait_for(proc, "ready")
         proc.send_signal(signal.SIGINT)
-        out = _output_after_the_signal(proc, "a node with a stuck callback", STOP_TIMEOUT_S + 30)
+        out = _output_after_the_signal(proc, f"a node with a stuck {stuck}", limit + 30)
     finally:
         proc.kill()
     assert proc.returncode == 0, out
-    assert f"still running {STOP_TIMEOUT_S:g} s after the stop signal" in out and "Traceback" not in out, out
+    assert line.format(f"{limit:g}") in out and "Traceback" not in out, out
