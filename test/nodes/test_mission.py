@@ -142,7 +142,7 @@ def test_coordinator_rebuilds_its_state_after_a_restart(ros_graph) -> None:
     assert final.collected == planned
 
 
-def test_installed_executables_fly_a_mission_as_separate_processes(ros_graph) -> None:
+def test_installed_executables_fly_a_mission_as_separate_processes(ros_graph, tmp_path) -> None:
     lib = ROOT / "install" / "uav_fleet_planner" / "lib" / "uav_fleet_planner"
     scenario = load_scenario(SCENARIO)
     common = ["-p", "use_sim_time:=true", "-p", f"scenario_file:={SCENARIO}"]
@@ -154,8 +154,14 @@ def test_installed_executables_fly_a_mission_as_separate_processes(ros_graph) ->
     probe = ros_graph.add(Node("process_probe", context=ros_graph.context))
     progress: list[MissionProgress] = []
     probe.create_subscription(MissionProgress, itf.FLEET_PROGRESS, progress.append, itf.LATCHED)
-    procs = [subprocess.Popen([str(c) for c in cmd], stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,
-                              env=os.environ.copy()) for cmd in commands]
+    # Each node logs to a file (never an unread pipe), so a node still running after SIGINT shows
+    # what it logged last.
+    logs = [tmp_path / f"{i}_{Path(cmd[0]).name}.log" for i, cmd in enumerate(commands)]
+    procs = []
+    for cmd, log in zip(commands, logs):
+        with log.open("w") as stderr:  # the child keeps its own descriptor
+            procs.append(subprocess.Popen([str(c) for c in cmd], stdout=subprocess.DEVNULL, stderr=stderr,
+                                          env=os.environ.copy()))
     try:
         assert ros_graph.spin_until(lambda: progress and progress[-1].finished, timeout=120), \
             [p.poll() for p in procs]
@@ -173,9 +179,11 @@ def test_installed_executables_fly_a_mission_as_separate_processes(ros_graph) ->
             except subprocess.TimeoutExpired:
                 p.kill()
                 p.wait()
-                killed.append(p.args[0])
-    assert not killed, f"still running 10 s after SIGINT: {killed}"
-    assert all(p.returncode == 0 for p in procs), [(p.args[0], p.returncode, p.stderr.read()[-1500:]) for p in procs if p.returncode]
+                killed.append(p)
+    failed = [(log.name, p.returncode, log.read_text()[-1500:]) for p, log in zip(procs, logs)
+              if p in killed or p.returncode]
+    assert not killed, f"still running 10 s after SIGINT: {failed}"
+    assert not failed, failed
 
 
 def test_sensor_updates_trigger_a_replan(ros_graph) -> None:
