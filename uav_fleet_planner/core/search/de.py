@@ -40,7 +40,7 @@ from numba import njit
 from . import evaluate as ev
 from .collaboration import collaborate
 from .cost import DIFF_WEIGHT, VIOLATION_WEIGHT, prize_weight
-from .local_search import ils, local_search, ruin_weights
+from .local_search import ils, local_search
 from ..problem import Problem
 
 #: Standard deviation of the crossover error term ``e`` of eq. 11 (keys live in [0, 1]).
@@ -227,10 +227,8 @@ def memetic_de(
     def improves(a: tuple, b: tuple) -> bool:
         return ev.better(*ev.collected(inst, a), *ev.collected(inst, b))
 
-    weights = ruin_weights()  # the ILS's adaptive ruin-operator weights, kept across calls
-
     def run_ils(current: tuple, best: tuple, stale: np.ndarray, iterations: int, restart: int) -> None:
-        ils(inst, current, best, stale, weights, iterations, max_remove, ACCEPT_GAP, restart, deadline,
+        ils(inst, current, best, stale, iterations, max_remove, ACCEPT_GAP, restart, deadline,
             int(rng.integers(2**31)))
 
     best = ev.copy_state(max(seeds, key=rank))
