@@ -39,6 +39,7 @@ from numba import njit
 
 from . import evaluate as ev
 from .collaboration import collaborate
+from .crossover import route_exchange
 from .cost import DIFF_WEIGHT, VIOLATION_WEIGHT, prize_weight
 from .local_search import ils, local_search
 from ..problem import Problem
@@ -54,6 +55,8 @@ RESTART = 2000
 ACCEPT_GAP = 0.02
 #: Most nodes one ruin step abandons (also capped at n / 5).
 MAX_REMOVE = 20
+#: Share of the memetic trials made by route exchange of two members instead of from DE keys.
+ROUTE_EXCHANGE = 0.5
 
 #: ``on_generation(t, best_state) -> stop?``
 OnGeneration = Callable[[int, tuple], bool]
@@ -231,6 +234,15 @@ def memetic_de(
         ils(inst, current, best, stale, iterations, max_remove, ACCEPT_GAP, restart, deadline,
             int(rng.integers(2**31)))
 
+    def exchange_routes(a: tuple, b: tuple) -> tuple:
+        """A child of ``a`` with 1 to q / 2 neighbouring routes of ``b``, recreated and improved."""
+        used = np.flatnonzero(b[1] > 0)
+        k0 = int(rng.choice(used)) if len(used) else 0
+        child = route_exchange(inst, a, b, k0, int(rng.integers(1, max(problem.q // 2, 1) + 1)))
+        ev.insert_unvisited(inst, child, 0.5 + rng.random(n), 1.0, deadline)
+        local_search(inst, child, deadline)
+        return child
+
     best = ev.copy_state(max(seeds, key=rank))
     if on_generation(0, best):
         return best
@@ -251,7 +263,10 @@ def memetic_de(
         for i, keys in enumerate(T):
             if time.perf_counter() >= deadline:
                 break
-            trial = decode_keys(inst, keys, deadline)
+            if rng.random() < ROUTE_EXCHANGE:
+                trial = exchange_routes(pop[i], pop[(i + 1 + rng.integers(len(pop) - 1)) % len(pop)])
+            else:
+                trial = decode_keys(inst, keys, deadline)
             trial_best = ev.copy_state(trial)
             run_ils(trial, trial_best, np.zeros(1, dtype=np.int64), TRIAL_ILS, TRIAL_ILS)
             if improves(trial_best, pop[i]):  # eq. 12
