@@ -56,7 +56,7 @@ ACCEPT_GAP = 0.02
 #: Most nodes one ruin step abandons (also capped at n / 5).
 MAX_REMOVE = 20
 #: Share of the memetic trials made by route exchange of two members instead of from DE keys.
-ROUTE_EXCHANGE = 0.5
+ROUTE_EXCHANGE = 0.75
 
 #: ``on_generation(t, best_state) -> stop?``
 OnGeneration = Callable[[int, tuple], bool]
