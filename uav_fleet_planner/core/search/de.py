@@ -264,7 +264,8 @@ def memetic_de(
             if time.perf_counter() >= deadline:
                 break
             if rng.random() < ROUTE_EXCHANGE:
-                trial = exchange_routes(pop[i], pop[(i + 1 + rng.integers(len(pop) - 1)) % len(pop)])
+                j, k = (i + 1 + rng.integers(len(pop) - 1, size=2)) % len(pop)
+                trial = exchange_routes(pop[i], max(pop[j], pop[k], key=rank))  # binary tournament
             else:
                 trial = decode_keys(inst, keys, deadline)
             trial_best = ev.copy_state(trial)
