@@ -11,7 +11,10 @@ the population matrix is ``chi_{i,t}``.
 - ``memetic_de``: the project's planner. Keys bias a greedy insertion (node ``v`` is ranked by
   ``prize * (0.5 + x_v) / extra time``), each decoded trial is improved by local search and a
   short iterated local search (ruin & recreate) before selection, and the keys are written back
-  from the improved plan. An elite ILS walk from the best plan continues every generation.
+  from the improved plan. Three quarters of the trials are instead made by route exchange
+  (:mod:`crossover`): member ``i`` takes a few neighbouring routes of the better of two other
+  members (binary tournament), recreated and improved the same way; selection is the same. An
+  elite ILS walk from the best plan continues every generation.
 
 Paper ambiguities and the choices made here:
 
@@ -216,8 +219,9 @@ def memetic_de(
     on_generation: OnGeneration,
     deadline: float,
 ) -> tuple:
-    """Memetic DE: keys -> greedy decode -> LS -> short ILS -> greedy selection (eq. 12), while an
-    elite ILS walk continues from generation to generation. ``seeds`` are feasible plans put into
+    """Memetic DE: keys -> greedy decode (or route exchange with a tournament-picked member) ->
+    LS -> short ILS -> greedy selection (eq. 12), while an elite ILS walk continues from
+    generation to generation. ``seeds`` are feasible plans put into
     the first population (warm starts, groups); generation 0 reports the best of them before any
     search. Returns the best plan; anytime: all work stops at ``deadline`` (perf_counter)."""
     n = problem.n
