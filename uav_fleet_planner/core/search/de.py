@@ -12,9 +12,9 @@ the population matrix is ``chi_{i,t}``.
   ``prize * (0.5 + x_v) / extra time``), each decoded trial is improved by local search and a
   short iterated local search (ruin & recreate) before selection, and the keys are written back
   from the improved plan. Three quarters of the trials are instead made by route exchange
-  (:mod:`crossover`): member ``i`` takes a few neighbouring routes of the better of two other
-  members (binary tournament), recreated and improved the same way; selection is the same. An
-  elite ILS walk from the best plan continues every generation.
+  (:mod:`crossover`): member ``i`` takes a few neighbouring routes of another random member,
+  recreated and improved the same way; selection is the same. An elite ILS walk from the best
+  plan continues every generation.
 
 Paper ambiguities and the choices made here:
 
@@ -219,7 +219,7 @@ def memetic_de(
     on_generation: OnGeneration,
     deadline: float,
 ) -> tuple:
-    """Memetic DE: keys -> greedy decode (or route exchange with a tournament-picked member) ->
+    """Memetic DE: keys -> greedy decode (or route exchange with another member) ->
     LS -> short ILS -> greedy selection (eq. 12), while an elite ILS walk continues from
     generation to generation. ``seeds`` are feasible plans put into
     the first population (warm starts, groups); generation 0 reports the best of them before any
@@ -268,8 +268,7 @@ def memetic_de(
             if time.perf_counter() >= deadline:
                 break
             if rng.random() < ROUTE_EXCHANGE:
-                j, k = (i + 1 + rng.integers(len(pop) - 1, size=2)) % len(pop)
-                trial = exchange_routes(pop[i], max(pop[j], pop[k], key=rank))  # binary tournament
+                trial = exchange_routes(pop[i], pop[(i + 1 + rng.integers(len(pop) - 1)) % len(pop)])
             else:
                 trial = decode_keys(inst, keys, deadline)
             trial_best = ev.copy_state(trial)
