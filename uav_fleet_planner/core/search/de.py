@@ -241,7 +241,9 @@ def memetic_de(
     def exchange_routes(a: tuple, b: tuple) -> tuple:
         """A child of ``a`` with 1 to q / 2 neighbouring routes of ``b``, recreated and improved."""
         used = np.flatnonzero(b[1] > 0)
-        k0 = int(rng.choice(used)) if len(used) else 0
+        if not len(used):  # b sends no UAV (or there is none): nothing to take
+            return ev.copy_state(a)
+        k0 = int(rng.choice(used))
         child = route_exchange(inst, a, b, k0, int(rng.integers(1, max(problem.q // 2, 1) + 1)))
         ev.insert_unvisited(inst, child, 0.5 + rng.random(n), 1.0, deadline)
         local_search(inst, child, deadline)
