@@ -11,7 +11,10 @@ the population matrix is ``chi_{i,t}``.
 - ``memetic_de``: the project's planner. Keys bias a greedy insertion (node ``v`` is ranked by
   ``prize * (0.5 + x_v) / extra time``), each decoded trial is improved by local search and a
   short iterated local search (ruin & recreate) before selection, and the keys are written back
-  from the improved plan. An elite ILS walk from the best plan continues every generation.
+  from the improved plan. Three quarters of the trials are instead made by route exchange
+  (:mod:`crossover`): member ``i`` takes a few neighbouring routes of another random member,
+  recreated and improved the same way; selection is the same. An elite ILS walk from the best
+  plan continues every generation.
 
 Paper ambiguities and the choices made here:
 
@@ -39,6 +42,7 @@ from numba import njit
 
 from . import evaluate as ev
 from .collaboration import collaborate
+from .crossover import route_exchange
 from .cost import DIFF_WEIGHT, VIOLATION_WEIGHT, prize_weight
 from .local_search import ils, local_search
 from ..problem import Problem
@@ -54,6 +58,8 @@ RESTART = 2000
 ACCEPT_GAP = 0.02
 #: Most nodes one ruin step abandons (also capped at n / 5).
 MAX_REMOVE = 20
+#: Share of the memetic trials made by route exchange of two members instead of from DE keys.
+ROUTE_EXCHANGE = 0.75
 
 #: ``on_generation(t, best_state) -> stop?``
 OnGeneration = Callable[[int, tuple], bool]
@@ -213,8 +219,9 @@ def memetic_de(
     on_generation: OnGeneration,
     deadline: float,
 ) -> tuple:
-    """Memetic DE: keys -> greedy decode -> LS -> short ILS -> greedy selection (eq. 12), while an
-    elite ILS walk continues from generation to generation. ``seeds`` are feasible plans put into
+    """Memetic DE: keys -> greedy decode (or route exchange with another member) ->
+    LS -> short ILS -> greedy selection (eq. 12), while an elite ILS walk continues from
+    generation to generation. ``seeds`` are feasible plans put into
     the first population (warm starts, groups); generation 0 reports the best of them before any
     search. Returns the best plan; anytime: all work stops at ``deadline`` (perf_counter)."""
     n = problem.n
@@ -230,6 +237,17 @@ def memetic_de(
     def run_ils(current: tuple, best: tuple, stale: np.ndarray, iterations: int, restart: int) -> None:
         ils(inst, current, best, stale, iterations, max_remove, ACCEPT_GAP, restart, deadline,
             int(rng.integers(2**31)))
+
+    def exchange_routes(a: tuple, b: tuple) -> tuple:
+        """A child of ``a`` with 1 to q / 2 neighbouring routes of ``b``, recreated and improved."""
+        used = np.flatnonzero(b[1] > 0)
+        if not len(used):  # b sends no UAV (or there is none): nothing to take
+            return ev.copy_state(a)
+        k0 = int(rng.choice(used))
+        child = route_exchange(inst, a, b, k0, int(rng.integers(1, max(problem.q // 2, 1) + 1)))
+        ev.insert_unvisited(inst, child, 0.5 + rng.random(n), 1.0, deadline)
+        local_search(inst, child, deadline)
+        return child
 
     best = ev.copy_state(max(seeds, key=rank))
     if on_generation(0, best):
@@ -251,7 +269,10 @@ def memetic_de(
         for i, keys in enumerate(T):
             if time.perf_counter() >= deadline:
                 break
-            trial = decode_keys(inst, keys, deadline)
+            if rng.random() < ROUTE_EXCHANGE:
+                trial = exchange_routes(pop[i], pop[(i + 1 + rng.integers(len(pop) - 1)) % len(pop)])
+            else:
+                trial = decode_keys(inst, keys, deadline)
             trial_best = ev.copy_state(trial)
             run_ils(trial, trial_best, np.zeros(1, dtype=np.int64), TRIAL_ILS, TRIAL_ILS)
             if improves(trial_best, pop[i]):  # eq. 12
