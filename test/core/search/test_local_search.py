@@ -79,9 +79,53 @@ def test_local_search_and_ils_are_feasible_and_seeded():
     runs = []
     for _ in range(2):
         current, best = ev.copy_state(state), ev.copy_state(state)
-        ls.ils(inst, current, best, np.zeros(1, dtype=np.int64), 200, 5, 0.02, 50, np.inf, 11)
+        ls.ils(inst, current, best, np.zeros(1, dtype=np.int64), ls.ruin_weights(), True, 200, 5, 0.02,
+               50, np.inf, 11)
         runs.append(ev.routes_of(best))
         assert not check_routes(problem, ev.routes_of(current))
     assert runs[0] == runs[1]
     assert not check_routes(problem, runs[0])
     assert ev.collected(inst, best)[0] > after[0]
+
+
+def test_reseed_moves_a_route_to_an_abandoned_node_it_can_reach():
+    # One UAV visits the two cheap nodes east; the prize-5 node north is abandoned, the far one
+    # out of reach: the reseeded route starts again from the northern node alone.
+    problem = Problem(xy=[[10, 0], [11, 0], [0, 10], [0, 90]], prize=[1, 1, 5, 9], service=[0] * 4,
+                      start_xy=[[0, 0]], end_xy=[0, 0], speed=1.0, budget=25.0)
+    inst = ev.make_instance(problem)
+    state = ev.state_from_routes(inst, [[0, 1]])
+    ls.ruin(inst, state, 2, ls.RESEED)
+    assert ev.routes_of(state) == [[2]]
+    assert list(state[3]) == [-1, -1, 0, -1] and not check_routes(problem, ev.routes_of(state))
+
+
+def test_ruin_weights_follow_the_scores_and_keep_a_floor():
+    weights = ls.ruin_weights()
+    for _ in range(50 * ls.SEGMENT):
+        ls.credit_ruin(weights, ls.RESEED, ls.SCORE_BEST)
+        ls.credit_ruin(weights, ls.NEIGHBOUR_RUIN, 0.0)
+    share = weights[0] / weights[0].sum()
+    assert share[ls.RESEED] > 0.8
+    assert share[ls.NEIGHBOUR_RUIN] >= ls.MIN_SHARE - 1e-12
+    assert share[ls.STRETCH_RUIN] >= ls.MIN_SHARE - 1e-12
+    np.random.seed(0)
+    drawn = [ls.choose_ruin(weights) for _ in range(1000)]
+    assert drawn.count(ls.RESEED) > 700 and drawn.count(ls.NEIGHBOUR_RUIN) > 10
+
+
+def test_ils_uses_and_scores_the_adaptive_choice_only_when_asked():
+    rng = np.random.default_rng(1)
+    problem = Problem(xy=rng.uniform(0, 100, (30, 2)), prize=rng.integers(1, 5, 30),
+                      service=np.zeros(30), start_xy=[[0, 0]] * 2, end_xy=[100, 100],
+                      speed=1.0, budget=160.0)
+    inst = ev.make_instance(problem)
+    state = ev.empty_state(30, 2, inst)
+    ev.insert_unvisited(inst, state, np.ones(30), 1.0, np.inf)
+    for adaptive in (False, True):
+        weights = ls.ruin_weights()
+        current, best = ev.copy_state(state), ev.copy_state(state)
+        ls.ils(inst, current, best, np.zeros(1, dtype=np.int64), weights, adaptive, 2 * ls.SEGMENT + 1,
+               5, 0.02, 50, np.inf, 3)
+        assert not check_routes(problem, ev.routes_of(best))
+        assert (weights[0] != 1.0).any() == adaptive  # weights move after a segment, only if adaptive

@@ -89,7 +89,7 @@ def test_feasible_deterministic_and_recorded(algorithm, mode):
     # the best plan never gets worse: in Q_total for the paper's DE (its selection), in collected
     # prize for the memetic one (its objective is prize first, then total time, not Q_total)
     judged = costs if algorithm == "paper" else [h.total_cost - sum(h.vehicle_cost) for h in first.history]
-    assert judged == sorted(judged, reverse=True)
+    assert all(later <= earlier + 1e-6 for earlier, later in zip(judged, judged[1:]))  # float sums
     assert costs[-1] == pytest.approx(total_cost(problem, first.routes, mode))
     last = first.history[-1]
     assert len(last.vehicle_cost) == len(last.violation) == len(last.time_difference) == problem.q

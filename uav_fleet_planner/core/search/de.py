@@ -44,7 +44,7 @@ from . import evaluate as ev
 from .collaboration import collaborate
 from .crossover import route_exchange
 from .cost import DIFF_WEIGHT, VIOLATION_WEIGHT, prize_weight
-from .local_search import ils, local_search
+from .local_search import RESEED_STALL, ils, local_search, ruin_weights
 from ..problem import Problem
 
 #: Standard deviation of the crossover error term ``e`` of eq. 11 (keys live in [0, 1]).
@@ -234,9 +234,12 @@ def memetic_de(
     def improves(a: tuple, b: tuple) -> bool:
         return ev.better(*ev.collected(inst, a), *ev.collected(inst, b))
 
+    weights = ruin_weights()  # the ILS's adaptive ruin-operator weights, kept across calls
+    walk_stale = np.zeros(1, dtype=np.int64)  # elite walk's steps since a new best
+
     def run_ils(current: tuple, best: tuple, stale: np.ndarray, iterations: int, restart: int) -> None:
-        ils(inst, current, best, stale, iterations, max_remove, ACCEPT_GAP, restart, deadline,
-            int(rng.integers(2**31)))
+        ils(inst, current, best, stale, weights, walk_stale[0] >= RESEED_STALL, iterations, max_remove,
+            ACCEPT_GAP, restart, deadline, int(rng.integers(2**31)))
 
     def exchange_routes(a: tuple, b: tuple) -> tuple:
         """A child of ``a`` with 1 to q / 2 neighbouring routes of ``b``, recreated and improved."""
@@ -261,7 +264,7 @@ def memetic_de(
         if improves(s, best):
             ev.assign_state(best, s)
     X = np.array([write_back(s, rng.random(n)) for s in pop])
-    walker, stale = ev.copy_state(best), np.zeros(1, dtype=np.int64)
+    walker = ev.copy_state(best)
     t = 0
     while True:
         t += 1
@@ -281,7 +284,7 @@ def memetic_de(
                     ev.assign_state(best, trial_best)
                     ev.assign_state(walker, trial_best)
         before = ev.copy_state(best)
-        run_ils(walker, best, stale, ELITE_ILS, RESTART)
+        run_ils(walker, best, walk_stale, ELITE_ILS, RESTART)
         if improves(best, before):
             worst = min(range(len(pop)), key=lambda i: rank(pop[i]))
             pop[worst], X[worst] = ev.copy_state(best), write_back(best, X[worst])

@@ -9,6 +9,10 @@ less total time), so :func:`local_search` terminates:
   lowers the total time;
 - with abandoned nodes: insert them by best prize / extra-time ratio, and replace a visited node
   by a nearby abandoned one of higher prize (or equal prize and less time).
+
+The ILS's ruin abandons a random node and its visited neighbours or a stretch of one route; once
+the elite walk stalls it also empties whole routes and restarts them from an abandoned node
+(:func:`reseed`), the operator of each step drawn by adaptive weights (ALNS).
 """
 
 from __future__ import annotations
@@ -220,17 +224,95 @@ def local_search(inst, state, deadline):
         changed |= replace_pass(inst, state)
 
 
+#: Ruin operators the ILS chooses among (adaptive operator selection as in ALNS, Ropke &
+#: Pisinger 2006): a random node and its visited neighbours, a stretch of one route, and a whole
+#: route emptied and restarted from an abandoned node (:func:`reseed`).
+NEIGHBOUR_RUIN, STRETCH_RUIN, RESEED = 0, 1, 2
+RUIN_OPERATORS = 3
+#: Score of a ruin step whose result is a new best plan, better than the current one, or accepted.
+SCORE_BEST, SCORE_BETTER, SCORE_ACCEPTED = 33.0, 9.0, 3.0
+#: Ruin steps per weight update; share of a segment's mean score in the new weight.
+SEGMENT = 100
+REACTION = 0.1
+#: Least selection probability of an operator, so that none dies.
+MIN_SHARE = 0.05
+#: The reseed (and the adaptive choice) starts once the elite walk has gone this many steps
+#: without a new best plan (one generation's walk); before that the two small ruins take turns.
+RESEED_STALL = 400
+
+
+def ruin_weights() -> np.ndarray:
+    """Adaptive state of the ruin operators, kept between ILS calls: rows are the weights, the
+    current segment's scores and its uses."""
+    weights = np.zeros((3, RUIN_OPERATORS))
+    weights[0] = 1.0
+    return weights
+
+
 @njit(cache=True)
-def ruin(inst, state, max_remove):
-    """Abandon up to ``max_remove`` nodes: a random node and its visited neighbours, or a random
-    stretch of one route."""
+def choose_ruin(weights):
+    """Roulette-wheel choice of a ruin operator by its weight."""
+    r = np.random.random() * weights[0].sum()
+    for op in range(RUIN_OPERATORS - 1):
+        r -= weights[0, op]
+        if r < 0.0:
+            return op
+    return RUIN_OPERATORS - 1
+
+
+@njit(cache=True)
+def credit_ruin(weights, op, score):
+    """Add a step's ``score`` to operator ``op``; every :data:`SEGMENT` uses, move each used
+    operator's weight towards its mean score by :data:`REACTION`, then scale the weights to
+    shares of at least :data:`MIN_SHARE`."""
+    weights[1, op] += score
+    weights[2, op] += 1.0
+    if weights[2].sum() < SEGMENT:
+        return
+    for o in range(RUIN_OPERATORS):
+        if weights[2, o] > 0:
+            weights[0, o] = (1.0 - REACTION) * weights[0, o] + REACTION * weights[1, o] / weights[2, o]
+    share = weights[0] / max(weights[0].sum(), 1e-12)
+    weights[0] = MIN_SHARE + (1.0 - RUIN_OPERATORS * MIN_SHARE) * share
+    weights[1] = 0.0
+    weights[2] = 0.0
+
+
+@njit(cache=True)
+def reseed(inst, state):
+    """Empty a random route and start it again from a random abandoned node it can reach (the
+    recreate then fills it around that node): moves a UAV to another part of the field."""
+    prize, allowed = inst[1], inst[6]
+    rl, where = state[1], state[3]
+    routes = np.flatnonzero(rl > 0)
+    if len(routes) == 0:
+        return
+    k = routes[np.random.randint(len(routes))]
+    free = np.flatnonzero((where < 0) & (prize > 0) & allowed[k])
+    while rl[k] > 0:
+        remove_at(inst, state, k, 1)
+    for u in np.random.permutation(free):
+        c, p = best_insertion(inst, state, u, k)
+        if fits(inst, state, k, c):
+            insert_at(inst, state, u, k, p)
+            return
+
+
+@njit(cache=True)
+def ruin(inst, state, max_remove, op):
+    """Abandon nodes by operator ``op``: up to ``max_remove`` of a random node and its visited
+    neighbours (:data:`NEIGHBOUR_RUIN`), of a random stretch of one route
+    (:data:`STRETCH_RUIN`), or :func:`reseed` a whole route (:data:`RESEED`)."""
     near = inst[7]
     rl, where, pos = state[1], state[3], state[4]
     visited = np.flatnonzero(where >= 0)
     if len(visited) == 0:
         return
+    if op == RESEED:
+        reseed(inst, state)
+        return
     m = np.random.randint(1, max_remove + 1)
-    if np.random.random() < 0.5:
+    if op == NEIGHBOUR_RUIN:
         c = visited[np.random.randint(len(visited))]
         remove_at(inst, state, where[c], pos[c])
         removed = 1
@@ -249,11 +331,14 @@ def ruin(inst, state, max_remove):
 
 
 @njit(cache=True)
-def ils(inst, current, best, stale, iterations, max_remove, accept_gap, restart, deadline, seed):
+def ils(inst, current, best, stale, weights, adaptive, iterations, max_remove, accept_gap, restart, deadline,
+        seed):
     """Iterated local search: ruin & recreate ``current``, improve it, and keep the step when its
     prize is at least the current prize minus ``accept_gap`` times the best prize. ``current``
-    (the walk), ``best`` and ``stale`` (steps since ``best`` improved) are updated in place;
-    the walk restarts from ``best`` after ``restart`` non-improving steps. Stops at ``deadline``."""
+    (the walk), ``best``, ``stale`` (steps since ``best`` improved) and the ruin operators'
+    ``weights`` (:func:`ruin_weights`; when ``adaptive``, each step's operator is drawn by them
+    and scored, else a neighbour or stretch ruin at even odds) are updated in place; the walk restarts from ``best`` after ``restart`` non-improving steps.
+    Stops at ``deadline``."""
     np.random.seed(seed)
     n = len(current[3])
     best_prize, best_time = collected(inst, best)
@@ -263,20 +348,33 @@ def ils(inst, current, best, stale, iterations, max_remove, accept_gap, restart,
         if now() >= deadline:
             break
         assign_state(cand, current)
-        ruin(inst, cand, max_remove)
+        if adaptive:
+            op = choose_ruin(weights)
+        else:
+            op = NEIGHBOUR_RUIN if np.random.random() < 0.5 else STRETCH_RUIN
+        ruin(inst, cand, max_remove, op)
         power = 1.0 if np.random.random() < 0.5 else np.random.random()
         insert_unvisited(inst, cand, 0.5 + np.random.random(n), power, deadline)
         local_search(inst, cand, deadline)
         p, t = collected(inst, cand)
+        score = 0.0
         if better(p, t, best_prize, best_time):
             assign_state(best, cand)
             best_prize, best_time = p, t
             stale[0] = 0
+            score = SCORE_BEST
         else:
             stale[0] += 1
-        if better(p, t, cur_prize, cur_time) or p >= cur_prize - accept_gap * best_prize:
+        if better(p, t, cur_prize, cur_time):
+            score = max(score, SCORE_BETTER)
             assign_state(current, cand)
             cur_prize, cur_time = p, t
+        elif p >= cur_prize - accept_gap * best_prize:
+            score = max(score, SCORE_ACCEPTED)
+            assign_state(current, cand)
+            cur_prize, cur_time = p, t
+        if adaptive:
+            credit_ruin(weights, op, score)
         if stale[0] >= restart:
             assign_state(current, best)
             cur_prize, cur_time = best_prize, best_time
