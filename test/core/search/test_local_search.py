@@ -15,6 +15,18 @@ def square(**kw) -> Problem:
     return Problem(**args)
 
 
+def greedy_plan(seed: int, n: int, q: int, budget: float) -> tuple[Problem, tuple, tuple]:
+    """``n`` random nodes over 100 x 100, ``q`` UAVs from the origin to (100, 100), and the greedy
+    insertion's plan of them."""
+    rng = np.random.default_rng(seed)
+    problem = Problem(xy=rng.uniform(0, 100, (n, 2)), prize=rng.integers(1, 5, n), service=np.zeros(n),
+                      start_xy=[[0, 0]] * q, end_xy=[100, 100], speed=1.0, budget=budget)
+    inst = ev.make_instance(problem)
+    state = ev.empty_state(n, q, inst)
+    ev.insert_unvisited(inst, state, np.ones(n), 1.0, np.inf)
+    return problem, inst, state
+
+
 def test_two_opt_uncrosses_a_route():
     problem = square()
     inst = ev.make_instance(problem)
@@ -64,13 +76,7 @@ def test_relocate_and_swap_between_routes_reduce_time():
 
 
 def test_local_search_and_ils_are_feasible_and_seeded():
-    rng = np.random.default_rng(0)
-    problem = Problem(xy=rng.uniform(0, 100, (40, 2)), prize=rng.integers(1, 5, 40),
-                      service=np.zeros(40), start_xy=[[0, 0]] * 3, end_xy=[100, 100],
-                      speed=1.0, budget=180.0)
-    inst = ev.make_instance(problem)
-    state = ev.empty_state(40, 3, inst)
-    ev.insert_unvisited(inst, state, np.ones(40), 1.0, np.inf)
+    problem, inst, state = greedy_plan(seed=0, n=40, q=3, budget=180.0)
     greedy = ev.collected(inst, state)
     ls.local_search(inst, state, np.inf)
     after = ev.collected(inst, state)
@@ -115,13 +121,7 @@ def test_ruin_weights_follow_the_scores_and_keep_a_floor():
 
 
 def test_ils_uses_and_scores_the_adaptive_choice_only_when_asked():
-    rng = np.random.default_rng(1)
-    problem = Problem(xy=rng.uniform(0, 100, (30, 2)), prize=rng.integers(1, 5, 30),
-                      service=np.zeros(30), start_xy=[[0, 0]] * 2, end_xy=[100, 100],
-                      speed=1.0, budget=160.0)
-    inst = ev.make_instance(problem)
-    state = ev.empty_state(30, 2, inst)
-    ev.insert_unvisited(inst, state, np.ones(30), 1.0, np.inf)
+    problem, inst, state = greedy_plan(seed=1, n=30, q=2, budget=160.0)
     for adaptive in (False, True):
         weights = ls.ruin_weights()
         current, best = ev.copy_state(state), ev.copy_state(state)
