@@ -337,8 +337,8 @@ def ils(inst, current, best, stale, weights, adaptive, iterations, max_remove, a
     prize is at least the current prize minus ``accept_gap`` times the best prize. ``current``
     (the walk), ``best``, ``stale`` (steps since ``best`` improved) and the ruin operators'
     ``weights`` (:func:`ruin_weights`; when ``adaptive``, each step's operator is drawn by them
-    and scored, else a neighbour or stretch ruin at even odds) are updated in place; the walk restarts from ``best`` after ``restart`` non-improving steps.
-    Stops at ``deadline``."""
+    and scored, else a neighbour or stretch ruin at even odds) are updated in place; the walk
+    restarts from ``best`` after ``restart`` non-improving steps. Stops at ``deadline``."""
     np.random.seed(seed)
     n = len(current[3])
     best_prize, best_time = collected(inst, best)
@@ -365,12 +365,9 @@ def ils(inst, current, best, stale, weights, adaptive, iterations, max_remove, a
             score = SCORE_BEST
         else:
             stale[0] += 1
-        if better(p, t, cur_prize, cur_time):
-            score = max(score, SCORE_BETTER)
-            assign_state(current, cand)
-            cur_prize, cur_time = p, t
-        elif p >= cur_prize - accept_gap * best_prize:
-            score = max(score, SCORE_ACCEPTED)
+        improved = better(p, t, cur_prize, cur_time)
+        if improved or p >= cur_prize - accept_gap * best_prize:
+            score = max(score, SCORE_BETTER if improved else SCORE_ACCEPTED)
             assign_state(current, cand)
             cur_prize, cur_time = p, t
         if adaptive:
