@@ -220,6 +220,12 @@ def main() -> int:
                         report["partitions"][u][1] = time.monotonic()
                 time.sleep(0.05)
             report["finished"] = checker.wait(lambda: bool(checker.progress and checker.progress["finished"]), 180)
+            # the coordinator and this checker each receive a status over the lossy link on their
+            # own: the coordinator may have heard the LANDED that finished the mission and the
+            # checker not yet; proxies go on publishing at 10 Hz, so give it a few seconds
+            kept = [u for u in uavs if u not in (checker.progress or {}).get("dropped", [])]
+            checker.wait(lambda: all((s := checker.latest(u)) is not None and s["state"] in (5, 6, 7)  # terminal
+                                     for u in kept), 10)
         report["dropped_packets"] = {u: dropped_packets(u) for u in uavs}
     finally:
         for proc in reversed(procs):
