@@ -1,6 +1,7 @@
 """Compiled moves on tiny instances with known answers."""
 
 import numpy as np
+from numba import njit
 
 from uav_fleet_planner.core.search import evaluate as ev
 from uav_fleet_planner.core.search import local_search as ls
@@ -104,6 +105,32 @@ def test_reseed_moves_a_route_to_an_abandoned_node_it_can_reach():
     ls.ruin(inst, state, 2, ls.RESEED)
     assert ev.routes_of(state) == [[2]]
     assert list(state[3]) == [-1, -1, 0, -1] and not check_routes(problem, ev.routes_of(state))
+
+
+@njit
+def _seed_numba(seed):
+    np.random.seed(seed)
+
+
+def test_reseed_starts_where_the_abandoned_prize_is():
+    # One UAV visits 20 cheap nodes around a lone abandoned node west; ten abandoned nodes sit in
+    # a clump north. Drawn by the abandoned prize around it, the start is in the clump nearly
+    # always (a uniform draw would pick the lone node 1 time in 11).
+    west = [[-10 + 0.01 * i, 0.01 * i] for i in range(20)]
+    clump = [[0.3 * i, 10.0] for i in range(10)]
+    xy = west + [[-10.0, 0.05]] + clump
+    problem = Problem(xy=xy, prize=[1] * 20 + [5] * 11, service=[0] * 31, start_xy=[[0, 0]],
+                      end_xy=[0, 0], speed=1.0, budget=1000.0)
+    inst = ev.make_instance(problem)
+    lone = 0
+    for seed in range(300):
+        _seed_numba(seed)
+        state = ev.state_from_routes(inst, [list(range(20))])
+        ls.ruin(inst, state, 2, ls.RESEED)
+        (route,) = ev.routes_of(state)
+        assert len(route) == 1 and route[0] >= 20 and not check_routes(problem, [route])
+        lone += route[0] == 20
+    assert lone < 10
 
 
 def test_ruin_weights_follow_the_scores_and_keep_a_floor():

@@ -49,13 +49,18 @@ from ..problem import Problem
 
 #: Standard deviation of the crossover error term ``e`` of eq. 11 (keys live in [0, 1]).
 CROSSOVER_NOISE = 0.01
-#: ILS steps spent on every memetic trial, and on the elite walk per generation.
+#: ILS steps spent on every memetic trial, and on the tight and the drifting elite walk per
+#: generation.
 TRIAL_ILS = 10
 ELITE_ILS = 400
-#: Elite walk restarts from the best plan after this many steps without improvement.
+DRIFT_ILS = 100
+#: An elite walk restarts from the best plan after this many steps without improvement.
 RESTART = 2000
-#: Fraction of the best prize a worse ILS step may lose and still be accepted.
+#: Fraction of the best prize a worse ILS step may lose and still be accepted: in the trials'
+#: short ILS and the drifting elite walk, which can leave the best plan's basin; and in the tight
+#: elite walk, which stays near the best plan it refines (and jumps to every new best).
 ACCEPT_GAP = 0.02
+WALK_ACCEPT_GAP = 0.005
 #: Most nodes one ruin step abandons (also capped at n / 5).
 MAX_REMOVE = 20
 #: Share of the memetic trials made by route exchange of two members instead of from DE keys.
@@ -235,11 +240,13 @@ def memetic_de(
         return ev.better(*ev.collected(inst, a), *ev.collected(inst, b))
 
     weights = ruin_weights()  # the ILS's adaptive ruin-operator weights, kept across calls
-    walk_stale = np.zeros(1, dtype=np.int64)  # elite walk's steps since a new best
+    walk_stale = np.zeros(1, dtype=np.int64)  # tight elite walk's steps since a new best
+    drift_stale = np.zeros(1, dtype=np.int64)  # drifting elite walk's steps since a new best
 
-    def run_ils(current: tuple, best: tuple, stale: np.ndarray, iterations: int, restart: int) -> None:
+    def run_ils(current: tuple, best: tuple, stale: np.ndarray, iterations: int, restart: int,
+                accept_gap: float) -> None:
         ils(inst, current, best, stale, weights, walk_stale[0] >= RESEED_STALL, iterations, max_remove,
-            ACCEPT_GAP, restart, deadline, int(rng.integers(2**31)))
+            accept_gap, restart, deadline, int(rng.integers(2**31)))
 
     def exchange_routes(a: tuple, b: tuple) -> tuple:
         """A child of ``a`` with 1 to q / 2 neighbouring routes of ``b``, recreated and improved."""
@@ -264,7 +271,7 @@ def memetic_de(
         if improves(s, best):
             ev.assign_state(best, s)
     X = np.array([write_back(s, rng.random(n)) for s in pop])
-    walker = ev.copy_state(best)
+    walker, drifter = ev.copy_state(best), ev.copy_state(best)
     t = 0
     while True:
         t += 1
@@ -277,14 +284,15 @@ def memetic_de(
             else:
                 trial = decode_keys(inst, keys, deadline)
             trial_best = ev.copy_state(trial)
-            run_ils(trial, trial_best, np.zeros(1, dtype=np.int64), TRIAL_ILS, TRIAL_ILS)
+            run_ils(trial, trial_best, np.zeros(1, dtype=np.int64), TRIAL_ILS, TRIAL_ILS, ACCEPT_GAP)
             if improves(trial_best, pop[i]):  # eq. 12
                 pop[i], X[i] = trial_best, write_back(trial_best, keys)
                 if improves(trial_best, best):
                     ev.assign_state(best, trial_best)
                     ev.assign_state(walker, trial_best)
         before = ev.copy_state(best)
-        run_ils(walker, best, walk_stale, ELITE_ILS, RESTART)
+        run_ils(walker, best, walk_stale, ELITE_ILS, RESTART, WALK_ACCEPT_GAP)
+        run_ils(drifter, best, drift_stale, DRIFT_ILS, RESTART, ACCEPT_GAP)
         if improves(best, before):
             worst = min(range(len(pop)), key=lambda i: rank(pop[i]))
             pop[worst], X[worst] = ev.copy_state(best), write_back(best, X[worst])

@@ -280,18 +280,29 @@ def credit_ruin(weights, op, score):
 
 @njit(cache=True)
 def reseed(inst, state):
-    """Empty a random route and start it again from a random abandoned node it can reach (the
-    recreate then fills it around that node): moves a UAV to another part of the field."""
-    prize, allowed = inst[1], inst[6]
+    """Empty a random route and start it again from an abandoned node it can reach, drawn with
+    odds proportional to the abandoned prize around it (its own and its :data:`NEIGHBOURS`'
+    before the route is emptied), so the UAV tends to move to a clump nobody serves; the
+    recreate then fills the route around that node."""
+    prize, allowed, near = inst[1], inst[6], inst[7]
     rl, where = state[1], state[3]
     routes = np.flatnonzero(rl > 0)
     if len(routes) == 0:
         return
     k = routes[np.random.randint(len(routes))]
     free = np.flatnonzero((where < 0) & (prize > 0) & allowed[k])
+    keys = np.empty(len(free))
+    for i in range(len(free)):
+        u = free[i]
+        around = prize[u]
+        for w in near[u]:
+            if where[w] < 0:
+                around += prize[w]
+        keys[i] = np.log(1.0 - np.random.random()) / around  # weighted order (Efraimidis-Spirakis)
     while rl[k] > 0:
         remove_at(inst, state, k, 1)
-    for u in np.random.permutation(free):
+    for i in np.argsort(-keys):
+        u = free[i]
         c, p = best_insertion(inst, state, u, k)
         if fits(inst, state, k, c):
             insert_at(inst, state, u, k, p)
