@@ -13,8 +13,10 @@ the population matrix is ``chi_{i,t}``.
   short iterated local search (ruin & recreate) before selection, and the keys are written back
   from the improved plan. Three quarters of the trials are instead made by route exchange
   (:mod:`crossover`): member ``i`` takes a few neighbouring routes of another random member,
-  recreated and improved the same way; selection is the same. An elite ILS walk from the best
-  plan continues every generation.
+  recreated and improved the same way; selection is the same. Two elite ILS walks continue
+  every generation: a tight one that jumps to every new best plan and accepts a step losing at
+  most 0.5 % of the best prize, and a drifting one (2 %, restarting only after long stalls) that can leave the
+  best plan's basin.
 
 Paper ambiguities and the choices made here:
 
@@ -225,8 +227,8 @@ def memetic_de(
     deadline: float,
 ) -> tuple:
     """Memetic DE: keys -> greedy decode (or route exchange with another member) ->
-    LS -> short ILS -> greedy selection (eq. 12), while an elite ILS walk continues from
-    generation to generation. ``seeds`` are feasible plans put into
+    LS -> short ILS -> greedy selection (eq. 12), while a tight and a drifting elite ILS walk
+    continue from generation to generation. ``seeds`` are feasible plans put into
     the first population (warm starts, groups); generation 0 reports the best of them before any
     search. Returns the best plan; anytime: all work stops at ``deadline`` (perf_counter)."""
     n = problem.n

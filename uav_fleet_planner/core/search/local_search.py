@@ -11,8 +11,9 @@ less total time), so :func:`local_search` terminates:
   by a nearby abandoned one of higher prize (or equal prize and less time).
 
 The ILS's ruin abandons a random node and its visited neighbours or a stretch of one route; once
-the elite walk stalls it also empties whole routes and restarts them from an abandoned node
-(:func:`reseed`), the operator of each step drawn by adaptive weights (ALNS).
+the tight elite walk stalls it also empties whole routes and restarts them from an abandoned
+node where much abandoned prize lies (:func:`reseed`), the operator of each step drawn by
+adaptive weights (ALNS).
 """
 
 from __future__ import annotations
@@ -236,7 +237,7 @@ SEGMENT = 100
 REACTION = 0.1
 #: Least selection probability of an operator, so that none dies.
 MIN_SHARE = 0.05
-#: The reseed (and the adaptive choice) starts once the elite walk has gone this many steps
+#: The reseed (and the adaptive choice) starts once the tight elite walk has gone this many steps
 #: without a new best plan (one generation's walk); before that the two small ruins take turns.
 RESEED_STALL = 400
 
