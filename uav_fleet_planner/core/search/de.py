@@ -15,8 +15,8 @@ the population matrix is ``chi_{i,t}``.
   (:mod:`crossover`): member ``i`` takes a few neighbouring routes of another random member,
   recreated and improved the same way; selection is the same. Two elite ILS walks continue
   every generation: a tight one that jumps to every new best plan and accepts a step losing at
-  most 0.5 % of the best prize, and a drifting one (2 %, restarting only after long stalls) that can leave the
-  best plan's basin.
+  most 0.5 % of the best prize, and a drifting one (2 %, restarting only after long stalls)
+  that can leave the best plan's basin.
 
 Paper ambiguities and the choices made here:
 
