@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 import random
 import signal
 import subprocess
@@ -82,8 +83,11 @@ def test_ctrl_c_while_planning_is_one_line_and_exit_130(tmp_path) -> None:
     started = tmp_path / "started"
     code = ("import sys, pathlib, uav_fleet_planner.core.search as s; from uav_fleet_planner.cli import main; "
             f"pathlib.Path({str(started)!r}).touch(); sys.exit(main(sys.argv[1:]))")
+    # SIGINT as in a terminal, whatever this test process inherited (a job started with `&` in a
+    # script ignores it, and so would the child)
     proc = subprocess.Popen([sys.executable, "-c", code, "plan", str(TINY), "--generations", "100000",
-                             "--time-limit", "600"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+                             "--time-limit", "600"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     deadline = time.monotonic() + 120
     while not started.exists() and proc.poll() is None and time.monotonic() < deadline:
         time.sleep(0.05)
@@ -92,6 +96,24 @@ def test_ctrl_c_while_planning_is_one_line_and_exit_130(tmp_path) -> None:
     try:
         out, err = proc.communicate(timeout=60)
     except subprocess.TimeoutExpired:
+        status = Path(f"/proc/{proc.pid}/status").read_text()
         proc.kill()
-        raise
+        out, err = proc.communicate()
+        signals = [line for line in status.splitlines() if line.startswith(("State", "Sig"))]
+        raise AssertionError(f"still running 60 s after SIGINT: {signals}; stdout {out!r}, stderr {err!r}")
     assert proc.returncode == 130 and err.strip() == "uav-fleet plan: interrupted", err
+
+
+def test_sigint_seen_records_a_ctrl_c_that_still_raises_and_restores_the_default_handler() -> None:
+    from uav_fleet_planner.cli.plan import sigint_seen
+
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)  # as in a terminal
+    try:
+        with sigint_seen() as seen:
+            with pytest.raises(KeyboardInterrupt):
+                os.kill(os.getpid(), signal.SIGINT)
+                time.sleep(5)
+            assert seen == [signal.SIGINT]
+        assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
+    finally:
+        signal.signal(signal.SIGINT, previous)

@@ -4,8 +4,11 @@ from __future__ import annotations
 
 import argparse
 import os
+import signal
 import sys
+import threading
 import time
+from contextlib import contextmanager
 from pathlib import Path
 
 from ..core.default_scenario import DEFAULT_SCENARIO_PATH
@@ -72,15 +75,44 @@ def output_problem(path: Path | None, option: str) -> str | None:
     return None
 
 
+@contextmanager
+def sigint_seen():
+    """Yield a list that records every SIGINT, the default Ctrl-C handler staying in force.
+
+    The compiled search reads its clock through a Python callback, where a KeyboardInterrupt
+    may be lost (once in CI a plan still ran 60 s after its Ctrl-C, stderr empty), so the
+    caller raises it again between generations when the list is not empty. Outside the main
+    thread, or under a SIGINT handler of the caller's own, nothing is installed."""
+    seen: list[int] = []
+    if threading.current_thread() is not threading.main_thread() or \
+            signal.getsignal(signal.SIGINT) is not signal.default_int_handler:
+        yield seen
+        return
+
+    def record(signum, frame) -> None:
+        seen.append(signum)
+        signal.default_int_handler(signum, frame)
+
+    signal.signal(signal.SIGINT, record)
+    try:
+        yield seen
+    finally:
+        signal.signal(signal.SIGINT, signal.default_int_handler)
+
+
 def plan_with_progress(scenario: Scenario, settings: PlannerSettings, timings: dict | None = None) -> Plan:
     """:func:`plan_mission` with a tqdm bar over the generations (shown on a terminal only);
-    ``timings`` receives ``first_feasible_s`` (generation 0) and ``total_s`` from the call."""
+    ``timings`` receives ``first_feasible_s`` (generation 0) and ``total_s`` from the call. A
+    Ctrl-C raises KeyboardInterrupt, at the latest at the next generation."""
     from tqdm import tqdm
 
     started = time.perf_counter()
     times = {} if timings is None else timings
-    with tqdm(total=settings.search.generations, desc=str(settings.search.mode), unit="gen", disable=None, leave=False) as bar:
+    with sigint_seen() as seen, tqdm(total=settings.search.generations, desc=str(settings.search.mode),
+                                     unit="gen", disable=None, leave=False) as bar:
         def progress(generation: int, cost: float) -> None:
+            if seen:  # a Ctrl-C the compiled search lost
+                raise KeyboardInterrupt
             times.setdefault("first_feasible_s", time.perf_counter() - started)
             bar.update(generation - bar.n)
             bar.set_postfix(cost=f"{cost:.4g}", refresh=False)
