@@ -164,3 +164,25 @@ def test_no_nodes(algorithm):
                       end_xy=[1, 0], speed=1.0, budget=5.0)
     result = solve(problem, SearchSettings(algorithm=algorithm))
     assert result.routes == [[], []] and len(result.history) == 1
+
+
+def test_route_pool_recombination_runs_and_keeps_the_plan_seeded(monkeypatch):
+    """A run ended by generations recombines its route pool (the MILP has no time limit then) and
+    gives the same routes for the same seed."""
+    from uav_fleet_planner.core.search.route_pool import RoutePool
+
+    calls = []
+    recombine = RoutePool.recombine
+
+    def counted(pool, incumbent, time_limit=None):
+        calls.append((len(pool.routes), time_limit))
+        return recombine(pool, incumbent, time_limit)
+
+    monkeypatch.setattr(RoutePool, "recombine", counted)
+    problem = clustered(n=80)
+    settings = SearchSettings(population=6, generations=12, seed=3)
+    first = solve(problem, settings)
+    runs = list(calls)
+    assert runs and all(limit is None and size >= 200 for size, limit in runs)
+    assert solve(problem, settings).routes == first.routes and calls[len(runs):] == runs
+    assert not check_routes(problem, first.routes)

@@ -16,7 +16,9 @@ the population matrix is ``chi_{i,t}``.
   recreated and improved the same way; selection is the same. Two elite ILS walks continue
   every generation: a tight one that jumps to every new best plan and accepts a step losing at
   most 0.5 % of the best prize, and a drifting one (2 %, restarting only after long stalls)
-  that can leave the best plan's basin.
+  that can leave the best plan's basin. The routes of every trial and walk go to a route pool;
+  once the tight walk stalls, a set-packing MILP over the pool (:mod:`route_pool`) joins routes
+  of plans that never met into a better plan, when there is one.
 
 Paper ambiguities and the choices made here:
 
@@ -47,6 +49,7 @@ from .collaboration import collaborate
 from .crossover import route_exchange
 from .cost import DIFF_WEIGHT, VIOLATION_WEIGHT, prize_weight
 from .local_search import RESEED_STALL, ils, local_search, ruin_weights
+from .route_pool import RoutePool
 from ..problem import Problem
 
 #: Standard deviation of the crossover error term ``e`` of eq. 11 (keys live in [0, 1]).
@@ -67,6 +70,14 @@ WALK_ACCEPT_GAP = 0.005
 MAX_REMOVE = 20
 #: Share of the memetic trials made by route exchange of two members instead of from DE keys.
 ROUTE_EXCHANGE = 0.75
+
+#: The route pool's set-packing MILP (:mod:`route_pool`) runs once the tight elite walk has gone a
+#: generation without a new best and the pool has this many new routes; every run that finds no
+#: better plan doubles the count, so MILPs get rarer while they find nothing.
+RECOMBINE_BATCH = 200
+#: Seconds one MILP may take in a timed run; without a time limit it ends on its node limit
+#: instead, so the plan stays the same for the same seed.
+RECOMBINE_TIME = 1.0
 
 #: ``on_generation(t, best_state) -> stop?``
 OnGeneration = Callable[[int, tuple], bool]
@@ -274,6 +285,10 @@ def memetic_de(
             ev.assign_state(best, s)
     X = np.array([write_back(s, rng.random(n)) for s in pop])
     walker, drifter = ev.copy_state(best), ev.copy_state(best)
+    pool = RoutePool(inst)
+    batch = RECOMBINE_BATCH
+    for s in pop:
+        pool.add(s)
     t = 0
     while True:
         t += 1
@@ -287,6 +302,7 @@ def memetic_de(
                 trial = decode_keys(inst, keys, deadline)
             trial_best = ev.copy_state(trial)
             run_ils(trial, trial_best, np.zeros(1, dtype=np.int64), TRIAL_ILS, TRIAL_ILS, ACCEPT_GAP)
+            pool.add(trial_best)
             if improves(trial_best, pop[i]):  # eq. 12
                 pop[i], X[i] = trial_best, write_back(trial_best, keys)
                 if improves(trial_best, best):
@@ -295,6 +311,18 @@ def memetic_de(
         before = ev.copy_state(best)
         run_ils(walker, best, walk_stale, ELITE_ILS, RESTART, WALK_ACCEPT_GAP)
         run_ils(drifter, best, drift_stale, DRIFT_ILS, RESTART, ACCEPT_GAP)
+        pool.add(walker)
+        pool.add(drifter)
+        if walk_stale[0] >= RESEED_STALL and pool.new >= batch:
+            limit = None if deadline == np.inf else min(deadline - time.perf_counter(), RECOMBINE_TIME)
+            packed = pool.recombine(ev.collected(inst, best)[0], limit)
+            if packed is not None:
+                local_search(inst, packed, deadline)
+            if packed is not None and improves(packed, best):
+                ev.assign_state(best, packed)
+                ev.assign_state(walker, packed)
+            else:
+                batch *= 2
         if improves(best, before):
             worst = min(range(len(pop)), key=lambda i: rank(pop[i]))
             pop[worst], X[worst] = ev.copy_state(best), write_back(best, X[worst])
