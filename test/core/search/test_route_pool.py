@@ -39,6 +39,18 @@ def test_a_node_set_is_kept_once_with_its_shortest_order():
     assert order.tolist() == W and np.isclose(time, ev.state_from_routes(inst, [W, [], []])[2][0])
 
 
+def test_past_its_visit_cap_the_pool_drops_the_routes_seen_longest_ago(monkeypatch):
+    from uav_fleet_planner.core.search import route_pool
+
+    monkeypatch.setattr(route_pool, "POOL_VISITS", 16)
+    inst = ev.make_instance(clumps())
+    pool = RoutePool(inst)
+    pool.add(ev.state_from_routes(inst, [W, E, []]))
+    pool.add(ev.state_from_routes(inst, [[], W, []]))  # W seen again: now the most recent
+    pool.add(ev.state_from_routes(inst, [N, [], []]))
+    assert [nodes for _, nodes in pool.routes] == [tuple(W), tuple(N)] and pool.visits == 16
+
+
 def test_recombination_joins_routes_of_plans_that_never_met():
     problem = clumps()
     inst = ev.make_instance(problem)

@@ -18,8 +18,9 @@ from scipy.sparse import csc_array
 
 from .evaluate import IMPROVEMENT_EPS, state_from_routes
 
-#: Routes kept; past it the pool keeps the most recently seen.
-POOL_SIZE = 20000
+#: Visits (route nodes) the pool holds, the size of its set-packing MILP; past it the routes
+#: seen longest ago leave.
+POOL_VISITS = 20000
 #: Branch-and-bound nodes per MILP, so a run ended by generations stays deterministic.
 NODE_LIMIT = 2000
 
@@ -45,6 +46,7 @@ class RoutePool:
         self.cls = vehicle_classes(inst)
         self.routes: dict[tuple, tuple[float, np.ndarray]] = {}  # (class, nodes) -> (time, order)
         self.new = 0  # routes added since the last :meth:`recombine`
+        self.visits = 0  # nodes of all routes held
 
     def add(self, state: tuple) -> None:
         """Add every non-empty route of ``state``."""
@@ -60,9 +62,13 @@ class RoutePool:
                 continue
             else:
                 del self.routes[key]
+                self.visits -= len(key[1])
             self.routes[key] = (float(dur[k]), order.copy())
-            if len(self.routes) > POOL_SIZE:
-                del self.routes[next(iter(self.routes))]
+            self.visits += len(key[1])
+            while self.visits > POOL_VISITS:
+                oldest = next(iter(self.routes))
+                del self.routes[oldest]
+                self.visits -= len(oldest[1])
 
     def recombine(self, incumbent: float, time_limit: float | None = None) -> tuple | None:
         """The best plan made of pool routes (a state) when it beats ``incumbent`` collected
