@@ -91,8 +91,9 @@ class RoutePool:
         rows = np.concatenate([np.array(nodes, dtype=np.int64) for _, nodes in keys] + [n + classes])
         cols = np.concatenate([np.repeat(np.arange(len(keys)), [len(nodes) for _, nodes in keys]),
                                np.arange(len(keys))])
-        A = csc_array((np.ones(len(rows)), (rows, cols)), shape=(n + len(np.unique(self.cls)), len(keys)))
-        upper = np.concatenate([np.ones(n), np.bincount(self.cls)])
+        uavs = np.bincount(self.cls)  # per class
+        A = csc_array((np.ones(len(rows)), (rows, cols)), shape=(n + len(uavs), len(keys)))
+        upper = np.concatenate([np.ones(n), uavs])
         lp = linprog(-gain, A_ub=A, b_ub=upper, bounds=(0, 1), method="highs", options=limit)
         if lp.status != 0 or -lp.fun <= incumbent + IMPROVEMENT_EPS:
             return None
@@ -107,7 +108,7 @@ class RoutePool:
         if res.x is None or -res.fun <= incumbent + IMPROVEMENT_EPS:
             return None
         routes: list[list[int]] = [[] for _ in range(q)]
-        free = [list(np.flatnonzero(self.cls == c)) for c in range(self.cls.max() + 1)]
+        free = [list(np.flatnonzero(self.cls == c)) for c in range(len(uavs))]
         for j in keep[res.x > 0.5]:
             routes[free[classes[j]].pop(0)] = self.routes[keys[j]][1].tolist()
         return state_from_routes(self.inst, routes)
