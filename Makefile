@@ -1,5 +1,5 @@
 # The two commands of the README are `make demo` and `make test`; both set up first.
-.PHONY: setup test demo bench campaign campaign-demo faults lock clean
+.PHONY: setup test demo bench campaign campaign-demo faults lock clean docs docs-gen
 
 setup:
 	@scripts/bootstrap.sh
@@ -22,8 +22,16 @@ campaign-demo: setup
 faults: setup
 	@scripts/loopback.sh python -m uav_fleet_planner.faults $(FAULTS_ARGS)
 
+# The manual: tables regenerated from the code (docs-gen), then built strict into site/.
+docs-gen: setup
+	@scripts/loopback.sh python scripts/gen_docs.py
+
+docs: setup
+	@scripts/loopback.sh python scripts/gen_docs.py --check
+	@.venv/bin/mkdocs build --strict --quiet
+
 lock:
 	@.venv/bin/python scripts/lock.py
 
 clean:
-	rm -rf build install log out
+	rm -rf build install log out site

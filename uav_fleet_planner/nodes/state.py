@@ -7,22 +7,24 @@ this node left for this mission). A node restarted with the same parameters resu
 
 from __future__ import annotations
 
-from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.node import Node
 
 from ..mission_store import DEFAULT_MISSION_ID, MissionStore
+from .parameters import Param, declare
+
+#: The parameters every node with a mission store declares.
+STATE_PARAMETERS = (
+    Param("mission_id", DEFAULT_MISSION_ID, "Mission id: a node started again with the same id resumes it"),
+    Param("state_dir", "", "Folder of the mission state files; empty = $UAV_FLEET_STATE_DIR, else "
+          "$ROS_HOME/uav_fleet, else ~/.ros/uav_fleet"),
+    Param("new_mission", False, "Start this mission id afresh, deleting this node's earlier state"),
+)
 
 
 def open_node_store(node: Node) -> MissionStore:
     """Declare the state parameters on ``node`` and open its store; raises StoreError."""
-    d = ParameterDescriptor
-    mission_id = node.declare_parameter("mission_id", DEFAULT_MISSION_ID, d(
-        description="Mission id: a node started again with the same id resumes it", read_only=True)).value
-    directory = node.declare_parameter("state_dir", "", d(
-        description="Folder of the mission state files; empty = $UAV_FLEET_STATE_DIR, else "
-                    "$ROS_HOME/uav_fleet, else ~/.ros/uav_fleet", read_only=True)).value
-    new = node.declare_parameter("new_mission", False, d(
-        description="Start this mission id afresh, deleting this node's earlier state", read_only=True)).value
+    values = declare(node, STATE_PARAMETERS)
+    mission_id, directory, new = values["mission_id"], values["state_dir"], values["new_mission"]
     store = MissionStore.open(str(mission_id), node.get_fully_qualified_name(), str(directory), new=bool(new))
     node.get_logger().info(f"mission {mission_id}: state in {store.path}"
                            + (" (resumed)" if store.resumed else ""))
