@@ -28,7 +28,7 @@ docs-gen: setup
 
 docs: setup
 	@scripts/loopback.sh python scripts/gen_docs.py --check
-	@.venv/bin/mkdocs build --strict --quiet
+	@NO_MKDOCS_2_WARNING=1 .venv/bin/mkdocs build --strict --quiet
 
 lock:
 	@.venv/bin/python scripts/lock.py

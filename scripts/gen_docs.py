@@ -56,7 +56,11 @@ def _value(value: object) -> str:
 def _number(x: float) -> str:
     if x == 2**63 - 1:
         return "2^63 − 1"
-    return f"{x:g}"
+    return f"{int(x):,}" if float(x).is_integer() else f"{x:g}"
+
+
+#: The ROS parameter type of a Python default.
+ROS_TYPES = {bool: "bool", int: "integer", float: "double", str: "string"}
 
 
 def _cell(text: str) -> str:
@@ -70,7 +74,7 @@ def params_table(node: str) -> str:
     for p in parameters(node):
         limits = (f"[{_number(p.low)}, {_number(p.high)}]" if p.low is not None
                   else ", ".join(f"`{c}`" for c in p.choices))
-        rows.append(f"| `{p.name}` | {type(p.default).__name__} | `{_value(p.default)}` | {limits} | "
+        rows.append(f"| `{p.name}` | {ROS_TYPES[type(p.default)]} | `{_value(p.default)}` | {limits} | "
                     f"{'' if p.read_only else 'yes'} | {_cell(p.description)} |")
     return "\n".join(rows) + "\n"
 

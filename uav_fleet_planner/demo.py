@@ -171,7 +171,7 @@ def write_figures(result: MissionResult, out_dir: Path) -> list[Path]:
     from matplotlib.figure import Figure
 
     from .core.pipeline import PlannerSettings, plan_mission
-    from .core.plotting import SERIES, plot_convergence, plot_routes
+    from .core.plotting import SERIES, plot_convergence, plot_routes, series_colours
     from .core.search.settings import SearchSettings
 
     out_dir.mkdir(parents=True, exist_ok=True)
@@ -196,7 +196,7 @@ def write_figures(result: MissionResult, out_dir: Path) -> list[Path]:
     fig = Figure(figsize=(20, 4.6 * len(runs)), layout="constrained")
     for row, (label, history) in zip(fig.subplots(len(runs), len(SERIES), squeeze=False), runs):
         for ax, what in zip(row, SERIES):
-            plot_convergence(ax, history, what=what, label=label)
+            plot_convergence(ax, history, what=what, label=label, uavs=series_colours(result.scenario, planned))
     fig.suptitle(f"Convergence of the first plan: best plan per generation ({planned.generations_run} "
                  f"generations, population {search.population}, seed {search.seed})"
                  + ("\nthe memetic search converged within a few generations, so the paper's DE on the same settings "

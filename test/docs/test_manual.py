@@ -55,6 +55,7 @@ def test_the_staleness_check_sees_an_edited_table(tmp_path, monkeypatch) -> None
     page.write_text("<!-- gen:params sim_clock -->\n| stale |\n<!-- /gen -->\n")
     monkeypatch.setattr(gen, "DOCS", tmp_path)
     monkeypatch.setattr(gen, "PLANNER_YAML", tmp_path / "planner.yaml")
+    monkeypatch.setattr(gen, "ROOT", tmp_path)
     assert set(gen.stale()) == {page, tmp_path / "planner.yaml"}
     assert gen.main([]) == 0
     assert gen.stale() == [] and "`time_scale`" in page.read_text()

@@ -53,11 +53,13 @@ def run(args: argparse.Namespace) -> int:
     (out / "table1.md").write_text(table1_markdown(*items, labels=labels))
     for plan in plans:
         (out / f"plan_{plan.mode}.json").write_text(plan_to_json(plan))
-    from ..core.plotting import SERIES, group_labels, plot_convergence, plot_routes, plot_sensor_groups, save_figure
+    from ..core.plotting import (SERIES, group_labels, plot_convergence, plot_routes, plot_sensor_groups, save_figure,
+                                 series_colours)
 
     save_figure(out / "groups.png", lambda ax: plot_sensor_groups(ax, scenario, group_labels(scenario, plans[0])))
     save_figure(out / "routes.png", *[lambda ax, p=p: plot_routes(ax, scenario, p) for p in plans])
-    save_figure(out / "convergence.png", *[lambda ax, p=p, w=w: plot_convergence(ax, p.history, w, p.mode)
+    save_figure(out / "convergence.png", *[lambda ax, p=p, w=w: plot_convergence(ax, p.history, w, p.mode,
+                                                                                    series_colours(scenario, p))
                                            for w in SERIES for p in plans], columns=len(plans))
     print(f"Table 1, plans and figures written to {out}/")
     return 0

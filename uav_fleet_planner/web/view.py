@@ -18,6 +18,7 @@ import math
 import time
 from typing import Any, Iterable
 
+from ..core.colours import uav_colours
 from ..core.ledger import SensorState
 from ..core.scenario import Scenario
 from ..core.vehicle import VehicleState
@@ -55,6 +56,7 @@ class FleetView:
             "name": scenario.name, "x_min": scenario.x_min, "x_max": scenario.x_max, "y_min": scenario.y_min,
             "y_max": scenario.y_max, "dock": [scenario.dock_x, scenario.dock_y],
             "starts": {u.id: [u.start_x, u.start_y] for u in scenario.uavs}, "uav_ids": [u.id for u in scenario.uavs],
+            "colours": uav_colours([u.id for u in scenario.uavs]),
             "origin": [scenario.origin_lat, scenario.origin_lon],
         }
         self.sensors: dict[int, dict] = {
@@ -82,6 +84,7 @@ class FleetView:
         self._new_points: dict[str, list[list[float]]] = {}
         self._new_events: list[dict] = []
         self._trigger_wall: float | None = None
+        self._mission_t: float | None = None  # the latest mission time a message carried (s)
         self._said: dict[tuple[str, str], float] = {}
         self._diag_levels: dict[str, int] = {}
 
@@ -122,17 +125,17 @@ class FleetView:
         alive = sum(1 for r in msg.routes if r.waypoints)
         text = f"plan {plan_id}: {len(assigned)} sensors on {alive} UAVs, {len(abandoned)} abandoned"
         if previous is None:
-            self.event("plan", "info", text, _stamp_s(msg), wall)
+            self.event("plan", "info", text, self._time(msg), wall)
         else:
             latency = wall - self._trigger_wall if self._trigger_wall is not None else None
-            p.update(replan_t=_stamp_s(msg), replan_wall=wall,
+            p.update(replan_t=self._time(msg), replan_wall=wall,
                      replan_latency_s=round(latency, 3) if latency is not None else None)
             if plan_id < previous:
                 self.event("plan", "warn", f"plan id went back ({previous} -> {plan_id}): planner restarted; {text}",
-                           _stamp_s(msg), wall)
+                           self._time(msg), wall)
             else:
                 after = f" ({latency:.2f} s after the drop-out)" if latency is not None else ""
-                self.event("replan", "info", f"re-plan -> {text}{after}", _stamp_s(msg), wall)
+                self.event("replan", "info", f"re-plan -> {text}{after}", self._time(msg), wall)
         self._trigger_wall = None
         self._dirty.add("progress")
 
@@ -171,7 +174,7 @@ class FleetView:
                 why = f": {status['state']}" + (f" ({status['detail']})" if status.get("detail") else "") \
                     if status else ""
                 self.event("dropout", "error", f"{uav_id} dropped out{why}; its sensors go to a re-plan",
-                           _stamp_s(msg), wall)
+                           self._time(msg), wall)
                 if self._trigger_wall is None:
                     self._trigger_wall = wall
         collected = sum(s.get("p", 0.0) for s in self.sensors.values() if s["s"] == "collected")
@@ -181,7 +184,7 @@ class FleetView:
         if msg.finished and not self._said.get(("mission", "finished")):
             self._said[("mission", "finished")] = wall
             self.event("mission", "info", f"mission finished: {msg.collected} collected, {msg.abandoned} abandoned",
-                       _stamp_s(msg), wall)
+                       self._time(msg), wall)
         self._dirty.add("progress")
 
     def on_status(self, msg: Any, wall: float | None = None) -> None:
@@ -200,7 +203,7 @@ class FleetView:
         battery = old["battery"] if old and old.get("battery") is not None else _r(msg.battery_pct)
         entry = {"x": _r(x), "y": _r(y), "state": state, "battery": battery, "plan_id": int(msg.plan_id),
                  "detail": msg.detail, "wp": int(msg.current_waypoint),
-                 "collected": len(msg.sensors_collected), "t": _stamp_s(msg)}
+                 "collected": len(msg.sensors_collected), "t": self._time(msg)}
         if old is None or old["state"] != state:
             if state in ("FAILED", "LOST"):
                 self.event("failure", "error", f"{msg.uav_id} {state}" + (f": {msg.detail}" if msg.detail else ""),
@@ -244,11 +247,11 @@ class FleetView:
             self._diag_levels[status.name] = raw
             level = DIAG_LEVELS.get(raw)
             if level and raw != before:
-                self.event("diagnostic", level, f"{status.name}: {status.message}", _stamp_s(msg), wall)
+                self.event("diagnostic", level, f"{status.name}: {status.message}", None, wall)
 
     def on_log(self, msg: Any, wall: float | None = None) -> None:
         """``rcl_interfaces/Log`` from ``/rosout`` at WARN or worse (refusals, ignored input) is an event."""
-        if int(msg.level) >= LOG_WARN:  # stamped by the system clock, not mission time: shown at its wall time
+        if int(msg.level) >= LOG_WARN:  # stamped by the system clock: shown at the latest mission time
             self.note("log", "error" if int(msg.level) > LOG_WARN else "warn", msg.name, msg.msg, None, wall)
 
     def on_campaign(self, fields: dict) -> None:
@@ -266,9 +269,19 @@ class FleetView:
 
     # -- events -------------------------------------------------------------------------------
 
+    def _time(self, msg: Any) -> float | None:
+        """The mission time of a plan, progress or status message (its stamp), kept as the latest."""
+        t = _stamp_s(msg)
+        if t is not None and (self._mission_t is None or t > self._mission_t):
+            self._mission_t = t
+        return t
+
     def event(self, kind: str, level: str, text: str, t: float | None = None, wall: float | None = None) -> None:
-        """Add an event (``t``: mission time of the message, s; ``wall``: epoch s)."""
-        e = {"kind": kind, "level": level, "text": text, "t": round(t, 1) if t is not None else None,
+        """Add an event (``t``: mission time of the message, s; ``wall``: epoch s). An event without
+        a mission time of its own (a ``/rosout`` line) gets the latest one seen, 0 before any, so
+        every event is shown in mission time."""
+        t = self._mission_t if t is None else t
+        e = {"kind": kind, "level": level, "text": text, "t": round(t, 1) if t is not None else 0.0,
              "wall": round(time.time() if wall is None else wall, 3)}
         self.events.append(e)
         del self.events[:-EVENTS_MAX]

@@ -2,7 +2,7 @@
 // Frames: {type: "snapshot"|"delta", seq, ...parts}; see uav_fleet_planner/web/view.py.
 "use strict";
 
-const PALETTE = ["#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd", "#8c564b", "#e377c2", "#7f7f7f"];
+const NO_UAV = "#7f7f7f";  // an id the scenario does not know; every UAV's colour comes with the map
 const SENSOR_FILL = {pending: "#c4c8cd", collected: "#2e9d44", abandoned: "#d33a2c"};
 const SVG_NS = "http://www.w3.org/2000/svg";
 const $ = (id) => document.getElementById(id);
@@ -20,8 +20,7 @@ function el(name, attrs, parent) {
 }
 
 function colour(uavId) {
-  const i = state && state.map ? state.map.uav_ids.indexOf(uavId) : -1;
-  return PALETTE[(i < 0 ? 7 : i) % PALETTE.length];
+  return (state && state.map && state.map.colours[uavId]) || NO_UAV;
 }
 
 const pts = (list) => list.map(([x, y]) => `${x},${-y}`).join(" ");
@@ -38,7 +37,7 @@ function fmtTime(t) {
 }
 
 function fmtWall(w) {
-  return w ? new Date(w * 1000).toTimeString().slice(0, 8) : "";
+  return w ? `wall clock ${new Date(w * 1000).toTimeString().slice(0, 8)}` : "";
 }
 
 // -- the map ------------------------------------------------------------------------------
@@ -225,8 +224,9 @@ function drawProgress() {
   $("priority").title = `the current plan's routes hold ${p.planned_priority.toFixed(0)} more`;
   $("plan-id").textContent = p.plan_id === null ? "waiting for the planner" : `${p.plan_id} (${p.plans} received)`;
   $("replan").textContent = p.replan_wall === null ? "none" :
-    `${fmtTime(p.replan_t)} (${fmtWall(p.replan_wall)})` +
+    `${fmtTime(p.replan_t || 0)}` +
     (p.replan_latency_s === null ? "" : `, ${p.replan_latency_s.toFixed(2)} s after the drop-out`);
+  $("replan").title = p.replan_wall === null ? "" : fmtWall(p.replan_wall);
   $("finished").textContent = p.finished ? "finished" : p.dropped.length ? `flying; dropped: ${p.dropped.join(", ")}` : "flying";
 }
 
@@ -237,7 +237,7 @@ function addEvents(events) {
     li.className = `${e.level} ${e.kind}`;
     li.dataset.kind = e.kind;
     const t = document.createElement("time");
-    t.textContent = e.t !== null ? fmtTime(e.t) : fmtWall(e.wall);
+    t.textContent = fmtTime(e.t);   // mission time; the wall clock on hover
     t.title = fmtWall(e.wall);
     li.append(t, document.createTextNode(e.text));
     list.prepend(li);
