@@ -15,16 +15,24 @@ import time
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 
-import rclpy
-from rclpy.node import Node
-from rclpy.parameter import Parameter
+try:  # the ROS 2 environment: without it, one line saying what to source instead of a traceback
+    import rclpy
+    from rclpy.node import Node
+    from rclpy.parameter import Parameter
 
-from uav_fleet_msgs.msg import FleetPlan, MissionProgress, UavStatus
+    from uav_fleet_msgs.msg import FleetPlan, MissionProgress, UavStatus
+except ImportError as e:
+    if __name__ != "__main__":
+        raise
+    print(f"make demo: error: the ROS 2 environment is not sourced ({e}): run 'source install/setup.bash' "
+          "after 'make setup' (or 'colcon build'), or run 'make demo'", file=sys.stderr)
+    raise SystemExit(2) from None
 
 from .core.flight_log import FlightLog, flown_metrics
 from .core.metrics import Metrics, table1
 from .core.plan import Plan
 from .core.scenario import Scenario
+from .core.search.settings import Mode
 from .fleet.description import FleetArgs, fleet_nodes, fleet_scenario
 from .nodes import interfaces as itf
 from .nodes.coordinator import CoordinatorNode
@@ -97,7 +105,7 @@ class MissionResult:
     flown: Metrics = field(init=False)
 
     def __post_init__(self) -> None:
-        self.flown = flown_metrics(self.log, self.scenario)
+        self.flown = flown_metrics(self.log, self.scenario, self.plans[0].mode if self.plans else Mode.COLLABORATIVE)
 
 
 #: The node class of each executable of the fleet description, for running the graph in one process.

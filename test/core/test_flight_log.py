@@ -63,7 +63,8 @@ def test_flown_metrics_by_hand(scenario):
     u1, u2, u3 = m.uavs
     assert [u.uav_id for u in m.uavs] == ["uav_1", "uav_2", "uav_3"]
     assert u1.operation_duration_s == pytest.approx(40.0)
-    assert u1.operation_cost == pytest.approx(40.0)  # flight time
+    # the plan's cost function on the flown track: 100 m at 10 m/s, + DIFF_WEIGHT 0.5 x T_diff 500 s
+    assert u1.operation_cost == pytest.approx(10.0 + 0.5 * 500.0)
     assert u1.time_difference_s == pytest.approx(500.0)  # routing budget 600 - 60 reserve, less T_U 40
     assert u1.collected_priority == pytest.approx(30.0)
     assert u1.visited_sensors == 2
@@ -72,6 +73,8 @@ def test_flown_metrics_by_hand(scenario):
     assert u2.operation_duration_s == pytest.approx(90.0)
     assert u2.time_difference_s == pytest.approx(-10.0)  # 100 - 20 - 90: the violation, negated
     assert u2.time_violation_s == pytest.approx(10.0)
+    weight = (540 + 80 + 3600 + 1) / 10  # fleet budget over the smallest priority
+    assert u2.operation_cost == pytest.approx(10.0 + 10 * weight * 10.0)  # VIOLATION_WEIGHT x 10 s over
     assert u2.travelled_distance_m == pytest.approx(100.0)
     assert u2.visited_sensors == 1
     assert (u3.operation_duration_s, u3.visited_sensors, u3.travelled_distance_m) == (0.0, 0, 0.0)
@@ -80,6 +83,16 @@ def test_flown_metrics_by_hand(scenario):
     assert m.total_priority == pytest.approx(100.0)
     assert m.collected_priority_share == pytest.approx(0.6)
     assert m.total("travelled_distance_m") == pytest.approx(200.0)
+
+
+def test_the_flown_cost_is_the_planned_cost_function_in_the_plans_mode(scenario):
+    log = FlightLog()
+    flown(log)
+    non = flown_metrics(log, scenario, "non_collaborative").uavs[0]
+    assert non.operation_cost == pytest.approx(10.0)  # no penalty on unused time: the travel time alone
+    assert non.operation_cost != non.operation_duration_s
+    with pytest.raises(ValueError):
+        flown_metrics(log, scenario, "solo")
 
 
 def test_flight_window():

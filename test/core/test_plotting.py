@@ -77,3 +77,32 @@ def test_routes_of_a_replan_mark_the_sensors_collected_before(case):
     texts = [t.get_text() for t in ax.get_legend().get_texts()]
     assert "collected before (1)" in texts
     plt.close(fig)
+
+
+def test_a_uav_has_one_colour_in_every_figure_whatever_the_plans_order_of_uavs(case):
+    from dataclasses import replace
+
+    from matplotlib.colors import to_hex
+
+    from uav_fleet_planner.core.plotting import colours, series_colours
+
+    sc, plan = case
+    second = plan.uavs[1].uav_id
+    replanned = replace(plan, uavs=[plan.uavs[1], replace(plan.uavs[0], alive=False)])  # a re-plan, reordered
+    fig, ax = plt.subplots()
+    plot_routes(ax, sc, replanned)
+    by_label = {line.get_label(): to_hex(line.get_color()) for line in ax.get_lines()}
+    route = next(c for label, c in by_label.items() if label.startswith(f"{second}:"))
+    assert route == by_label[f"start {second}"] == colours(sc)[second] != colours(sc)[plan.uavs[0].uav_id]
+    legend = {t.get_text(): to_hex(h.get_color()) for t, h in zip(ax.get_legend().get_texts(), ax.get_legend().legend_handles)
+              if t.get_text().startswith(second)}
+    assert set(legend.values()) == {route}
+    ax.clear()
+    plot_convergence(ax, plan.history, "time_difference", uavs=series_colours(sc, plan))
+    assert {line.get_label(): to_hex(line.get_color()) for line in ax.get_lines()}[second] == route
+    ax.clear()
+    plot_sensor_groups(ax, sc, group_labels(sc, plan))
+    groups = {t.get_text().split(" (")[0]: to_hex(c.get_facecolor()[0])
+              for t, c in zip(ax.get_legend().get_texts(), ax.collections)}
+    assert groups["SN-group 2"] == route
+    plt.close(fig)

@@ -124,3 +124,27 @@ def test_campaign_messages_flatten_to_printable_fields() -> None:
     view = _view()
     view.on_campaign(fields)
     assert view.delta()["campaign"] == fields
+
+
+def test_uav_colours_are_the_figures_and_every_event_is_in_mission_time() -> None:
+    from uav_fleet_planner.core.plotting import colours
+
+    scenario = load_scenario(SCENARIO)
+    view = FleetView(scenario)
+    assert view.snapshot()["map"]["colours"] == colours(scenario)
+    view.on_log(Log(level=Log.WARN, name="planner", msg="before any mission time"), wall=5.0)
+    status = _status("uav_1", UavStatus.EN_ROUTE, 10.0, 10.0)
+    status.header.stamp.sec = 368
+    view.on_status(status, wall=20.0)
+    view.on_log(Log(level=Log.ERROR, name="coordinator", msg="refused"), wall=21.0)
+    diag = DiagnosticArray(status=[DiagnosticStatus(level=DiagnosticStatus.WARN, name="uav_1", message="weak")])
+    diag.header.stamp.sec = 1_700_000_000  # a node on the wall clock: not mission time
+    view.on_diagnostics(diag, wall=22.0)
+    events = view.delta()["events"]
+    assert [(e["t"], e["wall"]) for e in events] == [(0.0, 5.0), (368.0, 21.0), (368.0, 22.0)]
+
+
+def test_the_page_takes_each_uavs_colour_from_the_map_and_shows_mission_time() -> None:
+    app = (Path(__file__).resolve().parents[2] / "uav_fleet_planner" / "web" / "static" / "app.js").read_text()
+    assert "state.map.colours[uavId]" in app and "PALETTE" not in app
+    assert "t.textContent = fmtTime(e.t);" in app and "t.title = fmtWall(e.wall);" in app

@@ -17,7 +17,10 @@ As flown, per UAV:
 * travelled distance: the sum of the horizontal sample-to-sample distances;
 * time violation ``max(0, -T_diff)``;
 * collected priority: the summed priority of the alive sensors the UAV reports collected;
-* operation cost: there is no planner cost for a flight; it is the flight time ``T_U``.
+* operation cost ``Q(U_j)``: the planner's cost function (:func:`.search.cost.operation_costs`)
+  on the flown track: travelled distance over the UAV's speed, plus the same penalties on
+  ``T_diff`` in the plan's ``mode``; the violation weight is :func:`.search.cost.prize_weight`
+  of the scenario's budgets over its sensors' priorities.
 
 A UAV that never took off gets zeros. The precision is that of the sampling (the proxies publish
 at ``status_rate_hz``). Samples are sorted by time per UAV, so arrival order does not matter.
@@ -32,6 +35,8 @@ from typing import Iterable
 from .vehicle import TERMINAL_STATES, VehicleState, VehicleStatus
 from .metrics import Metrics, UavMetrics, table1
 from .scenario import Scenario
+from .search.cost import budget_over_prize, operation_costs
+from .search.settings import Mode
 
 
 @dataclass(frozen=True)
@@ -85,8 +90,9 @@ def travelled_distance(samples: list[Sample]) -> float:
     return float(sum(math.hypot(b.x - a.x, b.y - a.y) for a, b in zip(samples, samples[1:])))
 
 
-def flown_metrics(log: FlightLog, scenario: Scenario) -> Metrics:
-    """Table 1 of the flight in ``log``, one row per UAV of ``scenario`` in its order.
+def flown_metrics(log: FlightLog, scenario: Scenario, mode: str = Mode.COLLABORATIVE) -> Metrics:
+    """Table 1 of the flight in ``log``, one row per UAV of ``scenario`` in its order; ``mode`` is
+    the plan's (the operation cost's penalty on unused time is collaborative only).
 
     Raises ValueError when the log holds a UAV the scenario does not know.
     """
@@ -97,6 +103,7 @@ def flown_metrics(log: FlightLog, scenario: Scenario) -> Metrics:
                          f"(known: {', '.join(known)})")
     alive = scenario.alive_sensors
     rho = {s.id: s.rho for s in alive}
+    weight = budget_over_prize([u.budget_s for u in scenario.uavs], list(rho.values()))
     rows, collected = [], set()
     for u in scenario.uavs:
         track = log.track(u.id)
@@ -108,13 +115,15 @@ def flown_metrics(log: FlightLog, scenario: Scenario) -> Metrics:
             rows.append(UavMetrics(u.id, 0.0, 0.0, 0.0, len(ids), travelled_distance(track), 0.0, priority))
             continue
         duration = window[1] - window[0]
+        distance = travelled_distance(track)
+        cost = operation_costs([distance / u.speed_mps], [u.budget_s - duration], mode, weight)[0]
         rows.append(UavMetrics(
             uav_id=u.id,
-            operation_cost=duration,
+            operation_cost=float(cost),
             operation_duration_s=duration,
             time_difference_s=u.budget_s - duration,
             visited_sensors=len(ids),
-            travelled_distance_m=travelled_distance(track),
+            travelled_distance_m=distance,
             time_violation_s=max(0.0, duration - u.budget_s),
             collected_priority=priority,
         ))
@@ -122,6 +131,6 @@ def flown_metrics(log: FlightLog, scenario: Scenario) -> Metrics:
                    float(sum(s.rho for s in alive)))
 
 
-def flown_table1(log: FlightLog, scenario: Scenario, label: str = "flown") -> str:
+def flown_table1(log: FlightLog, scenario: Scenario, label: str = "flown", mode: str = Mode.COLLABORATIVE) -> str:
     """Table 1 of the flight as aligned text (:func:`.metrics.table1`)."""
-    return table1(flown_metrics(log, scenario), labels=[label])
+    return table1(flown_metrics(log, scenario, mode), labels=[label])

@@ -28,9 +28,15 @@ VIOLATION_WEIGHT = 10.0
 
 def prize_weight(problem: Problem) -> float:
     """Cost of one unit of uncollected priority: the fleet's total budget over the smallest prize."""
-    positive = problem.prize[problem.prize > 0]
+    return budget_over_prize(problem.budget, problem.prize)
+
+
+def budget_over_prize(budgets: np.ndarray, prizes: np.ndarray) -> float:
+    """:func:`prize_weight` of a fleet with routing ``budgets`` (s) over nodes of ``prizes``."""
+    prizes = np.asarray(prizes, dtype=float)
+    positive = prizes[prizes > 0]
     smallest = float(positive.min()) if positive.size else 1.0
-    return (float(np.sum(np.maximum(problem.budget, 0.0))) + 1.0) / smallest
+    return (float(np.sum(np.maximum(np.asarray(budgets, dtype=float), 0.0))) + 1.0) / smallest
 
 
 def durations(problem: Problem, routes: Routes) -> np.ndarray:
@@ -45,11 +51,16 @@ def time_difference(problem: Problem, routes: Routes) -> np.ndarray:
 
 def vehicle_costs(problem: Problem, routes: Routes, mode: str) -> np.ndarray:
     """(q,) operation cost ``Q(U_j)`` of every UAV (Table 1, row 1)."""
-    mode = Mode(mode)
     travel = np.array([problem.route_distance(k, r) for k, r in enumerate(routes)]) / problem.speed
-    t_diff = time_difference(problem, routes)
-    cost = travel + VIOLATION_WEIGHT * prize_weight(problem) * np.maximum(-t_diff, 0.0)
-    if mode is Mode.COLLABORATIVE:
+    return operation_costs(travel, time_difference(problem, routes), mode, prize_weight(problem))
+
+
+def operation_costs(travel_s: np.ndarray, t_diff: np.ndarray, mode: str, weight: float) -> np.ndarray:
+    """``Q(U_j)`` from each UAV's travel time and ``T_diff`` (s), ``weight`` = :func:`prize_weight`:
+    the planned routes' (:func:`vehicle_costs`) and the flown tracks' (``flight_log``) alike."""
+    travel_s, t_diff = np.asarray(travel_s, dtype=float), np.asarray(t_diff, dtype=float)
+    cost = travel_s + VIOLATION_WEIGHT * weight * np.maximum(-t_diff, 0.0)
+    if Mode(mode) is Mode.COLLABORATIVE:
         cost = cost + DIFF_WEIGHT * np.maximum(t_diff, 0.0)
     return cost
 
