@@ -49,6 +49,22 @@ def test_every_node_page_holds_its_generated_parameter_table() -> None:
         assert all(f"| `{n}` |" in text for n in names), node
 
 
+def test_every_node_class_with_parameters_is_in_the_generator() -> None:
+    import importlib
+    import inspect
+
+    gen = _gen_docs()
+    listed = {(module, name) for module, name in gen.NODES.values()}
+    found = set()
+    for path in sorted((ROOT / "uav_fleet_planner" / "nodes").glob("*.py")):
+        if "PARAMETERS = (" not in path.read_text():
+            continue
+        module = importlib.import_module(f"uav_fleet_planner.nodes.{path.stem}")
+        found |= {(module.__name__, name) for name, cls in inspect.getmembers(module, inspect.isclass)
+                  if cls.__module__ == module.__name__ and "PARAMETERS" in vars(cls)}
+    assert found and found <= listed, f"add to scripts/gen_docs.py NODES and a node page: {sorted(found - listed)}"
+
+
 def test_the_staleness_check_sees_an_edited_table(tmp_path, monkeypatch) -> None:
     gen = _gen_docs()
     page = tmp_path / "page.md"
