@@ -89,3 +89,21 @@ def test_link_quality_is_the_rate_and_longest_gap_over_the_window():
     assert links.quality("a", 8.0) == (pytest.approx(0.5), pytest.approx(4.0))
     rate, gap = links.quality("a", 15.0)  # 0.0 and 1.0 left the window; 2.0 is kept as the one before it
     assert rate == pytest.approx(0.3) and gap == pytest.approx(8.0)
+
+
+def test_a_uav_whose_every_status_is_refused_says_so_in_its_reason():
+    det = DropoutDetector(3.0, startup_timeout_s=20.0, expected=["a", "b"], started=0.0)
+    det.refused("a", "status of a: unknown state 9", 1.0)
+    det.refused("a", "status of a: unknown state 9", 15.0)
+    assert det.check(20.0) == []
+    assert det.check(20.1) == [Dropout("a", "every status refused for 20.1 s: status of a: unknown state 9"),
+                               Dropout("b", "never reported in 20.1 s")]
+    det = DropoutDetector(3.0)
+    det.observe("a", S.EN_ROUTE, 100, 10.0, None)
+    det.refused("a", "status for 'b' on a's topic", 11.0)
+    det.observe("a", S.EN_ROUTE, 99, 12.0, None)  # a status used again: the refusals are over
+    assert det.check(15.5) == [Dropout("a", "status silent for 3.5 s")]
+    det = DropoutDetector(3.0)
+    det.observe("a", S.EN_ROUTE, 100, 10.0, None)
+    det.refused("a", "status for 'b' on a's topic", 11.0)
+    assert det.check(13.5) == [Dropout("a", "every status refused for 3.5 s: status for 'b' on a's topic")]

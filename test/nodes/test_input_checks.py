@@ -1,8 +1,10 @@
 """Input from the graph is checked where it enters the planner and the coordinator.
 
-Each test shows one defect of the reliability issue at the smallest size: a status sent on
-another UAV's topic, a NaN sensor, a burst of sensor updates, a re-plan giving work to a
-dropped UAV, a re-plan request with unknown ids or nothing new, a flood of bad statuses.
+Each test shows one defect at the smallest size: a status sent on another UAV's topic, a
+plausible battery above the endurance (used, capped, reported once), a field that cannot be
+true (left out, the rest used), a UAV whose every status is refused (dropped, saying why), a
+NaN sensor, a burst of sensor updates, a re-plan giving work to a dropped UAV, a re-plan
+request with unknown ids or nothing new, a flood of bad statuses.
 """
 
 from __future__ import annotations
@@ -13,10 +15,12 @@ import pytest
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 
-from uav_fleet_msgs.msg import SensorNetworkUpdate, SensorNode, UavStatus
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
+from uav_fleet_msgs.msg import SensorNetworkUpdate, SensorNode, SensorState, UavStatus
 from uav_fleet_msgs.srv import Replan
 from uav_fleet_planner.nodes import interfaces as itf
 from uav_fleet_planner.nodes.coordinator import CoordinatorNode
+from uav_fleet_planner.nodes.diagnostics import DIAGNOSTICS
 from uav_fleet_planner.nodes.planner import PlannerNode
 
 SCENARIO = str(Path(__file__).parent / "fixtures" / "mission_scenario.yaml")
@@ -49,23 +53,102 @@ def _call(ros_graph, probe: Node, request: Replan.Request) -> Replan.Response:
 
 
 def test_a_status_on_another_uavs_topic_grounds_nobody(ros_graph, planner, probe) -> None:
-    """/uav_1/status saying uav_2 FAILED, or a battery beyond the endurance, is refused by both nodes."""
+    """/uav_1/status saying uav_2 FAILED is refused by both nodes; an unknown state too."""
     coordinator = ros_graph.add(CoordinatorNode(context=ros_graph.context, parameter_overrides=[
         Parameter("scenario_file", value=SCENARIO)]))
     assert ros_graph.spin_until(lambda: coordinator.ledger.plan_id == 0, timeout=10)
     pub = probe.create_publisher(UavStatus, itf.uav_topic("uav_1", "status"), itf.STREAM)
     assert ros_graph.spin_until(lambda: pub.get_subscription_count() >= 2, timeout=20)
-    forged = UavStatus(uav_id="uav_2", state=UavStatus.FAILED, battery_s=500.0)
-    overfull = UavStatus(uav_id="uav_1", state=UavStatus.EN_ROUTE, battery_s=1e9)
-    for msg in (forged, overfull):
-        pub.publish(msg)
-    ros_graph.spin_for(1.0)
+    refused = planner._refused
+    pub.publish(UavStatus(uav_id="uav_2", state=UavStatus.FAILED, battery_s=500.0))
+    pub.publish(UavStatus(uav_id="uav_1", state=200, battery_s=500.0))
+    assert ros_graph.spin_until(lambda: planner._refused >= refused + 2)
     assert "uav_2" not in planner.latest_status and "uav_1" not in planner.latest_status
     assert "uav_2" not in coordinator.latest and "uav_2" not in coordinator.dropped
     assert "uav_1" not in coordinator.latest
     good = UavStatus(uav_id="uav_1", state=UavStatus.EN_ROUTE, battery_s=1000.0)
     pub.publish(good)
     assert ros_graph.spin_until(lambda: "uav_1" in planner.latest_status and "uav_1" in coordinator.latest)
+
+
+def _diagnostics(probe: Node, seen: list[DiagnosticStatus]) -> None:
+    probe.create_subscription(DiagnosticArray, DIAGNOSTICS, lambda m: seen.extend(m.status), 10)
+
+
+def test_a_battery_above_the_endurance_is_planned_as_the_endurance_and_reported_once(
+        ros_graph, planner, probe, capfd) -> None:
+    """A bigger pack than the scenario states: the status is used (position, state, collected),
+    the battery planned as 1200 s, one WARN line per node and the note on /diagnostics."""
+    coordinator = ros_graph.add(CoordinatorNode(context=ros_graph.context, parameter_overrides=[
+        Parameter("scenario_file", value=SCENARIO)]))
+    assert ros_graph.spin_until(lambda: coordinator.ledger.plan_id == 0, timeout=10)
+    seen: list[DiagnosticStatus] = []
+    _diagnostics(probe, seen)
+    pub = probe.create_publisher(UavStatus, itf.uav_topic("uav_1", "status"), itf.STREAM)
+    assert ros_graph.spin_until(lambda: pub.get_subscription_count() >= 2, timeout=20)
+    capfd.readouterr()
+    coordinator.set_parameters([Parameter("status_timeout_s", value=60.0)])  # no drop while the test looks
+    sensor = planner.plans[0].uav("uav_1").sensor_ids[0]
+    for n in range(3):
+        status = UavStatus(uav_id="uav_1", state=UavStatus.EN_ROUTE, battery_s=1500.0 - n, current_waypoint=0,
+                           sensors_collected=[sensor], plan_id=0)
+        status.pose.position.x = 123.0
+        pub.publish(status)
+    assert ros_graph.spin_until(lambda: coordinator.latest.get("uav_1") is not None
+                                and coordinator.latest["uav_1"].battery_s == 1200.0
+                                and planner.latest_status.get("uav_1") is not None
+                                and planner.latest_status["uav_1"].battery_s == 1200.0)
+    note = "s of battery, more than its endurance 1200 s: planning with 1200 s"
+    noted = lambda node: any(note in s.message and s.level == DiagnosticStatus.WARN  # noqa: E731
+                             and s.name == f"/{node}: uav_1 link" for s in seen)
+    assert ros_graph.spin_until(lambda: noted("planner") and noted("coordinator"), timeout=10), \
+        {(s.name, s.level, s.message) for s in seen}
+    assert planner.latest_status["uav_1"].pose.position.x == 123.0
+    assert coordinator.ledger.get(sensor).state == SensorState.COLLECTED and "uav_1" not in coordinator.dropped
+    lines = [line for line in capfd.readouterr().err.splitlines() if "more than its endurance" in line]
+    assert len(lines) == 2, lines  # once by the planner, once by the coordinator
+    assert all(line.endswith("uav_1 reports 1500 s of battery, more than its endurance 1200 s: planning with 1200 s")
+               for line in lines)
+
+
+def test_a_bad_field_leaves_the_rest_of_a_status_in_use(ros_graph, planner, probe) -> None:
+    """A NaN battery or position: the previous battery, position kept; state and reads used."""
+    coordinator = ros_graph.add(CoordinatorNode(context=ros_graph.context, parameter_overrides=[
+        Parameter("scenario_file", value=SCENARIO)]))
+    assert ros_graph.spin_until(lambda: coordinator.ledger.plan_id == 0, timeout=10)
+    pub = probe.create_publisher(UavStatus, itf.uav_topic("uav_1", "status"), itf.STREAM)
+    assert ros_graph.spin_until(lambda: pub.get_subscription_count() >= 2, timeout=20)
+    first = UavStatus(uav_id="uav_1", state=UavStatus.TAKING_OFF, battery_s=900.0)
+    first.pose.position.x = 150.0
+    pub.publish(first)
+    assert ros_graph.spin_until(lambda: "uav_1" in coordinator.latest and "uav_1" in planner.latest_status)
+    sensor = planner.plans[0].uav("uav_1").sensor_ids[0]
+    bad = UavStatus(uav_id="uav_1", state=UavStatus.COLLECTING, battery_s=float("nan"), plan_id=0,
+                    sensors_collected=[sensor, 4242], sensors_missed=[1], missed_reasons=[])
+    bad.pose.position.x = float("inf")
+    pub.publish(bad)
+    assert ros_graph.spin_until(lambda: coordinator.latest["uav_1"].state == UavStatus.COLLECTING
+                                and planner.latest_status["uav_1"].state == UavStatus.COLLECTING)
+    for status in (coordinator.latest["uav_1"], planner.latest_status["uav_1"]):
+        assert status.battery_s == 900.0 and status.pose.position.x == 150.0
+        assert list(status.sensors_collected) == [sensor] and not status.sensors_missed
+    assert coordinator.ledger.get(sensor).state == SensorState.COLLECTED
+
+
+def test_a_uav_whose_every_status_is_refused_is_dropped_with_the_reason(ros_graph, planner, probe) -> None:
+    coordinator = ros_graph.add(CoordinatorNode(context=ros_graph.context, parameter_overrides=[
+        Parameter("scenario_file", value=SCENARIO), Parameter("startup_timeout_s", value=1.0)]))
+    pub = probe.create_publisher(UavStatus, itf.uav_topic("uav_1", "status"), itf.STREAM)
+    assert ros_graph.spin_until(lambda: pub.get_subscription_count() >= 2, timeout=20)
+
+    def refused_until_dropped() -> bool:
+        pub.publish(UavStatus(uav_id="uav_1", state=42, battery_s=100.0))
+        return "uav_1" in coordinator.dropped
+    assert ros_graph.spin_until(refused_until_dropped, timeout=20)
+    assert coordinator.dropped["uav_1"].startswith("every status refused for ")
+    assert coordinator.dropped["uav_1"].endswith(": status of uav_1: unknown state 42")
+    assert ros_graph.spin_until(lambda: {"uav_2", "uav_3"} <= set(coordinator.dropped))
+    assert coordinator.dropped["uav_2"].startswith("never reported in ")
 
 
 def test_a_nan_sensor_is_refused_and_later_replans_still_work(ros_graph, planner, probe) -> None:
@@ -110,10 +193,11 @@ def test_a_sensor_replan_gives_nothing_to_a_dropped_uav(ros_graph, planner, prob
 def test_replan_requests_name_known_ids(ros_graph, planner, probe) -> None:
     response = _call(ros_graph, probe, Replan.Request(collected_sensor_ids=[1, 4242, 77777]))
     assert not response.success and "collected_sensor_ids: unknown sensor id(s) [4242, 77777]" in response.message
-    forged = UavStatus(uav_id="uav_1", state=UavStatus.EN_ROUTE, battery_s=-5.0)
-    response = _call(ros_graph, probe, Replan.Request(uav_states=[forged]))
-    assert not response.success and "battery -5 s outside [0, 1200]" in response.message
     assert len(planner.plans) == 1
+    refused = planner._refused
+    negative = UavStatus(uav_id="uav_1", state=UavStatus.EN_ROUTE, battery_s=-5.0)  # the rest of it is used
+    response = _call(ros_graph, probe, Replan.Request(uav_states=[negative]))
+    assert response.success and planner._refused == refused + 1
 
 
 def test_a_request_replans_only_when_the_plan_is_out_of_date(ros_graph, planner, probe) -> None:

@@ -2,7 +2,8 @@
 
 A UAV drops out when its status has been silent for longer than the timeout, when it
 reports FAILED or LOST, or when an expected UAV has not reported at all within the start-up
-timeout; each drop-out is reported once. A LANDED UAV is done, not dropped out (and may go
+timeout; each drop-out is reported once. A UAV whose statuses all were refused (another UAV's
+id on its topic, an unknown state) over that time is dropped with the refusal as its reason. A LANDED UAV is done, not dropped out (and may go
 quiet). A UAV whose battery is below what the rest of its route needs is *short*, not
 dropped: it still flies and needs a shorter route (reported at every check while it lasts).
 """
@@ -61,6 +62,8 @@ class DropoutDetector:
         self._expected = set(expected) - set(landed)
         self._last: dict[str, _Observation] = {}
         self._dropped: set[str] = set(dropped)
+        self._refused: dict[str, tuple[float, str]] = {}  # uav id -> (first, latest why) since its last status
+
 
     @property
     def dropped(self) -> frozenset[str]:
@@ -81,6 +84,12 @@ class DropoutDetector:
         last = self._last.get(uav_id)
         if last is None or now >= last.time:
             self._last[uav_id] = _Observation(VehicleState(state), battery_s, now, remaining_route_need_s, detail)
+        self._refused.pop(uav_id, None)
+
+    def refused(self, uav_id: str, why: str, now: float) -> None:
+        """A status of ``uav_id`` was refused at ``now``: it is no report, but says why it is silent."""
+        first = self._refused.get(uav_id, (now, ""))[0]
+        self._refused[uav_id] = (first, why)
 
     def silent(self) -> list[str]:
         """Expected UAVs not heard from yet, sorted."""
@@ -93,11 +102,16 @@ class DropoutDetector:
             obs = self._last.get(uav_id)
             if uav_id in self._dropped or (obs is not None and obs.state == VehicleState.LANDED):
                 continue
+            refused = self._refused.get(uav_id)
             if obs is None:
                 waited = now - self.started
-                reason = f"never reported in {waited:.1f} s" if waited > self.startup_timeout_s else ""
+                reason = "" if waited <= self.startup_timeout_s else (
+                    f"every status refused for {waited:.1f} s: {refused[1]}" if refused
+                    else f"never reported in {waited:.1f} s")
             else:
                 reason = _reason(obs, now, self.status_timeout_s)
+                if reason.startswith("status silent") and refused:
+                    reason = f"every status refused for {now - obs.time:.1f} s: {refused[1]}"
             if reason:
                 self._dropped.add(uav_id)
                 found.append(Dropout(uav_id, reason))

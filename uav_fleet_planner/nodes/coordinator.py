@@ -52,6 +52,7 @@ from uav_fleet_msgs.srv import Replan
 
 from ..core.vehicle import TERMINAL_STATES, VehicleState
 from ..core.default_scenario import load_default_scenario
+from ..core.inputs import StatusVerdict
 from ..core.dropout import FLYING_ROUTE, DropoutDetector, LinkQuality, remaining_route_need
 from ..core.ledger import SensorLedger, SensorState
 from ..core.pipeline import PlannerSettings
@@ -163,6 +164,8 @@ class CoordinatorNode(Node):
         self._seen: dict[str, float] = {}  # uav id -> wall time of its latest status
         self.links = LinkQuality(LINK_WINDOW_S)  # each UAV link's status rate and longest gap
         self._returned: set[str] = set()  # dropped UAVs heard from again
+        self.notes: dict[str, str] = {}  # uav id -> what its latest status had left out or capped
+        self._capped_told: set[str] = set()  # UAVs whose battery above the endurance was logged
         self.short_of_battery: dict[str, int] = {}  # uav id -> plan whose route it was found short of battery for
         self.detector = DropoutDetector(
             self.status_timeout_s, float(self.get_parameter("startup_timeout_s").value), expected=self.uavs,
@@ -299,10 +302,14 @@ class CoordinatorNode(Node):
         self.publish_progress()
 
     def on_status(self, msg: UavStatus, uav: Uav) -> None:
-        problem = itf.check_status(msg, uav)
-        if problem:
-            self.get_logger().warning(f"ignoring status: {problem}", throttle_duration_sec=2.0)
+        known = {r.sensor_id for r in self.ledger.as_rows()}
+        used, verdict = itf.checked_status(msg, uav, self.latest.get(uav.id), known)
+        if used is None:
+            self.detector.refused(uav.id, verdict.refused, time.monotonic())
+            self.get_logger().warning(f"ignoring status: {verdict.refused}", throttle_duration_sec=2.0)
             return
+        self._note_fields(uav.id, verdict)
+        msg = used
         uav_id = msg.uav_id
         self._seen[uav_id] = time.monotonic()
         self.links.heard(uav_id, self._seen[uav_id])
@@ -340,6 +347,16 @@ class CoordinatorNode(Node):
                               self.route_need(msg) if checkable else None, msg.detail)
         if state in (VehicleState.FAILED, VehicleState.LOST) and uav_id not in self.dropped:
             self.check()  # dropped and re-planned now, not at the next check tick (up to 1/check_rate_hz later)
+
+    def _note_fields(self, uav_id: str, verdict: StatusVerdict) -> None:
+        """Report a status's fields left out (throttled) and a battery above the endurance
+        (logged once per UAV); both stay on the UAV link's diagnostics (WARN) while they last."""
+        for problem in verdict.problems:
+            self.get_logger().warning(f"field left out: {problem}", throttle_duration_sec=2.0)
+        if verdict.capped and uav_id not in self._capped_told:
+            self._capped_told.add(uav_id)
+            self.get_logger().warning(verdict.capped)
+        self.notes[uav_id] = "; ".join([*verdict.problems, *([verdict.capped] if verdict.capped else [])])
 
     def on_sensor_data(self, topic_uav: str, msg: SensorData) -> None:
         """An upload report: kept in the ledger with its bytes (only from the UAV's own topic)."""
@@ -605,10 +622,12 @@ class CoordinatorNode(Node):
             else:
                 rate, gap = self.links.quality(uav_id, now)
                 degraded = gap > self.status_timeout_s / 2
-                self.diagnostics.set(WARN if degraded else OK,
+                note = self.notes.get(uav_id, "")
+                self.diagnostics.set(WARN if degraded or note else OK,
                                      f"{VehicleState(status.state).name}, battery {status.battery_s:.0f} s, "
                                      f"status {now - seen:.1f} s ago, {rate:.1f}/s"
-                                     + (f": link degraded, statuses {gap:.1f} s apart" if degraded else ""),
+                                     + (f": link degraded, statuses {gap:.1f} s apart" if degraded else "")
+                                     + (f"; {note}" if note else ""),
                                      link=uav_id, plan_id=status.plan_id, rate_hz=round(rate, 2),
                                      longest_gap_s=round(gap, 2))
 

@@ -14,13 +14,14 @@ VOLATILE, depth 10.
 
 from __future__ import annotations
 
+import copy
 import math
 import os
 import signal
 import socket
 import sys
 import threading
-from typing import TYPE_CHECKING, Sequence
+from typing import TYPE_CHECKING, Iterable, Sequence
 
 from builtin_interfaces.msg import Time
 from geometry_msgs.msg import Point, Pose, PoseStamped, Quaternion
@@ -41,6 +42,7 @@ from uav_fleet_msgs.msg import (
 )
 
 from ..core.errors import ConfigError
+from ..core.inputs import StatusReading, StatusVerdict, battery_kept, check_status
 from ..core.plan import Plan
 from ..core.scenario import MAX_SENSORS, Scenario, Sensor, Uav
 from ..core.vehicle import FlightRoute, FlightWaypoint, VehicleState, VehicleStatus
@@ -292,24 +294,48 @@ def _finite(v: float) -> float:
     return float(v) if math.isfinite(v) else 0.0
 
 
-def check_status(msg: UavStatus, uav: Uav) -> str | None:
-    """Why a UavStatus message on ``uav``'s status topic is not to be used, or None when it is:
-    sent for another UAV, an unknown state, a non-finite pose, a battery outside
-    [0, endurance], or missed sensors without their reasons."""
-    if msg.uav_id != uav.id:
-        return f"status for {msg.uav_id!r} on {uav.id}'s topic"
-    try:
-        VehicleState(msg.state)
-    except ValueError:
-        return f"status of {uav.id}: unknown state {msg.state}"
+def status_reading(msg: UavStatus) -> StatusReading:
+    """The fields of a UavStatus that :func:`.core.inputs.check_status` looks at."""
     p = msg.pose.position
-    if not all(math.isfinite(v) for v in (p.x, p.y, p.z, msg.battery_s)):
-        return f"status of {uav.id}: non-finite pose or battery"
-    if not 0.0 <= msg.battery_s <= uav.endurance_s + 1e-6:
-        return f"status of {uav.id}: battery {msg.battery_s:g} s outside [0, {uav.endurance_s:g}]"
-    if len(msg.sensors_missed) != len(msg.missed_reasons):
-        return f"status of {uav.id}: {len(msg.sensors_missed)} missed sensors but {len(msg.missed_reasons)} reasons"
-    return None
+    return StatusReading(uav_id=msg.uav_id, state=int(msg.state), x=p.x, y=p.y, z=p.z, battery_s=msg.battery_s,
+                         sensors_collected=tuple(int(i) for i in msg.sensors_collected),
+                         sensors_missed=tuple(int(i) for i in msg.sensors_missed),
+                         missed_reasons=tuple(msg.missed_reasons))
+
+
+def checked_status(msg: UavStatus, uav: Uav, previous: UavStatus | None = None,
+                   known_sensors: Iterable[int] | None = None) -> tuple[UavStatus | None, StatusVerdict]:
+    """The status to use of ``msg`` received on ``uav``'s topic (None when the whole of it is
+    refused) and the verdict (:func:`.core.inputs.check_status`). A field that cannot be true
+    is taken from ``previous`` (the latest status used; else the UAV's start, or for the
+    battery its endurance); a battery above the endurance is planned as the endurance; sensor
+    ids not in ``known_sensors`` are left out."""
+    verdict = check_status(status_reading(msg), uav.id, uav.endurance_s, known_sensors)
+    if verdict.refused:
+        return None, verdict
+    if not (verdict.problems or verdict.capped):
+        return msg, verdict
+    out = copy.deepcopy(msg)
+    if not verdict.position_ok:
+        out.pose = copy.deepcopy(previous.pose) if previous is not None else Pose(
+            position=point(uav.start_x, uav.start_y), orientation=Quaternion(w=1.0))
+    if verdict.battery_s is not None:
+        out.battery_s = verdict.battery_s
+    else:
+        airborne = VehicleState(msg.state) not in (VehicleState.IDLE, VehicleState.LANDED)
+        out.battery_s = battery_kept(None if previous is None else previous.battery_s,
+                                     _stamp(previous) if previous is not None else 0.0, _stamp(msg), airborne,
+                                     uav.endurance_s)
+    unknown = set(verdict.unknown_sensors)
+    out.sensors_collected = [i for i in msg.sensors_collected if i not in unknown]
+    missed = list(zip(msg.sensors_missed, msg.missed_reasons)) if verdict.missed_ok else []
+    out.sensors_missed = [i for i, _ in missed if i not in unknown]
+    out.missed_reasons = [r for i, r in missed if i not in unknown]
+    return out, verdict
+
+
+def _stamp(msg: UavStatus) -> float:
+    return msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
 
 
 def run_node(node_class, name: str, config_errors: tuple[type[BaseException], ...] = (), args=None,

@@ -9,9 +9,11 @@ time-limited plan, the first re-plan included, is charged for loading or compili
 Every plan, and the sensors added or dead, are committed to its mission store before they are
 published: a restarted planner republishes its latest plan and numbers the next one after it.
 
-Input is checked where it enters: a status only from its own UAV's topic and with sane
-values; a sensor update (id free for ADDED, known and alive for DIED, fields in range, on the
-map) before it is staged; a re-plan request only with known UAV and sensor ids. Sensor updates
+Input is checked where it enters (:mod:`.core.inputs`): a status only from its own UAV's topic
+and with a known state, a field that cannot be true left out (the rest used), a battery above
+the endurance planned as the endurance; a sensor update (id free for ADDED, known and alive for DIED, fields in range, on the
+map) before it is staged; a re-plan request only with known UAV and sensor ids (its statuses
+checked as those on the topics). Sensor updates
 are batched: one re-plan when ``sensor_batch_s`` passes without another (or after
 ``MAX_BURST_S`` of a steady stream). A re-plan never gives work to a UAV that is out: dead in
 the current plan (out stays out), dropped by the request, or FAILED, LOST or LANDED by its
@@ -101,6 +103,7 @@ class PlannerNode(Node):
         self._staged_died: set[int] = set()
         self._burst = (0.0, 0.0)  # wall times of the first and the latest staged update
         self._refused = 0
+        self._capped_told: set[str] = set()  # UAVs whose battery above the endurance was reported
         self.clock_watch = ClockWatch(self)
 
         self.plan_out = PlanPublishers(self, self.uavs)
@@ -162,11 +165,17 @@ class PlannerNode(Node):
     # -- inputs ---------------------------------------------------------------------------
 
     def on_status(self, msg: UavStatus, uav: Uav) -> None:
-        problem = itf.check_status(msg, uav)
-        if problem:
-            self._refuse(f"ignoring status: {problem}")
+        used, verdict = itf.checked_status(msg, uav, self.latest_status.get(uav.id), self._known_sensors())
+        if used is None:
+            self._refuse(f"ignoring status: {verdict.refused}")
             return
-        self.latest_status[uav.id] = msg
+        for problem in verdict.problems:
+            self._refuse(f"field left out: {problem}")
+        if verdict.capped and uav.id not in self._capped_told:
+            self._capped_told.add(uav.id)
+            self.get_logger().warning(verdict.capped)
+            self.diagnostics.set(WARN, verdict.capped, link=uav.id)
+        self.latest_status[uav.id] = used
 
     def _refuse(self, what: str) -> None:
         """Log a refused input, throttled so that a flood writes a line a second, with the count."""
@@ -306,10 +315,12 @@ class PlannerNode(Node):
         for s in request.uav_states:
             if s.uav_id not in self.uavs:
                 return f"uav_states: unknown UAV id {s.uav_id!r}", {}
-            problem = itf.check_status(s, self.uavs[s.uav_id])
-            if problem:
-                return f"uav_states: {problem}", {}
-            statuses[s.uav_id] = s
+            used, verdict = itf.checked_status(s, self.uavs[s.uav_id], self.latest_status.get(s.uav_id),
+                                               self._known_sensors())
+            for problem in [verdict.refused] if used is None else verdict.problems:
+                self._refuse(f"re-plan request: uav_states: {problem}")
+            if used is not None:
+                statuses[s.uav_id] = used
         unknown = sorted(set(request.dropped_uav_ids) - set(self.uavs))
         if unknown:
             return f"dropped_uav_ids: unknown UAV id(s) {unknown}", {}
