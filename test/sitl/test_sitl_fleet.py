@@ -241,3 +241,40 @@ def test_a_frozen_proxy_holds_its_vehicle_on_resume_and_reports_nothing_it_did_n
     check_on_the_vehicle(m, v, "uav_1", last.plan_id)  # the empty route's mission, disarmed at the dock
     print(f"\nSITL x{v.speedup:g}, frozen proxy: frozen {resumed - frozen:.1f} s wall, {len(stalled)} sensors passed "
           f"and reported not read, modes after resume {modes}; landed at the dock on plan {last.plan_id}")
+
+
+SHORT = Path(__file__).parent / "fixtures" / "short_endurance.yaml"
+
+
+def test_a_pack_bigger_than_the_stated_endurance_flies_the_mission_to_the_end(ros_graph, sitl):
+    """The scenario states endurance_s 200, the SITL pack lasts ~360 s: the proxies report the
+    vehicle's battery (above 200 s), both vehicles fly the whole mission, nobody is dropped,
+    nothing is abandoned, and the planning used at most the endurance."""
+    sc = load_scenario(SHORT)
+    vehicles = {}
+    for i, u in enumerate(sc.uavs):
+        lat, lon = sc.to_geodetic(u.start_x, u.start_y)
+        vehicles[u.id] = sitl(i, i + 1, (lat, lon, sc.origin_alt))
+    pack_s = 360.0
+    m = SitlMission(ros_graph, SHORT, {u.id: [
+        Parameter("uav_id", value=u.id), Parameter("backend", value="mavlink"),
+        Parameter("connection", value=f"tcp:127.0.0.1:{vehicles[u.id].port}"), Parameter("target_system", value=i + 1),
+        Parameter("battery_capacity_s", value=pack_s)] for i, u in enumerate(sc.uavs)},
+        planner_params=[Parameter("mode", value="non_collaborative")])
+    batteries: dict[str, float] = {}
+    for u in m.uav_ids:
+        m.recorder.create_subscription(UavStatus, itf.uav_topic(u, "status"), lambda s: batteries.__setitem__(
+            s.uav_id, max(batteries.get(s.uav_id, 0.0), s.battery_s)), itf.STREAM)
+    coordinator = next(n for n in ros_graph.nodes if isinstance(n, CoordinatorNode))
+    assert ros_graph.spin_until(lambda: m.recorder.finished, 400), m.timeline
+    p = m.recorder.progress
+    nothing_pending(p)
+    assert not p.dropped_uavs and p.abandoned == 0 and p.collected == len(sc.sensors), p
+    assert all(batteries[u] > 200.0 for u in m.uav_ids), batteries  # the vehicles' own figure
+    assert all(coordinator.latest[u].battery_s <= 200.0 for u in m.uav_ids)
+    for u in m.uav_ids:
+        assert m.recorder.latest[u].state == UavStatus.LANDED, m.timeline
+        m.check_states_follow_the_vehicle(u)
+    print(f"\nSITL x{vehicles['uav_1'].speedup:g}, 2 vehicles, endurance_s 200 against a ~{pack_s:.0f} s pack: "
+          f"highest battery reported {max(batteries.values()):.0f} s; {p.collected}/{p.total} collected, plans "
+          f"{[q.plan_id for q in m.recorder.plans]}; mission {time.monotonic() - m.t0:.1f} s wall")
