@@ -8,6 +8,7 @@ find_package(geometry_msgs REQUIRED)
 find_package(builtin_interfaces REQUIRED)
 
 rosidl_generate_interfaces(${PROJECT_NAME}
+  "msg/Auth.msg"
   "msg/SensorNode.msg"
   "msg/CollectionPoint.msg"
   "msg/SensorNetwork.msg"

@@ -6,3 +6,4 @@ bool ok                        # true: the data arrived
 uint32 data_bytes              # bytes uploaded (0 when not ok)
 float64 upload_s               # duration of the upload (s)
 string reason                  # why not ok; empty when ok
+Auth auth                      # authentication tag (empty: unsigned)

@@ -4,3 +4,4 @@ uint8 DIED=1
 std_msgs/Header header         # stamp: when the change was seen
 uint8 event                    # ADDED or DIED
 SensorNode sensor              # for DIED only sensor.id is read
+Auth auth                      # authentication tag (empty: unsigned)

@@ -21,3 +21,4 @@ uint32[] sensors_collected     # cumulative: every sensor this UAV has read in t
 uint32[] sensors_missed        # cumulative: sensors whose upload failed
 string[] missed_reasons        # one per sensors_missed entry
 string detail                  # free text: why FAILED/LOST, what the vehicle does
+Auth auth                      # authentication tag (empty: unsigned)

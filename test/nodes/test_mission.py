@@ -109,8 +109,13 @@ def test_malformed_messages_and_unknown_ids_are_rejected_without_a_crash(ros_gra
     for msg in (bad_pose, UavStatus(uav_id="uav_9", state=UavStatus.EN_ROUTE, sensors_collected=[1]),
                 UavStatus(uav_id="uav_1", state=42), UavStatus(uav_id="uav_1", sensors_collected=[9999])):
         pub.publish(msg)
+    ros_graph.spin_until(lambda: coordinator.ledger.get(1).state == SensorState.COLLECTED, timeout=5)
     ros_graph.spin_for(0.5)
-    assert coordinator.ledger.counts() == before and "uav_9" not in coordinator.latest
+    # a NaN pose leaves the rest of its status in use (sensor 1 read); nothing else counts
+    assert coordinator.ledger.get(1).state == SensorState.COLLECTED and coordinator.ledger.get(1).uav_id == "uav_1"
+    after = coordinator.ledger.counts()
+    assert after["collected"] == before["collected"] + 1 and after["abandoned"] == before["abandoned"]
+    assert "uav_9" not in coordinator.latest
     assert "uav_1" not in planner.latest_status or planner.latest_status["uav_1"].state != 42
     client = probe.create_client(Replan, itf.REPLAN_SERVICE)
     assert client.wait_for_service(timeout_sec=5)

@@ -64,6 +64,7 @@ from ..core.search.settings import Mode, SearchSettings
 from ..mission_store import StoreError, UploadRecord
 from . import interfaces as itf
 from .diagnostics import DIAGNOSTICS, ERROR, OK, WARN, Diagnostics
+from .auth import PARAMETERS as AUTH_PARAMETERS, MessageAuth
 from .parameters import Param, declare
 from .plan_io import PlanPublishers, fleet_state, plan_from_msg
 from .sim_time import ClockWatch
@@ -125,7 +126,7 @@ class CoordinatorNode(Node):
               read_only=False),
         Param("replan_margin_s", 60.0, "Battery (s) held back per airborne UAV in a fallback re-plan for the "
               "flight while it is computed and sent (as the planner's)", 0.0, 3600.0, read_only=False),
-    )
+    ) + AUTH_PARAMETERS
 
     def __init__(self, **kwargs) -> None:
         super().__init__("coordinator", **kwargs)
@@ -184,6 +185,7 @@ class CoordinatorNode(Node):
                                    f"dropped {sorted(self.dropped) or 'none'}")
 
         self.diagnostics = Diagnostics(self)
+        self.auth = MessageAuth(self, self.diagnostics)
         self.clock_watch = ClockWatch(self)
         self.progress_pub = self.create_publisher(MissionProgress, itf.FLEET_PROGRESS, itf.LATCHED)
         self.create_subscription(FleetPlan, itf.FLEET_PLAN, self.on_plan, itf.PLANS_IN)
@@ -231,11 +233,12 @@ class CoordinatorNode(Node):
         """The network as the planner last published it: sensors that joined go into the ledger;
         those and the dead ones are kept for a fallback re-plan."""
         known = {s.id for s in self.scenario.sensors}
-        try:
-            added = [replace(itf.sensor_from_msg(s), alive=bool(s.alive)) for s in msg.sensors if s.id not in known]
-        except ValueError as e:
-            self.get_logger().error(f"ignoring fleet/network: {e}")
-            return
+        added = []
+        for s in (s for s in msg.sensors if s.id not in known):
+            try:
+                added.append(replace(itf.sensor_from_msg(s), alive=bool(s.alive)))
+            except ValueError as e:  # that sensor only: the rest of the network stands
+                self.get_logger().error(f"fleet/network: ignoring sensor {s.id}: {e}", throttle_duration_sec=2.0)
         died = sorted(int(s.id) for s in msg.sensors if s.id in known and not s.alive)
         for s in msg.sensors:
             if self.ledger.add_sensor(s.id):
@@ -302,6 +305,8 @@ class CoordinatorNode(Node):
         self.publish_progress()
 
     def on_status(self, msg: UavStatus, uav: Uav) -> None:
+        if self.auth.refused(itf.uav_topic(uav.id, "status"), msg):
+            return
         known = {r.sensor_id for r in self.ledger.as_rows()}
         used, verdict = itf.checked_status(msg, uav, self.latest.get(uav.id), known)
         if used is None:
@@ -360,7 +365,7 @@ class CoordinatorNode(Node):
 
     def on_sensor_data(self, topic_uav: str, msg: SensorData) -> None:
         """An upload report: kept in the ledger with its bytes (only from the UAV's own topic)."""
-        if msg.uav_id != topic_uav or not msg.ok:
+        if self.auth.refused(itf.uav_topic(topic_uav, "sensor_data"), msg) or msg.uav_id != topic_uav or not msg.ok:
             return
         t = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
         try:
@@ -564,7 +569,7 @@ class CoordinatorNode(Node):
             reason="; ".join(f"{u}: {r}" for u, r in sorted(self.dropped.items())) or "a route to shorten or re-check",
         )
         self._replan_started = time.monotonic()
-        self._replan_future = self.replan_client.call_async(request)
+        self._replan_future = self.replan_client.call_async(self.auth.sign(request))
         self._replan_future.add_done_callback(self.on_replan_done)
 
     def on_replan_done(self, future) -> None:

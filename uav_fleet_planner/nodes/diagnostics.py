@@ -27,9 +27,10 @@ class Diagnostics:
         self._pub = node.create_publisher(DiagnosticArray, DIAGNOSTICS, 10)
         node.create_timer(period_s, self.publish, clock=Clock(clock_type=ClockType.STEADY_TIME))
 
-    def set(self, level: bytes, message: str, link: str = "", **values: object) -> None:
-        """Set the node's status (``link`` empty) or that of the link to UAV ``link``."""
-        name = f"{self.name}: {link} link" if link else self.name
+    def set(self, level: bytes, message: str, link: str = "", part: str = "", **values: object) -> None:
+        """Set the node's status (``link`` and ``part`` empty), that of the link to UAV ``link``,
+        or that of a ``part`` of the node (e.g. ``authentication``)."""
+        name = f"{self.name}: {link} link" if link else f"{self.name}: {part}" if part else self.name
         before = self._statuses.get(name)
         self._statuses[name] = DiagnosticStatus(
             level=level, name=name, message=message, hardware_id=link,

@@ -50,6 +50,7 @@ from ..core.search.settings import Algorithm, Mode, SearchSettings
 from ..core.vehicle import VehicleState
 from ..mission_store import StoreError
 from . import interfaces as itf
+from .auth import PARAMETERS as AUTH_PARAMETERS, MessageAuth
 from .campaign import PARAMETERS as CAMPAIGN_PARAMETERS, CampaignRunner
 from .diagnostics import OK, WARN, Diagnostics
 from .parameters import Param, declare
@@ -86,7 +87,7 @@ class PlannerNode(Node):
         Param("f_c", _DEFAULT.f_c, "DE crossover factor F_c (next re-plan)", 0.0, 1.0, read_only=False),
         Param("sensor_batch_s", 0.25, "Wall seconds without a sensor update that end a burst and re-plan it",
               0.0, 10.0, read_only=False),
-    ) + CAMPAIGN_PARAMETERS
+    ) + CAMPAIGN_PARAMETERS + AUTH_PARAMETERS
 
     def __init__(self, **kwargs) -> None:
         super().__init__("planner", **kwargs)
@@ -99,6 +100,7 @@ class PlannerNode(Node):
         self.added: list[Sensor] = [Sensor(**s) for s in self.store.get("added", [])]
         self.died: set[int] = set(self.store.get("died", []))
         self.diagnostics = Diagnostics(self)
+        self.auth = MessageAuth(self, self.diagnostics)
         self._staged_added: dict[int, Sensor] = {}  # validated updates waiting for the batch re-plan
         self._staged_died: set[int] = set()
         self._burst = (0.0, 0.0)  # wall times of the first and the latest staged update
@@ -165,6 +167,8 @@ class PlannerNode(Node):
     # -- inputs ---------------------------------------------------------------------------
 
     def on_status(self, msg: UavStatus, uav: Uav) -> None:
+        if self.auth.refused(itf.uav_topic(uav.id, "status"), msg):
+            return
         used, verdict = itf.checked_status(msg, uav, self.latest_status.get(uav.id), self._known_sensors())
         if used is None:
             self._refuse(f"ignoring status: {verdict.refused}")
@@ -183,6 +187,8 @@ class PlannerNode(Node):
         self.get_logger().warning(f"{what} ({self._refused} inputs refused so far)", throttle_duration_sec=1.0)
 
     def on_sensor_update(self, msg: SensorNetworkUpdate) -> None:
+        if self.auth.refused(itf.FLEET_SENSOR_UPDATES, msg):
+            return
         burst_on = self._staged
         problem = self._stage(msg)
         if problem:
@@ -275,6 +281,10 @@ class PlannerNode(Node):
 
     def on_replan(self, request: Replan.Request, response: Replan.Response) -> Replan.Response:
         started = time.monotonic()
+        why = self.auth.refused(itf.REPLAN_SERVICE, request)
+        if why:
+            response.success, response.message = False, f"refused: authentication {why}"
+            return response
         problem, statuses = self._check_request(request)
         if problem:
             response.success, response.message = False, problem

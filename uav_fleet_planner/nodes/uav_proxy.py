@@ -62,6 +62,7 @@ from ..mission_store import StoreError
 from . import interfaces as itf
 from .diagnostics import ERROR, OK, WARN, Diagnostics
 from .interfaces import LATCHED, STREAM, flight_route, header, point, proxy_topic, status_msg
+from .auth import PARAMETERS as AUTH_PARAMETERS, MessageAuth
 from .parameters import Param, declare
 from .sim_time import ClockWatch
 from .state import close_node_store, open_node_store
@@ -156,7 +157,7 @@ class UavProxyNode(Node):
         Param("stall_s", 2.0, "Wall seconds between timer ticks that count as a stall", 0.01, 3600.0),
         Param("stall_hold_s", 5.0, "After a stall or restart, longest hold (wall s) until a route message has "
               "been read", 0.0, 3600.0),
-    )
+    ) + AUTH_PARAMETERS
 
     def _declare_and_check(self) -> None:
         values = declare(self, self.PARAMETERS)
@@ -192,6 +193,7 @@ class UavProxyNode(Node):
         self._last_tick: float | None = None
         self._restore()
         self.diagnostics = Diagnostics(self)
+        self.auth = MessageAuth(self)
         self.clock_watch = ClockWatch(self)
 
         topic = partial(proxy_topic, self.get_namespace(), uav_id)
@@ -407,7 +409,7 @@ class UavProxyNode(Node):
         stamp = stamp_of(now)
         # the plan the vehicle flies: a route still being uploaded is not yet the vehicle's
         plan_id = status.plan_id if status.plan_id is not None else self._route.plan_id if self._route else 0
-        msg = status_msg(status, plan_id, stamp)
+        msg = self.auth.sign(status_msg(status, plan_id, stamp))
         self.status_pub.publish(msg)
         self.pose_pub.publish(PoseStamped(header=msg.header, pose=Pose(
             position=point(status.x, status.y, status.z), orientation=Quaternion(w=1.0))))
@@ -433,13 +435,13 @@ class UavProxyNode(Node):
         uploads = self.outcomes.new(self.backend, status, self.now_s())
         for up in uploads:
             cp_id = self._cp_of.get(up.sensor_id, 0)
-            self.hello_pub.publish(SensorHello(
+            self.hello_pub.publish(self.auth.sign(SensorHello(
                 header=header(stamp_of(up.t - up.upload_s)), uav_id=self.uav_id, sensor_id=up.sensor_id,
-                cp_id=cp_id))
-            self.data_pub.publish(SensorData(
+                cp_id=cp_id)))
+            self.data_pub.publish(self.auth.sign(SensorData(
                 header=header(stamp_of(up.t)), uav_id=self.uav_id, sensor_id=up.sensor_id, ok=bool(up.ok),
                 data_bytes=min(_UINT32_MAX, max(0, int(round(up.data_bytes)))), upload_s=float(up.upload_s),
-                reason=up.reason))
+                reason=up.reason)))
             if up.ok:  # one call site per severity: rclpy forbids changing it between calls
                 self.get_logger().debug(f"sensor {up.sensor_id} at cp {cp_id}: {int(up.data_bytes)} bytes "
                                         f"in {up.upload_s:.1f} s")
