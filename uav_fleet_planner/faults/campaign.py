@@ -8,7 +8,11 @@ listens to ``/fleet/progress``, ``/fleet/plan``, every ``/<uav>/status`` and ``s
 ``/clock`` and ``/diagnostics``: *collected twice* counts sensors that two UAVs report read,
 *recovery* is the wall time from the fault to the graph being whole again (the restarted node
 heard, or the re-plan published), *reads not in the ledger* counts (sensor, UAV) reads that the
-coordinator's mission store has no upload record of.
+coordinator's mission store has no upload record of. Every row's graph signs and checks its
+mission traffic with a fleet key generated for the campaign (the observer signs its own sensor
+updates and re-plan calls as an operator would); the note names what each node refused by
+authentication (from its ``/diagnostics``). A forged status or re-plan request, or a replay,
+is held when the mission ends as the fault-free row does: nobody dropped for it.
 
 UDP loss uses ``iptables -m statistic`` on ``lo`` and only inside a network namespace that has
 nothing but loopback (the one ``scripts/loopback.sh`` makes); DDS is then held to UDPv4
@@ -20,6 +24,7 @@ from __future__ import annotations
 
 import os
 import re
+import secrets
 import shutil
 import signal
 import subprocess
@@ -35,20 +40,26 @@ from diagnostic_msgs.msg import DiagnosticArray
 from rclpy.context import Context
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
+from rclpy.parameter import Parameter
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 
-from uav_fleet_msgs.msg import FleetPlan, MissionProgress, SensorData, SensorNetworkUpdate, SensorNode, UavStatus
+from uav_fleet_msgs.msg import Auth, FleetPlan, MissionProgress, SensorData, SensorNetworkUpdate, SensorNode, UavStatus
 from uav_fleet_msgs.srv import Replan
 
+from ..core.auth import FleetKey, KeyRing, Signer, generate_key_file
 from ..mission_store import MissionStore
 from ..nodes import interfaces as itf
+from ..nodes.auth import PARAMETERS as AUTH_PARAMETERS, MessageAuth, _payload
+from ..nodes.parameters import declare
 
 UAVS = ("uav_1", "uav_2", "uav_3", "uav_4")
 NODE_KINDS = ("sim_clock", "planner", "coordinator", *UAVS)
 TRANSPORTS = "FASTDDS_BUILTIN_TRANSPORTS"
 #: DE generations of the first plan: the campaign is about faults, not the last percent of the plan.
 GENERATIONS = 20
+#: ``detail`` of the campaign's forged statuses (the observer leaves them out of its counts).
+FORGED = "forged"
 AIRBORNE = (UavStatus.TAKING_OFF, UavStatus.EN_ROUTE, UavStatus.COLLECTING, UavStatus.RETURNING)
 
 
@@ -73,8 +84,12 @@ def loopback_only() -> bool:
 class Observer(Node):
     """What the campaign sees of the graph: progress, plans, statuses, uploads, clock, diagnostics."""
 
-    def __init__(self, **kwargs) -> None:
-        super().__init__("fault_observer", **kwargs)
+    def __init__(self, key_file: str = "", **kwargs) -> None:
+        super().__init__("fault_observer", parameter_overrides=[Parameter("key_file", value=key_file)], **kwargs)
+        declare(self, AUTH_PARAMETERS)
+        self.auth = MessageAuth(self)  # the operator: signs its sensor updates and re-plan calls
+        self.genuine: dict[str, UavStatus] = {}  # uav id -> its latest status as received (signed)
+        self.auth_refused: dict[str, dict[str, str]] = {}  # node -> refused_<kind> -> count, from /diagnostics
         self.progress: MissionProgress | None = None
         self.progress_wall = 0.0
         self.plans: list[tuple[float, int]] = []  # (wall, plan id)
@@ -93,6 +108,7 @@ class Observer(Node):
                                      lambda m, u=uav_id: self.on_data(u, m), itf.STREAM)
         self.updates = self.create_publisher(SensorNetworkUpdate, itf.FLEET_SENSOR_UPDATES, 10)
         self.status_pub = self.create_publisher(UavStatus, itf.uav_topic("uav_1", "status"), itf.STREAM)
+        self.uav_2_status = self.create_publisher(UavStatus, itf.uav_topic("uav_2", "status"), itf.STREAM)
         self.replan = self.create_client(Replan, itf.REPLAN_SERVICE)
 
     def note(self, event: str) -> None:
@@ -118,10 +134,14 @@ class Observer(Node):
     def on_diagnostics(self, msg: DiagnosticArray) -> None:
         for s in msg.status:
             self.note(f"diag:{s.name}")
+            if s.name.endswith(": authentication"):
+                self.auth_refused[s.name.rsplit(":", 1)[0]] = {v.key: v.value for v in s.values
+                                                              if v.key.startswith("refused_")}
 
     def on_status(self, topic_uav: str, msg: UavStatus) -> None:
-        if msg.uav_id != topic_uav:
+        if msg.uav_id != topic_uav or msg.detail == FORGED:
             return  # the campaign's own poisoned statuses
+        self.genuine[topic_uav] = msg
         self.note(f"status:{topic_uav}")
         for sid in msg.sensors_collected:
             self.read_by.setdefault(int(sid), set()).add(topic_uav)
@@ -140,13 +160,16 @@ class Graph:
     """The graph's processes for one mission: start, kill -9, freeze, resume, restart each node."""
 
     def __init__(self, mission_id: str, state_dir: str, time_scale: float, extra: dict[str, list[str]],
-                 env: dict[str, str], log_dir: Path) -> None:
+                 env: dict[str, str], log_dir: Path, key_file: str = "") -> None:
         self.mission_id, self.state_dir, self.time_scale = mission_id, state_dir, time_scale
+        self.key_file = key_file
         self.extra, self.env, self.log_dir = extra, env, log_dir
         self.procs: dict[str, subprocess.Popen] = {}
 
     def command(self, kind: str) -> list[str]:
         common = ["-p", f"mission_id:={self.mission_id}", "-p", f"state_dir:={self.state_dir}"]
+        if kind != "sim_clock" and self.key_file:
+            common += ["-p", f"key_file:={self.key_file}"]
         if kind == "sim_clock":
             return [executable("sim_clock"), "--ros-args", *common, "-p", f"time_scale:={self.time_scale}"]
         common += ["-p", "use_sim_time:=true"]
@@ -207,12 +230,13 @@ class Row:
     recovery_s: float | None = None
     note: str = ""
     expected_unfinished: bool = False  # the fault leaves nobody to finish the mission
+    held: bool | None = None  # a forgery or replay: refused by authentication and nobody dropped
 
     @property
     def bad(self) -> bool:
         """A sensor collected twice, or where the mission should have finished: one pending,
         assigned, ended "mission ended" or read without an upload in the ledger."""
-        return self.twice > 0 or (not self.expected_unfinished and (
+        return self.twice > 0 or self.held is False or (not self.expected_unfinished and (
             self.pending != 0 or self.assigned != 0 or self.unrecorded > 0 or self.abandoned["mission ended"] > 0))
 
 
@@ -227,6 +251,7 @@ class Fault:
     extra: dict[str, list[str]] = field(default_factory=dict)  # per node kind, more --ros-args
     loss: float = 0.0  # UDP loss probability on lo
     finishes: bool = True  # False: the fault leaves nobody able to finish the mission
+    forgery: bool = False  # True: held only when authentication refuses it and nobody is dropped
 
 
 def _after(seconds: float, then: Callable[[], None], spin: Callable[[float], None]) -> None:
@@ -247,7 +272,7 @@ def _add(obs: Observer, sensor_id: int, x: float, y: float) -> None:
     node = SensorNode(id=sensor_id, priority=80.0, buffer_fill=0.5, residual_energy=1.0, alive=True,
                       data_bytes=500_000)
     node.position.x, node.position.y = x, y
-    obs.updates.publish(SensorNetworkUpdate(event=SensorNetworkUpdate.ADDED, sensor=node))
+    obs.updates.publish(obs.auth.sign(SensorNetworkUpdate(event=SensorNetworkUpdate.ADDED, sensor=node)))
 
 
 def faults(spin: Callable[[float], None]) -> list[Fault]:
@@ -297,9 +322,9 @@ def faults(spin: Callable[[float], None]) -> list[Fault]:
         return ""
 
     def wrong_topic(g: Graph, obs: Observer) -> str:
-        msg = UavStatus(uav_id="uav_2", state=UavStatus.FAILED, battery_s=100.0, detail="forged")
+        msg = UavStatus(uav_id="uav_2", state=UavStatus.FAILED, battery_s=100.0, detail=FORGED)
         for _ in range(5):
-            obs.status_pub.publish(msg)
+            obs.status_pub.publish(obs.auth.sign(msg))  # signed: the id check refuses it
             spin(0.05)
         return ""
 
@@ -308,12 +333,38 @@ def faults(spin: Callable[[float], None]) -> list[Fault]:
             return "no /planner/replan"
         answers = []
         for _ in range(2):
-            future = obs.replan.call_async(Replan.Request(collected_sensor_ids=[13, 999_999], reason="forged"))
-            deadline = time.monotonic() + 10
-            while not future.done() and time.monotonic() < deadline:
-                spin(0.05)
-            answers.append("refused" if future.done() and not future.result().success else "accepted")
-        return "forged re-plans " + "/".join(answers)
+            answers.append(_call(obs, obs.auth.sign(Replan.Request(collected_sensor_ids=[13, 999_999],
+                                                                    reason="bogus")), spin))
+        return "re-plans naming unknown sensors " + "/".join(answers)
+
+    def forged_status(g: Graph, obs: Observer) -> str:
+        """FAILED on uav_2's own topic, signed with a key the fleet does not hold."""
+        forger = Signer(KeyRing((FleetKey(obs.auth.signer.ring.signing.key_id, secrets.token_bytes(32)),)),
+                        "/uav_2/uav_proxy")
+        for _ in range(5):
+            msg = UavStatus(uav_id="uav_2", state=UavStatus.FAILED, battery_s=100.0, detail=FORGED)
+            key_id, sender, ts, counter = forger.fields()
+            msg.auth = Auth(key_id=key_id, sender=sender, timestamp_ns=ts, counter=counter)
+            msg.auth.tag = list(forger.tag(_payload(msg)))
+            obs.uav_2_status.publish(msg)
+            spin(0.05)
+        return ""
+
+    def forged_replan(g: Graph, obs: Observer) -> str:
+        """A re-plan dropping uav_2, unsigned."""
+        if not obs.replan.wait_for_service(timeout_sec=5):
+            return "no /planner/replan"
+        return "forged re-plan " + _call(obs, Replan.Request(dropped_uav_ids=["uav_2"], reason=FORGED), spin)
+
+    def replay(g: Graph, obs: Observer) -> str:
+        """uav_2's genuine statuses of the last second, published again 20 times."""
+        kept = obs.genuine.get("uav_2")
+        if kept is None:
+            return "no status of uav_2 to replay"
+        for _ in range(20):
+            obs.uav_2_status.publish(kept)
+            spin(0.05)
+        return ""
 
     def burst(g: Graph, obs: Observer) -> str:
         for i in range(10_000):
@@ -342,7 +393,19 @@ def faults(spin: Callable[[float], None]) -> list[Fault]:
         Fault("/uav_1/status saying uav_2 FAILED", wrong_topic),
         Fault("re-plan calls naming unknown sensors", bogus_replan),
         Fault("10,000 sensor ADDs in a burst", burst, _replanned),
+        Fault("forged FAILED status on /uav_2/status (wrong key)", forged_status, forgery=True),
+        Fault("forged re-plan request (unsigned) dropping uav_2", forged_replan, forgery=True),
+        Fault("uav_2's genuine status replayed 20 times", replay, forgery=True),
     ]
+
+
+def _call(obs: Observer, request: Replan.Request, spin: Callable[[float], None]) -> str:
+    """Call the re-plan service: "refused", "accepted" or "unanswered"."""
+    future = obs.replan.call_async(request)
+    deadline = time.monotonic() + 10
+    while not future.done() and time.monotonic() < deadline:
+        spin(0.05)
+    return "unanswered" if not future.done() else "accepted" if future.result().success else "refused"
 
 
 def _reason_kind(reason: str) -> str:
@@ -382,6 +445,15 @@ def run_row(fault: Fault, spin_for, obs: Observer, graph: Graph, inject_after: f
     if twice:
         row.note = (row.note + "; " if row.note else "") + "read twice: " + ", ".join(
             f"{sid} by {' and '.join(u)}" for sid, u in list(twice.items())[:4])
+    refused = "; ".join(f"{node} " + ", ".join(f"{k.removeprefix('refused_')} {n}" for k, n in sorted(kinds.items()))
+                        for node, kinds in sorted(obs.auth_refused.items()) if kinds)
+    if refused:
+        row.note = (row.note + "; " if row.note else "") + "refused: " + refused
+    if fault.forgery:
+        dropped = list(p.dropped_uavs) if p is not None else []
+        row.held = bool(refused) and not dropped
+        row.note = (row.note + "; " if row.note else "") + ("held" if row.held else "NOT held") + (
+            f" (dropped: {', '.join(dropped)})" if dropped else "")
     row.expected_unfinished = not fault.finishes
     if not fault.finishes and not row.finished:
         row.note = (row.note + "; " if row.note else "") + "nobody left to finish it (expected)"
@@ -392,6 +464,8 @@ def run_campaign(time_scale: float, inject_after: float, row_timeout: float, sel
                  log_dir: Path) -> list[Row]:
     """Every selected row (``select``: comma-separated substrings of the fault names; empty: all)."""
     state_dir = tempfile.mkdtemp(prefix="uav_faults_")
+    key_file = os.path.join(state_dir, "fleet.key")  # every row's graph signs and checks its traffic
+    generate_key_file(key_file, "faults")
     log_dir.mkdir(parents=True, exist_ok=True)
     rows: list[Row] = []
     spin_holder: dict[str, Callable[[float], None]] = {}
@@ -414,11 +488,11 @@ def run_campaign(time_scale: float, inject_after: float, row_timeout: float, sel
         startup = [] if fault.loss else ["-p", "startup_timeout_s:=6.0"]
         extra.setdefault("coordinator", []).extend(["-p", "status_timeout_s:=1.5", *startup, *margin])
         extra.setdefault("planner", []).extend([*margin, "-p", f"generations:={GENERATIONS}"])
-        graph = Graph(f"faults-{i:02d}-{os.getpid()}", state_dir, time_scale, extra, env, log_dir)
+        graph = Graph(f"faults-{i:02d}-{os.getpid()}", state_dir, time_scale, extra, env, log_dir, key_file)
         context = Context()
         rclpy.init(context=context)
         executor = SingleThreadedExecutor(context=context)
-        obs = Observer(context=context)
+        obs = Observer(key_file, context=context)
         executor.add_node(obs)
 
         def spin_for(seconds: float, executor=executor) -> None:

@@ -13,11 +13,13 @@ defaults, for both argparse and ``DeclareLaunchArgument``.
 from __future__ import annotations
 
 import math
+import tempfile
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import yaml
 
+from ..core.auth import generate_key_file
 from ..core.default_scenario import load_default_scenario
 from ..core.scenario import Scenario, ScenarioError, load_scenario, save_scenario
 
@@ -41,6 +43,8 @@ ARGUMENTS = (
     ("resume", "false", "true: carry on the saved state of mission_id; false: start that mission afresh"),
     ("web_port", "8080", "port of the web_view operator page, http://127.0.0.1:PORT/ (0 = any free port)"),
     ("no_web", "false", "true: start no web_view"),
+    ("key_file", "auto", "fleet key file given to every node (mission traffic signed and checked); auto = a fresh "
+                         "key generated for this run; none = unsigned"),
 )
 _FAULT_KINDS = {"fail": "fail_at_s", "battery": "battery_fault_at_s", "link": "link_lost_at_s"}
 
@@ -77,6 +81,7 @@ class FleetArgs:
     mission_id: str = ""  # "" = the nodes' default mission id
     new_mission: bool = False  # every node forgets its earlier state of mission_id
     web_port: int | None = None  # a web_view on this port (0 = any free one); None = no web_view
+    key_file: str = "auto"  # the nodes' fleet key file; "auto" = generated for the run, "none" = unsigned
 
     def __post_init__(self) -> None:
         if self.backend not in BACKENDS:
@@ -99,7 +104,7 @@ class FleetArgs:
                    record=v["record"], seed=_number(int, "seed", v["seed"]), namespace=v["namespace"].strip("/"),
                    mission_id=v["mission_id"], new_mission=not _boolean("resume", v["resume"]),
                    web_port=None if _boolean("no_web", v["no_web"]) else _number(int, "web_port", v["web_port"]),
-                   **fixed)
+                   key_file=v["key_file"], **fixed)
 
 
 def _ids(text: str) -> tuple[str, ...]:
@@ -208,12 +213,22 @@ def _sitl_node_parameters(args: FleetArgs, name: str) -> dict:
     return sitl_section(args.sitl_config, f"/{name}") if args.backend == "mavlink" else {}
 
 
+def run_key_file(key_file: str) -> str:
+    """The key file the nodes get: ``key_file``, a fresh one for ``auto``, "" (unsigned) for ``none``."""
+    if key_file == "auto":
+        path = Path(tempfile.mkdtemp(prefix="uav_fleet_key_")) / "fleet.key"
+        generate_key_file(path, "run")
+        return str(path)
+    return "" if key_file in ("", "none") else key_file
+
+
 def fleet_nodes(args: FleetArgs, scenario: Scenario, scenario_file: str) -> list[NodeEntry]:
     """Every node of the fleet, in start order (the recorder first, so it misses nothing and is
     stopped last); ``scenario_file`` is what the nodes read (:func:`fleet_scenario_file`)."""
     ids = flown_uavs(args, scenario)
     sim = args.backend == "sim"
-    common = {"use_sim_time": sim, "scenario_file": scenario_file,
+    key_file = run_key_file(args.key_file)
+    common = {"use_sim_time": sim, "scenario_file": scenario_file, **({"key_file": key_file} if key_file else {}),
               **({"mission_id": args.mission_id, "new_mission": args.new_mission} if args.mission_id else {})}
     ns = args.namespace
     nodes = [NodeEntry("recorder", "recorder", ns, {**common, "bag_path": args.record})] if args.record else []
