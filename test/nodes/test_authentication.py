@@ -150,3 +150,28 @@ def test_the_fleet_with_a_key_flies_the_mission_as_before(ros_graph) -> None:
     assert all(n.auth.enabled and n.auth.verifier.accepted > 0 and not n.auth.verifier.refused for n in checked)
     p = recorder.progress
     assert p.pending == 0 and p.assigned == 0 and p.collected == p.total and not p.dropped_uavs
+
+
+def test_the_tag_survives_the_wire_float32_rounding_and_cdr_padding_included(key_file) -> None:
+    """What the receiver gets (float32 fields rounded, CDR padding whatever it was) verifies."""
+    import rclpy
+    from rclpy.serialization import deserialize_message, serialize_message
+
+    context = rclpy.context.Context()
+    rclpy.init(context=context)
+    try:
+        node = Node("wire", context=context, parameter_overrides=[Parameter("key_file", value=key_file)])
+        declare(node, PARAMETERS)
+        sender, receiver = MessageAuth(node), MessageAuth(node)
+        for i in range(200):
+            msg = UavStatus(uav_id="uav_1", state=i % 8, battery_s=1199.9 - i / 7, battery_pct=99.99459282557169 - i / 3,
+                            sensors_collected=list(range(i % 5)), missed_reasons=["é" * (i % 3)],
+                            sensors_missed=[7] if i % 3 else [])
+            got = deserialize_message(serialize_message(sender.sign(msg)), UavStatus)
+            assert receiver.refused("uav_1/status", got) is None, i
+        got.battery_s += 1.0
+        got.auth.counter += 1
+        assert receiver.refused("uav_1/status", got).startswith("wrong")
+        node.destroy_node()
+    finally:
+        context.try_shutdown()

@@ -52,13 +52,19 @@ def _call(ros_graph, probe: Node, request: Replan.Request) -> Replan.Response:
     return future.result()
 
 
-def test_a_status_on_another_uavs_topic_grounds_nobody(ros_graph, planner, probe) -> None:
-    """/uav_1/status saying uav_2 FAILED is refused by both nodes; an unknown state too."""
+def _coordinator_and_uav_1_status(ros_graph, probe: Node):
+    """A coordinator with plan 0 applied, and a publisher on /uav_1/status that it and the planner hear."""
     coordinator = ros_graph.add(CoordinatorNode(context=ros_graph.context, parameter_overrides=[
         Parameter("scenario_file", value=SCENARIO)]))
     assert ros_graph.spin_until(lambda: coordinator.ledger.plan_id == 0, timeout=10)
     pub = probe.create_publisher(UavStatus, itf.uav_topic("uav_1", "status"), itf.STREAM)
     assert ros_graph.spin_until(lambda: pub.get_subscription_count() >= 2, timeout=20)
+    return coordinator, pub
+
+
+def test_a_status_on_another_uavs_topic_grounds_nobody(ros_graph, planner, probe) -> None:
+    """/uav_1/status saying uav_2 FAILED is refused by both nodes; an unknown state too."""
+    coordinator, pub = _coordinator_and_uav_1_status(ros_graph, probe)
     refused = planner._refused
     pub.publish(UavStatus(uav_id="uav_2", state=UavStatus.FAILED, battery_s=500.0))
     pub.publish(UavStatus(uav_id="uav_1", state=200, battery_s=500.0))
@@ -79,13 +85,9 @@ def test_a_battery_above_the_endurance_is_planned_as_the_endurance_and_reported_
         ros_graph, planner, probe, capfd) -> None:
     """A bigger pack than the scenario states: the status is used (position, state, collected),
     the battery planned as 1200 s, one WARN line per node and the note on /diagnostics."""
-    coordinator = ros_graph.add(CoordinatorNode(context=ros_graph.context, parameter_overrides=[
-        Parameter("scenario_file", value=SCENARIO)]))
-    assert ros_graph.spin_until(lambda: coordinator.ledger.plan_id == 0, timeout=10)
+    coordinator, pub = _coordinator_and_uav_1_status(ros_graph, probe)
     seen: list[DiagnosticStatus] = []
     _diagnostics(probe, seen)
-    pub = probe.create_publisher(UavStatus, itf.uav_topic("uav_1", "status"), itf.STREAM)
-    assert ros_graph.spin_until(lambda: pub.get_subscription_count() >= 2, timeout=20)
     capfd.readouterr()
     coordinator.set_parameters([Parameter("status_timeout_s", value=60.0)])  # no drop while the test looks
     sensor = planner.plans[0].uav("uav_1").sensor_ids[0]
@@ -113,11 +115,7 @@ def test_a_battery_above_the_endurance_is_planned_as_the_endurance_and_reported_
 
 def test_a_bad_field_leaves_the_rest_of_a_status_in_use(ros_graph, planner, probe) -> None:
     """A NaN battery or position: the previous battery, position kept; state and reads used."""
-    coordinator = ros_graph.add(CoordinatorNode(context=ros_graph.context, parameter_overrides=[
-        Parameter("scenario_file", value=SCENARIO)]))
-    assert ros_graph.spin_until(lambda: coordinator.ledger.plan_id == 0, timeout=10)
-    pub = probe.create_publisher(UavStatus, itf.uav_topic("uav_1", "status"), itf.STREAM)
-    assert ros_graph.spin_until(lambda: pub.get_subscription_count() >= 2, timeout=20)
+    coordinator, pub = _coordinator_and_uav_1_status(ros_graph, probe)
     first = UavStatus(uav_id="uav_1", state=UavStatus.TAKING_OFF, battery_s=900.0)
     first.pose.position.x = 150.0
     pub.publish(first)
