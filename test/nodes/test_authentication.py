@@ -175,3 +175,18 @@ def test_the_tag_survives_the_wire_float32_rounding_and_cdr_padding_included(key
         node.destroy_node()
     finally:
         context.try_shutdown()
+
+
+@pytest.mark.parametrize("name", ["coordinator", "uav_proxy", "planner"])
+def test_a_key_file_that_cannot_be_used_is_one_fatal_line_and_exit_code_2(capfd, tmp_path, name) -> None:
+    import importlib
+
+    bad = tmp_path / "fleet.key"
+    bad.write_text(f"k1 {'ab' * 31}\n")  # 62 hex digits
+    module = importlib.import_module(f"uav_fleet_planner.nodes.{name}")
+    extra = ["-p", "uav_id:=uav_1"] if name == "uav_proxy" else []
+    code = module.main(["node", "--ros-args", "-p", f"scenario_file:={SCENARIO}", "-p", f"key_file:={bad}", *extra])
+    err = capfd.readouterr().err
+    fatal = [line for line in err.splitlines() if "FATAL" in line]
+    assert code == 2 and len(fatal) == 1 and "Traceback" not in err, err
+    assert f"key file {bad}, line 1: expected '<key id> <64 hex digits>'" in fatal[0] and "abab" not in err
