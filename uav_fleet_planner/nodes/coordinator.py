@@ -24,7 +24,10 @@ reason), a fresh one starts, and only statuses of that plan or later count.
 Its state (ledger, uploads, routes, dropped UAVs and why, the last state of each UAV) is in
 its mission store, committed before anything is published: a restarted coordinator carries on.
 ``/diagnostics`` reports the node (planner heard from, ``/clock`` running, re-plans) and each
-UAV link (its status rate; WARN when statuses came more than half of ``status_timeout_s`` apart).
+UAV link (its status rate; WARN when statuses came more than half of ``status_timeout_s`` apart;
+a status field left out or a battery above the endurance, :mod:`.core.inputs`). With
+``key_file`` set, statuses and sensor data without a valid authentication tag are refused and its
+re-plan requests are signed (:mod:`.auth`).
 """
 
 from __future__ import annotations

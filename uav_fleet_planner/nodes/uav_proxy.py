@@ -30,6 +30,7 @@ clock has not started), so that a re-plan made meanwhile takes effect before it 
 given to someone else: a sim vehicle (it lives in this process) has stood still and stands on; a
 MAVLink vehicle, which flew on, is put in a hold mode, and what it passed meanwhile is reported
 not read (``backends.mavlink.STALL_REASON``). ``/diagnostics``: the node and the UAV link.
+With ``key_file`` set, statuses, hellos and upload reports carry an authentication tag (:mod:`.auth`).
 """
 
 from __future__ import annotations
