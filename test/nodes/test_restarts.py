@@ -93,7 +93,8 @@ def test_restarted_coordinator_keeps_what_a_dead_uav_read_and_drops_it(ros_graph
     read_by_2 = [r.sensor_id for r in coordinator.ledger.as_rows() if r.state == Ledger.COLLECTED and r.uav_id == "uav_2"]
     ros_graph.remove(coordinator)
     reborn = ros_graph.add(CoordinatorNode(context=ros_graph.context, parameter_overrides=SIM + [
-        Parameter("startup_timeout_s", value=2.0)]))
+        Parameter("startup_timeout_s", value=2.0),
+        Parameter("key_file", value=g["planner"].get_parameter("key_file").value)]))  # the fleet's key
     assert all(reborn.ledger.get(s).state == Ledger.COLLECTED for s in read_by_2)
     recorder = g["recorder"]
     assert ros_graph.spin_until(lambda: recorder.finished, timeout=90)
