@@ -108,16 +108,19 @@ NODE_CLASSES = {"sim_clock": SimClockNode, "planner": PlannerNode, "uav_proxy": 
 def mission_nodes(context, scenario_file: str = "", time_scale: float = 200.0,
                   faults: dict[str, dict[str, float]] | None = None, planner_params: dict | None = None,
                   status_rate_hz: float = 20.0, record: str = "", new_mission_id: str = "",
-                  coordinator_params: dict | None = None, web_port: int | None = None) -> list[Node]:
+                  coordinator_params: dict | None = None, web_port: int | None = None,
+                  key_file: str = "auto") -> list[Node]:
     """The nodes of the fleet description (:func:`.fleet.description.fleet_nodes`: sim_clock, planner,
     one sim uav_proxy per UAV, coordinator, and with ``record`` a bag recorder) on ``context``, then a
     :class:`MissionRecorder` (last); ``faults`` maps a UAV id to fault parameters;
     ``new_mission_id`` set: every node starts that mission afresh; ``planner_params`` and
-    ``coordinator_params`` override those nodes' parameters; ``web_port`` set: a web_view too."""
+    ``coordinator_params`` override those nodes' parameters; ``web_port`` set: a web_view too;
+    ``key_file``: the fleet key (``auto``: generated for the run, ``none``: unsigned)."""
     args = FleetArgs(scenario_file=scenario_file, time_scale=float(time_scale), record=record,
                      faults={u: {k: float(v) for k, v in f.items()} for u, f in (faults or {}).items()},
                      status_rate_hz=float(status_rate_hz), seed=int((planner_params or {}).get("seed", 0)),
-                     mission_id=new_mission_id, new_mission=bool(new_mission_id), web_port=web_port)
+                     mission_id=new_mission_id, new_mission=bool(new_mission_id), web_port=web_port,
+                     key_file=key_file)
     scenario = fleet_scenario(args)
     nodes: list[Node] = []
     for e in fleet_nodes(args, scenario, scenario_file):

@@ -28,7 +28,8 @@ SIM = [Parameter("use_sim_time", value=True), Parameter("scenario_file", value=S
 
 
 def _graph(ros_graph, time_scale: float = TIME_SCALE, **kwargs) -> dict:
-    nodes = mission_nodes(ros_graph.context, SCENARIO, time_scale, planner_params={"generations": 5}, **kwargs)
+    nodes = mission_nodes(ros_graph.context, SCENARIO, time_scale, planner_params={"generations": 5},
+                          key_file="none", **kwargs)  # nodes are restarted by hand, without a key
     for n in nodes:
         ros_graph.add(n)
     kinds = {"clock": SimClockNode, "planner": PlannerNode, "coordinator": CoordinatorNode, "recorder": MissionRecorder}
@@ -93,8 +94,7 @@ def test_restarted_coordinator_keeps_what_a_dead_uav_read_and_drops_it(ros_graph
     read_by_2 = [r.sensor_id for r in coordinator.ledger.as_rows() if r.state == Ledger.COLLECTED and r.uav_id == "uav_2"]
     ros_graph.remove(coordinator)
     reborn = ros_graph.add(CoordinatorNode(context=ros_graph.context, parameter_overrides=SIM + [
-        Parameter("startup_timeout_s", value=2.0),
-        Parameter("key_file", value=g["planner"].get_parameter("key_file").value)]))  # the fleet's key
+        Parameter("startup_timeout_s", value=2.0)]))
     assert all(reborn.ledger.get(s).state == Ledger.COLLECTED for s in read_by_2)
     recorder = g["recorder"]
     assert ros_graph.spin_until(lambda: recorder.finished, timeout=90)
