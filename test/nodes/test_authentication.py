@@ -164,8 +164,8 @@ def test_the_tag_survives_the_wire_float32_rounding_and_cdr_padding_included(key
         declare(node, PARAMETERS)
         sender, receiver = MessageAuth(node), MessageAuth(node)
         for i in range(200):
-            msg = UavStatus(uav_id="uav_1", state=i % 8, battery_s=1199.9 - i / 7, battery_pct=99.99459282557169 - i / 3,
-                            sensors_collected=list(range(i % 5)), missed_reasons=["é" * (i % 3)],
+            msg = UavStatus(uav_id="uav_1", state=i % 8, battery_s=1199.9 - i / 7,
+                            battery_pct=99.99459282557169 - i / 3, sensors_collected=list(range(i % 5)), missed_reasons=["é" * (i % 3)],
                             sensors_missed=[7] if i % 3 else [])
             got = deserialize_message(serialize_message(sender.sign(msg)), UavStatus)
             assert receiver.refused("uav_1/status", got) is None, i

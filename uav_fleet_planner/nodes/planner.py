@@ -11,9 +11,9 @@ published: a restarted planner republishes its latest plan and numbers the next 
 
 Input is checked where it enters (:mod:`.core.inputs`): a status only from its own UAV's topic
 and with a known state, a field that cannot be true left out (the rest used), a battery above
-the endurance planned as the endurance; a sensor update (id free for ADDED, known and alive for DIED, fields in range, on the
-map) before it is staged; a re-plan request only with known UAV and sensor ids (its statuses
-checked as those on the topics). With ``key_file`` set, statuses, sensor updates and re-plan
+the endurance planned as the endurance; a sensor update (id free for ADDED, known and alive for
+DIED, fields in range, on the map) before it is staged; a re-plan request only with known UAV
+and sensor ids (its statuses checked as those on the topics). With ``key_file`` set, statuses, sensor updates and re-plan
 requests without a valid authentication tag are refused first (:mod:`.auth`). Sensor updates
 are batched: one re-plan when ``sensor_batch_s`` passes without another (or after
 ``MAX_BURST_S`` of a steady stream). A re-plan never gives work to a UAV that is out: dead in
