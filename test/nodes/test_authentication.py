@@ -14,12 +14,12 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
-from uav_fleet_msgs.msg import Auth, SensorNetworkUpdate, SensorNode, UavStatus
+from uav_fleet_msgs.msg import SensorNetworkUpdate, SensorNode, UavStatus
 from uav_fleet_msgs.srv import Replan
 from uav_fleet_planner.core.auth import FleetKey, KeyRing, Signer, generate_key_file
 from uav_fleet_planner.demo import MissionRecorder, mission_nodes
 from uav_fleet_planner.nodes import interfaces as itf
-from uav_fleet_planner.nodes.auth import PARAMETERS, MessageAuth, _payload
+from uav_fleet_planner.nodes.auth import PARAMETERS, MessageAuth, signed
 from uav_fleet_planner.nodes.coordinator import CoordinatorNode
 from uav_fleet_planner.nodes.diagnostics import DIAGNOSTICS
 from uav_fleet_planner.nodes.parameters import declare
@@ -58,11 +58,7 @@ def probe(ros_graph, key_file: str = "") -> Node:
 
 def forged(msg, key_id: str = "test"):
     """``msg`` signed under the fleet's key id with a key the fleet does not hold."""
-    signer = Signer(KeyRing((FleetKey(key_id, secrets.token_bytes(32)),)), "/uav_2/uav_proxy")
-    key, sender, ts, counter = signer.fields()
-    msg.auth = Auth(key_id=key, sender=sender, timestamp_ns=ts, counter=counter)
-    msg.auth.tag = list(signer.tag(_payload(msg)))
-    return msg
+    return signed(msg, Signer(KeyRing((FleetKey(key_id, secrets.token_bytes(32)),)), "/uav_2/uav_proxy"))
 
 
 def test_a_forged_failed_status_on_the_uavs_own_topic_changes_nothing(ros_graph, fleet) -> None:

@@ -44,13 +44,13 @@ from rclpy.parameter import Parameter
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 
-from uav_fleet_msgs.msg import Auth, FleetPlan, MissionProgress, SensorData, SensorNetworkUpdate, SensorNode, UavStatus
+from uav_fleet_msgs.msg import FleetPlan, MissionProgress, SensorData, SensorNetworkUpdate, SensorNode, UavStatus
 from uav_fleet_msgs.srv import Replan
 
 from ..core.auth import FleetKey, KeyRing, Signer, generate_key_file
 from ..mission_store import MissionStore
 from ..nodes import interfaces as itf
-from ..nodes.auth import PARAMETERS as AUTH_PARAMETERS, MessageAuth, _payload
+from ..nodes.auth import PARAMETERS as AUTH_PARAMETERS, MessageAuth, signed
 from ..nodes.parameters import declare
 
 UAVS = ("uav_1", "uav_2", "uav_3", "uav_4")
@@ -342,11 +342,8 @@ def faults(spin: Callable[[float], None]) -> list[Fault]:
         forger = Signer(KeyRing((FleetKey(obs.auth.signer.ring.signing.key_id, secrets.token_bytes(32)),)),
                         "/uav_2/uav_proxy")
         for _ in range(5):
-            msg = UavStatus(uav_id="uav_2", state=UavStatus.FAILED, battery_s=100.0, detail=FORGED)
-            key_id, sender, ts, counter = forger.fields()
-            msg.auth = Auth(key_id=key_id, sender=sender, timestamp_ns=ts, counter=counter)
-            msg.auth.tag = list(forger.tag(_payload(msg)))
-            obs.uav_2_status.publish(msg)
+            obs.uav_2_status.publish(signed(UavStatus(uav_id="uav_2", state=UavStatus.FAILED, battery_s=100.0,
+                                                      detail=FORGED), forger))
             spin(0.05)
         return ""
 

@@ -67,6 +67,14 @@ def _payload(msg) -> bytes:
         msg.auth.tag = tag
 
 
+def signed(msg, signer: Signer):
+    """``msg`` with its ``auth`` field filled in by ``signer``."""
+    key_id, sender, ts, counter = signer.fields()
+    msg.auth = Auth(key_id=key_id, sender=sender, timestamp_ns=ts, counter=counter)
+    msg.auth.tag = list(signer.tag(_payload(msg)))
+    return msg
+
+
 class MessageAuth:
     """Signs and checks the ``auth`` field of one node's messages (``key_file``, ``auth_window_s``)."""
 
@@ -92,12 +100,7 @@ class MessageAuth:
 
     def sign(self, msg):
         """``msg`` with its ``auth`` field filled in (unchanged when no key is configured)."""
-        if self.signer is None:
-            return msg
-        key_id, sender, ts, counter = self.signer.fields()
-        msg.auth = Auth(key_id=key_id, sender=sender, timestamp_ns=ts, counter=counter)
-        msg.auth.tag = list(self.signer.tag(_payload(msg)))
-        return msg
+        return msg if self.signer is None else signed(msg, self.signer)
 
     def refused(self, stream: str, msg) -> str | None:
         """Why ``msg`` received on ``stream`` (its topic or service) may not be used, or None; a
