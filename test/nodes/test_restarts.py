@@ -28,7 +28,8 @@ SIM = [Parameter("use_sim_time", value=True), Parameter("scenario_file", value=S
 
 
 def _graph(ros_graph, time_scale: float = TIME_SCALE, **kwargs) -> dict:
-    nodes = mission_nodes(ros_graph.context, SCENARIO, time_scale, planner_params={"generations": 5}, **kwargs)
+    nodes = mission_nodes(ros_graph.context, SCENARIO, time_scale, planner_params={"generations": 5},
+                          key_file="none", **kwargs)  # nodes are restarted by hand, without a key
     for n in nodes:
         ros_graph.add(n)
     kinds = {"clock": SimClockNode, "planner": PlannerNode, "coordinator": CoordinatorNode, "recorder": MissionRecorder}

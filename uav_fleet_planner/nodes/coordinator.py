@@ -24,7 +24,10 @@ reason), a fresh one starts, and only statuses of that plan or later count.
 Its state (ledger, uploads, routes, dropped UAVs and why, the last state of each UAV) is in
 its mission store, committed before anything is published: a restarted coordinator carries on.
 ``/diagnostics`` reports the node (planner heard from, ``/clock`` running, re-plans) and each
-UAV link (its status rate; WARN when statuses came more than half of ``status_timeout_s`` apart).
+UAV link (its status rate; WARN when statuses came more than half of ``status_timeout_s`` apart;
+a status field left out or a battery above the endurance, :mod:`.core.inputs`). With
+``key_file`` set, statuses and sensor data without a valid authentication tag are refused and its
+re-plan requests are signed (:mod:`.auth`).
 """
 
 from __future__ import annotations
@@ -52,6 +55,7 @@ from uav_fleet_msgs.srv import Replan
 
 from ..core.vehicle import TERMINAL_STATES, VehicleState
 from ..core.default_scenario import load_default_scenario
+from ..core.inputs import StatusVerdict
 from ..core.dropout import FLYING_ROUTE, DropoutDetector, LinkQuality, remaining_route_need
 from ..core.ledger import SensorLedger, SensorState
 from ..core.pipeline import PlannerSettings
@@ -63,6 +67,7 @@ from ..core.search.settings import Mode, SearchSettings
 from ..mission_store import StoreError, UploadRecord
 from . import interfaces as itf
 from .diagnostics import DIAGNOSTICS, ERROR, OK, WARN, Diagnostics
+from .auth import PARAMETERS as AUTH_PARAMETERS, MessageAuth
 from .parameters import Param, declare
 from .plan_io import PlanPublishers, fleet_state, plan_from_msg
 from .sim_time import ClockWatch
@@ -124,7 +129,7 @@ class CoordinatorNode(Node):
               read_only=False),
         Param("replan_margin_s", 60.0, "Battery (s) held back per airborne UAV in a fallback re-plan for the "
               "flight while it is computed and sent (as the planner's)", 0.0, 3600.0, read_only=False),
-    )
+    ) + AUTH_PARAMETERS
 
     def __init__(self, **kwargs) -> None:
         super().__init__("coordinator", **kwargs)
@@ -163,6 +168,8 @@ class CoordinatorNode(Node):
         self._seen: dict[str, float] = {}  # uav id -> wall time of its latest status
         self.links = LinkQuality(LINK_WINDOW_S)  # each UAV link's status rate and longest gap
         self._returned: set[str] = set()  # dropped UAVs heard from again
+        self.notes: dict[str, str] = {}  # uav id -> what its latest status had left out or capped
+        self._capped_told: set[str] = set()  # UAVs whose battery above the endurance was logged
         self.short_of_battery: dict[str, int] = {}  # uav id -> plan whose route it was found short of battery for
         self.detector = DropoutDetector(
             self.status_timeout_s, float(self.get_parameter("startup_timeout_s").value), expected=self.uavs,
@@ -181,6 +188,7 @@ class CoordinatorNode(Node):
                                    f"dropped {sorted(self.dropped) or 'none'}")
 
         self.diagnostics = Diagnostics(self)
+        self.auth = MessageAuth(self, self.diagnostics)
         self.clock_watch = ClockWatch(self)
         self.progress_pub = self.create_publisher(MissionProgress, itf.FLEET_PROGRESS, itf.LATCHED)
         self.create_subscription(FleetPlan, itf.FLEET_PLAN, self.on_plan, itf.PLANS_IN)
@@ -228,11 +236,12 @@ class CoordinatorNode(Node):
         """The network as the planner last published it: sensors that joined go into the ledger;
         those and the dead ones are kept for a fallback re-plan."""
         known = {s.id for s in self.scenario.sensors}
-        try:
-            added = [replace(itf.sensor_from_msg(s), alive=bool(s.alive)) for s in msg.sensors if s.id not in known]
-        except ValueError as e:
-            self.get_logger().error(f"ignoring fleet/network: {e}")
-            return
+        added = []
+        for s in (s for s in msg.sensors if s.id not in known):
+            try:
+                added.append(replace(itf.sensor_from_msg(s), alive=bool(s.alive)))
+            except ValueError as e:  # that sensor only: the rest of the network stands
+                self.get_logger().error(f"fleet/network: ignoring sensor {s.id}: {e}", throttle_duration_sec=2.0)
         died = sorted(int(s.id) for s in msg.sensors if s.id in known and not s.alive)
         for s in msg.sensors:
             if self.ledger.add_sensor(s.id):
@@ -299,10 +308,16 @@ class CoordinatorNode(Node):
         self.publish_progress()
 
     def on_status(self, msg: UavStatus, uav: Uav) -> None:
-        problem = itf.check_status(msg, uav)
-        if problem:
-            self.get_logger().warning(f"ignoring status: {problem}", throttle_duration_sec=2.0)
+        if self.auth.refused(itf.uav_topic(uav.id, "status"), msg):
             return
+        known = {r.sensor_id for r in self.ledger.as_rows()}
+        used, verdict = itf.checked_status(msg, uav, self.latest.get(uav.id), known)
+        if used is None:
+            self.detector.refused(uav.id, verdict.refused, time.monotonic())
+            self.get_logger().warning(f"ignoring status: {verdict.refused}", throttle_duration_sec=2.0)
+            return
+        self._note_fields(uav.id, verdict)
+        msg = used
         uav_id = msg.uav_id
         self._seen[uav_id] = time.monotonic()
         self.links.heard(uav_id, self._seen[uav_id])
@@ -341,9 +356,19 @@ class CoordinatorNode(Node):
         if state in (VehicleState.FAILED, VehicleState.LOST) and uav_id not in self.dropped:
             self.check()  # dropped and re-planned now, not at the next check tick (up to 1/check_rate_hz later)
 
+    def _note_fields(self, uav_id: str, verdict: StatusVerdict) -> None:
+        """Report a status's fields left out (throttled) and a battery above the endurance
+        (logged once per UAV); both stay on the UAV link's diagnostics (WARN) while they last."""
+        for problem in verdict.problems:
+            self.get_logger().warning(f"field left out: {problem}", throttle_duration_sec=2.0)
+        if verdict.capped and uav_id not in self._capped_told:
+            self._capped_told.add(uav_id)
+            self.get_logger().warning(verdict.capped)
+        self.notes[uav_id] = "; ".join([*verdict.problems, *([verdict.capped] if verdict.capped else [])])
+
     def on_sensor_data(self, topic_uav: str, msg: SensorData) -> None:
         """An upload report: kept in the ledger with its bytes (only from the UAV's own topic)."""
-        if msg.uav_id != topic_uav or not msg.ok:
+        if self.auth.refused(itf.uav_topic(topic_uav, "sensor_data"), msg) or msg.uav_id != topic_uav or not msg.ok:
             return
         t = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
         try:
@@ -547,7 +572,7 @@ class CoordinatorNode(Node):
             reason="; ".join(f"{u}: {r}" for u, r in sorted(self.dropped.items())) or "a route to shorten or re-check",
         )
         self._replan_started = time.monotonic()
-        self._replan_future = self.replan_client.call_async(request)
+        self._replan_future = self.replan_client.call_async(self.auth.sign(request))
         self._replan_future.add_done_callback(self.on_replan_done)
 
     def on_replan_done(self, future) -> None:
@@ -605,10 +630,12 @@ class CoordinatorNode(Node):
             else:
                 rate, gap = self.links.quality(uav_id, now)
                 degraded = gap > self.status_timeout_s / 2
-                self.diagnostics.set(WARN if degraded else OK,
+                note = self.notes.get(uav_id, "")
+                self.diagnostics.set(WARN if degraded or note else OK,
                                      f"{VehicleState(status.state).name}, battery {status.battery_s:.0f} s, "
                                      f"status {now - seen:.1f} s ago, {rate:.1f}/s"
-                                     + (f": link degraded, statuses {gap:.1f} s apart" if degraded else ""),
+                                     + (f": link degraded, statuses {gap:.1f} s apart" if degraded else "")
+                                     + (f"; {note}" if note else ""),
                                      link=uav_id, plan_id=status.plan_id, rate_hz=round(rate, 2),
                                      longest_gap_s=round(gap, 2))
 

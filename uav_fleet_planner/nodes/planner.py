@@ -9,9 +9,12 @@ time-limited plan, the first re-plan included, is charged for loading or compili
 Every plan, and the sensors added or dead, are committed to its mission store before they are
 published: a restarted planner republishes its latest plan and numbers the next one after it.
 
-Input is checked where it enters: a status only from its own UAV's topic and with sane
-values; a sensor update (id free for ADDED, known and alive for DIED, fields in range, on the
-map) before it is staged; a re-plan request only with known UAV and sensor ids. Sensor updates
+Input is checked where it enters (:mod:`.core.inputs`): a status only from its own UAV's topic
+and with a known state, a field that cannot be true left out (the rest used), a battery above
+the endurance planned as the endurance; a sensor update (id free for ADDED, known and alive for
+DIED, fields in range, on the map) before it is staged; a re-plan request only with known UAV
+and sensor ids (its statuses checked as those on the topics). With ``key_file`` set, statuses, sensor updates and re-plan
+requests without a valid authentication tag are refused first (:mod:`.auth`). Sensor updates
 are batched: one re-plan when ``sensor_batch_s`` passes without another (or after
 ``MAX_BURST_S`` of a steady stream). A re-plan never gives work to a UAV that is out: dead in
 the current plan (out stays out), dropped by the request, or FAILED, LOST or LANDED by its
@@ -48,6 +51,7 @@ from ..core.search.settings import Algorithm, Mode, SearchSettings
 from ..core.vehicle import VehicleState
 from ..mission_store import StoreError
 from . import interfaces as itf
+from .auth import PARAMETERS as AUTH_PARAMETERS, MessageAuth
 from .campaign import PARAMETERS as CAMPAIGN_PARAMETERS, CampaignRunner
 from .diagnostics import OK, WARN, Diagnostics
 from .parameters import Param, declare
@@ -84,7 +88,7 @@ class PlannerNode(Node):
         Param("f_c", _DEFAULT.f_c, "DE crossover factor F_c (next re-plan)", 0.0, 1.0, read_only=False),
         Param("sensor_batch_s", 0.25, "Wall seconds without a sensor update that end a burst and re-plan it",
               0.0, 10.0, read_only=False),
-    ) + CAMPAIGN_PARAMETERS
+    ) + CAMPAIGN_PARAMETERS + AUTH_PARAMETERS
 
     def __init__(self, **kwargs) -> None:
         super().__init__("planner", **kwargs)
@@ -97,10 +101,12 @@ class PlannerNode(Node):
         self.added: list[Sensor] = [Sensor(**s) for s in self.store.get("added", [])]
         self.died: set[int] = set(self.store.get("died", []))
         self.diagnostics = Diagnostics(self)
+        self.auth = MessageAuth(self, self.diagnostics)
         self._staged_added: dict[int, Sensor] = {}  # validated updates waiting for the batch re-plan
         self._staged_died: set[int] = set()
         self._burst = (0.0, 0.0)  # wall times of the first and the latest staged update
         self._refused = 0
+        self._capped_told: set[str] = set()  # UAVs whose battery above the endurance was reported
         self.clock_watch = ClockWatch(self)
 
         self.plan_out = PlanPublishers(self, self.uavs)
@@ -162,11 +168,19 @@ class PlannerNode(Node):
     # -- inputs ---------------------------------------------------------------------------
 
     def on_status(self, msg: UavStatus, uav: Uav) -> None:
-        problem = itf.check_status(msg, uav)
-        if problem:
-            self._refuse(f"ignoring status: {problem}")
+        if self.auth.refused(itf.uav_topic(uav.id, "status"), msg):
             return
-        self.latest_status[uav.id] = msg
+        used, verdict = itf.checked_status(msg, uav, self.latest_status.get(uav.id), self._known_sensors())
+        if used is None:
+            self._refuse(f"ignoring status: {verdict.refused}")
+            return
+        for problem in verdict.problems:
+            self._refuse(f"field left out: {problem}")
+        if verdict.capped and uav.id not in self._capped_told:
+            self._capped_told.add(uav.id)
+            self.get_logger().warning(verdict.capped)
+            self.diagnostics.set(WARN, verdict.capped, link=uav.id)
+        self.latest_status[uav.id] = used
 
     def _refuse(self, what: str) -> None:
         """Log a refused input, throttled so that a flood writes a line a second, with the count."""
@@ -174,6 +188,8 @@ class PlannerNode(Node):
         self.get_logger().warning(f"{what} ({self._refused} inputs refused so far)", throttle_duration_sec=1.0)
 
     def on_sensor_update(self, msg: SensorNetworkUpdate) -> None:
+        if self.auth.refused(itf.FLEET_SENSOR_UPDATES, msg):
+            return
         burst_on = self._staged
         problem = self._stage(msg)
         if problem:
@@ -266,6 +282,10 @@ class PlannerNode(Node):
 
     def on_replan(self, request: Replan.Request, response: Replan.Response) -> Replan.Response:
         started = time.monotonic()
+        why = self.auth.refused(itf.REPLAN_SERVICE, request)
+        if why:
+            response.success, response.message = False, f"refused: authentication {why}"
+            return response
         problem, statuses = self._check_request(request)
         if problem:
             response.success, response.message = False, problem
@@ -306,10 +326,12 @@ class PlannerNode(Node):
         for s in request.uav_states:
             if s.uav_id not in self.uavs:
                 return f"uav_states: unknown UAV id {s.uav_id!r}", {}
-            problem = itf.check_status(s, self.uavs[s.uav_id])
-            if problem:
-                return f"uav_states: {problem}", {}
-            statuses[s.uav_id] = s
+            used, verdict = itf.checked_status(s, self.uavs[s.uav_id], self.latest_status.get(s.uav_id),
+                                               self._known_sensors())
+            for problem in [verdict.refused] if used is None else verdict.problems:
+                self._refuse(f"re-plan request: uav_states: {problem}")
+            if used is not None:
+                statuses[s.uav_id] = used
         unknown = sorted(set(request.dropped_uav_ids) - set(self.uavs))
         if unknown:
             return f"dropped_uav_ids: unknown UAV id(s) {unknown}", {}
