@@ -44,7 +44,7 @@ nav:
   # Pages written on other branches; enable each line once its page is merged:
   # - Launch and recording: launch.md
   # - Campaigns: campaign.md
-  # - Message authentication: security.md
+  - Message authentication: security.md
   - Reliability: reliability.md
   - MAVLink, SITL and real hosts: sitl.md
   - The algorithm: algorithm.md

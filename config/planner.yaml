@@ -22,3 +22,5 @@
     recharge_s: 1800.0   # Campaign: on the dock between the last landing and the next take-off (s) [0, 10,000,000]
     fill_cycles: 9.0   # Campaign: a sensor without data_rate_Bps fills its buffer in this many read cycles [0.001, 1,000,000]
     energy_drain_per_h: 0.005   # Campaign: battery share a sensor without energy_drain_per_h uses per hour [0, 1]
+    key_file: ""   # Fleet key file ('<key id> <64 hex digits>' a line, the first signs); empty = mission traffic neither signed nor checked
+    auth_window_s: 30.0   # Seconds a signed message's timestamp may be from this node's clock [0.1, 86,400]
