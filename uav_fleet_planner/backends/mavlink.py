@@ -195,7 +195,7 @@ class MavlinkBackend:
                     wp = plan.waypoint_index(max(tel.mission_current, self._progress))
                     if state == VehicleState.EN_ROUTE and wp >= 0:
                         w = r.waypoints[wp]
-                        if math.hypot(w.x - x, w.y - y) <= AT_WAYPOINT_M:
+                        if math.hypot(w.x - x, w.y - y) <= AT_WAYPOINT_M and not w.pass_through:
                             state = VehicleState.COLLECTING
         return VehicleStatus(self.uav_id, state, x, y, z, lat, lon, self.battery.seconds_left(pct), pct,
                              wp, collected, missed, detail,

@@ -392,6 +392,10 @@ class SimBackend:
     def _arrived(self) -> None:
         wp = self._route.waypoints[self._next_wp]
         self._x, self._y = wp.x, wp.y
+        if wp.pass_through:  # a turn point around a no-fly zone: fly on, still en route
+            self._next_wp += 1
+            self._fly_on()
+            return
         self._queue = [sid for sid in wp.sensor_ids if sid not in self._collected]
         self._enter(_Phase.HOVER)
         self._hello_next()

@@ -5,10 +5,17 @@ hover time; each UAV a vehicle from its start to the dock with budget ``T_max - 
 fixed time ``t0`` (half spent taking off, half landing). Precedence-based k-means splits the
 collection points into one SN-group per UAV (assigned by start-to-centroid distance); the
 non-collaborative search keeps each UAV inside its group, the collaborative one starts from them.
+
+With no-fly zones or a geofence (:attr:`.scenario.Scenario.airspace`) a collection point in a
+zone's margin moves to the nearest permitted point within link range of all its sensors (its
+sensors are abandoned with :data:`NO_PERMITTED_POINT` when there is none), distances are the
+shortest allowed paths and every stop is preceded by the turn points of its path, stops with no
+sensors and no hover (:data:`.plan.TURN_POINT_CP_ID`).
 """
 
 from __future__ import annotations
 
+import math
 import time
 from dataclasses import asdict, dataclass, field, replace
 from typing import Callable, Sequence
@@ -18,7 +25,7 @@ import numpy as np
 from .collection_points import CollectionPoint, collection_points
 from .grouping import assign_groups, priority_kmeans
 from .metrics import compute_metrics
-from .plan import SENSOR_DEAD, Plan, Stop, UavPlan
+from .plan import SENSOR_DEAD, TURN_POINT_CP_ID, Plan, Stop, UavPlan
 from .problem import Problem, Routes
 from .scenario import Scenario, Uav
 from .search import SearchSettings, solve
@@ -30,6 +37,7 @@ GROUP_SHORT = "not enough battery in its group's UAV"
 GROUP_OUT_OF_REACH = "outside its group's UAV's reach"
 NO_UAV = "no UAV left"
 TIME_SHORT = "time limit too short to plan it"
+NO_PERMITTED_POINT = "its collection point is in a no-fly zone or outside the geofence, with no permitted point in link range"
 
 
 @dataclass(frozen=True)
@@ -109,18 +117,44 @@ def search_within(settings: PlannerSettings, started: float, problem: Problem, g
     return result.routes, result.history, EMPTY_PLAN_NOTE if ran_out and nothing else ""
 
 
+def permitted_points(scenario: Scenario, cps: Sequence[CollectionPoint]) -> tuple[list[CollectionPoint], dict[int, str]]:
+    """``cps`` with each one in a zone's margin (or outside the shrunk fence) moved to the nearest
+    permitted point within link range of all its sensors, renumbered; and sensor id -> reason for
+    the sensors of those that have no such point."""
+    airspace = scenario.airspace
+    if airspace.empty:
+        return list(cps), {}
+    kept: list[CollectionPoint] = []
+    lost: dict[int, str] = {}
+    for c in cps:
+        within = [(scenario.sensor(i).x, scenario.sensor(i).y) for i in c.sensor_ids]
+        p = airspace.permitted_point(c.x, c.y, within, scenario.link_range_m)
+        if p is None:
+            lost.update({i: NO_PERMITTED_POINT for i in c.sensor_ids})
+        else:
+            kept.append(replace(c, id=len(kept), x=p[0], y=p[1]))
+    return kept, lost
+
+
 def build_problem(scenario: Scenario, cps: Sequence[CollectionPoint], uavs: Sequence[Uav] | None = None,
                   starts: np.ndarray | None = None, budgets: np.ndarray | None = None,
                   fixed_times: np.ndarray | None = None) -> Problem:
     """The routing problem of visiting ``cps`` with ``uavs`` (default: the whole fleet);
     ``starts``, ``budgets`` and ``fixed_times`` override the UAVs' own (for a re-plan)."""
     uavs = list(scenario.uavs if uavs is None else uavs)
+    xy = np.array([(c.x, c.y) for c in cps]).reshape(-1, 2)
+    start_xy = np.array([(u.start_x, u.start_y) for u in uavs]).reshape(-1, 2) if starts is None else starts
+    end_xy = np.tile([scenario.dock_x, scenario.dock_y], (len(uavs), 1))
+    detours = None
+    if not scenario.airspace.empty:
+        detours = scenario.airspace.detours(np.vstack([xy, np.asarray(start_xy).reshape(-1, 2), end_xy]))
     return Problem(
-        xy=np.array([(c.x, c.y) for c in cps]).reshape(-1, 2),
+        xy=xy,
         prize=np.array([c.priority for c in cps]),
         service=np.array([c.hover_s for c in cps]),
-        start_xy=np.array([(u.start_x, u.start_y) for u in uavs]) if starts is None else starts,
-        end_xy=(scenario.dock_x, scenario.dock_y),
+        start_xy=start_xy,
+        end_xy=end_xy,
+        detours=detours,
         speed=np.array([u.speed_mps for u in uavs]),
         budget=np.array([u.budget_s for u in uavs]) if budgets is None else budgets,
         fixed_time=np.array([u.t0_s for u in uavs]) if fixed_times is None else fixed_times,
@@ -150,35 +184,46 @@ def plan_mission(scenario: Scenario, settings: PlannerSettings, plan_id: int = 0
     """
     started = time.perf_counter()
     seed = settings.search.seed
-    cps = collection_points(scenario, seed, deadline=settings.deadline(started, CP_SHARE))
+    cps, excluded = permitted_points(scenario, collection_points(scenario, seed,
+                                                                 deadline=settings.deadline(started, CP_SHARE)))
     problem = build_problem(scenario, cps)
     groups = sn_groups(problem, cps, seed, deadline=groups_deadline(settings, started, problem))
     routes, history, note = search_within(settings, started, problem, groups, stop=stop, progress=progress)
     half = [u.t0_s / 2 for u in scenario.uavs]
     return make_plan(scenario, settings, plan_id, cps, problem, routes, groups,
-                     uav_ids=[u.id for u in scenario.uavs], takeoff_s=half, history=history, note=note)
+                     uav_ids=[u.id for u in scenario.uavs], takeoff_s=half, history=history, note=note,
+                     excluded=excluded)
 
 
 def make_plan(scenario: Scenario, settings: PlannerSettings, plan_id: int, cps: Sequence[CollectionPoint],
               problem: Problem, routes: Routes, groups: list[list[int]], uav_ids: list[str],
               takeoff_s: Sequence[float], history: list, dead_uavs: Sequence[str] = (),
-              collected: Sequence[int] = (), start_time_s: float = 0.0, note: str = "") -> Plan:
+              collected: Sequence[int] = (), start_time_s: float = 0.0, note: str = "",
+              excluded: dict[int, str] | None = None) -> Plan:
     """The :class:`Plan` of ``routes`` (vehicle ``k`` of ``problem`` is UAV ``uav_ids[k]``), with
-    planned times from ``start_time_s``, abandoned sensors with reasons, metrics and history."""
+    planned times from ``start_time_s``, the turn points of detours as stops, abandoned sensors
+    with reasons (``excluded``: those of no collection point, and why), metrics and history."""
     uav_plans = []
-    visited = [i for route in routes for i in route]
-    geodetic = dict(zip(visited, scenario.to_geodetic_many([(cps[i].x, cps[i].y) for i in visited])))
+    n, q = problem.n, problem.q
     for k, (uav_id, route) in enumerate(zip(uav_ids, routes)):
         landing = float(problem.fixed_time[k] - takeoff_s[k])
         t = start_time_s + float(takeoff_s[k])
-        pos = problem.start_xy[k]
-        stops = []
-        for i in route:
-            cp = cps[i]
-            t += float(np.hypot(*(problem.xy[i] - pos))) / float(problem.speed[k])
-            lat, lon = geodetic[i]
-            stops.append(Stop(cp.id, list(cp.sensor_ids), cp.x, cp.y, lat, lon, t, t + cp.hover_s))
-            t, pos = t + cp.hover_s, problem.xy[i]
+        pos = tuple(problem.start_xy[k])
+        stops: list[Stop] = []
+        prev = n + k
+        for i in [*route, n + q + k]:
+            for turn in problem.via(prev, i):
+                t += math.dist(pos, turn) / float(problem.speed[k])
+                stops.append(Stop(TURN_POINT_CP_ID, [], turn[0], turn[1], 0.0, 0.0, t, t))
+                pos = turn
+            if i < n:
+                cp = cps[i]
+                t += math.dist(pos, (cp.x, cp.y)) / float(problem.speed[k])
+                stops.append(Stop(cp.id, list(cp.sensor_ids), cp.x, cp.y, 0.0, 0.0, t, t + cp.hover_s))
+                t, pos = t + cp.hover_s, (cp.x, cp.y)
+            prev = i
+        for s, (lat, lon) in zip(stops, scenario.to_geodetic_many([(s.x, s.y) for s in stops])):
+            s.lat, s.lon = lat, lon
         uav_plans.append(UavPlan(uav_id, stops, float(problem.start_xy[k, 0]), float(problem.start_xy[k, 1]),
                                  scenario.dock_x, scenario.dock_y, float(problem.speed[k]), float(takeoff_s[k]),
                                  landing, float(problem.budget[k])))
@@ -188,8 +233,9 @@ def make_plan(scenario: Scenario, settings: PlannerSettings, plan_id: int, cps: 
                                  uav.speed_mps, 0.0, 0.0, 0.0, alive=False))
     plan = Plan(plan_id=plan_id, scenario_name=scenario.name, mode=str(settings.search.mode), algorithm=str(settings.search.algorithm),
                 seed=settings.search.seed, settings=asdict(settings), uavs=uav_plans,
-                abandoned=abandoned_sensors(scenario, cps, problem, routes, groups, settings.search.mode, collected,
-                                            unplanned=note == EMPTY_PLAN_NOTE),
+                abandoned=dict(sorted({**(excluded or {}), **abandoned_sensors(
+                    scenario, cps, problem, routes, groups, settings.search.mode, collected,
+                    unplanned=note == EMPTY_PLAN_NOTE)}.items())),
                 history=[asdict(h) for h in history], collected=sorted(collected), start_time_s=start_time_s,
                 groups={u: sorted(i for n in g for i in cps[n].sensor_ids) for u, g in zip(uav_ids, groups)},
                 note=note)

@@ -36,6 +36,10 @@ from .scenario import Scenario, Uav
 #: Slack (s, m) allowed when checking a plan's timing.
 TIME_TOLERANCE = 1e-6
 
+#: ``cp_id`` of a turn point: a stop a route passes through around a no-fly zone, with no
+#: sensors and no hover (the largest uint32, the message field's type).
+TURN_POINT_CP_ID = 2**32 - 1
+
 #: Reason recorded for a sensor whose battery died.
 SENSOR_DEAD = "sensor dead"
 
@@ -52,6 +56,11 @@ class Stop:
     lon: float
     arrival_s: float
     departure_s: float
+
+    @property
+    def turn_point(self) -> bool:
+        """A pass-through point of a detour (no sensors, no hover), not a collection point."""
+        return self.cp_id == TURN_POINT_CP_ID
 
 
 @dataclass

@@ -11,10 +11,13 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from functools import cached_property
-from typing import Sequence
+from typing import TYPE_CHECKING, Sequence
 
 import numpy as np
 from scipy.spatial.distance import cdist
+
+if TYPE_CHECKING:
+    from .airspace import Detours
 
 #: Slack allowed on the duration budget when checking a route (seconds / length units).
 FEASIBILITY_TOLERANCE = 1e-6
@@ -27,6 +30,9 @@ class Problem:
     """Visit nodes ``0..n-1`` and ``q`` vehicles that each start at ``start_xy[k]``,
     end at ``end_xy[k]`` and may spend at most ``budget[k]`` on
     ``fixed_time[k] + travel + sum(service)``; travel time is distance / ``speed[k]``.
+
+    Distances are straight lines, or with ``detours`` (:meth:`.airspace.Airspace.detours` of
+    the points ``xy, start_xy, end_xy`` in that order) the shortest paths around no-fly zones.
     """
 
     xy: np.ndarray  # (n, 2) visit node positions
@@ -38,6 +44,7 @@ class Problem:
     budget: np.ndarray  # (q,) usable time per vehicle
     fixed_time: np.ndarray = field(default=None)  # (q,) take-off + landing time
     name: str = "problem"
+    detours: Detours | None = None  # shortest allowed paths between the n + 2q points
 
     def __post_init__(self) -> None:
         def arr(v, shape_tail: tuple[int, ...]) -> np.ndarray:
@@ -67,6 +74,8 @@ class Problem:
                 raise ValueError(f"{self.name}: {name} has a non-finite value")
         if np.any(self.speed <= 0):
             raise ValueError(f"{self.name}: speed must be > 0")
+        if self.detours is not None and self.detours.matrix.shape != (n + 2 * q,) * 2:
+            raise ValueError(f"{self.name}: detours must cover the {n + 2 * q} nodes, starts and ends")
 
     @property
     def n(self) -> int:
@@ -79,31 +88,55 @@ class Problem:
         return len(self.start_xy)
 
     @cached_property
+    def extended_dist(self) -> np.ndarray:
+        """(n + 2q, n + 2q) distances between the nodes, the starts and the ends, in that order
+        (the search's extended node ids)."""
+        if self.detours is not None:
+            return self.detours.matrix
+        return _pairwise(*(np.vstack([self.xy, self.start_xy, self.end_xy]).reshape(-1, 2),) * 2)
+
+    def via(self, a: int, b: int) -> list[tuple[float, float]]:
+        """Turn points between extended nodes ``a`` and ``b`` (none for a straight leg)."""
+        return [] if self.detours is None else self.detours.via(a, b)
+
+    @cached_property
     def dist(self) -> np.ndarray:
-        """(n, n) Euclidean distances between visit nodes."""
-        return _pairwise(self.xy, self.xy)
+        """(n, n) distances between visit nodes."""
+        return _pairwise(self.xy, self.xy) if self.detours is None else self.extended_dist[:self.n, :self.n]
 
     @cached_property
     def dist_start(self) -> np.ndarray:
         """(q, n) distance from each vehicle's start to each node."""
-        return _pairwise(self.start_xy, self.xy)
+        if self.detours is None:
+            return _pairwise(self.start_xy, self.xy)
+        return self.extended_dist[self.n:self.n + self.q, :self.n]
 
     @cached_property
     def dist_end(self) -> np.ndarray:
         """(q, n) distance from each node to each vehicle's end."""
-        return _pairwise(self.end_xy, self.xy)
+        if self.detours is None:
+            return _pairwise(self.end_xy, self.xy)
+        return self.extended_dist[self.n + self.q:, :self.n]
 
     @cached_property
     def dist_start_end(self) -> np.ndarray:
         """(q,) distance of the direct flight start -> end."""
-        return np.hypot(*(self.end_xy - self.start_xy).T)
+        if self.detours is None:
+            return np.hypot(*(self.end_xy - self.start_xy).T)
+        k = np.arange(self.q)
+        return self.extended_dist[self.n + k, self.n + self.q + k]
 
     def route_distance(self, k: int, route: Sequence[int]) -> float:
         """Path length of vehicle ``k`` flying start -> route -> end."""
         if len(route) == 0:
             return float(self.dist_start_end[k])
         r = np.asarray(route, dtype=int)
-        inner = float(np.hypot(*np.diff(self.xy[r], axis=0).T).sum()) if len(r) > 1 else 0.0
+        if len(r) < 2:
+            inner = 0.0
+        elif self.detours is None:
+            inner = float(np.hypot(*np.diff(self.xy[r], axis=0).T).sum())
+        else:
+            inner = float(self.dist[r[:-1], r[1:]].sum())
         return float(self.dist_start[k, r[0]]) + inner + float(self.dist_end[k, r[-1]])
 
     def route_duration(self, k: int, route: Sequence[int]) -> float:

@@ -2,7 +2,8 @@
 
 A :class:`FleetState` says where each UAV is, how much battery it has left and whether it is
 still flying, and which sensors have been collected, added or have died since. :func:`replan`
-keeps the previous plan's collection points (minus what is collected or dead), clusters the
+keeps the previous plan's collection points (minus what is collected or dead, and its turn
+points: the new routes' detours are planned afresh around the same zones), clusters the
 sensors no stop covers (previously abandoned or newly added), and searches again for the live
 UAVs only, warm-started from their previous routes; dead UAVs get no route.
 """
@@ -16,7 +17,8 @@ from typing import Callable
 import numpy as np
 
 from .collection_points import CollectionPoint, collection_points
-from .pipeline import CP_SHARE, PlannerSettings, build_problem, groups_deadline, make_plan, search_within, sn_groups
+from .pipeline import (CP_SHARE, PlannerSettings, build_problem, groups_deadline, make_plan, permitted_points,
+                       search_within, sn_groups)
 from .plan import Plan
 from .scenario import Scenario, ScenarioError, Sensor
 
@@ -86,7 +88,8 @@ def replan(scenario: Scenario, previous: Plan, state: FleetState, settings: Plan
                                            sc.hover.hover_time(rest), float(sum(s.rho for s in rest))))
     covered = {i for c in cps for i in c.sensor_ids}
     leftover = [s for s in todo.values() if s.id not in covered]
-    new = collection_points(sc, settings.search.seed, sensors=leftover, deadline=settings.deadline(started, CP_SHARE))
+    new, excluded = permitted_points(sc, collection_points(sc, settings.search.seed, sensors=leftover,
+                                                           deadline=settings.deadline(started, CP_SHARE)))
     cps += [replace(c, id=len(cps) + c.id) for c in new]
 
     by_id = {u.id: u for u in sc.uavs}
@@ -110,5 +113,5 @@ def replan(scenario: Scenario, previous: Plan, state: FleetState, settings: Plan
     return make_plan(sc, settings, previous.plan_id + 1, cps, problem, routes, groups,
                      uav_ids=[u.id for u in uavs], takeoff_s=takeoff, history=history, note=note,
                      dead_uavs=[u.id for u in sc.uavs if u.id not in live_ids], collected=sorted(collected),
-                     start_time_s=state.time_s)
+                     start_time_s=state.time_s, excluded=excluded)
 

@@ -21,6 +21,7 @@ import numpy as np
 import pymap3d
 import yaml
 
+from .airspace import DEFAULT_MARGIN_M, Airspace, NoFlyCircle, NoFlyPolygon
 from .errors import ConfigError
 
 #: Weights of the derived priority (sum to 1): data priority, overdue-ness, low energy, buffer fill.
@@ -201,6 +202,7 @@ class Scenario:
     sensors: tuple[Sensor, ...]
     hover: HoverModel = field(default_factory=HoverModel)
     link_range_m: float = 100.0
+    airspace: Airspace = field(default_factory=Airspace)  # geofence and no-fly zones (none: fly anywhere)
 
     def __post_init__(self) -> None:
         if not isinstance(self.name, str) or not self.name:
@@ -224,6 +226,22 @@ class Scenario:
             self.check_position(f"sensors[{i}]", s.x, s.y)
         _unique("uavs", [u.id for u in self.uavs])
         _unique("sensors", [s.id for s in self.sensors])
+        self._check_airspace()
+
+    def _check_airspace(self) -> None:
+        """Raise ``ValueError("sensors[3]: inside no_fly[1]")`` for a dock, start or sensor where
+        no UAV may fly."""
+        if not isinstance(self.airspace, Airspace):
+            raise ValueError(f"airspace: expected Airspace, got {type(self.airspace).__name__}")
+        if self.airspace.empty:
+            return
+        paths = ["dock"] + [f"uavs[{i}].start" for i in range(len(self.uavs))] + \
+            [f"sensors[{i}]" for i in range(len(self.sensors))]
+        xy = [(self.dock_x, self.dock_y)] + [(u.start_x, u.start_y) for u in self.uavs] + \
+            [(s.x, s.y) for s in self.sensors]
+        for path, reason in zip(paths, self.airspace.reasons(np.array(xy))):
+            if reason is not None:
+                raise ValueError(f"{path}: {reason}")
 
     def check_position(self, path: str, x: float, y: float) -> None:
         """Raise ``ValueError("path.x: outside the map bounds ...")`` unless ``(x, y)`` is on the map."""
@@ -246,8 +264,7 @@ class Scenario:
 
     def to_local(self, lat: float, lon: float) -> tuple[float, float]:
         """Local ENU ``(x, y)`` metres of (lat, lon) degrees."""
-        e, n, _ = pymap3d.geodetic2enu(lat, lon, self.origin_alt, self.origin_lat, self.origin_lon, self.origin_alt)
-        return float(e), float(n)
+        return _to_local(lat, lon, self.origin_lat, self.origin_lon, self.origin_alt)
 
     def sensor(self, sensor_id: int) -> Sensor:
         """The sensor with id ``sensor_id`` (KeyError if none)."""
@@ -265,6 +282,11 @@ class Scenario:
     def alive_sensors(self) -> tuple[Sensor, ...]:
         """Sensors that can still be read."""
         return tuple(s for s in self.sensors if s.alive)
+
+
+def _to_local(lat: float, lon: float, origin_lat: float, origin_lon: float, origin_alt: float) -> tuple[float, float]:
+    e, n, _ = pymap3d.geodetic2enu(lat, lon, origin_alt, origin_lat, origin_lon, origin_alt)
+    return float(e), float(n)
 
 
 def _unique(key: str, ids: list) -> None:
@@ -366,7 +388,8 @@ class _Fields:
 def scenario_from_dict(d: Any, source: str = "<dict>") -> Scenario:
     """Validate the mapping ``d`` (the parsed YAML) and build a :class:`Scenario`."""
     top = _Fields(d, "", source)
-    top.only("name", "bounds", "origin", "dock", "link_range_m", "hover", "uavs", "sensors")
+    top.only("name", "bounds", "origin", "dock", "link_range_m", "hover", "uavs", "sensors",
+             "geofence", "no_fly", "airspace_margin_m")
     b = top.sub("bounds")
     b.only("x_min", "x_max", "y_min", "y_max")
     o = top.sub("origin")
@@ -416,7 +439,65 @@ def scenario_from_dict(d: Any, source: str = "<dict>") -> Scenario:
         y_min=b.number("y_min"), y_max=b.number("y_max"), origin_lat=o.number("lat"), origin_lon=o.number("lon"),
         origin_alt=o.number("alt", 0.0), dock_x=dock.number("x"), dock_y=dock.number("y"), uavs=tuple(uavs),
         sensors=tuple(sensors), hover=hover, link_range_m=top.number("link_range_m", Scenario.link_range_m),
+        airspace=_airspace(top, o),
     )
+
+
+def _airspace(top: _Fields, origin: _Fields) -> Airspace:
+    """The ``geofence``, ``no_fly`` and ``airspace_margin_m`` fields, lat/lon made local metres."""
+    def local(lat: float, lon: float) -> tuple[float, float]:
+        return _to_local(lat, lon, origin.number("lat"), origin.number("lon"), origin.number("alt", 0.0))
+
+    def polygon(f: _Fields) -> tuple:
+        """The ``polygon`` ([[x, y], ...] m) or ``polygon_latlon`` ([[lat, lon], ...] degrees) of ``f``."""
+        if ("polygon" in f.data) == ("polygon_latlon" in f.data):
+            raise ScenarioError(f"{f.source}: {f.path}: expected one of polygon ([[x, y], ...] m) or "
+                                "polygon_latlon ([[lat, lon], ...] degrees)")
+        key = "polygon" if "polygon" in f.data else "polygon_latlon"
+        points = f.get(key, _MISSING)
+        if not isinstance(points, list):
+            raise f.fail(key, f"expected a list of [x, y] pairs, got {_kind(points)}")
+        for i, p in enumerate(points):
+            if not (isinstance(p, list) and len(p) == 2 and all(
+                    isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) for v in p)):
+                raise f.fail(f"{key}[{i}]", f"expected two finite numbers, got {_kind(p)}")
+        if key == "polygon_latlon":
+            for i, (lat, lon) in enumerate(points):
+                if not (-90 <= lat <= 90 and -180 <= lon <= 180):
+                    raise f.fail(f"{key}[{i}]", f"not a latitude, longitude in degrees ({lat:g}, {lon:g})")
+            points = [local(lat, lon) for lat, lon in points]
+        return tuple((float(x), float(y)) for x, y in points)
+
+    def zone(f: _Fields) -> NoFlyPolygon | NoFlyCircle:
+        f.only("polygon", "polygon_latlon", "circle")
+        if "circle" in f.data:
+            if len(f.data) > 1:
+                raise f.fail("circle", "a zone is one of polygon, polygon_latlon or circle")
+            c = f.sub("circle")
+            c.only("x", "y", "lat", "lon", "radius_m")
+            if ("x" in c.data or "y" in c.data) == ("lat" in c.data or "lon" in c.data):
+                raise ScenarioError(f"{c.source}: {c.path}: expected x, y (m) or lat, lon (degrees)")
+            if "lat" in c.data:
+                lat, lon = c.number("lat"), c.number("lon")
+                if not (-90 <= lat <= 90 and -180 <= lon <= 180):
+                    raise c.fail("lat", f"not a latitude, longitude in degrees ({lat:g}, {lon:g})")
+                x, y = local(lat, lon)
+            else:
+                x, y = c.number("x"), c.number("y")
+            return c.build(NoFlyCircle, x, y, c.number("radius_m"))
+        vertices = polygon(f)
+        try:
+            return NoFlyPolygon(vertices)
+        except ValueError as exc:
+            raise ScenarioError(f"{f.source}: {f.path}: {exc}") from None
+
+    fence = None
+    if top.data.get("geofence") is not None:
+        g = top.sub("geofence")
+        g.only("polygon", "polygon_latlon")
+        fence = polygon(g)
+    zones = [zone(z) for z in top.items("no_fly")] if top.data.get("no_fly") is not None else []
+    return top.build(Airspace, fence, tuple(zones), top.number("airspace_margin_m", DEFAULT_MARGIN_M))
 
 
 class _Loader(getattr(yaml, "CSafeLoader", yaml.SafeLoader)):  # libyaml's parser when there is one
@@ -485,7 +566,20 @@ def scenario_to_dict(scenario: Scenario) -> dict:
             for u in s.uavs
         ],
         "sensors": [_sensor_dict(x) for x in s.sensors],
+        **_airspace_dict(s.airspace),
     }
+
+
+def _airspace_dict(a: Airspace) -> dict:
+    if a.empty:
+        return {}
+    d: dict = {"airspace_margin_m": a.margin_m}
+    if a.geofence is not None:
+        d["geofence"] = {"polygon": [list(p) for p in a.geofence]}
+    if a.no_fly:
+        d["no_fly"] = [{"polygon": [list(p) for p in z.vertices]} if isinstance(z, NoFlyPolygon)
+                       else {"circle": {"x": z.x, "y": z.y, "radius_m": z.radius_m}} for z in a.no_fly]
+    return d
 
 
 def _sensor_dict(s: Sensor) -> dict:

@@ -10,7 +10,7 @@ from __future__ import annotations
 import enum
 from dataclasses import asdict, dataclass, field
 
-from .plan import Plan
+from .plan import TURN_POINT_CP_ID, Plan
 from .scenario import Scenario
 
 
@@ -33,7 +33,9 @@ TERMINAL_STATES = frozenset({VehicleState.LANDED, VehicleState.FAILED, VehicleSt
 
 @dataclass(frozen=True)
 class FlightWaypoint:
-    """A collection point to fly to, hover at for ``hover_s`` and read ``sensor_ids`` from."""
+    """A collection point to fly to, hover at for ``hover_s`` and read ``sensor_ids`` from; or
+    a turn point around a no-fly zone (``cp_id`` :data:`.plan.TURN_POINT_CP_ID`), flown through
+    with no hover and no sensors."""
 
     cp_id: int
     x: float  # local ENU east (m)
@@ -42,6 +44,11 @@ class FlightWaypoint:
     lon: float
     hover_s: float
     sensor_ids: tuple[int, ...] = ()
+
+    @property
+    def pass_through(self) -> bool:
+        """A turn point: flown through, not a collection point."""
+        return self.cp_id == TURN_POINT_CP_ID
 
 
 @dataclass(frozen=True)

@@ -57,7 +57,8 @@ class MissionPlan:
 
 
 def build_mission(route: FlightRoute, autopilot: str = "ardupilot", home_alt_m: float = 0.0) -> MissionPlan:
-    """Items for ``route``: ArduPilot's seq 0 is the home position (the dock), PX4 has none."""
+    """Items for ``route``: ArduPilot's seq 0 is the home position (the dock), PX4 has none; a
+    turn point around a no-fly zone (:attr:`FlightWaypoint.pass_through`) is a waypoint with no hold."""
     if autopilot not in AUTOPILOTS:
         raise ValueError(f"autopilot must be one of {AUTOPILOTS}, not {autopilot!r}")
     rel = mav.MAV_FRAME_GLOBAL_RELATIVE_ALT

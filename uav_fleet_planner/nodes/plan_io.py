@@ -102,7 +102,7 @@ def plan_from_msg(msg: FleetPlan, scenario: Scenario) -> Plan:
 def plan_collection_points(sensors: list[Sensor], plan: Plan) -> list[CollectionPoint]:
     """The collection points a plan's stops hover at (for the network message)."""
     rho = {s.id: s.rho for s in sensors}
-    hover = {s.cp_id: s for u in plan.uavs for s in u.stops}
+    hover = {s.cp_id: s for u in plan.uavs for s in u.stops if not s.turn_point}
     return [CollectionPoint(id=cp_id, x=s.x, y=s.y, sensor_ids=tuple(s.sensor_ids),
                             hover_s=s.departure_s - s.arrival_s, priority=sum(rho.get(i, 0.0) for i in s.sensor_ids))
             for cp_id, s in sorted(hover.items())]

@@ -19,7 +19,6 @@ import time
 import numpy as np
 from numba import njit, objmode
 from scipy.spatial import cKDTree
-from scipy.spatial.distance import cdist
 
 from ..problem import Problem, Routes
 
@@ -34,8 +33,7 @@ NEIGHBOURS = 20
 def make_instance(problem: Problem, allowed: np.ndarray | None = None) -> tuple:
     """Arrays of ``problem`` for the compiled kernels; ``allowed[k, v]``: vehicle k may visit v."""
     n, q = problem.n, problem.q
-    points = np.vstack([problem.xy, problem.start_xy, problem.end_xy]).reshape(-1, 2)
-    D = cdist(points, points) if len(points) else np.zeros((0, 0))  # one (n + 2q)^2 pass
+    D = np.ascontiguousarray(problem.extended_dist, dtype=np.float64)  # one (n + 2q)^2 pass
     if allowed is None:
         allowed = np.ones((q, n), dtype=np.bool_)
     return (

@@ -1,0 +1,365 @@
+"""Where the fleet may fly: a geofence (the permitted area) and no-fly zones, and the shortest
+paths that keep inside the one and out of the others.
+
+All geometry is in the scenario's local ENU metres. A route keeps ``margin_m`` away from every
+zone and from the fence: the zones are inflated by the margin (mitred, so a corner keeps at least
+the margin too), the fence shrunk by it, and circles are flown around as the regular polygon
+that encloses them (:data:`CIRCLE_SIDES` sides). Travel between two points is the straight line
+when it stays in the free area, else the shortest path over the visibility graph of the inflated
+polygons' vertices (:meth:`Airspace.detours`): the only places a shortest path turns.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from functools import cached_property
+from typing import Sequence
+
+import numpy as np
+import shapely
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import shortest_path
+from shapely.geometry import LineString, Point, Polygon
+from shapely.ops import nearest_points, unary_union
+from shapely.strtree import STRtree
+from shapely.validation import explain_validity
+
+#: Sides of the polygon a no-fly circle is flown around as (it encloses the circle).
+CIRCLE_SIDES = 16
+#: Graph vertices sit this far outside the inflated zones (inside the shrunk fence), so a path
+#: that turns at them never touches the area it avoids.
+CLEARANCE_M = 0.5
+#: Default distance (m) a route keeps from every zone and from the fence.
+DEFAULT_MARGIN_M = 5.0
+#: Visibility tests per batch (bounds the memory of the line arrays).
+BATCH = 200_000
+#: Row blocks of the min-plus products (bounds their temporary arrays).
+ROWS = 64
+
+XY = tuple[float, float]
+
+
+def _finite_xy(name: str, points: Sequence[Sequence[float]]) -> tuple[XY, ...]:
+    out = []
+    for i, p in enumerate(points):
+        if not isinstance(p, (list, tuple)) or len(p) != 2 or not all(isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+                                  for v in p):
+            raise ValueError(f"{name}[{i}]: expected two finite numbers, got {p!r}"[:120])
+        out.append((float(p[0]), float(p[1])))
+    return tuple(out)
+
+
+def _check_ring(vertices: tuple[XY, ...]) -> Polygon:
+    """The polygon of ``vertices``; ValueError ("polygon intersects itself") unless it is simple."""
+    if len(vertices) and vertices[0] == vertices[-1]:
+        vertices = vertices[:-1]
+    if len(vertices) < 3:
+        raise ValueError(f"polygon needs at least 3 vertices, got {len(vertices)}")
+    poly = Polygon(vertices)
+    if not poly.exterior.is_simple:
+        raise ValueError("polygon intersects itself")
+    if poly.area <= 0:
+        raise ValueError("polygon has no area")
+    if not poly.is_valid:
+        raise ValueError(f"invalid polygon ({explain_validity(poly)})")
+    return poly
+
+
+@dataclass(frozen=True)
+class NoFlyPolygon:
+    """A no-fly zone bounded by ``vertices`` (local m, in order, not closed)."""
+
+    vertices: tuple[XY, ...]
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "vertices", _finite_xy("polygon", self.vertices))
+        _check_ring(self.vertices)
+
+    @cached_property
+    def shape(self) -> Polygon:
+        """The zone itself."""
+        return Polygon(self.vertices)
+
+    @cached_property
+    def flown_around(self) -> Polygon:
+        """The polygon routes are planned around (the zone itself)."""
+        return self.shape
+
+
+@dataclass(frozen=True)
+class NoFlyCircle:
+    """A no-fly disc of ``radius_m`` around ``(x, y)`` (local m)."""
+
+    x: float
+    y: float
+    radius_m: float
+
+    def __post_init__(self) -> None:
+        for key in ("x", "y", "radius_m"):
+            v = getattr(self, key)
+            if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+                raise ValueError(f"{key}: expected a finite number, got {v!r}")
+        if self.radius_m <= 0:
+            raise ValueError(f"radius_m: must be > 0 (got {self.radius_m:g})")
+
+    @cached_property
+    def shape(self) -> Polygon:
+        """The disc (a fine polygon, for containment tests)."""
+        return Point(self.x, self.y).buffer(self.radius_m, quad_segs=32)
+
+    @cached_property
+    def flown_around(self) -> Polygon:
+        """The regular :data:`CIRCLE_SIDES`-gon that encloses the disc."""
+        r = self.radius_m / math.cos(math.pi / CIRCLE_SIDES)
+        a = 2 * math.pi * np.arange(CIRCLE_SIDES) / CIRCLE_SIDES
+        return Polygon(np.column_stack([self.x + r * np.cos(a), self.y + r * np.sin(a)]))
+
+
+Zone = NoFlyPolygon | NoFlyCircle
+
+
+@dataclass(frozen=True)
+class Airspace:
+    """The permitted area ``geofence`` (None: everywhere), the ``no_fly`` zones and the margin.
+
+    Raises ValueError ("geofence: polygon intersects itself") for a fence that is not a simple
+    polygon or a negative margin; zones check themselves."""
+
+    geofence: tuple[XY, ...] | None = None
+    no_fly: tuple[Zone, ...] = ()
+    margin_m: float = DEFAULT_MARGIN_M
+
+    def __post_init__(self) -> None:
+        if self.geofence is not None:
+            object.__setattr__(self, "geofence", _finite_xy("geofence", self.geofence))
+            try:
+                _check_ring(self.geofence)
+            except ValueError as exc:
+                raise ValueError(f"geofence: {exc}") from None
+        object.__setattr__(self, "no_fly", tuple(self.no_fly))
+        for i, z in enumerate(self.no_fly):
+            if not isinstance(z, (NoFlyPolygon, NoFlyCircle)):
+                raise ValueError(f"no_fly[{i}]: expected a polygon or a circle, got {type(z).__name__}")
+        m = self.margin_m
+        if isinstance(m, bool) or not isinstance(m, (int, float)) or not math.isfinite(m) or m < 0:
+            raise ValueError(f"margin_m: must be a finite number >= 0 (got {m!r})")
+
+    @property
+    def empty(self) -> bool:
+        """No fence and no zone: every straight line is allowed."""
+        return self.geofence is None and not self.no_fly
+
+    @cached_property
+    def fence(self) -> Polygon | None:
+        """The permitted area as a polygon (None: no fence)."""
+        return None if self.geofence is None else Polygon(self.geofence)
+
+    def forbidden(self, x: float, y: float, margin_m: float = 0.0) -> str | None:
+        """Why ``(x, y)`` may not be flown to (``"inside no_fly[2]"``, ``"outside the geofence"``,
+        with ``margin_m``: ``"within 5 m of no_fly[2]"``), or None when it may."""
+        p = Point(x, y)
+        for i, z in enumerate(self.no_fly):
+            if z.shape.covers(p):
+                return f"inside no_fly[{i}]"
+            if margin_m > 0 and z.flown_around.distance(p) < margin_m:
+                return f"within {margin_m:g} m of no_fly[{i}]"
+        if self.fence is not None:
+            if not self.fence.covers(p):
+                return "outside the geofence"
+            if margin_m > 0 and self.fence.exterior.distance(p) < margin_m:
+                return f"within {margin_m:g} m of the geofence"
+        return None
+
+    def reasons(self, xy: np.ndarray) -> list[str | None]:
+        """:meth:`forbidden` (no margin) of many points at once."""
+        xy = np.asarray(xy, dtype=float).reshape(-1, 2)
+        out: list[str | None] = [None] * len(xy)
+        pts = shapely.points(xy)
+        bad = np.zeros(len(xy), dtype=bool)
+        for i, z in enumerate(self.no_fly):
+            hit = shapely.covers(z.shape, pts) & ~bad
+            for k in np.flatnonzero(hit):
+                out[k] = f"inside no_fly[{i}]"
+            bad |= hit
+        if self.fence is not None:
+            for k in np.flatnonzero(~shapely.covers(self.fence, pts) & ~bad):
+                out[k] = "outside the geofence"
+        return out
+
+    # ------------------------------------------------------------------ the free area
+
+    @cached_property
+    def _inflated(self) -> list[Polygon]:
+        return [z.flown_around.buffer(self.margin_m, join_style="mitre") if self.margin_m else z.flown_around
+                for z in self.no_fly]
+
+    @cached_property
+    def _fence_inner(self) -> Polygon | None:
+        if self.fence is None:
+            return None
+        inner = self.fence.buffer(-self.margin_m, join_style="mitre") if self.margin_m else self.fence
+        return inner if not inner.is_empty else Polygon()
+
+    @cached_property
+    def _barriers(self) -> STRtree:
+        """What a straight leg may not touch: the inflated zones and the shrunk fence's edges."""
+        parts: list = list(self._inflated)
+        if self._fence_inner is not None:
+            for ring in _rings(self._fence_inner):
+                c = np.asarray(ring.coords)
+                parts += [LineString(c[i:i + 2]) for i in range(len(c) - 1)]
+        return STRtree(parts)
+
+    @cached_property
+    def _free(self):
+        """The area a route may be in (margins applied)."""
+        zones = unary_union(self._inflated) if self._inflated else Polygon()
+        base = self._fence_inner if self._fence_inner is not None else None
+        if base is None:
+            return None, zones
+        return base.difference(zones), zones
+
+    def is_free(self, x: float, y: float) -> bool:
+        """``(x, y)`` is inside the shrunk fence and outside every inflated zone."""
+        free, zones = self._free
+        p = Point(x, y)
+        if free is not None:
+            return bool(free.contains(p))
+        return not zones.covers(p)
+
+    @cached_property
+    def turn_points(self) -> np.ndarray:
+        """(V, 2) vertices a shortest path may turn at: the zones' and the fence's corners,
+        :data:`CLEARANCE_M` beyond the margin, that lie in the free area."""
+        pts = []
+        for z in self.no_fly:
+            grown = z.flown_around.buffer(self.margin_m + CLEARANCE_M, join_style="mitre")
+            pts += list(np.asarray(grown.exterior.coords)[:-1])
+        if self.fence is not None:
+            shrunk = self.fence.buffer(-(self.margin_m + CLEARANCE_M), join_style="mitre")
+            for ring in _rings(shrunk):
+                pts += list(np.asarray(ring.coords)[:-1])
+        pts = [p for p in pts if self.is_free(*p)]
+        return np.array(pts, dtype=float).reshape(-1, 2)
+
+    def visible(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+        """(k,) bool: the straight leg ``a[i] -> b[i]`` keeps in the free area."""
+        ok = np.ones(len(a), dtype=bool)
+        for lo in range(0, len(a), BATCH):
+            seg = np.stack([a[lo:lo + BATCH], b[lo:lo + BATCH]], axis=1)
+            lines = shapely.linestrings(seg)
+            hit = self._barriers.query(lines, predicate="intersects")[0]
+            ok[lo + np.unique(hit)] = False
+        return ok
+
+    def exit_point(self, x: float, y: float) -> XY:
+        """The nearest point of the free area (:data:`CLEARANCE_M` inside it) to ``(x, y)``."""
+        free, zones = self._free
+        region = free if free is not None else shapely.box(*zones.buffer(10 * CLEARANCE_M + 1).bounds).difference(zones)
+        inner = region.buffer(-CLEARANCE_M, join_style="mitre")
+        if inner.is_empty:
+            inner = region
+        q = nearest_points(inner, Point(x, y))[0]
+        return float(q.x), float(q.y)
+
+    def permitted_point(self, x: float, y: float, within: Sequence[XY], range_m: float) -> XY | None:
+        """``(x, y)`` if free, else the nearest free point that is within ``range_m`` of every
+        point of ``within`` (a collection point's sensors), or None when there is none."""
+        if self.is_free(x, y):
+            return x, y
+        q = self.exit_point(x, y)
+        if self.is_free(*q) and all(math.dist(q, s) <= range_m for s in within):
+            return q
+        return None
+
+    def detours(self, points: np.ndarray) -> "Detours":
+        """The shortest allowed paths between every pair of ``points`` ((N, 2) local m)."""
+        return Detours(self, np.asarray(points, dtype=float).reshape(-1, 2))
+
+
+def _rings(poly) -> list:
+    geoms = getattr(poly, "geoms", [poly])
+    return [r for g in geoms if not g.is_empty for r in (g.exterior, *g.interiors)]
+
+
+class Detours:
+    """Shortest allowed path lengths between ``points`` (:attr:`matrix`, (N, N), inf when no
+    path exists) and their turn points (:meth:`via`).
+
+    A point in a margin (a UAV that drifted close to a zone, a dock by the fence) first flies
+    straight to the nearest free point and plans on from there."""
+
+    def __init__(self, airspace: Airspace, points: np.ndarray):
+        self.points = points
+        n = len(points)
+        exits = [None if airspace.is_free(*p) else airspace.exit_point(*p) for p in points]
+        self.exits = exits
+        base = np.array([p if e is None else e for p, e in zip(points, exits)], dtype=float).reshape(-1, 2)
+        lead = np.array([0.0 if e is None else math.dist(p, e) for p, e in zip(points, exits)])
+        V = airspace.turn_points
+        self.vertices = V
+        m = len(V)
+        # vertex graph: all-pairs shortest paths between turn points
+        vi, vj = np.triu_indices(m, 1)
+        vis = airspace.visible(V[vi], V[vj]) if m else np.zeros(0, bool)
+        w = np.hypot(*(V[vi[vis]] - V[vj[vis]]).T)
+        graph = coo_matrix((w, (vi[vis], vj[vis])), shape=(m, m)).tocsr()
+        G, self._pred = shortest_path(graph, method="D", directed=False, return_predecessors=True) if m else (
+            np.zeros((0, 0)), np.zeros((0, 0), dtype=np.int32))
+        # point -> vertex legs
+        pi, pv = np.repeat(np.arange(n), m), np.tile(np.arange(m), n)
+        A = np.full((n, m), np.inf)
+        if n and m:
+            ok = airspace.visible(base[pi], V[pv])
+            A[pi[ok], pv[ok]] = np.hypot(*(base[pi[ok]] - V[pv[ok]]).T)
+        # point -> (any vertex path) -> vertex b: H[i, b] = min_a A[i, a] + G[a, b]
+        H = np.full((n, m), np.inf)
+        self._H_arg = np.zeros((n, m), dtype=np.int32)
+        for lo in range(0, n, ROWS):
+            s = A[lo:lo + ROWS, :, None] + G[None, :, :]
+            self._H_arg[lo:lo + ROWS] = s.argmin(axis=1)
+            H[lo:lo + ROWS] = s.min(axis=1)
+        # point -> point: straight when visible, else through the vertex graph
+        D = np.hypot(*(base[:, None, :] - base[None, :, :]).transpose(2, 0, 1))
+        self._last = np.full((n, n), -1, dtype=np.int32)  # the last vertex before j (-1: straight)
+        ii, jj = np.triu_indices(n, 1)
+        if len(ii):
+            same = np.all(base[ii] == base[jj], axis=1)
+            blocked = ~same
+            blocked[blocked] = ~airspace.visible(base[ii[blocked]], base[jj[blocked]])
+            bi, bj = ii[blocked], jj[blocked]
+            best = np.full(len(bi), np.inf)
+            arg = np.zeros(len(bi), dtype=np.int32)
+            step = ROWS * 16
+            for lo in range(0, len(bi) if m else 0, step):
+                s = H[bi[lo:lo + step]] + A[bj[lo:lo + step]]
+                arg[lo:lo + step] = s.argmin(axis=1)
+                best[lo:lo + step] = s.min(axis=1)
+            D[bi, bj] = best
+            D[bj, bi] = best
+            self._last[bi, bj] = np.where(np.isfinite(best), arg, -1)
+            self._blocked = set(zip(bi.tolist(), bj.tolist()))
+        else:
+            self._blocked = set()
+        self.matrix = D + lead[:, None] + lead[None, :]
+        np.fill_diagonal(self.matrix, 0.0)
+
+    def via(self, i: int, j: int) -> list[XY]:
+        """The turn points (local m) of the path from ``points[i]`` to ``points[j]``, in order."""
+        if i == j:
+            return []
+        lo, hi = (i, j) if i < j else (j, i)
+        inner: list[XY] = []
+        if (lo, hi) in self._blocked and self._last[lo, hi] >= 0:
+            b = int(self._last[lo, hi])
+            a = int(self._H_arg[lo, b])
+            chain = [b]
+            while chain[-1] != a:
+                chain.append(int(self._pred[a, chain[-1]]))
+            inner = [tuple(map(float, self.vertices[v])) for v in reversed(chain)]
+        if i > j:
+            inner.reverse()
+        head = [self.exits[i]] if self.exits[i] is not None else []
+        tail = [self.exits[j]] if self.exits[j] is not None else []
+        return head + inner + tail
