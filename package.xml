@@ -21,6 +21,7 @@
   <exec_depend>uav_fleet_msgs</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-scipy</exec_depend>
+  <exec_depend>python3-shapely</exec_depend>
   <exec_depend>python3-sklearn</exec_depend>
   <exec_depend>python3-numba</exec_depend>
   <exec_depend>python3-pymavlink</exec_depend>

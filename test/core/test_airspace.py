@@ -246,8 +246,12 @@ def random_scenario(seed: int, zones: int = 8, sensors: int = 30) -> Scenario:
     rng = random.Random(seed)
     size, margin = 1000.0, 5.0
     dock = (size / 2, size / 2)
-    starts = [(rng.uniform(50, 950), rng.uniform(50, 950)) for _ in range(3)]
     fence = ((-20, -20), (size + 20, -20), (size + 20, size * 0.6), (size * 0.7, size + 20), (-20, size + 20))
+    starts: list = []
+    while len(starts) < 3:
+        p = (rng.uniform(50, 950), rng.uniform(50, 950))
+        if Airspace(fence).forbidden(*p, margin_m=2 * margin) is None:
+            starts.append(p)
     airspace_zones = random_zones(rng, zones, [dock, *starts], size, margin + 1)
     a = Airspace(fence, tuple(airspace_zones), margin)
     placed: list[Sensor] = []

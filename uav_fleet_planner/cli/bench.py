@@ -47,7 +47,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         description=__doc__.splitlines()[0] + " Every result is checked by check_routes; "
         "each solver runs with one thread and the same wall-clock budget.",
     )
-    p.add_argument("--suite", choices=("default", "top", "scale", "anytime", "limits", "replan", "all"),
+    p.add_argument("--suite", choices=("default", "top", "scale", "anytime", "limits", "replan", "airspace", "all"),
                    default="all",
                    help="default: the default scenario, one instance per seed; "
                    "top: Chao et al. TOP instances, every seed on each; "
@@ -57,7 +57,10 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                    "limits: the whole pipeline on the shapes, the default scenario and the scale sizes at "
                    "every --limits, against limit + max(5 %%, 0.2 s); replan: a re-plan of every "
                    "--scale-sizes after a UAV failed mid-mission, under --time-limit "
+                   "airspace: the default scenario and every --scale-sizes with --zones no-fly zones and "
+                   "without, the matrix's build time and a first plan under --time-limit "
                    "(default: all = default + top)")
+    p.add_argument("--zones", type=int, default=20, help="no-fly zones of the airspace suite (default 20)")
     p.add_argument("--limits", type=_floats, default=[0.1, 0.5, 1.0, 3.0],
                    help="time limits (s) of the limits suite (default 0.1,0.5,1,3)")
     p.add_argument("--budgets", type=_floats, default=[1.0, 3.0, 10.0, 30.0],
@@ -109,6 +112,8 @@ def run(args: argparse.Namespace) -> int:
             print(f"default scenario not available ({e}); skipping the default suite", file=sys.stderr)
     if args.suite in ("scale", "limits", "replan"):
         return _pipelines(args, solvers)
+    if args.suite == "airspace":
+        return _airspace(args)
     if args.suite in ("top", "all"):
         try:
             tops = load_top(args.top_dir, args.instances, args.sample, args.sets)
@@ -262,6 +267,24 @@ def _pipelines(args: argparse.Namespace, solvers: dict) -> int:
     text, code = verdict(rows)
     print(text)
     return code
+
+
+def _airspace(args: argparse.Namespace) -> int:
+    """The airspace suite: each scenario with and without ``--zones`` zones, with the load average."""
+    from ..bench.airspace import HEADER, airspace_rows
+    from ..bench.scale import large_scenario
+    from ..core.default_scenario import default_scenario
+
+    single_thread()
+    print(f"load average at start: {_load()}", flush=True)
+    widths = (16, 6, 6, 9, 7, 8, 13, 0)
+    print(_stream_line(HEADER, widths), flush=True)
+    for seed in args.seeds:
+        for sc in [default_scenario(seed), *(large_scenario(n, q, seed) for n, q in sorted(args.scale_sizes))]:
+            for row in airspace_rows(sc, args.zones, seed, args.time_limit):
+                print(_stream_line(row.cells(), widths), flush=True)
+    print(f"\nload average at end: {_load()}")
+    return 0
 
 
 def _scale_instance(scenario, seed: int) -> Instance:
