@@ -20,9 +20,9 @@ import numpy as np
 import shapely
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import shortest_path
-from shapely.geometry import LineString, Point, Polygon
+from scipy.spatial.distance import cdist
+from shapely.geometry import Point, Polygon
 from shapely.ops import nearest_points, unary_union
-from shapely.strtree import STRtree
 from shapely.validation import explain_validity
 
 #: Sides of the polygon a no-fly circle is flown around as (it encloses the circle).
@@ -32,10 +32,13 @@ CIRCLE_SIDES = 16
 CLEARANCE_M = 0.5
 #: Default distance (m) a route keeps from every zone and from the fence.
 DEFAULT_MARGIN_M = 5.0
-#: Visibility tests per batch (bounds the memory of the line arrays).
-BATCH = 200_000
+#: Legs tested at once against a run of edges (bounds the temporary arrays).
+BATCH = 50_000
+#: Edges per bounding box in the visibility test.
+EDGE_RUN = 8
 #: Row blocks of the min-plus products (bounds their temporary arrays).
-ROWS = 64
+ROWS = 16
+PAIRS = 1024
 
 XY = tuple[float, float]
 
@@ -202,14 +205,20 @@ class Airspace:
         return inner if not inner.is_empty else Polygon()
 
     @cached_property
-    def _barriers(self) -> STRtree:
-        """What a straight leg may not touch: the inflated zones and the shrunk fence's edges."""
-        parts: list = list(self._inflated)
+    def _barriers(self) -> list[tuple[np.ndarray, np.ndarray, np.ndarray]]:
+        """What a straight leg may not cross: the edges of the inflated zones and of the shrunk
+        fence, in runs of :data:`EDGE_RUN` with their bounding box ((k, 2, 2) edges, low, high)."""
+        rings = [r for z in self._inflated for r in _rings(z)]
         if self._fence_inner is not None:
-            for ring in _rings(self._fence_inner):
-                c = np.asarray(ring.coords)
-                parts += [LineString(c[i:i + 2]) for i in range(len(c) - 1)]
-        return STRtree(parts)
+            rings += _rings(self._fence_inner)
+        out = []
+        for ring in rings:
+            c = np.asarray(ring.coords, dtype=float)
+            edges = np.stack([c[:-1], c[1:]], axis=1)
+            for lo in range(0, len(edges), EDGE_RUN):
+                run = edges[lo:lo + EDGE_RUN]
+                out.append((run, run.reshape(-1, 2).min(axis=0), run.reshape(-1, 2).max(axis=0)))
+        return out
 
     @cached_property
     def _free(self):
@@ -222,11 +231,13 @@ class Airspace:
 
     def is_free(self, x: float, y: float) -> bool:
         """``(x, y)`` is inside the shrunk fence and outside every inflated zone."""
+        return bool(self.free_mask(np.array([[x, y]]))[0])
+
+    def free_mask(self, xy: np.ndarray) -> np.ndarray:
+        """(k,) bool: :meth:`is_free` of each point of ``xy``."""
         free, zones = self._free
-        p = Point(x, y)
-        if free is not None:
-            return bool(free.contains(p))
-        return not zones.covers(p)
+        pts = shapely.points(np.asarray(xy, dtype=float).reshape(-1, 2))
+        return shapely.contains(free, pts) if free is not None else ~shapely.covers(zones, pts)
 
     @cached_property
     def turn_points(self) -> np.ndarray:
@@ -240,17 +251,29 @@ class Airspace:
             shrunk = self.fence.buffer(-(self.margin_m + CLEARANCE_M), join_style="mitre")
             for ring in _rings(shrunk):
                 pts += list(np.asarray(ring.coords)[:-1])
-        pts = [p for p in pts if self.is_free(*p)]
-        return np.array(pts, dtype=float).reshape(-1, 2)
+        xy = np.array(pts, dtype=float).reshape(-1, 2)
+        return xy[self.free_mask(xy)]
 
     def visible(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
-        """(k,) bool: the straight leg ``a[i] -> b[i]`` keeps in the free area."""
+        """(k,) bool: the straight leg ``a[i] -> b[i]`` keeps in the free area.
+
+        Both ends are free points, so a leg leaves the free area exactly when it meets an edge of
+        an inflated zone or of the shrunk fence (a leg along an edge's line counts as meeting it)."""
+        a, b = np.asarray(a, dtype=float).reshape(-1, 2), np.asarray(b, dtype=float).reshape(-1, 2)
         ok = np.ones(len(a), dtype=bool)
-        for lo in range(0, len(a), BATCH):
-            seg = np.stack([a[lo:lo + BATCH], b[lo:lo + BATCH]], axis=1)
-            lines = shapely.linestrings(seg)
-            hit = self._barriers.query(lines, predicate="intersects")[0]
-            ok[lo + np.unique(hit)] = False
+        low, high = np.minimum(a, b), np.maximum(a, b)
+        for edges, e_low, e_high in self._barriers:
+            near = np.flatnonzero(ok & (high[:, 0] >= e_low[0]) & (high[:, 1] >= e_low[1])
+                                  & (low[:, 0] <= e_high[0]) & (low[:, 1] <= e_high[1]))
+            e0, f = edges[:, 0], edges[:, 1] - edges[:, 0]
+            for lo in range(0, len(near), BATCH):
+                idx = near[lo:lo + BATCH]
+                p, d = a[idx, None, :], (b[idx] - a[idx])[:, None, :]
+                o1 = _cross(d, e0 - p)
+                o2 = _cross(d, e0 + f - p)
+                o3 = _cross(f, p - e0)
+                o4 = _cross(f, p + d - e0)
+                ok[idx[((o1 * o2 <= 0) & (o3 * o4 <= 0)).any(axis=1)]] = False
         return ok
 
     def exit_point(self, x: float, y: float) -> XY:
@@ -278,6 +301,11 @@ class Airspace:
         return Detours(self, np.asarray(points, dtype=float).reshape(-1, 2))
 
 
+def _cross(u: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """z of the cross product of broadcast 2-vectors."""
+    return u[..., 0] * v[..., 1] - u[..., 1] * v[..., 0]
+
+
 def _rings(poly) -> list:
     geoms = getattr(poly, "geoms", [poly])
     return [r for g in geoms if not g.is_empty for r in (g.exterior, *g.interiors)]
@@ -293,7 +321,7 @@ class Detours:
     def __init__(self, airspace: Airspace, points: np.ndarray):
         self.points = points
         n = len(points)
-        exits = [None if airspace.is_free(*p) else airspace.exit_point(*p) for p in points]
+        exits = [None if ok else airspace.exit_point(*p) for p, ok in zip(points, airspace.free_mask(points))]
         self.exits = exits
         base = np.array([p if e is None else e for p, e in zip(points, exits)], dtype=float).reshape(-1, 2)
         lead = np.array([0.0 if e is None else math.dist(p, e) for p, e in zip(points, exits)])
@@ -321,7 +349,7 @@ class Detours:
             self._H_arg[lo:lo + ROWS] = s.argmin(axis=1)
             H[lo:lo + ROWS] = s.min(axis=1)
         # point -> point: straight when visible, else through the vertex graph
-        D = np.hypot(*(base[:, None, :] - base[None, :, :]).transpose(2, 0, 1))
+        D = cdist(base, base) if n else np.zeros((0, 0))
         self._last = np.full((n, n), -1, dtype=np.int32)  # the last vertex before j (-1: straight)
         ii, jj = np.triu_indices(n, 1)
         if len(ii):
@@ -331,27 +359,23 @@ class Detours:
             bi, bj = ii[blocked], jj[blocked]
             best = np.full(len(bi), np.inf)
             arg = np.zeros(len(bi), dtype=np.int32)
-            step = ROWS * 16
-            for lo in range(0, len(bi) if m else 0, step):
-                s = H[bi[lo:lo + step]] + A[bj[lo:lo + step]]
-                arg[lo:lo + step] = s.argmin(axis=1)
-                best[lo:lo + step] = s.min(axis=1)
+            for lo in range(0, len(bi) if m else 0, PAIRS):
+                s = H[bi[lo:lo + PAIRS]] + A[bj[lo:lo + PAIRS]]
+                arg[lo:lo + PAIRS] = s.argmin(axis=1)
+                best[lo:lo + PAIRS] = s.min(axis=1)
             D[bi, bj] = best
             D[bj, bi] = best
             self._last[bi, bj] = np.where(np.isfinite(best), arg, -1)
-            self._blocked = set(zip(bi.tolist(), bj.tolist()))
-        else:
-            self._blocked = set()
         self.matrix = D + lead[:, None] + lead[None, :]
-        np.fill_diagonal(self.matrix, 0.0)
+        self.matrix[cdist(points, points) == 0] = 0.0  # a point and its copies (the dock's)
 
     def via(self, i: int, j: int) -> list[XY]:
         """The turn points (local m) of the path from ``points[i]`` to ``points[j]``, in order."""
-        if i == j:
+        if i == j or np.array_equal(self.points[i], self.points[j]):
             return []
         lo, hi = (i, j) if i < j else (j, i)
         inner: list[XY] = []
-        if (lo, hi) in self._blocked and self._last[lo, hi] >= 0:
+        if self._last[lo, hi] >= 0:
             b = int(self._last[lo, hi])
             a = int(self._H_arg[lo, b])
             chain = [b]
