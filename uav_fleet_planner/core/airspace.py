@@ -174,6 +174,19 @@ class Airspace:
                 return f"within {margin_m:g} m of the geofence"
         return None
 
+    def outlines(self, circle_sides: int = 32) -> list[tuple[str, list[XY]]]:
+        """What to draw: ``("geofence", ring)`` and ``("no_fly", ring)`` per zone (a circle as a
+        ``circle_sides``-gon), each ring its vertices in order, not closed."""
+        out: list[tuple[str, list[XY]]] = [] if self.geofence is None else [("geofence", list(self.geofence))]
+        for z in self.no_fly:
+            if isinstance(z, NoFlyCircle):
+                a = 2 * math.pi * np.arange(circle_sides) / circle_sides
+                ring = list(zip((z.x + z.radius_m * np.cos(a)).tolist(), (z.y + z.radius_m * np.sin(a)).tolist()))
+            else:
+                ring = list(z.vertices)
+            out.append(("no_fly", ring))
+        return out
+
     def reasons(self, xy: np.ndarray) -> list[str | None]:
         """:meth:`forbidden` (no margin) of many points at once."""
         xy = np.asarray(xy, dtype=float).reshape(-1, 2)

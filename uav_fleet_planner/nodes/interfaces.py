@@ -207,7 +207,8 @@ _PALETTE = [(0.12, 0.47, 0.71), (1.0, 0.5, 0.05), (0.17, 0.63, 0.17), (0.84, 0.1
 
 
 def markers_msg(scenario: Scenario, plan: Plan, routes: dict[str, Route], stamp: Time) -> MarkerArray:
-    """RViz markers: sensors (green alive, grey dead, red abandoned), dock, one line strip per route."""
+    """RViz markers: sensors (green alive, grey dead, red abandoned), dock, the geofence and the
+    no-fly zones (:func:`airspace_markers`), one line strip per route."""
     h = header(stamp)
     sensors = Marker(header=h, ns="sensors", id=0, type=Marker.SPHERE_LIST, action=Marker.ADD)
     sensors.scale.x = sensors.scale.y = sensors.scale.z = 25.0
@@ -221,7 +222,7 @@ def markers_msg(scenario: Scenario, plan: Plan, routes: dict[str, Route], stamp:
     dock.pose.orientation.w = 1.0
     dock.scale.x = dock.scale.y = dock.scale.z = 60.0
     dock.color = ColorRGBA(r=0.0, g=0.0, b=0.0, a=1.0)
-    markers = [sensors, dock]
+    markers = [sensors, dock, *airspace_markers(scenario, h)]
     for i, route in enumerate(routes.values()):
         line = Marker(header=h, ns="routes", id=i, type=Marker.LINE_STRIP, action=Marker.ADD)
         line.pose.orientation.w = 1.0
@@ -232,6 +233,22 @@ def markers_msg(scenario: Scenario, plan: Plan, routes: dict[str, Route], stamp:
         line.text = route.uav_id
         markers.append(line)
     return MarkerArray(markers=markers)
+
+
+def airspace_markers(scenario: Scenario, h: Header) -> list[Marker]:
+    """A closed line strip per outline: the geofence (ns ``geofence``, green) and each no-fly zone
+    (ns ``no_fly``, red, id = its index in the scenario)."""
+    out = []
+    zone = 0
+    for kind, ring in scenario.airspace.outlines():
+        m = Marker(header=h, ns=kind, id=zone if kind == "no_fly" else 0, type=Marker.LINE_STRIP, action=Marker.ADD)
+        zone += kind == "no_fly"
+        m.pose.orientation.w = 1.0
+        m.scale.x = 4.0
+        m.color = ColorRGBA(r=0.1, g=0.6, b=0.2, a=1.0) if kind == "geofence" else ColorRGBA(r=0.85, g=0.1, b=0.1, a=1.0)
+        m.points = [point(x, y) for x, y in [*ring, ring[0]]]
+        out.append(m)
+    return out
 
 
 def sensor_from_msg(msg: SensorNode) -> Sensor:

@@ -58,6 +58,8 @@ class FleetView:
             "starts": {u.id: [u.start_x, u.start_y] for u in scenario.uavs}, "uav_ids": [u.id for u in scenario.uavs],
             "colours": uav_colours([u.id for u in scenario.uavs]),
             "origin": [scenario.origin_lat, scenario.origin_lon],
+            "airspace": [{"kind": kind, "ring": [[_r(x), _r(y)] for x, y in ring]}
+                         for kind, ring in scenario.airspace.outlines()],
         }
         self.sensors: dict[int, dict] = {
             s.id: {"id": s.id, "x": _r(s.x), "y": _r(s.y), "p": _r(s.rho), "s": "pending", "u": "", "r": "",

@@ -71,7 +71,23 @@ function drawMap() {
     g.setAttribute("vector-effect", "non-scaling-stroke");
   }
   drawOverlay(m, w, h, pad);
+  drawAirspace();
   drawSites();
+}
+
+function drawAirspace() {
+  // the geofence as a dashed green outline, each no-fly zone filled red
+  const g = $("airspace");
+  g.replaceChildren();
+  let zone = 0;
+  for (const a of state.map.airspace || []) {
+    const fence = a.kind === "geofence";
+    const p = el("polygon", {points: a.ring.map(([x, y]) => `${x},${-y}`).join(" "), class: a.kind,
+                             fill: fence ? "none" : "rgba(200, 30, 30, 0.18)", stroke: fence ? "#2a8a3a" : "#c81e1e",
+                             "stroke-width": fence ? 2 : 1.2, "stroke-dasharray": fence ? "8 4" : "none",
+                             "vector-effect": "non-scaling-stroke"}, g);
+    el("title", {}, p).textContent = fence ? "geofence: the permitted area" : `no-fly zone ${zone++}`;
+  }
 }
 
 function drawOverlay(m, w, h, pad) {
