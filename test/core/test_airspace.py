@@ -290,6 +290,19 @@ def test_detours_make_the_budget_and_the_flown_route_agree():
     assert [s.turn_point for u in again.uavs for s in u.stops] == [s.turn_point for u in plan.uavs for s in u.stops]
 
 
+def test_check_plan_finds_a_leg_through_a_zone():
+    sc = random_scenario(3, zones=12)
+    plan = plan_mission(sc, QUICK)
+    u = next(u for u in plan.uavs if any(s.turn_point for s in u.stops))
+    u.stops = [s for s in u.stops if not s.turn_point]  # straight through the zones
+    errors = check_plan(sc, plan)
+    assert any(e.startswith(f"{u.uav_id}: leg ") and "crosses no_fly[" in e for e in errors), errors
+    fenced = replace(sc, airspace=replace(sc.airspace, no_fly=()))
+    far = replace(u.stops[0], x=sc.x_max, y=sc.y_max)  # the fence cuts that corner off
+    u.stops = [far]
+    assert any("leaves the geofence" in e for e in check_plan(fenced, plan))
+
+
 def test_replan_with_zones_keeps_clear():
     sc = random_scenario(4, zones=10)
     plan = plan_mission(sc, QUICK)

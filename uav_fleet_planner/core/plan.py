@@ -31,6 +31,9 @@ import json
 import math
 from dataclasses import asdict, dataclass, field
 
+import numpy as np
+import shapely
+
 from .scenario import Scenario, Uav
 
 #: Slack (s, m) allowed when checking a plan's timing.
@@ -175,7 +178,8 @@ def plan_from_json(text: str) -> Plan:
 
 def check_plan(scenario: Scenario, plan: Plan, tolerance: float = TIME_TOLERANCE) -> list[str]:
     """Every reason ``plan`` is not a valid plan of ``scenario`` (empty when valid): sensor
-    coverage, link range, hover times, the timing chain and each UAV's battery budget."""
+    coverage, link range, hover times, the timing chain, each UAV's battery budget, and no leg
+    into a no-fly zone or out of the geofence."""
     errors: list[str] = []
     known = {s.id: s for s in scenario.sensors}
     where: dict[int, str] = {}
@@ -207,6 +211,24 @@ def check_plan(scenario: Scenario, plan: Plan, tolerance: float = TIME_TOLERANCE
     for u in plan.uavs:
         if u.alive:
             errors.extend(_check_timing(scenario, plan, u, known, tolerance))
+            errors.extend(_check_airspace(scenario, u))
+    return errors
+
+
+def _check_airspace(scenario: Scenario, u: UavPlan) -> list[str]:
+    """A leg that enters a no-fly zone or leaves the geofence (the margins are the planner's)."""
+    airspace = scenario.airspace
+    if airspace.empty or not u.stops:
+        return []
+    pts = [(u.start_x, u.start_y), *((s.x, s.y) for s in u.stops), (u.dock_x, u.dock_y)]
+    legs = shapely.linestrings([[p, q] for p, q in zip(pts, pts[1:])])
+    errors = []
+    for i, z in enumerate(airspace.no_fly):
+        for n in np.flatnonzero(shapely.intersects(z.shape, legs)):
+            errors.append(f"{u.uav_id}: leg {n} crosses no_fly[{i}]")
+    if airspace.fence is not None:
+        for n in np.flatnonzero(~shapely.covers(airspace.fence, legs)):
+            errors.append(f"{u.uav_id}: leg {n} leaves the geofence")
     return errors
 
 
