@@ -367,3 +367,16 @@ def test_check_routes_uses_detours():
     assert p.dist[i, j] > euclid[i, j] + 1  # some pair detours
     assert p.route_distance(0, [int(i), int(j)]) == pytest.approx(
         p.dist_start[0, i] + p.dist[i, j] + p.dist_end[0, j])
+
+
+def test_the_bench_peers_get_the_same_detour_distances():
+    from uav_fleet_planner.bench.peers import TIME_TICKS, IntegerData
+
+    sc = random_scenario(5)
+    p = build_problem(sc, collection_points(sc, 0))
+    data = IntegerData.from_problem(p)
+    scale = TIME_TICKS / p.budget.max()
+    assert np.array_equal(data.travel[0][:p.n, :p.n], np.ceil(p.dist / p.speed[0] * scale).astype(np.int64))
+    start, end = data.start[0], data.end[0]
+    assert data.travel[0][start, :p.n].tolist() == np.ceil(p.dist_start[0] / p.speed[0] * scale).astype(int).tolist()
+    assert data.travel[0][:p.n, end].tolist() == np.ceil(p.dist_end[0] / p.speed[0] * scale).astype(int).tolist()

@@ -57,8 +57,13 @@ class IntegerData:
         start = [n + depots.index(tuple(p)) for p in problem.start_xy]
         end = [n + depots.index(tuple(p)) for p in problem.end_xy]
         locations = np.vstack([problem.xy, np.array(depots).reshape(-1, 2)])
-        diff = locations[:, None, :] - locations[None, :, :]
-        dist = np.sqrt((diff * diff).sum(axis=-1))
+        if problem.detours is None:
+            diff = locations[:, None, :] - locations[None, :, :]
+            dist = np.sqrt((diff * diff).sum(axis=-1))
+        else:  # the shortest allowed paths around no-fly zones, as the planner sees them
+            points = [*map(tuple, problem.start_xy), *map(tuple, problem.end_xy)]
+            ext = np.array([*range(n), *(n + points.index(d) for d in depots)])
+            dist = problem.extended_dist[np.ix_(ext, ext)]
         horizon = max(float(problem.budget.max()), 1e-9)
         time_scale, cost_scale = TIME_TICKS / horizon, cost_ticks / horizon
         seconds = dist[None, :, :] / problem.speed[:, None, None]

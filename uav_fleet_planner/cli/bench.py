@@ -58,7 +58,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                    "every --limits, against limit + max(5 %%, 0.2 s); replan: a re-plan of every "
                    "--scale-sizes after a UAV failed mid-mission, under --time-limit "
                    "airspace: the default scenario and every --scale-sizes with --zones no-fly zones and "
-                   "without, the matrix's build time and a first plan under --time-limit "
+                   "without, the matrix's build time and a first plan under --time-limit, then every solver "
+                   "on the zoned routing problems (the same detour distances) "
                    "(default: all = default + top)")
     p.add_argument("--zones", type=int, default=20, help="no-fly zones of the airspace suite (default 20)")
     p.add_argument("--limits", type=_floats, default=[0.1, 0.5, 1.0, 3.0],
@@ -113,7 +114,7 @@ def run(args: argparse.Namespace) -> int:
     if args.suite in ("scale", "limits", "replan"):
         return _pipelines(args, solvers)
     if args.suite == "airspace":
-        return _airspace(args)
+        return _airspace(args, solvers)
     if args.suite in ("top", "all"):
         try:
             tops = load_top(args.top_dir, args.instances, args.sample, args.sets)
@@ -269,21 +270,32 @@ def _pipelines(args: argparse.Namespace, solvers: dict) -> int:
     return code
 
 
-def _airspace(args: argparse.Namespace) -> int:
-    """The airspace suite: each scenario with and without ``--zones`` zones, with the load average."""
-    from ..bench.airspace import HEADER, airspace_rows
+def _airspace(args: argparse.Namespace, solvers: dict) -> int:
+    """The airspace suite: each scenario with and without ``--zones`` zones, then every solver on
+    the zoned scenario's routing problem (the same detour distances), with the load average."""
+    from ..bench.airspace import HEADER, airspace_rows, with_zones
     from ..bench.scale import large_scenario
     from ..core.default_scenario import default_scenario
 
     single_thread()
+    warm_up(solvers)
     print(f"load average at start: {_load()}", flush=True)
-    widths = (16, 6, 6, 9, 7, 8, 13, 0)
-    print(_stream_line(HEADER, widths), flush=True)
+    widths = (20, 6, 6, 9, 7, 8, 13, 0)
+    rows = []
     for seed in args.seeds:
-        for sc in [default_scenario(seed), *(large_scenario(n, q, seed) for n, q in sorted(args.scale_sizes))]:
+        scenarios = [default_scenario(seed), *(large_scenario(n, q, seed) for n, q in sorted(args.scale_sizes))]
+        print(_stream_line(HEADER, widths), flush=True)
+        for sc in scenarios:
             for row in airspace_rows(sc, args.zones, seed, args.time_limit):
                 print(_stream_line(row.cells(), widths), flush=True)
+        if len(solvers) > 1:
+            print(_stream_line(ROW_HEADER), flush=True)
+            rows += run_bench([_scale_instance(with_zones(sc, args.zones, seed), seed) for sc in scenarios],
+                              solvers, [seed], args.time_limit,
+                              on_row=lambda row: print(_stream_line(row_cells(row)), flush=True))
     print(f"\nload average at end: {_load()}")
+    if rows:
+        print("\n" + format_text(*summary_table(summarize(rows))))
     return 0
 
 
