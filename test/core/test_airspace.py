@@ -250,14 +250,14 @@ def random_scenario(seed: int, zones: int = 8, sensors: int = 30) -> Scenario:
     starts: list = []
     while len(starts) < 3:
         p = (rng.uniform(50, 950), rng.uniform(50, 950))
-        if Airspace(fence).forbidden(*p, margin_m=2 * margin) is None:
+        if Airspace(fence, margin_m=2 * margin).is_free(*p):
             starts.append(p)
     airspace_zones = random_zones(rng, zones, [dock, *starts], size, margin + 1)
     a = Airspace(fence, tuple(airspace_zones), margin)
     placed: list[Sensor] = []
     while len(placed) < sensors:
         x, y = rng.uniform(0, size), rng.uniform(0, size)
-        if a.forbidden(x, y) is None:
+        if a.reasons([(x, y)])[0] is None:
             placed.append(Sensor(len(placed), x, y, buffer_bytes=2e4))
     uavs = tuple(Uav(f"uav_{k}", *p, speed_mps=10, endurance_s=900, t0_s=20) for k, p in enumerate(starts))
     return Scenario("random zones", -20, size + 20, -20, size + 20, -37.8, 145.3, 0.0, *dock, uavs, tuple(placed),
@@ -380,3 +380,16 @@ def test_the_bench_peers_get_the_same_detour_distances():
     start, end = data.start[0], data.end[0]
     assert data.travel[0][start, :p.n].tolist() == np.ceil(p.dist_start[0] / p.speed[0] * scale).astype(int).tolist()
     assert data.travel[0][:p.n, end].tolist() == np.ceil(p.dist_end[0] / p.speed[0] * scale).astype(int).tolist()
+
+
+def test_time_limit_too_short_for_the_detours_gives_an_empty_safe_plan():
+    from uav_fleet_planner.core.pipeline import AIRSPACE_SHORT_NOTE, TIME_SHORT
+
+    sc = random_scenario(2)
+    settings = PlannerSettings(SearchSettings(population=8, generations=10, time_limit=1e-6))
+    for plan in (plan_mission(sc, settings),
+                 replan(sc, plan_mission(sc, QUICK), FleetState([UavState(u.id, u.start_x, u.start_y, 600.0)
+                                                                 for u in sc.uavs]), settings)):
+        assert plan.note == AIRSPACE_SHORT_NOTE and not any(u.stops for u in plan.uavs)
+        assert set(plan.abandoned.values()) <= {TIME_SHORT, NO_PERMITTED_POINT} and check_plan(sc, plan) == []
+        assert len(plan.abandoned) == len(sc.sensors)

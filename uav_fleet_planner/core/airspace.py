@@ -12,6 +12,7 @@ polygons' vertices (:meth:`Airspace.detours`): the only places a shortest path t
 from __future__ import annotations
 
 import math
+import time
 from dataclasses import dataclass
 from functools import cached_property
 from typing import Sequence
@@ -158,22 +159,6 @@ class Airspace:
         """The permitted area as a polygon (None: no fence)."""
         return None if self.geofence is None else Polygon(self.geofence)
 
-    def forbidden(self, x: float, y: float, margin_m: float = 0.0) -> str | None:
-        """Why ``(x, y)`` may not be flown to (``"inside no_fly[2]"``, ``"outside the geofence"``,
-        with ``margin_m``: ``"within 5 m of no_fly[2]"``), or None when it may."""
-        p = Point(x, y)
-        for i, z in enumerate(self.no_fly):
-            if z.shape.covers(p):
-                return f"inside no_fly[{i}]"
-            if margin_m > 0 and z.flown_around.distance(p) < margin_m:
-                return f"within {margin_m:g} m of no_fly[{i}]"
-        if self.fence is not None:
-            if not self.fence.covers(p):
-                return "outside the geofence"
-            if margin_m > 0 and self.fence.exterior.distance(p) < margin_m:
-                return f"within {margin_m:g} m of the geofence"
-        return None
-
     def outlines(self, circle_sides: int = 32) -> list[tuple[str, list[XY]]]:
         """What to draw: ``("geofence", ring)`` and ``("no_fly", ring)`` per zone (a circle as a
         ``circle_sides``-gon), each ring its vertices in order, not closed."""
@@ -188,7 +173,8 @@ class Airspace:
         return out
 
     def reasons(self, xy: np.ndarray) -> list[str | None]:
-        """:meth:`forbidden` (no margin) of many points at once."""
+        """Why each point of ``xy`` may not be flown to (``"inside no_fly[2]"``, ``"outside the
+        geofence"``; margins aside), or None where it may."""
         xy = np.asarray(xy, dtype=float).reshape(-1, 2)
         out: list[str | None] = [None] * len(xy)
         pts = shapely.points(xy)
@@ -267,15 +253,18 @@ class Airspace:
         xy = np.array(pts, dtype=float).reshape(-1, 2)
         return xy[self.free_mask(xy)]
 
-    def visible(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    def visible(self, a: np.ndarray, b: np.ndarray, deadline: float | None = None) -> np.ndarray:
         """(k,) bool: the straight leg ``a[i] -> b[i]`` keeps in the free area.
 
         Both ends are free points, so a leg leaves the free area exactly when it meets an edge of
-        an inflated zone or of the shrunk fence (a leg along an edge's line counts as meeting it)."""
+        an inflated zone or of the shrunk fence (a leg along an edge's line counts as meeting it).
+        Raises TimeoutError once ``deadline`` (perf_counter) has passed."""
         a, b = np.asarray(a, dtype=float).reshape(-1, 2), np.asarray(b, dtype=float).reshape(-1, 2)
         ok = np.ones(len(a), dtype=bool)
         low, high = np.minimum(a, b), np.maximum(a, b)
         for edges, e_low, e_high in self._barriers:
+            if deadline is not None and time.perf_counter() > deadline:
+                raise TimeoutError("the shortest paths around the no-fly zones were not done in time")
             near = np.flatnonzero(ok & (high[:, 0] >= e_low[0]) & (high[:, 1] >= e_low[1])
                                   & (low[:, 0] <= e_high[0]) & (low[:, 1] <= e_high[1]))
             e0, f = edges[:, 0], edges[:, 1] - edges[:, 0]
@@ -309,9 +298,10 @@ class Airspace:
             return q
         return None
 
-    def detours(self, points: np.ndarray) -> "Detours":
-        """The shortest allowed paths between every pair of ``points`` ((N, 2) local m)."""
-        return Detours(self, np.asarray(points, dtype=float).reshape(-1, 2))
+    def detours(self, points: np.ndarray, deadline: float | None = None) -> "Detours":
+        """The shortest allowed paths between every pair of ``points`` ((N, 2) local m); raises
+        TimeoutError when they are not done by ``deadline`` (perf_counter)."""
+        return Detours(self, np.asarray(points, dtype=float).reshape(-1, 2), deadline)
 
 
 def _cross(u: np.ndarray, v: np.ndarray) -> np.ndarray:
@@ -331,7 +321,7 @@ class Detours:
     A point in a margin (a UAV that drifted close to a zone, a dock by the fence) first flies
     straight to the nearest free point and plans on from there."""
 
-    def __init__(self, airspace: Airspace, points: np.ndarray):
+    def __init__(self, airspace: Airspace, points: np.ndarray, deadline: float | None = None):
         self.points = points
         n = len(points)
         exits = [None if ok else airspace.exit_point(*p) for p, ok in zip(points, airspace.free_mask(points))]
@@ -343,7 +333,7 @@ class Detours:
         m = len(V)
         # vertex graph: all-pairs shortest paths between turn points
         vi, vj = np.triu_indices(m, 1)
-        vis = airspace.visible(V[vi], V[vj]) if m else np.zeros(0, bool)
+        vis = airspace.visible(V[vi], V[vj], deadline) if m else np.zeros(0, bool)
         w = np.hypot(*(V[vi[vis]] - V[vj[vis]]).T)
         graph = coo_matrix((w, (vi[vis], vj[vis])), shape=(m, m)).tocsr()
         G, self._pred = shortest_path(graph, method="D", directed=False, return_predecessors=True) if m else (
@@ -352,7 +342,7 @@ class Detours:
         pi, pv = np.repeat(np.arange(n), m), np.tile(np.arange(m), n)
         A = np.full((n, m), np.inf)
         if n and m:
-            ok = airspace.visible(base[pi], V[pv])
+            ok = airspace.visible(base[pi], V[pv], deadline)
             A[pi[ok], pv[ok]] = np.hypot(*(base[pi[ok]] - V[pv[ok]]).T)
         # point -> (any vertex path) -> vertex b: H[i, b] = min_a A[i, a] + G[a, b]
         H = np.full((n, m), np.inf)
@@ -368,7 +358,7 @@ class Detours:
         if len(ii):
             same = np.all(base[ii] == base[jj], axis=1)
             blocked = ~same
-            blocked[blocked] = ~airspace.visible(base[ii[blocked]], base[jj[blocked]])
+            blocked[blocked] = ~airspace.visible(base[ii[blocked]], base[jj[blocked]], deadline)
             bi, bj = ii[blocked], jj[blocked]
             best = np.full(len(bi), np.inf)
             arg = np.zeros(len(bi), dtype=np.int32)

@@ -66,6 +66,8 @@ class PlannerSettings:
 #: rest, less :func:`plan_reserve`, is the search's.
 CP_SHARE = 0.4
 GROUPS_SHARE = 0.5
+#: The note of a plan whose time limit ended before the paths around the no-fly zones were found.
+AIRSPACE_SHORT_NOTE = "time limit too short to plan around the no-fly zones: the routes are empty"
 #: The note of a plan whose time limit ended before the search could insert anything.
 EMPTY_PLAN_NOTE = "time limit too short for a first feasible plan: the routes are empty (trivially feasible)"
 
@@ -138,16 +140,18 @@ def permitted_points(scenario: Scenario, cps: Sequence[CollectionPoint]) -> tupl
 
 def build_problem(scenario: Scenario, cps: Sequence[CollectionPoint], uavs: Sequence[Uav] | None = None,
                   starts: np.ndarray | None = None, budgets: np.ndarray | None = None,
-                  fixed_times: np.ndarray | None = None) -> Problem:
+                  fixed_times: np.ndarray | None = None, deadline: float | None = None) -> Problem:
     """The routing problem of visiting ``cps`` with ``uavs`` (default: the whole fleet);
-    ``starts``, ``budgets`` and ``fixed_times`` override the UAVs' own (for a re-plan)."""
+    ``starts``, ``budgets`` and ``fixed_times`` override the UAVs' own (for a re-plan). With
+    no-fly zones the distances are the shortest allowed paths (none needed with no ``cps``: no
+    route is flown), raising TimeoutError when they are not done by ``deadline``."""
     uavs = list(scenario.uavs if uavs is None else uavs)
     xy = np.array([(c.x, c.y) for c in cps]).reshape(-1, 2)
     start_xy = np.array([(u.start_x, u.start_y) for u in uavs]).reshape(-1, 2) if starts is None else starts
     end_xy = np.tile([scenario.dock_x, scenario.dock_y], (len(uavs), 1))
     detours = None
-    if not scenario.airspace.empty:
-        detours = scenario.airspace.detours(np.vstack([xy, np.asarray(start_xy).reshape(-1, 2), end_xy]))
+    if not scenario.airspace.empty and len(cps):
+        detours = scenario.airspace.detours(np.vstack([xy, np.asarray(start_xy).reshape(-1, 2), end_xy]), deadline)
     return Problem(
         xy=xy,
         prize=np.array([c.priority for c in cps]),
@@ -160,6 +164,18 @@ def build_problem(scenario: Scenario, cps: Sequence[CollectionPoint], uavs: Sequ
         fixed_time=np.array([u.t0_s for u in uavs]) if fixed_times is None else fixed_times,
         name=scenario.name,
     )
+
+
+def problem_within(scenario: Scenario, cps: Sequence[CollectionPoint], deadline: float | None,
+                   **kwargs) -> tuple[Problem, list[CollectionPoint], dict[int, str], str]:
+    """:func:`build_problem` with the shortest paths around the zones done by ``deadline``; when
+    they are not, a problem of no collection points, their sensors as :data:`TIME_SHORT` and
+    :data:`AIRSPACE_SHORT_NOTE` (problem, collection points, sensors left out, note)."""
+    try:
+        return build_problem(scenario, cps, deadline=deadline, **kwargs), list(cps), {}, ""
+    except TimeoutError:
+        lost = {i: TIME_SHORT for c in cps for i in c.sensor_ids}
+        return build_problem(scenario, [], **kwargs), [], lost, AIRSPACE_SHORT_NOTE
 
 
 def sn_groups(problem: Problem, cps: Sequence[CollectionPoint], seed: int,
@@ -186,9 +202,10 @@ def plan_mission(scenario: Scenario, settings: PlannerSettings, plan_id: int = 0
     seed = settings.search.seed
     cps, excluded = permitted_points(scenario, collection_points(scenario, seed,
                                                                  deadline=settings.deadline(started, CP_SHARE)))
-    problem = build_problem(scenario, cps)
+    problem, cps, late, note = problem_within(scenario, cps, settings.deadline(started, GROUPS_SHARE))
     groups = sn_groups(problem, cps, seed, deadline=groups_deadline(settings, started, problem))
-    routes, history, note = search_within(settings, started, problem, groups, stop=stop, progress=progress)
+    routes, history, searched = search_within(settings, started, problem, groups, stop=stop, progress=progress)
+    note, excluded = note or searched, {**excluded, **late}
     half = [u.t0_s / 2 for u in scenario.uavs]
     return make_plan(scenario, settings, plan_id, cps, problem, routes, groups,
                      uav_ids=[u.id for u in scenario.uavs], takeoff_s=half, history=history, note=note,
@@ -211,7 +228,7 @@ def make_plan(scenario: Scenario, settings: PlannerSettings, plan_id: int, cps: 
         pos = tuple(problem.start_xy[k])
         stops: list[Stop] = []
         prev = n + k
-        for i in [*route, n + q + k]:
+        for i in [*route, n + q + k] if len(route) else []:  # an empty route is not flown
             for turn in problem.via(prev, i):
                 t += math.dist(pos, turn) / float(problem.speed[k])
                 stops.append(Stop(TURN_POINT_CP_ID, [], turn[0], turn[1], 0.0, 0.0, t, t))

@@ -17,8 +17,8 @@ from typing import Callable
 import numpy as np
 
 from .collection_points import CollectionPoint, collection_points
-from .pipeline import (CP_SHARE, PlannerSettings, build_problem, groups_deadline, make_plan, permitted_points,
-                       search_within, sn_groups)
+from .pipeline import (CP_SHARE, GROUPS_SHARE, PlannerSettings, groups_deadline, make_plan, permitted_points,
+                       problem_within, search_within, sn_groups)
 from .plan import Plan
 from .scenario import Scenario, ScenarioError, Sensor
 
@@ -99,16 +99,17 @@ def replan(scenario: Scenario, previous: Plan, state: FleetState, settings: Plan
     live = [st for st in state.uavs if st.alive]
     uavs = [by_id[st.uav_id] for st in live]
     takeoff = [0.0 if st.airborne else u.t0_s / 2 for st, u in zip(live, uavs)]
-    problem = build_problem(
-        sc, cps, uavs,
+    problem, cps, late, note = problem_within(
+        sc, cps, settings.deadline(started, GROUPS_SHARE), uavs=uavs,
         starts=np.array([(st.x, st.y) for st in live]).reshape(-1, 2),
         budgets=np.array([max(0.0, st.battery_s - u.reserve_s) for st, u in zip(live, uavs)]),
         fixed_times=np.array([t + u.t0_s / 2 for t, u in zip(takeoff, uavs)]),
     )
     groups = sn_groups(problem, cps, settings.search.seed, deadline=groups_deadline(settings, started, problem))
-    warm = [previous_route.get(u.id, []) for u in uavs]  # the search repairs what no longer fits
-    routes, history, note = search_within(settings, started, problem, groups, warm_start=warm, stop=stop,
-                                          progress=progress)
+    warm = [previous_route.get(u.id, []) if cps else [] for u in uavs]  # the search repairs what no longer fits
+    routes, history, searched = search_within(settings, started, problem, groups, warm_start=warm, stop=stop,
+                                              progress=progress)
+    note, excluded = note or searched, {**excluded, **late}
     live_ids = {st.uav_id for st in live}
     return make_plan(sc, settings, previous.plan_id + 1, cps, problem, routes, groups,
                      uav_ids=[u.id for u in uavs], takeoff_s=takeoff, history=history, note=note,
