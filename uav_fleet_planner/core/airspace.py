@@ -206,7 +206,8 @@ class Airspace:
     @cached_property
     def _barriers(self) -> list[tuple[np.ndarray, np.ndarray, np.ndarray]]:
         """What a straight leg may not cross: the edges of the inflated zones and of the shrunk
-        fence, in runs of :data:`EDGE_RUN` with their bounding box ((k, 2, 2) edges, low, high)."""
+        fence, in runs of :data:`EDGE_RUN` with a circle around each ((k, 2, 2) edges, centre,
+        radius)."""
         rings = [r for z in self._inflated for r in _rings(z)]
         if self._fence_inner is not None:
             rings += _rings(self._fence_inner)
@@ -216,7 +217,8 @@ class Airspace:
             edges = np.stack([c[:-1], c[1:]], axis=1)
             for lo in range(0, len(edges), EDGE_RUN):
                 run = edges[lo:lo + EDGE_RUN]
-                out.append((run, run.reshape(-1, 2).min(axis=0), run.reshape(-1, 2).max(axis=0)))
+                low, high = run.reshape(-1, 2).min(axis=0), run.reshape(-1, 2).max(axis=0)
+                out.append((run, (low + high) / 2, float(np.hypot(*(high - low)) / 2)))
         return out
 
     @cached_property
@@ -261,12 +263,15 @@ class Airspace:
         Raises TimeoutError once ``deadline`` (perf_counter) has passed."""
         a, b = np.asarray(a, dtype=float).reshape(-1, 2), np.asarray(b, dtype=float).reshape(-1, 2)
         ok = np.ones(len(a), dtype=bool)
-        low, high = np.minimum(a, b), np.maximum(a, b)
-        for edges, e_low, e_high in self._barriers:
+        ab = b - a
+        length2 = np.maximum((ab * ab).sum(axis=1), 1e-300)
+        for edges, centre, radius in self._barriers:
             if deadline is not None and time.perf_counter() > deadline:
                 raise TimeoutError("the shortest paths around the no-fly zones were not done in time")
-            near = np.flatnonzero(ok & (high[:, 0] >= e_low[0]) & (high[:, 1] >= e_low[1])
-                                  & (low[:, 0] <= e_high[0]) & (low[:, 1] <= e_high[1]))
+            # only legs that pass within the run's circle can meet its edges
+            t = np.clip(((centre - a) * ab).sum(axis=1) / length2, 0.0, 1.0)
+            gap = a + t[:, None] * ab - centre
+            near = np.flatnonzero(ok & ((gap * gap).sum(axis=1) <= (radius * (1 + 1e-9) + 1e-9) ** 2))
             e0, f = edges[:, 0], edges[:, 1] - edges[:, 0]
             for lo in range(0, len(near), BATCH):
                 idx = near[lo:lo + BATCH]
