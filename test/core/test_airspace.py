@@ -168,7 +168,9 @@ SQUARE = [[300, 300], [400, 300], [400, 400], [300, 400]]
     ({"geofence": {"polygon": [[-5, -5], [900, -5], [900, 900], [-5, 900]]}},
      "<dict>: uavs[1].start: outside the geofence"),
     ({"geofence": {"polygon": [[0, 0], [10, 10], [10, 0], [0, 10]]}}, "<dict>: geofence: polygon intersects itself"),
-    ({"airspace_margin_m": -1}, "<dict>: margin_m: must be a finite number >= 0"),
+    ({"airspace_margin_m": -1}, "<dict>: airspace_margin_m: must be >= 0 (got -1)"),
+    ({"geofence": {"polygon": [[-5, -5], [1005, -5], [1005, 1005], [-5, 1005]]}, "airspace_margin_m": 600},
+     "<dict>: geofence: no room inside it once the margin (600 m) is kept from its edge"),
 ])
 def test_errors_name_the_field(tiny, change, message):
     with pytest.raises(ScenarioError) as err:

@@ -148,6 +148,8 @@ class Airspace:
         m = self.margin_m
         if isinstance(m, bool) or not isinstance(m, (int, float)) or not math.isfinite(m) or m < 0:
             raise ValueError(f"margin_m: must be a finite number >= 0 (got {m!r})")
+        if self.fence is not None and self._fence_inner.is_empty:
+            raise ValueError(f"geofence: no room inside it once the margin ({m:g} m) is kept from its edge")
 
     @property
     def empty(self) -> bool:
@@ -200,11 +202,10 @@ class Airspace:
     def _fence_inner(self) -> Polygon | None:
         if self.fence is None:
             return None
-        inner = self.fence.buffer(-self.margin_m, join_style="mitre") if self.margin_m else self.fence
-        return inner if not inner.is_empty else Polygon()
+        return self.fence.buffer(-self.margin_m, join_style="mitre") if self.margin_m else self.fence
 
     @cached_property
-    def _barriers(self) -> list[tuple[np.ndarray, np.ndarray, np.ndarray]]:
+    def _barriers(self) -> list[tuple[np.ndarray, np.ndarray, float]]:
         """What a straight leg may not cross: the edges of the inflated zones and of the shrunk
         fence, in runs of :data:`EDGE_RUN` with a circle around each ((k, 2, 2) edges, centre,
         radius)."""
@@ -222,13 +223,10 @@ class Airspace:
         return out
 
     @cached_property
-    def _free(self):
-        """The area a route may be in (margins applied)."""
+    def _free(self) -> tuple[Polygon | None, Polygon]:
+        """The area a route may be in (None: all but the zones) and the inflated zones' union."""
         zones = unary_union(self._inflated) if self._inflated else Polygon()
-        base = self._fence_inner if self._fence_inner is not None else None
-        if base is None:
-            return None, zones
-        return base.difference(zones), zones
+        return (None if self._fence_inner is None else self._fence_inner.difference(zones)), zones
 
     def is_free(self, x: float, y: float) -> bool:
         """``(x, y)`` is inside the shrunk fence and outside every inflated zone."""

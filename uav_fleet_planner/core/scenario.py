@@ -497,7 +497,10 @@ def _airspace(top: _Fields, origin: _Fields) -> Airspace:
         g.only("polygon", "polygon_latlon")
         fence = polygon(g)
     zones = [zone(z) for z in top.items("no_fly")] if top.data.get("no_fly") is not None else []
-    return top.build(Airspace, fence, tuple(zones), top.number("airspace_margin_m", DEFAULT_MARGIN_M))
+    margin = top.number("airspace_margin_m", DEFAULT_MARGIN_M)
+    if margin < 0:
+        raise top.fail("airspace_margin_m", f"must be >= 0 (got {margin:g})")
+    return top.build(Airspace, fence, tuple(zones), margin)
 
 
 class _Loader(getattr(yaml, "CSafeLoader", yaml.SafeLoader)):  # libyaml's parser when there is one
