@@ -275,10 +275,12 @@ def _airspace(args: argparse.Namespace, solvers: dict) -> int:
     the zoned scenario's routing problem (the same detour distances), with the load average."""
     from ..bench.airspace import HEADER, airspace_rows, with_zones
     from ..bench.scale import large_scenario
+    from ..core.airspace import warm_up as airspace_warm_up
     from ..core.default_scenario import default_scenario
 
     single_thread()
     warm_up(solvers)
+    airspace_warm_up()
     print(f"load average at start: {_load()}", flush=True)
     widths = (20, 6, 6, 9, 7, 8, 13, 0)
     rows = []

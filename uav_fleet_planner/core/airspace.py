@@ -14,7 +14,7 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass
-from functools import cached_property
+from functools import cache, cached_property
 from typing import Sequence
 
 import numpy as np
@@ -33,8 +33,8 @@ CIRCLE_SIDES = 16
 CLEARANCE_M = 0.5
 #: Default distance (m) a route keeps from every zone and from the fence.
 DEFAULT_MARGIN_M = 5.0
-#: Legs tested at once against a run of edges (bounds the temporary arrays).
-BATCH = 50_000
+#: Legs tested between two looks at the deadline.
+BATCH = 20_000
 #: Edges per bounding box in the visibility test.
 EDGE_RUN = 8
 #: Row blocks of the min-plus products (bounds their temporary arrays).
@@ -205,22 +205,28 @@ class Airspace:
         return self.fence.buffer(-self.margin_m, join_style="mitre") if self.margin_m else self.fence
 
     @cached_property
-    def _barriers(self) -> list[tuple[np.ndarray, np.ndarray, float]]:
+    def _barriers(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """What a straight leg may not cross: the edges of the inflated zones and of the shrunk
-        fence, in runs of :data:`EDGE_RUN` with a circle around each ((k, 2, 2) edges, centre,
-        radius)."""
+        fence ((E, 2, 2)), in runs of :data:`EDGE_RUN` with a circle around each (centres (R, 2),
+        radii (R,)) and each run's first and last + 1 edge ((R, 2))."""
         rings = [r for z in self._inflated for r in _rings(z)]
         if self._fence_inner is not None:
             rings += _rings(self._fence_inner)
-        out = []
+        edges, centres, radii, bounds = [], [], [], []
         for ring in rings:
             c = np.asarray(ring.coords, dtype=float)
-            edges = np.stack([c[:-1], c[1:]], axis=1)
-            for lo in range(0, len(edges), EDGE_RUN):
-                run = edges[lo:lo + EDGE_RUN]
+            ring_edges = np.stack([c[:-1], c[1:]], axis=1)
+            for lo in range(0, len(ring_edges), EDGE_RUN):
+                run = ring_edges[lo:lo + EDGE_RUN]
                 low, high = run.reshape(-1, 2).min(axis=0), run.reshape(-1, 2).max(axis=0)
-                out.append((run, (low + high) / 2, float(np.hypot(*(high - low)) / 2)))
-        return out
+                centres.append((low + high) / 2)
+                radii.append(float(np.hypot(*(high - low)) / 2) * (1 + 1e-9) + 1e-9)
+                first = sum(len(e) for e in edges)
+                bounds.append((first, first + len(run)))
+                edges.append(run)
+        return (np.ascontiguousarray(np.concatenate(edges) if edges else np.zeros((0, 2, 2))),
+                np.array(centres, dtype=float).reshape(-1, 2), np.array(radii, dtype=float),
+                np.array(bounds, dtype=np.int64).reshape(-1, 2))
 
     @cached_property
     def _free(self) -> tuple[Polygon | None, Polygon]:
@@ -259,26 +265,14 @@ class Airspace:
         Both ends are free points, so a leg leaves the free area exactly when it meets an edge of
         an inflated zone or of the shrunk fence (a leg along an edge's line counts as meeting it).
         Raises TimeoutError once ``deadline`` (perf_counter) has passed."""
-        a, b = np.asarray(a, dtype=float).reshape(-1, 2), np.asarray(b, dtype=float).reshape(-1, 2)
-        ok = np.ones(len(a), dtype=bool)
-        ab = b - a
-        length2 = np.maximum((ab * ab).sum(axis=1), 1e-300)
-        for edges, centre, radius in self._barriers:
+        a = np.ascontiguousarray(np.asarray(a, dtype=float).reshape(-1, 2))
+        b = np.ascontiguousarray(np.asarray(b, dtype=float).reshape(-1, 2))
+        ok = np.ones(len(a), dtype=np.bool_)
+        edges, centres, radii, bounds = self._barriers
+        for lo in range(0, len(a), BATCH):
             if deadline is not None and time.perf_counter() > deadline:
                 raise TimeoutError("the shortest paths around the no-fly zones were not done in time")
-            # only legs that pass within the run's circle can meet its edges
-            t = np.clip(((centre - a) * ab).sum(axis=1) / length2, 0.0, 1.0)
-            gap = a + t[:, None] * ab - centre
-            near = np.flatnonzero(ok & ((gap * gap).sum(axis=1) <= (radius * (1 + 1e-9) + 1e-9) ** 2))
-            e0, f = edges[:, 0], edges[:, 1] - edges[:, 0]
-            for lo in range(0, len(near), BATCH):
-                idx = near[lo:lo + BATCH]
-                p, d = a[idx, None, :], (b[idx] - a[idx])[:, None, :]
-                o1 = _cross(d, e0 - p)
-                o2 = _cross(d, e0 + f - p)
-                o3 = _cross(f, p - e0)
-                o4 = _cross(f, p + d - e0)
-                ok[idx[((o1 * o2 <= 0) & (o3 * o4 <= 0)).any(axis=1)]] = False
+            ok[lo:lo + BATCH] = _compiled()(a[lo:lo + BATCH], b[lo:lo + BATCH], edges, centres, radii, bounds)
         return ok
 
     def exit_point(self, x: float, y: float) -> XY:
@@ -307,9 +301,46 @@ class Airspace:
         return Detours(self, np.asarray(points, dtype=float).reshape(-1, 2), deadline)
 
 
-def _cross(u: np.ndarray, v: np.ndarray) -> np.ndarray:
-    """z of the cross product of broadcast 2-vectors."""
-    return u[..., 0] * v[..., 1] - u[..., 1] * v[..., 0]
+@cache
+def _compiled():
+    """:func:`_visible` compiled (numba is imported on the first use, not with the scenario)."""
+    from numba import njit
+
+    return njit(cache=True)(_visible)
+
+
+def _visible(a, b, edges, centres, radii, bounds):
+    """(k,) bool: leg ``a[i] -> b[i]`` meets none of ``edges`` (only the runs whose circle it
+    passes are tested; touching or running along an edge counts as meeting it)."""
+    ok = np.ones(a.shape[0], dtype=np.bool_)
+    for i in range(a.shape[0]):
+        ax, ay = a[i, 0], a[i, 1]
+        dx, dy = b[i, 0] - ax, b[i, 1] - ay
+        length2 = max(dx * dx + dy * dy, 1e-300)
+        for r in range(radii.shape[0]):
+            cx, cy = centres[r, 0], centres[r, 1]
+            t = min(1.0, max(0.0, ((cx - ax) * dx + (cy - ay) * dy) / length2))
+            gx, gy = ax + t * dx - cx, ay + t * dy - cy
+            if gx * gx + gy * gy > radii[r] * radii[r]:
+                continue
+            for e in range(bounds[r, 0], bounds[r, 1]):
+                ex, ey = edges[e, 0, 0], edges[e, 0, 1]
+                fx, fy = edges[e, 1, 0] - ex, edges[e, 1, 1] - ey
+                o1 = dx * (ey - ay) - dy * (ex - ax)
+                o2 = dx * (ey + fy - ay) - dy * (ex + fx - ax)
+                o3 = fx * (ay - ey) - fy * (ax - ex)
+                o4 = fx * (ay + dy - ey) - fy * (ax + dx - ex)
+                if o1 * o2 <= 0.0 and o3 * o4 <= 0.0:
+                    ok[i] = False
+                    break
+            if not ok[i]:
+                break
+    return ok
+
+
+def warm_up() -> None:
+    """Load the compiled visibility test (from numba's cache, or compile it)."""
+    Airspace(None, (NoFlyCircle(0.5, 0.5, 0.1),)).visible(np.zeros((1, 2)), np.ones((1, 2)))
 
 
 def _rings(poly) -> list:

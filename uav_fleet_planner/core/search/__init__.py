@@ -22,6 +22,7 @@ from sklearn.cluster import KMeans
 from . import evaluate as ev
 from .cost import time_difference, total_cost, vehicle_costs
 from .de import memetic_de, paper_de
+from ..airspace import warm_up as airspace_warm_up
 from ..problem import Problem, Routes
 from ..stop import FirstOf, MaxIterations, StoppingCriterion
 from .settings import Algorithm, Mode, SearchSettings
@@ -166,9 +167,11 @@ def solve(
 
 def warm_up() -> None:
     """Load every compiled kernel (from numba's cache, or compile it) by solving a tiny problem
-    with each algorithm and mode, so that a later time limit is not charged for it."""
+    with each algorithm and mode and testing one leg against a no-fly zone, so that a later time
+    limit is not charged for it."""
     tiny = Problem(xy=[[1, 0], [1, 1], [0, 1], [2, 1], [2, 0]], prize=[1, 2, 3, 2, 1], service=[0.1] * 5,
                    start_xy=[[0, 0], [0, 0]], end_xy=[0, 0], speed=1.0, budget=4.0, name="warm-up")
     for algorithm in Algorithm:
         for mode in Mode:
             solve(tiny, SearchSettings(algorithm=algorithm, mode=mode, population=4, generations=3))
+    airspace_warm_up()  # the paths around no-fly zones
