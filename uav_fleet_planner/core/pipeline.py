@@ -66,6 +66,8 @@ class PlannerSettings:
 #: rest, less :func:`plan_reserve`, is the search's.
 CP_SHARE = 0.4
 GROUPS_SHARE = 0.5
+#: Share of a time limit by which the shortest paths around the no-fly zones must be found.
+AIRSPACE_SHARE = 0.75
 #: The note of a plan whose time limit ended before the paths around the no-fly zones were found.
 AIRSPACE_SHORT_NOTE = "time limit too short to plan around the no-fly zones: the routes are empty"
 #: The note of a plan whose time limit ended before the search could insert anything.
@@ -202,7 +204,7 @@ def plan_mission(scenario: Scenario, settings: PlannerSettings, plan_id: int = 0
     seed = settings.search.seed
     cps, excluded = permitted_points(scenario, collection_points(scenario, seed,
                                                                  deadline=settings.deadline(started, CP_SHARE)))
-    problem, cps, late, note = problem_within(scenario, cps, settings.deadline(started, GROUPS_SHARE))
+    problem, cps, late, note = problem_within(scenario, cps, settings.deadline(started, AIRSPACE_SHARE))
     groups = sn_groups(problem, cps, seed, deadline=groups_deadline(settings, started, problem))
     routes, history, searched = search_within(settings, started, problem, groups, stop=stop, progress=progress)
     note, excluded = note or searched, {**excluded, **late}

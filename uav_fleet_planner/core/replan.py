@@ -17,7 +17,7 @@ from typing import Callable
 import numpy as np
 
 from .collection_points import CollectionPoint, collection_points
-from .pipeline import (CP_SHARE, GROUPS_SHARE, PlannerSettings, groups_deadline, make_plan, permitted_points,
+from .pipeline import (AIRSPACE_SHARE, CP_SHARE, PlannerSettings, groups_deadline, make_plan, permitted_points,
                        problem_within, search_within, sn_groups)
 from .plan import Plan
 from .scenario import Scenario, ScenarioError, Sensor
@@ -100,7 +100,7 @@ def replan(scenario: Scenario, previous: Plan, state: FleetState, settings: Plan
     uavs = [by_id[st.uav_id] for st in live]
     takeoff = [0.0 if st.airborne else u.t0_s / 2 for st, u in zip(live, uavs)]
     problem, cps, late, note = problem_within(
-        sc, cps, settings.deadline(started, GROUPS_SHARE), uavs=uavs,
+        sc, cps, settings.deadline(started, AIRSPACE_SHARE), uavs=uavs,
         starts=np.array([(st.x, st.y) for st in live]).reshape(-1, 2),
         budgets=np.array([max(0.0, st.battery_s - u.reserve_s) for st, u in zip(live, uavs)]),
         fixed_times=np.array([t + u.t0_s / 2 for t, u in zip(takeoff, uavs)]),
