@@ -2,7 +2,8 @@
 
 A :class:`FleetState` says where each UAV is, how much battery it has left and whether it is
 still flying, and which sensors have been collected, added or have died since. :func:`replan`
-keeps the previous plan's collection points (minus what is collected or dead), clusters the
+keeps the previous plan's collection points (minus what is collected or dead, and its turn
+points: the new routes' detours are planned afresh around the same zones), clusters the
 sensors no stop covers (previously abandoned or newly added), and searches again for the live
 UAVs only, warm-started from their previous routes; dead UAVs get no route.
 """
@@ -16,7 +17,8 @@ from typing import Callable
 import numpy as np
 
 from .collection_points import CollectionPoint, collection_points
-from .pipeline import CP_SHARE, PlannerSettings, build_problem, groups_deadline, make_plan, search_within, sn_groups
+from .pipeline import (AIRSPACE_SHARE, CP_SHARE, PlannerSettings, groups_deadline, make_plan, permitted_points,
+                       problem_within, search_within, sn_groups)
 from .plan import Plan
 from .scenario import Scenario, ScenarioError, Sensor
 
@@ -86,7 +88,8 @@ def replan(scenario: Scenario, previous: Plan, state: FleetState, settings: Plan
                                            sc.hover.hover_time(rest), float(sum(s.rho for s in rest))))
     covered = {i for c in cps for i in c.sensor_ids}
     leftover = [s for s in todo.values() if s.id not in covered]
-    new = collection_points(sc, settings.search.seed, sensors=leftover, deadline=settings.deadline(started, CP_SHARE))
+    new, excluded = permitted_points(sc, collection_points(sc, settings.search.seed, sensors=leftover,
+                                                           deadline=settings.deadline(started, CP_SHARE)))
     cps += [replace(c, id=len(cps) + c.id) for c in new]
 
     by_id = {u.id: u for u in sc.uavs}
@@ -96,19 +99,20 @@ def replan(scenario: Scenario, previous: Plan, state: FleetState, settings: Plan
     live = [st for st in state.uavs if st.alive]
     uavs = [by_id[st.uav_id] for st in live]
     takeoff = [0.0 if st.airborne else u.t0_s / 2 for st, u in zip(live, uavs)]
-    problem = build_problem(
-        sc, cps, uavs,
+    problem, cps, late, note = problem_within(
+        sc, cps, settings.deadline(started, AIRSPACE_SHARE), uavs=uavs,
         starts=np.array([(st.x, st.y) for st in live]).reshape(-1, 2),
         budgets=np.array([max(0.0, st.battery_s - u.reserve_s) for st, u in zip(live, uavs)]),
         fixed_times=np.array([t + u.t0_s / 2 for t, u in zip(takeoff, uavs)]),
     )
     groups = sn_groups(problem, cps, settings.search.seed, deadline=groups_deadline(settings, started, problem))
-    warm = [previous_route.get(u.id, []) for u in uavs]  # the search repairs what no longer fits
-    routes, history, note = search_within(settings, started, problem, groups, warm_start=warm, stop=stop,
-                                          progress=progress)
+    warm = [previous_route.get(u.id, []) if cps else [] for u in uavs]  # the search repairs what no longer fits
+    routes, history, searched = search_within(settings, started, problem, groups, warm_start=warm, stop=stop,
+                                              progress=progress)
+    note, excluded = note or searched, {**excluded, **late}
     live_ids = {st.uav_id for st in live}
     return make_plan(sc, settings, previous.plan_id + 1, cps, problem, routes, groups,
                      uav_ids=[u.id for u in uavs], takeoff_s=takeoff, history=history, note=note,
                      dead_uavs=[u.id for u in sc.uavs if u.id not in live_ids], collected=sorted(collected),
-                     start_time_s=state.time_s)
+                     start_time_s=state.time_s, excluded=excluded)
 
