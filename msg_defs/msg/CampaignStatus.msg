@@ -8,4 +8,6 @@ float64 bytes_collected        # delivered to the UAVs so far
 float64 bytes_lost             # lost to buffer overflow so far
 uint32 overflow_events         # times a buffer started to overflow, so far
 uint32 sensors_dead            # sensors whose battery is empty (dead from the start included)
+uint32 age_violations          # times a sensor's data grew older than its max_age_s, so far
+uint32 sensors_stale           # sensors whose data is older than their max_age_s now
 bool finished                  # no sortie flies and the next would launch past the horizon

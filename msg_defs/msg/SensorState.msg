@@ -7,3 +7,5 @@ uint32 sensor_id               # SensorNode.id
 uint8 state                    # PENDING, ASSIGNED, COLLECTED or ABANDONED
 string uav_id                  # assigned to / collected by; empty otherwise
 string reason                  # for ABANDONED: why; otherwise a note or empty
+float64 read_s                 # for COLLECTED: when it was read (the coordinator's clock), else -1
+float64 data_bytes             # for COLLECTED: bytes the UAV reported uploading; -1 before its report

@@ -165,3 +165,24 @@ def test_the_store_keeps_the_miss_count(tmp_path) -> None:
     store.save_records(led.take_changes())
     store.close()
     assert MissionStore(old).records()[0].misses == 1
+
+
+def test_an_upload_report_sets_the_read_time_and_bytes_and_is_stored(tmp_path) -> None:
+    """The status marks a sensor collected at its stamp; the upload report of that UAV then gives
+    the read's own time and bytes (kept across a store round trip); another UAV's report changes nothing."""
+    from uav_fleet_planner.mission_store import MissionStore
+
+    led = SensorLedger.from_sensor_ids([1, 2])
+    led.apply_plan(0, {"uav_1": [1, 2]}, {})
+    led.mark_collected("uav_1", [1], 40.0)
+    assert led.get(1).data_bytes == -1.0
+    assert led.note_upload("uav_1", 1, 37.5, 12_345.0)
+    assert not led.note_upload("uav_2", 1, 39.0, 1.0)
+    assert not led.note_upload("uav_1", 2, 39.0, 1.0)  # not collected yet
+    r = led.get(1)
+    assert (r.time, r.data_bytes) == (37.5, 12_345.0)
+    store = MissionStore(tmp_path / "m.sqlite")
+    store.save_records(led.take_changes())
+    store.close()
+    again = MissionStore(tmp_path / "m.sqlite").records()
+    assert (again[0].time, again[0].data_bytes) == (37.5, 12_345.0) and again[1].data_bytes == -1.0

@@ -133,24 +133,36 @@ def solve_pyvrp(problem: Problem, time_limit: float, seed: int = 0) -> Routes:
     :func:`check_routes` to reject.
     """
     deadline = time.perf_counter() + time_limit
+    Model, MaxRuntime = pyvrp_api("MaxRuntime")
+    data = IntegerData.from_problem(problem, PYVRP_COST_TICKS)
+    model = Model()
+    locs, types = pyvrp_fleet(model, problem, data)
+    for i in range(problem.n):
+        model.add_client(locs[i], service_duration=int(data.service[i]), prize=int(data.prize[i]), required=False)
+    stop = MaxRuntime(max(MIN_SEARCH_TIME, deadline - time.perf_counter()))
+    result = model.solve(stop=stop, seed=seed, display=False, collect_stats=False)
+    return pyvrp_routes(result, types, problem.q, list(range(problem.n)))
+
+
+def pyvrp_api(stop: str):
+    """PyVRP's ``Model`` and the stopping criterion ``stop``; :class:`PeerUnavailable` without it."""
     try:
-        from pyvrp import Model
-        from pyvrp.stop import MaxRuntime
+        import pyvrp
+        import pyvrp.stop
     except ImportError as e:
         raise PeerUnavailable("pyvrp is not installed: pip install .[bench]") from e
-    data = IntegerData.from_problem(problem, PYVRP_COST_TICKS)
-    n, q = problem.n, problem.q
-    model = Model()
+    return pyvrp.Model, getattr(pyvrp.stop, stop)
+
+
+def pyvrp_fleet(model, problem: Problem, data: IntegerData) -> tuple[list, list[list[int]]]:
+    """Add ``data``'s locations, depots, vehicles and edges to a PyVRP ``model`` (clients are the
+    caller's): one vehicle type per distinct (start depot, end depot, shift duration = usable
+    budget, speed), one routing profile per distinct speed. Returns the locations and, per
+    vehicle type, the vehicles of ``problem`` it stands for."""
+    q = problem.q
     locs = [model.add_location(x=float(x), y=float(y)) for x, y in data.locations]
     depot_ids = sorted(set(data.start) | set(data.end))
     depots = {i: model.add_depot(locs[i]) for i in depot_ids}
-    for i in range(n):
-        model.add_client(
-            locs[i],
-            service_duration=int(data.service[i]),
-            prize=int(data.prize[i]),
-            required=False,
-        )
     speeds = sorted(set(problem.speed.tolist()))
     profiles = {s: model.add_profile() for s in speeds} if len(speeds) > 1 else {}
     types: dict[tuple, list[int]] = {}  # identical vehicles share a type
@@ -177,10 +189,14 @@ def solve_pyvrp(problem: Problem, time_limit: float, seed: int = 0) -> Routes:
                         duration=int(data.travel[k, i, j]),
                         profile=profiles.get(s),
                     )
-    stop = MaxRuntime(max(MIN_SEARCH_TIME, deadline - time.perf_counter()))
-    result = model.solve(stop=stop, seed=seed, display=False, collect_stats=False)
+    return locs, list(types.values())
+
+
+def pyvrp_routes(result, types: list[list[int]], q: int, node_of: list[int]) -> Routes:
+    """The routes of PyVRP's best solution (infeasible or not, for :func:`check_routes` to
+    judge); client ``c`` (in the order added) is node ``node_of[c]``."""
     routes: Routes = [[] for _ in range(q)]
-    free = [list(members) for members in types.values()]
+    free = [list(members) for members in types]
     for route in result.best.routes():
-        routes[free[route.vehicle_type()].pop(0)] = [act.idx for act in route if act.is_client()]
+        routes[free[route.vehicle_type()].pop(0)] = [node_of[act.idx] for act in route if act.is_client()]
     return routes

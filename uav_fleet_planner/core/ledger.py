@@ -1,7 +1,8 @@
 """The coordinator's mission ledger: where every sensor stands, so that none is ever lost.
 
 Each sensor is PENDING (waiting for a plan), ASSIGNED to a UAV by a plan, COLLECTED by a
-UAV at a time, or ABANDONED with a reason. A collected sensor stays collected whatever
+UAV at a time (with the bytes it uploaded, once its upload report arrives), or ABANDONED with
+a reason. A collected sensor stays collected whatever
 happens later; :meth:`SensorLedger.finalize` ends every other sensor ABANDONED with a
 reason. Each record counts the failed reads of its sensor: a sensor missed :data:`MAX_MISSES`
 times is abandoned rather than re-planned once more. Unknown sensor ids raise ``ValueError`` naming the id.
@@ -39,6 +40,7 @@ class SensorRecord:
     reason: str = ""  # ABANDONED: why
     note: str = ""  # the latest irregularity: a miss, a release, an unassigned collection
     misses: int = 0  # failed reads so far, whatever the state
+    data_bytes: float = -1.0  # COLLECTED: bytes uploaded, as the UAV reported them (-1: no report yet)
 
 
 class SensorLedger:
@@ -148,6 +150,17 @@ class SensorLedger:
             self._set(r, SensorState.COLLECTED, uav_id=uav_id, time=t, note=note)
             new.append(sid)
         return new
+
+    def note_upload(self, uav_id: str, sensor_id: int, t: float, data_bytes: float) -> bool:
+        """The upload report of a sensor ``uav_id`` collected: the read's time ``t`` and its
+        bytes replace what the status said; returns False (nothing changed) for another UAV's
+        or a not collected sensor."""
+        r = self.get(sensor_id)
+        if r.state != SensorState.COLLECTED or r.uav_id != uav_id:
+            return False
+        self._records[r.sensor_id] = replace(r, time=float(t), data_bytes=float(data_bytes))
+        self._changed.add(r.sensor_id)
+        return True
 
     def mark_missed(self, uav_id: str, sensor_id: int, reason: str, plan_id: int | None = None,
                     give_up_after: int = MAX_MISSES) -> bool:

@@ -79,6 +79,7 @@ class Sensor:
     priority: float | None = None  # explicit rho override, 1..100
     data_rate_Bps: float | None = None  # campaigns: bytes produced per second (None: campaign default)
     energy_drain_per_h: float | None = None  # campaigns: residual energy used per hour (None: campaign default)
+    max_age_s: float | None = None  # campaigns: longest data age allowed (None: the campaign's max_age_cycles read cycles)
 
     def __post_init__(self) -> None:
         if isinstance(self.id, bool) or not isinstance(self.id, int) or not 0 <= self.id <= UINT32_MAX:
@@ -97,6 +98,8 @@ class Sensor:
             _check("data_rate_Bps", self.data_rate_Bps, 0.0)
         if self.energy_drain_per_h is not None:
             _check("energy_drain_per_h", self.energy_drain_per_h, 0.0, 1.0)
+        if self.max_age_s is not None:
+            _check("max_age_s", self.max_age_s, 0.0, strict_low=True)
 
     @property
     def rho(self) -> float:
@@ -395,7 +398,7 @@ def scenario_from_dict(d: Any, source: str = "<dict>") -> Scenario:
     sensors = []
     for s in sensor_items:
         s.only("id", "x", "y", "data_priority", "read_cycle_s", "residual_energy", "last_read_s",
-               "buffer_bytes", "buffer_fill", "alive", "priority", "data_rate_Bps", "energy_drain_per_h")
+               "buffer_bytes", "buffer_fill", "alive", "priority", "data_rate_Bps", "energy_drain_per_h", "max_age_s")
         sensors.append(s.build(
             Sensor, s.integer("id"), s.number("x"), s.number("y"),
             data_priority=s.number("data_priority", Sensor.data_priority),
@@ -409,6 +412,7 @@ def scenario_from_dict(d: Any, source: str = "<dict>") -> Scenario:
             data_rate_Bps=s.number("data_rate_Bps", None) if s.data.get("data_rate_Bps") is not None else None,
             energy_drain_per_h=(s.number("energy_drain_per_h", None)
                                 if s.data.get("energy_drain_per_h") is not None else None),
+            max_age_s=s.number("max_age_s", None) if s.data.get("max_age_s") is not None else None,
         ))
 
     return top.build(
@@ -492,7 +496,7 @@ def _sensor_dict(s: Sensor) -> dict:
     d = {"id": s.id, "x": s.x, "y": s.y, "data_priority": s.data_priority, "read_cycle_s": s.read_cycle_s,
          "residual_energy": s.residual_energy, "last_read_s": s.last_read_s, "buffer_bytes": s.buffer_bytes,
          "buffer_fill": s.buffer_fill, "alive": s.alive}
-    for key in ("priority", "data_rate_Bps", "energy_drain_per_h"):
+    for key in ("priority", "data_rate_Bps", "energy_drain_per_h", "max_age_s"):
         if getattr(s, key) is not None:
             d[key] = getattr(s, key)
     return d

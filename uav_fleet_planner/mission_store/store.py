@@ -30,7 +30,8 @@ CREATE TABLE IF NOT EXISTS kv (key TEXT PRIMARY KEY, value TEXT NOT NULL);
 CREATE TABLE IF NOT EXISTS plans (plan_id INTEGER PRIMARY KEY, plan TEXT NOT NULL);
 CREATE TABLE IF NOT EXISTS sensors (
     sensor_id INTEGER PRIMARY KEY, state INTEGER NOT NULL, uav_id TEXT NOT NULL, plan_id INTEGER NOT NULL,
-    time REAL NOT NULL, reason TEXT NOT NULL, note TEXT NOT NULL, misses INTEGER NOT NULL DEFAULT 0);
+    time REAL NOT NULL, reason TEXT NOT NULL, note TEXT NOT NULL, misses INTEGER NOT NULL DEFAULT 0,
+    data_bytes REAL NOT NULL DEFAULT -1);
 CREATE TABLE IF NOT EXISTS uploads (
     sensor_id INTEGER NOT NULL, uav_id TEXT NOT NULL, t REAL NOT NULL, data_bytes INTEGER NOT NULL,
     upload_s REAL NOT NULL, plan_id INTEGER NOT NULL, UNIQUE (sensor_id, uav_id));
@@ -104,8 +105,11 @@ class MissionStore:
             self._db.execute("PRAGMA journal_mode=WAL")
             self._db.execute("PRAGMA synchronous=NORMAL")
             self._db.executescript(_SCHEMA)
-            if "misses" not in {row[1] for row in self._db.execute("PRAGMA table_info(sensors)")}:  # an older file
+            columns = {row[1] for row in self._db.execute("PRAGMA table_info(sensors)")}
+            if "misses" not in columns:  # an older file
                 self._db.execute("ALTER TABLE sensors ADD COLUMN misses INTEGER NOT NULL DEFAULT 0")
+            if "data_bytes" not in columns:
+                self._db.execute("ALTER TABLE sensors ADD COLUMN data_bytes REAL NOT NULL DEFAULT -1")
             self.resumed = self._db.execute("SELECT 1 FROM kv WHERE key = 'created'").fetchone() is not None
             if not self.resumed:
                 self._db.execute("INSERT INTO kv VALUES ('created', 'true')")
@@ -172,16 +176,19 @@ class MissionStore:
     # -- the sensor ledger ----------------------------------------------------------------
     def save_records(self, records: Iterable[SensorRecord]) -> None:
         """Write ledger records (replacing the earlier record of each sensor)."""
-        rows = [(r.sensor_id, int(r.state), r.uav_id, r.plan_id, r.time, r.reason, r.note, r.misses) for r in records]
+        rows = [(r.sensor_id, int(r.state), r.uav_id, r.plan_id, r.time, r.reason, r.note, r.misses, r.data_bytes)
+                for r in records]
         if rows:
             with self.transaction():
-                self._db.executemany("INSERT OR REPLACE INTO sensors VALUES (?, ?, ?, ?, ?, ?, ?, ?)", rows)
+                self._db.executemany("INSERT OR REPLACE INTO sensors (sensor_id, state, uav_id, plan_id, time, reason, "
+                                     "note, misses, data_bytes) VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?)", rows)
 
     def records(self) -> list[SensorRecord]:
         """Every ledger record kept, by sensor id."""
-        return [SensorRecord(int(sid), SensorState(state), uav, int(plan), float(t), reason, note, int(misses))
-                for sid, state, uav, plan, t, reason, note, misses in
-                self._db.execute("SELECT sensor_id, state, uav_id, plan_id, time, reason, note, misses "
+        return [SensorRecord(int(sid), SensorState(state), uav, int(plan), float(t), reason, note, int(misses),
+                             float(data_bytes))
+                for sid, state, uav, plan, t, reason, note, misses, data_bytes in
+                self._db.execute("SELECT sensor_id, state, uav_id, plan_id, time, reason, note, misses, data_bytes "
                                  "FROM sensors ORDER BY sensor_id")]
 
     # -- uploads --------------------------------------------------------------------------

@@ -3,10 +3,11 @@
 The planner declares :data:`PARAMETERS` with its own. With ``campaign`` true, :class:`CampaignRunner` (held by the planner)
 plans every sortie with the look-ahead (:mod:`..core.campaign.live`) instead of the one-mission
 pipeline. When ``fleet/progress`` reports the sortie finished (every UAV landed or dropped),
-the sensors the ledger marks collected are read in the sensor model at their planned times,
+the sensors the ledger marks collected are read in the sensor model at the times the ledger
+recorded, with the bytes the UAVs reported (the buffer at the read when no upload report came),
 and the next sortie launches ``recharge_s`` after that landing, from the dock, with the UAVs
 not dropped, until ``campaign_horizon_s``. ``fleet/campaign`` (latched, CampaignStatus)
-reports the sortie, the bytes collected and lost so far and the next launch; times are
+reports the sortie, the bytes collected and lost so far, the age violations and the next launch; times are
 seconds since the first launch. The campaign's state is committed to the planner's mission
 store before anything is published, so a restarted planner carries on.
 """
@@ -20,9 +21,8 @@ from rclpy.node import Node
 
 from uav_fleet_msgs.msg import CampaignStatus, MissionProgress, SensorState as SensorStateMsg
 
-from ..core.campaign.live import LiveCampaign
+from ..core.campaign.live import LedgerRead, LiveCampaign
 from ..core.campaign.settings import CampaignSettings
-from ..core.plan import Plan
 from ..core.scenario import Scenario
 from ..mission_store import MissionStore
 from . import interfaces as itf
@@ -104,22 +104,17 @@ class CampaignRunner:
         self.publish_plan(plan)
         self.publish_status()
 
-    def noted(self, plan: Plan) -> None:
-        """A plan of the sortie under way was published: remember when it reads its sensors."""
-        if not self.campaign.flying:
-            return
-        sortie_plan = plan.plan_id == self.store.get("sortie_plan_id")  # a re-plan's times are the node clock's
-        self.campaign.note_plan(plan, 0.0 if sortie_plan else -self.store.get("campaign_origin_s", 0.0))
-        self.store.put("campaign", self.campaign.to_json())
-
     def on_progress(self, msg: MissionProgress) -> None:
         """The sortie is over when the coordinator finishes it: read its collected sensors in the model."""
         self.dropped = set(msg.dropped_uavs)
         c = self.campaign
         if not (c.flying and msg.finished and msg.plan_id >= self.store.get("sortie_plan_id", 0)):
             return
-        collected = [r.sensor_id for r in msg.sensors if r.state == SensorStateMsg.COLLECTED]
-        c.sortie_done(collected, self.time_s())
+        now, origin = self.time_s(), self.store.get("campaign_origin_s", 0.0)
+        collected = [LedgerRead(r.sensor_id, r.read_s - origin if r.read_s >= 0 else now,
+                                r.data_bytes if r.data_bytes >= 0 else None)
+                     for r in msg.sensors if r.state == SensorStateMsg.COLLECTED]
+        c.sortie_done(collected, now)
         self.store.put("campaign", c.to_json())
         r = c.report()
         self.node.get_logger().info(
@@ -134,4 +129,4 @@ class CampaignRunner:
             header=itf.header(self.node.get_clock().now().to_msg()), sortie=r.sortie, flying=r.flying,
             plan_id=int(self.store.get("sortie_plan_id", 0)), launch_s=r.launch_s, bytes_collected=r.bytes_collected,
             bytes_lost=r.bytes_lost, overflow_events=r.overflow_events, sensors_dead=r.sensors_dead,
-            finished=r.finished))
+            age_violations=r.age_violations, sensors_stale=r.sensors_stale, finished=r.finished))

@@ -349,6 +349,7 @@ class CoordinatorNode(Node):
         try:
             owners = self._owners([msg.sensor_id])
             new = self.ledger.mark_collected(topic_uav, [msg.sensor_id], t)
+            self.ledger.note_upload(topic_uav, msg.sensor_id, t, msg.data_bytes)  # the read's own time and bytes
         except ValueError as e:
             self.get_logger().warning(f"sensor_data of {topic_uav}: {e}", throttle_duration_sec=2.0)
             return
@@ -615,7 +616,8 @@ class CoordinatorNode(Node):
     def publish_progress(self) -> None:
         counts = self.ledger.counts()
         rows = [SensorStateMsg(sensor_id=r.sensor_id, state=int(r.state), uav_id=r.uav_id,
-                               reason=r.reason or r.note) for r in self.ledger.as_rows()]
+                               reason=r.reason or r.note, read_s=r.time, data_bytes=r.data_bytes)
+                for r in self.ledger.as_rows()]
         self.progress_pub.publish(MissionProgress(
             header=itf.header(self.get_clock().now().to_msg()), plan_id=max(self.ledger.plan_id, 0),
             total=len(rows), pending=counts["pending"], assigned=counts["assigned"], collected=counts["collected"],

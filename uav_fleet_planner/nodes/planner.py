@@ -150,8 +150,6 @@ class PlannerNode(Node):
         sensors = [replace(s, alive=False) if s.id in self.died else s
                    for s in (*self.current_scenario.sensors, *self.added)]
         msg = self.plan_out.publish(self.current_scenario, plan, self.get_clock().now().to_msg(), sensors)
-        if self.campaign is not None:
-            self.campaign.noted(plan)
         m = plan.metrics
         self.get_logger().info(
             f"plan {plan.plan_id} ({plan.mode}, {plan.algorithm}): {len(plan.visited_sensors)} sensors on routes, "

@@ -5,6 +5,10 @@ import pytest
 from uav_fleet_planner.core.campaign import CampaignSettings, Method, run_campaign
 
 
+#: The methods that need nothing beyond the core.
+CORE_METHODS = [m for m in Method if m is not Method.PYVRP]
+
+
 def settings(**kw):
     return CampaignSettings(**{"horizon_s": 2000.0, "recharge_s": 100.0, "generations": 2, "population": 4, **kw})
 
@@ -22,7 +26,7 @@ def test_recharge_delays_the_next_sortie(two_sensors):
 
 def test_bytes_are_conserved(two_sensors):
     """Initial data + production = collected + lost + still in the buffers, for every method."""
-    for method in Method:
+    for method in CORE_METHODS:
         r = run_campaign(two_sensors, settings(), method)
         start = sum(s.data_bytes for s in two_sensors.sensors)
         produced = (1 + 100) * 2000.0
@@ -44,3 +48,26 @@ def test_settings_name_the_bad_field():
         CampaignSettings(recharge_s=-1.0)
     with pytest.raises(ValueError, match="lookahead_sorties"):
         CampaignSettings(lookahead_sorties=0)
+
+
+def test_each_read_uploads_the_buffer_at_its_planned_time(two_sensors):
+    """Replaying a sortie's planned reads: each uploads what its buffer held at that time, and the
+    plan's hover there is the hello plus those bytes at the link rate."""
+    r = run_campaign(two_sensors, settings(horizon_s=300.0), Method.LOOKAHEAD)
+    first = r.sorties[0]
+    (read,) = first.reads
+    assert read.bytes == pytest.approx(min(90_000 + 100 * read.time_s, 100_000))
+    (stop,) = first.plan.uavs[0].stops
+    assert stop.departure_s - stop.arrival_s == pytest.approx(2.0 + read.bytes / 1000.0)
+    assert read.time_s == pytest.approx(stop.arrival_s + 2.0)
+    assert r.final.collected[1] >= read.bytes
+
+
+def test_the_first_sortie_bound_is_below_every_method(two_sensors):
+    """No method loses less in the first sortie's window than the bound."""
+    from uav_fleet_planner.core.campaign.run import first_sortie_bound
+
+    fast = two_sensors
+    bound = first_sortie_bound(fast, settings())
+    for method in CORE_METHODS:
+        assert run_campaign(fast, settings(), method).metrics.bytes_lost_first >= bound - 1e-6

@@ -25,6 +25,17 @@ def test_defaults_come_from_the_campaign():
     assert model.drain[0] == pytest.approx(1e-4)
 
 
+def test_max_age_is_read_written_back_and_defaults_to_read_cycles():
+    """max_age_s survives a round trip; without it a sensor may wait max_age_cycles read cycles."""
+    scenario = make(sensor_0={"max_age_s": 7200})
+    assert scenario_from_dict(scenario_to_dict(scenario)) == scenario
+    model = SensorModel.from_scenario(scenario, CampaignSettings(max_age_cycles=3))
+    assert model.max_age[0] == 7200.0
+    assert model.max_age[1] == 3 * scenario.sensors[1].read_cycle_s
+    with pytest.raises(ScenarioError, match=r"sensors\[0\]\.max_age_s"):
+        make(sensor_0={"max_age_s": 0})
+
+
 def test_bad_values_name_the_field():
     """A negative rate, a drain above 1 per hour: ScenarioError naming the field."""
     with pytest.raises(ScenarioError, match=r"sensors\[0\]\.data_rate_Bps"):

@@ -1,8 +1,9 @@
 """Fleet size: the scenario's fleet cut or grown to ``k`` UAVs, and the smallest that loses nothing.
 
 UAVs beyond the scenario's are copies of its last UAV that start on the dock (``uav_<i>``).
-A fleet *loses nothing* when no byte overflows after its first sortie has landed: a buffer
-already full at the start loses data before any UAV can arrive, whatever the fleet.
+A fleet *loses nothing* when no byte overflows after its first sortie's window (one battery
+after the first launch): a buffer already full at the start loses data before any UAV can
+arrive, whatever the fleet.
 """
 
 from __future__ import annotations
@@ -12,6 +13,7 @@ from typing import Callable
 
 from ..scenario import Scenario
 from .run import CampaignResult, run_campaign
+from .sortie import Router
 from .settings import CampaignSettings, Method
 
 
@@ -30,19 +32,19 @@ def fleet_of(scenario: Scenario, k: int) -> Scenario:
 
 
 def loses_nothing(result: CampaignResult) -> bool:
-    """No byte lost to overflow after the first sortie landed."""
+    """No byte lost to overflow after the first sortie's window."""
     return result.metrics.bytes_lost_after_first == 0
 
 
 def smallest_fleet(scenario: Scenario, settings: CampaignSettings, method: Method, max_uavs: int,
-                   progress: Callable[[int], None] | None = None) -> int | None:
+                   progress: Callable[[int], None] | None = None, router: Router | None = None) -> int | None:
     """The fewest UAVs (up to ``max_uavs``) whose campaign loses nothing, searched from the
     scenario's fleet size down or up; None when even ``max_uavs`` lose data."""
     runs: dict[int, bool] = {}
 
     def ok(k: int) -> bool:
         if k not in runs:
-            runs[k] = loses_nothing(run_campaign(fleet_of(scenario, k), settings, method))
+            runs[k] = loses_nothing(run_campaign(fleet_of(scenario, k), settings, method, router=router))
             if progress is not None:
                 progress(k)
         return runs[k]

@@ -1,27 +1,27 @@
 """A campaign flown by a real fleet: the network between sorties, kept from what the fleet read.
 
 The planner node holds one :class:`LiveCampaign`. At a launch it plans the sortie with the
-look-ahead (:meth:`LiveCampaign.plan_sortie`); while the sortie flies it notes each plan's read
-times (:meth:`LiveCampaign.note_plan`); when every UAV has landed it applies what the
-coordinator's ledger says was collected, at the planned times, to the sensor model
-(:meth:`LiveCampaign.sortie_done`), which gives the next launch: the landing plus
-``recharge_s``. The whole state is JSON (:meth:`to_json`, :meth:`from_json`) so that it
+look-ahead (:meth:`LiveCampaign.plan_sortie`); when every UAV has landed it applies the reads
+the coordinator's ledger recorded — each at its actual time, with the bytes the UAV reported —
+to the sensor model (:meth:`LiveCampaign.sortie_done`), which gives the next launch: the
+landing plus ``recharge_s``. The whole state is JSON (:meth:`to_json`, :meth:`from_json`) so that it
 survives a restart through the planner's mission store.
 """
 
 from __future__ import annotations
 
 import json
-from dataclasses import dataclass, field, fields, replace
+from dataclasses import dataclass, fields, replace
 from typing import Iterable
 
 import numpy as np
 
+from ..pipeline import build_problem
 from ..plan import Plan
 from ..scenario import Scenario
 from .network import NetworkState, SensorModel, grow, read
 from .settings import CampaignSettings, Method
-from .sortie import CollectionPointCache, method_prizes, plan_sortie, sortie_scenario
+from .sortie import CollectionPointCache, SortieInputs, expected_bytes, method_prizes, plan_sortie, sortie_scenario
 
 
 @dataclass(frozen=True)
@@ -35,7 +35,19 @@ class CampaignReport:
     bytes_lost: float
     overflow_events: int
     sensors_dead: int
+    age_violations: int
+    sensors_stale: int  # data older than max_age now
     finished: bool
+
+
+@dataclass(frozen=True)
+class LedgerRead:
+    """A read as the coordinator's ledger recorded it: sensor, campaign time, bytes uploaded
+    (None: not reported; the read then takes the whole buffer)."""
+
+    sensor_id: int
+    time_s: float
+    data_bytes: float | None
 
 
 @dataclass
@@ -48,12 +60,12 @@ class LiveCampaign:
     sortie: int = 0  # the sortie under way, or the next one
     flying: bool = False
     next_launch_s: float = 0.0
-    read_times: dict[int, float] = field(default_factory=dict)  # sensor -> planned read time, this sortie
 
     @classmethod
     def start(cls, scenario: Scenario, settings: CampaignSettings) -> LiveCampaign:
         """A campaign whose first sortie launches at time 0."""
-        return cls(scenario, settings, NetworkState.initial(scenario))
+        return cls(scenario, settings, NetworkState.initial(scenario, max_age=SensorModel.from_scenario(
+            scenario, settings).max_age))
 
     @property
     def model(self) -> SensorModel:
@@ -72,39 +84,30 @@ class LiveCampaign:
 
     def plan_sortie(self, now_s: float, plan_id: int, uav_ids: Iterable[str]) -> Plan:
         """Advance the network to ``now_s`` and plan the sortie with the UAVs ``uav_ids``."""
-        model = self.model
+        model, settings = self.model, self.settings
         self.state = grow(model, self.state, max(now_s, self.state.time_s))
         keep = set(uav_ids)
         sortie = replace(self.current, uavs=tuple(u for u in self.current.uavs if u.id in keep))
-        prizes = method_prizes(Method.LOOKAHEAD, sortie, sortie, model, self.state, self.settings)
-        cps = CollectionPointCache(self.settings.seed).points(sortie, prizes)
-        plan = plan_sortie(Method.LOOKAHEAD, sortie, cps, self.settings, self.sortie, self.state.time_s, model.rate,
-                           plan_id=plan_id)
-        self.flying, self.read_times = True, {}
+        prizes = method_prizes(Method.LOOKAHEAD, sortie, sortie, model, self.state, settings)
+        cps = CollectionPointCache(settings.seed).points(sortie, prizes,
+                                                         expected_bytes(sortie, model, self.state, settings))
+        inputs = SortieInputs(sortie, cps, build_problem(sortie, cps), model, self.state, settings,
+                              self.state.time_s, settings.seed + self.sortie)
+        plan, _ = plan_sortie(Method.LOOKAHEAD, inputs, self.sortie, plan_id=plan_id)
+        self.flying = True
         return plan
 
-    def note_plan(self, plan: Plan, shift_s: float = 0.0) -> None:
-        """Remember when ``plan`` (the sortie's first plan or a re-plan) reads each of its sensors;
-        ``shift_s`` turns the plan's times into campaign time."""
-        current = self.current
-        for u in plan.uavs:
-            for stop in u.stops:
-                t = stop.arrival_s + shift_s
-                for sid in stop.sensor_ids:
-                    t += current.hover.hello_s + current.sensor(sid).data_bytes / current.hover.link_rate_Bps
-                    self.read_times[sid] = t
-
-    def sortie_done(self, collected: Iterable[int], landing_s: float) -> float:
-        """Apply the reads of ``collected`` sensors and land at ``landing_s``; returns the next launch."""
-        model, launch = self.model, self.state.time_s
-        snapshot = {s.id: s.data_bytes for s in self.current.sensors}
+    def sortie_done(self, reads: Iterable[LedgerRead], landing_s: float) -> float:
+        """Apply the sortie's ``reads`` in time order (a read after the landing counts at the
+        landing) and land at ``landing_s``; returns the next launch."""
+        model, state = self.model, self.state
         index = {s.id: i for i, s in enumerate(self.scenario.sensors)}
-        state = self.state
-        for t, sid in sorted((min(self.read_times.get(s, landing_s), landing_s), s) for s in collected):
-            state, _ = read(grow(model, state, max(t, state.time_s)), index[sid], snapshot[sid], launch)
+        for r in sorted(reads, key=lambda r: (r.time_s, r.sensor_id)):
+            t = min(max(r.time_s, state.time_s), max(landing_s, state.time_s))
+            state, _ = read(grow(model, state, t), index[r.sensor_id], r.data_bytes)
         self.state = grow(model, state, max(landing_s, state.time_s))
         self.sortie += 1
-        self.flying, self.read_times = False, {}
+        self.flying = False
         self.next_launch_s = landing_s + self.settings.recharge_s
         return self.next_launch_s
 
@@ -113,15 +116,14 @@ class LiveCampaign:
         s = self.state
         return CampaignReport(self.sortie, self.flying, float("inf") if self.finished else self.next_launch_s,
                               float(s.collected.sum()), float(s.overflow.sum()), int(s.overflow_events.sum()),
-                              int((~s.alive).sum()), self.finished)
+                              int((~s.alive).sum()), int(s.age_violations.sum()), int(s.stale.sum()), self.finished)
 
     def to_json(self) -> str:
         """The campaign's state (not the scenario nor the settings) as JSON."""
         state = {f.name: (getattr(self.state, f.name).tolist() if f.name != "time_s" else self.state.time_s)
                  for f in fields(NetworkState)}
         return json.dumps({"state": state, "sortie": self.sortie, "flying": self.flying,
-                           "next_launch_s": self.next_launch_s,
-                           "read_times": {str(k): v for k, v in self.read_times.items()}})
+                           "next_launch_s": self.next_launch_s})
 
     @classmethod
     def from_json(cls, scenario: Scenario, settings: CampaignSettings, text: str) -> LiveCampaign:
@@ -129,5 +131,4 @@ class LiveCampaign:
         d, like = json.loads(text), NetworkState.initial(scenario)
         state = NetworkState(**{k: (float(v) if k == "time_s" else np.asarray(v, dtype=getattr(like, k).dtype))
                                 for k, v in d["state"].items()})
-        return cls(scenario, settings, state, int(d["sortie"]), bool(d["flying"]), float(d["next_launch_s"]),
-                   {int(k): float(v) for k, v in d["read_times"].items()})
+        return cls(scenario, settings, state, int(d["sortie"]), bool(d["flying"]), float(d["next_launch_s"]))

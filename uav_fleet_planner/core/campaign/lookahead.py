@@ -39,6 +39,17 @@ from .network import NetworkState, SensorModel
 from .settings import CampaignSettings
 
 
+def read_offset(scenario: Scenario, settings: CampaignSettings, dock_xy: tuple[float, float]
+                ) -> tuple[np.ndarray, np.ndarray]:
+    """(n,) per sensor, seconds after a launch: the earliest read (take-off and the straight
+    flight from ``dock_xy`` of the UAV with the longest budget) and the expected read (the
+    earliest or ``arrival_fraction`` of that budget, whichever is later)."""
+    uav = max(scenario.uavs, key=lambda u: u.budget_s)
+    xy = np.array([(s.x, s.y) for s in scenario.sensors]).reshape(-1, 2)
+    earliest = uav.t0_s / 2 + np.hypot(*(xy - np.asarray(dock_xy)).T) / uav.speed_mps
+    return earliest, np.maximum(earliest, settings.arrival_fraction * uav.budget_s)
+
+
 def lost_by(model: SensorModel, level: np.ndarray, death: np.ndarray, t_from: np.ndarray,
             t_to: np.ndarray) -> np.ndarray:
     """(n,) bytes lost between ``t_from`` and ``t_to`` from buffers at ``level`` that nobody reads:
@@ -54,22 +65,18 @@ def lookahead_prizes(scenario: Scenario, model: SensorModel, state: NetworkState
     t = state.time_s
     uav = max(scenario.uavs, key=lambda u: u.budget_s)
     period = uav.budget_s + settings.recharge_s
-    xy = np.array([(s.x, s.y) for s in scenario.sensors]).reshape(-1, 2)
-    earliest = uav.t0_s / 2 + np.hypot(*(xy - np.asarray(dock_xy)).T) / uav.speed_mps
-    offset = np.maximum(earliest, settings.arrival_fraction * uav.budget_s)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        death = np.where(model.drain > 0, t + state.energy / model.drain, np.inf)
+    earliest, offset = read_offset(scenario, settings, dock_xy)
+    death = model.death_time(state)
     now = t + offset
     reach = state.alive & (death > t + earliest)
     produced = state.level + model.rate * np.maximum(np.minimum(now, death) - t, 0.0)
     before = np.maximum(produced - model.capacity, 0.0)  # lost before a read now, either way
-    after_read = np.maximum(np.minimum(produced, model.capacity) - state.level, 0.0)  # the snapshot is gone
     prize = np.zeros(model.n)
     previous = np.zeros(model.n)
     for j in range(1, settings.lookahead_sorties + 1):
         horizon = t + j * period + offset
         defer = lost_by(model, state.level, death, np.full(model.n, t), horizon)
-        read_now = lost_by(model, after_read, death, now, horizon) + before
+        read_now = lost_by(model, np.zeros(model.n), death, now, horizon) + before  # the read empties the buffer
         v = np.maximum(defer - read_now, 0.0)
         prize += settings.discount ** (j - 1) * np.maximum(v - previous, 0.0)
         previous = np.maximum(previous, v)

@@ -3,8 +3,8 @@
 The orienteering search chooses each route's collection points and orders them for the
 shortest flight; it does not see time. A sensor with level ``L``, rate ``r`` and capacity ``B``
 that is read ``x`` seconds after the launch has lost ``r * max(0, x - tau)`` bytes by then, with
-``tau = (B - L) / r``, and with the snapshot read the data left after it does not depend on
-``x``, so the order of a route changes only these losses. :func:`order_for_overflow` moves
+``tau = (B - L) / r``; the read empties the buffer, so these are the losses the order of a
+route decides within the sortie. :func:`order_for_overflow` moves
 stops within a route (relocations, reversal) and between routes, so an idle UAV takes over
 stops that another would reach too late, while that lowers the summed loss and every route
 stays within its budget; flight time breaks ties.

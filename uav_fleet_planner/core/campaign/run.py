@@ -3,21 +3,30 @@
 Sortie 0 takes off from the UAVs' starts at time 0; each later one from the dock once every UAV
 of the previous sortie has landed and recharged for ``recharge_s``. A UAV with an empty route
 stays on the ground. Sorties launch while their launch is before ``horizon_s``; everything is
-accounted on ``[0, horizon_s]`` (a read planned after the horizon does not happen). The state is
-sampled every ``sample_s`` for the figures.
+accounted on ``[0, horizon_s]`` (a read planned after the horizon does not happen). Each read
+uploads the buffer as it is at its planned time (:mod:`.sortie`). The state is sampled every
+:data:`SAMPLE_S` for the figures.
+
+The *first sortie* is judged apart: a buffer already full, or about to be, at the start loses
+data before any UAV can get there, whatever the method. Its window ends one battery (the longest
+UAV budget) after the first launch, when every UAV of every method has landed;
+:func:`first_sortie_bound` is the least any plan can lose in it.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import time
+from dataclasses import dataclass, field
 from typing import Callable
 
 import numpy as np
 
+from ..pipeline import build_problem
 from ..scenario import Scenario
 from .network import NetworkState, SensorModel, grow, read
 from .settings import CampaignSettings, Method
-from .sortie import CollectionPointCache, Sortie, method_prizes, plan_sortie, sortie_scenario
+from .sortie import (CollectionPointCache, Router, Sortie, SortieInputs, expected_bytes, method_prizes, plan_sortie,
+                     sortie_scenario)
 
 #: Seconds between two samples of the state (heat map, loss curve).
 SAMPLE_S = 300.0
@@ -30,13 +39,26 @@ class CampaignMetrics:
     sorties: int
     bytes_collected: float
     bytes_lost: float  # to overflow
-    bytes_lost_after_first: float  # to overflow once the first sortie has landed
+    bytes_lost_first: float  # to overflow within the first sortie's window
     overflow_events: int
     bytes_stranded: float  # left in the buffers of sensors that died
+    age_violations: int  # times a sensor's data grew older than its max_age
+    sensors_stale: int  # sensors with at least one age violation
     sensors_dead: int  # at the horizon, those dead from the start included
     worst_age_s: float
     mean_age_s: float  # time average over the alive sensors
     flight_time_s: float  # summed over UAVs, take-off to landing
+    planning_s: float = field(compare=False)  # wall-clock time spent planning the sorties (not compared)
+
+    @property
+    def bytes_lost_after_first(self) -> float:
+        """Lost to overflow after the first sortie's window."""
+        return self.bytes_lost - self.bytes_lost_first
+
+    @property
+    def total_loss(self) -> float:
+        """Overflow plus stranded bytes."""
+        return self.bytes_lost + self.bytes_stranded
 
 
 @dataclass(frozen=True, eq=False)
@@ -55,66 +77,129 @@ class CampaignResult:
 
 
 def run_campaign(scenario: Scenario, settings: CampaignSettings, method: Method | str,
-                 progress: Callable[[float], None] | None = None) -> CampaignResult:
-    """Fly the campaign of ``scenario`` with ``method``; ``progress(t)`` after every sortie."""
+                 progress: Callable[[float], None] | None = None, router: Router | None = None) -> CampaignResult:
+    """Fly the campaign of ``scenario`` with ``method`` (``router``: the PyVRP method's);
+    ``progress(t)`` after every sortie."""
     method = Method(method)
     model = SensorModel.from_scenario(scenario, settings)
-    state = NetworkState.initial(scenario)
+    state = NetworkState.initial(scenario, max_age=model.max_age)
     cache = CollectionPointCache(settings.seed)
     grid = np.arange(0.0, settings.horizon_s + SAMPLE_S / 2, SAMPLE_S)
     samples: list[NetworkState] = []
     sorties: list[Sortie] = []
-    index = {s.id: i for i, s in enumerate(scenario.sensors)}
-    flight = lost_first = 0.0
+    flight = planning = 0.0
+    first_end = min(first_window_s(scenario), settings.horizon_s)
+    lost_first = None
 
     def advance(state: NetworkState, t: float) -> NetworkState:
-        while len(samples) < len(grid) and grid[len(samples)] <= t:
-            state = grow(model, state, float(grid[len(samples)]))
-            samples.append(state)
-        return grow(model, state, t)
+        nonlocal lost_first
+        while True:
+            sample = float(grid[len(samples)]) if len(samples) < len(grid) else np.inf
+            step = min(sample, first_end if lost_first is None else np.inf)
+            if step > t:
+                return grow(model, state, t)
+            state = grow(model, state, step)
+            if step == sample:
+                samples.append(state)
+            if lost_first is None and step == first_end:
+                lost_first = float(state.overflow.sum())
 
     launch = 0.0
     while launch < settings.horizon_s:
         state = advance(state, launch)
+        started = time.perf_counter()
         sortie = sortie_scenario(scenario, state, from_dock=bool(sorties))
         prizes = method_prizes(method, scenario, sortie, model, state, settings)
-        plan = plan_sortie(method, sortie, cache.points(sortie, prizes), settings, len(sorties), launch, model.rate)
-        reads = []
+        cps = cache.points(sortie, prizes, expected_bytes(scenario, model, state, settings))
+        inputs = SortieInputs(sortie, cps, build_problem(sortie, cps), model, state, settings, launch,
+                              settings.seed + len(sorties))
+        plan, reads = plan_sortie(method, inputs, len(sorties), router=router)
+        took = time.perf_counter() - started
+        planning += took
         landing = launch
         for u in plan.uavs:
             if u.stops:
                 landing = max(landing, launch + u.duration_s)
                 flight += u.duration_s
-            for stop in u.stops:
-                t = stop.arrival_s
-                for sid in stop.sensor_ids:
-                    s = sortie.sensor(sid)
-                    t += sortie.hover.hello_s + s.data_bytes / sortie.hover.link_rate_Bps
-                    reads.append((t, index[sid], s.data_bytes))
-        for t, i, snapshot in sorted(reads):
-            if t > settings.horizon_s:
+        for r in reads:
+            if r.time_s > settings.horizon_s:
                 break
-            state, _ = read(advance(state, t), i, snapshot, launch)
-        sorties.append(Sortie(len(sorties), launch, landing, sortie, plan))
-        if len(sorties) == 1:
-            state = advance(state, min(landing, settings.horizon_s))
-            lost_first = float(state.overflow.sum())
+            state, _ = read(advance(state, r.time_s), r.index)
+        sorties.append(Sortie(len(sorties), launch, landing, sortie, plan, tuple(reads), took))
         launch = landing + settings.recharge_s
         if progress is not None:
             progress(min(launch, settings.horizon_s))
     state = advance(state, settings.horizon_s)
     fill = np.array([np.where(s.alive, s.level / np.maximum(model.capacity, 1e-300), np.nan) for s in samples])
     return CampaignResult(method, scenario, settings, tuple(sorties), state, grid[:len(samples)], fill,
-                          np.array([s.overflow.sum() for s in samples]), _metrics(state, len(sorties), flight, lost_first))
+                          np.array([s.overflow.sum() for s in samples]),
+                          _metrics(state, len(sorties), flight, lost_first or 0.0, planning))
 
 
-def _metrics(state: NetworkState, sorties: int, flight: float, lost_first: float) -> CampaignMetrics:
+def first_window_s(scenario: Scenario) -> float:
+    """When the first sortie's window ends: the longest UAV budget after the first launch."""
+    return max((u.budget_s for u in scenario.uavs), default=0.0)
+
+
+def first_sortie_bound(scenario: Scenario, settings: CampaignSettings) -> float:
+    """The fewest bytes any plan can lose to overflow in the first sortie's window: every sensor
+    read at its earliest possible time (the nearest UAV's take-off, straight flight to its link
+    range and hello), or never when no UAV can reach it and come back on one battery."""
+    model = SensorModel.from_scenario(scenario, settings)
+    state = NetworkState.initial(scenario, max_age=model.max_age)
+    end = first_window_s(scenario)
+    earliest = np.full(model.n, np.inf)
+    for u in scenario.uavs:
+        for i, s in enumerate(scenario.sensors):
+            reach = max(np.hypot(s.x - u.start_x, s.y - u.start_y) - scenario.link_range_m, 0.0) / u.speed_mps
+            back = max(np.hypot(s.x - scenario.dock_x, s.y - scenario.dock_y) - scenario.link_range_m, 0.0) / u.speed_mps
+            upload = scenario.hover.hover_time([s])
+            if u.t0_s + reach + upload + back <= u.budget_s:
+                earliest[i] = min(earliest[i], u.t0_s / 2 + reach + scenario.hover.hello_s)
+    death = model.death_time(state)
+    until = np.minimum(np.minimum(earliest, end), death)
+    produced = state.level + np.where(state.alive, model.rate * np.maximum(until, 0.0), 0.0)
+    return float(np.maximum(produced - model.capacity, 0.0).sum())
+
+
+def _metrics(state: NetworkState, sorties: int, flight: float, lost_first: float, planning: float) -> CampaignMetrics:
     lived = ~state.dead_at_start
     alive_time = state.time_s * lived  # upper bound; the integral counts only the time alive
     mean_age = float(state.age_integral[lived].sum() / alive_time.sum()) if lived.any() else 0.0
     return CampaignMetrics(
         sorties=sorties, bytes_collected=float(state.collected.sum()), bytes_lost=float(state.overflow.sum()),
-        bytes_lost_after_first=float(state.overflow.sum()) - lost_first,
-        overflow_events=int(state.overflow_events.sum()), bytes_stranded=float(state.stranded.sum()),
+        bytes_lost_first=lost_first, overflow_events=int(state.overflow_events.sum()),
+        bytes_stranded=float(state.stranded.sum()), age_violations=int(state.age_violations.sum()),
+        sensors_stale=int((state.age_violations > 0).sum()),
         sensors_dead=int((~state.alive).sum()), worst_age_s=float(state.worst_age_s[lived].max(initial=0.0)),
-        mean_age_s=mean_age, flight_time_s=flight)
+        mean_age_s=mean_age, flight_time_s=flight, planning_s=planning)
+
+
+#: Why a sensor's data grew older than its max_age.
+STALE_AT_START = "already older than its max_age_s at the start"
+STALE_OUT_OF_REACH = "out of reach: no UAV can fly from the dock, read it and come back on one battery"
+STALE_CYCLE = "max_age_s {max_age:.0f} s is shorter than the campaign's sortie cycle ({cycle:.0f} s)"
+STALE_FLEET = "fleet short: the sorties' battery went to buffers that would have lost data"
+
+
+def stale_sensors(result: CampaignResult) -> dict[int, str]:
+    """Sensor id -> why it had an age violation, for every sensor that had one."""
+    scenario, final = result.scenario, result.final
+    model = SensorModel.from_scenario(scenario, result.settings)
+    at_start = NetworkState.initial(scenario, max_age=model.max_age).stale
+    cycle = final.time_s / max(len(result.sorties), 1)
+    out: dict[int, str] = {}
+    for i, s in enumerate(scenario.sensors):
+        if final.age_violations[i] == 0:
+            continue
+        fly = max(np.hypot(s.x - scenario.dock_x, s.y - scenario.dock_y) - scenario.link_range_m, 0.0)
+        reach = any(u.t0_s + 2 * fly / u.speed_mps + scenario.hover.hello_s <= u.budget_s for u in scenario.uavs)
+        if at_start[i] and final.age_violations[i] == 1:
+            out[s.id] = STALE_AT_START
+        elif not reach:
+            out[s.id] = STALE_OUT_OF_REACH
+        elif model.max_age[i] < cycle:
+            out[s.id] = STALE_CYCLE.format(max_age=model.max_age[i], cycle=cycle)
+        else:
+            out[s.id] = STALE_FLEET
+    return out

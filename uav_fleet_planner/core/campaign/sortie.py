@@ -1,25 +1,33 @@
 """One sortie: the network's state at a launch as a scenario, and its plan by one method.
 
 Every method plans on the same collection points (those of the alive sensors, recomputed only
-when a sensor dies), the same hover times (the buffers at the launch) and the same fleet; they
-differ only in the prize of each sensor and, for most-overdue-first, in building the routes
-without the search.
+when a sensor dies), the same hover model and the same fleet; they differ in the prize of each
+sensor and in how the routes are built (the orienteering search, a greedy insertion, or a
+router such as the PyVRP model of the bench extra).
+
+A read uploads what is in the buffer when the UAV hovers there, so a hover lasts
+``hello_s + bytes / link_rate_Bps`` with the bytes *at the read*. The routes are searched with
+each collection point's hover predicted at an expected read time (:func:`read_offset`); once
+the routes are known, :func:`timed_reads` re-predicts every read along each route, hover by
+hover, and drops the last stops of a route that the longer hovers would push past its budget.
+The plan carries these hovers, and the campaign reads each sensor at its planned time.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass, replace
-from typing import Sequence
+from dataclasses import dataclass, field, replace
+from typing import Callable, Sequence
 
 import numpy as np
 
 from ..collection_points import CollectionPoint, collection_points
 from ..pipeline import PlannerSettings, build_problem, make_plan, sn_groups
 from ..plan import Plan
+from ..problem import Problem, Routes
 from ..scenario import Scenario
 from ..search import SearchSettings, solve
 from .baselines import most_overdue_first, myopic_prizes, overdue
-from .lookahead import lookahead_prizes
+from .lookahead import lookahead_prizes, read_offset
 from .order import order_for_overflow, overflow_onset
 from .network import NetworkState, SensorModel
 from .settings import CampaignSettings, Method
@@ -27,6 +35,19 @@ from .settings import CampaignSettings, Method
 
 #: Why the look-ahead leaves a sensor for a later sortie.
 CAN_WAIT = "can wait: its buffer holds out until a later sortie"
+
+
+#: Why a stop left its route: the hovers re-predicted at the reads made it too long.
+HOVER_SHORT = "battery short: the buffers would have grown past what the route can upload"
+
+
+@dataclass(frozen=True)
+class Read:
+    """Sensor ``index`` (scenario order) is read at ``time_s``, uploading ``bytes`` (predicted)."""
+
+    time_s: float
+    index: int
+    bytes: float
 
 
 @dataclass(frozen=True)
@@ -38,6 +59,26 @@ class Sortie:
     landing_s: float
     scenario: Scenario  # the network at the launch, UAVs at their take-off points
     plan: Plan
+    reads: tuple[Read, ...]  # planned, in time order
+    planning_s: float = field(compare=False)  # wall-clock time its planning took
+
+
+@dataclass(frozen=True, eq=False)
+class SortieInputs:
+    """What a router needs to route one sortie: the network, its model and state at the launch."""
+
+    sortie: Scenario
+    cps: list[CollectionPoint]  # hovers predicted at the expected read times
+    problem: Problem
+    model: SensorModel
+    state: NetworkState
+    settings: CampaignSettings
+    launch_s: float
+    seed: int
+
+
+#: Routes one sortie (vehicle ``k`` of ``inputs.problem`` is UAV ``k`` of the sortie).
+Router = Callable[[SortieInputs], Routes]
 
 
 def sortie_scenario(scenario: Scenario, state: NetworkState, from_dock: bool) -> Scenario:
@@ -53,6 +94,14 @@ def sortie_scenario(scenario: Scenario, state: NetworkState, from_dock: bool) ->
     return replace(scenario, sensors=sensors, uavs=uavs)
 
 
+def expected_bytes(scenario: Scenario, model: SensorModel, state: NetworkState,
+                   settings: CampaignSettings) -> np.ndarray:
+    """(n,) the bytes each buffer is predicted to hold at its expected read in the sortie
+    launched at ``state.time_s`` (what its hover is searched with)."""
+    _, offset = read_offset(scenario, settings, (scenario.dock_x, scenario.dock_y))
+    return model.level_at(state, state.time_s + offset)
+
+
 class CollectionPointCache:
     """Collection points of the alive sensors, clustered once per set of alive sensors."""
 
@@ -60,66 +109,115 @@ class CollectionPointCache:
         self.seed = seed
         self._members: dict[tuple[int, ...], list[CollectionPoint]] = {}
 
-    def points(self, sortie: Scenario, prizes: Sequence[float]) -> list[CollectionPoint]:
-        """The CPs of ``sortie``'s alive sensors with its hover times and ``prizes`` (per sensor) summed."""
+    def points(self, sortie: Scenario, prizes: Sequence[float], data_bytes: Sequence[float]) -> list[CollectionPoint]:
+        """The CPs of ``sortie``'s alive sensors, each with the hover of its sensors' ``data_bytes``
+        and their ``prizes`` summed (both per sensor, in scenario order)."""
         alive = tuple(s.id for s in sortie.sensors if s.alive)
         if alive not in self._members:
             self._members[alive] = collection_points(sortie, self.seed)
         prize = {s.id: float(p) for s, p in zip(sortie.sensors, prizes)}
-        return [replace(c, hover_s=sortie.hover.hover_time(sortie.sensor(i) for i in c.sensor_ids),
+        held = {s.id: float(b) for s, b in zip(sortie.sensors, data_bytes)}
+        return [replace(c, hover_s=_hover(sortie, {i: held[i] for i in c.sensor_ids}),
                         priority=sum(prize[i] for i in c.sensor_ids)) for c in self._members[alive]]
+
+
+def _hover(sortie: Scenario, data_bytes: dict[int, float]) -> float:
+    """The hover that reads sensor id -> bytes (the scenario's hover model, rounding included)."""
+    return sortie.hover.hover_time(
+        replace(s, buffer_fill=min(data_bytes[s.id] / s.buffer_bytes, 1.0) if s.buffer_bytes > 0 else 0.0)
+        for s in map(sortie.sensor, data_bytes))
+
+
+def timed_reads(inputs: SortieInputs, routes: Routes) -> tuple[list[CollectionPoint], Routes, list[Read]]:
+    """Every read along ``routes`` re-predicted hover by hover from the launch: the CPs with the
+    hovers of the bytes at their reads, the routes cut to their budgets, the reads in time order."""
+    sortie, problem, model, state = inputs.sortie, inputs.problem, inputs.model, inputs.state
+    index = {s.id: k for k, s in enumerate(sortie.sensors)}
+    hover = sortie.hover
+    cps, kept, reads = list(inputs.cps), [], []
+    for k, route in enumerate(routes):
+        t, pos, stops, route_reads = inputs.launch_s + problem.fixed_time[k] / 2, problem.start_xy[k], [], []
+        for v in route:
+            arrival = t + float(np.hypot(*(problem.xy[v] - pos))) / problem.speed[k]
+            c, u, got = cps[v], arrival, {}
+            for sid in c.sensor_ids:
+                u += hover.hello_s
+                got[sid] = float(model.level_at(state, u)[index[sid]])
+                reads_at = Read(u, index[sid], got[sid])
+                u += got[sid] / hover.link_rate_Bps
+                route_reads.append(reads_at)
+            stay = _hover(sortie, got)
+            home = arrival + stay + float(problem.dist_end[k, v]) / problem.speed[k] + problem.fixed_time[k] / 2
+            if home - inputs.launch_s > problem.budget[k] + 1e-9:
+                del route_reads[len(route_reads) - len(got):]
+                continue
+            cps[v] = replace(c, hover_s=stay)
+            t, pos = arrival + stay, problem.xy[v]
+            stops.append(v)
+        kept.append(stops)
+        reads += route_reads
+    return cps, kept, sorted(reads, key=lambda r: (r.time_s, r.index))
 
 
 def method_prizes(method: Method, scenario: Scenario, sortie: Scenario, model: SensorModel, state: NetworkState,
                   settings: CampaignSettings) -> np.ndarray:
-    """(n,) per sensor: the method's prize (look-ahead, myopic) or urgency (most-overdue-first)."""
+    """(n,) per sensor: the method's prize (look-ahead, myopic) or urgency (most-overdue-first);
+    the PyVRP model prices its own clients (zeros here)."""
     if method is Method.LOOKAHEAD:
         return lookahead_prizes(scenario, model, state, settings, (scenario.dock_x, scenario.dock_y))
     if method is Method.MYOPIC:
         return myopic_prizes(sortie)
+    if method is Method.PYVRP:
+        return np.zeros(model.n)
     return overdue(sortie)
 
 
-def plan_sortie(method: Method, sortie: Scenario, cps: list[CollectionPoint], settings: CampaignSettings,
-                index: int, launch_s: float, rates: np.ndarray, plan_id: int | None = None) -> Plan:
-    """The plan (id ``plan_id``, default ``index``) of sortie ``index`` over ``cps`` (prizes set),
-    with times from ``launch_s``; the look-ahead then orders each route by the sensors' overflow
-    (``rates`` per sensor, bytes/s)."""
-    problem = build_problem(sortie, cps)
-    search = SearchSettings(population=settings.population, generations=settings.generations,
-                            seed=settings.seed + index)
+def plan_sortie(method: Method, inputs: SortieInputs, index: int, plan_id: int | None = None,
+                router: Router | None = None) -> tuple[Plan, list[Read]]:
+    """The plan (id ``plan_id``, default ``index``) of sortie ``index`` over ``inputs.cps``
+    (prizes set) and its reads; the look-ahead orders each route by the sensors' overflow,
+    the PyVRP method routes with ``router``. Times are campaign times."""
+    sortie, cps, problem, settings = inputs.sortie, inputs.cps, inputs.problem, inputs.settings
+    search = SearchSettings(population=settings.population, generations=settings.generations, seed=inputs.seed)
+    groups, history = [[] for _ in sortie.uavs], []
     if method is Method.OVERDUE:
         late = dict(zip((s.id for s in sortie.sensors), overdue(sortie)))
-        urgency = [max(late[i] for i in c.sensor_ids) for c in cps]
-        routes, groups, history = most_overdue_first(problem, urgency), [[] for _ in sortie.uavs], []
+        routes = most_overdue_first(problem, [max(late[i] for i in c.sensor_ids) for c in cps])
+    elif method is Method.PYVRP:
+        if router is None:
+            raise ValueError("method pyvrp: needs the PyVRP router of the bench extra (uav_fleet_planner.bench)")
+        routes = router(inputs)
     else:
         groups = sn_groups(problem, cps, search.seed)
         result = solve(problem, search, groups=groups)
         routes, history = result.routes, result.history
         if method is Method.LOOKAHEAD:
-            routes = order_for_overflow(problem, routes, *_overflow_inputs(sortie, cps, rates))
-    plan = make_plan(sortie, PlannerSettings(search), index if plan_id is None else plan_id, cps, problem, routes,
+            routes = order_for_overflow(problem, routes, *_overflow_inputs(inputs))
+    timed, kept, reads = timed_reads(inputs, routes)
+    cut = {i for r, k in zip(routes, kept) for v in set(r) - set(k) for i in cps[v].sensor_ids}
+    problem = build_problem(sortie, timed)
+    plan = make_plan(sortie, PlannerSettings(search), index if plan_id is None else plan_id, timed, problem, kept,
                      groups, uav_ids=[u.id for u in sortie.uavs], takeoff_s=[u.t0_s / 2 for u in sortie.uavs],
-                     history=history, start_time_s=launch_s)
+                     history=history, start_time_s=inputs.launch_s)
+    plan.abandoned.update({i: HOVER_SHORT for i in cut})
     if method is Method.LOOKAHEAD:  # left out because nothing is at risk, not for want of battery
         plan.abandoned.update({i: CAN_WAIT for c in cps if c.priority == 0 for i in c.sensor_ids
-                               if i in plan.abandoned and sortie.sensor(i).alive})
-    return plan
+                               if i in plan.abandoned and i not in cut and sortie.sensor(i).alive})
+    return plan, reads
 
 
-
-def _overflow_inputs(sortie: Scenario, cps: list[CollectionPoint],
-                     rates: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def _overflow_inputs(inputs: SortieInputs) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Per sensor on a CP: its node, overflow onset relative to the CP's arrival, and rate."""
+    sortie, model, state = inputs.sortie, inputs.model, inputs.state
     index = {s.id: k for k, s in enumerate(sortie.sensors)}
-    full = overflow_onset(np.array([s.data_bytes for s in sortie.sensors]), np.asarray(rates, dtype=float),
-                          np.array([s.buffer_bytes for s in sortie.sensors]))
+    full = overflow_onset(state.level, model.rate, model.capacity)
     node_of, onset, rate_of = [], [], []
-    for v, c in enumerate(cps):
+    for v, c in enumerate(inputs.cps):
         done = 0.0
         for i in c.sensor_ids:
-            done += sortie.hover.hello_s + sortie.sensor(i).data_bytes / sortie.hover.link_rate_Bps
+            done += sortie.hover.hello_s
             node_of.append(v)
             onset.append(full[index[i]] - done)
-            rate_of.append(rates[index[i]])
+            rate_of.append(model.rate[index[i]])
+            done += state.level[index[i]] / sortie.hover.link_rate_Bps
     return np.array(node_of, dtype=int), np.array(onset), np.array(rate_of)
