@@ -4,6 +4,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import pytest
+
 from rclpy.parameter import Parameter
 
 from uav_fleet_msgs.msg import SensorState
@@ -50,5 +52,9 @@ def test_campaign_flies_three_sorties_and_loses_nothing(ros_graph) -> None:
         kept = coordinator.store.get(f"sortie_ledger_{launch.plan_id}")
         assert [(sid, state) for sid, state, _, _ in kept] == [(r.sensor_id, r.state) for r in progress.sensors]
     last = recorder.reports[-1]
-    assert last.bytes_lost == 0 and last.overflow_events == 0
+    assert last.bytes_lost == 0 and last.overflow_events == 0 and last.age_violations == 0
     assert last.bytes_collected > 8 * 100_000
+    # the sensor model took each read from the ledger: its own time and the bytes the UAV reported
+    reads = [r for _, progress in sorties for r in progress.sensors if r.state == SensorState.COLLECTED]
+    assert all(r.read_s >= 0 and r.data_bytes > 0 for r in reads)
+    assert last.bytes_collected == pytest.approx(sum(r.data_bytes for r in reads))

@@ -24,3 +24,28 @@ def test_an_idle_uav_takes_over_a_stop_read_too_late():
     routes = order_for_overflow(p, [[0, 1], []], node_of, onset, rates)
     assert sorted(routes) == [[0], [1]]
     assert all(p.route_duration(k, r) <= p.budget[k] for k, r in enumerate(routes))
+
+
+def test_a_buffer_read_too_early_overflows_before_its_next_read():
+    """The same loop, nothing overflows before the reads, but sensor 1 read before 25 s would
+    fill up again before its next read: it is read last."""
+    p = Problem(xy=[(0, 100), (100, 100)], prize=[1, 1], service=[0, 0], start_xy=[(0, 0)], end_xy=(0, 0),
+                speed=[10.0], budget=[100.0], fixed_time=[0.0])
+    node_of, onset, rates = np.array([0, 1]), np.array([np.inf, np.inf]), np.array([0.0, 10.0])
+    late = np.array([-np.inf, 25.0])
+    assert order_for_overflow(p, [[1, 0]], node_of, onset, rates, late) == [[0, 1]]
+    assert order_for_overflow(p, [[1, 0]], node_of, onset, rates) == [[1, 0]]
+
+
+def test_a_dying_sensor_is_read_last_but_before_it_dies():
+    """Sensor 1 dies at 25 s: read first (at 14.1 s) it strands what it makes until then, read
+    last (at 20 s) less; read after its death it would lose its whole buffer, so with death at
+    15 s it is read first."""
+    p = Problem(xy=[(0, 100), (100, 100)], prize=[1, 1], service=[0, 0], start_xy=[(0, 0)], end_xy=(0, 0),
+                speed=[10.0], budget=[100.0], fixed_time=[0.0])
+    node_of, onset, rates = np.array([0, 1]), np.array([np.inf, np.inf]), np.array([0.0, 10.0])
+    held = np.array([0.0, 1e6])
+    assert order_for_overflow(p, [[1, 0]], node_of, onset, rates, death=np.array([np.inf, 25.0]), held=held) \
+        == [[0, 1]]
+    assert order_for_overflow(p, [[0, 1]], node_of, onset, rates, death=np.array([np.inf, 15.0]), held=held) \
+        == [[1, 0]]

@@ -3,11 +3,15 @@
 The orienteering search chooses each route's collection points and orders them for the
 shortest flight; it does not see time. A sensor with level ``L``, rate ``r`` and capacity ``B``
 that is read ``x`` seconds after the launch has lost ``r * max(0, x - tau)`` bytes by then, with
-``tau = (B - L) / r``; the read empties the buffer, so these are the losses the order of a
-route decides within the sortie. :func:`order_for_overflow` moves
+``tau = (B - L) / r``; the read empties the buffer, which then overflows after ``F = B / r``,
+so if the next read comes ``T`` seconds after the launch the same sensor loses
+``r * max(0, T - x - F)`` more by then: reading early saves the first term, reading late the
+second; the order of a route weighs both. A sensor whose battery runs out at ``d`` strands what
+it produces after its read, ``r * (d - x)``, and loses its whole buffer if read after ``d``. :func:`order_for_overflow` moves
 stops within a route (relocations, reversal) and between routes, so an idle UAV takes over
 stops that another would reach too late, while that lowers the summed loss and every route
-stays within its budget; flight time breaks ties.
+stays within its budget; flight time breaks ties. The score of a route is a compiled kernel
+(numba), as the search's are.
 """
 
 from __future__ import annotations
@@ -15,6 +19,7 @@ from __future__ import annotations
 from typing import Sequence
 
 import numpy as np
+from numba import njit
 
 from ..problem import Problem, Routes
 
@@ -29,14 +34,26 @@ def overflow_onset(levels: np.ndarray, rates: np.ndarray, capacity: np.ndarray) 
 
 
 def order_for_overflow(problem: Problem, routes: Routes, node_of: np.ndarray, onset: np.ndarray,
-                       rates: np.ndarray, passes: int = 6) -> Routes:
-    """``routes`` reordered, and stops moved between routes, to lose fewer bytes before the
-    reads; sensor ``s`` sits at node ``node_of[s]`` and starts overflowing ``onset[s]`` s after
-    the launch (relative to its stop's arrival, its own upload included) at ``rates[s]`` bytes/s."""
+                       rates: np.ndarray, late: np.ndarray | None = None, death: np.ndarray | None = None,
+                       held: np.ndarray | None = None, passes: int = 6) -> Routes:
+    """``routes`` reordered, and stops moved between routes, to lose fewer bytes; sensor ``s``
+    sits at node ``node_of[s]`` and starts overflowing ``onset[s]`` s after the launch, at
+    ``rates[s]`` bytes/s; a read before ``late[s]`` lets it overflow again before its next read
+    (-inf: never); it dies at ``death[s]`` before its next read (inf: not) holding ``held[s]``
+    bytes, and what it produces between its read and its death is stranded. Times relative to its
+    stop's arrival, its own hello included."""
     routes = [list(r) for r in routes]
+    order = np.argsort(node_of, kind="stable")
+    node_of, onset, rates = node_of[order], np.asarray(onset, dtype=float)[order], np.asarray(rates, dtype=float)[order]
+    late, death, held = (np.full(len(order), fill) if a is None else np.asarray(a, dtype=float)[order]
+                         for a, fill in ((late, -np.inf), (death, np.inf), (held, 0.0)))
+    first = np.searchsorted(node_of, np.arange(problem.n + 1)).astype(np.int64)
+    dist, dist_start, dist_end, direct = problem.dist, problem.dist_start, problem.dist_end, problem.dist_start_end
 
     def score(k: int, route: list[int]) -> float:
-        return _score(problem, k, route, node_of, onset, rates)
+        return float(_score(np.asarray(route, dtype=np.int64), dist, dist_start[k], dist_end[k], float(direct[k]),
+                            float(problem.speed[k]), float(problem.fixed_time[k]), problem.service, first, onset,
+                            rates, late, death, held))
 
     def fits(k: int, route: list[int]) -> bool:
         return problem.route_duration(k, route) <= problem.budget[k]
@@ -78,16 +95,25 @@ def _reorderings(route: Sequence[int]):
                 yield rest[:j] + [route[i]] + rest[j:]
 
 
-def _score(problem: Problem, k: int, route: Sequence[int], node_of: np.ndarray, onset: np.ndarray,
-           rates: np.ndarray) -> float:
-    """Bytes lost before the reads of ``route`` plus its duration at :data:`SECOND_BYTES`."""
-    if not route:
-        return problem.route_duration(k, route) * SECOND_BYTES
-    r = np.asarray(route, dtype=int)
-    legs = np.concatenate([[problem.dist_start[k, r[0]]], problem.dist[r[:-1], r[1:]]]) / problem.speed[k]
-    arrival = np.full(problem.n, np.nan)
-    arrival[r] = problem.fixed_time[k] / 2 + np.cumsum(legs) + np.concatenate([[0.0], np.cumsum(problem.service[r])[:-1]])
-    x = arrival[node_of]
-    on = ~np.isnan(x)
-    loss = float((rates[on] * np.maximum(x[on] - onset[on], 0.0)).sum())
-    return loss + problem.route_duration(k, route) * SECOND_BYTES
+@njit(cache=True)
+def _score(route, dist, dist_start, dist_end, direct, speed, fixed, service, first, onset, rates, late, death,
+           held):  # pragma: no cover
+    """Bytes the sensors of ``route`` lose (before their reads, after them until their next read
+    or their death, or all they hold when read after their death) plus the route's duration at
+    :data:`SECOND_BYTES`."""
+    if len(route) == 0:
+        return (fixed + direct / speed) * SECOND_BYTES
+    t = fixed / 2
+    loss = 0.0
+    for j in range(len(route)):
+        v = route[j]
+        t += (dist_start[v] if j == 0 else dist[route[j - 1], v]) / speed
+        for s in range(first[v], first[v + 1]):
+            if t >= death[s]:  # read too late: the sensor is dead and its buffer lost
+                loss += held[s]
+            else:
+                after = death[s] - t if death[s] < np.inf else max(late[s] - t, 0.0)  # stranded, or overflow
+                loss += rates[s] * (max(t - onset[s], 0.0) + after)
+        t += service[v]
+    duration = t + dist_end[route[-1]] / speed + fixed / 2
+    return loss + duration * SECOND_BYTES

@@ -206,18 +206,32 @@ def plan_sortie(method: Method, inputs: SortieInputs, index: int, plan_id: int |
     return plan, reads
 
 
-def _overflow_inputs(inputs: SortieInputs) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Per sensor on a CP: its node, overflow onset relative to the CP's arrival, and rate."""
+def _overflow_inputs(inputs: SortieInputs) -> tuple[np.ndarray, ...]:
+    """Per sensor on a CP: its node, overflow onset, rate, the read time before which it would
+    overflow again before the next sortie's expected read, its death and the bytes it would
+    hold then (times relative to the CP's arrival), as :func:`order_for_overflow` takes them."""
     sortie, model, state = inputs.sortie, inputs.model, inputs.state
     index = {s.id: k for k, s in enumerate(sortie.sensors)}
     full = overflow_onset(state.level, model.rate, model.capacity)
-    node_of, onset, rate_of = [], [], []
+    _, offset = read_offset(sortie, inputs.settings, (sortie.dock_x, sortie.dock_y))
+    uav = max(sortie.uavs, key=lambda u: u.budget_s)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        fill = np.where(model.rate > 0, model.capacity / model.rate, np.inf)
+    late = uav.budget_s + inputs.settings.recharge_s + offset - fill
+    death = model.death_time(state) - state.time_s
+    death = np.where(death < uav.budget_s + inputs.settings.recharge_s + offset, death, np.inf)  # before the next read
+    held = np.minimum(state.level + model.rate * np.maximum(death, 0.0), model.capacity)
+    node_of, onset, late_of, rate_of, death_of, held_of = [], [], [], [], [], []
     for v, c in enumerate(inputs.cps):
         done = 0.0
         for i in c.sensor_ids:
             done += sortie.hover.hello_s
             node_of.append(v)
             onset.append(full[index[i]] - done)
+            late_of.append(late[index[i]] - done)
             rate_of.append(model.rate[index[i]])
+            death_of.append(death[index[i]] - done)
+            held_of.append(held[index[i]])
             done += state.level[index[i]] / sortie.hover.link_rate_Bps
-    return np.array(node_of, dtype=int), np.array(onset), np.array(rate_of)
+    return (np.array(node_of, dtype=int), np.array(onset), np.array(rate_of), np.array(late_of),
+            np.array(death_of), np.array(held_of))
