@@ -49,3 +49,13 @@ def test_a_dying_sensor_is_read_last_but_before_it_dies():
         == [[0, 1]]
     assert order_for_overflow(p, [[0, 1]], node_of, onset, rates, death=np.array([np.inf, 15.0]), held=held) \
         == [[1, 0]]
+
+
+def test_idle_battery_reads_spare_stops_without_delaying_the_landing():
+    """UAV 0 flies to a far stop; idle UAV 1 takes the near spare stop (it lands before UAV 0),
+    not the one that would land it after UAV 0."""
+    p = Problem(xy=[(0, 300), (0, 50), (0, -400)], prize=[1, 0, 0], service=[0, 0, 0], start_xy=[(0, 0), (0, 0)],
+                end_xy=(0, 0), speed=[10.0, 10.0], budget=[200.0, 200.0], fixed_time=[0.0, 0.0])
+    node_of, onset, rates = np.array([0, 1, 2]), np.full(3, np.inf), np.zeros(3)
+    routes = order_for_overflow(p, [[0], []], node_of, onset, rates, spare=[2, 1])
+    assert routes == [[0], [1]]

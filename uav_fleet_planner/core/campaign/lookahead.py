@@ -19,15 +19,20 @@ by ``discount ** (j - 1)``. The prize is
 
     prize = sum_j discount^(j-1) * (v_j - v_(j-1))
 
-so a sensor that can safely wait gets nothing and this sortie stays short (the next one then
-launches sooner). The prizes go to the same orienteering search as the one-sortie planner,
+so a sensor that can safely wait gets nothing from the search. The prizes go to the same orienteering search as the one-sortie planner,
 whose objective takes the prize first and the travel time second, and the hover times are the
 real upload times, so a sortie spends its battery where waiting would lose most bytes per second
 of flight. A sensor that dies before any UAV of this sortie can reach it gets no prize.
 
+A sensor whose data would grow older than its ``max_age`` by the next sortie's read, and that
+a read now keeps fresh, gets its buffer's capacity on top (an age violation is priced as a full
+buffer lost).
+
 The search orders each route for the shortest flight and does not see time; the second step
 (:mod:`.order`) reorders the stops, and moves them between UAVs, so that each buffer is read
-before it starts to overflow where the budgets allow.
+before it starts to overflow, and a dying sensor just before it dies, where the budgets allow;
+then the battery the sortie leaves idle reads the sensors with the oldest data, where that
+loses nothing and does not delay the landing.
 """
 
 from __future__ import annotations
@@ -80,4 +85,7 @@ def lookahead_prizes(scenario: Scenario, model: SensorModel, state: NetworkState
         v = np.maximum(defer - read_now, 0.0)
         prize += settings.discount ** (j - 1) * np.maximum(v - previous, 0.0)
         previous = np.maximum(previous, v)
+    next_read = t + period + offset
+    stale = ~state.stale & (next_read - state.fresh_s > model.max_age) & (next_read - now <= model.max_age)
+    prize += np.where(stale, model.capacity, 0.0)
     return np.where(reach, prize, 0.0)

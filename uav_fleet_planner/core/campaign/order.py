@@ -10,7 +10,8 @@ second; the order of a route weighs both. A sensor whose battery runs out at ``d
 it produces after its read, ``r * (d - x)``, and loses its whole buffer if read after ``d``. :func:`order_for_overflow` moves
 stops within a route (relocations, reversal) and between routes, so an idle UAV takes over
 stops that another would reach too late, while that lowers the summed loss and every route
-stays within its budget; flight time breaks ties. The score of a route is a compiled kernel
+stays within its budget, and drops a stop whose prize is worth less than what it delays;
+flight time breaks ties. The score of a route is a compiled kernel
 (numba), as the search's are.
 """
 
@@ -35,7 +36,8 @@ def overflow_onset(levels: np.ndarray, rates: np.ndarray, capacity: np.ndarray) 
 
 def order_for_overflow(problem: Problem, routes: Routes, node_of: np.ndarray, onset: np.ndarray,
                        rates: np.ndarray, late: np.ndarray | None = None, death: np.ndarray | None = None,
-                       held: np.ndarray | None = None, passes: int = 6) -> Routes:
+                       held: np.ndarray | None = None, prizes: np.ndarray | None = None,
+                       spare: Sequence[int] = (), passes: int = 6) -> Routes:
     """``routes`` reordered, and stops moved between routes, to lose fewer bytes; sensor ``s``
     sits at node ``node_of[s]`` and starts overflowing ``onset[s]`` s after the launch, at
     ``rates[s]`` bytes/s; a read before ``late[s]`` lets it overflow again before its next read
@@ -81,8 +83,26 @@ def order_for_overflow(problem: Problem, routes: Routes, node_of: np.ndarray, on
                             break
                     if routes[a] is rest:
                         break
+        for k in range(len(routes) if prizes is not None else 0):
+            for i in range(len(routes[k]) - 1, -1, -1):
+                rest = routes[k][:i] + routes[k][i + 1:]
+                s = score(k, rest)
+                if s + prizes[routes[k][i]] < scores[k] - 1e-9:
+                    routes[k], scores[k], improved = rest, s, True
         if not improved:
             break
+    landing = max((problem.route_duration(k, r) for k, r in enumerate(routes)), default=0.0)
+    for v in (v for v in spare if all(v not in r for r in routes)):
+        best = None
+        for k, route in enumerate(routes):
+            for j in range(len(route) + 1):
+                moved = route[:j] + [v] + route[j:]
+                duration = problem.route_duration(k, moved)
+                extra = score(k, moved) - scores[k] - (duration - problem.route_duration(k, route)) * SECOND_BYTES
+                if extra <= 1e-9 and duration <= min(problem.budget[k], landing) and (best is None or duration < best[0]):
+                    best = (duration, k, moved)
+        if best is not None:
+            routes[best[1]], scores[best[1]] = best[2], score(best[1], best[2])
     return routes
 
 

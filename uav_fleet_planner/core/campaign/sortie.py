@@ -192,7 +192,8 @@ def plan_sortie(method: Method, inputs: SortieInputs, index: int, plan_id: int |
         result = solve(problem, search, groups=groups)
         routes, history = result.routes, result.history
         if method is Method.LOOKAHEAD:
-            routes = order_for_overflow(problem, routes, *_overflow_inputs(inputs))
+            routes = order_for_overflow(problem, routes, *_overflow_inputs(inputs), prizes=problem.prize,
+                                        spare=_oldest_first(inputs))
     timed, kept, reads = timed_reads(inputs, routes)
     cut = {i for r, k in zip(routes, kept) for v in set(r) - set(k) for i in cps[v].sensor_ids}
     problem = build_problem(sortie, timed)
@@ -204,6 +205,20 @@ def plan_sortie(method: Method, inputs: SortieInputs, index: int, plan_id: int |
         plan.abandoned.update({i: CAN_WAIT for c in cps if c.priority == 0 for i in c.sensor_ids
                                if i in plan.abandoned and i not in cut and sortie.sensor(i).alive})
     return plan, reads
+
+
+def _oldest_first(inputs: SortieInputs) -> list[int]:
+    """The CPs whose sensors all live through the look-ahead's sorties, the one whose data is
+    oldest first (to fill idle battery; a dying sensor is left for its read before it dies)."""
+    index = {s.id: k for k, s in enumerate(inputs.sortie.sensors)}
+    state, settings = inputs.state, inputs.settings
+    uav = max(inputs.sortie.uavs, key=lambda u: u.budget_s)
+    lives = inputs.model.death_time(state) > state.time_s + (settings.lookahead_sorties + 1) * (
+        uav.budget_s + settings.recharge_s)
+    age = {v: max((state.time_s - state.fresh_s[index[i]] for i in c.sensor_ids), default=None)
+           if all(lives[index[i]] and state.alive[index[i]] for i in c.sensor_ids) else None
+           for v, c in enumerate(inputs.cps)}
+    return sorted((v for v, a in age.items() if a is not None), key=lambda v: -age[v])
 
 
 def _overflow_inputs(inputs: SortieInputs) -> tuple[np.ndarray, ...]:
