@@ -109,12 +109,16 @@ def plot_convergence(ax: Axes, history: Sequence[Mapping | object], what: str = 
 
 def save_figure(path, *draw: Callable[[Axes], object], columns: int | None = None) -> None:
     """Save one panel per ``draw(ax)`` callable to ``path``, row by row in ``columns`` columns
-    (default: all in one row); drawn on a bare Figure, so no display is needed."""
+    (default: all in one row; no empty panels in the last row); drawn on a bare Figure, so no
+    display is needed."""
     from matplotlib.figure import Figure
 
     columns = columns or len(draw)
     rows = -(-len(draw) // columns)
     fig = Figure(figsize=(6.5 * columns, 5.5 * rows), layout="constrained")
-    for ax, fn in zip(fig.subplots(rows, columns, squeeze=False).ravel(), draw):
+    axes = fig.subplots(rows, columns, squeeze=False).ravel()
+    for ax, fn in zip(axes, draw):
         fn(ax)
+    for ax in axes[len(draw):]:  # the last row's unused panels
+        ax.remove()
     fig.savefig(path, dpi=110)
