@@ -60,4 +60,5 @@ def test_sensors_not_kept_fresh_are_named_with_the_reason(tmp_path, capsys):
                  "--out", str(tmp_path / "out")]) == 0
     text = capsys.readouterr().out
     for method in ("lookahead", "overdue"):
-        assert f"{method}: not kept fresh: sensors 1: max_age_s 120 s is shorter than the campaign's sortie cycle" in text
+        assert (f"{method}: not kept fresh: sensors 1: max_age_s 120 s is shorter than the campaign's "
+                "sortie cycle") in text

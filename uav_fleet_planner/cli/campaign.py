@@ -160,7 +160,8 @@ def run(args: argparse.Namespace) -> int:
             f"{settings.energy_drain_per_h:g} of their battery per hour, data older than "
             f"{settings.max_age_cycles:g} read cycles is an age violation, seed {settings.seed}; "
             f"all methods {elapsed:.1f} s\n" + table(results)
-            + f"\nfirst-sortie window: {first_window_s(fleet) / 3600:.2f} h; no plan loses less than {bound / 1e6:.1f} MB to overflow in it")
+            + f"\nfirst-sortie window: {first_window_s(fleet) / 3600:.2f} h; no plan loses less than "
+            f"{bound / 1e6:.1f} MB to overflow in it")
     for extra in (ratios(results, bound), stale_lines(results)):
         if extra:
             text += "\n" + extra

@@ -7,12 +7,12 @@ that is read ``x`` seconds after the launch has lost ``r * max(0, x - tau)`` byt
 so if the next read comes ``T`` seconds after the launch the same sensor loses
 ``r * max(0, T - x - F)`` more by then: reading early saves the first term, reading late the
 second; the order of a route weighs both. A sensor whose battery runs out at ``d`` strands what
-it produces after its read, ``r * (d - x)``, and loses its whole buffer if read after ``d``. :func:`order_for_overflow` moves
-stops within a route (relocations, reversal) and between routes, so an idle UAV takes over
-stops that another would reach too late, while that lowers the summed loss and every route
-stays within its budget, and drops a stop whose prize is worth less than what it delays;
-flight time breaks ties. The score of a route is a compiled kernel
-(numba), as the search's are.
+it produces after its read, ``r * (d - x)``, and loses its whole buffer if read after ``d``.
+:func:`order_for_overflow` moves stops within a route (relocations, reversal) and between
+routes, so an idle UAV takes over stops that another would reach too late, while that lowers
+the summed loss and every route stays within its budget, and drops a stop whose prize is worth
+less than what it delays; flight time breaks ties. Then it fills the battery the sortie leaves
+idle. The score of a route is a compiled kernel (numba), as the search's are.
 """
 
 from __future__ import annotations
@@ -99,7 +99,8 @@ def order_for_overflow(problem: Problem, routes: Routes, node_of: np.ndarray, on
                 moved = route[:j] + [v] + route[j:]
                 duration = problem.route_duration(k, moved)
                 extra = score(k, moved) - scores[k] - (duration - problem.route_duration(k, route)) * SECOND_BYTES
-                if extra <= 1e-9 and duration <= min(problem.budget[k], landing) and (best is None or duration < best[0]):
+                fits_idle = duration <= min(problem.budget[k], landing)
+                if extra <= 1e-9 and fits_idle and (best is None or duration < best[0]):
                     best = (duration, k, moved)
         if best is not None:
             routes[best[1]], scores[best[1]] = best[2], score(best[1], best[2])

@@ -152,7 +152,8 @@ def first_sortie_bound(scenario: Scenario, settings: CampaignSettings) -> float:
     for u in scenario.uavs:
         for i, s in enumerate(scenario.sensors):
             reach = max(np.hypot(s.x - u.start_x, s.y - u.start_y) - scenario.link_range_m, 0.0) / u.speed_mps
-            back = max(np.hypot(s.x - scenario.dock_x, s.y - scenario.dock_y) - scenario.link_range_m, 0.0) / u.speed_mps
+            home = np.hypot(s.x - scenario.dock_x, s.y - scenario.dock_y)
+            back = max(home - scenario.link_range_m, 0.0) / u.speed_mps
             upload = scenario.hover.hover_time([s])
             if u.t0_s + reach + upload + back <= u.budget_s:
                 earliest[i] = min(earliest[i], u.t0_s / 2 + reach + scenario.hover.hello_s)
