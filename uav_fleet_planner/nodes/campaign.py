@@ -120,6 +120,11 @@ class CampaignRunner:
         self.node.get_logger().info(
             f"campaign: sortie {c.sortie - 1} landed, {len(collected)} sensors read, {r.bytes_lost:.0f} bytes lost "
             "so far" + ("; campaign over" if r.finished else f"; next launch at {r.launch_s:.0f} s"))
+        if r.age_violations:
+            stale = c.stale()
+            named = "; ".join(f"sensor {sid}: {why}" for sid, why in list(stale.items())[:5])
+            self.node.get_logger().warning(f"campaign: {r.age_violations} age violations so far; not kept fresh: "
+                                           f"{named}" + (" and more" if len(stale) > 5 else ""))
         self.publish_status()
 
     def publish_status(self) -> None:

@@ -47,3 +47,16 @@ def test_the_lookahead_says_why_a_sensor_waits(two_sensors):
     """Sensor 1 can wait: it is left out with that reason, not for want of battery."""
     plan = LiveCampaign.start(two_sensors, SETTINGS).plan_sortie(0.0, plan_id=0, uav_ids=["uav_1"])
     assert plan.abandoned[1].startswith("can wait")
+
+
+def test_a_read_too_late_for_max_age_is_reported_with_why():
+    """Sensor 1 may wait 120 s, far less than a sortie cycle: after a sortie that does not read
+    it the report counts its violation and says why it could not be kept fresh."""
+    from .conftest import make
+
+    scenario = make(sensor_0={"max_age_s": 120})
+    c = LiveCampaign.start(scenario, SETTINGS)
+    c.plan_sortie(0.0, plan_id=0, uav_ids=["uav_1"])
+    c.sortie_done([LedgerRead(2, 50.0, None)], 150.0)
+    assert c.report().age_violations == 1 and c.report().sensors_stale == 1
+    assert c.stale() == {1: "max_age_s 120 s is shorter than the campaign's sortie cycle (150 s)"}

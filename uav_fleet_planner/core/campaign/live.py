@@ -20,6 +20,7 @@ from ..pipeline import build_problem
 from ..plan import Plan
 from ..scenario import Scenario
 from .network import NetworkState, SensorModel, grow, read
+from .run import stale_reasons
 from .settings import CampaignSettings, Method
 from .sortie import CollectionPointCache, SortieInputs, expected_bytes, method_prizes, plan_sortie, sortie_scenario
 
@@ -110,6 +111,10 @@ class LiveCampaign:
         self.flying = False
         self.next_launch_s = landing_s + self.settings.recharge_s
         return self.next_launch_s
+
+    def stale(self) -> dict[int, str]:
+        """Sensor id -> why its data grew older than its max_age, for each that had a violation."""
+        return stale_reasons(self.scenario, self.settings, self.state, self.sortie)
 
     def report(self) -> CampaignReport:
         """The figures ``/fleet/campaign`` publishes."""

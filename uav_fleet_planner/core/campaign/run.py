@@ -184,11 +184,16 @@ STALE_FLEET = "fleet short: the sorties' battery went to buffers that would have
 
 
 def stale_sensors(result: CampaignResult) -> dict[int, str]:
-    """Sensor id -> why it had an age violation, for every sensor that had one."""
-    scenario, final = result.scenario, result.final
-    model = SensorModel.from_scenario(scenario, result.settings)
+    """Sensor id -> why it had an age violation, for every sensor of the campaign that had one."""
+    return stale_reasons(result.scenario, result.settings, result.final, len(result.sorties))
+
+
+def stale_reasons(scenario: Scenario, settings: CampaignSettings, final: NetworkState,
+                  sorties: int) -> dict[int, str]:
+    """Sensor id -> why it had an age violation by ``final``, after ``sorties`` sorties."""
+    model = SensorModel.from_scenario(scenario, settings)
     at_start = NetworkState.initial(scenario, max_age=model.max_age).stale
-    cycle = final.time_s / max(len(result.sorties), 1)
+    cycle = final.time_s / max(sorties, 1)
     out: dict[int, str] = {}
     for i, s in enumerate(scenario.sensors):
         if final.age_violations[i] == 0:
