@@ -22,7 +22,8 @@ by ``discount ** (j - 1)``. The prize is
 so a sensor that can safely wait gets nothing from the search. The prizes go to the same
 orienteering search as the one-sortie planner, whose objective takes the prize first and the
 travel time second, with the hovers of the bytes predicted at the reads, so a sortie spends its
-battery where waiting would lose most bytes per second of flight. A sensor that dies before any UAV of this sortie can reach it gets no prize.
+battery where waiting would lose most bytes per second of flight. A sensor that dies before any
+UAV of this sortie can reach it gets no prize.
 
 A sensor whose data would grow older than its ``max_age`` by the next sortie's read, and that
 a read now keeps fresh, gets its buffer's capacity on top (an age violation is priced as a full
