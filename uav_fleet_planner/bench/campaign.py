@@ -9,9 +9,10 @@ that the flight time only breaks ties between equal prizes. A collection point w
 that overflows within the sortie gets, besides, one copy per deadline ``600 s, 1200 s, …``
 before the end of the longest budget, with that deadline as its time window and the prize of
 being read by then (the overflow before the deadline is not avoided); the copies and the plain
-client form one client group with ``required=False``, so at most one of them is read. The same UAVs, budgets, speeds, take-off
-time and hover model as the other methods (the hovers predicted at the expected read times);
-:attr:`CampaignSettings.pyvrp_iterations` iterations a sortie, seed ``settings.seed + sortie``.
+client form one client group with ``required=False``, so at most one of them is read. The same
+UAVs, budgets, speeds, take-off time and hover model as the other methods (the hovers predicted
+at the expected read times); :attr:`CampaignSettings.pyvrp_iterations` iterations a sortie,
+seed ``settings.seed + sortie``.
 """
 
 from __future__ import annotations
