@@ -59,3 +59,12 @@ def test_idle_battery_reads_spare_stops_without_delaying_the_landing():
     node_of, onset, rates = np.array([0, 1, 2]), np.full(3, np.inf), np.zeros(3)
     routes = order_for_overflow(p, [[0], []], node_of, onset, rates, spare=[2, 1])
     assert routes == [[0], [1]]
+
+
+def test_a_stop_worth_more_than_it_costs_is_taken_in():
+    """The search left node 1 out; its prize (1000 bytes) outweighs nothing lost by reading it on
+    the way, so the order step takes it in; a node without prize stays out."""
+    p = Problem(xy=[(0, 100), (0, 50), (50, 0)], prize=[1, 1000, 0], service=[0, 0, 0], start_xy=[(0, 0)],
+                end_xy=(0, 0), speed=[10.0], budget=[100.0], fixed_time=[0.0])
+    node_of, onset, rates = np.array([0, 1, 2]), np.full(3, np.inf), np.zeros(3)
+    assert order_for_overflow(p, [[0]], node_of, onset, rates, prizes=p.prize) == [[1, 0]]

@@ -10,8 +10,8 @@ second; the order of a route weighs both. A sensor whose battery runs out at ``d
 it produces after its read, ``r * (d - x)``, and loses its whole buffer if read after ``d``.
 :func:`order_for_overflow` moves stops within a route (relocations, reversal) and between
 routes, so an idle UAV takes over stops that another would reach too late, while that lowers
-the summed loss and every route stays within its budget, and drops a stop whose prize is worth
-less than what it delays; flight time breaks ties. Then it fills the battery the sortie leaves
+the summed loss and every route stays within its budget, drops a stop whose prize is worth less
+than what it delays and takes in one whose prize is worth more; flight time breaks ties. Then it fills the battery the sortie leaves
 idle. The score of a route is a compiled kernel (numba), as the search's are.
 """
 
@@ -43,7 +43,11 @@ def order_for_overflow(problem: Problem, routes: Routes, node_of: np.ndarray, on
     ``rates[s]`` bytes/s; a read before ``late[s]`` lets it overflow again before its next read
     (-inf: never); it dies at ``death[s]`` before its next read (inf: not) holding ``held[s]``
     bytes, and what it produces between its read and its death is stranded. Times relative to its
-    stop's arrival, its own hello included."""
+    stop's arrival, its own hello included. With ``prizes`` (bytes, per node) a stop is also
+    dropped when what it delays loses more than its prize, and a node off the routes taken in
+    where its prize outweighs what it adds. Last, the nodes ``spare`` (in that order) are
+    inserted where they add no loss and keep every route within its budget and the longest
+    route's duration (the battery left idle, without delaying the sortie's landing)."""
     routes = [list(r) for r in routes]
     order = np.argsort(node_of, kind="stable")
     node_of, onset, rates = node_of[order], np.asarray(onset, dtype=float)[order], np.asarray(rates, dtype=float)[order]
@@ -89,6 +93,19 @@ def order_for_overflow(problem: Problem, routes: Routes, node_of: np.ndarray, on
                 s = score(k, rest)
                 if s + prizes[routes[k][i]] < scores[k] - 1e-9:
                     routes[k], scores[k], improved = rest, s, True
+        visited = {v for r in routes for v in r}
+        for v in (sorted(set(range(problem.n)) - visited, key=lambda v: -prizes[v]) if prizes is not None else []):
+            if prizes[v] <= 0:
+                break
+            best = None
+            for k, route in enumerate(routes):
+                for j in range(len(route) + 1):
+                    moved = route[:j] + [v] + route[j:]
+                    gain = prizes[v] - (score(k, moved) - scores[k])
+                    if gain > 1e-9 and (best is None or gain > best[0]) and fits(k, moved):
+                        best = (gain, k, moved)
+            if best is not None:
+                routes[best[1]], scores[best[1]], improved = best[2], score(best[1], best[2]), True
         if not improved:
             break
     landing = max((problem.route_duration(k, r) for k, r in enumerate(routes)), default=0.0)
