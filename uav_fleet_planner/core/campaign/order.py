@@ -11,8 +11,8 @@ it produces after its read, ``r * (d - x)``, and loses its whole buffer if read 
 :func:`order_for_overflow` moves stops within a route (relocations, reversal) and between
 routes, so an idle UAV takes over stops that another would reach too late, while that lowers
 the summed loss and every route stays within its budget, drops a stop whose prize is worth less
-than what it delays and takes in one whose prize is worth more; flight time breaks ties. Then it fills the battery the sortie leaves
-idle. The score of a route is a compiled kernel (numba), as the search's are.
+than what it delays and takes in one whose prize is worth more; flight time breaks ties. Then
+it fills the battery the sortie leaves idle. The score of a route is a compiled kernel (numba), as the search's are.
 """
 
 from __future__ import annotations
