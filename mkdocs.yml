@@ -43,7 +43,7 @@ nav:
   - Scenarios: scenarios.md
   # Pages written on other branches; enable each line once its page is merged:
   # - Launch and recording: launch.md
-  # - Campaigns: campaign.md
+  - Campaigns: campaign.md
   - Message authentication: security.md
   - Reliability: reliability.md
   - MAVLink, SITL and real hosts: sitl.md

@@ -19,15 +19,21 @@ by ``discount ** (j - 1)``. The prize is
 
     prize = sum_j discount^(j-1) * (v_j - v_(j-1))
 
-so a sensor that can safely wait gets nothing and this sortie stays short (the next one then
-launches sooner). The prizes go to the same orienteering search as the one-sortie planner,
-whose objective takes the prize first and the travel time second, and the hover times are the
-real upload times, so a sortie spends its battery where waiting would lose most bytes per second
-of flight. A sensor that dies before any UAV of this sortie can reach it gets no prize.
+so a sensor that can safely wait gets nothing from the search. The prizes go to the same
+orienteering search as the one-sortie planner, whose objective takes the prize first and the
+travel time second, with the hovers of the bytes predicted at the reads, so a sortie spends its
+battery where waiting would lose most bytes per second of flight. A sensor that dies before any
+UAV of this sortie can reach it gets no prize.
+
+A sensor whose data would grow older than its ``max_age`` by the next sortie's read, and that
+a read now keeps fresh, gets its buffer's capacity on top (an age violation is priced as a full
+buffer lost).
 
 The search orders each route for the shortest flight and does not see time; the second step
 (:mod:`.order`) reorders the stops, and moves them between UAVs, so that each buffer is read
-before it starts to overflow where the budgets allow.
+before it starts to overflow, and a dying sensor just before it dies, where the budgets allow;
+then the battery the sortie leaves idle reads the sensors with the oldest data, where that
+loses nothing and does not delay the landing.
 """
 
 from __future__ import annotations
@@ -37,6 +43,17 @@ import numpy as np
 from ..scenario import Scenario
 from .network import NetworkState, SensorModel
 from .settings import CampaignSettings
+
+
+def read_offset(scenario: Scenario, settings: CampaignSettings, dock_xy: tuple[float, float]
+                ) -> tuple[np.ndarray, np.ndarray]:
+    """(n,) per sensor, seconds after a launch: the earliest read (take-off and the straight
+    flight from ``dock_xy`` of the UAV with the longest budget) and the expected read (the
+    earliest or ``arrival_fraction`` of that budget, whichever is later)."""
+    uav = max(scenario.uavs, key=lambda u: u.budget_s)
+    xy = np.array([(s.x, s.y) for s in scenario.sensors]).reshape(-1, 2)
+    earliest = uav.t0_s / 2 + np.hypot(*(xy - np.asarray(dock_xy)).T) / uav.speed_mps
+    return earliest, np.maximum(earliest, settings.arrival_fraction * uav.budget_s)
 
 
 def lost_by(model: SensorModel, level: np.ndarray, death: np.ndarray, t_from: np.ndarray,
@@ -54,23 +71,22 @@ def lookahead_prizes(scenario: Scenario, model: SensorModel, state: NetworkState
     t = state.time_s
     uav = max(scenario.uavs, key=lambda u: u.budget_s)
     period = uav.budget_s + settings.recharge_s
-    xy = np.array([(s.x, s.y) for s in scenario.sensors]).reshape(-1, 2)
-    earliest = uav.t0_s / 2 + np.hypot(*(xy - np.asarray(dock_xy)).T) / uav.speed_mps
-    offset = np.maximum(earliest, settings.arrival_fraction * uav.budget_s)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        death = np.where(model.drain > 0, t + state.energy / model.drain, np.inf)
+    earliest, offset = read_offset(scenario, settings, dock_xy)
+    death = model.death_time(state)
     now = t + offset
     reach = state.alive & (death > t + earliest)
     produced = state.level + model.rate * np.maximum(np.minimum(now, death) - t, 0.0)
     before = np.maximum(produced - model.capacity, 0.0)  # lost before a read now, either way
-    after_read = np.maximum(np.minimum(produced, model.capacity) - state.level, 0.0)  # the snapshot is gone
     prize = np.zeros(model.n)
     previous = np.zeros(model.n)
     for j in range(1, settings.lookahead_sorties + 1):
         horizon = t + j * period + offset
         defer = lost_by(model, state.level, death, np.full(model.n, t), horizon)
-        read_now = lost_by(model, after_read, death, now, horizon) + before
+        read_now = lost_by(model, np.zeros(model.n), death, now, horizon) + before  # the read empties the buffer
         v = np.maximum(defer - read_now, 0.0)
         prize += settings.discount ** (j - 1) * np.maximum(v - previous, 0.0)
         previous = np.maximum(previous, v)
+    next_read = t + period + offset
+    stale = ~state.stale & (next_read - state.fresh_s > model.max_age) & (next_read - now <= model.max_age)
+    prize += np.where(stale, model.capacity, 0.0)
     return np.where(reach, prize, 0.0)
