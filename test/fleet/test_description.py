@@ -7,16 +7,17 @@ from pathlib import Path
 import pytest
 
 from uav_fleet_planner.core.scenario import load_scenario
-from uav_fleet_planner.fleet.description import (ARGUMENTS, FleetArgs, FleetError, fleet_nodes, fleet_scenario,
-                                                  fleet_scenario_file, parse_faults)
+from uav_fleet_planner.fleet.description import (ARGUMENTS, SUPERVISED, FleetArgs, FleetError, fleet_nodes,
+                                                  fleet_scenario, fleet_scenario_file, fresh_start, parse_faults)
+from uav_fleet_planner.mission_store import MissionStore
 
 ROOT = Path(__file__).resolve().parents[2]
 SCENARIO = str(ROOT / "test" / "nodes" / "fixtures" / "mission_scenario.yaml")
 
 
-def _nodes(args: FleetArgs, tmp_path: Path):
+def _nodes(args: FleetArgs, tmp_path: Path, base_namespace: str = ""):
     scenario = fleet_scenario(args)
-    return fleet_nodes(args, scenario, fleet_scenario_file(args, scenario, tmp_path))
+    return fleet_nodes(args, scenario, fleet_scenario_file(args, scenario, tmp_path), base_namespace)
 
 
 def test_sim_fleet_has_clock_planner_one_proxy_per_uav_coordinator_and_recorder(tmp_path: Path) -> None:
@@ -116,6 +117,8 @@ def test_faults_parse_with_their_kind() -> None:
     ({"resume": "yes"}, "resume: not true or false: 'yes'"),
     ({"web_port": "70000"}, "web_port: must be in 0..65535, not 70000"),
     ({"web_port": "http"}, "web_port: not an integer: 'http'"),
+    ({"respawn": "1"}, "respawn: not true or false: '1'"),
+    ({"respawn_delay": "-1"}, "respawn_delay: must be a number >= 0"),
 ])
 def test_bad_arguments_name_the_argument(values: dict, message: str, tmp_path: Path) -> None:
     with pytest.raises(FleetError, match=message.replace("[", r"\[").replace("]", r"\]")):
@@ -130,3 +133,45 @@ def test_launch_files_declare_the_fleet_arguments() -> None:
         text = (ROOT / "launch" / name).read_text()
         assert "from uav_fleet_planner.fleet.ros_launch import fleet_launch_description" in text
         assert f"fleet_launch_description(sitl={sitl})" in text
+
+
+def test_a_supervised_fleet_respawns_all_but_the_proxies_unless_respawn_false(tmp_path: Path) -> None:
+    """``respawn`` (on by default) marks recorder, sim_clock, planner, coordinator and web_view with
+    the ``respawn_delay``; a uav_proxy that dies is a lost UAV and is not restarted."""
+    nodes = _nodes(FleetArgs.from_strings({"scenario": SCENARIO, "record": "b", "respawn_delay": "0.5"}), tmp_path)
+    assert {n.executable for n in nodes if n.respawn} == set(SUPERVISED)
+    assert all(n.respawn_delay_s == 0.5 for n in nodes if n.respawn)
+    assert not any(n.respawn for n in nodes if n.executable == "uav_proxy")
+    off = _nodes(FleetArgs.from_strings({"scenario": SCENARIO, "record": "b", "respawn": "false"}), tmp_path)
+    assert not any(n.respawn for n in off)
+
+
+def test_a_fleet_in_a_namespace_keeps_its_own_clock(tmp_path: Path) -> None:
+    """At the root the fleet uses /clock; in a namespace (given or pushed by a parent launch file)
+    every simulated node has /clock remapped to <namespace>/clock; names stay relative."""
+    assert not any(n.remappings for n in _nodes(FleetArgs(scenario_file=SCENARIO), tmp_path))
+    args = FleetArgs.from_strings({"scenario": SCENARIO, "namespace": "fleetA"})
+    for base, clock in (("", "/fleetA/clock"), ("/site2", "/site2/fleetA/clock")):
+        nodes = _nodes(args, tmp_path, base)
+        assert {n.remappings for n in nodes if n.executable != "web_view"} == {(("/clock", clock),)}
+        assert [n.namespace for n in nodes][:3] == ["fleetA", "fleetA", "fleetA/uav_1"]
+    pushed = _nodes(FleetArgs(scenario_file=SCENARIO), tmp_path, "fleetB")
+    assert pushed[0].remappings == (("/clock", "/fleetB/clock"),) and pushed[0].full_name("fleetB") == "/fleetB/sim_clock"
+    sitl = FleetArgs(backend="mavlink", sitl_config=str(ROOT / "config" / "fleet_sitl.yaml"), namespace="x", count=1)
+    assert not any(n.remappings for n in _nodes(sitl, tmp_path))  # wall time: no clock
+
+
+def test_fresh_start_forgets_each_nodes_state_once_so_a_respawn_resumes(tmp_path: Path, state_dir: Path) -> None:
+    """A new mission's supervisor deletes the old state itself and starts the nodes with
+    ``new_mission: false``: a node it restarts later resumes instead of forgetting again."""
+    nodes = _nodes(FleetArgs.from_strings({"scenario": SCENARIO, "mission_id": "m1"}), tmp_path, "fleetZ")
+    old = MissionStore.open("m1", "/fleetZ/planner")
+    old.put("x", 1)
+    old.close()
+    assert (state_dir / "m1" / "fleetZ.planner.sqlite").exists()
+    started = fresh_start(nodes, "fleetZ")
+    assert not (state_dir / "m1" / "fleetZ.planner.sqlite").exists()
+    assert all(n.parameters.get("new_mission") is not True for n in started)
+    assert [n.name for n in started] == [n.name for n in nodes]
+    resumed = _nodes(FleetArgs.from_strings({"scenario": SCENARIO, "mission_id": "m1", "resume": "true"}), tmp_path)
+    assert fresh_start(resumed) == resumed  # resume: nothing forgotten

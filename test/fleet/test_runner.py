@@ -108,3 +108,30 @@ def test_sigint_stops_every_node_and_closes_the_bag(tmp_path: Path) -> None:
     meta = yaml.safe_load((tmp_path / "bag" / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
     counts = {t["topic_metadata"]["name"]: t["message_count"] for t in meta["topics_with_message_count"]}
     assert counts["/fleet/plan"] == 1 and counts["/uav_1/route"] == 1 and counts["/uav_1/status"] > 0
+
+
+@pytest.mark.slow
+def test_a_killed_planner_is_restarted_by_the_runner_and_the_mission_finishes(tmp_path: Path) -> None:
+    """``fleet`` supervises: the planner killed with SIGKILL after take-off is started again after the
+    respawn delay, resumes its plan, and the mission finishes with nothing pending or assigned."""
+    log = tmp_path / "fleet.log"
+    with log.open("w") as out:
+        fleet = subprocess.Popen([str(FLEET), "--scenario", SCENARIO, "--count", "1", "--time-scale", "40",
+                                  "--no-web", "--respawn-delay", "0.5", "--exit-when-finished"],
+                                 stdout=out, stderr=subprocess.STDOUT)
+        try:
+            deadline = time.monotonic() + 120
+            while "taking off: plan 0" not in log.read_text() and time.monotonic() < deadline:
+                assert fleet.poll() is None, log.read_text()[-2000:]
+                time.sleep(0.2)
+            children = subprocess.run(["pgrep", "-P", str(fleet.pid)], capture_output=True, text=True).stdout.split()
+            (planner,) = [int(p) for p in children if Path(f"/proc/{p}/cmdline").read_bytes().split(b"\0")[0]
+                          .endswith(b"/planner")]
+            os.kill(planner, signal.SIGKILL)
+            assert fleet.wait(timeout=180) == 0, log.read_text()[-3000:]
+        finally:
+            fleet.kill()
+    text = log.read_text()
+    assert "fleet: /planner exited with -9; restarting it in 0.5 s" in text and "fleet: /planner restarted" in text
+    assert "[planner]: resumed with plan 0" in text, text[-3000:]
+    assert "fleet: mission finished:" in text and "dropped UAVs: none" in text, text[-2000:]

@@ -8,6 +8,14 @@ parameters from ``config/fleet_sitl.yaml``. With ``record`` set, a ``recorder`` 
 the mission to a rosbag2 (MCAP) folder; with ``web_port`` set (the runner's and launch files'
 default, unless ``no_web``), a ``web_view`` serves the operator page. :data:`ARGUMENTS` lists the arguments with their
 defaults, for both argparse and ``DeclareLaunchArgument``.
+
+Names are relative: every node's namespace is relative to the namespace the fleet is started
+under (a parent launch file's ``PushRosNamespace``), so the whole fleet moves with it. The one
+absolute name of a ROS graph, ``/clock``, is remapped to ``<fleet namespace>/clock`` when the
+fleet has a namespace, so two simulated fleets on one domain keep their own time.
+With ``respawn`` (the default), :data:`SUPERVISED` nodes are restarted ``respawn_delay`` s after
+they exit and carry on from their mission state; :func:`fresh_start` makes a new mission's
+first start forget the old state once, so that a restart does not forget it again.
 """
 
 from __future__ import annotations
@@ -20,6 +28,7 @@ import yaml
 
 from ..core.default_scenario import load_default_scenario
 from ..core.scenario import Scenario, ScenarioError, load_scenario, save_scenario
+from ..mission_store import forget
 
 BACKENDS = ("sim", "mavlink")
 #: Fault parameters of a sim uav_proxy that ``--fail`` may set (seconds after take-off).
@@ -41,7 +50,12 @@ ARGUMENTS = (
     ("resume", "false", "true: carry on the saved state of mission_id; false: start that mission afresh"),
     ("web_port", "8080", "port of the web_view operator page, http://127.0.0.1:PORT/ (0 = any free port)"),
     ("no_web", "false", "true: start no web_view"),
+    ("respawn", "true", "true: restart sim_clock, planner, coordinator, recorder and web_view when they exit "
+                        "(they carry on from their mission state); false: a node that exits stays down"),
+    ("respawn_delay", "2.0", "wall seconds from a supervised node's exit to its restart"),
 )
+#: The nodes a supervised fleet restarts (a uav_proxy that dies is a lost UAV, re-planned around).
+SUPERVISED = ("recorder", "sim_clock", "planner", "coordinator", "web_view")
 _FAULT_KINDS = {"fail": "fail_at_s", "battery": "battery_fault_at_s", "link": "link_lost_at_s"}
 
 
@@ -55,8 +69,15 @@ class NodeEntry:
 
     executable: str
     name: str
-    namespace: str  # relative to the root; "" = the root namespace
+    namespace: str  # relative to the fleet's base namespace (the root, or a pushed one); "" = that one
     parameters: dict[str, bool | int | float | str] = field(default_factory=dict)
+    remappings: tuple[tuple[str, str], ...] = ()  # (from, to) name remappings
+    respawn: bool = False  # restarted after ``respawn_delay_s`` when it exits
+    respawn_delay_s: float = 0.0
+
+    def full_name(self, base_namespace: str = "") -> str:
+        """The node's fully qualified name under ``base_namespace``, e.g. ``/fleetA/planner``."""
+        return "/" + "/".join(p for p in (base_namespace.strip("/"), self.namespace, self.name) if p)
 
 
 @dataclass(frozen=True)
@@ -77,6 +98,8 @@ class FleetArgs:
     mission_id: str = ""  # "" = the nodes' default mission id
     new_mission: bool = False  # every node forgets its earlier state of mission_id
     web_port: int | None = None  # a web_view on this port (0 = any free one); None = no web_view
+    respawn: bool = True  # the SUPERVISED nodes are restarted when they exit
+    respawn_delay_s: float = 2.0
 
     def __post_init__(self) -> None:
         if self.backend not in BACKENDS:
@@ -87,6 +110,8 @@ class FleetArgs:
             raise FleetError(f"count: must be >= 0, not {self.count}")
         if self.web_port is not None and not 0 <= self.web_port <= 65535:
             raise FleetError(f"web_port: must be in 0..65535, not {self.web_port}")
+        if not (math.isfinite(self.respawn_delay_s) and self.respawn_delay_s >= 0):
+            raise FleetError(f"respawn_delay: must be a number >= 0, not {self.respawn_delay_s!r}")
         if self.backend == "mavlink" and self.faults:
             raise FleetError("fail: failure injection is for the sim fleet only (stop a SITL instance instead)")
 
@@ -99,7 +124,8 @@ class FleetArgs:
                    record=v["record"], seed=_number(int, "seed", v["seed"]), namespace=v["namespace"].strip("/"),
                    mission_id=v["mission_id"], new_mission=not _boolean("resume", v["resume"]),
                    web_port=None if _boolean("no_web", v["no_web"]) else _number(int, "web_port", v["web_port"]),
-                   **fixed)
+                   respawn=_boolean("respawn", v["respawn"]),
+                   respawn_delay_s=_number(float, "respawn_delay", v["respawn_delay"]), **fixed)
 
 
 def _ids(text: str) -> tuple[str, ...]:
@@ -208,9 +234,38 @@ def _sitl_node_parameters(args: FleetArgs, name: str) -> dict:
     return sitl_section(args.sitl_config, f"/{name}") if args.backend == "mavlink" else {}
 
 
-def fleet_nodes(args: FleetArgs, scenario: Scenario, scenario_file: str) -> list[NodeEntry]:
+def clock_topic(namespace: str) -> str:
+    """The fleet's simulated clock: ``/clock`` at the root, ``/<namespace>/clock`` in a namespace."""
+    return "/" + "/".join(p for p in (namespace.strip("/"), "clock") if p)
+
+
+def fleet_nodes(args: FleetArgs, scenario: Scenario, scenario_file: str, base_namespace: str = "") -> list[NodeEntry]:
     """Every node of the fleet, in start order (the recorder first, so it misses nothing and is
-    stopped last); ``scenario_file`` is what the nodes read (:func:`fleet_scenario_file`)."""
+    stopped last); ``scenario_file`` is what the nodes read (:func:`fleet_scenario_file`).
+    ``base_namespace`` is the one the fleet is started under (a launch file's pushed namespace):
+    the node namespaces stay relative to it, the ``/clock`` remapping includes it."""
+    nodes = _fleet_nodes(args, scenario, scenario_file)
+    clock = clock_topic(f"{base_namespace.strip('/')}/{args.namespace}")
+    remap = (("/clock", clock),) if clock != "/clock" and args.backend == "sim" else ()
+    return [replace(n, remappings=remap if n.executable != "web_view" else (),
+                    respawn=args.respawn and n.executable in SUPERVISED,
+                    respawn_delay_s=args.respawn_delay_s if args.respawn and n.executable in SUPERVISED else 0.0)
+            for n in nodes]
+
+
+def fresh_start(entries: list[NodeEntry], base_namespace: str = "") -> list[NodeEntry]:
+    """``entries`` as started by a supervisor: the state of each node given ``new_mission`` is
+    forgotten now, and the node is given ``new_mission: false``, so that its restarts resume."""
+    out = []
+    for e in entries:
+        if e.parameters.get("new_mission"):
+            forget(str(e.parameters["mission_id"]), e.full_name(base_namespace))
+            e = replace(e, parameters={**e.parameters, "new_mission": False})
+        out.append(e)
+    return out
+
+
+def _fleet_nodes(args: FleetArgs, scenario: Scenario, scenario_file: str) -> list[NodeEntry]:
     ids = flown_uavs(args, scenario)
     sim = args.backend == "sim"
     common = {"use_sim_time": sim, "scenario_file": scenario_file,

@@ -4,8 +4,11 @@
 same nodes, with the same parameters, as ``ros2 launch uav_fleet_planner fleet_sim.launch.py
 count:=2 fail:=uav_2:1200 record:=out/bag``; ``--sitl`` the SITL fleet of ``fleet_sitl.launch.py``.
 It runs until Ctrl-C (or, with ``--exit-when-finished``, until ``/fleet/progress`` says the
-mission is finished), then stops every node with SIGINT. A node that exits with an error stops
-the fleet with its exit code; a bad argument exits 2 with a one-line error.
+mission is finished), then stops every node with SIGINT. It supervises the fleet as ``ros2
+launch`` does with ``respawn``: a supervised node that exits is started again ``--respawn-delay``
+s later (and resumes its mission state), unless it exited with 2, a configuration error that a
+restart would repeat. Any other node that exits with an error stops the fleet with its exit
+code; a bad argument exits 2 with a one-line error.
 """
 
 from __future__ import annotations
@@ -20,12 +23,15 @@ import time
 from pathlib import Path
 
 from ..core.scenario import ScenarioError
+from ..mission_store import StoreError
 from ..nodes.entry import SIGNALS, guarded
 from .description import ARGUMENTS, FleetArgs, FleetError, NodeEntry, fleet_nodes, fleet_scenario, \
-    fleet_scenario_file
+    fleet_scenario_file, fresh_start
 
 PACKAGE = "uav_fleet_planner"
 STOP_WAIT_S = 10.0
+#: Exit code of a node's configuration error: not respawned, a restart would repeat it.
+CONFIG_ERROR = 2
 
 
 def package_path(*parts: str) -> Path:
@@ -54,6 +60,8 @@ def command(entry: NodeEntry, bin_dir: Path) -> list[str]:
     cmd = [str(bin_dir / entry.executable), "--ros-args", "-r", f"__node:={entry.name}"]
     if entry.namespace:
         cmd += ["-r", f"__ns:=/{entry.namespace}"]
+    for old, new in entry.remappings:
+        cmd += ["-r", f"{old}:={new}"]
     for name, value in entry.parameters.items():
         cmd += ["-p", f"{name}:={ros_value(value)}"]
     return cmd
@@ -65,6 +73,9 @@ def parser() -> argparse.ArgumentParser:
         flag = "--" + name.replace("_", "-")
         if default == "false":  # a switch here, name:=true in a launch file
             p.add_argument(flag, action="store_const", const="true", default=default, help=help_text)
+        elif default == "true":  # on by default: --no-NAME turns it off
+            p.add_argument("--no-" + name.replace("_", "-"), dest=name, action="store_const", const="false",
+                           default=default, help=f"{name} off; {help_text}")
         else:
             p.add_argument(flag, default=default, help=f"{help_text} (default: {default!r})")
     p.add_argument("--sitl", action="store_true", help="the SITL fleet (mavlink backend, wall clock)")
@@ -88,28 +99,48 @@ def describe(ns: argparse.Namespace) -> list[NodeEntry]:
 
 
 class Fleet:
-    """The running processes of a fleet."""
+    """The running processes of a fleet, the supervised ones restarted when they exit."""
 
     def __init__(self, entries: list[NodeEntry], bin_dir: Path) -> None:
+        self.bin_dir = bin_dir
         self.procs: list[tuple[NodeEntry, subprocess.Popen]] = []
+        self._respawn_at: dict[int, float] = {}  # index in procs -> monotonic time of its restart
         try:
             for e in entries:
-                # SIGINT/SIGTERM wait until the child is on the list (the nodes start with both
-                # blocked anyway, see setup.py, and unblock them in their entry point)
-                unblocked = signal.pthread_sigmask(signal.SIG_BLOCK, SIGNALS)
-                try:
-                    self.procs.append((e, subprocess.Popen(command(e, bin_dir))))
-                finally:
-                    signal.pthread_sigmask(signal.SIG_SETMASK, unblocked)
+                self.procs.append((e, self._start(e)))
         except BaseException:  # e.g. Ctrl-C while starting: stop the nodes already started
             self.stop()
             raise
 
-    def failed(self) -> tuple[NodeEntry, int] | None:
-        """A node that exited with an error, and its code."""
-        for e, p in self.procs:
-            if p.poll() not in (None, 0):
-                return e, p.returncode
+    def _start(self, entry: NodeEntry) -> subprocess.Popen:
+        # SIGINT/SIGTERM wait until the child is on the list (the nodes start with both blocked
+        # anyway, see setup.py, and unblock them in their entry point)
+        unblocked = signal.pthread_sigmask(signal.SIG_BLOCK, SIGNALS)
+        try:
+            return subprocess.Popen(command(entry, self.bin_dir))
+        finally:
+            signal.pthread_sigmask(signal.SIG_SETMASK, unblocked)
+
+    def supervise(self) -> tuple[NodeEntry, int] | None:
+        """Restart the supervised nodes that exited (after their respawn delay); returns a node
+        that exited with an error and is not restarted, and its code."""
+        now = time.monotonic()
+        for i, (e, p) in enumerate(self.procs):
+            code = p.poll()
+            if code is None:
+                continue
+            if not e.respawn or code == CONFIG_ERROR:
+                if code != 0:
+                    return e, code
+                continue
+            if i not in self._respawn_at:
+                self._respawn_at[i] = now + e.respawn_delay_s
+                print(f"fleet: {e.full_name()} exited with {code}; restarting it in {e.respawn_delay_s:g} s",
+                      file=sys.stderr, flush=True)
+            elif now >= self._respawn_at[i]:
+                del self._respawn_at[i]
+                self.procs[i] = (e, self._start(e))
+                print(f"fleet: {e.full_name()} restarted (pid {self.procs[i][1].pid})", file=sys.stderr, flush=True)
         return None
 
     def stop(self) -> None:
@@ -166,7 +197,9 @@ def main(argv: list[str] | None = None) -> int:
     ns = parser().parse_args(argv)
     try:
         entries = describe(ns)
-    except (FleetError, ScenarioError) as e:
+        if not ns.dry_run:
+            entries = fresh_start(entries)
+    except (FleetError, ScenarioError, StoreError) as e:
         print(f"fleet: error: {e}", file=sys.stderr)
         return 2
     bin_dir = package_path("lib", PACKAGE)
@@ -191,7 +224,7 @@ def main(argv: list[str] | None = None) -> int:
                 break
             if watch is None:
                 time.sleep(0.2)
-            failed = fleet.failed()
+            failed = fleet.supervise()
             if failed:
                 print(f"fleet: {failed[0].executable} ({failed[0].namespace or '/'}) exited with {failed[1]}; "
                       "stopping the fleet", file=sys.stderr, flush=True)

@@ -17,9 +17,10 @@ from .store import (
     MissionStore,
     StoreError,
     UploadRecord,
+    forget,
     state_dir,
     store_path,
 )
 
 __all__ = ["DEFAULT_MISSION_ID", "STATE_DIR_ENV", "DroppedUav", "MissionStore", "StoreError", "UploadRecord",
-           "state_dir", "store_path"]
+           "forget", "state_dir", "store_path"]

@@ -86,6 +86,21 @@ def store_path(mission_id: str, node_name: str, directory: str = "") -> Path:
     return state_dir(directory) / mission_id / f"{node}.sqlite"
 
 
+def _delete(path: Path) -> None:
+    for suffix in ("", "-wal", "-shm"):
+        Path(f"{path}{suffix}").unlink(missing_ok=True)
+
+
+def forget(mission_id: str, node_name: str, directory: str = "") -> None:
+    """Delete what node ``node_name`` saved of mission ``mission_id`` (what ``new=True`` does when it
+    opens), so that a node opening it later, and any restart of it, begins the mission afresh."""
+    path = store_path(mission_id, node_name, directory)
+    try:
+        _delete(path)
+    except OSError as e:
+        raise StoreError(f"state file {path}: {e}") from None
+
+
 class MissionStore:
     """One node's state for one mission, in the SQLite file ``path``.
 
@@ -98,8 +113,7 @@ class MissionStore:
         try:
             self.path.parent.mkdir(parents=True, exist_ok=True)
             if new:
-                for suffix in ("", "-wal", "-shm"):
-                    Path(f"{self.path}{suffix}").unlink(missing_ok=True)
+                _delete(self.path)
             self._db = sqlite3.connect(self.path, isolation_level=None, check_same_thread=False)
             self._db.execute("PRAGMA journal_mode=WAL")
             self._db.execute("PRAGMA synchronous=NORMAL")

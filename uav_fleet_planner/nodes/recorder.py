@@ -5,6 +5,8 @@ of the scenario, its route, path, status, pose, battery, sensor hellos and uploa
 with the node's clock (simulated time under ``use_sim_time``). Latched topics are recorded with
 TRANSIENT_LOCAL, so a late recorder still gets the current plan, and ``ros2 bag play`` offers
 them latched again. The bag is closed, with its ``metadata.yaml``, when the node is destroyed.
+A recorder started again while ``bag_path`` exists (respawned by its launch file, or resuming)
+records the rest of the mission to the first free ``<bag_path>_<n>`` beside it.
 """
 
 from __future__ import annotations
@@ -25,7 +27,7 @@ from uav_fleet_msgs.msg import (FleetPlan, MissionProgress, Route, SensorData, S
 from ..core.default_scenario import load_default_scenario
 from ..core.errors import ConfigError
 from ..core.scenario import ScenarioError, load_scenario
-from ..recording.bag import BagWriter, typestore
+from ..recording.bag import BagWriter, free_bag_path, typestore
 from . import interfaces as itf
 from .parameters import Param, declare
 from .sim_time import ClockWatch
@@ -58,16 +60,19 @@ class RecorderNode(Node):
     """Subscribes to every mission topic (serialised) and appends each message to the bag."""
 
     PARAMETERS = (
-        Param("bag_path", "", "rosbag2 folder to create (required; must not exist)"),
+        Param("bag_path", "", "rosbag2 folder to create (required; when it exists: <bag_path>_<n>)"),
         Param("scenario_file", "", "Scenario YAML whose UAVs are recorded; empty = the built-in default"),
     )
 
     def __init__(self, **kwargs) -> None:
         super().__init__("recorder", **kwargs)
         declare(self, self.PARAMETERS)
-        bag_path = self.get_parameter("bag_path").value
-        if not bag_path:
+        given = self.get_parameter("bag_path").value
+        if not given:
             raise ConfigError("parameter bag_path is required")
+        bag_path = str(free_bag_path(given))
+        if bag_path != given:
+            self.get_logger().info(f"{given} exists (an earlier run of this mission): recording to {bag_path}")
         path = self.get_parameter("scenario_file").value
         scenario = load_scenario(path) if path else load_default_scenario()
         self.bag = BagWriter(bag_path, typestore(msg_folder()))

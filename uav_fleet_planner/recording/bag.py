@@ -38,6 +38,16 @@ def qos(latched: bool, depth: int) -> Qos:
                _UNSET, _UNSET, QosLiveliness.AUTOMATIC, _UNSET, False)
 
 
+def free_bag_path(path: str | Path) -> Path:
+    """``path`` when it does not exist, else the first free ``<path>_<n>`` (n = 1, 2, ...): where a
+    recorder started again (respawned, or resuming its mission) writes the rest of the mission."""
+    path = Path(path)
+    n = 0
+    while (candidate := path if n == 0 else path.with_name(f"{path.name}_{n}")).exists():
+        n += 1
+    return candidate
+
+
 class BagWriter:
     """A rosbag2 folder being written; :meth:`close` writes ``metadata.yaml``."""
 
