@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import fcntl
 import os
+import pty
 import re
 import signal
 import subprocess
@@ -71,18 +72,23 @@ class Ros2:
                 return out
 
     def start(self, command: str, log: Path) -> "Launched":
-        """``command`` in its own process group (as a terminal runs it), output to ``log``."""
+        """``command`` as a terminal runs it: its own process group, a terminal on its stdin (so
+        ``ros2 launch`` is interactive, as in a shell), output to ``log``."""
         out = log.open("w")
-        proc = subprocess.Popen(["bash", "-c", f"exec {command}"], env=self.env, cwd=self.cwd, stdout=out,
-                                stderr=subprocess.STDOUT, start_new_session=True)
-        return Launched(proc, log, out)
+        terminal, tty = pty.openpty()
+        try:
+            proc = subprocess.Popen(["bash", "-c", f"exec {command}"], env=self.env, cwd=self.cwd, stdin=tty,
+                                    stdout=out, stderr=subprocess.STDOUT, start_new_session=True)
+        finally:
+            os.close(tty)
+        return Launched(proc, log, out, terminal)
 
 
 class Launched:
     """A running ``ros2 launch`` (or ``ros2 run``) and its output."""
 
-    def __init__(self, proc: subprocess.Popen, log: Path, out) -> None:
-        self.proc, self.log, self._out = proc, log, out
+    def __init__(self, proc: subprocess.Popen, log: Path, out, terminal: int) -> None:
+        self.proc, self.log, self._out, self._terminal = proc, log, out, terminal
 
     def text(self) -> str:
         return self.log.read_text(errors="replace")
@@ -123,6 +129,7 @@ class Launched:
                 pass
         self.kill()
         self._out.close()
+        os.close(self._terminal)
 
 
 def _setup_env() -> dict[str, str]:

@@ -21,8 +21,12 @@ def parent_launch_file(ros2) -> str:
     return block
 
 
+ECHO = {"fleetA": "ros2 topic echo --once /fleetA/fleet/progress", "fleetB": "ros2 topic echo --once /fleetB/fleet/progress"}
+
+
 def progress(ros2, fleet: str) -> dict:
-    out = ros2.until(f"ros2 topic echo --once /{fleet}/fleet/progress", lambda o: "finished: true" in o, timeout=180)
+    command = ros2.documented(ECHO[fleet]) if fleet == "fleetA" else ECHO[fleet]
+    out = ros2.until(command, lambda o: "finished: true" in o, timeout=180)
     return yaml.safe_load(out.split("---")[0])
 
 

@@ -82,7 +82,8 @@ def test_param_describe_get_set_and_dump(ros2, fleet) -> None:
     assert "Type: string" in describe and "collaborative" in describe, describe
     assert ros2.run(ros2.documented("ros2 param get /planner mode")).stdout.strip() == "String value is: collaborative"
     refused = ros2.run(ros2.documented("ros2 param set /planner mode foo"), check=False)
-    assert "Setting parameter failed" in refused.stdout and "foo" in refused.stdout, refused.stdout + refused.stderr
+    reason = refused.stdout + refused.stderr
+    assert "Setting parameter failed: mode: 'foo' is not one of collaborative, non_collaborative" in reason, reason
     assert ros2.run(ros2.documented("ros2 param get /planner mode")).stdout.strip() == "String value is: collaborative"
     assert ros2.run(ros2.documented("ros2 param set /sim_clock time_scale 240.0")).stdout.strip() == "Set parameter successful"
     assert ros2.run("ros2 param get /sim_clock time_scale").stdout.strip() == "Double value is: 240.0"
