@@ -35,6 +35,7 @@ def test_two_fleets_included_under_two_pushed_namespaces_fly_without_crosstalk(r
     launched = ros2.start(ros2.documented("ros2 launch two_fleets.launch.py") + EXTRA.format(scenario=ros2.scenario),
                           ros2.cwd / "two_fleets.log")
     try:
+        launched.wait_for(r"\[fleet[AB]\.uav_\d\.uav_proxy\]: taking off: plan 0", count=4, timeout=300)
         wanted = {f"/{f}/{t}" for f in ("fleetA", "fleetB")
                   for t in ("fleet/plan", "fleet/progress", "clock", "uav_1/route", "uav_2/status")}
         topics = set(ros2.until("ros2 topic list", lambda o: wanted <= set(o.split())).split())
