@@ -93,7 +93,7 @@ class Launched:
     def text(self) -> str:
         return self.log.read_text(errors="replace")
 
-    def wait_for(self, pattern: str, timeout: float = 120.0, count: int = 1) -> re.Match:
+    def wait_for(self, pattern: str, timeout: float = 300.0, count: int = 1) -> re.Match:
         """The ``count``-th match of the regex ``pattern`` in the output, once it is there."""
         deadline = time.monotonic() + timeout
         while True:

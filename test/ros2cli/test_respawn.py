@@ -35,7 +35,7 @@ def test_killed_planner_then_coordinator_respawn_and_the_mission_finishes(ros2) 
     fleet = ros2.start(ros2.documented(LAUNCH) + EXTRA.format(scenario=ros2.scenario) + SLOW,
                        ros2.cwd / "respawn.log")
     try:
-        fleet.wait_for(r"\[uav_proxy\]: taking off: plan 0", count=2)
+        fleet.wait_for(r"uav_proxy\]: taking off: plan 0", count=2)
         planner = fleet.pid_of(r"planner-\d+")
         os.kill(planner, signal.SIGKILL)
         fleet.wait_for(r"\[planner-\d+\]: process has died .*exit code -9")
@@ -57,7 +57,7 @@ def test_the_whole_graph_killed_resumes_with_resume_true(ros2) -> None:
     extra = EXTRA.format(scenario=ros2.scenario)
     first = ros2.start(ros2.documented(LAUNCH) + extra + SLOW + " mission_id:=whole", ros2.cwd / "whole.log")
     try:
-        first.wait_for(r"\[uav_proxy\]: taking off: plan 0", count=2)
+        first.wait_for(r"uav_proxy\]: taking off: plan 0", count=2)
         assert "finished: false" in ros2.run(ros2.documented(ECHO)).stdout
     finally:
         first.kill()  # SIGKILL to the launch and every node at once

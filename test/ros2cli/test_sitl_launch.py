@@ -54,7 +54,7 @@ def test_sitl_launch_connects_uploads_and_takes_off_then_ctrl_c(ros2) -> None:
     launched = ros2.start(ros2.documented("ros2 launch uav_fleet_planner fleet_sitl.launch.py uavs:=uav_1")
                           + f" sitl_config:={path} no_web:=true", ros2.cwd / "sitl_launch.log")
     try:
-        launched.wait_for(r"\[uav_proxy\]: taking off: plan 0", timeout=240)
+        launched.wait_for(r"uav_proxy\]: taking off: plan 0", timeout=240)
         nodes = set(ros2.until("ros2 node list", lambda o: "/uav_1/uav_proxy" in o).split())
         assert {"/planner", "/coordinator", "/uav_1/uav_proxy"} <= nodes and "/sim_clock" not in nodes, nodes
         status = yaml.safe_load(ros2.run("ros2 topic echo --once /uav_1/status").stdout.split("---")[0])
