@@ -111,27 +111,40 @@ def test_sigint_stops_every_node_and_closes_the_bag(tmp_path: Path) -> None:
 
 
 @pytest.mark.slow
-def test_a_killed_planner_is_restarted_by_the_runner_and_the_mission_finishes(tmp_path: Path) -> None:
-    """``fleet`` supervises: the planner killed with SIGKILL after take-off is started again after the
-    respawn delay, resumes its plan, and the mission finishes with nothing pending or assigned."""
+def test_a_killed_planner_is_restarted_by_the_runner_and_the_mission_finishes(tmp_path: Path, ros_graph) -> None:
+    """``fleet`` supervises: the planner killed with SIGKILL after take-off (on a slow clock) is started
+    again after the respawn delay and resumes its plan; sped up, the mission finishes with nothing
+    pending or assigned."""
+    from rclpy.node import Node
+    from rclpy.parameter import Parameter
+    from rclpy.parameter_client import AsyncParameterClient
+
     log = tmp_path / "fleet.log"
+
+    def wait_for(text: str) -> None:
+        deadline = time.monotonic() + 240
+        while text not in log.read_text():
+            assert fleet.poll() is None and time.monotonic() < deadline, log.read_text()[-3000:]
+            time.sleep(0.2)
+
     with log.open("w") as out:
-        fleet = subprocess.Popen([str(FLEET), "--scenario", SCENARIO, "--count", "1", "--time-scale", "40",
+        fleet = subprocess.Popen([str(FLEET), "--scenario", SCENARIO, "--count", "1", "--time-scale", "4",
                                   "--no-web", "--respawn-delay", "0.5", "--exit-when-finished"],
                                  stdout=out, stderr=subprocess.STDOUT)
         try:
-            deadline = time.monotonic() + 120
-            while "taking off: plan 0" not in log.read_text() and time.monotonic() < deadline:
-                assert fleet.poll() is None, log.read_text()[-2000:]
-                time.sleep(0.2)
+            wait_for("taking off: plan 0")
             children = subprocess.run(["pgrep", "-P", str(fleet.pid)], capture_output=True, text=True).stdout.split()
-            (planner,) = [int(p) for p in children if Path(f"/proc/{p}/cmdline").read_bytes().split(b"\0")[0]
-                          .endswith(b"/planner")]
+            (planner,) = [int(p) for p in children  # the interpreter, then the script
+                          if any(a.endswith(b"/planner") for a in Path(f"/proc/{p}/cmdline").read_bytes().split(b"\0")[:2])]
             os.kill(planner, signal.SIGKILL)
+            wait_for("[planner]: resumed with plan 0")
+            client = AsyncParameterClient(ros_graph.add(Node("speed_up", context=ros_graph.context)), "/sim_clock")
+            assert client.wait_for_services(timeout_sec=30)
+            future = client.set_parameters([Parameter("time_scale", value=400.0)])
+            assert ros_graph.spin_until(future.done, timeout=30) and future.result().results[0].successful
             assert fleet.wait(timeout=180) == 0, log.read_text()[-3000:]
         finally:
             fleet.kill()
     text = log.read_text()
     assert "fleet: /planner exited with -9; restarting it in 0.5 s" in text and "fleet: /planner restarted" in text
-    assert "[planner]: resumed with plan 0" in text, text[-3000:]
-    assert "fleet: mission finished:" in text and "dropped UAVs: none" in text, text[-2000:]
+    assert "fleet: mission finished: 30 collected, 0 abandoned of 30; dropped UAVs: none" in text, text[-2000:]
