@@ -41,6 +41,29 @@ def test_a_late_web_view_gets_the_latched_plan_and_a_restarted_planner_adds_no_e
     assert {s["id"] for s in view.sensors.values() if s["s"] == "assigned"} == assigned
 
 
+def test_a_web_view_in_a_fleet_namespace_shows_only_that_fleets_warnings(ros_graph) -> None:
+    """Two fleets on one domain share /rosout and /diagnostics: the page of /fleetA shows the
+    warnings of /fleetA's nodes, not those of /fleetB's."""
+    from rclpy.node import Node
+
+    web = ros_graph.add(WebViewNode(context=ros_graph.context, namespace="/fleetA", parameter_overrides=[
+        Parameter("scenario_file", value=SCENARIO), Parameter("port", value=0)]))
+    ours = ros_graph.add(Node("planner", namespace="/fleetA", context=ros_graph.context))
+    theirs = ros_graph.add(Node("planner", namespace="/fleetB", context=ros_graph.context))
+
+    def sources() -> set[str]:
+        return {e["text"].split(":")[0] for e in web.view.events if e["kind"] == "log"}
+
+    assert ros_graph.spin_until(lambda: web.count_publishers("/rosout") >= 3, 10)
+    for i in range(50):  # until ours is shown (late /rosout discovery); theirs is sent just before each
+        theirs.get_logger().warning(f"fleet B warning {i}")
+        ours.get_logger().warning(f"fleet A warning {i}")
+        if ros_graph.spin_until(lambda: "fleetA.planner" in sources(), 0.2):
+            break
+    ros_graph.spin_for(0.5)
+    assert sources() == {"fleetA.planner"}, web.view.events
+
+
 def test_the_campaign_status_is_shown(ros_graph) -> None:
     from rclpy.node import Node
 

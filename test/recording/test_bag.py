@@ -11,7 +11,7 @@ from rclpy.serialization import serialize_message
 from geometry_msgs.msg import Point
 from uav_fleet_msgs.msg import FleetPlan, Route, RouteWaypoint, UavMetrics
 from uav_fleet_planner.nodes.recorder import msg_folder
-from uav_fleet_planner.recording.bag import BagWriter, read_bag, typestore
+from uav_fleet_planner.recording.bag import BagWriter, free_bag_path, read_bag, typestore
 
 
 def test_project_messages_written_as_cdr_read_back_equal(tmp_path: Path) -> None:
@@ -40,3 +40,11 @@ def test_project_messages_written_as_cdr_read_back_equal(tmp_path: Path) -> None
 def test_an_existing_bag_folder_is_refused(tmp_path: Path) -> None:
     with pytest.raises(FileExistsError, match="bag_path: .* already exists"):
         BagWriter(tmp_path, typestore(None))
+
+
+def test_a_restarted_recorder_takes_the_next_free_bag_folder(tmp_path: Path) -> None:
+    bag = tmp_path / "bag"
+    assert free_bag_path(bag) == bag
+    bag.mkdir()
+    (tmp_path / "bag_1").mkdir()
+    assert free_bag_path(str(bag)) == tmp_path / "bag_2"

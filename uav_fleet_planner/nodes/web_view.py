@@ -2,7 +2,8 @@
 
 Subscribes to ``fleet/plan``, ``fleet/network``, ``fleet/progress``, ``fleet/campaign``, every
 ``<uav_id>/route``, ``<uav_id>/status`` and ``<uav_id>/battery`` (names relative to the node's
-namespace), ``/diagnostics`` and ``/rosout`` (WARN and worse: refusals, ignored input); keeps the
+namespace), ``/diagnostics`` and ``/rosout`` (WARN and worse: refusals, ignored input; both only
+of the nodes in its own namespace, so two fleets on one domain keep their pages apart); keeps the
 page's state in a :class:`~uav_fleet_planner.web.view.FleetView` and pushes what changed
 ``frame_rate_hz`` times a second to every page over a WebSocket
 (:class:`~uav_fleet_planner.web.server.PushServer`, its own thread: a slow or vanished page
@@ -71,7 +72,7 @@ class WebViewNode(Node):
         self.create_subscription(FleetPlan, itf.FLEET_PLAN, self.view.on_plan, itf.LATCHED)
         self.create_subscription(SensorNetwork, itf.FLEET_NETWORK, self.view.on_network, itf.LATCHED)
         self.create_subscription(MissionProgress, itf.FLEET_PROGRESS, self.view.on_progress, itf.LATCHED)
-        self.create_subscription(DiagnosticArray, DIAGNOSTICS, self.view.on_diagnostics, itf.STREAM)
+        self.create_subscription(DiagnosticArray, DIAGNOSTICS, self.on_diagnostics, itf.STREAM)
         self.create_subscription(Log, "/rosout", self.on_log, itf.STREAM)
         for u in scenario.uavs:
             self.create_subscription(Route, itf.uav_topic(u.id, "route"), self.view.on_route, itf.LATCHED)
@@ -85,8 +86,18 @@ class WebViewNode(Node):
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         self.create_timer(1.0 / float(self.get_parameter("frame_rate_hz").value), self.push, clock=steady)
 
+    def _in_fleet(self, name: str) -> bool:
+        """Whether the node named ``name`` (``/a/b`` or a logger's ``a.b``) is in this node's namespace."""
+        ns = self.get_namespace().strip("/")
+        return not ns or name.replace(".", "/").strip("/").startswith(ns + "/")
+
+    def on_diagnostics(self, msg: DiagnosticArray) -> None:
+        ours = [s for s in msg.status if self._in_fleet(s.name)]
+        if ours:
+            self.view.on_diagnostics(DiagnosticArray(header=msg.header, status=ours))
+
     def on_log(self, msg: Log) -> None:
-        if msg.name != self.get_logger().name:
+        if msg.name != self.get_logger().name and self._in_fleet(msg.name):
             self.view.on_log(msg)
 
     def on_campaign(self, msg: CampaignStatus) -> None:
