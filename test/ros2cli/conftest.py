@@ -165,10 +165,12 @@ def ros2_env() -> Iterator[dict[str, str]]:
 
 
 @pytest.fixture(scope="module")
-def ros2(ros2_env, tmp_path_factory) -> Ros2:
+def ros2(ros2_env, tmp_path_factory) -> Iterator[Ros2]:
     """A shell in a fresh folder outside the clone, its nodes keeping state under it."""
     cwd = tmp_path_factory.mktemp("ros2cli")
-    return Ros2({**ros2_env, "UAV_FLEET_STATE_DIR": str(cwd / "state")}, cwd)
+    shell = Ros2({**ros2_env, "UAV_FLEET_STATE_DIR": str(cwd / "state")}, cwd)
+    yield shell
+    shell.run("ros2 daemon stop", check=False)  # the next module's graph starts from a fresh daemon
 
 
 @pytest.fixture

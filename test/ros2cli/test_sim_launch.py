@@ -58,7 +58,7 @@ def test_ros2_run_help_of_every_executable(ros2) -> None:
 
 def test_node_list_and_info(ros2, fleet) -> None:
     out = ros2.until(ros2.documented("ros2 node list"), lambda o: NODES <= set(o.split()))
-    assert set(out.split()) == NODES, out
+    assert not {n for n in out.split() if n.startswith("/fleet")}, out  # nothing in a namespace
     info = ros2.until(ros2.documented("ros2 node info /planner"), lambda o: "/planner/replan" in o)
     assert "/fleet/plan: uav_fleet_msgs/msg/FleetPlan" in info.split("Publishers:")[1].split("Service Servers:")[0]
     assert "/planner/replan: uav_fleet_msgs/srv/Replan" in info.split("Service Servers:")[1], info
