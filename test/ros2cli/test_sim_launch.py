@@ -45,6 +45,13 @@ def test_show_args_lists_every_fleet_argument(ros2) -> None:
     assert "(default: 'true')" in out.split("'respawn':")[1].split("'respawn_delay':")[0]
 
 
+def test_a_bad_launch_argument_is_one_error_line_naming_it(ros2) -> None:
+    done = ros2.run("ros2 launch uav_fleet_planner fleet_sim.launch.py count:=two respawn_delay:=-1", check=False)
+    errors = [line for line in (done.stdout + done.stderr).splitlines() if "[ERROR]" in line]
+    assert done.returncode != 0 and errors == [
+        "[ERROR] [launch]: Caught exception in launch (see debug for traceback): fleet: count: not an integer: 'two'"]
+
+
 def test_ros2_run_help_of_every_executable(ros2) -> None:
     """``ros2 run uav_fleet_planner X --help`` prints X's usage and exits 0, for every executable."""
     procs = {x: subprocess.Popen(["bash", "-c", ros2.documented(line)], env=ros2.env, cwd=ros2.cwd,
