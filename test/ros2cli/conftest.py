@@ -21,6 +21,7 @@ from pathlib import Path
 from typing import Callable, Iterator
 
 import pytest
+import yaml
 
 ROOT = Path(__file__).resolve().parents[2]
 SHARED_ROS2 = ROOT.parent / "shared" / "ros2"
@@ -70,6 +71,14 @@ class Ros2:
             if condition(out) or time.monotonic() > deadline:
                 assert condition(out), f"{command}:\n{out[-3000:]}"
                 return out
+
+    def message(self, command: str, condition: Callable[[str], bool] = lambda o: True, timeout: float = 60.0) -> dict:
+        """The first message ``ros2 topic echo --once`` prints (as YAML), once ``condition`` holds on
+        the output; lines the tool adds about lost messages are left out."""
+        out = self.until(command, lambda o: condition(o) and "---" in o, timeout)
+        lines = [line for line in out.split("\n---")[0].splitlines()
+                 if not line.startswith(("A message was lost", "\t"))]
+        return yaml.safe_load("\n".join(lines))
 
     def start(self, command: str, log: Path) -> "Launched":
         """``command`` as a terminal runs it: its own process group, a terminal on its stdin (so

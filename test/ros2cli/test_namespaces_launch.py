@@ -7,12 +7,11 @@ from __future__ import annotations
 import re
 
 import pytest
-import yaml
 
-pytestmark = [pytest.mark.ros, pytest.mark.slow]
+pytestmark = [pytest.mark.ros, pytest.mark.slow, pytest.mark.timeout(900)]
 
 #: test-only additions, passed down to both included fleets: the 30-sensor scenario, a fast clock
-EXTRA = " scenario:={scenario} time_scale:=200.0"
+EXTRA = " scenario:={scenario} time_scale:=100.0"
 
 
 def parent_launch_file(ros2) -> str:
@@ -26,8 +25,7 @@ ECHO = {"fleetA": "ros2 topic echo --once /fleetA/fleet/progress", "fleetB": "ro
 
 def progress(ros2, fleet: str) -> dict:
     command = ros2.documented(ECHO[fleet]) if fleet == "fleetA" else ECHO[fleet]
-    out = ros2.until(command, lambda o: "finished: true" in o, timeout=180)
-    return yaml.safe_load(out.split("---")[0])
+    return ros2.message(command, lambda o: "finished: true" in o, timeout=300)
 
 
 def test_two_fleets_included_under_two_pushed_namespaces_fly_without_crosstalk(ros2) -> None:

@@ -5,9 +5,8 @@ and Ctrl-C ends each with exit 0. The test adds the page's ``-p scenario_file:=`
 from __future__ import annotations
 
 import pytest
-import yaml
 
-pytestmark = [pytest.mark.ros, pytest.mark.slow]
+pytestmark = [pytest.mark.ros, pytest.mark.slow, pytest.mark.timeout(900)]
 
 BY_HAND = {
     "sim_clock": ("ros2 run uav_fleet_planner sim_clock --ros-args -p time_scale:=60.0", ""),
@@ -22,12 +21,12 @@ def test_a_fleet_started_node_by_node_with_ros2_run(ros2) -> None:
     started = {name: ros2.start(ros2.documented(line) + extra.format(ros2.scenario), ros2.cwd / f"{name}.log")
                for name, (line, extra) in BY_HAND.items()}
     try:
-        clock = yaml.safe_load(ros2.run(ros2.documented("ros2 topic echo --once /clock")).stdout.split("---")[0])
+        clock = ros2.message(ros2.documented("ros2 topic echo --once /clock"))
         assert clock["clock"]["sec"] >= 0 and set(clock["clock"]) == {"sec", "nanosec"}, clock
         started["uav_proxy"].wait_for(r"taking off: plan 0", timeout=240)
         nodes = set(ros2.until("ros2 node list", lambda o: "/uav_1/uav_proxy" in o).split())
         assert {"/sim_clock", "/planner", "/coordinator", "/uav_1/uav_proxy"} <= nodes, nodes
-        plan = yaml.safe_load(ros2.run("ros2 topic echo --once /fleet/plan").stdout.split("---")[0])
+        plan = ros2.message("ros2 topic echo --once /fleet/plan")
         assert [r["uav_id"] for r in plan["routes"]] == ["uav_1", "uav_2", "uav_3"]
         for name, proc in started.items():
             assert proc.interrupt() == 0, (name, proc.text()[-2000:])

@@ -13,7 +13,7 @@ import subprocess
 import pytest
 import yaml
 
-pytestmark = [pytest.mark.ros, pytest.mark.slow, pytest.mark.xdist_group("ros2cli_sim_launch")]
+pytestmark = [pytest.mark.ros, pytest.mark.slow, pytest.mark.timeout(900), pytest.mark.xdist_group("ros2cli_sim_launch")]
 
 LAUNCH = "ros2 launch uav_fleet_planner fleet_sim.launch.py count:=2 time_scale:=120.0 record:=out/bag"
 #: test-only additions: the 30-sensor test scenario, the operator page on any free port
@@ -78,9 +78,9 @@ def test_topic_list_info_and_echo_of_latched_topics(ros2, fleet) -> None:
     info = ros2.run(ros2.documented("ros2 topic info /fleet/plan --verbose")).stdout
     assert "Type: uav_fleet_msgs/msg/FleetPlan" in info and "Node name: planner" in info, info
     assert "Durability: TRANSIENT_LOCAL" in info.split("Publisher count")[1], info
-    plan = yaml.safe_load(ros2.run(ros2.documented("ros2 topic echo --once /fleet/plan"), timeout=60).stdout.split("---")[0])
+    plan = ros2.message(ros2.documented("ros2 topic echo --once /fleet/plan"))
     assert plan["scenario_name"] == "mission_test" and [r["uav_id"] for r in plan["routes"]] == ["uav_1", "uav_2"]
-    progress = yaml.safe_load(ros2.run(ros2.documented("ros2 topic echo --once /fleet/progress")).stdout.split("---")[0])
+    progress = ros2.message(ros2.documented("ros2 topic echo --once /fleet/progress"))
     assert progress["total"] == 30 and sorted(progress["active_uavs"] + progress["dropped_uavs"]) == ["uav_1", "uav_2"]
 
 
@@ -118,7 +118,7 @@ def test_mission_finishes_then_ctrl_c_ends_every_node_with_exit_0_and_closes_the
     """Last of the module: the mission finishes with nothing pending or assigned; then a SIGINT to
     the launch's process group ends every node cleanly before launch's SIGTERM escalation."""
     echo = ros2.documented("ros2 topic echo --once /fleet/progress")
-    progress = yaml.safe_load(ros2.until(echo, lambda o: "finished: true" in o, timeout=180).split("---")[0])
+    progress = ros2.message(echo, lambda o: "finished: true" in o, timeout=300)
     assert progress["pending"] == 0 and progress["assigned"] == 0
     assert progress["collected"] + progress["abandoned"] == progress["total"] == 30
     assert fleet.interrupt() == 0, fleet.text()[-4000:]

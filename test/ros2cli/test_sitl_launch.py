@@ -13,7 +13,7 @@ import yaml
 
 from uav_fleet_planner.core.scenario import load_scenario
 
-pytestmark = [pytest.mark.ros, pytest.mark.sitl, pytest.mark.slow]
+pytestmark = [pytest.mark.ros, pytest.mark.sitl, pytest.mark.slow, pytest.mark.timeout(900)]
 
 
 def _sitl_support(root):
@@ -57,7 +57,7 @@ def test_sitl_launch_connects_uploads_and_takes_off_then_ctrl_c(ros2) -> None:
         launched.wait_for(r"uav_proxy\]: taking off: plan 0", timeout=240)
         nodes = set(ros2.until("ros2 node list", lambda o: "/uav_1/uav_proxy" in o).split())
         assert {"/planner", "/coordinator", "/uav_1/uav_proxy"} <= nodes and "/sim_clock" not in nodes, nodes
-        status = yaml.safe_load(ros2.run("ros2 topic echo --once /uav_1/status").stdout.split("---")[0])
+        status = ros2.message("ros2 topic echo --once /uav_1/status")
         assert status["uav_id"] == "uav_1" and status["plan_id"] == 0, status
         assert launched.interrupt() == 0, launched.text()[-3000:]
         text = launched.text()

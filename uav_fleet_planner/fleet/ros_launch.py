@@ -4,7 +4,9 @@ Imported only by ``launch/*.launch.py`` (``launch`` and ``launch_ros`` come with
 install, not from PyPI). The arguments are :data:`.description.ARGUMENTS`, the same the
 ``fleet`` runner takes, and the nodes are the runner's. Node namespaces are relative, so a
 parent launch file's ``PushRosNamespace`` (or a ``GroupAction`` with one) moves the whole fleet;
-the supervised nodes get ``respawn`` with ``respawn_delay`` unless ``respawn:=false``.
+the supervised nodes get ``respawn`` with ``respawn_delay`` unless ``respawn:=false``. On
+Ctrl-C, launch escalates to SIGTERM after ``sigterm_timeout`` (here 10 s unless given), beyond
+the 8 s within which every node ends by itself after a SIGINT (``nodes.interfaces.STOP_TIMEOUT_S``).
 """
 
 from __future__ import annotations
@@ -23,6 +25,10 @@ from .description import ARGUMENTS, FleetArgs, FleetError, fleet_nodes, fleet_sc
     fresh_start
 from .runner import PACKAGE, package_path
 
+#: Seconds from SIGINT to launch's SIGTERM unless ``sigterm_timeout:=`` says otherwise: more than
+#: the nodes' own stop guarantee, so that a node busy under load still ends cleanly.
+SIGTERM_TIMEOUT_S = "10"
+
 
 def _nodes(context: LaunchContext, sitl: bool) -> list[Node]:
     values = {name: LaunchConfiguration(name).perform(context) for name, _, _ in ARGUMENTS}
@@ -37,7 +43,8 @@ def _nodes(context: LaunchContext, sitl: bool) -> list[Node]:
         raise RuntimeError(f"fleet: {e}") from None  # ros2 launch prints it as one error line
     return [Node(package=PACKAGE, executable=e.executable, name=e.name, namespace=e.namespace or None,
                  parameters=[e.parameters], remappings=list(e.remappings), respawn=e.respawn,
-                 respawn_delay=e.respawn_delay_s, output="screen")
+                 respawn_delay=e.respawn_delay_s, output="screen",
+                 sigterm_timeout=LaunchConfiguration("sigterm_timeout", default=SIGTERM_TIMEOUT_S))
             for e in entries]
 
 
