@@ -42,7 +42,7 @@ nav:
   - Messages: messages.md
   - Scenarios: scenarios.md
   # Pages written on other branches; enable each line once its page is merged:
-  # - Launch and recording: launch.md
+  - Launch and recording: launch.md
   - Campaigns: campaign.md
   - Message authentication: security.md
   - Reliability: reliability.md
