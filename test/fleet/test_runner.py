@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import itertools
 import os
 import signal
 import subprocess
@@ -53,7 +54,9 @@ def test_fleet_flies_two_uavs_with_a_failure_and_records_the_mission(tmp_path: P
         for n in ("route", "path", "status", "pose", "battery", "sensor_hello", "sensor_data"))
     assert contents.types["/fleetA/fleet/plan"] == "uav_fleet_msgs/msg/FleetPlan"
     plans = [m for _, m in contents.messages["/fleetA/fleet/plan"]]
-    assert [p.plan_id for p in plans] == [0, 1], "the first plan and the re-plan after uav_2 failed"
+    # a plan published again under its own id (a fallback plan adopted by the planner) is the same plan
+    assert [k for k, _ in itertools.groupby(p.plan_id for p in plans)] == [0, 1], \
+        "the first plan and the re-plan after uav_2 failed"
     assert [r.uav_id for r in plans[0].routes] == ["uav_1", "uav_2"] and plans[0].routes[0].waypoints
     per_uav = [m.collected_priority for m in plans[0].metrics]
     assert all(p > 0 for p in per_uav) and sum(per_uav) == pytest.approx(plans[0].collected_priority)
