@@ -14,7 +14,9 @@ ACK) are retried every ``retry_period_s`` until ``arm_timeout_s``; others (DENIE
 MAV_MISSION_RESULT.
 
 Every upload is read back (mission download) and compared with the plan; a difference is a
-failure. A re-plan in flight never leaves the vehicle on a half-written or finished mission:
+failure. With an ``airspace`` (geofence, no-fly zones) the vehicle first gets it as its fence
+(mission type FENCE, read back the same way) and ArduCopter is made to enforce it (FENCE_ENABLE,
+the polygon bit of FENCE_TYPE, FENCE_ACTION RTL); PX4 enforces an uploaded fence by its GF_ACTION. A re-plan in flight never leaves the vehicle on a half-written or finished mission:
 the vehicle first holds where it is (GUIDED; PX4 AUTO.LOITER), the new mission goes up and is
 verified, the current item is set to the new first waypoint, then AUTO resumes there. (While
 AUTO flies, ArduCopter restarts each replaced item as it arrives and, if the running item ends
@@ -48,16 +50,21 @@ from typing import Callable
 import pymap3d
 
 from ..mavlink import mavutil
+from ..core.airspace import Airspace
 from ..core.vehicle import FlightRoute, VehicleState, VehicleStatus
+from ..mavlink.fence import build_fence, fence_differences, fence_params
 from ..mavlink.link import DEFAULT_STREAMS, MavLink
 from ..mavlink.mission import AUTOPILOTS, MissionPlan, build_mission, mission_differences
 from ..mavlink.protocol import (
     CommandError,
     MissionDownloadError,
     MissionUploadError,
+    ParamError,
     download_mission,
+    get_param,
     send_command,
     set_current_item,
+    set_param,
     upload_mission,
 )
 from ..mavlink.signing import SigningKey
@@ -85,7 +92,8 @@ class MavlinkBackend:
                  command_timeout_s: float = 1.0, command_retries: int = 3,
                  mission_timeout_s: float = 1.5, mission_retries: int = 5,
                  battery_capacity_s: float = 1200.0, retry_period_s: float = 2.0,
-                 stream_rates: dict[int, float] | None = None):
+                 stream_rates: dict[int, float] | None = None, airspace: Airspace | None = None,
+                 origin: tuple[float, float, float] = (0.0, 0.0, 0.0)):
         if autopilot not in AUTOPILOTS:
             raise ValueError(f"autopilot must be one of {AUTOPILOTS}, not {autopilot!r}")
         self.uav_id, self.connection, self.autopilot = uav_id, connection, autopilot
@@ -98,6 +106,9 @@ class MavlinkBackend:
         self.battery = BatteryEstimate(battery_capacity_s)
         self.retry_period_s = retry_period_s
         self.stream_rates = DEFAULT_STREAMS if stream_rates is None else stream_rates
+        #: the airspace as fence items (local m around ``origin`` = lat, lon, alt); none: no fence
+        self.fence = build_fence(airspace, origin) if airspace is not None and not airspace.empty else ()
+        self._fence_on = not self.fence  # the vehicle has and enforces the fence
         self.link: MavLink | None = None
         self._lock = threading.Lock()
         self._jobs: queue.Queue = queue.Queue()
@@ -279,7 +290,7 @@ class MavlinkBackend:
                 try:
                     fn(arg)
                     break
-                except (CommandError, MissionUploadError, MissionDownloadError, TimeoutError) as exc:
+                except (CommandError, MissionUploadError, MissionDownloadError, ParamError, TimeoutError) as exc:
                     if self._link_down():  # LOST meanwhile: run the job again once the vehicle is back
                         self._wait_link()
                         continue
@@ -327,7 +338,24 @@ class MavlinkBackend:
         if diffs:
             raise MissionUploadError(None, "the vehicle's mission differs from the plan: " + "; ".join(diffs[:3]))
 
+    def _put_fence(self) -> None:
+        """Give the vehicle the airspace as its fence (uploaded unless it already has it, read
+        back and compared), then have ArduCopter enforce it (:func:`~..mavlink.fence.fence_params`)."""
+        kw = {"mission_type": mav.MAV_MISSION_TYPE_FENCE, **self._mission_kw}
+        if fence_differences(self.fence, download_mission(self.link, **kw)):
+            upload_mission(self.link, self.fence, **kw)
+            diffs = fence_differences(self.fence, download_mission(self.link, **kw))
+            if diffs:
+                raise MissionUploadError(None, "the vehicle's fence differs from the airspace: " + "; ".join(diffs[:3]))
+        if self.autopilot == "ardupilot":
+            have = {name: get_param(self.link, name, **self._cmd_kw) for name in ("FENCE_ENABLE", "FENCE_TYPE")}
+            for name, value in fence_params(have["FENCE_ENABLE"], have["FENCE_TYPE"]).items():
+                set_param(self.link, name, value, **self._cmd_kw)
+        self._fence_on = True
+
     def _upload(self, plan: MissionPlan) -> None:
+        if not self._fence_on:  # the fence before the first mission
+            self._put_fence()
         link = self.link
         tel = link.telemetry
         with self._lock:

@@ -132,6 +132,47 @@ def upload_mission(link, items: Sequence[MissionItem], mission_type: int = mav.M
             deadline = time.monotonic() + timeout
 
 
+class ParamError(RuntimeError):
+    """A parameter could not be read or set."""
+
+
+def _param_value(link, sub, name: str, timeout: float):
+    deadline = time.monotonic() + timeout
+    while (left := deadline - time.monotonic()) > 0:
+        msg = sub.get(left)
+        if msg is not None and _from_target(link, msg) and msg.param_id == name:
+            return msg
+    return None
+
+
+def get_param(link, name: str, timeout: float = COMMAND_TIMEOUT_S, retries: int = COMMAND_RETRIES) -> float:
+    """PARAM_REQUEST_READ ``name`` -> its PARAM_VALUE; :class:`ParamError` when none comes."""
+    with link.subscribe({"PARAM_VALUE"}) as sub:
+        for _ in range(retries + 1):
+            link.send(link.conn.mav.param_request_read_encode(
+                link.target_system, link.target_component, name.encode(), -1))
+            if (msg := _param_value(link, sub, name, timeout)) is not None:
+                return float(msg.param_value)
+    raise ParamError(f"parameter {name}: no PARAM_VALUE after {retries + 1} requests")
+
+
+def set_param(link, name: str, value: float, timeout: float = COMMAND_TIMEOUT_S, retries: int = COMMAND_RETRIES,
+              param_type: int = mav.MAV_PARAM_TYPE_REAL32) -> None:
+    """PARAM_SET ``name`` until the vehicle's PARAM_VALUE echoes ``value``; :class:`ParamError`
+    naming the value it kept (a refusal) or that none came."""
+    got = None
+    with link.subscribe({"PARAM_VALUE"}) as sub:
+        for _ in range(retries + 1):
+            link.send(link.conn.mav.param_set_encode(
+                link.target_system, link.target_component, name.encode(), value, param_type))
+            if (msg := _param_value(link, sub, name, timeout)) is not None:
+                got = float(msg.param_value)
+                if abs(got - value) <= 1e-6 * max(1.0, abs(value)):
+                    return
+    raise ParamError(f"parameter {name}: set to {value:g}, "
+                     + ("no PARAM_VALUE" if got is None else f"the vehicle kept {got:g}"))
+
+
 class MissionDownloadError(RuntimeError):
     """The mission could not be read back from the vehicle."""
 

@@ -296,6 +296,8 @@ class UavProxyNode(Node):
                 signing_key=str(key) if key not in (None, "") else None,
                 heartbeat_timeout_s=float(g("heartbeat_timeout_s")), connect_timeout_s=float(g("connect_timeout_s")),
                 battery_capacity_s=capacity if capacity > 0 else self.uav.endurance_s,
+                airspace=self.scenario.airspace,
+                origin=(self.scenario.origin_lat, self.scenario.origin_lon, self.scenario.origin_alt),
             )
         except ValueError as exc:  # the message names the bad option, never the key
             raise ProxyConfigError(f"mavlink backend: {exc}") from None
