@@ -3,7 +3,7 @@
 The MAVLink backend (no ROS graph: the bridge alone) loads a route with a geofence and no-fly
 zones; the test reads the vehicle through its own link on SERIAL1: the fence downloaded equals
 the airspace, the parameters enforce it, and a vehicle flown straight at a zone is turned back by
-the autopilot itself (fence breach -> RTL).
+the autopilot itself (fence breach -> RTL) before it enters.
 """
 
 from __future__ import annotations
@@ -86,7 +86,8 @@ def test_the_fence_on_the_vehicle_equals_the_airspace_and_is_enforced(sitl):
 
 def test_a_vehicle_flown_at_a_zone_is_turned_back_by_the_autopilot(sitl):
     """A mission leg straight through ZONE (no detour: the route is made by hand): ArduCopter
-    itself breaches the exclusion polygon and switches to RTL, short of the far side."""
+    itself sees the exclusion polygon breached (``FENCE_MARGIN`` short of it) and switches to RTL:
+the vehicle never gets into the zone."""
     v = sitl(0, 1, HOME)
     backend = MavlinkBackend("uav_1", f"tcp:127.0.0.1:{v.port}", airspace=AIRSPACE, origin=HOME,
                              position_timeout_s=300.0)
@@ -111,8 +112,8 @@ def test_a_vehicle_flown_at_a_zone_is_turned_back_by_the_autopilot(sitl):
             assert wait_for(rtl, 400.0, period=0.0), (texts, backend.step(0.0))
         assert deepest[0] < ZONE[1][0], f"crossed the zone: {deepest[0]:.1f} m east"
         assert any("fence" in t.lower() for t in texts), texts
-        print(f"\nSITL x{v.speedup:g}: breached the zone (west edge {ZONE[0][0]:g} m east), RTL at "
-              f"{deepest[0]:.1f} m east; STATUSTEXT {[t for t in texts if 'ence' in t]}")
+        print(f"\nSITL x{v.speedup:g}: RTL on the fence breach; furthest east {deepest[0]:.1f} m "
+              f"(the zone from {ZONE[0][0]:g} m); STATUSTEXT {[t for t in texts if 'ence' in t]}")
     finally:
         backend.close()
         if link is not None:
