@@ -8,10 +8,14 @@ import math
 import pymap3d
 import pytest
 
+from uav_fleet_planner.backends.mavlink import MavlinkBackend
 from uav_fleet_planner.core.airspace import Airspace, NoFlyCircle, NoFlyPolygon
+from uav_fleet_planner.core.vehicle import VehicleState
 from uav_fleet_planner.mavlink import mavutil
 from uav_fleet_planner.mavlink.fence import FENCE_TYPE_POLYGON, build_fence, fence_differences, fence_params
-from uav_fleet_planner.mavlink.mission import MissionItem, encode_item
+from uav_fleet_planner.mavlink.mission import MissionItem, build_mission, encode_item, mission_differences
+
+from .conftest import HOME
 
 mav = mavutil.mavlink
 ORIGIN = (-35.363261, 149.165230, 584.0)
@@ -84,3 +88,43 @@ def test_each_difference_is_named():
 def test_fence_params_add_the_polygon_bit_to_the_fences_in_force(enabled, fence_type, want):
     assert fence_params(enabled, fence_type) == {"FENCE_TYPE": want, "FENCE_ACTION": 1.0, "FENCE_ENABLE": 1.0}
     assert list(fence_params(enabled, fence_type))[-1] == "FENCE_ENABLE"  # enabled once the rest is set
+
+
+def _stored(msgs) -> list[MissionItem]:
+    return [MissionItem(m.seq, m.command, m.frame, m.param1, m.param2, m.param3, m.param4, m.x * 1e-7, m.y * 1e-7,
+                        m.z) for m in msgs]
+
+
+def test_the_backend_gives_the_vehicle_its_fence_and_mission_and_enforces_the_fence(port, vehicle, route, until):
+    """Against the emulator: the fence is stored as the airspace's, then the mission; ArduCopter's
+    disabled fence (FENCE_TYPE 7) becomes the polygons alone, enabled, RTL on a breach. A second
+    backend (a restarted proxy) finds the fence there and does not upload it again."""
+    origin = (HOME[0], HOME[1], 0.0)
+    emu = vehicle(port, drop_rate=0.05, seed=3)
+    r = route()
+    for attempt in range(2):
+        b = MavlinkBackend("uav_1", f"udpin:127.0.0.1:{port}", airspace=_airspace(), origin=origin)
+        try:
+            before = emu.fence
+            b.load_route(r, 0.0)
+            st = until(lambda: (s := b.step(0.0)).plan_id == r.plan_id or s.state == VehicleState.FAILED, 30.0)
+            assert st and b.step(0.0).plan_id == r.plan_id, b.step(0.0)
+        finally:
+            b.close()
+        assert fence_differences(build_fence(_airspace(), origin), _stored(emu.fence)) == []
+        assert mission_differences(build_mission(r), _stored(emu.mission)) == []
+        assert emu.params == {"FENCE_ENABLE": 1.0, "FENCE_TYPE": float(FENCE_TYPE_POLYGON), "FENCE_ACTION": 1.0}
+        if attempt == 1:
+            assert emu.fence is before  # not uploaded again
+
+
+def test_no_airspace_no_fence_and_no_parameter_touched(port, vehicle, route, until):
+    emu = vehicle(port)
+    b = MavlinkBackend("uav_1", f"udpin:127.0.0.1:{port}", airspace=Airspace(), origin=(HOME[0], HOME[1], 0.0))
+    try:
+        r = route()
+        b.load_route(r, 0.0)
+        assert until(lambda: b.step(0.0).plan_id == r.plan_id, 30.0), b.step(0.0)
+    finally:
+        b.close()
+    assert b.fence == () and emu.fence == [] and emu.params["FENCE_ENABLE"] == 0.0

@@ -6,7 +6,9 @@ position (and GUIDED falls back to STABILIZE while the EKF settles); mission upl
 MISSION_REQUEST_INT (or legacy MISSION_REQUEST) with re-requests on timeout and
 INVALID_SEQUENCE for a wrong item; kinematic flight (time-scaled), holds, MISSION_ITEM_REACHED,
 battery drain; GUIDED, LOITER and BRAKE hold where the vehicle is; optional packet drop, signing,
-mission NACK, arming denial and refused modes (``deny_modes``).
+mission NACK, arming denial and refused modes (``deny_modes``); a fence (mission type FENCE,
+stored as uploaded, read back) and parameters (PARAM_REQUEST_READ / PARAM_SET -> PARAM_VALUE;
+ArduCopter's FENCE_* defaults, any other name set by PARAM_SET).
 
 What it learnt from ArduCopter 4.5.6 SITL (docs/sitl.md): uploads are driven by
 the legacy MISSION_REQUEST; uploaded item 0 is discarded and home kept there (frame 0, MSL);
@@ -81,6 +83,7 @@ class EmulatorConfig:
     mission_result: int = mav.MAV_MISSION_ACCEPTED  # e.g. MAV_MISSION_NO_SPACE to NACK uploads
     deny_arming: bool = False
     deny_modes: tuple[str, ...] = ()  # modes DO_SET_MODE refuses with MAV_RESULT_DENIED (e.g. "BRAKE")
+    params: tuple[tuple[str, float], ...] = (("FENCE_ENABLE", 0.0), ("FENCE_TYPE", 7.0), ("FENCE_ACTION", 1.0))
 
 
 class VehicleEmulator:
@@ -105,6 +108,9 @@ class VehicleEmulator:
         self.e = self.n = self.u = 0.0
         self.battery_pct = 100.0
         self.mission: list = []  # MISSION_ITEM_INT messages as received
+        self.fence: list = []  # the fence's MISSION_ITEM_INT messages, once a whole upload arrived
+        self._fence_upload: dict | None = None
+        self.params: dict[str, float] = dict(config.params)
         self.current = self._first_item
         self.reached: list[int] = []
         self.sent = 0
@@ -248,6 +254,11 @@ class VehicleEmulator:
             return
         if kind == "COMMAND_LONG":
             self._ack(msg.command, self._command(msg), msg)
+        elif kind in ("MISSION_COUNT", "MISSION_ITEM_INT", "MISSION_REQUEST_LIST", "MISSION_REQUEST_INT") \
+                and msg.mission_type == mav.MAV_MISSION_TYPE_FENCE:
+            self._fence_message(msg)
+        elif kind in ("PARAM_REQUEST_READ", "PARAM_SET"):
+            self._param(msg)
         elif kind == "MISSION_COUNT" and msg.mission_type == mav.MAV_MISSION_TYPE_MISSION:
             self._mission_count(msg)
         elif kind == "MISSION_ITEM_INT" and msg.mission_type == mav.MAV_MISSION_TYPE_MISSION:
@@ -264,6 +275,44 @@ class VehicleEmulator:
                 it.param1, it.param2, it.param3, it.param4, it.x, it.y, it.z, mav.MAV_MISSION_TYPE_MISSION))
         elif kind == "MISSION_SET_CURRENT" and 0 <= msg.seq < len(self.mission):
             self._set_current(msg.seq)
+
+    def _fence_message(self, msg) -> None:
+        """The fence by the mission protocol: stored once all items arrived, read back as stored."""
+        kind, m, to = msg.get_type(), self.conn.mav, (msg.get_srcSystem(), msg.get_srcComponent())
+        fence_t = mav.MAV_MISSION_TYPE_FENCE
+        request = m.mission_request_encode if self._legacy else m.mission_request_int_encode
+        up = self._fence_upload
+        if kind == "MISSION_COUNT":
+            self._fence_upload = {"count": msg.count, "items": []}
+            if msg.count == 0:
+                self.fence, self._fence_upload = [], None
+                self._send(m.mission_ack_encode(*to, mav.MAV_MISSION_ACCEPTED, fence_t))
+            else:
+                self._send(request(*to, 0, fence_t))
+        elif kind == "MISSION_ITEM_INT" and up is not None:
+            if msg.seq == len(up["items"]):
+                up["items"].append(msg)
+            if len(up["items"]) == up["count"]:
+                self.fence, self._fence_upload = up["items"], None
+                self._send(m.mission_ack_encode(*to, mav.MAV_MISSION_ACCEPTED, fence_t))
+            else:  # the next item (again, when this one came twice: our request was lost)
+                self._send(request(*to, len(up["items"]), fence_t))
+        elif kind == "MISSION_REQUEST_LIST":
+            self._send(m.mission_count_encode(*to, len(self.fence), fence_t))
+        elif kind == "MISSION_REQUEST_INT" and 0 <= msg.seq < len(self.fence):
+            it = self.fence[msg.seq]
+            self._send(m.mission_item_int_encode(*to, it.seq, it.frame, it.command, 0, it.autocontinue, it.param1,
+                                                 it.param2, it.param3, it.param4, it.x, it.y, it.z, fence_t))
+
+    def _param(self, msg) -> None:
+        """PARAM_VALUE of the parameter read or set (PARAM_SET creates it)."""
+        name = msg.param_id
+        if msg.get_type() == "PARAM_SET":
+            self.params[name] = float(msg.param_value)
+        if name in self.params:
+            names = list(self.params)
+            self._send(self.conn.mav.param_value_encode(name.encode(), self.params[name], mav.MAV_PARAM_TYPE_REAL32,
+                                                        len(names), names.index(name)))
 
     def _set_mode(self, name: str | None) -> int:
         if name is None:
