@@ -16,8 +16,9 @@ MAV_MISSION_RESULT.
 Every upload is read back (mission download) and compared with the plan; a difference is a
 failure. With an ``airspace`` (geofence, no-fly zones) the vehicle first gets it as its fence
 (mission type FENCE, read back the same way) and ArduCopter is made to enforce it (FENCE_ENABLE,
-the polygon bit of FENCE_TYPE, FENCE_ACTION RTL); PX4 enforces an uploaded fence by its GF_ACTION. A re-plan in flight never leaves the vehicle on a half-written or finished mission:
-the vehicle first holds where it is (GUIDED; PX4 AUTO.LOITER), the new mission goes up and is
+the polygon bit of FENCE_TYPE, FENCE_ACTION RTL); PX4 enforces an uploaded fence by its GF_ACTION.
+A re-plan in flight never leaves the vehicle on a half-written or finished mission: the vehicle
+first holds where it is (GUIDED; PX4 AUTO.LOITER), the new mission goes up and is
 verified, the current item is set to the new first waypoint, then AUTO resumes there. (While
 AUTO flies, ArduCopter restarts each replaced item as it arrives and, if the running item ends
 mid-upload, ends the mission and loiters.)
