@@ -296,3 +296,43 @@ def test_mavlink_backend_against_the_emulator(ros_graph):
         assert sorted((m.sensor_id, m.cp_id) for m in h.hello) == [(1, 1), (2, 1), (3, 2)]
     finally:
         emu.stop()
+
+
+def test_mavlink_backend_gives_the_vehicle_the_scenarios_fence(ros_graph, tmp_path):
+    """A scenario with a geofence and a no-fly zone: the emulated vehicle holds them as its fence
+    (the scenario's lat/lon) and has it enabled once the proxy has loaded the route."""
+    import socket
+
+    import yaml
+
+    from uav_fleet_planner.core.scenario import load_scenario
+    from uav_fleet_planner.mavlink.emulator import EmulatorConfig, VehicleEmulator
+    from uav_fleet_planner.mavlink.fence import build_fence
+
+    doc = yaml.safe_load(FIXTURE.read_text())
+    doc["geofence"] = {"polygon": [[-20, -20], [300, -20], [300, 300], [-20, 300]]}
+    doc["no_fly"] = [{"circle": {"x": 250, "y": 250, "radius_m": 20}}]
+    fenced = tmp_path / "fenced.yaml"
+    fenced.write_text(yaml.safe_dump(doc))
+    sc = load_scenario(fenced)
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
+        s.bind(("127.0.0.1", 0))
+        port = s.getsockname()[1]
+    h = ros_graph.add(Harness(ros_graph.context))
+    ros_graph.add(UavProxyNode(context=ros_graph.context, namespace="/uav_1", parameter_overrides=[
+        Parameter("uav_id", value="uav_1"), Parameter("scenario_file", value=str(fenced)),
+        Parameter("backend", value="mavlink"), Parameter("connection", value=f"udpin:127.0.0.1:{port}"),
+        Parameter("heartbeat_timeout_s", value=2.5), Parameter("status_rate_hz", value=RATE_HZ)]))
+    emu = VehicleEmulator(EmulatorConfig(
+        f"udpout:127.0.0.1:{port}", home_lat=sc.origin_lat, home_lon=sc.origin_lon, home_alt=sc.origin_alt)).start()
+    try:
+        h.route_pub.publish(route_msg(1))
+        assert ros_graph.spin_until(lambda: h.status and h.status[-1].plan_id == 1 or
+                                    h.state in (UavStatus.FAILED, UavStatus.LOST), 30.0), f"state {h.state}"
+        assert h.status[-1].plan_id == 1, h.status[-1].detail
+        want = build_fence(sc.airspace, (sc.origin_lat, sc.origin_lon, sc.origin_alt))
+        assert [(m.command, m.x, m.y) for m in emu.fence] == [
+            (w.command, int(round(w.lat * 1e7)), int(round(w.lon * 1e7))) for w in want]
+        assert len(emu.fence) == 5 and emu.params["FENCE_ENABLE"] == 1.0
+    finally:
+        emu.stop()
