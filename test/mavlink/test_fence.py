@@ -128,3 +128,16 @@ def test_no_airspace_no_fence_and_no_parameter_touched(port, vehicle, route, unt
     finally:
         b.close()
     assert b.fence == () and emu.fence == [] and emu.params["FENCE_ENABLE"] == 0.0
+
+
+def test_a_vehicle_that_keeps_its_fence_disabled_fails_naming_the_parameter(port, vehicle, route, until):
+    emu = vehicle(port, read_only_params=("FENCE_ENABLE",))
+    b = MavlinkBackend("uav_1", f"udpin:127.0.0.1:{port}", airspace=_airspace(), origin=(HOME[0], HOME[1], 0.0),
+                       command_timeout_s=0.3, command_retries=1)
+    try:
+        b.load_route(route(), 0.0)
+        assert until(lambda: b.step(0.0).state == VehicleState.FAILED, 30.0), b.step(0.0)
+        assert b.step(0.0).detail == "parameter FENCE_ENABLE: set to 1, the vehicle kept 0"
+    finally:
+        b.close()
+    assert emu.mission == []  # no mission flown without its fence

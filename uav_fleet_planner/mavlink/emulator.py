@@ -84,6 +84,7 @@ class EmulatorConfig:
     deny_arming: bool = False
     deny_modes: tuple[str, ...] = ()  # modes DO_SET_MODE refuses with MAV_RESULT_DENIED (e.g. "BRAKE")
     params: tuple[tuple[str, float], ...] = (("FENCE_ENABLE", 0.0), ("FENCE_TYPE", 7.0), ("FENCE_ACTION", 1.0))
+    read_only_params: tuple[str, ...] = ()  # PARAM_SET leaves these as they are (answers their value)
 
 
 class VehicleEmulator:
@@ -307,7 +308,7 @@ class VehicleEmulator:
     def _param(self, msg) -> None:
         """PARAM_VALUE of the parameter read or set (PARAM_SET creates it)."""
         name = msg.param_id
-        if msg.get_type() == "PARAM_SET":
+        if msg.get_type() == "PARAM_SET" and name not in self.cfg.read_only_params:
             self.params[name] = float(msg.param_value)
         if name in self.params:
             names = list(self.params)
