@@ -8,7 +8,6 @@ the autopilot itself (fence breach -> RTL).
 
 from __future__ import annotations
 
-import math
 import time
 
 import pymap3d
