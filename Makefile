@@ -1,11 +1,15 @@
 # The two commands of the README are `make demo` and `make test`; both set up first.
-.PHONY: setup test demo bench campaign campaign-demo faults lock clean
+.PHONY: setup test test-fast demo bench campaign campaign-demo faults lock clean
 
 setup:
 	@scripts/bootstrap.sh
 
 test: setup
 	@scripts/run_tests.sh $(PYTEST_ARGS)
+
+# The ROS-free core (no graph, no SITL, nothing slow), in under a minute.
+test-fast: setup
+	@scripts/run_tests.sh --fast $(PYTEST_ARGS)
 
 demo: setup
 	@scripts/loopback.sh python -m uav_fleet_planner.demo $(DEMO_ARGS)

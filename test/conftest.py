@@ -1,9 +1,16 @@
 """Shared pytest fixtures: isolated rclpy contexts and in-process executors (no launch_testing).
 
-Every test process talks DDS on its own ROS_DOMAIN_ID (derived from its PID unless
-UAV_TEST_DOMAIN_ID is set), on loopback only (scripts/loopback.sh sets the discovery range
-and, where allowed, a loopback-only network namespace). Subprocesses inherit the domain.
-Each test's nodes keep their mission state under its own tmp folder (``UAV_FLEET_STATE_DIR``).
+Every test process talks DDS on its own ROS_DOMAIN_ID, on loopback only (scripts/loopback.sh
+sets the discovery range and, where allowed, a loopback-only network namespace). The run's base
+domain is UAV_TEST_DOMAIN_ID, else derived from the PID; under pytest-xdist worker ``gwN`` uses
+base + N, so the DDS graphs of parallel workers never see each other. Subprocesses inherit the
+domain. Each test's nodes keep their mission state under its own tmp folder
+(``UAV_FLEET_STATE_DIR``; tmp folders are per worker).
+
+Markers, set here by folder (or explicitly in a test file): ``ros`` for tests on a DDS graph or
+the built ROS workspace, ``sitl`` for ArduCopter SITL (all in one xdist group, run one after
+another: fixed TCP ports, and each instance needs its CPU), ``slow`` for ROS-free tests that take
+seconds of CPU. ``make test-fast`` runs the rest.
 """
 
 from __future__ import annotations
@@ -15,9 +22,43 @@ from typing import Callable, Iterator
 
 import pytest
 
+ROOT = Path(__file__).resolve().parents[1]
+#: test folders whose tests run on a DDS graph or need the built ROS workspace
+ROS_FOLDERS = ("nodes", "fleet", "web", "recording", "sitl", "ros2cli")
+#: test files outside those folders that need the built ROS workspace
+ROS_FILES = ("test_env_hook.py", "test_packaging.py")
+#: ROS-free tests that take seconds (kept out of ``make test-fast``): node id prefixes
+SLOW: tuple[str, ...] = ()
+
+
+def worker_domain_id() -> int:
+    """This process's ROS_DOMAIN_ID: the run's base (shared with the xdist workers through the
+    environment) plus the worker's index, within 1..100."""
+    base = os.environ.setdefault("UAV_TEST_DOMAIN_BASE", os.environ.get("UAV_TEST_DOMAIN_ID")
+                                 or str(1 + os.getpid() % 100))
+    worker = os.environ.get("PYTEST_XDIST_WORKER", "gw0")
+    index = int(worker[2:]) if worker.startswith("gw") and worker[2:].isdigit() else 0
+    return 1 + (int(base) - 1 + index) % 100
+
+
 os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
-os.environ["ROS_DOMAIN_ID"] = os.environ.get("UAV_TEST_DOMAIN_ID") or str(1 + os.getpid() % 100)
+os.environ["ROS_DOMAIN_ID"] = str(worker_domain_id())
 os.environ.setdefault("MPLBACKEND", "Agg")
+
+
+@pytest.hookimpl(tryfirst=True)  # before xdist reads the xdist_group marks
+def pytest_collection_modifyitems(config, items) -> None:
+    """Mark ``ros`` / ``sitl`` / ``slow`` by folder and fixture; SITL tests share one xdist group."""
+    for item in items:
+        rel = Path(str(item.fspath)).resolve().relative_to(ROOT / "test").parts
+        if (len(rel) > 1 and rel[0] in ROS_FOLDERS) or rel[-1] in ROS_FILES or \
+                {"ros_context", "ros_graph"} & set(item.fixturenames):
+            item.add_marker(pytest.mark.ros)
+        if rel[0] == "sitl" or item.get_closest_marker("sitl"):
+            item.add_marker(pytest.mark.sitl)
+            item.add_marker(pytest.mark.xdist_group("sitl"))
+        if SLOW and item.nodeid.startswith(SLOW):
+            item.add_marker(pytest.mark.slow)
 
 
 class RosGraph:

@@ -80,18 +80,28 @@ def test_a_600000_sensor_file_is_refused_by_its_size_with_the_limit(tmp_path, ca
 
 def test_ctrl_c_while_planning_is_one_line_and_exit_130(tmp_path) -> None:
     """A SIGINT to ``uav-fleet plan`` mid-search ends it with one line on stderr, no traceback."""
-    started = tmp_path / "started"
-    code = ("import sys, pathlib, uav_fleet_planner.core.search as s; from uav_fleet_planner.cli import main; "
-            f"pathlib.Path({str(started)!r}).touch(); sys.exit(main(sys.argv[1:]))")
+    searching = tmp_path / "searching"
+    # the real CLI; the search's progress callback also touches ``searching`` (after generation 1)
+    code = ("import sys, pathlib; import uav_fleet_planner.cli.plan as p; from uav_fleet_planner.cli import main\n"
+            "plan_mission = p.plan_mission\n"
+            "def traced(scenario, settings, progress):\n"
+            "    def seen(generation, cost):\n"
+            "        progress(generation, cost)\n"
+            f"        if generation >= 1: pathlib.Path({str(searching)!r}).touch()\n"
+            "    return plan_mission(scenario, settings, progress=seen)\n"
+            "p.plan_mission = traced\n"
+            "sys.exit(main(sys.argv[1:]))")
     # SIGINT as in a terminal, whatever this test process inherited (a job started with `&` in a
     # script ignores it, and so would the child)
     proc = subprocess.Popen([sys.executable, "-c", code, "plan", str(TINY), "--generations", "100000",
                              "--time-limit", "600"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                             preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     deadline = time.monotonic() + 120
-    while not started.exists() and proc.poll() is None and time.monotonic() < deadline:
-        time.sleep(0.05)
-    time.sleep(1.0)  # into the plan
+    while not searching.exists() and proc.poll() is None and time.monotonic() < deadline:
+        time.sleep(0.05)  # polls for the event, bounded by the deadline
+    if not searching.exists():
+        proc.kill()
+        raise AssertionError(f"the search never reached generation 1: {proc.communicate()}")
     proc.send_signal(signal.SIGINT)
     try:
         out, err = proc.communicate(timeout=60)
@@ -110,9 +120,8 @@ def test_sigint_seen_records_a_ctrl_c_that_still_raises_and_restores_the_default
     previous = signal.signal(signal.SIGINT, signal.default_int_handler)  # as in a terminal
     try:
         with sigint_seen() as seen:
-            with pytest.raises(KeyboardInterrupt):
+            with pytest.raises(KeyboardInterrupt):  # os.kill runs the handler before it returns
                 os.kill(os.getpid(), signal.SIGINT)
-                time.sleep(5)
             assert seen == [signal.SIGINT]
         assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
     finally:

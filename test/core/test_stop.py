@@ -1,7 +1,5 @@
 """Stopping criteria stop when they should, and combine."""
 
-import time
-
 import pytest
 
 from uav_fleet_planner.core.stop import FirstOf, MaxIterations, MaxRuntime, NoImprovement
@@ -12,11 +10,14 @@ def test_max_iterations_stops_after_n_calls():
     assert [stop(1.0) for _ in range(5)] == [False, False, False, True, True]
 
 
-def test_max_runtime_stops_after_the_time():
-    stop = MaxRuntime(0.05)
-    assert not stop(1.0)
-    time.sleep(0.06)
-    assert stop(1.0)
+def test_max_runtime_stops_once_its_clock_passed_the_limit():
+    now = [100.0]
+    stop = MaxRuntime(0.05, clock=lambda: now[0])
+    assert not stop(1.0)  # the first call starts the clock
+    now[0] = 100.05
+    assert not stop(1.0)  # exactly at the limit: not yet
+    now[0] = 100.06
+    assert stop(1.0) and stop(2.0)
 
 
 def test_no_improvement_counts_calls_without_a_lower_cost():

@@ -36,14 +36,15 @@ def backend():
         b.close()
 
 
-def fly(b, until_states, timeout):
-    """Step ``b`` until its state is in ``until_states``; return all statuses seen."""
+def fly(b, until_states, timeout, until=lambda st: True):
+    """Step ``b`` until its state is in ``until_states`` and ``until(status)`` holds (at most
+    ``timeout`` s); return all statuses seen."""
     seen = []
     deadline = time.monotonic() + timeout
     while time.monotonic() < deadline:
         st = b.step(time.monotonic())
         seen.append(st)
-        if st.state in until_states:
+        if st.state in until_states and until(st):
             break
         time.sleep(0.02)
     return seen
@@ -64,10 +65,10 @@ def test_fly_route_and_land(port, vehicle, backend, route, autopilot):
     order = [S.TAKING_OFF, S.EN_ROUTE, S.COLLECTING, S.RETURNING, S.LANDED]
     assert [st for st in dict.fromkeys(states) if st in order] == order
     assert sorted(last.collected) == [100, 101, 102] and not last.missed
-    time.sleep(0.5)  # GLOBAL_POSITION_INT streams at 5 Hz; let the touchdown sample arrive
-    last = b.step(time.monotonic())
-    assert last.state == S.LANDED
-    assert abs(last.x) < 1.0 and abs(last.y) < 1.0 and last.z < 0.5  # landed at the dock
+    # GLOBAL_POSITION_INT streams at 5 Hz: the touchdown sample may arrive after the LANDED state
+    at_dock = lambda st: abs(st.x) < 1.0 and abs(st.y) < 1.0 and st.z < 0.5  # noqa: E731
+    last = fly(b, {S.LANDED}, 10, until=at_dock)[-1]
+    assert last.state == S.LANDED and at_dock(last), last  # landed at the dock
     assert 0 < last.battery_pct < 100 and last.battery_s == pytest.approx(last.battery_pct / 100 * 1200)
     # while collecting at waypoint 1 the reported position was near it
     at1 = [s for s in seen if s.state == S.COLLECTING and s.current_waypoint == 1]
@@ -102,12 +103,11 @@ def test_heartbeat_loss_reports_lost(port, vehicle, backend, route):
     b.start(0.0)
     assert fly(b, {S.COLLECTING, S.FAILED}, 20)[-1].state == S.COLLECTING
     emu.stop()
-    t0 = time.monotonic()
-    last = fly(b, {S.LOST}, 5)[-1]
+    last = fly(b, {S.LOST}, 10)[-1]
     assert last.state == S.LOST and "HEARTBEAT" in last.detail
-    # timeout 1.5 s after the last HEARTBEAT, which came at most 1 s (its period) before the stop
-    assert 0.4 < time.monotonic() - t0 < 2.0
-    assert 101 in last.missed  # not collected while the link was down
+    # not collected while the link was down; LOST only once the timeout had passed
+    assert last.missed[101] == "link lost: no HEARTBEAT for over 1.5 s"
+    assert float(last.detail.split(" for ")[1].removesuffix(" s")) >= 1.5, last.detail  # shown to 0.1 s
 
 
 def test_new_route_in_flight_reuploads_and_sets_current(port, vehicle, backend, route):

@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import time
-
 import pytest
 
 from uav_fleet_planner.mavlink import mavutil
@@ -53,11 +51,9 @@ def test_upload_with_20_percent_drop_both_ways(port, vehicle, gcs, route):
     emu = vehicle(port, drop_rate=0.2, seed=7)
     assert link.wait_heartbeat(5)
     plan = build_mission(route(points=[(10.0 * i, 5.0 * i) for i in range(1, 9)]))
-    t0 = time.monotonic()
     upload_mission(link, plan.items)
     _check_items(emu, plan)
     assert emu.dropped > 0
-    assert time.monotonic() - t0 < 20
 
 
 def test_nack_names_mission_result(port, vehicle, gcs, route):
@@ -71,10 +67,8 @@ def test_nack_names_mission_result(port, vehicle, gcs, route):
 
 def test_upload_times_out_without_vehicle(port, gcs, route):
     link = gcs(port)
-    t0 = time.monotonic()
-    with pytest.raises(MissionUploadError, match="timeout"):
+    with pytest.raises(MissionUploadError, match=r"timeout \(no answer after 2 resends of 0.1 s\)"):
         upload_mission(link, build_mission(route()).items, timeout=0.1, retries=2)
-    assert 0.25 < time.monotonic() - t0 < 2.0
 
 
 def test_command_denial_names_result(port, vehicle, gcs):

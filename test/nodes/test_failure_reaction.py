@@ -3,7 +3,6 @@ coordinator's next check tick (``scripts/replan_latency.py`` measures the whole 
 
 from __future__ import annotations
 
-import time
 from pathlib import Path
 
 from rclpy.node import Node
@@ -17,8 +16,8 @@ from uav_fleet_planner.nodes.planner import PlannerNode
 SCENARIO = str(Path(__file__).parent / "fixtures" / "mission_scenario.yaml")
 
 
-def test_a_failed_status_is_re_planned_long_before_the_next_check_tick(ros_graph) -> None:
-    """With one check every 10 s, the new plan still follows the FAILED status within 5 s."""
+def test_a_failed_status_is_re_planned_without_a_check_tick(ros_graph) -> None:
+    """With the coordinator's periodic check stopped, the FAILED status alone brings the new plan."""
     ros_graph.add(PlannerNode(context=ros_graph.context, parameter_overrides=[
         Parameter("scenario_file", value=SCENARIO), Parameter("time_limit_s", value=0.3),
         Parameter("replan_time_limit_s", value=0.3)]))
@@ -30,11 +29,12 @@ def test_a_failed_status_is_re_planned_long_before_the_next_check_tick(ros_graph
     pub = probe.create_publisher(UavStatus, itf.uav_topic("uav_1", "status"), itf.STREAM)
     assert ros_graph.spin_until(lambda: coordinator.ledger.plan_id == 0 and pub.get_subscription_count() >= 2,
                                 timeout=10)
+    # the periodic check (every 10 s) stops here: what follows is the status's own doing
+    (check_tick,) = [t for t in coordinator.timers if t.timer_period_ns == 10 * 10**9]
+    check_tick.cancel()
     failed = UavStatus(uav_id="uav_1", plan_id=0, state=UavStatus.FAILED, battery_s=500.0, current_waypoint=0,
                        detail="motor failure")
-    started = time.monotonic()
     pub.publish(failed)
-    assert ros_graph.spin_until(lambda: 1 in plans, timeout=20), "no re-plan within 20 s of the FAILED status"
-    assert time.monotonic() - started < 5.0
+    assert ros_graph.spin_until(lambda: 1 in plans, timeout=30), "no re-plan after the FAILED status"
     assert "uav_1" in coordinator.dropped
     assert ros_graph.spin_until(lambda: coordinator.ledger.plan_id == 1, timeout=20)  # the service's answer

@@ -4,7 +4,6 @@
 from __future__ import annotations
 
 import subprocess
-import time
 from pathlib import Path
 
 import pytest
@@ -118,19 +117,16 @@ def test_sim_clock_time_scale_changes_live(ros_graph) -> None:
         Parameter("time_scale", value=10.0)]))
     result = clock.set_parameters([Parameter("time_scale", value=600.0)])[0]
     assert result.successful
-    before, wall = clock.sim_s, time.monotonic()
-    ros_graph.spin_for(0.5)
-    rate = (clock.sim_s - before) / (time.monotonic() - wall)
-    assert rate > 300.0, rate  # 600x, give or take the last tick
+    before, wall = clock.sim_s, clock._wall  # the change ticked: the new scale counts from here
+    assert ros_graph.spin_until(lambda: clock._wall > wall, timeout=10)  # the next tick
+    assert clock.sim_s - before == pytest.approx(600.0 * (clock._wall - wall))
     assert not clock.set_parameters([Parameter("rate_hz", value=10.0)])[0].successful  # read-only
 
 
 def test_help_prints_the_parameters_and_starts_nothing() -> None:
-    started = time.monotonic()
     proc = subprocess.run([str(LIB / "planner"), "--help"], capture_output=True, text=True, timeout=60)
     assert proc.returncode == 0, proc.stderr
     assert proc.stdout.startswith("usage: planner")
     for name in ("scenario_file", "mode", "time_limit_s", "replan_time_limit_s", "f_m", "sensor_batch_s"):
         assert f"  {name} (" in proc.stdout
     assert "plan 0" not in proc.stdout + proc.stderr
-    assert time.monotonic() - started < 30

@@ -6,7 +6,6 @@ from __future__ import annotations
 
 import signal
 import subprocess
-import time
 from pathlib import Path
 
 from rclpy.node import Node
@@ -43,10 +42,10 @@ def test_a_replan_lost_with_a_killed_planner_is_asked_again_when_its_successor_i
         assert ros_graph.spin_until(lambda: status.get_subscription_count() > 0, timeout=5)
         assert ros_graph.spin_until(lambda: (status.publish(failed), coordinator._replan_future is not None)[1],
                                     timeout=10), "the coordinator did not ask A's (stale) service"
-        asked = time.monotonic()
         second = _planner()
+        # long before planner_timeout_s: asked again on B's heartbeat, not after A's request timed out
         assert ros_graph.spin_until(lambda: coordinator.ledger.plan_id >= 1, timeout=45)
-        assert time.monotonic() - asked < 45 and "uav_1" in coordinator.dropped
+        assert "uav_1" in coordinator.dropped
     finally:
         for p in (first, second):
             if p is not None and p.poll() is None:

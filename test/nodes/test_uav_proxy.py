@@ -6,7 +6,6 @@ import math
 import os
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import pytest
@@ -57,11 +56,11 @@ class Harness(Node):
     def __init__(self, context, uav_id: str = "uav_1") -> None:
         super().__init__("proxy_test_harness", context=context)
         self.sim_t = T_START
+        self.clock_running = True  # False: /clock stands still
         self.clock_pub = self.create_publisher(ClockMsg, "/clock", 10)
         self.route_pub = self.create_publisher(Route, uav_topic(uav_id, "route"), LATCHED)
         self.create_timer(0.01, self._tick, clock=Clock(clock_type=ClockType.STEADY_TIME))
         self.status: list[UavStatus] = []
-        self.status_wall: list[float] = []
         self.pose: list[PoseStamped] = []
         self.battery: list[BatteryState] = []
         self.hello: list[SensorHello] = []
@@ -75,13 +74,14 @@ class Harness(Node):
         self.create_subscription(Log, "/rosout", self._on_log, ROSOUT_QOS)
 
     def _tick(self) -> None:
+        if not self.clock_running:
+            return
         self.sim_t += SIM_STEP
         ns = int(self.sim_t * 1e9)
         self.clock_pub.publish(ClockMsg(clock=Time(sec=ns // 10**9, nanosec=ns % 10**9)))
 
     def _on_status(self, msg: UavStatus) -> None:
         self.status.append(msg)
-        self.status_wall.append(time.monotonic())
 
     def _on_log(self, msg: Log) -> None:
         if msg.name.endswith("uav_proxy"):
@@ -145,12 +145,12 @@ def test_flies_route_and_lands_at_dock(ros_graph, world):
     assert all(0.0 <= b.percentage <= 1.0 and b.present for b in h.battery)
     statuses = {b.power_supply_status for b in h.battery}
     assert BatteryState.POWER_SUPPLY_STATUS_DISCHARGING in statuses
-    # keeps publishing the final status after landing, at the wall-clock rate despite a 25x clock
-    n, t0 = len(h.status), time.monotonic()
-    ros_graph.spin_for(1.0)
-    rate = (len(h.status) - n) / (time.monotonic() - t0)
+    # keeps publishing the final status after landing, on a wall-clock timer: also while the
+    # simulated clock stands still (a timer on the 25x clock would stop)
+    h.clock_running = False
+    n = len(h.status)
+    assert ros_graph.spin_until(lambda: len(h.status) >= n + 5, 10.0), len(h.status) - n
     assert all(s.state == UavStatus.LANDED for s in h.status[n:])
-    assert 0.5 * RATE_HZ < rate < 1.5 * RATE_HZ, rate
     assert len(h.data) == 3  # no upload published twice
     assert h.battery[-1].power_supply_status == BatteryState.POWER_SUPPLY_STATUS_NOT_CHARGING
     assert h.logged("taking off: plan 1")

@@ -7,7 +7,7 @@ whether the search should end. Combine several with :class:`FirstOf` (or ``a | b
 from __future__ import annotations
 
 import time
-from typing import Protocol
+from typing import Callable, Protocol
 
 
 class StoppingCriterion(Protocol):
@@ -36,18 +36,20 @@ class MaxIterations(_Combinable):
 
 
 class MaxRuntime(_Combinable):
-    """Stop once ``max_runtime`` seconds have passed since the first call."""
+    """Stop once ``max_runtime`` seconds of ``clock`` (wall time by default) have passed since
+    the first call."""
 
-    def __init__(self, max_runtime: float) -> None:
+    def __init__(self, max_runtime: float, clock: Callable[[], float] = time.perf_counter) -> None:
         if max_runtime < 0:
             raise ValueError("max_runtime < 0 not understood.")
         self.max_runtime = max_runtime
+        self.clock = clock
         self._start: float | None = None
 
     def __call__(self, best_cost: float) -> bool:
         if self._start is None:
-            self._start = time.perf_counter()
-        return time.perf_counter() - self._start > self.max_runtime
+            self._start = self.clock()
+        return self.clock() - self._start > self.max_runtime
 
 
 class NoImprovement(_Combinable):

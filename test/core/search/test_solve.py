@@ -137,11 +137,16 @@ def test_memetic_beats_paper():
 
 
 def test_time_limit_and_stop_criterion_are_respected():
+    """The time limit, not the 10**6 generations, ends the run (with a feasible plan); a stopping
+    criterion ends it at the generation it says so (its clock: 0.1 s per generation)."""
     problem = clustered(n=150, q=4, seed=6)
     result = solve(problem, SearchSettings(generations=10**6, time_limit=1.0))
-    assert result.wall_time < 2.0 and not check_routes(problem, result.routes)
-    result = solve(problem, SearchSettings(algorithm="paper", generations=10**6), stop=MaxRuntime(0.5))
-    assert result.wall_time < 1.5 and result.generations > 1
+    assert result.generations < 10**6 and not check_routes(problem, result.routes)
+    ticks = iter(0.1 * i for i in range(10**6))
+    result = solve(problem, SearchSettings(algorithm="paper", generations=10**6),
+                   stop=MaxRuntime(0.45, clock=lambda: next(ticks)))
+    # generation 0 starts the clock at 0 s and reads 0.1 s; each later one reads 0.1 s more
+    assert result.generations == 4 and [r.generation for r in result.history] == [0, 1, 2, 3, 4]
 
 
 def test_progress_is_called_every_generation():
