@@ -46,7 +46,6 @@ os.environ["ROS_DOMAIN_ID"] = str(worker_domain_id())
 os.environ.setdefault("MPLBACKEND", "Agg")
 
 
-@pytest.hookimpl(tryfirst=True)  # before xdist reads the xdist_group marks
 def pytest_collection_modifyitems(config, items) -> None:
     """Mark ``ros`` / ``sitl`` / ``slow`` by folder and fixture; SITL tests share one xdist group."""
     for item in items:

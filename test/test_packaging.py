@@ -70,7 +70,7 @@ def test_installed_planner_publishes_routes_and_stops_on_sigint(ros_graph) -> No
     listener.create_subscription(Route, itf.uav_topic("uav_1", "route"), routes.append, itf.LATCHED)
     proc = _run_planner("--params-file", str(ROOT / "config" / "planner.yaml"), "-p", "time_limit_s:=0.5")
     try:
-        ros_graph.spin_until(lambda: (plans and routes) or proc.poll() is not None, timeout=60)
+        ros_graph.spin_until(lambda: (plans and routes) or proc.poll() is not None, timeout=180)
         assert plans and routes, f"no plan from the planner process: {proc.poll()=}"
         assert plans[0].scenario_name == "mount_dandenong_128"
         assert len(plans[0].routes) == 4 and routes[0].uav_id == "uav_1" and routes[0].waypoints
@@ -93,7 +93,7 @@ def test_planner_exits_nonzero_naming_the_bad_scenario(tmp_path: Path, content: 
     if content is not None:
         path.write_text(content)
     proc = _run_planner("-p", f"scenario_file:={path}")
-    out, _ = proc.communicate(timeout=60)
+    out, _ = proc.communicate(timeout=180)  # bounds the wait only: a loaded machine starts Python slowly
     assert proc.returncode != 0
     assert str(path) in out and field in out, out
 

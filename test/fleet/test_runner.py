@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import os
 import signal
+import socket
 import subprocess
 import time
 from pathlib import Path
@@ -33,18 +34,25 @@ def test_commands_carry_every_parameter_of_the_description() -> None:
     assert [ros_value(v) for v in (True, 3, 2.0, "", "007")] == ["true", "3", "2.0", '""', '"007"']
 
 
+def free_tcp_port() -> int:
+    """A TCP port free on loopback now (tests run in parallel: not the default 8080)."""
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
 def test_fleet_flies_two_uavs_with_a_failure_and_records_the_mission(tmp_path: Path) -> None:
     """``fleet --count 2 --fail uav_2:300 --namespace fleetA --record BAG --exit-when-finished``: 7
     processes under /fleetA (the web_view printing its URL among them), a re-plan, and a rosbag2 (MCAP)
     holding plans, routes, paths, statuses, progress and markers."""
-    bag = tmp_path / "bag"
+    bag, port = tmp_path / "bag", free_tcp_port()
     run = subprocess.run([str(FLEET), "--scenario", SCENARIO, "--count", "2", "--fail", "uav_2:300",
                           "--time-scale", "100", "--namespace", "fleetA", "--record", str(bag),
-                          "--exit-when-finished"],
+                          "--web-port", str(port), "--exit-when-finished"],
                          capture_output=True, text=True, timeout=240)
     assert run.returncode == 0, run.stderr[-3000:]
     assert "fleet: mission finished:" in run.stdout and "dropped UAVs: uav_2" in run.stdout, run.stdout[-2000:]
-    assert "fleet: operator page at http://127.0.0.1:8080/" in run.stdout
+    assert f"fleet: operator page at http://127.0.0.1:{port}/" in run.stdout
     meta = yaml.safe_load((bag / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
     assert meta["storage_identifier"] == "mcap" and meta["relative_file_paths"] == ["bag.mcap"]
     contents = read_bag(bag, typestore(msg_folder()))
@@ -83,7 +91,7 @@ def test_sigint_stops_every_node_and_closes_the_bag(tmp_path: Path) -> None:
     log = tmp_path / "fleet.log"
     with log.open("w") as out:
         fleet = subprocess.Popen([str(FLEET), "--scenario", SCENARIO, "--count", "1", "--time-scale", "20",
-                                  "--record", str(tmp_path / "bag")], stdout=out, stderr=subprocess.STDOUT,
+                                  "--record", str(tmp_path / "bag"), "--web-port", str(free_tcp_port())], stdout=out, stderr=subprocess.STDOUT,
                                  preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_IGN))  # as from `cmd &`
         try:
             # the recorder has the latched plan and route in its bag (its DDS discovery of the

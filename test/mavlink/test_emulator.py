@@ -125,10 +125,10 @@ def test_runs_as_a_module(port, gcs):
     link = gcs(port)
     proc = subprocess.Popen([sys.executable, "-m", "uav_fleet_planner.mavlink.emulator",
                              "--connection", f"udpout:127.0.0.1:{port}", "--autopilot", "px4",
-                             "--gps-delay", "0", "--duration", "6"], cwd=ROOT,
+                             "--gps-delay", "0", "--duration", "120"], cwd=ROOT,
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE)
     try:
-        assert link.wait_heartbeat(5)
+        assert link.wait_heartbeat(60)  # bounds the start of a Python process only
         assert link.telemetry().autopilot == mav.MAV_AUTOPILOT_PX4
         set_message_interval(link, mav.MAVLINK_MSG_ID_BATTERY_STATUS, 5.0)
         assert collect(link, {"BATTERY_STATUS"}, count("BATTERY_STATUS")(1))[-1].battery_remaining == 100

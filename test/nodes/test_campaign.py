@@ -22,7 +22,9 @@ def test_campaign_flies_three_sorties_and_loses_nothing(ros_graph) -> None:
     started again after the first: each sortie ends with no sensor pending or assigned and every
     one collected or left with a reason (and the coordinator keeps that ledger), later sorties
     take off from the dock after the recharge, the data is read, and no byte overflows."""
-    nodes = mission_nodes(ros_graph.context, SCENARIO, 200.0, planner_params=CAMPAIGN)
+    # 100x: the planner's wall-clock time limit costs 100 simulated s a plan, so that three
+    # sorties fit before the horizon even on a loaded machine
+    nodes = mission_nodes(ros_graph.context, SCENARIO, 100.0, planner_params=CAMPAIGN)
     for n in nodes:
         ros_graph.add(n)
     recorder = ros_graph.add(CampaignRecorder(context=ros_graph.context))

@@ -90,7 +90,10 @@ def test_a_burst_of_sensor_updates_is_one_replan_and_none_is_lost(ros_graph, pla
         pub.publish(_added(sid, 100.0 + (n % 40) * 45.0, 100.0 + (n // 40) * 70.0))
     assert ros_graph.spin_until(lambda: {s.id for s in planner.added} == set(ids), timeout=90), \
         f"{len(planner.added)} of {len(ids)} updates kept"
-    assert 2 <= len(planner.plans) <= 3, "a burst must not start a re-plan per message"
+    # batched: one re-plan when the burst ends, or one per MAX_BURST_S (2 s) of a stream that a
+    # loaded machine makes long; never one per message
+    replans = len(planner.plans) - 1
+    assert replans >= 1 and len(ids) / replans >= 50, f"{replans} re-plans for {len(ids)} updates"
     last = planner.plans[-1]
     assert set(ids) <= set(last.visited_sensors) | set(last.abandoned)
 

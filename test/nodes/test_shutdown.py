@@ -21,6 +21,7 @@ SIGNAL_BITS = 1 << (signal.SIGINT - 1) | 1 << (signal.SIGTERM - 1)
 #: Every executable whose entry point catches the signals, with arguments that start it fully.
 EXECUTABLES = {exe: ["--ros-args", "-p", f"scenario_file:={SCENARIO}", "-p", "uav_id:=uav_1"]
                for exe in ("planner", "uav_proxy", "coordinator", "sim_clock", "recorder", "web_view")}
+EXECUTABLES["web_view"] += ["-p", "port:=0"]  # any free port: tests run in parallel
 EXECUTABLES["fleet"] = ["--scenario", SCENARIO, "--dry-run"]  # never starts a fleet, even if the test fails
 
 
