@@ -43,6 +43,10 @@ def worker_domain_id() -> int:
 
 os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
 os.environ["ROS_DOMAIN_ID"] = str(worker_domain_id())
+# Fast DDS's shared-memory transport reaches across network namespaces (/dev/shm is the host's):
+# with it, another test run on this host that happens to use the same domain joins the graph.
+# UDP only: scripts/loopback.sh's namespace then isolates the run, the domain ids its workers.
+os.environ.setdefault("FASTDDS_BUILTIN_TRANSPORTS", "UDPv4")
 os.environ.setdefault("MPLBACKEND", "Agg")
 
 
