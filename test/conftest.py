@@ -28,7 +28,16 @@ ROS_FOLDERS = ("nodes", "fleet", "web", "recording", "sitl", "ros2cli")
 #: test files outside those folders that need the built ROS workspace
 ROS_FILES = ("test_env_hook.py", "test_packaging.py")
 #: ROS-free tests that take seconds (kept out of ``make test-fast``): node id prefixes
-SLOW: tuple[str, ...] = ()
+SLOW = (
+    "test/mavlink/test_backend.py",  # time-scaled flights against the emulator, in real time
+    "test/mavlink/test_export.py::test_export_from_plan_json_without_ros",  # a fresh interpreter
+    "test/test_demo_figures.py",
+    "test/cli/test_cli_errors.py::test_ctrl_c_while_planning",
+    "test/cli/test_campaign.py",
+    "test/cli/test_cli.py::test_compare_writes_tables",
+    "test/bench/test_scale.py",
+    "test/core/search/test_solve.py::test_route_pool_recombination",
+)
 
 
 def worker_domain_id() -> int:
@@ -53,14 +62,14 @@ os.environ.setdefault("MPLBACKEND", "Agg")
 def pytest_collection_modifyitems(config, items) -> None:
     """Mark ``ros`` / ``sitl`` / ``slow`` by folder and fixture; SITL tests share one xdist group."""
     for item in items:
-        rel = Path(str(item.fspath)).resolve().relative_to(ROOT / "test").parts
+        rel = item.path.resolve().relative_to(ROOT / "test").parts
         if (len(rel) > 1 and rel[0] in ROS_FOLDERS) or rel[-1] in ROS_FILES or \
                 {"ros_context", "ros_graph"} & set(item.fixturenames):
             item.add_marker(pytest.mark.ros)
         if rel[0] == "sitl" or item.get_closest_marker("sitl"):
             item.add_marker(pytest.mark.sitl)
             item.add_marker(pytest.mark.xdist_group("sitl"))
-        if SLOW and item.nodeid.startswith(SLOW):
+        if item.nodeid.startswith(SLOW):
             item.add_marker(pytest.mark.slow)
 
 
