@@ -1,13 +1,12 @@
 """Print the wall-clock figures that the tests leave out (they assert behaviour, never durations).
 
 - the search: the wall time of ``solve`` under ``time_limit`` 1 s and under ``MaxRuntime(0.5)``
-  (n = 150, q = 4), and of a re-plan of the default scenario with ``time_limit`` 0.5 s after one
-  UAV dropped out (kernels loaded first);
+  (n = 150, q = 4; kernels loaded first);
 - MAVLink over loopback UDP against the emulator: time from the vehicle's last HEARTBEAT to the
   backend's LOST (``heartbeat_timeout_s`` 1.5), a 10-item mission upload with 20 % packet drop
   both ways, and an upload to nobody (timeout 0.1 s, 2 resends).
 
-``scripts/replan_latency.py`` measures the node graph's re-plan latency. Run from the repository
+``scripts/replan_latency.py`` measures the re-plan latency (the node graph's, at scale). Run from the repository
 root: ``scripts/loopback.sh python scripts/timings.py`` (figures depend on the machine's load).
 """
 
@@ -20,10 +19,7 @@ import numpy as np
 import pymap3d
 
 from uav_fleet_planner.backends.mavlink import MavlinkBackend
-from uav_fleet_planner.core.default_scenario import load_default_scenario
-from uav_fleet_planner.core.pipeline import PlannerSettings, plan_mission
 from uav_fleet_planner.core.problem import Problem
-from uav_fleet_planner.core.replan import FleetState, UavState, replan
 from uav_fleet_planner.core.search import solve, warm_up
 from uav_fleet_planner.core.search.settings import SearchSettings
 from uav_fleet_planner.core.stop import MaxRuntime
@@ -48,18 +44,6 @@ def search_figures() -> None:
     print(f"solve, time_limit 1.0 s: {r.wall_time:.3f} s wall, {r.generations} generations")
     r = solve(problem, SearchSettings(algorithm="paper", generations=10**6), stop=MaxRuntime(0.5))
     print(f"solve (paper), MaxRuntime(0.5): {r.wall_time:.3f} s wall, {r.generations} generations")
-    sc = load_default_scenario()
-    previous = plan_mission(sc, PlannerSettings(SearchSettings(population=8, generations=3)))
-    t_now, states, collected = 1200.0, [], []
-    for u in previous.uavs:
-        done = [s for s in u.stops if s.departure_s <= t_now]
-        collected += [i for s in done for i in s.sensor_ids]
-        x, y = (done[-1].x, done[-1].y) if done else (u.start_x, u.start_y)
-        states.append(UavState(u.uav_id, x, y, battery_s=3600.0 - t_now, alive=u.uav_id != "uav_2"))
-    started = time.perf_counter()
-    replan(sc, previous, FleetState(states, collected=collected, time_s=t_now),
-           PlannerSettings(SearchSettings(time_limit=0.5)))
-    print(f"re-plan of the default scenario, uav_2 out, time_limit 0.5 s: {time.perf_counter() - started:.3f} s wall")
 
 
 def free_udp_port() -> int:

@@ -80,7 +80,7 @@ def default_case():
 
 
 def test_default_scenario_one_uav_drops_out_survivors_take_its_sensors(default_case):
-    """Re-planned within a 0.5 s time limit (``scripts/replan_latency.py`` prints the latency)."""
+    """Re-planned within a 0.5 s time limit (``scripts/replan_latency.py`` prints re-plan latencies)."""
     sc, previous = default_case
     t_now, states, collected = 1200.0, [], []
     for u in previous.uavs:
