@@ -5,7 +5,6 @@ from pathlib import Path
 import pytest
 
 from uav_fleet_planner.core.default_scenario import load_default_scenario
-from uav_fleet_planner.core.search import warm_up
 from uav_fleet_planner.core.search.settings import SearchSettings
 from uav_fleet_planner.core.pipeline import NO_UAV, OUT_OF_REACH, PlannerSettings, plan_mission
 from uav_fleet_planner.core.plan import check_plan
@@ -80,7 +79,8 @@ def default_case():
 
 
 def test_default_scenario_one_uav_drops_out_survivors_take_its_sensors(default_case):
-    """Re-planned within a 0.5 s time limit (``scripts/replan_latency.py`` prints re-plan latencies)."""
+    """A re-plan bounded by generations, not wall time, so that a loaded machine gets the same plan
+    (``scripts/replan_latency.py`` prints re-plan latencies)."""
     sc, previous = default_case
     t_now, states, collected = 1200.0, [], []
     for u in previous.uavs:
@@ -89,8 +89,7 @@ def test_default_scenario_one_uav_drops_out_survivors_take_its_sensors(default_c
         x, y = (done[-1].x, done[-1].y) if done else (u.start_x, u.start_y)
         states.append(UavState(u.uav_id, x, y, battery_s=3600.0 - t_now, alive=u.uav_id != "uav_2"))
     state = FleetState(states, collected=collected, time_s=t_now)
-    warm_up()  # the compiled kernels loaded, so that the time limit is the search's
-    plan = replan(sc, previous, state, PlannerSettings(SearchSettings(time_limit=0.5)))
+    plan = replan(sc, previous, state, PlannerSettings(SearchSettings(population=8, generations=5)))
     assert check_plan(updated_scenario(sc, state), plan) == []
     assert plan.uav("uav_2").stops == [] and not plan.uav("uav_2").alive
     lost = set(previous.uav("uav_2").sensor_ids) - set(collected)
