@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import os
 import sys
 import time
@@ -56,12 +57,14 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                    "anytime: five scenario shapes and the default scenario at every --budgets; "
                    "limits: the whole pipeline on the shapes, the default scenario and the scale sizes at "
                    "every --limits, against limit + max(5 %%, 0.2 s); replan: a re-plan of every "
-                   "--scale-sizes after a UAV failed mid-mission, under --time-limit "
+                   "--scale-sizes after a UAV failed mid-mission, under --time-limit (with --zones: also each "
+                   "with that many no-fly zones) "
                    "airspace: the default scenario and every --scale-sizes with --zones no-fly zones and "
                    "without, the matrix's build time and a first plan under --time-limit, then every solver "
                    "on the zoned routing problems (the same detour distances) "
                    "(default: all = default + top)")
-    p.add_argument("--zones", type=int, default=20, help="no-fly zones of the airspace suite (default 20)")
+    p.add_argument("--zones", type=int, default=None,
+                   help="no-fly zones of the airspace suite (default 20) and of the replan suite (default none)")
     p.add_argument("--limits", type=_floats, default=[0.1, 0.5, 1.0, 3.0],
                    help="time limits (s) of the limits suite (default 0.1,0.5,1,3)")
     p.add_argument("--budgets", type=_floats, default=[1.0, 3.0, 10.0, 30.0],
@@ -234,6 +237,7 @@ def _default_instances(seeds: list[int]) -> list[Instance]:
 def _pipelines(args: argparse.Namespace, solvers: dict) -> int:
     """The scale and limits suites: whole-pipeline runs (and, for scale, the peers on the same
     collection points), with the load average."""
+    from ..bench.airspace import with_zones
     from ..bench.pipeline import PIPELINE_HEADER, pipeline_cells, run_pipelines, run_replan, verdict
     from ..bench.scale import large_scenario
     from ..bench.shapes import SHAPES
@@ -253,7 +257,9 @@ def _pipelines(args: argparse.Namespace, solvers: dict) -> int:
         print(_stream_line(PIPELINE_HEADER, PIPELINE_WIDTHS), flush=True)
         show = lambda r: print(_stream_line(pipeline_cells(r), PIPELINE_WIDTHS), flush=True)  # noqa: E731
         if args.suite == "replan":
-            for sc in scale:
+            zoned = [dataclasses.replace(with_zones(sc, args.zones, seed), name=f"{sc.name} {args.zones} zones")
+                     for sc in scale] if args.zones else []
+            for sc in [*scale, *zoned]:
                 rows.append(run_replan(sc, args.time_limit, seed))
                 show(rows[-1])
             continue
@@ -283,16 +289,17 @@ def _airspace(args: argparse.Namespace, solvers: dict) -> int:
     airspace_warm_up()
     print(f"load average at start: {_load()}", flush=True)
     widths = (20, 6, 6, 9, 7, 8, 13, 0)
+    zones = 20 if args.zones is None else args.zones
     rows = []
     for seed in args.seeds:
         scenarios = [default_scenario(seed), *(large_scenario(n, q, seed) for n, q in sorted(args.scale_sizes))]
         print(_stream_line(HEADER, widths), flush=True)
         for sc in scenarios:
-            for row in airspace_rows(sc, args.zones, seed, args.time_limit):
+            for row in airspace_rows(sc, zones, seed, args.time_limit):
                 print(_stream_line(row.cells(), widths), flush=True)
         if len(solvers) > 1:
             print(_stream_line(ROW_HEADER), flush=True)
-            rows += run_bench([_scale_instance(with_zones(sc, args.zones, seed), seed) for sc in scenarios],
+            rows += run_bench([_scale_instance(with_zones(sc, zones, seed), seed) for sc in scenarios],
                               solvers, [seed], args.time_limit,
                               on_row=lambda row: print(_stream_line(row_cells(row)), flush=True))
     print(f"\nload average at end: {_load()}")
