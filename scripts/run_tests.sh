@@ -8,9 +8,20 @@ set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
 workers=${UAV_TEST_WORKERS:-4}
 args=(-ra --durations=20)
+fast=0
 if [ "${1:-}" = --fast ]; then
   shift
+  fast=1
   workers=${UAV_TEST_WORKERS:-2}
   args=(-q -m "not ros and not sitl and not slow" --durations=5)
+fi
+# The real ros2cli and ros2 launch (a test aid beside the clone, as in CI; a user's clone has none
+# and those tests skip): installed here, before the loopback-only namespace, which has no route
+# to the package index that setup.sh installs from.
+ros2tools=../shared/ros2/setup.sh
+if [ "$fast" = 0 ] && [ -x "$ros2tools" ]; then
+  mkdir -p log
+  "$ros2tools" "$PWD" >log/ros2tools.log 2>&1 ||
+    echo "run_tests: $ros2tools failed (log/ros2tools.log); the ros2cli tests will say why" >&2
 fi
 exec scripts/loopback.sh python -m pytest -n "$workers" --dist loadgroup "${args[@]}" "$@"
