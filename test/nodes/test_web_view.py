@@ -33,11 +33,14 @@ def test_a_late_web_view_gets_the_latched_plan_and_a_restarted_planner_adds_no_e
     assert ros_graph.spin_until(lambda: view.progress["plan_id"] == 0 and len(view.routes) == 3 and view.cps, 10)
     assigned = {s["id"] for s in view.sensors.values() if s["s"] == "assigned"}
     assert assigned == set(planner.plans[0].visited_sensors)
-    events = list(view.events)
+    def mission_events() -> list[dict]:  # the restarted planner's start-up log lines aside
+        return [e for e in view.events if e["kind"] != "log"]
+
+    events = mission_events()
     ros_graph.remove(planner)
     _planner(ros_graph)  # same scenario and seed: plan 0 again, re-delivered on the latched topic
     ros_graph.spin_for(1.0)
-    assert view.events == events, "a re-delivered plan is not a re-plan"
+    assert mission_events() == events, "a re-delivered plan is not a re-plan"
     assert {s["id"] for s in view.sensors.values() if s["s"] == "assigned"} == assigned
 
 
