@@ -90,8 +90,8 @@ def test_a_replayed_genuine_status_is_refused(ros_graph, fleet, key_file) -> Non
     eavesdropper = probe(ros_graph)
     heard: list[UavStatus] = []
     eavesdropper.create_subscription(UavStatus, itf.uav_topic("uav_1", "status"), heard.append, itf.STREAM)
-    assert ros_graph.spin_until(lambda: len(heard) >= 3 and "uav_1" in coordinator.latest, timeout=20)
-    assert coordinator.auth.verifier.refused == {} and coordinator.auth.verifier.accepted >= 3
+    assert ros_graph.spin_until(lambda: len(heard) >= 3 and coordinator.auth.verifier.accepted >= 3, timeout=20)
+    assert coordinator.auth.verifier.refused == {} and "uav_1" in coordinator.latest
     pub = eavesdropper.create_publisher(UavStatus, itf.uav_topic("uav_1", "status"), itf.STREAM)
     assert ros_graph.spin_until(lambda: pub.get_subscription_count() >= 3, timeout=20)
     pub.publish(heard[0])
