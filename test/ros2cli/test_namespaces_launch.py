@@ -39,9 +39,10 @@ def test_two_fleets_included_under_two_pushed_namespaces_fly_without_crosstalk(r
         topics = set(ros2.until("ros2 topic list", lambda o: wanted <= set(o.split())).split())
         assert not {t for t in topics if not t.startswith(("/fleetA/", "/fleetB/"))} - {"/rosout", "/parameter_events",
                                                                                       "/diagnostics"}, topics
-        nodes = set(ros2.until("ros2 node list", lambda o: "/fleetB/uav_2/uav_proxy" in o).split())
-        assert {"/fleetA/planner", "/fleetA/coordinator", "/fleetA/sim_clock", "/fleetA/uav_1/uav_proxy",
-                "/fleetB/planner", "/fleetB/uav_2/uav_proxy"} <= nodes, nodes
+        expected = {"/fleetA/planner", "/fleetA/coordinator", "/fleetA/sim_clock", "/fleetA/uav_1/uav_proxy",
+                    "/fleetB/planner", "/fleetB/uav_2/uav_proxy"}
+        nodes = set(ros2.until("ros2 node list", lambda o: expected <= set(o.split())).split())
+        assert expected <= nodes, nodes
         a = progress(ros2, "fleetA")
         b = progress(ros2, "fleetB")
         assert a["dropped_uavs"] == ["uav_2"] and not b["dropped_uavs"], (a["dropped_uavs"], b["dropped_uavs"])

@@ -107,17 +107,23 @@ class Fleet:
         self._respawn_at: dict[int, float] = {}  # index in procs -> monotonic time of its restart
         try:
             for e in entries:
-                self.procs.append((e, self._start(e)))
+                self._start(e)
         except BaseException:  # e.g. Ctrl-C while starting: stop the nodes already started
             self.stop()
             raise
 
-    def _start(self, entry: NodeEntry) -> subprocess.Popen:
-        # SIGINT/SIGTERM wait until the child is on the list (the nodes start with both blocked
-        # anyway, see setup.py, and unblock them in their entry point)
+    def _start(self, entry: NodeEntry, index: int | None = None) -> subprocess.Popen:
+        """Start ``entry`` and put it on the list (appended, or at ``index``): SIGINT/SIGTERM wait
+        until the child is on it, so a Ctrl-C meanwhile still stops it (the nodes start with both
+        blocked anyway, see setup.py, and unblock them in their entry point)."""
         unblocked = signal.pthread_sigmask(signal.SIG_BLOCK, SIGNALS)
         try:
-            return subprocess.Popen(command(entry, self.bin_dir))
+            p = subprocess.Popen(command(entry, self.bin_dir))
+            if index is None:
+                self.procs.append((entry, p))
+            else:
+                self.procs[index] = (entry, p)
+            return p
         finally:
             signal.pthread_sigmask(signal.SIG_SETMASK, unblocked)
 
@@ -139,7 +145,7 @@ class Fleet:
                       file=sys.stderr, flush=True)
             elif now >= self._respawn_at[i]:
                 del self._respawn_at[i]
-                self.procs[i] = (e, self._start(e))
+                self._start(e, i)
                 print(f"fleet: {e.full_name()} restarted (pid {self.procs[i][1].pid})", file=sys.stderr, flush=True)
         return None
 
