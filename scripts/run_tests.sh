@@ -24,4 +24,15 @@ if [ "$fast" = 0 ] && [ -x "$ros2tools" ]; then
   "$ros2tools" "$PWD" >log/ros2tools.log 2>&1 ||
     echo "run_tests: $ros2tools failed (log/ros2tools.log); the ros2cli tests will say why" >&2
 fi
-exec scripts/loopback.sh python -m pytest -n "$workers" --dist loadgroup "${args[@]}" "$@"
+if [ "$fast" = 1 ]; then
+  exec scripts/loopback.sh python -m pytest -n "$workers" --dist loadgroup "${args[@]}" "$@"
+fi
+# The tests marked `serial` (drop-out and stall windows of a few seconds in an in-process graph,
+# which a run sharing the cores with the parallel suite can miss) run after it, one at a time.
+code=0
+scripts/loopback.sh python -m pytest -n "$workers" --dist loadgroup -m "not serial" "${args[@]}" "$@" || code=$?
+serial=0
+scripts/loopback.sh python -m pytest -p no:xdist -m serial "${args[@]}" "$@" || serial=$?
+[ "$serial" = 5 ] && serial=0  # none of the selected tests is serial
+[ "$code" = 0 ] && code=$serial
+exit "$code"

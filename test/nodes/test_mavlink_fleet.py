@@ -414,9 +414,8 @@ def collected_once(f: Fleet) -> dict[int, str]:
     return by
 
 
-# its stall is a few seconds of silence in a graph that shares 2 cores with the parallel suite: a
-# starved run can miss it, so a failure is run again (up to twice) before it counts
-@pytest.mark.flaky(reruns=2)
+# timing-sensitive (a few seconds of silence decide it): run after the parallel suite, alone
+@pytest.mark.serial
 @pytest.mark.parametrize("restart", [False, True], ids=["frozen", "killed and restarted"])
 def test_a_stalled_proxy_reports_no_read_on_resume_holds_the_vehicle_and_sends_it_to_the_dock(fleet, restart) -> None:
     """Issue 8: while uav_1's proxy is frozen (or dead, then restarted) its vehicle flies on past a

@@ -68,9 +68,8 @@ def test_with_the_planner_gone_the_coordinator_replans_a_failed_uavs_sensors(ros
     assert ros_graph.spin_until(lambda: "planner silent: fallback plan 1 by the coordinator" in messages, timeout=5)
 
 
-# its drop-outs are 1.2 s status windows in a graph that shares 2 cores with the parallel suite: a
-# starved run drops a healthy UAV too, so a failure is run again (up to twice) before it counts
-@pytest.mark.flaky(reruns=2)
+# timing-sensitive (a few seconds of silence decide it): run after the parallel suite, alone
+@pytest.mark.serial
 def test_a_planner_restarted_after_a_fallback_plan_numbers_on_from_it(ros_graph) -> None:
     """After the coordinator's fallback plan 1 a planner is started again with its state: it adopts
     plan 1; when uav_3 fails next, its re-plan is plan 2, taken by the coordinator and the
