@@ -106,6 +106,8 @@ def _wait_for(proc: subprocess.Popen, text: str, timeout: float = 60.0) -> list[
     pytest.fail(f"no {text!r} from {proc.args[0]}: {''.join(lines)[-2000:]}")
 
 
+# timing-sensitive (reads the running node's signal mask): run after the parallel suite, alone
+@pytest.mark.serial
 @pytest.mark.parametrize("executable, ready, sig", [
     ("planner", "plan 0", signal.SIGINT),
     ("coordinator", "state in", signal.SIGINT),
