@@ -24,7 +24,7 @@ from uav_fleet_planner.core.search import solve, warm_up
 from uav_fleet_planner.core.search.settings import SearchSettings
 from uav_fleet_planner.core.stop import MaxRuntime
 from uav_fleet_planner.core.vehicle import FlightRoute, FlightWaypoint, VehicleState
-from uav_fleet_planner.mavlink.emulator import EmulatorConfig, VehicleEmulator
+from uav_fleet_planner.testing.emulator import EmulatorConfig, VehicleEmulator
 from uav_fleet_planner.mavlink.link import MavLink
 from uav_fleet_planner.mavlink.mission import build_mission
 from uav_fleet_planner.mavlink.protocol import MissionUploadError, upload_mission

@@ -15,10 +15,10 @@ def _status(collected: list[int], missed: dict[int, str]) -> VehicleStatus:
 
 
 def test_statuses_give_each_read_and_miss_once_with_its_size() -> None:
-    """A backend without ``.uploads`` (MAVLink): cumulative statuses turn into one Upload per
+    """A backend whose ``.uploads`` is None (MAVLink): cumulative statuses turn into one Upload per
     sensor read (bytes from ``sizes``, 0 when unknown) and per (sensor, reason) missed."""
     outcomes = UploadOutcomes({1: 1000.0})
-    backend = SimpleNamespace()
+    backend = SimpleNamespace(uploads=None)
     first = outcomes.new(backend, _status([1], {2: "sensor 2 dead"}), 5.0)
     assert first == [Upload(5.0, 1, True, 1000.0, 0.0), Upload(5.0, 2, False, 0.0, 0.0, "sensor 2 dead")]
     assert outcomes.new(backend, _status([1], {2: "sensor 2 dead"}), 6.0) == []

@@ -9,7 +9,7 @@ import pymap3d
 import pytest
 
 from uav_fleet_planner.core.vehicle import FlightRoute, FlightWaypoint
-from uav_fleet_planner.mavlink.emulator import EmulatorConfig, VehicleEmulator
+from uav_fleet_planner.testing.emulator import EmulatorConfig, VehicleEmulator
 from uav_fleet_planner.mavlink.link import MavLink
 
 HOME = (-35.363261, 149.165230)

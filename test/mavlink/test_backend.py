@@ -15,7 +15,7 @@ import yaml
 from uav_fleet_planner.core.vehicle import VehicleState as S
 from uav_fleet_planner.backends.mavlink import MavlinkBackend
 from uav_fleet_planner.mavlink import mavutil
-from uav_fleet_planner.mavlink.emulator import EmulatorConfig, VehicleEmulator
+from uav_fleet_planner.testing.emulator import EmulatorConfig, VehicleEmulator
 
 mav = mavutil.mavlink
 FAST = dict(time_scale=15.0, speed_mps=10.0, climb_mps=5.0, descent_mps=5.0, battery_drain_pct_s=0.2)

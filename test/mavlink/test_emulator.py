@@ -123,7 +123,7 @@ def test_packet_drop_rate_is_seeded(port, vehicle, gcs):
 
 def test_runs_as_a_module(port, gcs):
     link = gcs(port)
-    proc = subprocess.Popen([sys.executable, "-m", "uav_fleet_planner.mavlink.emulator",
+    proc = subprocess.Popen([sys.executable, "-m", "uav_fleet_planner.testing.emulator",
                              "--connection", f"udpout:127.0.0.1:{port}", "--autopilot", "px4",
                              "--gps-delay", "0", "--duration", "120"], cwd=ROOT,
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE)

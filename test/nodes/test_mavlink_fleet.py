@@ -22,7 +22,7 @@ from uav_fleet_planner.backends.mavlink import STALL_REASON
 from uav_fleet_planner.core.scenario import load_scenario
 from uav_fleet_planner.demo import MissionRecorder
 from uav_fleet_planner.mavlink import mavutil
-from uav_fleet_planner.mavlink.emulator import EmulatorConfig, VehicleEmulator
+from uav_fleet_planner.testing.emulator import EmulatorConfig, VehicleEmulator
 from uav_fleet_planner.mavlink.export import write_route_files
 from uav_fleet_planner.mavlink.mission import hold_s
 from uav_fleet_planner.nodes import interfaces as itf

@@ -268,7 +268,7 @@ def test_mavlink_backend_against_the_emulator(ros_graph):
     """The same route on the MAVLink backend, flown by the emulated autopilot (wall clock)."""
     import socket
 
-    from uav_fleet_planner.mavlink.emulator import EmulatorConfig, VehicleEmulator
+    from uav_fleet_planner.testing.emulator import EmulatorConfig, VehicleEmulator
 
     with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
         s.bind(("127.0.0.1", 0))
@@ -306,7 +306,7 @@ def test_mavlink_backend_gives_the_vehicle_the_scenarios_fence(ros_graph, tmp_pa
     import yaml
 
     from uav_fleet_planner.core.scenario import load_scenario
-    from uav_fleet_planner.mavlink.emulator import EmulatorConfig, VehicleEmulator
+    from uav_fleet_planner.testing.emulator import EmulatorConfig, VehicleEmulator
     from uav_fleet_planner.mavlink.fence import build_fence
 
     doc = yaml.safe_load(FIXTURE.read_text())

@@ -1,28 +1,35 @@
-"""What the UAV proxy node asks of a vehicle backend, and what a backend reports back.
+"""What a UAV proxy asks of a vehicle backend, and what a backend reports back.
 
-The proxy node translates a ``uav_fleet_msgs/Route`` into a :class:`FlightRoute`, hands it
-to its backend (:mod:`.sim` or :mod:`.mavlink`) and publishes the :class:`VehicleStatus`
-that :meth:`VehicleBackend.step` returns. Backends hold no ROS types.
+The proxy node translates a ``uav_fleet_msgs/Route`` into a :class:`FlightRoute`, and
+:class:`~.session.VehicleSession` drives the backend (:mod:`.sim` or :mod:`.mavlink`) through
+this protocol only; the node publishes the :class:`VehicleStatus` it returns. Backends hold no
+ROS types, and nothing outside a backend asks which one it is.
 """
 
 from __future__ import annotations
 
-from typing import Protocol
+from typing import Protocol, Sequence
 
-from ..core.vehicle import (  # noqa: F401  (re-exported for older imports)
-    TERMINAL_STATES as TERMINAL_STATES,
-    FlightRoute as FlightRoute,
-    FlightWaypoint as FlightWaypoint,
-    VehicleState as VehicleState,
-    VehicleStatus as VehicleStatus,
-)
+from ..core.vehicle import FlightRoute, VehicleStatus
+from .outcomes import Upload
+from .sensor_field import SimulatedSensor
 
 
 class VehicleBackend(Protocol):
     """The interface both backends implement; ``now`` is the node's (possibly simulated) time in s."""
 
+    #: Every hello/upload that ended, in order, when the backend times them itself (the sim);
+    #: None when only its statuses say what was read or missed (an autopilot).
+    uploads: Sequence[Upload] | None
+
+    @property
+    def link_ok(self) -> bool:
+        """False once the vehicle flies on unheard (the sim's injected link loss): the proxy then
+        publishes nothing more. A link lost to an autopilot is a LOST status instead."""
+
     def load_route(self, route: FlightRoute, now: float) -> None:
-        """Take a new route; in flight, the vehicle continues from where it is."""
+        """Take a new route; in flight, the vehicle continues from where it is. Raises
+        ValueError for a route the vehicle cannot hold."""
 
     def start(self, now: float) -> None:
         """Take off and begin the loaded route."""
@@ -39,6 +46,20 @@ class VehicleBackend(Protocol):
 
     def return_to_dock(self, now: float, reason: str) -> None:
         """Abandon the rest of the route and fly to the dock."""
+
+    def update_sensor(self, sensor: SimulatedSensor) -> None:
+        """What the planner's sensor network now says of one sensor (its data waiting, alive, or
+        added at run time)."""
+
+    def snapshot(self) -> dict | None:
+        """The vehicle's state as JSON-ready data for the proxy's mission store; None when the
+        vehicle keeps its own (an autopilot)."""
+
+    def reattach(self, snapshot: dict | None, route: FlightRoute | None, started: bool,
+                 read: Sequence[int], now: float) -> bool:
+        """Carry on after the proxy restarted, from what it kept: the last :meth:`snapshot`, the
+        route it had loaded, whether the vehicle had started and the sensors it reported read.
+        True when the vehicle stood still while the proxy was down; False when it flew on."""
 
     def close(self) -> None:
         """Release sockets, threads and other resources."""

@@ -46,7 +46,7 @@ import math
 import queue
 import threading
 import time
-from typing import Callable
+from typing import Callable, Sequence
 
 import pymap3d
 
@@ -70,6 +70,7 @@ from ..mavlink.protocol import (
 )
 from ..mavlink.signing import SigningKey
 from .battery import BatteryEstimate
+from .sensor_field import SimulatedSensor
 
 mav = mavutil.mavlink
 
@@ -124,6 +125,7 @@ class MavlinkBackend:
         self._progress = -1  # highest mission item seen current in this plan while flying
         self._failed = ""
         self._lost = ""  # set when the vehicle never answered
+        self.uploads = None  # the statuses say what was read and missed (see .outcomes)
         self._thread = threading.Thread(target=self._work, name=f"mavlink-backend-{uav_id}", daemon=True)
         self._thread.start()
 
@@ -163,11 +165,31 @@ class MavlinkBackend:
         if stalled:
             self._jobs.put((self._stall_resume, None))
 
-    def restore_reads(self, sensor_ids: list[int]) -> None:
-        """Sensors its proxy reported read before it restarted: collected, whatever the vehicle
-        is found to have done meanwhile."""
+    def update_sensor(self, sensor: SimulatedSensor) -> None:
+        """Nothing: the vehicle reads the real sensors, whatever the planner's network says."""
+
+    def snapshot(self) -> None:
+        """None: the autopilot keeps the vehicle's state, and flies on while its proxy is down."""
+
+    def reattach(self, snapshot: dict | None, route: FlightRoute | None, started: bool,
+                 read: Sequence[int], now: float) -> bool:
+        """Re-attach to a vehicle that flew on (False) while its proxy was down: the sensors the
+        proxy reported read are collected, whatever the vehicle is found to have done meanwhile;
+        the route is loaded again (adopted as it is when the vehicle flies it, see
+        :meth:`_attach`) and, when it had, the vehicle started."""
+        if route is None:
+            return False
         with self._lock:
-            self._collected = list(dict.fromkeys([*self._collected, *sensor_ids]))
+            self._collected = list(dict.fromkeys([*self._collected, *read]))
+        self.load_route(route, now)
+        if started:
+            self.start(now)
+        return False
+
+    @property
+    def link_ok(self) -> bool:
+        """Always: a link lost to the vehicle is a LOST status, which the proxy publishes."""
+        return True
 
     def step(self, now: float) -> VehicleStatus:
         """The status from the latest telemetry (non-blocking)."""

@@ -1,7 +1,7 @@
 """The hello/upload outcomes a proxy has still to report, whatever its backend keeps.
 
 A backend that keeps every :class:`Upload` (``.uploads``, the sim) hands them over in order;
-for one that only reports what its status says (MAVLink: ``collected`` and ``missed``), each
+for one that only reports what its status says (``.uploads`` None; MAVLink: ``collected`` and ``missed``), each
 sensor read or missed is turned into one Upload, once. :class:`UploadOutcomes` remembers what
 was handed over, as JSON-ready data for the proxy's mission store.
 """
@@ -9,9 +9,12 @@ was handed over, as JSON-ready data for the proxy's mission store.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Mapping
+from typing import TYPE_CHECKING, Mapping
 
 from ..core.vehicle import VehicleStatus
+
+if TYPE_CHECKING:
+    from .base import VehicleBackend
 
 
 @dataclass(frozen=True)
@@ -35,10 +38,10 @@ class UploadOutcomes:
     uploads_seen: int = 0  # of the backend's ``.uploads``
     reported: set[tuple[int, bool, str]] = field(default_factory=set)  # (sensor, ok, reason) from statuses
 
-    def new(self, backend: object, status: VehicleStatus, now: float) -> list[Upload]:
+    def new(self, backend: VehicleBackend, status: VehicleStatus, now: float) -> list[Upload]:
         """The outcomes not handed over yet: the backend's ``.uploads`` when it keeps them, else
         the sensors newly collected or missed in ``status`` (at ``now``, no hover time)."""
-        uploads = getattr(backend, "uploads", None)
+        uploads = backend.uploads
         if uploads is not None:
             new, self.uploads_seen = uploads[self.uploads_seen:], len(uploads)
             return list(new)

@@ -16,7 +16,8 @@ route) is appended to :attr:`SimBackend.uploads` for the node to publish as ``Se
 reserve crossing, an empty battery, injected faults), so one large step equals many small.
 
 :meth:`SimBackend.snapshot` gives the vehicle's whole state as JSON-ready data and
-:meth:`SimBackend.restore` puts it back (the node keeps it in its mission store), and
+:meth:`SimBackend.restore` puts it back (the proxy keeps it in its mission store and, restarted,
+hands it to :meth:`SimBackend.reattach`), and
 :meth:`SimBackend.hold` lets time pass with the vehicle standing still (a stalled or
 restarted proxy: the simulated vehicle lives in its process, and stops with it).
 
@@ -30,12 +31,13 @@ from __future__ import annotations
 import enum
 import math
 from dataclasses import asdict, dataclass
-from typing import Callable
+from typing import Callable, Sequence
 
 import pymap3d
 
 from .outcomes import Upload
-from .sensor_field import SensorField
+from .sensor_field import SensorField, SimulatedSensor
+from ..core.scenario import Scenario, Uav
 from ..core.vehicle import FlightRoute, VehicleState, VehicleStatus, route_from_data, route_to_data
 
 #: Battery margin (s) within which the reserve counts as reached, absorbing rounding.
@@ -92,6 +94,20 @@ _STATE = {
 }
 
 _AIRBORNE = frozenset({_Phase.CLIMB, _Phase.TRANSIT, _Phase.HOVER, _Phase.HOME, _Phase.DESCEND})
+
+
+def sim_vehicle(scenario: Scenario, uav: Uav, faults: Faults) -> SimBackend:
+    """The simulated vehicle of ``uav`` over the scenario's sensor field."""
+    field = SensorField(
+        [SimulatedSensor(s.id, s.x, s.y, s.data_bytes, s.alive) for s in scenario.sensors],
+        link_range_m=scenario.link_range_m, link_rate_Bps=scenario.hover.link_rate_Bps,
+        hello_s=scenario.hover.hello_s,
+    )
+    return SimBackend(
+        uav.id, uav.start_x, uav.start_y, speed_mps=uav.speed_mps, endurance_s=uav.endurance_s,
+        reserve_s=uav.reserve_s, takeoff_landing_s=uav.t0_s, sensor_field=field, faults=faults,
+        origin=(scenario.origin_lat, scenario.origin_lon, scenario.origin_alt),
+    )
 
 
 class SimBackend:
@@ -231,6 +247,19 @@ class SimBackend:
 
     def resume(self, now: float) -> None:
         """End a :meth:`hold`: nothing to do, the next :meth:`step` flies on."""
+
+    def update_sensor(self, sensor: SimulatedSensor) -> None:
+        """The simulated field follows the planner's network (:meth:`.SensorField.update`)."""
+        self.field.update(sensor)
+
+    def reattach(self, snapshot: dict | None, route: FlightRoute | None, started: bool,
+                 read: Sequence[int], now: float) -> bool:
+        """Put back the last :meth:`snapshot` (the route and reads are in it); True: the vehicle,
+        living in its proxy's process, stood still while that was down. Without one, nothing."""
+        if snapshot is None:
+            return False
+        self.restore(snapshot)
+        return True
 
     def snapshot(self) -> dict:
         """The vehicle's state as JSON-ready data (see :meth:`restore`)."""

@@ -20,7 +20,7 @@ HEARTBEAT shows it disarmed; pre-arm checks (SYS_STATUS pre-arm bit, EKF_STATUS_
 0xa7 -> 0x33f) pass ``prearm_delay_s`` after the position appears, and an ARM before that is
 refused (MAV_RESULT_FAILED + a "PreArm:" STATUSTEXT).
 
-Run standalone: ``python -m uav_fleet_planner.mavlink.emulator --connection udpout:127.0.0.1:14550``.
+Run standalone: ``python -m uav_fleet_planner.testing.emulator --connection udpout:127.0.0.1:14550``.
 """
 
 from __future__ import annotations
@@ -35,8 +35,8 @@ from dataclasses import dataclass
 
 import pymap3d
 
-from . import mavutil
-from .signing import SigningKey, enable_signing, rejected_count
+from ..mavlink import mavutil
+from ..mavlink.signing import SigningKey, enable_signing, rejected_count
 
 mav = mavutil.mavlink
 
