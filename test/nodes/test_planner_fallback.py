@@ -89,7 +89,7 @@ def test_a_planner_restarted_after_a_fallback_plan_numbers_on_from_it(ros_graph)
     assert ros_graph.spin_until(lambda: coordinator.ledger.plan_id == 2, timeout=30), "plan 2 not taken"
     assert coordinator.fallback_plan_id == 1 and reborn.plans[-1].plan_id == 2
     survivor = g[next(u for u in ("uav_1", "uav_3") if u != flying[-1])]
-    assert ros_graph.spin_until(lambda: survivor._route is not None and survivor._route.plan_id == 2, timeout=10)
+    assert ros_graph.spin_until(lambda: survivor.session.route is not None and survivor.session.route.plan_id == 2, timeout=10)
     assert ros_graph.spin_until(lambda: recorder.finished, timeout=90)
     _no_sensor_lost(recorder.progress)
     _collected_once(recorder)

@@ -4,26 +4,21 @@ Run one per UAV, in namespace ``/<uav_id>`` (its topics are absolute, ``/<uav_id
 
     uav_proxy --ros-args -r __ns:=/uav_1 -p uav_id:=uav_1 -p backend:=sim -p use_sim_time:=true
 
-Subscribes ``/<uav_id>/route`` (uav_fleet_msgs/Route, latched). A route for another UAV or a
-malformed one is logged and ignored; the rest (stale plans, the clock not started, take-off,
-re-plans, sorties, stalls, holds and restarts) is :class:`~..backends.session.VehicleSession`'s,
-which drives the backend through :class:`~..backends.base.VehicleBackend` only.
+Subscribes ``/<uav_id>/route`` (uav_fleet_msgs/Route, latched): a route for another UAV or a
+malformed one is logged and ignored, the rest goes to :class:`~..backends.session.VehicleSession`
+(stale plans, waiting for the clock, take-off, re-plans, sorties, stalls, holds, restarts), which
+drives the backend through :class:`~..backends.base.VehicleBackend` only. Follows ``/fleet/network``
+for what the backend's sensors hold. Publishes at ``status_rate_hz`` of wall time (a steady-clock
+timer, so a fast /clock does not flood) ``status``, ``pose`` (frame "map") and ``battery``, and per
+hello/upload finished ``sensor_hello`` then ``sensor_data``; nothing more once the backend's link
+is lost (the coordinator detects the silence); after LANDED, the final status for late listeners.
+The backend's ``now`` is the node clock (/clock with ``use_sim_time``). The session's state is
+committed to the node's mission store before each status is published. ``/diagnostics``: the node
+and the UAV link. With ``key_file`` set, statuses, hellos and upload reports carry an
+authentication tag (:mod:`.auth`).
 
-Publishes at ``status_rate_hz`` of wall time (a steady-clock timer, so a fast /clock does
-not flood): ``/<uav_id>/status`` (UavStatus), ``/<uav_id>/pose`` (PoseStamped, frame "map"),
-``/<uav_id>/battery`` (BatteryState), and for each hello/upload the backend finished
-``/<uav_id>/sensor_hello`` (SensorHello) then ``/<uav_id>/sensor_data`` (SensorData). Once the
-backend's link is lost it publishes nothing more (the coordinator detects the silence). After
-LANDED it keeps publishing the final status for late listeners. It follows ``/fleet/network``
-for what the backend's sensors hold. The backend's ``now`` is the node clock in seconds (it
-follows /clock with ``use_sim_time``). The session's state is committed to the node's mission
-store before each status is published; restarted, it carries on. ``/diagnostics``: the node and
-the UAV link. With ``key_file`` set, statuses, hellos and upload reports carry an authentication
-tag (:mod:`.auth`).
-
-Beyond translating and scheduling, the node keeps what needs its parameters or its graph: it
-builds the backend from its parameters (the sim's faults, the MAVLink connection; pymavlink is
-imported only for a MAVLink proxy) and reports health on /diagnostics.
+Beyond translating and scheduling the node keeps only what needs ROS: reading its parameters (from
+which :func:`~..backends.factory.make_backend` builds the backend) and reporting its health.
 """
 
 from __future__ import annotations
