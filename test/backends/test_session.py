@@ -57,6 +57,7 @@ def test_the_protocol_states_everything_both_backends_implement() -> None:
         missing = {n for n in members if not hasattr(kind, n)}
         assert not missing, (kind.__name__, missing)
     assert sim().uploads == [] and sim().snapshot()["phase"] == "IDLE"
+    assert sim().reattach(None, route(1, *FULL), True, [1], 0.0) is False  # nothing kept: nothing to restore
 
 
 def test_a_route_waits_for_the_clock_then_takes_off(caplog) -> None:

@@ -7,6 +7,8 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
+
 import uav_fleet_planner
 
 PACKAGE = Path(uav_fleet_planner.__file__).parent
@@ -52,6 +54,7 @@ def test_the_import_check_sees_every_way_of_importing_the_emulator() -> None:
                                                            "uav_fleet_planner.backends.mavlink"))
 
 
+@pytest.mark.slow  # a fresh interpreter
 def test_the_backends_and_the_fleet_load_without_the_emulator() -> None:
     code = ("import sys, uav_fleet_planner.backends.mavlink, uav_fleet_planner.backends.session, "
             "uav_fleet_planner.backends.factory, uav_fleet_planner.fleet.description; "

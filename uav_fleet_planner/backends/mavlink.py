@@ -173,10 +173,10 @@ class MavlinkBackend:
 
     def reattach(self, snapshot: dict | None, route: FlightRoute | None, started: bool,
                  read: Sequence[int], now: float) -> bool:
-        """Re-attach to a vehicle that flew on (False) while its proxy was down: the sensors the
-        proxy reported read are collected, whatever the vehicle is found to have done meanwhile;
-        the route is loaded again (adopted as it is when the vehicle flies it, see
-        :meth:`_attach`) and, when it had, the vehicle started."""
+        """Re-attach to the vehicle, which flew on while its proxy was down (so: False). The sensors
+        the proxy reported read stay collected, whatever the vehicle is found to have done
+        meanwhile; the route is loaded again (adopted as it is when the vehicle flies it, see
+        :meth:`_attach`) and, when it had started, the vehicle started."""
         if route is None:
             return False
         with self._lock:
