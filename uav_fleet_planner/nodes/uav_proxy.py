@@ -185,7 +185,6 @@ class UavProxyNode(Node):
         self.get_logger().warning(f"{DEFAULT_SCENARIO_PATH} not found: generating the default scenario")
         return default_scenario(DEFAULT_SEED)
 
-    # -- time ------------------------------------------------------------------------------
     def now_s(self) -> float:
         """The node clock in seconds (sim time when ``use_sim_time``)."""
         return self.get_clock().now().nanoseconds * 1e-9
@@ -240,12 +239,9 @@ class UavProxyNode(Node):
         level = ERROR if status.state in (VehicleState.FAILED, VehicleState.LOST) else WARN if holding else OK
         self.diagnostics.set(level, f"{state}, plan {plan}, battery {status.battery_s:.0f} s"
                              + (", holding after a stall" if holding else ""), battery_s=round(status.battery_s, 1))
-        if not self.backend.link_ok:
-            self.diagnostics.set(ERROR, "link lost", link=self.uav_id)
-        elif status.state == VehicleState.LOST:  # the vehicle's MAVLink link, the node still up
-            self.diagnostics.set(ERROR, f"link lost ({status.detail})", link=self.uav_id)
-        else:
-            self.diagnostics.set(OK, "link up", link=self.uav_id)
+        lost = ("link lost" if not self.backend.link_ok else f"link lost ({status.detail})"
+                if status.state == VehicleState.LOST else "")  # LOST: the vehicle's MAVLink link, the node still up
+        self.diagnostics.set(ERROR if lost else OK, lost or "link up", link=self.uav_id)
 
     def _publish_uploads(self, status: VehicleStatus, now: float) -> int:
         """Publish the hello and upload of each outcome not reported yet; returns how many."""
