@@ -26,6 +26,8 @@
   <exec_depend>python3-numba</exec_depend>
   <exec_depend>python3-pymavlink</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
+  <exec_depend>python3-attrs</exec_depend>
+  <exec_depend>python3-cattrs</exec_depend>
   <exec_depend>pymap3d-pip</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
   <exec_depend>python3-tqdm</exec_depend>

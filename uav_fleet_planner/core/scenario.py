@@ -15,14 +15,18 @@ import re
 from dataclasses import dataclass, field
 from functools import cached_property
 from pathlib import Path
-from typing import Any, Iterable, Sequence
+from typing import Any, Callable, Iterable, Sequence
 
+import attrs
 import numpy as np
 import pymap3d
 import yaml
 
 from .airspace import DEFAULT_MARGIN_M, Airspace, NoFlyCircle, NoFlyPolygon
+from .checks import check_number as _check
+from .checks import check_unique, kind
 from .errors import ConfigError
+from .model_reader import Invalid, ModelReader, joined
 
 #: Weights of the derived priority (sum to 1): data priority, overdue-ness, low energy, buffer fill.
 PRIORITY_WEIGHTS = {"data": 0.4, "overdue": 0.3, "energy": 0.15, "buffer": 0.15}
@@ -40,19 +44,6 @@ UAV_ID_PATTERN = re.compile(r"[A-Za-z](?:_?[A-Za-z0-9])*_?")
 
 class ScenarioError(ConfigError):
     """A scenario that cannot be used; the message names the file and the field."""
-
-
-def _check(name: str, v: float, low: float | None = None, high: float | None = None,
-           strict_low: bool = False) -> None:
-    """Raise ``ValueError("name: ...")`` unless ``v`` is a finite number within the bounds."""
-    if isinstance(v, bool) or not isinstance(v, (int, float)):
-        raise ValueError(f"{name}: expected a number, got {_kind(v)}")
-    if not math.isfinite(v):
-        raise ValueError(f"{name}: not a finite number ({v})")
-    if low is not None and (v <= low if strict_low else v < low):
-        raise ValueError(f"{name}: must be {'>' if strict_low else '>='} {low:g} (got {v:g})")
-    if high is not None and v > high:
-        raise ValueError(f"{name}: must be <= {high:g} (got {v:g})")
 
 
 def _check_coordinate(name: str, v: float) -> None:
@@ -84,7 +75,7 @@ class Sensor:
 
     def __post_init__(self) -> None:
         if isinstance(self.id, bool) or not isinstance(self.id, int) or not 0 <= self.id <= UINT32_MAX:
-            raise ValueError(f"id: must be an integer in [0, {UINT32_MAX}] (uint32), got {_kind(self.id)}")
+            raise ValueError(f"id: must be an integer in [0, {UINT32_MAX}] (uint32), got {kind(self.id)}")
         _check_coordinate("x", self.x)
         _check_coordinate("y", self.y)
         _check("data_priority", self.data_priority, 1.0, 100.0)
@@ -145,7 +136,7 @@ class Uav:
 
     def __post_init__(self) -> None:
         if not isinstance(self.id, str) or not UAV_ID_PATTERN.fullmatch(self.id):
-            raise ValueError(f"id: {_kind(self.id)} is not a valid ROS name (a letter, then letters, digits "
+            raise ValueError(f"id: {kind(self.id)} is not a valid ROS name (a letter, then letters, digits "
                              "and single underscores)")
         _check_coordinate("start_x", self.start_x)
         _check_coordinate("start_y", self.start_y)
@@ -209,7 +200,7 @@ class Scenario:
 
     def __post_init__(self) -> None:
         if not isinstance(self.name, str) or not self.name:
-            raise ValueError(f"name: expected a non-empty string, got {_kind(self.name)}")
+            raise ValueError(f"name: expected a non-empty string, got {kind(self.name)}")
         for key in ("x_min", "x_max", "y_min", "y_max"):
             _check_coordinate(f"bounds.{key}", getattr(self, key))
         if self.x_max <= self.x_min:
@@ -227,8 +218,8 @@ class Scenario:
             self.check_position(f"uavs[{i}].start", u.start_x, u.start_y)
         for i, s in enumerate(self.sensors):
             self.check_position(f"sensors[{i}]", s.x, s.y)
-        _unique("uavs", [u.id for u in self.uavs])
-        _unique("sensors", [s.id for s in self.sensors])
+        check_unique("uavs", [u.id for u in self.uavs])
+        check_unique("sensors", [s.id for s in self.sensors])
         self._check_airspace()
 
     def _check_airspace(self) -> None:
@@ -292,219 +283,189 @@ def _to_local(lat: float, lon: float, origin_lat: float, origin_lon: float, orig
     return float(e), float(n)
 
 
-def _unique(key: str, ids: list) -> None:
-    seen: dict = {}
-    for i, v in enumerate(ids):
-        if v in seen:
-            raise ValueError(f"{key}[{i}].id: duplicate id {v!r} (also {key}[{seen[v]}])")
-        seen[v] = i
-
-
-def _kind(v: Any) -> str:
-    """The type and a short repr of ``v`` (at most about 60 characters) for error messages."""
-    if isinstance(v, (dict, list)):
-        return type(v).__name__
-    text = repr(v)
-    return f"{type(v).__name__} {text if len(text) <= 60 else text[:57] + '...'}"
-
-
 # --------------------------------------------------------------------------- reading
 
-
-_MISSING = object()
 #: Scenario files larger than this are refused before parsing (10,000 sensors take about 2.3 MiB;
 #: parsing 8 MiB, then refusing its sensor count, takes about 10 s).
 MAX_FILE_BYTES = 8 * 2**20
 #: Most sensors a scenario file may hold: the pipeline plans 10,000 within about a minute.
 MAX_SENSORS = 10_000
 
+# The file's layout as typed models, read by a cattrs converter: sensors and the hover model
+# are read as their own classes; the rest has a model of its own shape (``start: {x, y}``,
+# ``bounds: {...}``) that builds the scenario's classes. A field absent or null takes its default.
 
-class _Fields:
-    """One mapping of a scenario file; reads typed fields and names ``source: path.key`` in errors."""
 
-    def __init__(self, data: Any, path: str, source: str):
-        if not isinstance(data, dict):
-            raise ScenarioError(f"{source}: {path or '<top level>'}: expected a mapping, got {_kind(data)}")
-        self.data, self.path, self.source = data, path, source
+@attrs.frozen
+class _Point:
+    x: float
+    y: float
 
-    def name(self, key: str) -> str:
-        return f"{self.path}.{key}" if self.path else key
 
-    def fail(self, key: str, message: str) -> ScenarioError:
-        return ScenarioError(f"{self.source}: {self.name(key)}: {message}")
+@attrs.frozen
+class _Bounds:
+    x_min: float
+    x_max: float
+    y_min: float
+    y_max: float
 
-    def build(self, cls: type, *args: Any, **kwargs: Any) -> Any:
-        """``cls(*args, **kwargs)``, its ValueError ("field: why") prefixed with this mapping's path."""
+
+@attrs.frozen
+class _Origin:
+    lat: float
+    lon: float
+    alt: float = 0.0
+
+    def to_local(self, lat: float, lon: float) -> tuple[float, float]:
+        return _to_local(lat, lon, self.lat, self.lon, self.alt)
+
+
+@attrs.frozen
+class _UavFile:
+    id: str
+    start: _Point
+    speed_mps: float = Uav.speed_mps
+    endurance_s: float = Uav.endurance_s
+    reserve_s: float = Uav.reserve_s
+    t0_s: float = Uav.t0_s
+    altitude_m: float = Uav.altitude_m
+
+
+@attrs.frozen
+class _Vertex:
+    """One ``[x, y]`` (m) or ``[lat, lon]`` (degrees) pair of a polygon."""
+
+    a: float
+    b: float
+
+
+def _latlon(key: str, lat: float, lon: float, to_local: Callable[[float, float], tuple[float, float]]
+            ) -> tuple[float, float]:
+    if not (-90 <= lat <= 90 and -180 <= lon <= 180):
+        raise ValueError(f"{key}: not a latitude, longitude in degrees ({lat:g}, {lon:g})")
+    return to_local(lat, lon)
+
+
+@attrs.frozen
+class _Polygon:
+    """A geofence: ``polygon`` ([[x, y], ...] m) or ``polygon_latlon`` ([[lat, lon], ...] degrees)."""
+
+    polygon: tuple[_Vertex, ...] | None = None
+    polygon_latlon: tuple[_Vertex, ...] | None = None
+
+    def vertices(self, origin: _Origin) -> tuple[tuple[float, float], ...]:
+        """The vertices in local metres (``ValueError`` naming the field when not one list)."""
+        if (self.polygon is None) == (self.polygon_latlon is None):
+            raise Invalid("expected one of polygon ([[x, y], ...] m) or polygon_latlon ([[lat, lon], ...] degrees)")
+        if self.polygon is not None:
+            return tuple((p.a, p.b) for p in self.polygon)
+        return tuple(_latlon(f"polygon_latlon[{i}]", p.a, p.b, origin.to_local)
+                     for i, p in enumerate(self.polygon_latlon))
+
+
+@attrs.frozen
+class _Circle:
+    radius_m: float
+    x: float | None = None
+    y: float | None = None
+    lat: float | None = None
+    lon: float | None = None
+
+    def zone(self, origin: _Origin) -> NoFlyCircle:
+        if (self.x is not None or self.y is not None) == (self.lat is not None or self.lon is not None):
+            raise Invalid("expected x, y (m) or lat, lon (degrees)")
+        for key in ("x", "y") if self.lat is None else ("lat", "lon"):
+            if getattr(self, key) is None:
+                raise ValueError(f"{key}: required field is missing")
+        x, y = (self.x, self.y) if self.lat is None else _latlon("lat", self.lat, self.lon, origin.to_local)
+        return NoFlyCircle(x, y, self.radius_m)
+
+
+@attrs.frozen
+class _Zone(_Polygon):
+    """A no-fly zone: a polygon as for :class:`_Polygon`, or a ``circle``."""
+
+    circle: _Circle | None = None
+
+    def zone(self, origin: _Origin) -> NoFlyPolygon | NoFlyCircle:
+        if self.circle is None:
+            vertices = self.vertices(origin)
+            try:
+                return NoFlyPolygon(vertices)
+            except ValueError as exc:  # "polygon intersects itself": about the zone, not a field
+                raise Invalid(str(exc)) from None
+        if self.polygon is not None or self.polygon_latlon is not None:
+            raise ValueError("circle: a zone is one of polygon, polygon_latlon or circle")
         try:
-            return cls(*args, **kwargs)
+            return self.circle.zone(origin)
         except ValueError as exc:
-            raise ScenarioError(f"{self.source}: {self.name(str(exc))}") from None
+            raise ValueError(joined("circle", exc)) from None
 
-    def get(self, key: str, default: Any) -> Any:
-        if key in self.data and self.data[key] is not None:
-            return self.data[key]
-        if default is _MISSING:
-            raise self.fail(key, "required field is missing")
-        return default
 
-    def number(self, key: str, default: Any = _MISSING) -> float:
-        v = self.get(key, default)
+@attrs.frozen
+class _ScenarioFile:
+    name: str
+    bounds: _Bounds
+    origin: _Origin
+    dock: _Point
+    uavs: tuple[_UavFile, ...]
+    sensors: tuple[Sensor, ...]
+    link_range_m: float = Scenario.link_range_m
+    hover: HoverModel = attrs.Factory(HoverModel)
+    geofence: _Polygon | None = None
+    no_fly: tuple[_Zone, ...] = ()
+    airspace_margin_m: float = DEFAULT_MARGIN_M
+
+    def scenario(self) -> Scenario:
+        """The scenario; ``ValueError`` naming the field path when its parts do not fit."""
+        uavs = []
+        for i, u in enumerate(self.uavs):
+            try:
+                uavs.append(Uav(u.id, u.start.x, u.start.y, u.speed_mps, u.endurance_s, u.reserve_s, u.t0_s,
+                                u.altitude_m))
+            except ValueError as exc:
+                raise ValueError(joined(f"uavs[{i}]", exc)) from None
+        b, o = self.bounds, self.origin
+        return Scenario(self.name, b.x_min, b.x_max, b.y_min, b.y_max, o.lat, o.lon, o.alt, self.dock.x, self.dock.y,
+                        tuple(uavs), self.sensors, self.hover, self.link_range_m, self.airspace())
+
+    def airspace(self) -> Airspace:
+        """The ``geofence``, ``no_fly`` and ``airspace_margin_m`` fields, lat/lon made local metres."""
         try:
-            _check(key, v)
+            fence = None if self.geofence is None else self.geofence.vertices(self.origin)
         except ValueError as exc:
-            raise ScenarioError(f"{self.source}: {self.name(str(exc))}") from None
-        return float(v)
+            raise ValueError(joined("geofence", exc)) from None
+        zones = []
+        for i, z in enumerate(self.no_fly):
+            try:
+                zones.append(z.zone(self.origin))
+            except ValueError as exc:
+                raise ValueError(joined(f"no_fly[{i}]", exc)) from None
+        if self.airspace_margin_m < 0:
+            raise ValueError(f"airspace_margin_m: must be >= 0 (got {self.airspace_margin_m:g})")
+        return Airspace(fence, tuple(zones), self.airspace_margin_m)
 
-    def integer(self, key: str) -> int:
-        v = self.get(key, _MISSING)
-        if isinstance(v, bool) or not isinstance(v, int):
-            raise self.fail(key, f"expected an integer, got {_kind(v)}")
-        return int(v)
 
-    def string(self, key: str) -> str:
-        v = self.get(key, _MISSING)
-        if not isinstance(v, str) or not v:
-            raise self.fail(key, f"expected a non-empty string, got {_kind(v)}")
-        return v
+def _vertex(v: Any, _: type) -> _Vertex:
+    if not (isinstance(v, list) and len(v) == 2 and all(
+            isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x) for x in v)):
+        raise Invalid(f"expected two finite numbers, got {kind(v)}")
+    return _Vertex(float(v[0]), float(v[1]))
 
-    def boolean(self, key: str, default: bool) -> bool:
-        v = self.get(key, default)
-        if not isinstance(v, bool):
-            raise self.fail(key, f"expected true or false, got {_kind(v)}")
-        return v
 
-    def sub(self, key: str) -> "_Fields":
-        return _Fields(self.get(key, _MISSING), self.name(key), self.source)
-
-    def items(self, key: str) -> list["_Fields"]:
-        v = self.get(key, _MISSING)
-        if not isinstance(v, list):
-            raise self.fail(key, f"expected a list, got {_kind(v)}")
-        return [_Fields(item, f"{self.name(key)}[{i}]", self.source) for i, item in enumerate(v)]
-
-    def only(self, *keys: str) -> None:
-        for key in self.data:
-            if key not in keys:
-                raise self.fail(str(key)[:60], f"unknown field (expected one of: {', '.join(keys)})")
+_READER = ModelReader(
+    (_ScenarioFile, _Point, _Bounds, _Origin, _UavFile, _Polygon, _Zone, _Circle, Sensor, HoverModel),
+    hooks={_Vertex: _vertex}, limits={Sensor: MAX_SENSORS})
 
 
 def scenario_from_dict(d: Any, source: str = "<dict>") -> Scenario:
-    """Validate the mapping ``d`` (the parsed YAML) and build a :class:`Scenario`."""
-    top = _Fields(d, "", source)
-    top.only("name", "bounds", "origin", "dock", "link_range_m", "hover", "uavs", "sensors",
-             "geofence", "no_fly", "airspace_margin_m")
-    b = top.sub("bounds")
-    b.only("x_min", "x_max", "y_min", "y_max")
-    o = top.sub("origin")
-    o.only("lat", "lon", "alt")
-    dock = top.sub("dock")
-    dock.only("x", "y")
-    h = _Fields(top.get("hover", {}), "hover", source)
-    h.only("link_rate_Bps", "hello_s", "hold_step_s")
-    hover = h.build(HoverModel, h.number("link_rate_Bps", HoverModel.link_rate_Bps),
-                    h.number("hello_s", HoverModel.hello_s), h.number("hold_step_s", HoverModel.hold_step_s))
+    """Validate the mapping ``d`` (the parsed YAML) and build a :class:`Scenario`.
 
-    uavs = []
-    for u in top.items("uavs"):
-        u.only("id", "start", "speed_mps", "endurance_s", "reserve_s", "t0_s", "altitude_m")
-        start = u.sub("start")
-        start.only("x", "y")
-        uavs.append(u.build(
-            Uav, u.string("id"), start.number("x"), start.number("y"),
-            speed_mps=u.number("speed_mps", Uav.speed_mps), endurance_s=u.number("endurance_s", Uav.endurance_s),
-            reserve_s=u.number("reserve_s", Uav.reserve_s), t0_s=u.number("t0_s", Uav.t0_s),
-            altitude_m=u.number("altitude_m", Uav.altitude_m)))
-
-    sensor_items = top.items("sensors")
-    if len(sensor_items) > MAX_SENSORS:
-        raise top.fail("sensors", f"{len(sensor_items)} sensors, more than the limit of {MAX_SENSORS}")
-    sensors = []
-    for s in sensor_items:
-        s.only("id", "x", "y", "data_priority", "read_cycle_s", "residual_energy", "last_read_s",
-               "buffer_bytes", "buffer_fill", "alive", "priority", "data_rate_Bps", "energy_drain_per_h", "max_age_s")
-        sensors.append(s.build(
-            Sensor, s.integer("id"), s.number("x"), s.number("y"),
-            data_priority=s.number("data_priority", Sensor.data_priority),
-            read_cycle_s=s.number("read_cycle_s", Sensor.read_cycle_s),
-            residual_energy=s.number("residual_energy", Sensor.residual_energy),
-            last_read_s=s.number("last_read_s", Sensor.last_read_s),
-            buffer_bytes=s.number("buffer_bytes", Sensor.buffer_bytes),
-            buffer_fill=s.number("buffer_fill", Sensor.buffer_fill),
-            alive=s.boolean("alive", Sensor.alive),
-            priority=s.number("priority", None) if s.data.get("priority") is not None else None,
-            data_rate_Bps=s.number("data_rate_Bps", None) if s.data.get("data_rate_Bps") is not None else None,
-            energy_drain_per_h=(s.number("energy_drain_per_h", None)
-                                if s.data.get("energy_drain_per_h") is not None else None),
-            max_age_s=s.number("max_age_s", None) if s.data.get("max_age_s") is not None else None,
-        ))
-
-    return top.build(
-        Scenario, name=top.string("name"), x_min=b.number("x_min"), x_max=b.number("x_max"),
-        y_min=b.number("y_min"), y_max=b.number("y_max"), origin_lat=o.number("lat"), origin_lon=o.number("lon"),
-        origin_alt=o.number("alt", 0.0), dock_x=dock.number("x"), dock_y=dock.number("y"), uavs=tuple(uavs),
-        sensors=tuple(sensors), hover=hover, link_range_m=top.number("link_range_m", Scenario.link_range_m),
-        airspace=_airspace(top, o),
-    )
-
-
-def _airspace(top: _Fields, origin: _Fields) -> Airspace:
-    """The ``geofence``, ``no_fly`` and ``airspace_margin_m`` fields, lat/lon made local metres."""
-    def local(lat: float, lon: float) -> tuple[float, float]:
-        return _to_local(lat, lon, origin.number("lat"), origin.number("lon"), origin.number("alt", 0.0))
-
-    def polygon(f: _Fields) -> tuple:
-        """The ``polygon`` ([[x, y], ...] m) or ``polygon_latlon`` ([[lat, lon], ...] degrees) of ``f``."""
-        if ("polygon" in f.data) == ("polygon_latlon" in f.data):
-            raise ScenarioError(f"{f.source}: {f.path}: expected one of polygon ([[x, y], ...] m) or "
-                                "polygon_latlon ([[lat, lon], ...] degrees)")
-        key = "polygon" if "polygon" in f.data else "polygon_latlon"
-        points = f.get(key, _MISSING)
-        if not isinstance(points, list):
-            raise f.fail(key, f"expected a list of [x, y] pairs, got {_kind(points)}")
-        for i, p in enumerate(points):
-            if not (isinstance(p, list) and len(p) == 2 and all(
-                    isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) for v in p)):
-                raise f.fail(f"{key}[{i}]", f"expected two finite numbers, got {_kind(p)}")
-        if key == "polygon_latlon":
-            for i, (lat, lon) in enumerate(points):
-                if not (-90 <= lat <= 90 and -180 <= lon <= 180):
-                    raise f.fail(f"{key}[{i}]", f"not a latitude, longitude in degrees ({lat:g}, {lon:g})")
-            points = [local(lat, lon) for lat, lon in points]
-        return tuple((float(x), float(y)) for x, y in points)
-
-    def zone(f: _Fields) -> NoFlyPolygon | NoFlyCircle:
-        f.only("polygon", "polygon_latlon", "circle")
-        if "circle" in f.data:
-            if len(f.data) > 1:
-                raise f.fail("circle", "a zone is one of polygon, polygon_latlon or circle")
-            c = f.sub("circle")
-            c.only("x", "y", "lat", "lon", "radius_m")
-            if ("x" in c.data or "y" in c.data) == ("lat" in c.data or "lon" in c.data):
-                raise ScenarioError(f"{c.source}: {c.path}: expected x, y (m) or lat, lon (degrees)")
-            if "lat" in c.data:
-                lat, lon = c.number("lat"), c.number("lon")
-                if not (-90 <= lat <= 90 and -180 <= lon <= 180):
-                    raise c.fail("lat", f"not a latitude, longitude in degrees ({lat:g}, {lon:g})")
-                x, y = local(lat, lon)
-            else:
-                x, y = c.number("x"), c.number("y")
-            return c.build(NoFlyCircle, x, y, c.number("radius_m"))
-        vertices = polygon(f)
-        try:
-            return NoFlyPolygon(vertices)
-        except ValueError as exc:
-            raise ScenarioError(f"{f.source}: {f.path}: {exc}") from None
-
-    fence = None
-    if top.data.get("geofence") is not None:
-        g = top.sub("geofence")
-        g.only("polygon", "polygon_latlon")
-        fence = polygon(g)
-    zones = [zone(z) for z in top.items("no_fly")] if top.data.get("no_fly") is not None else []
-    margin = top.number("airspace_margin_m", DEFAULT_MARGIN_M)
-    if margin < 0:
-        raise top.fail("airspace_margin_m", f"must be >= 0 (got {margin:g})")
-    return top.build(Airspace, fence, tuple(zones), margin)
+    Raises :class:`ScenarioError` ``"source: field.path: why"`` for the first bad field."""
+    try:
+        return _READER.read(d, _ScenarioFile).scenario()
+    except ValueError as exc:
+        raise ScenarioError(f"{source}: {exc}") from None
 
 
 class _Loader(getattr(yaml, "CSafeLoader", yaml.SafeLoader)):  # libyaml's parser when there is one
