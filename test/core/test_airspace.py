@@ -296,13 +296,16 @@ def test_check_plan_finds_a_leg_through_a_zone():
     sc = random_scenario(3, zones=12)
     plan = plan_mission(sc, QUICK)
     u = next(u for u in plan.uavs if any(s.turn_point for s in u.stops))
-    u.stops = [s for s in u.stops if not s.turn_point]  # straight through the zones
-    errors = check_plan(sc, plan)
+
+    def flying(stops):  # the plan with u's stops replaced (the plan classes are frozen)
+        return replace(plan, uavs=[replace(x, stops=stops) if x is u else x for x in plan.uavs])
+
+    straight = [s for s in u.stops if not s.turn_point]  # straight through the zones
+    errors = check_plan(sc, flying(straight))
     assert any(e.startswith(f"{u.uav_id}: leg ") and "crosses no_fly[" in e for e in errors), errors
     fenced = replace(sc, airspace=replace(sc.airspace, no_fly=()))
-    far = replace(u.stops[0], x=sc.x_max, y=sc.y_max)  # the fence cuts that corner off
-    u.stops = [far]
-    assert any("leaves the geofence" in e for e in check_plan(fenced, plan))
+    far = replace(straight[0], x=sc.x_max, y=sc.y_max)  # the fence cuts that corner off
+    assert any("leaves the geofence" in e for e in check_plan(fenced, flying([far])))
 
 
 def test_replan_with_zones_keeps_clear():

@@ -3,6 +3,7 @@
 import csv
 import io
 import math
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -65,7 +66,7 @@ def test_metrics_match_the_plan_and_cost(case):
 
 def test_time_violation_counts_seconds_over_budget(case):
     sc, plan, problem, routes = case
-    plan.uavs[0].budget_s = 200.0
+    plan = replace(plan, uavs=[replace(plan.uavs[0], budget_s=200.0), *plan.uavs[1:]])
     m = compute_metrics(sc, plan, problem, routes)
     assert m.uavs[0].time_violation_s == pytest.approx(m.uavs[0].operation_duration_s - 200.0)
     assert m.uavs[0].time_difference_s == pytest.approx(-m.uavs[0].time_violation_s)  # one definition
@@ -73,7 +74,7 @@ def test_time_violation_counts_seconds_over_budget(case):
 
 def test_tables(case):
     sc, plan, problem, routes = case
-    plan.metrics = compute_metrics(sc, plan, problem, routes).to_dict()
+    plan = replace(plan, metrics=compute_metrics(sc, plan, problem, routes).to_dict())
     text = table1(plan, PAPER_TABLE1["collaborative"], labels=["ours", "paper"])
     assert "Visited sensors" in text and "5/6" in text and "126/128" in text
     assert "+210.0" in text  # the paper's total time difference

@@ -66,9 +66,21 @@ def test_json_round_trip(plan):
 
 
 def _errors(sc, plan, edit):
+    """check_plan of ``plan`` edited in place (a copy), or of the plan ``edit`` returns."""
     p = copy.deepcopy(plan)
-    edit(p)
-    return check_plan(sc, p)
+    edited = edit(p)
+    return check_plan(sc, edited if isinstance(edited, Plan) else p)
+
+
+def _edit_uav(p, k, **changes):
+    """``p`` with UAV ``k``'s fields changed (the plan classes are frozen)."""
+    return replace(p, uavs=[replace(u, **changes) if i == k else u for i, u in enumerate(p.uavs)])
+
+
+def _edit_stop(p, k, n, **changes):
+    """``p`` with stop ``n`` of UAV ``k`` changed."""
+    stops = p.uavs[k].stops
+    return _edit_uav(p, k, stops=[replace(s, **changes) if i == n else s for i, s in enumerate(stops)])
 
 
 @pytest.mark.parametrize("edit, expected", [
@@ -78,13 +90,13 @@ def _errors(sc, plan, edit):
     (lambda p: p.uavs[1].stops[0].sensor_ids.append(1), "sensor 1: on uav_2 and on uav_1"),
     (lambda p: p.uavs[1].stops[0].sensor_ids.append(7), "sensor 7: dead but visited by uav_2"),
     (lambda p: p.abandoned.update({99: "x"}), "sensor 99: not in scenario 'tiny'"),
-    (lambda p: setattr(p.uavs[0].stops[1], "arrival_s", 10.0), "uav_1: stop 1 arrives at 10.000"),
-    (lambda p: setattr(p.uavs[0].stops[0], "departure_s", p.uavs[0].stops[0].arrival_s + 1),
+    (lambda p: _edit_stop(p, 0, 1, arrival_s=10.0), "uav_1: stop 1 arrives at 10.000"),
+    (lambda p: _edit_stop(p, 0, 0, departure_s=p.uavs[0].stops[0].arrival_s + 1),
      "uav_1: stop 0 hovers 1.000 s, needs 14.000 s"),
-    (lambda p: setattr(p.uavs[0].stops[0], "x", 200.0), "uav_1: stop 0 arrives"),
-    (lambda p: setattr(p.uavs[0], "budget_s", 100.0), "uav_1: duration"),
-    (lambda p: setattr(p.uavs[0], "budget_s", 9000.0), "uav_1: budget 9000.000 s exceeds T_max - reserve"),
-    (lambda p: setattr(p.uavs[1], "alive", False), "uav_2: dead UAV has stops"),
+    (lambda p: _edit_stop(p, 0, 0, x=200.0), "uav_1: stop 0 arrives"),
+    (lambda p: _edit_uav(p, 0, budget_s=100.0), "uav_1: duration"),
+    (lambda p: _edit_uav(p, 0, budget_s=9000.0), "uav_1: budget 9000.000 s exceeds T_max - reserve"),
+    (lambda p: _edit_uav(p, 1, alive=False), "uav_2: dead UAV has stops"),
 ])
 def test_check_plan_finds_each_fault(sc, plan, edit, expected):
     assert any(e.startswith(expected) for e in _errors(sc, plan, edit)), _errors(sc, plan, edit)
@@ -112,7 +124,8 @@ def test_a_uav_plan_rebuilt_from_its_route_figures_is_the_same(sc, plan):
         uav = sc.uav(u.uav_id)
         back = uav_plan_from_route(uav, u.stops, (u.start_x, u.start_y), (u.dock_x, u.dock_y), u.duration_s,
                                    u.distance_m, u.budget_s - u.duration_s - 7.0)
-        assert back == replace(u, takeoff_s=pytest.approx(u.takeoff_s), budget_s=pytest.approx(u.budget_s - 7.0))
+        assert back.takeoff_s == pytest.approx(u.takeoff_s) and back.budget_s == pytest.approx(u.budget_s - 7.0)
+        assert replace(back, takeoff_s=u.takeoff_s, budget_s=u.budget_s) == u  # and every other field equal
         assert uav_plan_from_route(uav, u.stops, (u.start_x, u.start_y), (u.dock_x, u.dock_y), u.duration_s,
                                    u.distance_m, None).budget_s == uav.budget_s
 

@@ -45,12 +45,20 @@ def check_type(name: str, v: Any, cls: type | tuple[type, ...]) -> None:
         raise ValueError(f"{name}: expected {names}, got {kind(v)}")
 
 
-def check_items(name: str, items: Any, cls: type | tuple[type, ...], container: type = list) -> None:
-    """Raise ``ValueError("name[3]: expected cls, ...")`` unless ``items`` is a ``container``
+def check_items(name: str, items: Any, cls: type | tuple[type, ...]) -> None:
+    """Raise ``ValueError("name[3]: expected cls, ...")`` unless ``items`` is a list (or tuple)
     whose every item is a ``cls``."""
-    check_type(name, items, container)
+    check_type(name, items, (list, tuple))
     for i, v in enumerate(items):
         check_type(f"{name}[{i}]", v, cls)
+
+
+def check_ids(name: str, ids: Any, high: int | None = None) -> None:
+    """Raise ``ValueError("name[3]: ...")`` unless ``ids`` is a list (or tuple) of integers in
+    ``[0, high]``."""
+    check_type(name, ids, (list, tuple))
+    for i, v in enumerate(ids):
+        check_integer(f"{name}[{i}]", v, 0, high)
 
 
 def check_unique(name: str, ids: Iterable[Any]) -> None:

@@ -17,8 +17,9 @@ import math
 from dataclasses import asdict, dataclass
 from typing import Sequence, Union
 
+from .checks import check_integer, check_items, check_number, check_unique
 from .search.cost import vehicle_costs
-from .plan import Plan
+from .plan import Plan, UavPlan
 from .problem import Problem, Routes
 from .scenario import Scenario
 
@@ -37,14 +38,23 @@ class UavMetrics:
     collected_priority: float = 0.0  # summed rho of the sensors this UAV reads
 
 
-@dataclass
+@dataclass(frozen=True)
 class Metrics:
-    """Table 1 for a fleet, plus the collected priority."""
+    """Table 1 for a fleet, plus the collected priority (NaN: not known, as in the paper's table).
+
+    Raises ValueError (``"field: why"``) when a field is of the wrong type or out of its range."""
 
     uavs: list[UavMetrics]
     n_sensors: int  # alive sensors still to collect when the plan starts
     collected_priority: float
     total_priority: float
+
+    def __post_init__(self) -> None:
+        check_items("uavs", self.uavs, UavMetrics)
+        check_unique("uavs", [u.uav_id for u in self.uavs])
+        check_integer("n_sensors", self.n_sensors)
+        check_number("collected_priority", self.collected_priority, 0.0, finite=False)
+        check_number("total_priority", self.total_priority, 0.0, finite=False)
 
     def total(self, name: str) -> float:
         """Sum of index ``name`` (a :class:`UavMetrics` field) over the UAVs."""
@@ -72,15 +82,22 @@ class Metrics:
 
 def compute_metrics(scenario: Scenario, plan: Plan, problem: Problem, routes: Routes) -> Metrics:
     """Table 1 of ``plan``; ``problem``/``routes`` are the search's, one vehicle per alive UAV in order."""
-    alive = [u for u in plan.uavs if u.alive]
+    return route_metrics(scenario, plan.uavs, plan.mode, plan.collected, problem, routes)
+
+
+def route_metrics(scenario: Scenario, uavs: Sequence[UavPlan], mode: str, collected: Sequence[int],
+                  problem: Problem, routes: Routes) -> Metrics:
+    """Table 1 of the routes ``uavs`` flown in ``mode`` after ``collected`` were read (the parts of a
+    plan, before it is built); ``problem``/``routes`` as for :func:`compute_metrics`."""
+    alive = [u for u in uavs if u.alive]
     if len(alive) != problem.q or len(routes) != problem.q:
         raise ValueError(f"{len(alive)} alive UAVs, {problem.q} vehicles and {len(routes)} routes differ")
-    costs = iter(vehicle_costs(problem, routes, plan.mode)) if routes else iter(())
-    done = set(plan.collected)
+    costs = iter(vehicle_costs(problem, routes, mode)) if routes else iter(())
+    done = set(collected)
     todo = [s for s in scenario.sensors if s.alive and s.id not in done]
     rho = {s.id: s.rho for s in todo}
     rows = []
-    for u in plan.uavs:
+    for u in uavs:
         duration = u.duration_s
         rows.append(UavMetrics(
             uav_id=u.uav_id,
@@ -92,7 +109,7 @@ def compute_metrics(scenario: Scenario, plan: Plan, problem: Problem, routes: Ro
             time_violation_s=max(0.0, duration - u.budget_s) if u.alive else 0.0,
             collected_priority=float(sum(rho.get(i, 0.0) for i in u.sensor_ids)),
         ))
-    visited = set(plan.visited_sensors)
+    visited = {i for u in uavs for i in u.sensor_ids}
     return Metrics(rows, len(todo), float(sum(s.rho for s in todo if s.id in visited)),
                    float(sum(s.rho for s in todo)))
 

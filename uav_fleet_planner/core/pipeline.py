@@ -24,7 +24,7 @@ import numpy as np
 
 from .collection_points import CollectionPoint, collection_points
 from .grouping import assign_groups, priority_kmeans
-from .metrics import compute_metrics
+from .metrics import route_metrics
 from .plan import SENSOR_DEAD, TURN_POINT_CP_ID, Plan, Stop, UavPlan
 from .problem import Problem, Routes
 from .scenario import Scenario, Uav
@@ -228,21 +228,22 @@ def make_plan(scenario: Scenario, settings: PlannerSettings, plan_id: int, cps: 
         landing = float(problem.fixed_time[k] - takeoff_s[k])
         t = start_time_s + float(takeoff_s[k])
         pos = tuple(problem.start_xy[k])
-        stops: list[Stop] = []
+        visits: list[tuple[int, list[int], float, float, float, float]] = []  # a Stop's fields but lat, lon
         prev = n + k
         for i in [*route, n + q + k] if len(route) else []:  # an empty route is not flown
             for turn in problem.via(prev, i):
                 t += math.dist(pos, turn) / float(problem.speed[k])
-                stops.append(Stop(TURN_POINT_CP_ID, [], turn[0], turn[1], 0.0, 0.0, t, t))
+                visits.append((TURN_POINT_CP_ID, [], turn[0], turn[1], t, t))
                 pos = turn
             if i < n:
                 cp = cps[i]
                 t += math.dist(pos, (cp.x, cp.y)) / float(problem.speed[k])
-                stops.append(Stop(cp.id, list(cp.sensor_ids), cp.x, cp.y, 0.0, 0.0, t, t + cp.hover_s))
+                visits.append((cp.id, list(cp.sensor_ids), cp.x, cp.y, t, t + cp.hover_s))
                 t, pos = t + cp.hover_s, (cp.x, cp.y)
             prev = i
-        for s, (lat, lon) in zip(stops, scenario.to_geodetic_many([(s.x, s.y) for s in stops])):
-            s.lat, s.lon = lat, lon
+        latlon = scenario.to_geodetic_many([(x, y) for _, _, x, y, _, _ in visits])
+        stops = [Stop(cp_id, ids, x, y, lat, lon, arrival, departure)
+                 for (cp_id, ids, x, y, arrival, departure), (lat, lon) in zip(visits, latlon)]
         uav_plans.append(UavPlan(uav_id, stops, float(problem.start_xy[k, 0]), float(problem.start_xy[k, 1]),
                                  scenario.dock_x, scenario.dock_y, float(problem.speed[k]), float(takeoff_s[k]),
                                  landing, float(problem.budget[k])))
@@ -250,16 +251,16 @@ def make_plan(scenario: Scenario, settings: PlannerSettings, plan_id: int, cps: 
         uav = scenario.uav(uav_id)
         uav_plans.append(UavPlan(uav_id, [], uav.start_x, uav.start_y, scenario.dock_x, scenario.dock_y,
                                  uav.speed_mps, 0.0, 0.0, 0.0, alive=False))
-    plan = Plan(plan_id=plan_id, scenario_name=scenario.name, mode=str(settings.search.mode), algorithm=str(settings.search.algorithm),
+    mode = str(settings.search.mode)
+    return Plan(plan_id=plan_id, scenario_name=scenario.name, mode=mode, algorithm=str(settings.search.algorithm),
                 seed=settings.search.seed, settings=asdict(settings), uavs=uav_plans,
                 abandoned=dict(sorted({**(excluded or {}), **abandoned_sensors(
                     scenario, cps, problem, routes, groups, settings.search.mode, collected,
                     unplanned=note == EMPTY_PLAN_NOTE)}.items())),
+                metrics=route_metrics(scenario, uav_plans, mode, collected, problem, routes).to_dict(),
                 history=[asdict(h) for h in history], collected=sorted(collected), start_time_s=start_time_s,
                 groups={u: sorted(i for n in g for i in cps[n].sensor_ids) for u, g in zip(uav_ids, groups)},
                 note=note)
-    plan.metrics = compute_metrics(scenario, plan, problem, routes).to_dict()
-    return plan
 
 
 def abandoned_sensors(scenario: Scenario, cps: Sequence[CollectionPoint], problem: Problem, routes: Routes,

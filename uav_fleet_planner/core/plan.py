@@ -34,7 +34,8 @@ from dataclasses import asdict, dataclass, field
 import numpy as np
 import shapely
 
-from .scenario import Scenario, Uav
+from .checks import check_ids, check_integer, check_items, check_number, check_type, check_unique
+from .scenario import UINT32_MAX, Scenario, Uav
 
 #: Slack (s, m) allowed when checking a plan's timing.
 TIME_TOLERANCE = 1e-6
@@ -47,9 +48,11 @@ TURN_POINT_CP_ID = 2**32 - 1
 SENSOR_DEAD = "sensor dead"
 
 
-@dataclass
+@dataclass(frozen=True)
 class Stop:
-    """Hover at ``(x, y)`` from ``arrival_s`` to ``departure_s`` and read ``sensor_ids``."""
+    """Hover at ``(x, y)`` from ``arrival_s`` to ``departure_s`` and read ``sensor_ids``.
+
+    Raises ValueError (``"field: why"``) when a field is out of its range."""
 
     cp_id: int
     sensor_ids: list[int]
@@ -60,15 +63,30 @@ class Stop:
     arrival_s: float
     departure_s: float
 
+    def __post_init__(self) -> None:
+        check_integer("cp_id", self.cp_id, 0, UINT32_MAX)
+        check_ids("sensor_ids", self.sensor_ids, UINT32_MAX)
+        if self.turn_point and self.sensor_ids:
+            raise ValueError("sensor_ids: a turn point reads no sensors")
+        check_number("x", self.x)
+        check_number("y", self.y)
+        check_number("lat", self.lat, -90.0, 90.0)
+        check_number("lon", self.lon, -180.0, 180.0)
+        check_number("arrival_s", self.arrival_s)
+        check_number("departure_s", self.departure_s, self.arrival_s)
+
     @property
     def turn_point(self) -> bool:
         """A pass-through point of a detour (no sensors, no hover), not a collection point."""
         return self.cp_id == TURN_POINT_CP_ID
 
 
-@dataclass
+@dataclass(frozen=True)
 class UavPlan:
-    """The route of one UAV; a UAV with ``alive=False`` has no stops."""
+    """The route of one UAV; a UAV with ``alive=False`` has no stops (:func:`check_plan` says
+    when it has).
+
+    Raises ValueError (``"field: why"``) when a field is out of its range."""
 
     uav_id: str
     stops: list[Stop]
@@ -81,6 +99,16 @@ class UavPlan:
     landing_s: float
     budget_s: float
     alive: bool = True
+
+    def __post_init__(self) -> None:
+        check_type("uav_id", self.uav_id, str)
+        check_items("stops", self.stops, Stop)
+        for key in ("start_x", "start_y", "dock_x", "dock_y"):
+            check_number(key, getattr(self, key))
+        check_number("speed_mps", self.speed_mps, 0.0, strict_low=True)
+        for key in ("takeoff_s", "landing_s", "budget_s"):
+            check_number(key, getattr(self, key), 0.0)
+        check_type("alive", self.alive, bool)
 
     @property
     def distance_m(self) -> float:
@@ -102,9 +130,12 @@ class UavPlan:
         return [i for s in self.stops for i in s.sensor_ids]
 
 
-@dataclass
+@dataclass(frozen=True)
 class Plan:
-    """The fleet's plan; every alive sensor is on some stop, in ``abandoned`` or in ``collected``."""
+    """The fleet's plan; every alive sensor is on some stop, in ``abandoned`` or in ``collected``
+    (:func:`check_plan` checks it against its scenario).
+
+    Raises ValueError (``"field: why"``) when a field is of the wrong type or out of its range."""
 
     plan_id: int
     scenario_name: str
@@ -120,6 +151,22 @@ class Plan:
     start_time_s: float = 0.0
     groups: dict[str, list[int]] = field(default_factory=dict)  # uav id -> sensor ids of its SN-group
     note: str = ""  # why the plan is less than a search result, e.g. the time limit ran out first
+
+    def __post_init__(self) -> None:
+        check_integer("plan_id", self.plan_id, 0, UINT32_MAX)
+        for key in ("scenario_name", "mode", "algorithm", "note"):
+            check_type(key, getattr(self, key), str)
+        check_integer("seed", self.seed)
+        for key in ("settings", "abandoned", "metrics", "groups"):
+            check_type(key, getattr(self, key), dict)
+        check_items("uavs", self.uavs, UavPlan)
+        check_unique("uavs", [u.uav_id for u in self.uavs])
+        for i, reason in self.abandoned.items():
+            check_integer("abandoned", i, 0, UINT32_MAX)
+            check_type(f"abandoned[{i}]", reason, str)
+        check_items("history", self.history, dict)
+        check_ids("collected", self.collected, UINT32_MAX)
+        check_number("start_time_s", self.start_time_s)
 
     def uav(self, uav_id: str) -> UavPlan:
         """The plan of UAV ``uav_id`` (KeyError if none)."""

@@ -19,13 +19,16 @@ import numpy as np
 from .collection_points import CollectionPoint, collection_points
 from .pipeline import (AIRSPACE_SHARE, CP_SHARE, PlannerSettings, groups_deadline, make_plan, permitted_points,
                        problem_within, search_within, sn_groups)
+from .checks import check_ids, check_items, check_number, check_type, check_unique
 from .plan import Plan
-from .scenario import Scenario, ScenarioError, Sensor
+from .scenario import UINT32_MAX, Scenario, ScenarioError, Sensor
 
 
-@dataclass
+@dataclass(frozen=True)
 class UavState:
-    """One UAV now: position (local ENU m), battery left (s), alive, in the air or on the ground."""
+    """One UAV now: position (local ENU m), battery left (s), alive, in the air or on the ground.
+
+    Raises ValueError (``"field: why"``) when a field is of the wrong type or out of its range."""
 
     uav_id: str
     x: float
@@ -33,6 +36,14 @@ class UavState:
     battery_s: float
     alive: bool = True
     airborne: bool = True
+
+    def __post_init__(self) -> None:
+        check_type("uav_id", self.uav_id, str)
+        check_number("x", self.x)
+        check_number("y", self.y)
+        check_number("battery_s", self.battery_s, 0.0)
+        check_type("alive", self.alive, bool)
+        check_type("airborne", self.airborne, bool)
 
 
 def battery_to_plan_with(battery_s: float, status_age_s: float, margin_s: float, airborne: bool) -> float:
@@ -43,15 +54,26 @@ def battery_to_plan_with(battery_s: float, status_age_s: float, margin_s: float,
     return max(0.0, battery_s - held_back)
 
 
-@dataclass
+@dataclass(frozen=True)
 class FleetState:
-    """The fleet and the network at mission time ``time_s``; UAVs not listed count as dead."""
+    """The fleet and the network at mission time ``time_s``; UAVs not listed count as dead.
+
+    Raises ValueError (``"field: why"``) when a field is of the wrong type or out of its range, or
+    a UAV is listed twice (the sensors' ids and positions are the Scenario's to check)."""
 
     uavs: list[UavState]
     collected: list[int] = field(default_factory=list)  # sensor ids already read
     added: list[Sensor] = field(default_factory=list)  # sensors that joined the network
     died: list[int] = field(default_factory=list)  # sensor ids whose battery died
     time_s: float = 0.0
+
+    def __post_init__(self) -> None:
+        check_items("uavs", self.uavs, UavState)
+        check_unique("uavs", [u.uav_id for u in self.uavs])
+        check_ids("collected", self.collected, UINT32_MAX)
+        check_items("added", self.added, Sensor)
+        check_ids("died", self.died, UINT32_MAX)
+        check_number("time_s", self.time_s, 0.0)
 
 
 def updated_scenario(scenario: Scenario, state: FleetState) -> Scenario:

@@ -200,11 +200,11 @@ def plan_sortie(method: Method, inputs: SortieInputs, index: int, plan_id: int |
     plan = make_plan(sortie, PlannerSettings(search), index if plan_id is None else plan_id, timed, problem, kept,
                      groups, uav_ids=[u.id for u in sortie.uavs], takeoff_s=[u.t0_s / 2 for u in sortie.uavs],
                      history=history, start_time_s=inputs.launch_s)
-    plan.abandoned.update({i: HOVER_SHORT for i in cut})
+    abandoned = {**plan.abandoned, **{i: HOVER_SHORT for i in cut}}
     if method is Method.LOOKAHEAD:  # left out because nothing is at risk, not for want of battery
-        plan.abandoned.update({i: CAN_WAIT for c in cps if c.priority == 0 for i in c.sensor_ids
-                               if i in plan.abandoned and i not in cut and sortie.sensor(i).alive})
-    return plan, reads
+        abandoned.update({i: CAN_WAIT for c in cps if c.priority == 0 for i in c.sensor_ids
+                          if i in abandoned and i not in cut and sortie.sensor(i).alive})
+    return replace(plan, abandoned=abandoned), reads
 
 
 def _oldest_first(inputs: SortieInputs) -> list[int]:
