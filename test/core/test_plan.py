@@ -2,12 +2,14 @@
 
 import copy
 import math
-from dataclasses import replace
+from dataclasses import FrozenInstanceError, replace
 from pathlib import Path
 
 import pytest
 
+from uav_fleet_planner.core.metrics import Metrics
 from uav_fleet_planner.core.plan import (
+    TURN_POINT_CP_ID,
     Plan,
     Stop,
     UavPlan,
@@ -17,6 +19,7 @@ from uav_fleet_planner.core.plan import (
     start_time_of,
     uav_plan_from_route,
 )
+from uav_fleet_planner.core.replan import FleetState, UavState
 from uav_fleet_planner.core.scenario import load_scenario
 
 FIXTURES = Path(__file__).parent / "fixtures"
@@ -141,3 +144,97 @@ def test_the_start_time_is_the_first_route_s_first_arrival_less_take_off_and_fir
     assert start_time_of(plan.uavs) == pytest.approx(0.0)
     assert start_time_of(later) == pytest.approx(30.0)
     assert start_time_of([replace(u, stops=[]) for u in plan.uavs]) is None
+
+
+# --------------------------------------------------------------------------- construction checks
+
+_STOP = dict(cp_id=1, sensor_ids=[1, 2], x=100.0, y=100.0, lat=-37.8, lon=145.3, arrival_s=10.0, departure_s=24.0)
+_UAV = dict(uav_id="uav_1", stops=[], start_x=0.0, start_y=0.0, dock_x=500.0, dock_y=500.0, speed_mps=10.0,
+            takeoff_s=10.0, landing_s=10.0, budget_s=540.0)
+
+
+def _uav_plan(**changes):
+    return UavPlan(**{**_UAV, **changes})
+
+
+def _plan(**changes):
+    return Plan(**{**dict(plan_id=0, scenario_name="tiny", mode="collaborative", algorithm="memetic", seed=0,
+                          settings={}, uavs=[_uav_plan()], abandoned={}), **changes})
+
+
+@pytest.mark.parametrize("build, message", [
+    (lambda: Stop(**{**_STOP, "cp_id": -1}), "cp_id: must be an integer in [0, 4294967295], got int -1"),
+    (lambda: Stop(**{**_STOP, "cp_id": 1.0}), "cp_id: must be an integer in [0, 4294967295], got float 1.0"),
+    (lambda: Stop(**{**_STOP, "sensor_ids": [1, "2"]}), "sensor_ids[1]: must be an integer in [0, 4294967295], got str '2'"),
+    (lambda: Stop(**{**_STOP, "sensor_ids": 3}), "sensor_ids: expected list or tuple, got int 3"),
+    (lambda: Stop(**{**_STOP, "cp_id": TURN_POINT_CP_ID}), "sensor_ids: a turn point reads no sensors"),
+    (lambda: Stop(**{**_STOP, "x": float("nan")}), "x: not a finite number (nan)"),
+    (lambda: Stop(**{**_STOP, "lat": 91.0}), "lat: must be <= 90 (got 91)"),
+    (lambda: Stop(**{**_STOP, "lon": -181.0}), "lon: must be >= -180 (got -181)"),
+    (lambda: Stop(**{**_STOP, "arrival_s": float("inf")}), "arrival_s: not a finite number (inf)"),
+    (lambda: Stop(**{**_STOP, "departure_s": 9.0}), "departure_s: must be >= 10 (got 9)"),
+    (lambda: _uav_plan(uav_id=1), "uav_id: expected str, got int 1"),
+    (lambda: _uav_plan(stops=[_STOP]), "stops[0]: expected Stop, got dict"),
+    (lambda: _uav_plan(dock_y=float("nan")), "dock_y: not a finite number (nan)"),
+    (lambda: _uav_plan(speed_mps=0.0), "speed_mps: must be > 0 (got 0)"),
+    (lambda: _uav_plan(takeoff_s=-1.0), "takeoff_s: must be >= 0 (got -1)"),
+    (lambda: _uav_plan(budget_s=float("inf")), "budget_s: not a finite number (inf)"),
+    (lambda: _uav_plan(alive=1), "alive: expected bool, got int 1"),
+    (lambda: _plan(plan_id=-1), "plan_id: must be an integer in [0, 4294967295], got int -1"),
+    (lambda: _plan(mode=None), "mode: expected str, got NoneType None"),
+    (lambda: _plan(seed=True), "seed: must be an integer >= 0, got bool True"),
+    (lambda: _plan(settings=[]), "settings: expected dict, got list"),
+    (lambda: _plan(uavs=[_uav_plan(), _uav_plan()]), "uavs[1].id: duplicate id 'uav_1' (also uavs[0])"),
+    (lambda: _plan(uavs=(_uav_plan(), "uav_2")), "uavs[1]: expected UavPlan, got str 'uav_2'"),
+    (lambda: _plan(abandoned={"6": "sensor dead"}), "abandoned: must be an integer in [0, 4294967295], got str '6'"),
+    (lambda: _plan(abandoned={6: None}), "abandoned[6]: expected str, got NoneType None"),
+    (lambda: _plan(collected=[1, -2]), "collected[1]: must be an integer in [0, 4294967295], got int -2"),
+    (lambda: _plan(history=[1]), "history[0]: expected dict, got int 1"),
+    (lambda: _plan(start_time_s="0"), "start_time_s: expected a number, got str '0'"),
+])
+def test_plan_classes_check_their_fields_on_construction(build, message):
+    """Every way of building a Stop, UavPlan or Plan is checked, naming the field."""
+    with pytest.raises(ValueError) as exc:
+        build()
+    assert str(exc.value) == message
+
+
+def test_plan_classes_are_frozen(plan):
+    """A plan changes only by building another (``dataclasses.replace``), which is checked too."""
+    for obj, name in ((plan, "metrics"), (plan.uavs[0], "budget_s"), (plan.uavs[0].stops[0], "arrival_s")):
+        with pytest.raises(FrozenInstanceError):
+            setattr(obj, name, 1.0)
+    with pytest.raises(ValueError, match=r"^speed_mps: must be > 0"):
+        replace(plan.uavs[0], speed_mps=-1.0)
+
+
+@pytest.mark.parametrize("build, message", [
+    (lambda: UavState("uav_1", 0.0, float("nan"), 100.0), "y: not a finite number (nan)"),
+    (lambda: UavState("uav_1", 0.0, 0.0, -1.0), "battery_s: must be >= 0 (got -1)"),
+    (lambda: UavState(None, 0.0, 0.0, 1.0), "uav_id: expected str, got NoneType None"),
+    (lambda: UavState("uav_1", 0.0, 0.0, 1.0, airborne="yes"), "airborne: expected bool, got str 'yes'"),
+    (lambda: FleetState([UavState("uav_1", 0, 0, 1), UavState("uav_1", 0, 0, 1)]),
+     "uavs[1].id: duplicate id 'uav_1' (also uavs[0])"),
+    (lambda: FleetState([("uav_1", 0, 0, 1)]), "uavs[0]: expected UavState, got tuple ('uav_1', 0, 0, 1)"),
+    (lambda: FleetState([], collected=[1.5]), "collected[0]: must be an integer in [0, 4294967295], got float 1.5"),
+    (lambda: FleetState([], died=[-3]), "died[0]: must be an integer in [0, 4294967295], got int -3"),
+    (lambda: FleetState([], added=[{"id": 3}]), "added[0]: expected Sensor, got dict"),
+    (lambda: FleetState([], time_s=-1.0), "time_s: must be >= 0 (got -1)"),
+    (lambda: Metrics([], -1, 0.0, 0.0), "n_sensors: must be an integer >= 0, got int -1"),
+    (lambda: Metrics([{"uav_id": "uav_1"}], 1, 0.0, 0.0), "uavs[0]: expected UavMetrics, got dict"),
+    (lambda: Metrics([], 1, -1.0, 0.0), "collected_priority: must be >= 0 (got -1)"),
+    (lambda: Metrics([], 1, 0.0, float("inf")), "total_priority: not a finite number (inf)"),
+])
+def test_state_and_metrics_classes_check_their_fields_on_construction(build, message):
+    """The fleet state a re-plan starts from and a plan's metrics are checked where they are built."""
+    with pytest.raises(ValueError) as exc:
+        build()
+    assert str(exc.value) == message
+
+
+def test_metrics_take_nan_as_not_reported():
+    """The paper's Table 1 gives no priorities: NaN is accepted there, and frozen like the rest."""
+    m = Metrics([], 128, float("nan"), float("nan"))
+    assert math.isnan(m.collected_priority_share)
+    with pytest.raises(FrozenInstanceError):
+        m.n_sensors = 3
