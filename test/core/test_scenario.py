@@ -229,3 +229,36 @@ def test_to_geodetic_many_gives_to_geodetic_of_each_point() -> None:
     assert sc.to_geodetic_many(points) == [sc.to_geodetic(x, y) for x, y in points]
     assert sc.to_geodetic_many(points[:1]) == [sc.to_geodetic(*points[0])]
     assert sc.to_geodetic_many([]) == []
+
+
+@pytest.mark.parametrize("edit, message", [
+    (lambda d: d["sensors"][0].update(alive=1), "s.yaml: sensors[0].alive: expected true or false, got int 1"),
+    (lambda d: d["sensors"][0].update(id=True), "s.yaml: sensors[0].id: expected an integer, got bool True"),
+    (lambda d: d["uavs"][0].update(speed_mps=True), "s.yaml: uavs[0].speed_mps: expected a number, got bool True"),
+    (lambda d: d.update(name=""), "s.yaml: name: expected a non-empty string, got str ''"),
+    (lambda d: d["sensors"][0].update(x=None), "s.yaml: sensors[0].x: required field is missing"),
+    (lambda d: d.update(bounds=[0, 1]), "s.yaml: bounds: expected a mapping, got list"),
+    (lambda d: d["uavs"][0].update(start="0,0"), "s.yaml: uavs[0].start: expected a mapping, got str '0,0'"),
+    (lambda d: d["uavs"][0]["start"].update(z=1), "s.yaml: uavs[0].start.z: unknown field (expected one of: x, y)"),
+    (lambda d: d["hover"].update(hello_s="2"), "s.yaml: hover.hello_s: expected a number, got str '2'"),
+    (lambda d: d["hover"].update(link_rate_Bps=-1), "s.yaml: hover.link_rate_Bps: must be > 0 (got -1)"),
+    (lambda d: d["origin"].update(lat=91), "s.yaml: origin.lat: must be <= 90 (got 91)"),
+    (lambda d: d.update(no_fly=[{"circle": {"lat": 1, "radius_m": 3}}]), "s.yaml: no_fly[0].circle.lon: required field"),
+])
+def test_the_reader_takes_values_as_they_are_and_names_the_path(tiny_dict, edit, message):
+    """No value is converted (``1`` is not ``true``, ``"2"`` not a number), null is absent, and a
+    nested field's error carries its whole path."""
+    d = copy.deepcopy(tiny_dict)
+    edit(d)
+    assert _error(d).startswith(message)
+
+
+def test_null_and_absent_optional_fields_take_the_class_defaults(tiny_dict):
+    """An optional field given as null reads as its default, the same as leaving it out."""
+    d = copy.deepcopy(tiny_dict)
+    d["sensors"][0].update(priority=None, read_cycle_s=None)
+    d["uavs"][0].pop("altitude_m")
+    d["hover"] = None
+    sc = scenario_from_dict(d)
+    assert sc.sensors[0].priority is None and sc.sensors[0].read_cycle_s == Sensor.read_cycle_s
+    assert sc.uavs[0].altitude_m == Uav.altitude_m and sc.hover == HoverModel()
