@@ -165,7 +165,8 @@ def _plan(**changes):
 @pytest.mark.parametrize("build, message", [
     (lambda: Stop(**{**_STOP, "cp_id": -1}), "cp_id: must be an integer in [0, 4294967295], got int -1"),
     (lambda: Stop(**{**_STOP, "cp_id": 1.0}), "cp_id: must be an integer in [0, 4294967295], got float 1.0"),
-    (lambda: Stop(**{**_STOP, "sensor_ids": [1, "2"]}), "sensor_ids[1]: must be an integer in [0, 4294967295], got str '2'"),
+    (lambda: Stop(**{**_STOP, "sensor_ids": [1, "2"]}),
+     "sensor_ids[1]: must be an integer in [0, 4294967295], got str '2'"),
     (lambda: Stop(**{**_STOP, "sensor_ids": 3}), "sensor_ids: expected list or tuple, got int 3"),
     (lambda: Stop(**{**_STOP, "cp_id": TURN_POINT_CP_ID}), "sensor_ids: a turn point reads no sensors"),
     (lambda: Stop(**{**_STOP, "x": float("nan")}), "x: not a finite number (nan)"),

@@ -243,7 +243,8 @@ def test_to_geodetic_many_gives_to_geodetic_of_each_point() -> None:
     (lambda d: d["hover"].update(hello_s="2"), "s.yaml: hover.hello_s: expected a number, got str '2'"),
     (lambda d: d["hover"].update(link_rate_Bps=-1), "s.yaml: hover.link_rate_Bps: must be > 0 (got -1)"),
     (lambda d: d["origin"].update(lat=91), "s.yaml: origin.lat: must be <= 90 (got 91)"),
-    (lambda d: d.update(no_fly=[{"circle": {"lat": 1, "radius_m": 3}}]), "s.yaml: no_fly[0].circle.lon: required field"),
+    (lambda d: d.update(no_fly=[{"circle": {"lat": 1, "radius_m": 3}}]),
+     "s.yaml: no_fly[0].circle.lon: required field is missing"),
 ])
 def test_the_reader_takes_values_as_they_are_and_names_the_path(tiny_dict, edit, message):
     """No value is converted (``1`` is not ``true``, ``"2"`` not a number), null is absent, and a
