@@ -24,14 +24,14 @@
   <exec_depend>python3-shapely</exec_depend>
   <exec_depend>python3-sklearn</exec_depend>
   <exec_depend>python3-numba</exec_depend>
-  <exec_depend>python3-pymavlink</exec_depend>
+  <exec_depend>python3-pymavlink-pip</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
   <exec_depend>python3-attrs</exec_depend>
   <exec_depend>python3-cattrs</exec_depend>
   <exec_depend>pymap3d-pip</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
   <exec_depend>python3-tqdm</exec_depend>
-  <exec_depend>python3-rosbags</exec_depend>
+  <exec_depend>python3-rosbags-pip</exec_depend>
   <exec_depend>python3-aiohttp</exec_depend>
 
   <test_depend>python3-pytest</test_depend>

@@ -173,7 +173,7 @@ def _plan(**changes):
     (lambda: Stop(**{**_STOP, "lat": 91.0}), "lat: must be <= 90 (got 91)"),
     (lambda: Stop(**{**_STOP, "lon": -181.0}), "lon: must be >= -180 (got -181)"),
     (lambda: Stop(**{**_STOP, "arrival_s": float("inf")}), "arrival_s: not a finite number (inf)"),
-    (lambda: Stop(**{**_STOP, "departure_s": 9.0}), "departure_s: must be >= 10 (got 9)"),
+    (lambda: Stop(**{**_STOP, "departure_s": 9.0}), "departure_s: must be >= arrival_s (10), got 9"),
     (lambda: _uav_plan(uav_id=1), "uav_id: expected str, got int 1"),
     (lambda: _uav_plan(stops=[_STOP]), "stops[0]: expected Stop, got dict"),
     (lambda: _uav_plan(dock_y=float("nan")), "dock_y: not a finite number (nan)"),

@@ -73,7 +73,9 @@ class Stop:
         check_number("lat", self.lat, -90.0, 90.0)
         check_number("lon", self.lon, -180.0, 180.0)
         check_number("arrival_s", self.arrival_s)
-        check_number("departure_s", self.departure_s, self.arrival_s)
+        check_number("departure_s", self.departure_s)
+        if self.departure_s < self.arrival_s:
+            raise ValueError(f"departure_s: must be >= arrival_s ({self.arrival_s:g}), got {self.departure_s:g}")
 
     @property
     def turn_point(self) -> bool:
