@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import math
 import re
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
 from functools import cached_property
 from pathlib import Path
 from typing import Any, Callable, Iterable, Sequence
@@ -525,15 +525,14 @@ def scenario_to_dict(scenario: Scenario) -> dict:
         "origin": {"lat": s.origin_lat, "lon": s.origin_lon, "alt": s.origin_alt},
         "dock": {"x": s.dock_x, "y": s.dock_y},
         "link_range_m": s.link_range_m,
-        "hover": {"link_rate_Bps": s.hover.link_rate_Bps, "hello_s": s.hover.hello_s,
-                  **({"hold_step_s": s.hover.hold_step_s} if s.hover.hold_step_s else {})},
+        "hover": {k: v for k, v in _fields_set(s.hover).items() if k != "hold_step_s" or v},
         "uavs": [
             {"id": u.id, "start": {"x": u.start_x, "y": u.start_y}, "speed_mps": u.speed_mps,
              "endurance_s": u.endurance_s, "reserve_s": u.reserve_s, "t0_s": u.t0_s,
              "altitude_m": u.altitude_m}
             for u in s.uavs
         ],
-        "sensors": [_sensor_dict(x) for x in s.sensors],
+        "sensors": [_fields_set(x) for x in s.sensors],
         **_airspace_dict(s.airspace),
     }
 
@@ -550,14 +549,9 @@ def _airspace_dict(a: Airspace) -> dict:
     return d
 
 
-def _sensor_dict(s: Sensor) -> dict:
-    d = {"id": s.id, "x": s.x, "y": s.y, "data_priority": s.data_priority, "read_cycle_s": s.read_cycle_s,
-         "residual_energy": s.residual_energy, "last_read_s": s.last_read_s, "buffer_bytes": s.buffer_bytes,
-         "buffer_fill": s.buffer_fill, "alive": s.alive}
-    for key in ("priority", "data_rate_Bps", "energy_drain_per_h", "max_age_s"):
-        if getattr(s, key) is not None:
-            d[key] = getattr(s, key)
-    return d
+def _fields_set(obj: Any) -> dict:
+    """The fields of the dataclass ``obj`` that are not None, in their order (the file's keys)."""
+    return {f.name: getattr(obj, f.name) for f in fields(obj) if getattr(obj, f.name) is not None}
 
 
 class _Flow(dict):
