@@ -1,8 +1,8 @@
 """Print the node graph's re-plan latency at scale: a UAV reports FAILED -> the new plan on fleet/plan.
 
-Starts the installed planner and coordinator as separate processes on the bench's scale
-scenario (``bench.scale.large_scenario``: ``--sensors`` sensors, ``--uavs`` UAVs, saved as YAML)
-with the planner's default ``replan_time_limit_s`` (or ``--limit``). This process stands in for
+Starts the installed planner and coordinator of the fleet description as separate processes on
+the bench's scale scenario (``bench.scale.large_scenario``: ``--sensors`` sensors, ``--uavs``
+UAVs, saved as YAML) on wall time, with the planner's default ``replan_time_limit_s`` (or ``--limit``). This process stands in for
 the uav_proxy processes (one proxy process per UAV is too heavy for this 2-core machine): one
 node publishes every UAV's status on its ``<uav>/status`` topic at 10 Hz, as a sim proxy does
 (EN_ROUTE at its start, full battery, the plan it was last sent, waypoint 0). Once plan 0 is
@@ -33,12 +33,28 @@ from rclpy.node import Node
 from uav_fleet_msgs.msg import FleetPlan, UavStatus
 from uav_fleet_planner.bench.scale import large_scenario
 from uav_fleet_planner.core.scenario import save_scenario
+from uav_fleet_planner.fleet.description import FleetArgs, fleet_nodes, fleet_scenario, fleet_scenario_file
+from uav_fleet_planner.fleet.runner import command
 from uav_fleet_planner.nodes import interfaces as itf
 
 ROOT = Path(__file__).resolve().parents[1]
 LIB = ROOT / "install" / "uav_fleet_planner" / "lib" / "uav_fleet_planner"
 SERVED = re.compile(r"re-plan (\d+) served in ([\d.]+) s: request checks ([\d.]+) s, re-plan ([\d.]+) s, "
                     r"store and fleet/plan ([\d.]+) s, routes, network, markers ([\d.]+) s")
+
+
+def fleet_commands(scenario_file: Path, state_dir: str, seed: int, generations: int,
+                   limit: float) -> dict[str, list[str]]:
+    """The command of the fleet description's planner and coordinator (no proxies, no sim_clock:
+    wall time), by executable."""
+    args = FleetArgs(scenario_file=str(scenario_file), seed=seed, mission_id="replan_latency", new_mission=True,
+                     state_dir=state_dir, key_file="none", web_port=None, respawn=False,
+                     executables=("planner", "coordinator"),
+                     node_parameters={"planner": {"generations": generations, "replan_time_limit_s": limit},
+                                      "coordinator": {"startup_timeout_s": 3600.0}})
+    scenario = fleet_scenario(args)
+    return {e.executable: command(e, LIB)
+            for e in fleet_nodes(args, scenario, fleet_scenario_file(args, scenario, Path(state_dir)))}
 
 
 class Fleet(Node):
@@ -102,14 +118,11 @@ def main() -> int:
     with tempfile.TemporaryDirectory(prefix="replan_latency_") as tmp:
         path = Path(tmp) / "scenario.yaml"
         save_scenario(scenario, path)
-        common = ["--ros-args", "-p", f"scenario_file:={path}", "-p", f"state_dir:={tmp}", "-p", "new_mission:=true"]
+        commands = fleet_commands(path, tmp, args.seed, args.generations, args.limit)
         planner_log = open(Path(tmp) / "planner.log", "w+")
         procs = [
-            subprocess.Popen([str(LIB / "planner"), *common, "-p", f"seed:={args.seed}", "-p",
-                              f"generations:={args.generations}", "-p", f"replan_time_limit_s:={args.limit}"],
-                             stdout=planner_log, stderr=subprocess.STDOUT, text=True),
-            subprocess.Popen([str(LIB / "coordinator"), *common, "-p", "startup_timeout_s:=3600.0"],
-                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)]
+            subprocess.Popen(commands["planner"], stdout=planner_log, stderr=subprocess.STDOUT, text=True),
+            subprocess.Popen(commands["coordinator"], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)]
         rclpy.init()
         fleet = Fleet(scenario)
         executor = SingleThreadedExecutor()

@@ -1,7 +1,8 @@
 """Print how the node executables exit on Ctrl-C: a loop of whole-fleet runs, SIGINT at a random moment.
 
-Each run starts the installed sim_clock, planner, coordinator and one uav_proxy per UAV of the
-scenario as separate processes (own state folder, ``new_mission``), waits a random ``--min-wait`` to
+Each run starts the installed sim_clock, planner, one uav_proxy per UAV of the scenario and the
+coordinator of the fleet description as separate processes (own state folder, ``new_mission``,
+unsigned, the planner's first plan capped at 0.5 s), waits a random ``--min-wait`` to
 ``--max-wait`` wall seconds (default 0.5-8: start-up, first plan, mid-flight), sends SIGINT to all at once and waits for them;
 one still running 20 s later gets a second SIGINT, and is killed 10 s after that. Odd runs start
 the processes as a terminal does (SIGINT default), even runs as a bash script's background jobs
@@ -24,7 +25,8 @@ import time
 from collections import Counter
 from pathlib import Path
 
-from uav_fleet_planner.core.scenario import load_scenario
+from uav_fleet_planner.fleet.description import FleetArgs, fleet_nodes, fleet_scenario, fleet_scenario_file
+from uav_fleet_planner.fleet.runner import command
 
 ROOT = Path(__file__).resolve().parents[1]
 LIB = ROOT / "install" / "uav_fleet_planner" / "lib" / "uav_fleet_planner"
@@ -32,15 +34,13 @@ SCENARIO = ROOT / "test" / "nodes" / "fixtures" / "mission_scenario.yaml"
 
 
 def fleet_commands(scenario: Path, state_dir: str) -> list[tuple[str, list[str]]]:
-    """(node kind, command) of every process of one fleet."""
-    common = ["-p", f"scenario_file:={scenario}", "-p", f"state_dir:={state_dir}", "-p", "new_mission:=true"]
-    sim = [*common, "-p", "use_sim_time:=true"]
-    commands = [("sim_clock", [str(LIB / "sim_clock"), "--ros-args", *common, "-p", "time_scale:=100.0"]),
-                ("planner", [str(LIB / "planner"), "--ros-args", *sim, "-p", "time_limit_s:=0.5"]),
-                ("coordinator", [str(LIB / "coordinator"), "--ros-args", *sim])]
-    commands += [("uav_proxy", [str(LIB / "uav_proxy"), "--ros-args", "-r", f"__ns:=/{u.id}", *sim])
-                 for u in load_scenario(scenario).uavs]
-    return commands
+    """(node kind, command) of every process of one fleet, in start order."""
+    args = FleetArgs(scenario_file=str(scenario), time_scale=100.0, mission_id="sigint_loop", new_mission=True,
+                     state_dir=state_dir, key_file="none", web_port=None, respawn=False,
+                     node_parameters={"planner": {"time_limit_s": 0.5}})
+    flown = fleet_scenario(args)
+    return [(e.executable, command(e, LIB))
+            for e in fleet_nodes(args, flown, fleet_scenario_file(args, flown, Path(state_dir)))]
 
 
 def _ignore_sigint() -> None:

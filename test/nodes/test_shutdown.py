@@ -219,7 +219,7 @@ def test_a_planner_started_with_sigint_ignored_exits_0_on_the_first_sigint(when,
 STUCK_NODE = """
 import sys, threading
 from rclpy.node import Node
-from uav_fleet_planner.nodes.interfaces import run_node
+from uav_fleet_planner.nodes.lifecycle import run_node
 
 class Stuck(Node):
     def __init__(self):
@@ -248,9 +248,9 @@ def test_a_node_stuck_after_ctrl_c_still_ends_with_exit_0(stuck, timeout, line) 
     """A SIGINT to a node whose clean-up never returns (ends after CLEANUP_TIMEOUT_S), or whose
     callback never returns so that its loop never sees the stop (ends STOP_TIMEOUT_S after the
     signal): exit 0 anyway, with one line saying so."""
-    from uav_fleet_planner.nodes import interfaces
+    from uav_fleet_planner.nodes import lifecycle
 
-    limit = getattr(interfaces, timeout)
+    limit = getattr(lifecycle, timeout)
     proc = subprocess.Popen([sys.executable, "-c", STUCK_NODE, stuck], stdout=subprocess.PIPE,
                             stderr=subprocess.STDOUT, text=True)
     try:

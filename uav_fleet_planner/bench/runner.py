@@ -8,7 +8,6 @@ scores 0 with the reason in the row, so nothing infeasible is ever counted.
 from __future__ import annotations
 
 import contextlib
-import csv
 import importlib.util
 import json
 import os
@@ -16,11 +15,14 @@ import statistics
 import time
 from dataclasses import asdict, dataclass, field
 from functools import partial
+from pathlib import Path
 from typing import Callable, Iterable, Sequence
 
 import numpy as np
 
+from ..core import table
 from ..core.problem import Problem, Routes, check_routes
+from ..core.scenario import Scenario
 from .peers import solve_ortools, solve_pyvrp
 from .top import TopInstance
 
@@ -49,6 +51,17 @@ class Instance:
     def from_top(cls, top: TopInstance) -> Instance:
         """A Chao TOP instance, grouped by its set."""
         return cls(top.name, "top", f"p{top.set_id}", top.problem, top.best_known)
+
+    @classmethod
+    def from_scenario(cls, scenario: Scenario, name: str, suite: str, group: str, seed: int) -> Instance:
+        """The routing problem of ``scenario``'s collection points (clustered with ``seed``), solved
+        with that seed only."""
+        from ..core.collection_points import collection_points  # sklearn: seconds to import
+        from ..core.pipeline import build_problem
+
+        cps = collection_points(scenario, seed=seed)
+        return cls(name, suite, group, build_problem(scenario, cps),
+                   sensors=np.asarray([len(cp.sensor_ids) for cp in cps]), seeds=(seed,))
 
 
 @dataclass(frozen=True)
@@ -357,31 +370,14 @@ def _number(x: float) -> str:
     return f"{x:.0f}" if x == int(x) else f"{x:.2f}"
 
 
-def format_text(header: Sequence[str], cells: Sequence[Sequence[str]]) -> str:
-    """A fixed-width text table."""
-    widths = [max(len(h), *(len(c[i]) for c in cells)) for i, h in enumerate(header)]
-    return "\n".join(
-        "  ".join(c.ljust(w) for c, w in zip(line, widths)) for line in [header, *cells]
-    )
-
-
-def format_markdown(header: Sequence[str], cells: Sequence[Sequence[str]]) -> str:
-    """A GitHub-flavoured markdown table."""
-    lines = [header, ["---"] * len(header), *cells]
-    return "\n".join("| " + " | ".join(c.replace("|", "\\|") for c in line) + " |" for line in lines)
-
-
 def write_csv(rows: Sequence[Row], path: str) -> None:
     """All rows, one per line, with every :class:`Row` field as a column."""
-    with open(path, "w", newline="") as f:
-        writer = csv.DictWriter(f, fieldnames=list(Row.__dataclass_fields__))
-        writer.writeheader()
-        writer.writerows(asdict(r) for r in rows)
+    fields = list(Row.__dataclass_fields__)
+    Path(path).write_text(table.csv_text(fields, [[getattr(r, f) for f in fields] for r in rows]))
 
 
 def write_markdown(rows: Sequence[Row], summaries: Sequence[SolverSummary], path: str) -> None:
     """The row table and the summary table as markdown."""
-    text = "## Runs\n\n" + format_markdown(ROW_HEADER, [row_cells(r) for r in rows])
-    text += "\n\n## Summary\n\n" + format_markdown(*summary_table(summaries)) + "\n"
-    with open(path, "w") as f:
-        f.write(text)
+    text = "## Runs\n\n" + table.markdown(ROW_HEADER, [row_cells(r) for r in rows])
+    text += "\n\n## Summary\n\n" + table.markdown(*summary_table(summaries)) + "\n"
+    Path(path).write_text(text)

@@ -10,8 +10,6 @@ import time
 from pathlib import Path
 from typing import Sequence
 
-import numpy as np
-
 from ..bench.runner import (
     ROW_HEADER,
     SOLVERS,
@@ -19,7 +17,6 @@ from ..bench.runner import (
     anytime_table,
     append_result,
     available_solvers,
-    format_text,
     hard_instances,
     hard_table,
     read_results,
@@ -34,6 +31,7 @@ from ..bench.runner import (
     write_markdown,
 )
 from ..bench.top import DEFAULT_TOP_DIR, TopFormatError, load_top
+from ..core import table
 
 #: Column widths of the rows printed while the bench runs.
 STREAM_WIDTHS = (16, 8, 4, 8, 9, 8, 7, 0)
@@ -147,15 +145,15 @@ def run(args: argparse.Namespace) -> int:
             rows += _run(extra, peer, args.seeds, budgets, done, args.results)
     print(f"\nload average at end: {_load()}")
     summaries = summarize(rows)
-    print("\n" + format_text(*summary_table(summaries)))
+    print("\n" + table.text(*summary_table(summaries)))
     if any(r.suite == "top" for r in rows):
-        print("\nTOP per set (gap of an instance = mean over its seeds):\n" + format_text(*top_set_table(rows)))
+        print("\nTOP per set (gap of an instance = mean over its seeds):\n" + table.text(*top_set_table(rows)))
         header, cells = hard_table(rows)
         if cells:
-            print("\nTOP instances above a 0.5 % gap:\n" + format_text(header, cells))
+            print("\nTOP instances above a 0.5 % gap:\n" + table.text(header, cells))
     if args.suite == "anytime":
         print("\nAnytime curve (median collected priority over the seeds):\n"
-              + format_text(*anytime_table(rows)))
+              + table.text(*anytime_table(rows)))
     if args.csv:
         write_csv(rows, str(args.csv))
     if args.markdown:
@@ -193,24 +191,14 @@ def _anytime_instances(seeds: list[int], shapes: list[str] | None = None) -> lis
     """Every scenario shape (or those named in ``shapes``) and the default scenario for each seed,
     solved with that seed only; raises ValueError naming an unknown shape."""
     from ..bench.shapes import SHAPES
-    from ..core.collection_points import collection_points
     from ..core.default_scenario import default_scenario
-    from ..core.pipeline import build_problem
 
     makers = {**SHAPES, "default": default_scenario}
     unknown = [s for s in shapes or () if s not in makers]
     if unknown:
         raise ValueError(f"--shapes: unknown shape {unknown[0]!r}; choose from {', '.join(makers)}")
-    out = []
-    for name, make in makers.items():
-        if shapes is not None and name not in shapes:
-            continue
-        for seed in seeds:
-            scenario = make(seed)
-            cps = collection_points(scenario, seed=seed)
-            out.append(Instance(f"{name}-s{seed}", "anytime", name, build_problem(scenario, cps),
-                                sensors=np.asarray([len(cp.sensor_ids) for cp in cps]), seeds=(seed,)))
-    return out
+    return [Instance.from_scenario(make(seed), f"{name}-s{seed}", "anytime", name, seed)
+            for name, make in makers.items() if shapes is None or name in shapes for seed in seeds]
 
 
 def _load() -> str:
@@ -219,19 +207,10 @@ def _load() -> str:
 
 def _default_instances(seeds: list[int]) -> list[Instance]:
     """The default scenario for each seed, solved with that seed only."""
-    from ..core.collection_points import collection_points
     from ..core.default_scenario import default_scenario
-    from ..core.pipeline import build_problem
 
-    out = []
-    for seed in seeds:
-        scenario = default_scenario(seed)
-        cps = collection_points(scenario, seed=seed)
-        problem = build_problem(scenario, cps)
-        sensors = [len(cp.sensor_ids) for cp in cps]
-        out.append(Instance(f"default-s{seed}", "default", "default", problem,
-                            sensors=np.asarray(sensors), seeds=(seed,)))
-    return out
+    return [Instance.from_scenario(default_scenario(seed), f"default-s{seed}", "default", "default", seed)
+            for seed in seeds]
 
 
 def _pipelines(args: argparse.Namespace, solvers: dict) -> int:
@@ -304,18 +283,13 @@ def _airspace(args: argparse.Namespace, solvers: dict) -> int:
                               on_row=lambda row: print(_stream_line(row_cells(row)), flush=True))
     print(f"\nload average at end: {_load()}")
     if rows:
-        print("\n" + format_text(*summary_table(summarize(rows))))
+        print("\n" + table.text(*summary_table(summarize(rows))))
     return 0
 
 
 def _scale_instance(scenario, seed: int) -> Instance:
     """The routing problem of a scale scenario's collection points, for the peers."""
-    from ..core.collection_points import collection_points
-    from ..core.pipeline import build_problem
-
-    cps = collection_points(scenario, seed=seed)
-    return Instance(f"{scenario.name}-s{seed}", "scale", "scale", build_problem(scenario, cps),
-                    sensors=np.asarray([len(cp.sensor_ids) for cp in cps]), seeds=(seed,))
+    return Instance.from_scenario(scenario, f"{scenario.name}-s{seed}", "scale", "scale", seed)
 
 
 def _stream_line(cells: Sequence[str], widths: Sequence[int] = STREAM_WIDTHS) -> str:

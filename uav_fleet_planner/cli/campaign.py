@@ -9,6 +9,7 @@ import sys
 import time
 from pathlib import Path
 
+from ..core.table import text as text_table
 from ..core.campaign import CampaignResult, CampaignSettings, Method, run_campaign
 from ..core.campaign.fleet import fleet_of, smallest_fleet
 from ..core.campaign.run import first_sortie_bound, first_window_s, stale_sensors
@@ -57,8 +58,7 @@ def table(results: list[CampaignResult]) -> str:
              str(m.sensors_dead), str(m.age_violations), f"{m.worst_age_s / 3600:.2f}", f"{m.mean_age_s / 3600:.2f}",
              f"{m.flight_time_s / 3600:.1f}", f"{max((s.planning_s for s in r.sorties), default=0.0):.1f}")
             for r in results for m in [r.metrics]]
-    width = [max(len(x) for x in col) for col in zip(head, *rows)]
-    return "\n".join("  ".join(x.rjust(w) for x, w in zip(line, width)) for line in [head, *rows])
+    return text_table(head, rows, align=">")
 
 
 def _mb(value: float) -> str:

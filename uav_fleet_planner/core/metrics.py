@@ -11,12 +11,11 @@ collect. :data:`PAPER_TABLE1` holds the paper's figures.
 
 from __future__ import annotations
 
-import csv
-import io
 import math
 from dataclasses import asdict, dataclass
 from typing import Sequence, Union
 
+from . import table
 from .search.cost import vehicle_costs
 from .plan import Plan
 from .problem import Problem, Routes
@@ -151,38 +150,24 @@ def _share(m: Metrics) -> str:
 
 def table1(*items: Union[Plan, Metrics], labels: Sequence[str] | None = None) -> str:
     """Table 1 as aligned text, one column per plan (or metrics), side by side."""
-    labels = list(labels) if labels is not None else [_label(x, i) for i, x in enumerate(items)]
-    header = ["Index", "UAV", *labels]
-    rows = table_rows(items)
-    widths = [max(len(r[c]) for r in [header, *rows]) for c in range(len(header))]
-    lines, previous = [], None
-    for r in [header, *rows]:
-        shown = [r[0] if r[0] != previous else "", *r[1:]]
+    rows, previous = [], None
+    for r in table_rows(items):
+        rows.append([r[0] if r[0] != previous else "", *r[1:]])
         previous = r[0]
-        lines.append("  ".join(
-            (cell.ljust(w) if c < 2 else cell.rjust(w)) for c, (cell, w) in enumerate(zip(shown, widths))).rstrip())
-        if r is header:
-            lines.append("-" * len(lines[0]))
-    return "\n".join(lines)
+    return table.text(["Index", "UAV", *_labels(items, labels)], rows, align="<<>", rule=True)
 
 
-def _label(item: Union[Plan, Metrics], i: int) -> str:
-    return item.mode if isinstance(item, Plan) else f"plan {i + 1}"
+def _labels(items: Sequence[Union[Plan, Metrics]], labels: Sequence[str] | None) -> list[str]:
+    if labels is not None:
+        return list(labels)
+    return [item.mode if isinstance(item, Plan) else f"plan {i + 1}" for i, item in enumerate(items)]
 
 
 def table1_csv(*items: Union[Plan, Metrics], labels: Sequence[str] | None = None) -> str:
     """Table 1 as CSV text with columns ``index,uav,<label>...``."""
-    labels = list(labels) if labels is not None else [_label(x, i) for i, x in enumerate(items)]
-    out = io.StringIO()
-    writer = csv.writer(out, lineterminator="\n")
-    writer.writerow(["index", "uav", *labels])
-    writer.writerows(table_rows(items))
-    return out.getvalue()
+    return table.csv_text(["index", "uav", *_labels(items, labels)], table_rows(items))
 
 
 def table1_markdown(*items: Union[Plan, Metrics], labels: Sequence[str] | None = None) -> str:
     """Table 1 as a Markdown table."""
-    labels = list(labels) if labels is not None else [_label(x, i) for i, x in enumerate(items)]
-    lines = ["| Index | UAV | " + " | ".join(labels) + " |", "|---|---|" + "---:|" * len(labels)]
-    lines += ["| " + " | ".join(r) + " |" for r in table_rows(items)]
-    return "\n".join(lines) + "\n"
+    return table.markdown(["Index", "UAV", *_labels(items, labels)], table_rows(items), align="<<>") + "\n"

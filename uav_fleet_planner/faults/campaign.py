@@ -1,7 +1,8 @@
 """Run the fault campaign: one mission per fault, the graph as separate processes, one table.
 
 Every row is a new mission (its own ``mission_id``, one state folder for the campaign) of the
-built-in scenario (128 sensors, 4 sim UAVs) at ``--time-scale``. The fault is injected
+built-in scenario (128 sensors, 4 sim UAVs) at ``--time-scale``, its nodes and their parameters
+those of the fleet description (:func:`fleet`). The fault is injected
 ``--inject-after`` wall seconds after the first take-off; the row ends when the coordinator
 declares the mission finished (or after ``--row-timeout``). An observer node in this process
 listens to ``/fleet/progress``, ``/fleet/plan``, every ``/<uav>/status`` and ``sensor_data``,
@@ -48,13 +49,14 @@ from uav_fleet_msgs.msg import FleetPlan, MissionProgress, SensorData, SensorNet
 from uav_fleet_msgs.srv import Replan
 
 from ..core.auth import FleetKey, KeyRing, Signer, generate_key_file
+from ..core.table import markdown
+from ..fleet.description import FleetArgs, NodeEntry, Value, fleet_nodes, fleet_scenario, fleet_scenario_file
+from ..fleet.runner import PACKAGE, command
 from ..mission_store import MissionStore
 from ..nodes import interfaces as itf
 from ..nodes.auth import PARAMETERS as AUTH_PARAMETERS, MessageAuth, signed
 from ..nodes.parameters import declare
 
-UAVS = ("uav_1", "uav_2", "uav_3", "uav_4")
-NODE_KINDS = ("sim_clock", "planner", "coordinator", *UAVS)
 TRANSPORTS = "FASTDDS_BUILTIN_TRANSPORTS"
 #: DE generations of the first plan: the campaign is about faults, not the last percent of the plan.
 GENERATIONS = 20
@@ -63,16 +65,32 @@ FORGED = "forged"
 AIRBORNE = (UavStatus.TAKING_OFF, UavStatus.EN_ROUTE, UavStatus.COLLECTING, UavStatus.RETURNING)
 
 
-def executable(name: str) -> str:
-    """The installed executable ``name`` (``lib/uav_fleet_planner/<name>`` on AMENT_PREFIX_PATH)."""
+def bin_dir() -> Path:
+    """The folder of the installed node executables (``lib/uav_fleet_planner`` on AMENT_PREFIX_PATH)."""
     for prefix in os.environ.get("AMENT_PREFIX_PATH", "").split(os.pathsep):
-        path = Path(prefix) / "lib" / "uav_fleet_planner" / name
-        if path.is_file():
-            return str(path)
-    found = shutil.which(name)
+        path = Path(prefix) / "lib" / PACKAGE
+        if (path / "planner").is_file():
+            return path
+    found = shutil.which("planner")
     if found is None:
-        raise FileNotFoundError(f"executable {name!r} not found: run make setup and source scripts/env.sh")
-    return found
+        raise FileNotFoundError("executable 'planner' not found: run make setup and source scripts/env.sh")
+    return Path(found).parent
+
+
+def fleet(mission_id: str, state_dir: str, time_scale: float, key_file: str, faults: dict[str, dict[str, float]],
+          node_parameters: dict[str, dict[str, Value]]) -> list[NodeEntry]:
+    """One row's graph, from the fleet description: the built-in scenario's sim fleet (sim_clock,
+    planner, one uav_proxy per UAV, coordinator) on mission ``mission_id``, without recorder and web
+    view, not respawned (the campaign kills and restarts the nodes itself)."""
+    args = FleetArgs(time_scale=time_scale, faults=faults, mission_id=mission_id, state_dir=state_dir,
+                     key_file=key_file or "none", web_port=None, respawn=False, node_parameters=node_parameters)
+    scenario = fleet_scenario(args)
+    return fleet_nodes(args, scenario, fleet_scenario_file(args, scenario, Path(state_dir)))
+
+
+def node_kind(entry: NodeEntry) -> str:
+    """How the campaign names a node: its executable, or for a uav_proxy its UAV's id."""
+    return str(entry.parameters["uav_id"]) if entry.executable == "uav_proxy" else entry.executable
 
 
 def loopback_only() -> bool:
@@ -84,7 +102,7 @@ def loopback_only() -> bool:
 class Observer(Node):
     """What the campaign sees of the graph: progress, plans, statuses, uploads, clock, diagnostics."""
 
-    def __init__(self, key_file: str = "", **kwargs) -> None:
+    def __init__(self, uav_ids: tuple[str, ...], key_file: str = "", **kwargs) -> None:
         super().__init__("fault_observer", parameter_overrides=[Parameter("key_file", value=key_file)], **kwargs)
         declare(self, AUTH_PARAMETERS)
         self.auth = MessageAuth(self)  # the operator: signs its sensor updates and re-plan calls
@@ -101,7 +119,7 @@ class Observer(Node):
         self.create_subscription(FleetPlan, itf.FLEET_PLAN, self.on_plan, itf.PLANS_IN)
         self.create_subscription(Clock, "/clock", self.on_clock, QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE))
         self.create_subscription(DiagnosticArray, "/diagnostics", self.on_diagnostics, 10)
-        for uav_id in UAVS:
+        for uav_id in uav_ids:
             self.create_subscription(UavStatus, itf.uav_topic(uav_id, "status"),
                                      lambda m, u=uav_id: self.on_status(u, m), itf.STREAM)
             self.create_subscription(SensorData, itf.uav_topic(uav_id, "sensor_data"),
@@ -159,24 +177,20 @@ class Observer(Node):
 class Graph:
     """The graph's processes for one mission: start, kill -9, freeze, resume, restart each node."""
 
-    def __init__(self, mission_id: str, state_dir: str, time_scale: float, extra: dict[str, list[str]],
-                 env: dict[str, str], log_dir: Path, key_file: str = "") -> None:
-        self.mission_id, self.state_dir, self.time_scale = mission_id, state_dir, time_scale
-        self.key_file = key_file
-        self.extra, self.env, self.log_dir = extra, env, log_dir
+    def __init__(self, mission_id: str, entries: list[NodeEntry], bin_dir: Path, env: dict[str, str],
+                 log_dir: Path) -> None:
+        self.mission_id = mission_id
+        self.entries = {node_kind(e): e for e in entries}  # in start order
+        self.bin_dir, self.env, self.log_dir = bin_dir, env, log_dir
         self.procs: dict[str, subprocess.Popen] = {}
 
+    @property
+    def kinds(self) -> list[str]:
+        """Every node, in start order: sim_clock, planner, each UAV's proxy, coordinator."""
+        return list(self.entries)
+
     def command(self, kind: str) -> list[str]:
-        common = ["-p", f"mission_id:={self.mission_id}", "-p", f"state_dir:={self.state_dir}"]
-        if kind != "sim_clock" and self.key_file:
-            common += ["-p", f"key_file:={self.key_file}"]
-        if kind == "sim_clock":
-            return [executable("sim_clock"), "--ros-args", *common, "-p", f"time_scale:={self.time_scale}"]
-        common += ["-p", "use_sim_time:=true"]
-        if kind in UAVS:
-            return [executable("uav_proxy"), "--ros-args", "-r", f"__ns:=/{kind}", *common, "-p", f"uav_id:={kind}",
-                    *self.extra.get(kind, [])]
-        return [executable(kind), "--ros-args", *common, *self.extra.get(kind, [])]
+        return command(self.entries[kind], self.bin_dir)
 
     def start(self, kind: str) -> None:
         log = open(self.log_dir / f"{self.mission_id}.{kind}.log", "a")
@@ -248,7 +262,7 @@ class Fault:
     inject: Callable[[Graph, Observer], str]  # returns a note ("" when none)
     recovered: Callable[[Observer, float, int], float | None] | None = None  # (observer, fault wall, plan at
     # fault) -> wall time the graph was whole again, None while it is not
-    extra: dict[str, list[str]] = field(default_factory=dict)  # per node kind, more --ros-args
+    faults: dict[str, dict[str, float]] = field(default_factory=dict)  # uav id -> fault parameter -> s
     loss: float = 0.0  # UDP loss probability on lo
     finishes: bool = True  # False: the fault leaves nobody able to finish the mission
     forgery: bool = False  # True: held only when authentication refuses it and nobody is dropped
@@ -277,7 +291,7 @@ def _add(obs: Observer, sensor_id: int, x: float, y: float) -> None:
 
 def faults(spin: Callable[[float], None]) -> list[Fault]:
     """Every row of the campaign, in order; ``spin(s)`` keeps the observer running meanwhile."""
-    fail_3 = {"uav_3": ["-p", "fail_at_s:=1500.0"]}
+    fail_3 = {"uav_3": {"fail_at_s": 1500.0}}
 
     def kill(kind: str, restart_after: float | None = None):
         def inject(g: Graph, obs: Observer) -> str:
@@ -304,10 +318,10 @@ def faults(spin: Callable[[float], None]) -> list[Fault]:
         return ""
 
     def whole_graph(g: Graph, obs: Observer) -> str:
-        for kind in NODE_KINDS:
+        for kind in g.kinds:
             g.kill(kind)
         spin(0.5)
-        for kind in NODE_KINDS:
+        for kind in g.kinds:
             g.start(kind)
         return ""
 
@@ -370,8 +384,8 @@ def faults(spin: Callable[[float], None]) -> list[Fault]:
 
     return [
         Fault("none", lambda g, o: ""),
-        Fault("kill -9 planner, then uav_3 fails", kill("planner"), _replanned, extra=fail_3),
-        Fault("kill -9 planner + restart, then uav_3 fails", kill("planner", 0.5), _again("diag:/planner"), extra=fail_3),
+        Fault("kill -9 planner, then uav_3 fails", kill("planner"), _replanned, faults=fail_3),
+        Fault("kill -9 planner + restart, then uav_3 fails", kill("planner", 0.5), _again("diag:/planner"), faults=fail_3),
         Fault("kill -9 coordinator", kill("coordinator"), finishes=False),
         Fault("kill -9 coordinator + restart", kill("coordinator", 0.5), _again("progress")),
         Fault("kill -9 uav_2, 2 s later coordinator + restart", kill_then_coordinator, _replanned),
@@ -385,7 +399,7 @@ def faults(spin: Callable[[float], None]) -> list[Fault]:
         Fault("UDP loss 5 %", lambda g, o: "", loss=0.05),
         Fault("UDP loss 20 %", lambda g, o: "", loss=0.20),
         Fault("UDP loss 40 %", lambda g, o: "", loss=0.40),
-        Fault("sensor ADD with x = NaN, then uav_3 fails", nan_add, extra=fail_3),
+        Fault("sensor ADD with x = NaN, then uav_3 fails", nan_add, faults=fail_3),
         Fault("kill -9 uav_2, then one valid ADD", add_after_kill, _replanned),
         Fault("/uav_1/status saying uav_2 FAILED", wrong_topic),
         Fault("re-plan calls naming unknown sensors", bogus_replan),
@@ -413,7 +427,7 @@ def _reason_kind(reason: str) -> str:
 def run_row(fault: Fault, spin_for, obs: Observer, graph: Graph, inject_after: float, row_timeout: float) -> Row:
     """Start the graph, inject ``fault`` after take-off, wait for the end; the row."""
     row = Row(fault.name)
-    for kind in NODE_KINDS:
+    for kind in graph.kinds:
         graph.start(kind)
     t_start = time.monotonic()
     while obs.takeoff_wall is None and time.monotonic() - t_start < 120:
@@ -460,6 +474,7 @@ def run_row(fault: Fault, spin_for, obs: Observer, graph: Graph, inject_after: f
 def run_campaign(time_scale: float, inject_after: float, row_timeout: float, select: str,
                  log_dir: Path) -> list[Row]:
     """Every selected row (``select``: comma-separated substrings of the fault names; empty: all)."""
+    executables = bin_dir()
     state_dir = tempfile.mkdtemp(prefix="uav_faults_")
     key_file = os.path.join(state_dir, "fleet.key")  # every row's graph signs and checks its traffic
     generate_key_file(key_file, "faults")
@@ -477,19 +492,14 @@ def run_campaign(time_scale: float, inject_after: float, row_timeout: float, sel
         if fault.loss:  # shared memory would carry the data past the loss
             os.environ[TRANSPORTS] = "UDPv4"
         env = dict(os.environ)
-        extra = {k: list(v) for k, v in fault.extra.items()}
-        # a re-plan's round trip (~1 s wall) is flown meanwhile: hold that much battery back
-        margin = ["-p", f"replan_margin_s:={max(60.0, time_scale):.1f}"]
-        # a short start-up timeout ends a row quickly if a UAV never starts; under loss, discovery
-        # itself takes longer, so those rows keep the node's default
-        startup = [] if fault.loss else ["-p", "startup_timeout_s:=6.0"]
-        extra.setdefault("coordinator", []).extend(["-p", "status_timeout_s:=1.5", *startup, *margin])
-        extra.setdefault("planner", []).extend([*margin, "-p", f"generations:={GENERATIONS}"])
-        graph = Graph(f"faults-{i:02d}-{os.getpid()}", state_dir, time_scale, extra, env, log_dir, key_file)
+        mission_id = f"faults-{i:02d}-{os.getpid()}"
+        graph = Graph(mission_id, fleet(mission_id, state_dir, time_scale, key_file, fault.faults,
+                                        row_parameters(fault, time_scale)), executables, env, log_dir)
         context = Context()
         rclpy.init(context=context)
         executor = SingleThreadedExecutor(context=context)
-        obs = Observer(key_file, context=context)
+        obs = Observer(tuple(k for k, e in graph.entries.items() if e.executable == "uav_proxy"), key_file,
+                       context=context)
         executor.add_node(obs)
 
         def spin_for(seconds: float, executor=executor) -> None:
@@ -531,6 +541,17 @@ def run_campaign(time_scale: float, inject_after: float, row_timeout: float, sel
     return rows
 
 
+def row_parameters(fault: Fault, time_scale: float) -> dict[str, dict[str, Value]]:
+    """The planner's and coordinator's parameters of every row, beside their defaults."""
+    # a re-plan's round trip (~1 s wall) is flown meanwhile: hold that much battery back
+    margin = {"replan_margin_s": round(max(60.0, time_scale), 1)}
+    # a short start-up timeout ends a row quickly if a UAV never starts; under loss, discovery
+    # itself takes longer, so those rows keep the node's default
+    startup = {} if fault.loss else {"startup_timeout_s": 6.0}
+    return {"coordinator": {"status_timeout_s": 1.5, **startup, **margin},
+            "planner": {**margin, "generations": GENERATIONS}}
+
+
 def _loss_unavailable() -> str:
     if not loopback_only():
         return "not inside a loopback-only network namespace (run through scripts/loopback.sh as root)"
@@ -546,13 +567,10 @@ def _iptables(action: str, probability: float) -> None:
 
 def table(rows: list[Row]) -> str:
     """The campaign's Markdown table."""
-    out = ["| fault | mission finished | collected | abandoned by reason | pending/assigned | collected twice "
-           "| reads not in the ledger | recovery (s) | note |", "|---|---|---|---|---|---|---|---|---|"]
-    for r in rows:
-        abandoned = ", ".join(f"{k} {n}" for k, n in sorted(r.abandoned.items())) or "0"
-        pa = f"{r.pending}/{r.assigned}" if r.pending >= 0 else "-"
-        rec = f"{r.recovery_s:.1f}" if r.recovery_s is not None else "-"
-        out.append(f"| {r.fault} | {'yes' if r.finished else 'no'} | {r.collected} | {abandoned} | {pa} | {r.twice} "
-                   f"| {r.unrecorded} | {rec} | {r.note} |")
-    return "\n".join(out)
-
+    header = ("fault", "mission finished", "collected", "abandoned by reason", "pending/assigned", "collected twice",
+              "reads not in the ledger", "recovery (s)", "note")
+    return markdown(header, [
+        (r.fault, "yes" if r.finished else "no", str(r.collected),
+         ", ".join(f"{k} {n}" for k, n in sorted(r.abandoned.items())) or "0",
+         f"{r.pending}/{r.assigned}" if r.pending >= 0 else "-", str(r.twice), str(r.unrecorded),
+         f"{r.recovery_s:.1f}" if r.recovery_s is not None else "-", r.note) for r in rows])

@@ -16,6 +16,10 @@ fleet has a namespace, so two simulated fleets on one domain keep their own time
 With ``respawn`` (the default), :data:`SUPERVISED` nodes are restarted ``respawn_delay`` s after
 they exit and carry on from their mission state; :func:`fresh_start` makes a new mission's
 first start forget the old state once, so that a restart does not forget it again.
+
+Every tool that starts a graph (the fault campaign, the SIGINT loop, the re-plan latency bench)
+takes its nodes from here too, with ``state_dir``, a part of the fleet (``executables``) and more
+parameters per executable (``node_parameters``), so a new node or parameter reaches every graph.
 """
 
 from __future__ import annotations
@@ -33,6 +37,8 @@ from ..core.scenario import Scenario, ScenarioError, load_scenario, save_scenari
 from ..mission_store import forget
 
 BACKENDS = ("sim", "mavlink")
+#: Every executable a fleet may run, in start order.
+EXECUTABLES = ("recorder", "sim_clock", "planner", "uav_proxy", "coordinator", "web_view")
 #: Fault parameters of a sim uav_proxy that ``--fail`` may set (seconds after take-off).
 FAULTS = ("fail_at_s", "battery_fault_at_s", "link_lost_at_s")
 
@@ -63,6 +69,9 @@ SUPERVISED = ("recorder", "sim_clock", "planner", "coordinator", "web_view")
 _FAULT_KINDS = {"fail": "fail_at_s", "battery": "battery_fault_at_s", "link": "link_lost_at_s"}
 
 
+Value = bool | int | float | str
+
+
 class FleetError(ValueError):
     """An unusable fleet argument; the message names the argument."""
 
@@ -74,7 +83,7 @@ class NodeEntry:
     executable: str
     name: str
     namespace: str  # relative to the fleet's base namespace (the root, or a pushed one); "" = that one
-    parameters: dict[str, bool | int | float | str] = field(default_factory=dict)
+    parameters: dict[str, Value] = field(default_factory=dict)
     remappings: tuple[tuple[str, str], ...] = ()  # (from, to) name remappings
     respawn: bool = False  # restarted after ``respawn_delay_s`` when it exits
     respawn_delay_s: float = 0.0
@@ -105,6 +114,11 @@ class FleetArgs:
     key_file: str = "auto"  # the nodes' fleet key file; "auto" = generated for the run, "none" = unsigned
     respawn: bool = True  # the SUPERVISED nodes are restarted when they exit
     respawn_delay_s: float = 2.0
+    state_dir: str = ""  # the nodes' folder of mission state; "" = their default
+    executables: tuple[str, ...] = ()  # () = the whole fleet, else only these (of EXECUTABLES); a sim
+    # fleet without its sim_clock runs on wall time
+    node_parameters: dict[str, dict[str, Value]] = field(default_factory=dict)  # executable -> more
+    # parameters of each of its nodes, given last
 
     def __post_init__(self) -> None:
         if self.backend not in BACKENDS:
@@ -119,6 +133,15 @@ class FleetArgs:
             raise FleetError(f"respawn_delay: must be a number >= 0, not {self.respawn_delay_s!r}")
         if self.backend == "mavlink" and self.faults:
             raise FleetError("fail: failure injection is for the sim fleet only (stop a SITL instance instead)")
+        for name, given in (("executables", self.executables), ("node_parameters", self.node_parameters)):
+            unknown = [e for e in given if e not in EXECUTABLES]
+            if unknown:
+                raise FleetError(f"{name}: {unknown[0]!r} is not one of {', '.join(EXECUTABLES)}")
+
+    def runs(self, executable: str) -> bool:
+        """Whether the fleet runs ``executable`` at all (``recorder`` and ``web_view`` also need
+        ``record`` and ``web_port``)."""
+        return not self.executables or executable in self.executables
 
     @classmethod
     def from_strings(cls, values: dict[str, str], **fixed) -> "FleetArgs":
@@ -258,7 +281,8 @@ def fleet_nodes(args: FleetArgs, scenario: Scenario, scenario_file: str, base_na
     stopped last); ``scenario_file`` is what the nodes read (:func:`fleet_scenario_file`).
     ``base_namespace`` is the one the fleet is started under (a launch file's pushed namespace):
     the node namespaces stay relative to it, the ``/clock`` remapping includes it."""
-    nodes = _fleet_nodes(args, scenario, scenario_file)
+    nodes = [replace(n, parameters={**n.parameters, **args.node_parameters.get(n.executable, {})})
+             for n in _fleet_nodes(args, scenario, scenario_file) if args.runs(n.executable)]
     clock = clock_topic(f"{base_namespace.strip('/')}/{args.namespace}")
     remap = (("/clock", clock),) if clock != "/clock" and args.backend == "sim" else ()
     return [replace(n, remappings=remap if n.executable != "web_view" else (),
@@ -283,12 +307,14 @@ def _fleet_nodes(args: FleetArgs, scenario: Scenario, scenario_file: str) -> lis
     ids = flown_uavs(args, scenario)
     sim = args.backend == "sim"
     key_file = run_key_file(args.key_file)
-    common = {"use_sim_time": sim, "scenario_file": scenario_file, **({"key_file": key_file} if key_file else {}),
-              **({"mission_id": args.mission_id, "new_mission": args.new_mission} if args.mission_id else {})}
+    common = {"use_sim_time": sim and args.runs("sim_clock"), "scenario_file": scenario_file,
+              **({"key_file": key_file} if key_file else {}),
+              **({"mission_id": args.mission_id, "new_mission": args.new_mission} if args.mission_id else {}),
+              **({"state_dir": args.state_dir} if args.state_dir else {})}
     ns = args.namespace
     nodes = [NodeEntry("recorder", "recorder", ns, {**common, "bag_path": args.record})] if args.record else []
     if sim:
-        clock = {k: v for k, v in common.items() if k in ("mission_id", "new_mission")}
+        clock = {k: v for k, v in common.items() if k in ("mission_id", "new_mission", "state_dir")}
         nodes.append(NodeEntry("sim_clock", "sim_clock", ns, {**clock, "time_scale": float(args.time_scale)}))
     nodes.append(NodeEntry("planner", "planner", ns, {**common, **_sitl_node_parameters(args, "planner"),
                                                       "seed": int(args.seed)}))

@@ -6,7 +6,7 @@ install, not from PyPI). The arguments are :data:`.description.ARGUMENTS`, the s
 parent launch file's ``PushRosNamespace`` (or a ``GroupAction`` with one) moves the whole fleet;
 the supervised nodes get ``respawn`` with ``respawn_delay`` unless ``respawn:=false``. On
 Ctrl-C, launch escalates to SIGTERM after ``sigterm_timeout`` (here 10 s unless given), beyond
-the 8 s within which every node ends by itself after a SIGINT (``nodes.interfaces.STOP_TIMEOUT_S``).
+the 8 s within which every node ends by itself after a SIGINT (``nodes.lifecycle.STOP_TIMEOUT_S``).
 """
 
 from __future__ import annotations

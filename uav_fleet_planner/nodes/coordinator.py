@@ -657,7 +657,9 @@ class CoordinatorNode(Node):
 
 
 def main(args=None) -> int:
-    return itf.run_node(CoordinatorNode, "coordinator", (StoreError,), args)
+    from .lifecycle import run_node
+
+    return run_node(CoordinatorNode, "coordinator", (StoreError,), args)
 
 
 if __name__ == "__main__":

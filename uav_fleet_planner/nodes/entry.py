@@ -7,7 +7,7 @@ pending, also where its action is "ignore" (a bash script's background job ``pla
 any moment since exec, interpreter start-up included, is delivered to that handler and the
 process exits 0. This happens before the node module is imported (rclpy, numpy and, for the
 planner, scikit-learn and numba take seconds on a loaded machine), and before any thread or
-child process exists, so none inherits the blocked signals; :func:`.interfaces.run_node` takes
+child process exists, so none inherits the blocked signals; :func:`.lifecycle.run_node` takes
 over from there. Started otherwise (``python -m``, pip's ``bin/`` scripts), nothing is blocked
 and a signal in the first ~0.1 s still ends the process the default way.
 """
@@ -21,7 +21,7 @@ from functools import partial
 
 SIGNALS = {signal.SIGINT, signal.SIGTERM}
 
-#: Signals received since start-up; :func:`.interfaces.run_node` stops on them too, so a
+#: Signals received since start-up; :func:`.lifecycle.run_node` stops on them too, so a
 #: KeyboardInterrupt that a library swallowed or turned into another error still stops the node.
 received: list[int] = []
 

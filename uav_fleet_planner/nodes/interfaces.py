@@ -16,11 +16,6 @@ from __future__ import annotations
 
 import copy
 import math
-import os
-import signal
-import socket
-import sys
-import threading
 from typing import TYPE_CHECKING, Iterable, Sequence
 
 from builtin_interfaces.msg import Time
@@ -41,13 +36,10 @@ from uav_fleet_msgs.msg import (
     UavStatus,
 )
 
-from ..core.errors import ConfigError
 from ..core.inputs import StatusReading, StatusVerdict, battery_kept, check_status
 from ..core.plan import Plan
 from ..core.scenario import MAX_SENSORS, Scenario, Sensor, Uav
 from ..core.vehicle import FlightRoute, FlightWaypoint, VehicleState, VehicleStatus
-from .entry import interrupt, received
-from .parameters import usage
 
 if TYPE_CHECKING:  # sklearn (behind collection_points) costs seconds at every proxy start
     from ..core.collection_points import CollectionPoint
@@ -353,118 +345,3 @@ def checked_status(msg: UavStatus, uav: Uav, previous: UavStatus | None = None,
 
 def _stamp(msg: UavStatus) -> float:
     return msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
-
-
-def run_node(node_class, name: str, config_errors: tuple[type[BaseException], ...] = (), args=None,
-             make_executor=None) -> int:
-    """The ``main`` of every node: ``--help``, init, construct, spin until Ctrl-C, clean up.
-
-    ``-h``/``--help`` before ``--ros-args`` prints the usage (``node_class.PARAMETERS``) and
-    returns 0 without starting anything. A configuration error (ConfigError, a refused
-    parameter, or one of ``config_errors``) is logged as one FATAL line and gives exit code 2.
-    SIGINT and SIGTERM, also during start-up, exit 0: once the node runs they only set a flag
-    that the spin loop checks between callbacks, so shutdown never cuts into a callback. A
-    clean-up stuck for ``CLEANUP_TIMEOUT_S`` ends the process anyway, with the same exit code.
-    ``make_executor`` makes the executor (default: a SingleThreadedExecutor).
-    """
-    import rclpy
-    from rclpy.exceptions import ParameterException
-    from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
-    from rclpy.signals import SignalHandlerOptions
-
-    argv = list(sys.argv if args is None else args)
-    own = argv[1:argv.index("--ros-args")] if "--ros-args" in argv else argv[1:]
-    if "-h" in own or "--help" in own:
-        summary = (sys.modules[node_class.__module__].__doc__ or "").strip().split("\n\n")[0]
-        print(usage(name, summary, getattr(node_class, "PARAMETERS", ())))
-        return 0
-    stop = received  # signals since start-up, also those a library swallowed during imports
-    previous = {sig: signal.getsignal(sig) for sig in (signal.SIGINT, signal.SIGTERM)}
-    node, executor, watch, code = None, None, None, 0
-    for sig in previous:  # during start-up (rcl_init, a first plan may take seconds) both interrupt it
-        signal.signal(sig, interrupt)
-    try:
-        rclpy.init(args=argv, signal_handler_options=SignalHandlerOptions.NO)
-        node = node_class()
-        for sig in previous:
-            signal.signal(sig, lambda signum, frame: stop.append(signum))
-        watch = _StopWatch(name)
-        executor = (make_executor or SingleThreadedExecutor)()
-        executor.add_node(node)
-        while not stop:
-            executor.spin_once(timeout_sec=0.1)
-    except (ConfigError, ParameterException, *config_errors) as e:
-        rclpy.logging.get_logger(name).fatal(f"{name}: {e}")
-        code = 2
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    except Exception:
-        if not stop:
-            raise
-        # else: a signal surfaced as another error inside a library call: it is a Ctrl-C too
-    finally:
-        for sig in previous:
-            signal.signal(sig, signal.SIG_IGN)  # a second Ctrl-C must not cut the clean-up short
-        watchdog = threading.Timer(CLEANUP_TIMEOUT_S, _cleanup_overdue, (name, code))
-        watchdog.daemon = True
-        watchdog.start()
-        if executor is not None:
-            executor.shutdown(timeout_sec=1.0)
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
-        watchdog.cancel()
-        if watch is not None:
-            watch.close()
-        for sig, handler in previous.items():
-            signal.signal(sig, handler)
-    return code
-
-
-#: Wall seconds the clean-up after a stop may take before the process exits anyway.
-CLEANUP_TIMEOUT_S = 5.0
-
-
-#: Wall seconds from a SIGINT/SIGTERM to the process's end, whatever its main thread is doing.
-STOP_TIMEOUT_S = 8.0
-
-
-class _StopWatch:
-    """Ends the process STOP_TIMEOUT_S after its first SIGINT/SIGTERM, with exit code 0 and one
-    line, even when the main thread never gets back to the spin loop (a callback stuck in C code
-    defers Python's signal handler; CPython's C handler still writes the signal to the wakeup fd,
-    which a thread of this watch reads)."""
-
-    def __init__(self, name: str) -> None:
-        self._read, self._write = socket.socketpair()
-        self._write.setblocking(False)
-        self._closed = threading.Event()
-        self._previous = signal.set_wakeup_fd(self._write.fileno(), warn_on_full_buffer=False)
-        threading.Thread(target=self._watch, args=(name,), name="stop-watch", daemon=True).start()
-
-    def _watch(self, name: str) -> None:
-        try:
-            while (data := self._read.recv(16)) and not {signal.SIGINT, signal.SIGTERM} & set(data):
-                pass
-        except OSError:  # closed: the node ended
-            return
-        if data and not self._closed.wait(STOP_TIMEOUT_S):
-            sys.stderr.write(f"[{name}] still running {STOP_TIMEOUT_S:g} s after the stop signal; exiting\n")
-            sys.stderr.flush()
-            os._exit(0)
-
-    def close(self) -> None:
-        """The node ended in time: stop watching."""
-        self._closed.set()
-        signal.set_wakeup_fd(self._previous)
-        self._read.shutdown(socket.SHUT_RDWR)  # wakes the watch thread, which returns
-        self._write.close()
-
-
-def _cleanup_overdue(name: str, code: int) -> None:
-    """A clean-up stuck past CLEANUP_TIMEOUT_S (seen rarely in DDS teardown on a loaded machine):
-    say so and exit with the code the node would have had; the node's state is already on disk
-    (every change is committed before it is published)."""
-    sys.stderr.write(f"[{name}] clean-up took over {CLEANUP_TIMEOUT_S:g} s; exiting without waiting for it\n")
-    sys.stderr.flush()
-    os._exit(code)

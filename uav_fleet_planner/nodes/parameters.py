@@ -16,6 +16,7 @@ from dataclasses import dataclass
 from typing import Callable
 
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, SetParametersResult
+from rclpy.exceptions import InvalidParameterTypeException
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 
@@ -83,18 +84,36 @@ def declare(node: Node, params: tuple[Param, ...],
         return SetParametersResult(successful=True)
 
     node.add_on_set_parameters_callback(on_set)
-    overrides = node._parameter_overrides  # rclpy keeps -p and params-file values here until declared
     for p in params:
-        given = overrides.get(p.name)
-        if (given is not None and isinstance(p.default, float) and given.type_ == Parameter.Type.INTEGER
-                and abs(given.value) <= _EXACT_INT):
-            overrides[p.name] = Parameter(p.name, Parameter.Type.DOUBLE, float(given.value))
-        node.declare_parameter(p.name, p.default, p.descriptor())
+        _declare_one(node, p)
     values = {p.name: node.get_parameter(p.name).value for p in params}
     problem = check(values) if check is not None else None
     if problem:
         raise ConfigError(f"parameter {problem}")
     return values
+
+
+def _declare_one(node: Node, p: Param) -> None:
+    """Declare ``p``, taking a given value (params file, ``-p``) as rclpy does, but an integer given
+    for a double as that double when the conversion is exact."""
+    try:
+        node.declare_parameter(p.name, p.default, p.descriptor())
+    except InvalidParameterTypeException:
+        given = _given_integer(node, p)
+        if given is None:
+            raise
+        node.declare_parameter(p.name, float(given), p.descriptor(), ignore_override=True)
+
+
+def _given_integer(node: Node, p: Param) -> int | None:
+    """The integer given for double parameter ``p`` when a double holds it exactly, else None; read
+    by declaring ``p`` untyped for a moment (rclpy has no public view of the given values)."""
+    if not isinstance(p.default, float):
+        return None
+    value = node.declare_parameter(p.name, p.default, ParameterDescriptor(dynamic_typing=True)).value
+    node.undeclare_parameter(p.name)
+    exact = isinstance(value, int) and not isinstance(value, bool) and abs(value) <= _EXACT_INT
+    return value if exact else None
 
 
 def usage(executable: str, summary: str, params: tuple[Param, ...]) -> str:

@@ -423,7 +423,9 @@ def _settings_problem(values: dict[str, object]) -> str | None:
 
 
 def main(args=None) -> int:
-    return itf.run_node(PlannerNode, "planner", (StoreError,), args)
+    from .lifecycle import run_node
+
+    return run_node(PlannerNode, "planner", (StoreError,), args)
 
 
 if __name__ == "__main__":

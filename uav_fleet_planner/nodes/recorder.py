@@ -100,7 +100,9 @@ class RecorderNode(Node):
 
 
 def main(args=None) -> int:
-    return itf.run_node(RecorderNode, "recorder", (ScenarioError, OSError), args)
+    from .lifecycle import run_node
+
+    return run_node(RecorderNode, "recorder", (ScenarioError, OSError), args)
 
 
 if __name__ == "__main__":

@@ -69,7 +69,9 @@ class SimClockNode(Node):
 
 
 def main(args=None) -> int:
-    return itf.run_node(SimClockNode, "sim_clock", (StoreError,), args)
+    from .lifecycle import run_node
+
+    return run_node(SimClockNode, "sim_clock", (StoreError,), args)
 
 
 if __name__ == "__main__":

@@ -462,7 +462,9 @@ class UavProxyNode(Node):
 
 
 def main(args=None) -> int:
-    return itf.run_node(UavProxyNode, "uav_proxy", (StoreError,), args)
+    from .lifecycle import run_node
+
+    return run_node(UavProxyNode, "uav_proxy", (StoreError,), args)
 
 
 if __name__ == "__main__":

@@ -132,7 +132,9 @@ def events_executor():
 
 
 def main(args=None) -> int:
-    return itf.run_node(WebViewNode, "web_view", args=args, make_executor=events_executor)
+    from .lifecycle import run_node
+
+    return run_node(WebViewNode, "web_view", args=args, make_executor=events_executor)
 
 
 if __name__ == "__main__":
