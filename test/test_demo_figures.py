@@ -6,7 +6,7 @@ from pathlib import Path
 
 import matplotlib.image
 
-from uav_fleet_planner.core.flight_log import FlightLog
+from uav_fleet_planner.core.mission.flight_log import FlightLog
 from uav_fleet_planner.core.pipeline import PlannerSettings, plan_mission
 from uav_fleet_planner.core.scenario import load_scenario
 from uav_fleet_planner.core.search.settings import SearchSettings

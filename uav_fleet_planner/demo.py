@@ -28,7 +28,7 @@ except ImportError as e:
           "after 'make setup' (or 'colcon build'), or run 'make demo'", file=sys.stderr)
     raise SystemExit(2) from None
 
-from .core.flight_log import FlightLog, flown_metrics
+from .core.mission.flight_log import FlightLog, flown_metrics
 from .core.metrics import Metrics, table1
 from .core.plan import Plan
 from .core.scenario import Scenario

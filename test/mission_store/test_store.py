@@ -10,7 +10,7 @@ import sys
 
 import pytest
 
-from uav_fleet_planner.core.ledger import SensorLedger, SensorState
+from uav_fleet_planner.core.mission.ledger import SensorLedger, SensorState
 from uav_fleet_planner.mission_store import (
     STATE_DIR_ENV,
     MissionStore,

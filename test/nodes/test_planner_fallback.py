@@ -14,7 +14,7 @@ from rclpy.parameter import Parameter
 
 from diagnostic_msgs.msg import DiagnosticArray
 from uav_fleet_msgs.msg import FleetPlan
-from uav_fleet_planner.core.ledger import SensorState as Ledger
+from uav_fleet_planner.core.mission.ledger import SensorState as Ledger
 from uav_fleet_planner.nodes import interfaces as itf
 from uav_fleet_planner.nodes.planner import PlannerNode
 

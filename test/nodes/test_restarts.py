@@ -14,7 +14,7 @@ from rclpy.parameter import Parameter
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from uav_fleet_msgs.msg import FleetPlan, MissionProgress, Route, RouteWaypoint, SensorState, UavStatus
 from uav_fleet_msgs.srv import Replan
-from uav_fleet_planner.core.ledger import SensorState as Ledger
+from uav_fleet_planner.core.mission.ledger import SensorState as Ledger
 from uav_fleet_planner.demo import MissionRecorder, mission_nodes
 from uav_fleet_planner.nodes import interfaces as itf
 from uav_fleet_planner.nodes.coordinator import CoordinatorNode

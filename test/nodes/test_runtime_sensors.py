@@ -8,7 +8,7 @@ from dataclasses import replace
 from rclpy.node import Node
 
 from uav_fleet_msgs.msg import SensorNetworkUpdate, SensorNode
-from uav_fleet_planner.core.ledger import SensorState as Ledger
+from uav_fleet_planner.core.mission.ledger import SensorState as Ledger
 from uav_fleet_planner.nodes import interfaces as itf
 
 from .test_mission import _no_sensor_lost

@@ -17,7 +17,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Iterable, Iterator
 
-from ..core.ledger import SensorRecord, SensorState
+from ..core.mission.ledger import SensorRecord, SensorState
 
 #: Environment variable that overrides the default state directory (the tests set it).
 STATE_DIR_ENV = "UAV_FLEET_STATE_DIR"

@@ -41,7 +41,7 @@ from uav_fleet_msgs.msg import FleetPlan, SensorNetworkUpdate, UavStatus
 from uav_fleet_msgs.srv import Replan
 
 from ..core.default_scenario import load_default_scenario
-from ..core.dropout import FLYING_ROUTE, remaining_route_need
+from ..core.mission.dropout import FLYING_ROUTE, remaining_route_need
 from ..core.pipeline import PlannerSettings, plan_mission
 from ..core.plan import Plan, plan_from_json, plan_to_json
 from ..core.replan import replan

@@ -19,7 +19,7 @@ import time
 from typing import Any, Iterable
 
 from ..core.colours import uav_colours
-from ..core.ledger import SensorState
+from ..core.mission.ledger import SensorState
 from ..core.scenario import Scenario
 from ..core.vehicle import VehicleState
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from uav_fleet_planner.core.ledger import MAX_MISSES, SensorLedger, SensorState
+from uav_fleet_planner.core.mission.ledger import MAX_MISSES, SensorLedger, SensorState
 
 P, A, C, X = SensorState.PENDING, SensorState.ASSIGNED, SensorState.COLLECTED, SensorState.ABANDONED
 

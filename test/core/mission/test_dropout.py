@@ -7,7 +7,7 @@ import math
 import pytest
 
 from uav_fleet_planner.core.vehicle import VehicleState as S
-from uav_fleet_planner.core.dropout import Dropout, DropoutDetector, LinkQuality, remaining_route_need
+from uav_fleet_planner.core.mission.dropout import Dropout, DropoutDetector, LinkQuality, remaining_route_need
 
 
 def test_silence_is_a_dropout_reported_once():

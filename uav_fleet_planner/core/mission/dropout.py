@@ -15,7 +15,7 @@ from collections import deque
 from dataclasses import dataclass
 from typing import Iterable, Sequence
 
-from .vehicle import VehicleState
+from ..vehicle import VehicleState
 
 #: States in which the rest of the route still has to be flown (the battery check applies).
 FLYING_ROUTE = frozenset({VehicleState.TAKING_OFF, VehicleState.EN_ROUTE, VehicleState.COLLECTING})

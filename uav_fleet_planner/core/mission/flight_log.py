@@ -2,8 +2,8 @@
 
 :class:`FlightLog` keeps the samples (time, state, position, battery, sensors collected) the
 proxies report; :func:`flown_metrics` computes, per UAV of the scenario, the indices of Table 1
-from them and returns the :class:`~.metrics.Metrics` of :mod:`.metrics`, so the text, CSV and
-Markdown tables (:func:`~.metrics.table1` and friends) print plans and flights side by side::
+from them and returns the :class:`~..metrics.Metrics` of :mod:`..metrics`, so the text, CSV and
+Markdown tables (:func:`~..metrics.table1` and friends) print plans and flights side by side::
 
     table1(plan, flown_metrics(log, scenario), labels=["planned", "flown"])
 
@@ -12,14 +12,14 @@ As flown, per UAV:
 * operation duration ``T_U``: from the first sample out of IDLE (take-off) to the first sample in
   a terminal state (LANDED, FAILED or LOST) after it; the last sample when there is none yet;
 * time difference ``T_max - T_U`` with ``T_max`` the routing budget ``endurance_s - reserve_s``
-  (:mod:`.metrics`'s definition);
+  (:mod:`..metrics`'s definition);
 * visited sensors: the sensors the UAV reports collected;
 * travelled distance: the sum of the horizontal sample-to-sample distances;
 * time violation ``max(0, -T_diff)``;
 * collected priority: the summed priority of the alive sensors the UAV reports collected;
-* operation cost ``Q(U_j)``: the planner's cost function (:func:`.search.cost.operation_costs`)
+* operation cost ``Q(U_j)``: the planner's cost function (:func:`..search.cost.operation_costs`)
   on the flown track: travelled distance over the UAV's speed, plus the same penalties on
-  ``T_diff`` in the plan's ``mode``; the violation weight is :func:`.search.cost.prize_weight`
+  ``T_diff`` in the plan's ``mode``; the violation weight is :func:`..search.cost.prize_weight`
   of the scenario's budgets over its sensors' priorities.
 
 A UAV that never took off gets zeros. The precision is that of the sampling (the proxies publish
@@ -32,11 +32,11 @@ import math
 from dataclasses import dataclass, field
 from typing import Iterable
 
-from .vehicle import TERMINAL_STATES, VehicleState, VehicleStatus
-from .metrics import Metrics, UavMetrics, table1
-from .scenario import Scenario
-from .search.cost import budget_over_prize, operation_costs
-from .search.settings import Mode
+from ..vehicle import TERMINAL_STATES, VehicleState, VehicleStatus
+from ..metrics import Metrics, UavMetrics, table1
+from ..scenario import Scenario
+from ..search.cost import budget_over_prize, operation_costs
+from ..search.settings import Mode
 
 
 @dataclass(frozen=True)
@@ -132,5 +132,5 @@ def flown_metrics(log: FlightLog, scenario: Scenario, mode: str = Mode.COLLABORA
 
 
 def flown_table1(log: FlightLog, scenario: Scenario, label: str = "flown", mode: str = Mode.COLLABORATIVE) -> str:
-    """Table 1 of the flight as aligned text (:func:`.metrics.table1`)."""
+    """Table 1 of the flight as aligned text (:func:`..metrics.table1`)."""
     return table1(flown_metrics(log, scenario, mode), labels=[label])

@@ -7,7 +7,7 @@ import math
 import pytest
 
 from uav_fleet_planner.core.vehicle import VehicleState as S, VehicleStatus
-from uav_fleet_planner.core.flight_log import FlightLog, flight_window, flown_metrics, flown_table1
+from uav_fleet_planner.core.mission.flight_log import FlightLog, flight_window, flown_metrics, flown_table1
 from uav_fleet_planner.core.metrics import table1
 from uav_fleet_planner.core.scenario import scenario_from_dict
 
