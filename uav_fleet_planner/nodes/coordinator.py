@@ -44,6 +44,7 @@ from uav_fleet_msgs.srv import Replan
 from ..core.default_scenario import load_default_scenario
 from ..core.mission import monitor as mon
 from ..core.mission.fallback import KERNELS, local_replan
+from ..core.mission.ledger import SensorState
 from ..core.plan import Plan, plan_from_json, plan_to_json
 from ..core.scenario import Uav, load_scenario
 from ..mission_store import StoreError, UploadRecord
@@ -51,7 +52,7 @@ from . import interfaces as itf
 from .auth import PARAMETERS as AUTH_PARAMETERS, MessageAuth
 from .diagnostics import DIAGNOSTICS, ERROR, OK, WARN, Diagnostics
 from .parameters import Param, declare
-from .plan_io import PlanPublishers, fleet_state, plan_from_msg
+from .plan_io import PlanPublishers, assignments, fleet_state, plan_from_msg, stamp_s
 from .sim_time import ClockWatch
 from .state import close_node_store, open_node_store
 
@@ -61,13 +62,9 @@ _SETTINGS = ("status_timeout_s", "startup_timeout_s", "battery_margin_s", "plann
              "fallback_replan")
 
 
-def _stamp(msg) -> float:
-    return msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
-
-
 def status_event(msg: UavStatus, note: str) -> mon.Status:
     """The monitor's :class:`~.core.mission.monitor.Status` of a checked UavStatus."""
-    return mon.Status(msg.uav_id, msg.state, msg.plan_id, _stamp(msg), msg.pose.position.x, msg.pose.position.y,
+    return mon.Status(msg.uav_id, msg.state, msg.plan_id, stamp_s(msg), msg.pose.position.x, msg.pose.position.y,
                       msg.battery_s, msg.current_waypoint, tuple(msg.sensors_collected),
                       tuple(zip(msg.sensors_missed, msg.missed_reasons)), msg.detail, note)
 
@@ -175,7 +172,7 @@ class CoordinatorNode(Node):
                 self._log(a)
             elif isinstance(a, mon.DropUav):
                 self.get_logger().warning(f"{a.uav_id} dropped out ({a.reason}); {len(a.released)} sensors released, "
-                                          f"{len(self.ledger.ids(mon.SensorState.PENDING))} pending for re-planning")
+                                          f"{len(self.ledger.ids(SensorState.PENDING))} pending for re-planning")
             elif isinstance(a, mon.PlanApplied):
                 self.publish_progress()
             elif isinstance(a, mon.CancelReplan):
@@ -190,9 +187,10 @@ class CoordinatorNode(Node):
     def _log(self, note: mon.Note) -> None:
         """Log a monitor's line at its level (a throttled one at most once per ``throttle_s``)."""
         now = time.monotonic()
-        if note.throttle_s and now - self._told.get(note.text, -note.throttle_s) < note.throttle_s:
+        key = note.key or note.text
+        if note.throttle_s and now - self._told.get(key, -note.throttle_s) < note.throttle_s:
             return
-        self._told[note.text] = now
+        self._told[key] = now
         if note.level == "error":
             self.get_logger().error(note.text)
         elif note.level == "warning":
@@ -236,9 +234,8 @@ class CoordinatorNode(Node):
             return
         routes = {r.uav_id: [(w.position.x, w.position.y, w.departure_s - w.arrival_s) for w in r.waypoints]
                   for r in msg.routes}
-        assignments = {r.uav_id: [s for w in r.waypoints for s in w.sensor_ids] for r in msg.routes}
         abandoned = dict(zip(msg.abandoned_sensor_ids, msg.abandoned_reasons))
-        self._commit(self.monitor.on_plan(plan, assignments, abandoned, routes, time.monotonic()))
+        self._commit(self.monitor.on_plan(plan, assignments(msg), abandoned, routes, time.monotonic()))
 
     def on_status(self, msg: UavStatus, uav: Uav) -> None:
         """A status, checked (:func:`.interfaces.checked_status`), for the monitor."""
@@ -250,7 +247,7 @@ class CoordinatorNode(Node):
             self._commit(self.monitor.refused(uav.id, verdict.refused, time.monotonic()))
             return
         for problem in verdict.problems:
-            self._log(mon.Note("warning", f"field left out: {problem}", throttle_s=2.0))
+            self._log(mon.Note("warning", f"field left out: {problem}", 2.0, "field"))
         if verdict.capped and uav.id not in self._capped_told:
             self._capped_told.add(uav.id)
             self.get_logger().warning(verdict.capped)
@@ -264,7 +261,7 @@ class CoordinatorNode(Node):
         """An upload report (only from the UAV's own topic)."""
         if self.auth.refused(itf.uav_topic(topic_uav, "sensor_data"), msg) or msg.uav_id != topic_uav or not msg.ok:
             return
-        self._commit(self.monitor.on_read(topic_uav, msg.sensor_id, _stamp(msg), msg.data_bytes, msg.upload_s))
+        self._commit(self.monitor.on_read(topic_uav, msg.sensor_id, stamp_s(msg), msg.data_bytes, msg.upload_s))
 
     # -- periodic -------------------------------------------------------------------------
 
@@ -282,7 +279,7 @@ class CoordinatorNode(Node):
         if waited > 0.01:
             self.get_logger().info(f"fallback re-plan waited {waited:.2f} s for the search's kernels to load")
         started, m = time.monotonic(), self.monitor
-        state = fleet_state(self.scenario, self.latest, set(self.dropped), self.ledger.ids(mon.SensorState.COLLECTED),
+        state = fleet_state(self.scenario, self.latest, set(self.dropped), self.ledger.ids(SensorState.COLLECTED),
                             m.added, m.died, self.now_s(), float(self.get_parameter("replan_margin_s").value))
         try:
             plan = local_replan(self.scenario, m.plan, state, float(self.get_parameter("fallback_time_limit_s").value))
@@ -339,13 +336,9 @@ class CoordinatorNode(Node):
         if self._sim_time:
             self.monitor.clock(self.get_clock().now().nanoseconds, now)
         health = self.monitor.health(now)
-        level = _LEVELS[health.level]
-        if health.problems and self.diagnostics.level() != level:
-            if level == ERROR:
-                self.get_logger().error(health.message)
-            else:
-                self.get_logger().warning(health.message)
-        self.diagnostics.set(level, health.message, **health.counts)
+        if health.note:
+            self._log(health.note)
+        self.diagnostics.set(_LEVELS[health.level], health.message, **health.counts)
         for link in health.links:
             self.diagnostics.set(_LEVELS[link.level], link.message, link=link.uav_id, **link.values)
 

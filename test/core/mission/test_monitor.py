@@ -331,3 +331,15 @@ def test_clock_and_link_health() -> None:
     assert links["uav_1"].level == "warn" and links["uav_1"].message.endswith("battery above the endurance")
     assert links["uav_2"].message.startswith("no status yet")
     assert health.level == "ok" and health.counts["assigned"] == 4
+
+
+def test_health_problems_are_told_when_they_start() -> None:
+    m = monitor(planner_timeout_s=5.0)
+    planned(m)
+    m.planner_heard(0.0)
+    assert m.health(1.0).note is None and m.health(1.0).level == "ok"
+    silent = m.health(7.0)
+    assert (silent.level, silent.note) == ("warn", mon.Note("warning", "planner silent for 7.0 s"))
+    assert m.health(8.0).note is None  # still the same level: told once
+    m.replan_wanted = True
+    assert m.health(9.0).note == mon.Note("error", "planner silent for 9.0 s")

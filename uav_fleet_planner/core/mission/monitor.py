@@ -100,11 +100,13 @@ class Action:
 
 @dataclass(frozen=True)
 class Note(Action):
-    """A line to log: ``level`` is info, warning or error; repeated within ``throttle_s``, dropped."""
+    """A line to log: ``level`` is info, warning or error; one of the same key within
+    ``throttle_s`` of the last one logged is dropped."""
 
     level: str
     text: str
     throttle_s: float = 0.0
+    key: str = ""  # throttled notes of one key share the throttle (default: the text)
 
 
 @dataclass(frozen=True)
@@ -193,7 +195,7 @@ class Health:
     message: str
     counts: dict[str, int]
     links: tuple[LinkHealth, ...]
-    problems: tuple[str, ...] = ()
+    note: Note | None = None  # the problems, to log when they start (the level changed)
 
 
 class MissionMonitor:
@@ -237,6 +239,7 @@ class MissionMonitor:
         self.asked: float | None = None  # wall time of the re-plan request under way
         self.started = now
         self.planner_seen: float | None = None  # wall time of the planner's latest heartbeat
+        self._level: str | None = None  # the latest health level
         self._clock: tuple[int, float] | None = None  # (ns, wall time) of the simulated clock's latest change
         self._returned: set[str] = set()  # dropped UAVs heard from again
         self._saves: dict[str, Any] = {}
@@ -307,7 +310,7 @@ class MissionMonitor:
     def refused(self, uav_id: str, why: str, now: float) -> list[Action]:
         """A status of ``uav_id`` the input checks refused as a whole."""
         self.detector.refused(uav_id, why, now)
-        return [Note("warning", f"ignoring status: {why}", throttle_s=2.0)]
+        return [Note("warning", f"ignoring status: {why}", 2.0, "refused")]
 
     def on_status(self, status: Status, now: float) -> list[Action]:
         """A UAV status: reads and misses into the ledger, its state, the drop-out watch."""
@@ -327,7 +330,7 @@ class MissionMonitor:
             missed = [(sid, why) for sid, why in status.missed
                       if self.ledger.mark_missed(uav_id, sid, why, plan_id=status.plan_id)]
         except ValueError as e:
-            actions.append(Note("warning", f"status of {uav_id}: {e}", throttle_s=2.0))
+            actions.append(Note("warning", f"status of {uav_id}: {e}", 2.0, "status"))
             new, missed = [], []
         # the sensor_data report, when it arrives, replaces these figures
         actions += [Upload(sid, uav_id, status.t, self.data_bytes.get(sid, 0), 0.0, status.plan_id, False)
@@ -344,7 +347,7 @@ class MissionMonitor:
         if again and not self.finished:  # a re-plan gives them to a UAV again (abandoned ones are not)
             self._want_replan()
             actions.append(Note("warning", f"{uav_id} could not read sensors {again[:5]}"
-                                           f"{' and more' if len(again) > 5 else ''}; re-planning them", 1.0))
+                                           f"{' and more' if len(again) > 5 else ''}; re-planning them", 1.0, "missed"))
         # the battery check needs the route the status refers to: the latest plan's
         checkable = status.state in FLYING_ROUTE and status.plan_id == self.ledger.plan_id
         self.detector.observe(uav_id, status.state, status.battery_s, now,
@@ -360,7 +363,7 @@ class MissionMonitor:
             new = self.ledger.mark_collected(uav_id, [sensor_id], t)
             self.ledger.note_upload(uav_id, sensor_id, t, data_bytes)
         except ValueError as e:
-            return [Note("warning", f"sensor_data of {uav_id}: {e}", throttle_s=2.0)]
+            return [Note("warning", f"sensor_data of {uav_id}: {e}", 2.0, "sensor_data")]
         upload = Upload(sensor_id, uav_id, t, data_bytes, upload_s, self.ledger.get(sensor_id).plan_id, True)
         return [upload, *self._read_by(uav_id, new, owners)]  # this report may come before the status saying so
 
@@ -545,8 +548,10 @@ class MissionMonitor:
                    f"{counts['pending']} pending, {counts['abandoned']} abandoned"
                    + ("; mission finished" if self.finished else ""))
         level = "error" if problems and self.replan_wanted else "warn" if problems else "ok"
-        return Health(level, "; ".join(problems) or summary, counts,
-                      tuple(self._link_health(u, now) for u in self.uavs), tuple(problems))
+        told = bool(problems) and level != self._level
+        self._level = level
+        return Health(level, "; ".join(problems) or summary, counts, tuple(self._link_health(u, now) for u in self.uavs),
+                      Note("error" if level == "error" else "warning", "; ".join(problems)) if told else None)
 
     def _link_health(self, uav_id: str, now: float) -> LinkHealth:
         status, seen = self.latest.get(uav_id), self.seen.get(uav_id)
