@@ -42,6 +42,7 @@ from uav_fleet_msgs.msg import FleetPlan, MissionProgress, SensorData, SensorNet
 from uav_fleet_msgs.srv import Replan
 
 from ..core.default_scenario import load_default_scenario
+from ..core.inputs import StatusVerdict
 from ..core.mission import monitor as mon
 from ..core.mission.fallback import KERNELS, local_replan
 from ..core.mission.ledger import SensorState
@@ -62,11 +63,12 @@ _SETTINGS = ("status_timeout_s", "startup_timeout_s", "battery_margin_s", "plann
              "fallback_replan")
 
 
-def status_event(msg: UavStatus, note: str) -> mon.Status:
-    """The monitor's :class:`~.core.mission.monitor.Status` of a checked UavStatus."""
+def status_event(msg: UavStatus, verdict: StatusVerdict) -> mon.Status:
+    """The monitor's :class:`~.core.mission.monitor.Status` of a UavStatus the input checks passed."""
     return mon.Status(msg.uav_id, msg.state, msg.plan_id, stamp_s(msg), msg.pose.position.x, msg.pose.position.y,
                       msg.battery_s, msg.current_waypoint, tuple(msg.sensors_collected),
-                      tuple(zip(msg.sensors_missed, msg.missed_reasons)), msg.detail, note)
+                      tuple(zip(msg.sensors_missed, msg.missed_reasons)), msg.detail, tuple(verdict.problems),
+                      verdict.capped or "")
 
 
 class CoordinatorNode(Node):
@@ -118,7 +120,6 @@ class CoordinatorNode(Node):
             plan=plan_from_json(plans[-1][1]) if plans else None)
         self.add_post_set_parameters_callback(self._apply_parameters)
         self.latest: dict[str, UavStatus] = {}
-        self._capped_told: set[str] = set()  # UAVs whose battery above the endurance was logged
         self._told: dict[str, float] = {}  # throttled log line -> wall time it was last logged
         self._replan_future = None
         self._sim_time = bool(self.get_parameter("use_sim_time").value)
@@ -170,9 +171,6 @@ class CoordinatorNode(Node):
         for a in actions:
             if isinstance(a, mon.Note):
                 self._log(a)
-            elif isinstance(a, mon.DropUav):
-                self.get_logger().warning(f"{a.uav_id} dropped out ({a.reason}); {len(a.released)} sensors released, "
-                                          f"{len(self.ledger.ids(SensorState.PENDING))} pending for re-planning")
             elif isinstance(a, mon.PlanApplied):
                 self.publish_progress()
             elif isinstance(a, mon.CancelReplan):
@@ -246,13 +244,7 @@ class CoordinatorNode(Node):
         if used is None:
             self._commit(self.monitor.refused(uav.id, verdict.refused, time.monotonic()))
             return
-        for problem in verdict.problems:
-            self._log(mon.Note("warning", f"field left out: {problem}", 2.0, "field"))
-        if verdict.capped and uav.id not in self._capped_told:
-            self._capped_told.add(uav.id)
-            self.get_logger().warning(verdict.capped)
-        note = "; ".join([*verdict.problems, *([verdict.capped] if verdict.capped else [])])
-        actions = self.monitor.on_status(status_event(used, note), time.monotonic())
+        actions = self.monitor.on_status(status_event(used, verdict), time.monotonic())
         if any(isinstance(a, mon.KeepStatus) for a in actions):
             self.latest[uav.id] = used
         self._commit(actions)
@@ -286,12 +278,8 @@ class CoordinatorNode(Node):
         except ValueError as e:
             self._commit(m.fallback_failed(str(e)))
             return
-        m.fallback_made(plan)
+        self._commit(m.fallback_made(plan, time.monotonic() - started))
         msg = self.plan_out.publish(self.scenario, plan, self.get_clock().now().to_msg(), m.network_sensors())
-        self.get_logger().warning(
-            f"planner silent: fallback plan {plan.plan_id} by the coordinator in {time.monotonic() - started:.3f} s: "
-            f"{len(plan.visited_sensors)} sensors on the routes of {sum(u.alive for u in plan.uavs)} UAVs, "
-            f"{len(plan.abandoned)} abandoned")
         self.on_plan(msg, plan)
 
     def _cancel_request(self) -> None:
@@ -308,7 +296,6 @@ class CoordinatorNode(Node):
                                  uav_states=[s for u, s in sorted(self.latest.items()) if u not in self.dropped],
                                  reason=ask.reason)
         self.monitor.replan_sent(time.monotonic())
-        self._replan_started = time.monotonic()
         self._replan_future = self.replan_client.call_async(self.auth.sign(request))
         self._replan_future.add_done_callback(self.on_replan_done)
 
@@ -319,17 +306,12 @@ class CoordinatorNode(Node):
         try:
             response = future.result()
         except Exception as e:  # the service call itself failed
-            self.get_logger().error(f"re-plan call failed: {e}")
-            self.monitor.replan_answered("failed")
+            self._commit(self.monitor.replan_answered("failed", str(e), time.monotonic()))
             return
+        outcome = "planned" if response.success else "refused"
+        self._commit(self.monitor.replan_answered(outcome, response.message, time.monotonic()))
         if response.success:
-            self.get_logger().info(f"re-planned in {time.monotonic() - self._replan_started:.3f} s: {response.message}")
-            self.monitor.replan_answered("planned")
             self.on_plan(response.plan)
-            self._commit([])
-        else:
-            self.monitor.replan_answered("refused")
-            self.get_logger().error(f"planner refused the re-plan: {response.message}")
 
     def report_health(self, now: float) -> None:
         """The node's and each UAV link's diagnostics; problems are logged when they start."""

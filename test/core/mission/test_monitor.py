@@ -149,7 +149,8 @@ def test_a_fallback_plan_is_kept_and_numbered_on() -> None:
     m = monitor(planner_timeout_s=1.0)
     planned(m)
     m.replan_wanted = True
-    m.fallback_made(plan(1))
+    (note,) = m.fallback_made(plan(1), 0.25)
+    assert note.text.startswith("planner silent: fallback plan 1 by the coordinator in 0.250 s")
     assert m.fallback_plan_id == 1 and not m.replan_wanted
     planned(m, 1)
     assert m.ledger.plan_id == 1 and m.take_saves()["fallback_plan_id"] == 1
@@ -175,8 +176,14 @@ def test_a_request_unanswered_or_lost_is_asked_again() -> None:
     unanswered = m.tick(9.5)
     assert of(unanswered, mon.CancelReplan) and of(unanswered, mon.RequestReplan)
     m.replan_sent(9.5)
-    m.replan_answered("failed")
+    assert m.replan_answered("failed", "timed out", 10.0) == [mon.Note("error", "re-plan call failed: timed out")]
     assert m.replan_wanted and m.asked is None
+    m.replan_sent(10.0)
+    assert m.replan_answered("refused", "no plan", 10.5)[0].text == "planner refused the re-plan: no plan"
+    assert not m.replan_wanted  # a refusal is not asked again
+    m.replan_sent(11.0)
+    assert m.replan_answered("planned", "plan 1", 11.5) == [mon.Note("info", "re-planned in 0.500 s: plan 1")]
+    assert m.take_saves()["replan_wanted"] is False
 
 
 @pytest.mark.parametrize("reader, sensor, dropped, replans", [
@@ -325,10 +332,14 @@ def test_clock_and_link_health() -> None:
     assert m.clock_problem(2.5) == "/clock stopped at 5.0 s for 2.5 s"
     m.clock(6_000_000_000, 2.6)
     assert m.clock_problem(2.7) == ""
-    m.on_status(status(note="battery above the endurance"), now=1.0)
+    told = m.on_status(status(capped="battery above the endurance", problems=("pose",)), now=1.0)
+    assert mon.Note("warning", "battery above the endurance") in told
+    assert mon.Note("warning", "field left out: pose", 2.0, "field") in told
+    assert mon.Note("warning", "battery above the endurance") not in m.on_status(
+        status(capped="battery above the endurance", problems=("pose",)), now=1.0)  # told once per UAV
     health = m.health(2.7)
     links = {link.uav_id: link for link in health.links}
-    assert links["uav_1"].level == "warn" and links["uav_1"].message.endswith("battery above the endurance")
+    assert links["uav_1"].level == "warn" and links["uav_1"].message.endswith("pose; battery above the endurance")
     assert links["uav_2"].message.startswith("no status yet")
     assert health.level == "ok" and health.counts["assigned"] == 4
 

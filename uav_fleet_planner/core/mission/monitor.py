@@ -88,10 +88,16 @@ class Status:
     collected: tuple[int, ...] = ()
     missed: tuple[tuple[int, str], ...] = ()  # (sensor id, why)
     detail: str = ""
-    note: str = ""  # fields left out or capped by the input checks, for the link's health
+    problems: tuple[str, ...] = ()  # fields the input checks left out
+    capped: str = ""  # the battery above the endurance the input checks capped, if so
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "state", VehicleState(self.state))
+
+    @property
+    def note(self) -> str:
+        """What the input checks found, for the link's health."""
+        return "; ".join([*self.problems, *([self.capped] if self.capped else [])])
 
 
 class Action:
@@ -242,6 +248,7 @@ class MissionMonitor:
         self._level: str | None = None  # the latest health level
         self._clock: tuple[int, float] | None = None  # (ns, wall time) of the simulated clock's latest change
         self._returned: set[str] = set()  # dropped UAVs heard from again
+        self._capped_told: set[str] = set()  # UAVs whose battery above the endurance was told
         self._saves: dict[str, Any] = {}
 
     def configure(self, **changes: object) -> None:
@@ -323,7 +330,11 @@ class MissionMonitor:
         if stale and self.route_sensors.get(uav_id):
             return []
         self.latest[uav_id] = status
-        actions: list[Action] = [KeepStatus(uav_id)]
+        actions: list[Action] = [KeepStatus(uav_id), *(Note("warning", f"field left out: {p}", 2.0, "field")
+                                                       for p in status.problems)]
+        if status.capped and uav_id not in self._capped_told:  # said once per UAV
+            self._capped_told.add(uav_id)
+            actions.append(Note("warning", status.capped))
         try:
             owners = {} if stale else self._owners(status.collected)
             new = [] if stale else self.ledger.mark_collected(uav_id, status.collected, status.t)
@@ -381,19 +392,25 @@ class MissionMonitor:
         """The :class:`RequestReplan` went out at ``now``."""
         self.replan_wanted, self.asked = False, now
 
-    def replan_answered(self, outcome: str) -> None:
-        """The request's ``outcome``: ``planned`` (its plan goes to :meth:`on_plan` next),
-        ``refused`` by the planner, or ``failed`` (the call itself: ask again)."""
-        self.asked = None
+    def replan_answered(self, outcome: str, message: str, now: float) -> list[Action]:
+        """The request's ``outcome`` at ``now``: ``planned`` (its plan goes to :meth:`on_plan`
+        next), ``refused`` by the planner, or ``failed`` (the call itself: ask again)."""
+        took, self.asked = now - (self.asked or now), None
         if outcome == "failed":
             self.replan_wanted = True
-        elif outcome == "planned":
-            self._save(replan_wanted=self.replan_wanted)
+            return [Note("error", f"re-plan call failed: {message}")]
+        if outcome == "refused":
+            return [Note("error", f"planner refused the re-plan: {message}")]
+        self._save(replan_wanted=self.replan_wanted)
+        return [Note("info", f"re-planned in {took:.3f} s: {message}")]
 
-    def fallback_made(self, plan: Plan) -> None:
-        """The local re-plan gave ``plan`` (apply it with :meth:`on_plan` next)."""
+    def fallback_made(self, plan: Plan, took_s: float) -> list[Action]:
+        """The local re-plan gave ``plan`` in ``took_s`` (publish it, then :meth:`on_plan`)."""
         self.replan_wanted, self.fallback_plan_id = False, plan.plan_id
         self._save(fallback_plan_id=plan.plan_id, replan_wanted=False)
+        return [Note("warning", f"planner silent: fallback plan {plan.plan_id} by the coordinator in {took_s:.3f} s: "
+                                f"{len(plan.visited_sensors)} sensors on the routes of "
+                                f"{sum(u.alive for u in plan.uavs)} UAVs, {len(plan.abandoned)} abandoned")]
 
     def fallback_failed(self, why: str) -> list[Action]:
         """The local re-plan failed on the current plan: not tried again on it."""
@@ -413,7 +430,9 @@ class MissionMonitor:
             self.dropped[drop.uav_id] = drop.reason
             released = self.ledger.release_uav(drop.uav_id, drop.reason)
             self._want_replan()
-            actions.append(DropUav(drop.uav_id, drop.reason, tuple(released)))
+            actions += [DropUav(drop.uav_id, drop.reason, tuple(released)), Note(
+                "warning", f"{drop.uav_id} dropped out ({drop.reason}); {len(released)} sensors released, "
+                           f"{len(self.ledger.ids(SensorState.PENDING))} pending for re-planning")]
         if self._fallback_due(now):
             self.asked = None
             return [*actions, FallbackReplan()]
