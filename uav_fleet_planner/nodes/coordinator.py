@@ -2,29 +2,19 @@
 
 Listens to ``/fleet/plan``, ``/fleet/network``, every ``/<uav_id>/status`` and
 ``/<uav_id>/sensor_data`` and the planner's ``/diagnostics``; publishes the ledger on
-``/fleet/progress`` and calls ``/planner/replan``. The mission's rules — the ledger, drop-outs
-(silent, FAILED or LOST, never reported within ``startup_timeout_s`` of the first plan), short
-batteries, failed reads, reads by another UAV, the sortie rollover, when to re-plan locally and
-when the mission is finished — are the :class:`.core.mission.monitor.MissionMonitor`'s: this
-node turns messages into its events and its actions into publications, service calls, store
-commits and log lines, and schedules its check at ``check_rate_hz``.
-
-When the planner has been silent for ``planner_timeout_s`` (no heartbeat on ``/diagnostics``, or
-the request unanswered), the coordinator re-plans itself with the planning core
-(:func:`.core.replan.replan`, collaborative mode, the plan's seed, ``fallback_time_limit_s``) and
-publishes that plan as the planner would (:class:`.plan_io.PlanPublishers`, the next plan id).
-Its state (ledger, uploads, routes, dropped UAVs and why, the last state of each UAV, finished
-sorties' ledgers) is in its mission store, committed before anything is published: a restarted
-coordinator carries on. ``/diagnostics`` reports the node (planner heard from, ``/clock``
-running) and each UAV link (WARN when statuses came more than half of ``status_timeout_s``
-apart, or a status field was left out or capped, :mod:`.core.inputs`). With ``key_file`` set,
+``/fleet/progress`` and calls ``/planner/replan``. The mission's rules (the ledger, drop-outs,
+short batteries, failed reads, reads by another UAV, the sortie rollover, when to re-plan locally,
+when the mission is finished) are the :class:`.core.mission.monitor.MissionMonitor`'s: this node
+turns messages into its events, and its actions into store commits, publications, service calls
+and log lines, and runs its check at ``check_rate_hz``. Every change is committed to the mission
+store before anything is published: a restarted coordinator carries on. With ``key_file`` set,
 unsigned statuses and sensor data are refused and its re-plan requests are signed (:mod:`.auth`).
 
-Beyond translating and scheduling, the node keeps: the fallback re-plan's call of the planning
-core, because its fleet state is built from the latest status *messages* (:func:`.plan_io.fleet_state`)
-and its plan is published as messages; the search's kernels loaded in a thread of their own
-(:class:`_KernelLoader`), because that is scheduling; and the ``/clock`` check, which reads the
-node's ROS clock.
+Beyond translating and scheduling the node keeps the latest status *messages*: a re-plan
+request carries them as they came, and the local re-plan in a silent planner's place
+(:func:`.core.mission.fallback.local_replan`) starts from the fleet state they give
+(:func:`.plan_io.fleet_state`); its plan is published as the planner's (:class:`.plan_io.PlanPublishers`).
+It also throttles the monitor's repeated log lines, as rclpy's throttle is per line of code.
 """
 
 from __future__ import annotations
