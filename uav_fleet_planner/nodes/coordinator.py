@@ -28,7 +28,8 @@ from diagnostic_msgs.msg import DiagnosticArray
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 
-from uav_fleet_msgs.msg import FleetPlan, MissionProgress, SensorData, SensorNetwork, SensorState as SensorStateMsg, UavStatus
+from uav_fleet_msgs.msg import (
+    FleetPlan, MissionProgress, SensorData, SensorNetwork, SensorState as SensorStateMsg, UavStatus)
 from uav_fleet_msgs.srv import Replan
 
 from ..core.default_scenario import load_default_scenario
@@ -85,7 +86,7 @@ class CoordinatorNode(Node):
               "flight while it is computed and sent (as the planner's)", 0.0, 3600.0, read_only=False),
     ) + AUTH_PARAMETERS
 
-
+    # the monitor's state, as the node's
     ledger = property(lambda self: self.monitor.ledger)
     dropped = property(lambda self: self.monitor.dropped)
     finished = property(lambda self: self.monitor.finished)

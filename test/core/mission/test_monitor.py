@@ -62,7 +62,8 @@ def test_one_status_travels_in_and_its_actions_out() -> None:
     ([("status", V.FAILED, 0.0)], "reported FAILED: motor failure"),
     ([("status", V.LOST, 0.0)], "reported LOST: motor failure"),
     ([], "never reported in 4.0 s"),
-    ([("refused", "uav id 'uav_9' on uav_1's topic", 1.0)], "every status refused for 4.0 s: uav id 'uav_9' on uav_1's topic"),
+    ([("refused", "uav id 'uav_9' on uav_1's topic", 1.0)],
+     "every status refused for 4.0 s: uav id 'uav_9' on uav_1's topic"),
 ])
 def test_drop_reasons(events, reason) -> None:
     """Silence, FAILED/LOST, never reporting and only refused statuses drop a UAV, once, with the reason."""
@@ -263,7 +264,8 @@ def test_mission_finished(states, wanted, heard, over) -> None:
     if over:
         assert {r.state for r in m.ledger.as_rows()} <= {C, X}
         assert of(actions, mon.MissionFinished)[0].abandoned == (2, 3, 4)
-        assert (m.ledger.get(2).reason.startswith("mission ended; planner silent, no re-plan") == (wanted and not heard))
+        silent_end = m.ledger.get(2).reason.startswith("mission ended; planner silent, no re-plan")
+        assert silent_end == (wanted and not heard)
 
 
 @pytest.mark.parametrize("routes, rolls", [(ROUTES, True), ({"uav_1": [], "uav_2": []}, False)])

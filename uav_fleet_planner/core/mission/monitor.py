@@ -16,8 +16,8 @@ The rules:
   needs (:meth:`MissionMonitor.route_need`, less ``battery_margin_s``) is re-planned once per plan;
 * a failed read sends its sensor back to a re-plan (the ledger abandons it after
   :data:`.ledger.MAX_MISSES` misses);
-* a live UAV reading a sensor another live UAV's newer route holds, or a dropped UAV reading one
-  still on a live route, makes the routes re-planned;
+* a live UAV reading a sensor another live UAV's newer route holds, a dropped UAV reading one
+  still on a live route, or a plan holding one another UAV has read, makes the routes re-planned;
 * a re-plan request unanswered for ``planner_timeout_s``, or one the planner's heartbeat shows it
   never got (:data:`REPLAN_LOST_S`), is asked again; a planner silent that long, with a re-plan
   wanted, is replaced by a local re-plan (:class:`FallbackReplan`, once per plan when it fails);
@@ -27,7 +27,8 @@ The rules:
   (``sortie_ledger_<first plan id>``), a fresh one starts, and statuses of an older plan count
   only for a UAV this sortie leaves on the ground.
 
-Times (``now``) are wall seconds of a monotonic clock; a status's ``t`` is mission time.
+:meth:`MissionMonitor.health` words the node's and each UAV link's diagnostics (the planner
+silent, the simulated clock stopped, a link's status rate and gaps). Times (``now``) are wall seconds of a monotonic clock; a status's ``t`` is mission time.
 """
 
 from __future__ import annotations
@@ -351,8 +352,8 @@ class MissionMonitor:
             self._save(last_state=dict(self.last_state))
         if uav_id in self.dropped and uav_id not in self._returned and status.state not in TERMINAL_STATES:
             self._returned.add(uav_id)
-            actions.append(Note("warning", f"{uav_id} is back after being dropped ({self.dropped[uav_id]}); it takes "
-                                           f"no part in plan {self.ledger.plan_id}, whose empty route sends it to the dock"))
+            actions.append(Note("warning", f"{uav_id} is back after being dropped ({self.dropped[uav_id]}); it takes no "
+                                           f"part in plan {self.ledger.plan_id}, whose empty route sends it to the dock"))
         actions += self._read_by(uav_id, new, owners)
         again = [sid for sid, _ in missed if self.ledger.get(sid).state == SensorState.PENDING]
         if again and not self.finished:  # a re-plan gives them to a UAV again (abandoned ones are not)
@@ -569,7 +570,8 @@ class MissionMonitor:
         level = "error" if problems and self.replan_wanted else "warn" if problems else "ok"
         told = bool(problems) and level != self._level
         self._level = level
-        return Health(level, "; ".join(problems) or summary, counts, tuple(self._link_health(u, now) for u in self.uavs),
+        links = tuple(self._link_health(u, now) for u in self.uavs)
+        return Health(level, "; ".join(problems) or summary, counts, links,
                       Note("error" if level == "error" else "warning", "; ".join(problems)) if told else None)
 
     def _link_health(self, uav_id: str, now: float) -> LinkHealth:
