@@ -152,26 +152,28 @@ class CoordinatorNode(Node):
             for key, value in self.monitor.take_saves().items():
                 self.store.put(key, value)
             for a in actions:
-                if isinstance(a, mon.Upload):
-                    self.store.add_upload(UploadRecord(a.sensor_id, a.uav_id, a.t, a.data_bytes, a.upload_s,
-                                                       a.plan_id), replace=a.measured)
-                elif isinstance(a, mon.DropUav):
-                    self.store.drop_uav(a.uav_id, a.reason, self.now_s())
-                elif isinstance(a, mon.PlanApplied):
-                    self.store.save_plan(a.plan.plan_id, plan_to_json(a.plan, indent=None))
+                match a:
+                    case mon.Upload():
+                        self.store.add_upload(UploadRecord(a.sensor_id, a.uav_id, a.t, a.data_bytes, a.upload_s,
+                                                           a.plan_id), replace=a.measured)
+                    case mon.DropUav():
+                        self.store.drop_uav(a.uav_id, a.reason, self.now_s())
+                    case mon.PlanApplied():
+                        self.store.save_plan(a.plan.plan_id, plan_to_json(a.plan, indent=None))
         for a in actions:
-            if isinstance(a, mon.Note):
-                self._log(a)
-            elif isinstance(a, mon.PlanApplied):
-                self.publish_progress()
-            elif isinstance(a, mon.CancelReplan):
-                self._cancel_request()
-            elif isinstance(a, mon.RequestReplan):
-                self.request_replan(a)
-            elif isinstance(a, mon.FallbackReplan):
-                self.fallback_replan()
-            elif isinstance(a, mon.CheckNow):
-                self.check()
+            match a:
+                case mon.Note():
+                    self._log(a)
+                case mon.PlanApplied():
+                    self.publish_progress()
+                case mon.CancelReplan():
+                    self._cancel_request()
+                case mon.RequestReplan():
+                    self.request_replan(a)
+                case mon.FallbackReplan():
+                    self.fallback_replan()
+                case mon.CheckNow():
+                    self.check()
 
     def _log(self, note: mon.Note) -> None:
         """Log a monitor's line at its level (a throttled one at most once per ``throttle_s``)."""
