@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import sys
 import time
+from contextlib import nullcontext
 from dataclasses import replace
 from functools import partial
 
@@ -147,11 +148,13 @@ class CoordinatorNode(Node):
     def _commit(self, actions: list[mon.Action]) -> None:
         """Commit what ``actions`` change (ledger, values, uploads, drops, plans) in one
         transaction, then take the rest of them: logs, publications, calls."""
-        with self.store.transaction():
-            self.store.save_records(self.ledger.take_changes())
-            for key, value in self.monitor.take_saves().items():
+        records, saves = self.ledger.take_changes(), self.monitor.take_saves()
+        stored = [a for a in actions if isinstance(a, (mon.Upload, mon.DropUav, mon.PlanApplied))]
+        with self.store.transaction() if records or saves or stored else nullcontext():
+            self.store.save_records(records)
+            for key, value in saves.items():
                 self.store.put(key, value)
-            for a in actions:
+            for a in stored:
                 match a:
                     case mon.Upload():
                         self.store.add_upload(UploadRecord(a.sensor_id, a.uav_id, a.t, a.data_bytes, a.upload_s,
