@@ -120,7 +120,12 @@ class Launched:
     def interrupt(self, timeout: float = 60.0) -> int:
         """Ctrl-C as a terminal sends it: SIGINT to the whole process group; the exit code."""
         os.killpg(self.proc.pid, signal.SIGINT)
-        return self.proc.wait(timeout=timeout)
+        try:
+            return self.proc.wait(timeout=timeout)
+        except subprocess.TimeoutExpired:
+            left = subprocess.run(["ps", "-o", "pid,stat,etime,wchan:20,args", "--sid", str(self.proc.pid)],
+                                  capture_output=True, text=True).stdout
+            raise AssertionError(f"still running {timeout:g} s after SIGINT:\n{left}\n{self.text()[-4000:]}") from None
 
     def kill(self) -> None:
         """SIGKILL to the whole process group (the launch and every node), by its id."""
