@@ -14,53 +14,41 @@ Beyond translating and scheduling the node keeps the latest status *messages*: a
 request carries them as they came, and the local re-plan in a silent planner's place
 (:func:`.core.mission.fallback.local_replan`) starts from the fleet state they give
 (:func:`.plan_io.fleet_state`); its plan is published as the planner's (:class:`.plan_io.PlanPublishers`).
-It also throttles the monitor's repeated log lines, as rclpy's throttle is per line of code.
+The monitor's store and log lines are :mod:`.monitor_io`'s, its messages :mod:`.interfaces`'.
 """
 
 from __future__ import annotations
 
 import sys
 import time
-from contextlib import nullcontext
-from dataclasses import replace
+from dataclasses import fields
 from functools import partial
 
 from diagnostic_msgs.msg import DiagnosticArray
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 
-from uav_fleet_msgs.msg import (
-    FleetPlan, MissionProgress, SensorData, SensorNetwork, SensorState as SensorStateMsg, UavStatus)
+from uav_fleet_msgs.msg import FleetPlan, MissionProgress, SensorData, SensorNetwork, UavStatus
 from uav_fleet_msgs.srv import Replan
 
 from ..core.default_scenario import load_default_scenario
-from ..core.inputs import StatusVerdict
 from ..core.mission import monitor as mon
 from ..core.mission.fallback import KERNELS, local_replan
 from ..core.mission.ledger import SensorState
-from ..core.plan import Plan, plan_from_json, plan_to_json
+from ..core.plan import Plan
 from ..core.scenario import Uav, load_scenario
-from ..mission_store import StoreError, UploadRecord
+from ..mission_store import StoreError
 from . import interfaces as itf
 from .auth import PARAMETERS as AUTH_PARAMETERS, MessageAuth
-from .diagnostics import DIAGNOSTICS, ERROR, OK, WARN, Diagnostics
+from .diagnostics import DIAGNOSTICS, Diagnostics
+from .monitor_io import NoteLog, commit, open_monitor
 from .parameters import Param, declare
-from .plan_io import PlanPublishers, assignments, fleet_state, plan_from_msg, stamp_s
+from .plan_io import PlanPublishers, abandoned_of, assignments, fleet_state, plan_from_msg, route_legs, stamp_s
 from .sim_time import ClockWatch
 from .state import close_node_store, open_node_store
 
-_LEVELS = {"ok": OK, "warn": WARN, "error": ERROR}
 #: The parameters that are the monitor's settings (of the same names).
-_SETTINGS = ("status_timeout_s", "startup_timeout_s", "battery_margin_s", "planner_timeout_s", "clock_timeout_s",
-             "fallback_replan")
-
-
-def status_event(msg: UavStatus, verdict: StatusVerdict) -> mon.Status:
-    """The monitor's :class:`~.core.mission.monitor.Status` of a UavStatus the input checks passed."""
-    return mon.Status(msg.uav_id, msg.state, msg.plan_id, stamp_s(msg), msg.pose.position.x, msg.pose.position.y,
-                      msg.battery_s, msg.current_waypoint, tuple(msg.sensors_collected),
-                      tuple(zip(msg.sensors_missed, msg.missed_reasons)), msg.detail, tuple(verdict.problems),
-                      verdict.capped or "")
+_SETTINGS = tuple(f.name for f in fields(mon.MonitorSettings))
 
 
 class CoordinatorNode(Node):
@@ -104,15 +92,11 @@ class CoordinatorNode(Node):
         self.scenario = load_scenario(path) if path else load_default_scenario()
         self.uavs = {u.id: u for u in self.scenario.uavs}
         self.store = open_node_store(self)
-        plans = self.store.plans()
-        self.monitor = mon.MissionMonitor(
-            self.scenario, mon.MonitorSettings(**{k: values[k] for k in _SETTINGS}), time.monotonic(),
-            saved={k: v for k in mon.SAVED_KEYS if (v := self.store.get(k)) is not None},
-            records=self.store.records(), dropped={u: d.reason for u, d in self.store.dropped().items()},
-            plan=plan_from_json(plans[-1][1]) if plans else None)
+        self.monitor = open_monitor(self.scenario, mon.MonitorSettings(**{k: values[k] for k in _SETTINGS}),
+                                    self.store, time.monotonic())
         self.add_post_set_parameters_callback(self._apply_parameters)
         self.latest: dict[str, UavStatus] = {}
-        self._told: dict[str, float] = {}  # throttled log line -> wall time it was last logged
+        self.notes = NoteLog(self.get_logger())
         self._replan_future = None
         self._sim_time = bool(self.get_parameter("use_sim_time").value)
         self._planner_name = f"{self.get_namespace().rstrip('/')}/planner"
@@ -146,27 +130,13 @@ class CoordinatorNode(Node):
     # -- actions --------------------------------------------------------------------------
 
     def _commit(self, actions: list[mon.Action]) -> None:
-        """Commit what ``actions`` change (ledger, values, uploads, drops, plans) in one
-        transaction, then take the rest of them: logs, publications, calls."""
-        records, saves = self.ledger.take_changes(), self.monitor.take_saves()
-        stored = [a for a in actions if isinstance(a, (mon.Upload, mon.DropUav, mon.PlanApplied))]
-        with self.store.transaction() if records or saves or stored else nullcontext():
-            self.store.save_records(records)
-            for key, value in saves.items():
-                self.store.put(key, value)
-            for a in stored:
-                match a:
-                    case mon.Upload():
-                        self.store.add_upload(UploadRecord(a.sensor_id, a.uav_id, a.t, a.data_bytes, a.upload_s,
-                                                           a.plan_id), replace=a.measured)
-                    case mon.DropUav():
-                        self.store.drop_uav(a.uav_id, a.reason, self.now_s())
-                    case mon.PlanApplied():
-                        self.store.save_plan(a.plan.plan_id, plan_to_json(a.plan, indent=None))
+        """Commit what ``actions`` change (:func:`.monitor_io.commit`), then take the rest of
+        them: logs, publications, calls."""
+        commit(self.store, self.monitor, actions, self.now_s())
         for a in actions:
             match a:
                 case mon.Note():
-                    self._log(a)
+                    self.notes.log(a)
                 case mon.PlanApplied():
                     self.publish_progress()
                 case mon.CancelReplan():
@@ -178,20 +148,6 @@ class CoordinatorNode(Node):
                 case mon.CheckNow():
                     self.check()
 
-    def _log(self, note: mon.Note) -> None:
-        """Log a monitor's line at its level (a throttled one at most once per ``throttle_s``)."""
-        now = time.monotonic()
-        key = note.key or note.text
-        if note.throttle_s and now - self._told.get(key, -note.throttle_s) < note.throttle_s:
-            return
-        self._told[key] = now
-        if note.level == "error":
-            self.get_logger().error(note.text)
-        elif note.level == "warning":
-            self.get_logger().warning(note.text)
-        else:
-            self.get_logger().info(note.text)
-
     def now_s(self) -> float:
         return self.get_clock().now().nanoseconds * 1e-9
 
@@ -199,14 +155,9 @@ class CoordinatorNode(Node):
 
     def on_network(self, msg: SensorNetwork) -> None:
         """The network as the planner last published it (a sensor that cannot be read: that one ignored)."""
-        known = {s.id for s in self.scenario.sensors}
-        added = []
-        for s in (s for s in msg.sensors if s.id not in known):
-            try:
-                added.append(replace(itf.sensor_from_msg(s), alive=bool(s.alive)))
-            except ValueError as e:
-                self.get_logger().error(f"fleet/network: ignoring sensor {s.id}: {e}", throttle_duration_sec=2.0)
-        died = sorted(int(s.id) for s in msg.sensors if s.id in known and not s.alive)
+        added, died, problems = itf.network_changes(msg, {s.id for s in self.scenario.sensors})
+        for problem in problems:
+            self.get_logger().error(f"fleet/network: {problem}", throttle_duration_sec=2.0)
         self._commit(self.monitor.on_network([(s.id, s.data_bytes) for s in msg.sensors], added, died))
 
     def on_diagnostics(self, msg: DiagnosticArray) -> None:
@@ -218,18 +169,13 @@ class CoordinatorNode(Node):
         """A plan (``plan``: its core Plan when made here) for the monitor."""
         if msg.plan_id <= self.ledger.plan_id:
             return
-        if len(msg.abandoned_sensor_ids) != len(msg.abandoned_reasons):
-            self.get_logger().error(f"ignoring plan {msg.plan_id}: abandoned ids and reasons differ in length")
-            return
         try:
+            abandoned = abandoned_of(msg)
             plan = plan or plan_from_msg(msg, self.scenario)
         except ValueError as e:
             self.get_logger().error(f"ignoring plan {msg.plan_id}: {e}")
             return
-        routes = {r.uav_id: [(w.position.x, w.position.y, w.departure_s - w.arrival_s) for w in r.waypoints]
-                  for r in msg.routes}
-        abandoned = dict(zip(msg.abandoned_sensor_ids, msg.abandoned_reasons))
-        self._commit(self.monitor.on_plan(plan, assignments(msg), abandoned, routes, time.monotonic()))
+        self._commit(self.monitor.on_plan(plan, assignments(msg), abandoned, route_legs(msg), time.monotonic()))
 
     def on_status(self, msg: UavStatus, uav: Uav) -> None:
         """A status, checked (:func:`.interfaces.checked_status`), for the monitor."""
@@ -240,7 +186,7 @@ class CoordinatorNode(Node):
         if used is None:
             self._commit(self.monitor.refused(uav.id, verdict.refused, time.monotonic()))
             return
-        actions = self.monitor.on_status(status_event(used, verdict), time.monotonic())
+        actions = self.monitor.on_status(itf.monitor_status(used, verdict), time.monotonic())
         if any(isinstance(a, mon.KeepStatus) for a in actions):
             self.latest[uav.id] = used
         self._commit(actions)
@@ -288,9 +234,7 @@ class CoordinatorNode(Node):
             self.get_logger().warning(f"re-plan wanted but {itf.REPLAN_SERVICE} is not available; retrying",
                                       throttle_duration_sec=2.0)
             return
-        request = Replan.Request(dropped_uav_ids=list(ask.dropped), collected_sensor_ids=list(ask.collected),
-                                 uav_states=[s for u, s in sorted(self.latest.items()) if u not in self.dropped],
-                                 reason=ask.reason)
+        request = itf.replan_request(ask, [s for u, s in sorted(self.latest.items()) if u not in self.dropped])
         self.monitor.replan_sent(time.monotonic())
         self._replan_future = self.replan_client.call_async(self.auth.sign(request))
         self._replan_future.add_done_callback(self.on_replan_done)
@@ -315,21 +259,12 @@ class CoordinatorNode(Node):
             self.monitor.clock(self.get_clock().now().nanoseconds, now)
         health = self.monitor.health(now)
         if health.note:
-            self._log(health.note)
-        self.diagnostics.set(_LEVELS[health.level], health.message, **health.counts)
-        for link in health.links:
-            self.diagnostics.set(_LEVELS[link.level], link.message, link=link.uav_id, **link.values)
+            self.notes.log(health.note)
+        self.diagnostics.report(health)
 
     def publish_progress(self) -> None:
-        counts = self.ledger.counts()
-        rows = [SensorStateMsg(sensor_id=r.sensor_id, state=int(r.state), uav_id=r.uav_id,
-                               reason=r.reason or r.note, read_s=r.time, data_bytes=r.data_bytes)
-                for r in self.ledger.as_rows()]
-        self.progress_pub.publish(MissionProgress(
-            header=itf.header(self.get_clock().now().to_msg()), plan_id=max(self.ledger.plan_id, 0),
-            total=len(rows), pending=counts["pending"], assigned=counts["assigned"], collected=counts["collected"],
-            abandoned=counts["abandoned"], active_uavs=[u for u in self.uavs if u not in self.dropped],
-            dropped_uavs=sorted(self.dropped), sensors=rows, finished=self.finished))
+        self.progress_pub.publish(itf.progress_msg(self.ledger, self.uavs, self.dropped, self.finished,
+                                                   self.get_clock().now().to_msg()))
 
     def destroy_node(self) -> None:
         close_node_store(self)

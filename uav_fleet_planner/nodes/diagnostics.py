@@ -8,13 +8,20 @@ of wall time, and at once when a level changes.
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from std_msgs.msg import Header
 
+if TYPE_CHECKING:
+    from ..core.mission.monitor import Health
+
 DIAGNOSTICS = "/diagnostics"
 OK, WARN, ERROR = DiagnosticStatus.OK, DiagnosticStatus.WARN, DiagnosticStatus.ERROR
+#: The levels of the core's health objects (``ok``, ``warn``, ``error``) as DiagnosticStatus levels.
+LEVELS = {"ok": OK, "warn": WARN, "error": ERROR}
 
 
 class Diagnostics:
@@ -37,6 +44,13 @@ class Diagnostics:
             values=[KeyValue(key=k, value=str(v)) for k, v in values.items()])
         if before is not None and before.level != level:
             self.publish()
+
+    def report(self, health: Health) -> None:
+        """Set the node's status (the ledger's counts as its values) and each UAV link's from the
+        mission monitor's :class:`~..core.mission.monitor.Health`."""
+        self.set(LEVELS[health.level], health.message, **health.counts)
+        for link in health.links:
+            self.set(LEVELS[link.level], link.message, link=link.uav_id, **link.values)
 
     def level(self, link: str = "") -> bytes | None:
         """The level last set for the node (or a link), None if never set."""

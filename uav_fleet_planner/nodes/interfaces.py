@@ -15,6 +15,7 @@ VOLATILE, depth 10.
 from __future__ import annotations
 
 import copy
+import dataclasses
 import math
 from typing import TYPE_CHECKING, Iterable, Sequence
 
@@ -22,26 +23,35 @@ from builtin_interfaces.msg import Time
 from geometry_msgs.msg import Point, Pose, PoseStamped, Quaternion
 from nav_msgs.msg import Path
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from sensor_msgs.msg import BatteryState
 from std_msgs.msg import ColorRGBA, Header
 from visualization_msgs.msg import Marker, MarkerArray
 
 from uav_fleet_msgs.msg import (
     CollectionPoint as CollectionPointMsg,
     FleetPlan,
+    MissionProgress,
     Route,
     RouteWaypoint,
+    SensorData,
+    SensorHello,
     SensorNetwork,
     SensorNode,
+    SensorState as SensorStateMsg,
     UavMetrics as UavMetricsMsg,
     UavStatus,
 )
+from uav_fleet_msgs.srv import Replan
 
 from ..core.inputs import StatusReading, StatusVerdict, battery_kept, check_status
+from ..core.mission import monitor as mon
+from ..core.mission.ledger import SensorLedger
 from ..core.plan import Plan
 from ..core.scenario import MAX_SENSORS, Scenario, Sensor, Uav
 from ..core.vehicle import FlightRoute, FlightWaypoint, VehicleState, VehicleStatus
 
 if TYPE_CHECKING:  # sklearn (behind collection_points) costs seconds at every proxy start
+    from ..backends.outcomes import Upload
     from ..core.collection_points import CollectionPoint
 
 FRAME_ID = "map"
@@ -73,6 +83,11 @@ STREAM = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE, durability
 SENSOR_UPDATES = QoSProfile(depth=MAX_SENSORS, reliability=ReliabilityPolicy.RELIABLE,
                             durability=DurabilityPolicy.VOLATILE)
 
+#: States in which the battery is being drained by flight.
+_AIRBORNE = frozenset({VehicleState.TAKING_OFF, VehicleState.EN_ROUTE, VehicleState.COLLECTING,
+                       VehicleState.RETURNING})
+_UINT32_MAX = 2**32 - 1
+
 
 def uav_topic(uav_id: str, name: str) -> str:
     """``<uav_id>/<name>`` relative to the fleet's namespace, e.g. ``uav_1/status``."""
@@ -100,6 +115,22 @@ def header(stamp: Time, frame_id: str = FRAME_ID) -> Header:
 
 def point(x: float, y: float, z: float = 0.0) -> Point:
     return Point(x=float(x), y=float(y), z=float(z))
+
+
+def pose(x: float, y: float, z: float = 0.0) -> Pose:
+    """A pose at (x, y, z), level and facing east."""
+    return Pose(position=point(x, y, z), orientation=Quaternion(w=1.0))
+
+
+def stamp_of(t: float) -> Time:
+    """A builtin_interfaces/Time of ``t`` seconds (clamped at 0)."""
+    ns = max(0, int(round(t * 1e9)))
+    return Time(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000)
+
+
+def stamp_s(msg) -> float:
+    """A message's header stamp in seconds."""
+    return msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
 
 
 def route_msgs(scenario: Scenario, plan: Plan, stamp: Time) -> dict[str, Route]:
@@ -165,7 +196,7 @@ def path_msg(route: Route) -> Path:
     z = route.waypoints[0].position.z if route.waypoints else 0.0
     points = [route.start] + [w.position for w in route.waypoints] + [route.dock]
     poses = [
-        PoseStamped(header=route.header, pose=Pose(position=point(p.x, p.y, z), orientation=Quaternion(w=1.0)))
+        PoseStamped(header=route.header, pose=pose(p.x, p.y, z))
         for p in points
     ]
     return Path(header=route.header, poses=poses)
@@ -259,6 +290,18 @@ def sensor_from_msg(msg: SensorNode) -> Sensor:
     )
 
 
+def network_changes(msg: SensorNetwork, known: set[int]) -> tuple[list[Sensor], list[int], list[str]]:
+    """What a SensorNetwork says beside the ``known`` sensors: the sensors it adds (as alive as it
+    says), the known ones dead, and why a sensor it adds cannot be read (that one left out)."""
+    added, problems = [], []
+    for s in (s for s in msg.sensors if s.id not in known):
+        try:
+            added.append(dataclasses.replace(sensor_from_msg(s), alive=bool(s.alive)))
+        except ValueError as e:
+            problems.append(f"ignoring sensor {s.id}: {e}")
+    return added, sorted(int(s.id) for s in msg.sensors if s.id in known and not s.alive), problems
+
+
 def flight_route(msg: Route, altitude_m: float | None = None) -> FlightRoute:
     """The backend's FlightRoute from a Route message; raises ValueError on a malformed one."""
     if not msg.uav_id:
@@ -290,7 +333,7 @@ def status_msg(status: VehicleStatus, plan_id: int, stamp: Time) -> UavStatus:
     missed = sorted(status.missed.items())
     return UavStatus(
         header=header(stamp), uav_id=status.uav_id, plan_id=int(plan_id), state=int(status.state),
-        pose=Pose(position=point(status.x, status.y, status.z), orientation=Quaternion(w=1.0)),
+        pose=pose(status.x, status.y, status.z),
         latitude=_finite(status.lat), longitude=_finite(status.lon), battery_s=float(status.battery_s),
         battery_pct=float(status.battery_pct), current_waypoint=int(status.current_waypoint),
         sensors_collected=[int(i) for i in status.collected],
@@ -326,14 +369,13 @@ def checked_status(msg: UavStatus, uav: Uav, previous: UavStatus | None = None,
         return msg, verdict
     out = copy.deepcopy(msg)
     if not verdict.position_ok:
-        out.pose = copy.deepcopy(previous.pose) if previous is not None else Pose(
-            position=point(uav.start_x, uav.start_y), orientation=Quaternion(w=1.0))
+        out.pose = copy.deepcopy(previous.pose) if previous is not None else pose(uav.start_x, uav.start_y)
     if verdict.battery_s is not None:
         out.battery_s = verdict.battery_s
     else:
         airborne = VehicleState(msg.state) not in (VehicleState.IDLE, VehicleState.LANDED)
         out.battery_s = battery_kept(None if previous is None else previous.battery_s,
-                                     _stamp(previous) if previous is not None else 0.0, _stamp(msg), airborne,
+                                     stamp_s(previous) if previous is not None else 0.0, stamp_s(msg), airborne,
                                      uav.endurance_s)
     unknown = set(verdict.unknown_sensors)
     out.sensors_collected = [i for i in msg.sensors_collected if i not in unknown]
@@ -343,5 +385,55 @@ def checked_status(msg: UavStatus, uav: Uav, previous: UavStatus | None = None,
     return out, verdict
 
 
-def _stamp(msg: UavStatus) -> float:
-    return msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
+def battery_msg(status: VehicleStatus, stamp: Time, frame_id: str) -> BatteryState:
+    """sensor_msgs/BatteryState of a status: percentage 0..1, unmeasured quantities NaN."""
+    nan = math.nan
+    pct = status.battery_pct / 100.0 if math.isfinite(status.battery_pct) else nan
+    return BatteryState(
+        header=header(stamp, frame_id), voltage=nan, temperature=nan, current=nan, charge=nan,
+        capacity=nan, design_capacity=nan, percentage=min(1.0, max(0.0, pct)) if math.isfinite(pct) else nan,
+        power_supply_status=(BatteryState.POWER_SUPPLY_STATUS_DISCHARGING if status.state in _AIRBORNE
+                             else BatteryState.POWER_SUPPLY_STATUS_NOT_CHARGING),
+        power_supply_health=BatteryState.POWER_SUPPLY_HEALTH_UNKNOWN,
+        power_supply_technology=BatteryState.POWER_SUPPLY_TECHNOLOGY_UNKNOWN, present=True,
+    )
+
+
+def upload_msgs(uav_id: str, up: Upload, cp_id: int) -> tuple[SensorHello, SensorData]:
+    """The SensorHello (stamped when the upload began) and SensorData of one upload outcome."""
+    hello = SensorHello(header=header(stamp_of(up.t - up.upload_s)), uav_id=uav_id, sensor_id=up.sensor_id,
+                        cp_id=cp_id)
+    data = SensorData(header=header(stamp_of(up.t)), uav_id=uav_id, sensor_id=up.sensor_id, ok=bool(up.ok),
+                      data_bytes=min(_UINT32_MAX, max(0, int(round(up.data_bytes)))), upload_s=float(up.upload_s),
+                      reason=up.reason)
+    return hello, data
+
+
+def monitor_status(msg: UavStatus, verdict: StatusVerdict) -> mon.Status:
+    """The monitor's :class:`~.core.mission.monitor.Status` of a UavStatus the input checks passed."""
+    return mon.Status(msg.uav_id, msg.state, msg.plan_id, stamp_s(msg), msg.pose.position.x, msg.pose.position.y,
+                      msg.battery_s, msg.current_waypoint, tuple(msg.sensors_collected),
+                      tuple(zip(msg.sensors_missed, msg.missed_reasons)), msg.detail, tuple(verdict.problems),
+                      verdict.capped or "")
+
+
+def replan_request(ask: mon.RequestReplan, statuses: Iterable[UavStatus]) -> Replan.Request:
+    """The planner/replan request of a monitor's :class:`~.core.mission.monitor.RequestReplan`,
+    with the latest ``statuses`` of the UAVs still in the mission."""
+    return Replan.Request(dropped_uav_ids=list(ask.dropped), collected_sensor_ids=list(ask.collected),
+                          uav_states=list(statuses), reason=ask.reason)
+
+
+def progress_msg(ledger: SensorLedger, uav_ids: Iterable[str], dropped: Iterable[str], finished: bool,
+                 stamp: Time) -> MissionProgress:
+    """The MissionProgress of a ledger: its counts and rows, the UAVs (``uav_ids``) still active and
+    those ``dropped``."""
+    counts = ledger.counts()
+    rows = [SensorStateMsg(sensor_id=r.sensor_id, state=int(r.state), uav_id=r.uav_id, reason=r.reason or r.note,
+                           read_s=r.time, data_bytes=r.data_bytes) for r in ledger.as_rows()]
+    dropped = set(dropped)
+    return MissionProgress(
+        header=header(stamp), plan_id=max(ledger.plan_id, 0), total=len(rows), pending=counts["pending"],
+        assigned=counts["assigned"], collected=counts["collected"], abandoned=counts["abandoned"],
+        active_uavs=[u for u in uav_ids if u not in dropped], dropped_uavs=sorted(dropped), sensors=rows,
+        finished=finished)

@@ -25,11 +25,7 @@ from ..core.replan import FleetState, UavState, battery_to_plan_with
 from ..core.scenario import Scenario, Sensor
 from ..core.vehicle import TERMINAL_STATES, VehicleState
 from . import interfaces as itf
-
-
-def stamp_s(msg: UavStatus) -> float:
-    """A status's stamp in seconds."""
-    return msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
+from .interfaces import stamp_s
 
 
 def terminal(statuses: Mapping[str, UavStatus]) -> set[str]:
@@ -64,6 +60,19 @@ def assignments(msg: FleetPlan) -> dict[str, list[int]]:
     return {r.uav_id: [int(s) for w in r.waypoints for s in w.sensor_ids] for r in msg.routes}
 
 
+def route_legs(msg: FleetPlan) -> dict[str, list[tuple[float, float, float]]]:
+    """UAV id -> (x, y, hover_s) of each waypoint of its route, for every route of ``msg``."""
+    return {r.uav_id: [(w.position.x, w.position.y, w.departure_s - w.arrival_s) for w in r.waypoints]
+            for r in msg.routes}
+
+
+def abandoned_of(msg: FleetPlan) -> dict[int, str]:
+    """Sensor id -> why the plan abandons it; raises ValueError when ids and reasons differ in length."""
+    if len(msg.abandoned_sensor_ids) != len(msg.abandoned_reasons):
+        raise ValueError("abandoned ids and reasons differ in length")
+    return dict(zip(msg.abandoned_sensor_ids, msg.abandoned_reasons))
+
+
 def plan_from_msg(msg: FleetPlan, scenario: Scenario) -> Plan:
     """The :class:`.core.plan.Plan` a FleetPlan message carries (to re-plan from a plan another
     node made): routes, dead UAVs, abandoned and collected sensors exactly; each UAV's take-off
@@ -95,8 +104,7 @@ def plan_from_msg(msg: FleetPlan, scenario: Scenario) -> Plan:
                 seed=int(msg.seed), settings={}, uavs=uavs,
                 abandoned={int(i): str(r) for i, r in zip(msg.abandoned_sensor_ids, msg.abandoned_reasons)},
                 metrics=metrics, collected=sorted(int(i) for i in msg.collected_sensor_ids),
-                start_time_s=float(start_time if start_time is not None else
-                                   msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9))
+                start_time_s=float(start_time if start_time is not None else stamp_s(msg)))
 
 
 def plan_collection_points(sensors: list[Sensor], plan: Plan) -> list[CollectionPoint]:

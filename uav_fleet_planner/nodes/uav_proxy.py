@@ -23,13 +23,11 @@ which :func:`~..backends.factory.make_backend` builds the backend) and reporting
 
 from __future__ import annotations
 
-import math
 import sys
 import time
 from functools import partial
 
-from builtin_interfaces.msg import Time
-from geometry_msgs.msg import Pose, PoseStamped, Quaternion
+from geometry_msgs.msg import PoseStamped
 from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.clock import Clock
 from rclpy.clock_type import ClockType
@@ -51,39 +49,15 @@ from ..mission_store import StoreError
 from . import interfaces as itf
 from .auth import PARAMETERS as AUTH_PARAMETERS, MessageAuth
 from .diagnostics import ERROR, OK, WARN, Diagnostics
-from .interfaces import LATCHED, STREAM, flight_route, header, point, proxy_topic, status_msg
+from .interfaces import (
+    LATCHED, STREAM, battery_msg, flight_route, pose, proxy_topic, stamp_of, status_msg, upload_msgs)
 from .parameters import Param, declare
 from .sim_time import ClockWatch
 from .state import close_node_store, open_node_store
 
-#: States in which the battery is being drained by flight.
-_AIRBORNE = frozenset({VehicleState.TAKING_OFF, VehicleState.EN_ROUTE, VehicleState.COLLECTING,
-                       VehicleState.RETURNING})
-_UINT32_MAX = 2**32 - 1
-
 
 class ProxyConfigError(ConfigError):
     """The node's parameters cannot be used (unknown uav_id, backend, scenario...)."""
-
-
-def stamp_of(t: float) -> Time:
-    """A builtin_interfaces/Time of ``t`` seconds (clamped at 0)."""
-    ns = max(0, int(round(t * 1e9)))
-    return Time(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000)
-
-
-def battery_msg(status: VehicleStatus, stamp: Time, frame_id: str) -> BatteryState:
-    """sensor_msgs/BatteryState of a status: percentage 0..1, unmeasured quantities NaN."""
-    nan = math.nan
-    pct = status.battery_pct / 100.0 if math.isfinite(status.battery_pct) else nan
-    return BatteryState(
-        header=header(stamp, frame_id), voltage=nan, temperature=nan, current=nan, charge=nan,
-        capacity=nan, design_capacity=nan, percentage=min(1.0, max(0.0, pct)) if math.isfinite(pct) else nan,
-        power_supply_status=(BatteryState.POWER_SUPPLY_STATUS_DISCHARGING if status.state in _AIRBORNE
-                             else BatteryState.POWER_SUPPLY_STATUS_NOT_CHARGING),
-        power_supply_health=BatteryState.POWER_SUPPLY_HEALTH_UNKNOWN,
-        power_supply_technology=BatteryState.POWER_SUPPLY_TECHNOLOGY_UNKNOWN, present=True,
-    )
 
 
 class UavProxyNode(Node):
@@ -227,8 +201,7 @@ class UavProxyNode(Node):
         plan_id = status.plan_id if status.plan_id is not None else self.session.plan_id
         msg = self.auth.sign(status_msg(status, plan_id, stamp))
         self.status_pub.publish(msg)
-        self.pose_pub.publish(PoseStamped(header=msg.header, pose=Pose(
-            position=point(status.x, status.y, status.z), orientation=Quaternion(w=1.0))))
+        self.pose_pub.publish(PoseStamped(header=msg.header, pose=pose(status.x, status.y, status.z)))
         self.battery_pub.publish(battery_msg(status, stamp, self._battery_frame))
         if self._publish_uploads(status, now):
             self.session.save(self.store, time.time())  # what was reported (a MAVLink vehicle: what it read)
@@ -247,13 +220,9 @@ class UavProxyNode(Node):
         """Publish the hello and upload of each outcome not reported yet; returns how many."""
         uploads = self.session.uploads(status, now)
         for up, cp_id in uploads:
-            self.hello_pub.publish(self.auth.sign(SensorHello(
-                header=header(stamp_of(up.t - up.upload_s)), uav_id=self.uav_id, sensor_id=up.sensor_id,
-                cp_id=cp_id)))
-            self.data_pub.publish(self.auth.sign(SensorData(
-                header=header(stamp_of(up.t)), uav_id=self.uav_id, sensor_id=up.sensor_id, ok=bool(up.ok),
-                data_bytes=min(_UINT32_MAX, max(0, int(round(up.data_bytes)))), upload_s=float(up.upload_s),
-                reason=up.reason)))
+            hello, data = upload_msgs(self.uav_id, up, cp_id)
+            self.hello_pub.publish(self.auth.sign(hello))
+            self.data_pub.publish(self.auth.sign(data))
         return len(uploads)
 
     def destroy_node(self) -> None:
