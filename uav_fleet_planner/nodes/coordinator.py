@@ -14,7 +14,8 @@ Beyond translating and scheduling the node keeps the latest status *messages*: a
 request carries them as they came, and the local re-plan in a silent planner's place
 (:func:`.core.mission.fallback.local_replan`) starts from the fleet state they give
 (:func:`.plan_io.fleet_state`); its plan is published as the planner's (:class:`.plan_io.PlanPublishers`).
-The monitor's store and log lines are :mod:`.monitor_io`'s, its messages :mod:`.interfaces`'.
+The monitor is restored from the store, its changes committed and its notes logged by
+:mod:`.monitor_io`; messages are built and read by :mod:`.interfaces` and :mod:`.plan_io`.
 """
 
 from __future__ import annotations
@@ -43,7 +44,7 @@ from .auth import PARAMETERS as AUTH_PARAMETERS, MessageAuth
 from .diagnostics import DIAGNOSTICS, Diagnostics
 from .monitor_io import NoteLog, commit, open_monitor
 from .parameters import Param, declare
-from .plan_io import PlanPublishers, abandoned_of, assignments, fleet_state, plan_from_msg, route_legs, stamp_s
+from .plan_io import PlanPublishers, abandoned_of, assignments, fleet_state, plan_from_msg, route_legs
 from .sim_time import ClockWatch
 from .state import close_node_store, open_node_store
 
@@ -195,7 +196,8 @@ class CoordinatorNode(Node):
         """An upload report (only from the UAV's own topic)."""
         if self.auth.refused(itf.uav_topic(topic_uav, "sensor_data"), msg) or msg.uav_id != topic_uav or not msg.ok:
             return
-        self._commit(self.monitor.on_read(topic_uav, msg.sensor_id, stamp_s(msg), msg.data_bytes, msg.upload_s))
+        self._commit(self.monitor.on_read(topic_uav, msg.sensor_id, itf.stamp_s(msg), msg.data_bytes,
+                                          msg.upload_s))
 
     # -- periodic -------------------------------------------------------------------------
 
