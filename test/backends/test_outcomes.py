@@ -36,3 +36,19 @@ def test_a_backends_own_uploads_are_handed_over_in_order_and_resume_after_a_rest
     again = UploadOutcomes({})
     again.restore(outcomes.to_data())
     assert again.new(backend, _status([], {}), 2.0) == [backend.uploads[1]]
+
+
+def test_a_new_sortie_reads_the_same_sensors_afresh_and_a_restart_keeps_the_sortie() -> None:
+    """Statuses count one sortie's reads: a status of the next sortie hands over its reads and
+    misses again, even of sensors read (or missed for the same reason) in the one before."""
+    outcomes = UploadOutcomes({1: 1000.0})
+    backend = SimpleNamespace(uploads=None)
+    assert len(outcomes.new(backend, _status([1], {2: "landed"}), 5.0)) == 2
+    nxt = _status([1], {2: "landed"})
+    nxt.sortie = 1
+    again = UploadOutcomes({})
+    again.restore(outcomes.to_data())
+    assert again.new(backend, nxt, 9.0) == [Upload(9.0, 1, True, 0.0, 0.0), Upload(9.0, 2, False, 0.0, 0.0, "landed")]
+    restarted = UploadOutcomes({})
+    restarted.restore(again.to_data())
+    assert restarted.sortie == 1 and restarted.new(backend, nxt, 10.0) == []

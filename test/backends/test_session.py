@@ -51,7 +51,7 @@ def test_the_protocol_states_everything_both_backends_implement() -> None:
     from uav_fleet_planner.backends.mavlink import MavlinkBackend
 
     members = {n for n in vars(VehicleBackend) if not n.startswith("_")}
-    assert {"link_ok", "snapshot", "reattach", "hold", "resume", "update_sensor"} <= members
+    assert {"link_ok", "snapshot", "reattach", "hold", "resume", "update_sensor", "confirm_swap"} <= members
     assert "uploads" in VehicleBackend.__annotations__
     for kind in (SimBackend, MavlinkBackend):
         missing = {n for n in members if not hasattr(kind, n)}
@@ -221,6 +221,34 @@ def test_restarted_over_mavlink_the_vehicle_flew_on_and_holds_only_after_a_stall
         assert tick.holding is holding and tick.publish
         assert tick.status.collected == [1]  # the read it reported before, whatever the vehicle did
         assert ("holding until a route message is read" in caplog.text) is holding
+    finally:
+        backend.close()
+
+
+def test_a_swap_confirmation_the_backend_refuses_is_answered_with_its_reason(caplog) -> None:
+    ok, message = flying(session()).confirm_swap()
+    assert not ok and message == "uav_1 is simulated: it recharges on the dock by itself, no swap to confirm"
+    assert "swap confirmation refused: uav_1 is simulated" in caplog.text
+
+
+def test_restarted_over_mavlink_the_sortie_count_is_kept(tmp_path) -> None:
+    """The MAVLink backend's snapshot is its sortie count: a restarted proxy's statuses go on
+    counting the sortie it was in."""
+    from uav_fleet_planner.backends.mavlink import MavlinkBackend
+
+    store = MissionStore(tmp_path / "proxy.sqlite")
+    port = _free_udp_port()
+    first = MavlinkBackend("uav_1", f"udpin:127.0.0.1:{port}", connect_timeout_s=0.5)
+    try:
+        first.sortie = 2
+        a = flying(session(first))
+        a.save(store, 1000.0)
+    finally:
+        first.close()
+    backend = MavlinkBackend("uav_1", f"udpin:127.0.0.1:{port}", connect_timeout_s=0.5)
+    try:
+        session(backend).restore(store, 10.0, 50.0, epoch=1000.5)
+        assert backend.step(11.0).sortie == 2
     finally:
         backend.close()
 

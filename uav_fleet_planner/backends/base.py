@@ -47,6 +47,11 @@ class VehicleBackend(Protocol):
     def return_to_dock(self, now: float, reason: str) -> None:
         """Abandon the rest of the route and fly to the dock."""
 
+    def confirm_swap(self) -> str:
+        """The operator says the vehicle on the dock got a fresh battery: its turnaround after a
+        sortie is over. Returns what was confirmed; raises ValueError when there is nothing to
+        confirm (not on the dock after a sortie, or a vehicle that recharges by itself)."""
+
     def update_sensor(self, sensor: SimulatedSensor) -> None:
         """What the planner's sensor network now says of one sensor (its data waiting, alive, or
         added at run time)."""

@@ -39,6 +39,8 @@ def make_backend(kind: str, scenario: Scenario, uav: Uav, options: Mapping[str, 
             heartbeat_timeout_s=float(options["heartbeat_timeout_s"]),
             connect_timeout_s=float(options["connect_timeout_s"]),
             battery_capacity_s=capacity if capacity else uav.endurance_s, airspace=scenario.airspace,
-            origin=(scenario.origin_lat, scenario.origin_lon, scenario.origin_alt))
+            origin=(scenario.origin_lat, scenario.origin_lon, scenario.origin_alt),
+            turnaround_battery_pct=float(options["turnaround_battery_pct"]),
+            turnaround_timeout_s=float(options["turnaround_timeout_s"]))
     except ValueError as exc:
         raise ValueError(f"mavlink backend: {exc}") from None

@@ -30,6 +30,17 @@ its HEARTBEAT shows it disarmed), LANDED once disarmed after flying. No HEARTBEA
 resumes when the link is back); none ever within ``connect_timeout_s`` -> LOST. Link health uses
 the wall clock; ``now`` is not needed by this backend. Battery seconds: :mod:`.battery`.
 
+Turnaround (a campaign's next sortie): a vehicle that landed reports LANDED, and once the next
+sortie's route is given, IDLE with ``detail`` "turnaround: ..." until it is ready again: its
+battery back at ``turnaround_battery_pct`` (a charging pad), or it went away and came back (a
+battery swap power-cycles the autopilot: HEARTBEAT after more than ``heartbeat_timeout_s`` of
+silence, or its boot time going backwards; the streams are then asked for anew), or the operator
+confirmed the swap (:meth:`MavlinkBackend.confirm_swap`); and it says it can arm (its EKF aligned
+again). On the dock a silent link is a turnaround, not LOST. Then the route is uploaded, verified
+and flown as the first one was; not ready within ``turnaround_timeout_s`` of the route -> FAILED,
+"not ready after turnaround: ...", the route's sensors missed for that reason. Each sortie's
+statuses count their own reads (``sortie`` numbers them).
+
 A proxy restarted mid-mission re-attaches: when the vehicle is already armed and its mission
 (downloaded) equals the route's, nothing is uploaded and flight continues from MISSION_CURRENT.
 
@@ -95,9 +106,14 @@ class MavlinkBackend:
                  mission_timeout_s: float = 1.5, mission_retries: int = 5,
                  battery_capacity_s: float = 1200.0, retry_period_s: float = 2.0,
                  stream_rates: dict[int, float] | None = None, airspace: Airspace | None = None,
-                 origin: tuple[float, float, float] = (0.0, 0.0, 0.0)):
+                 origin: tuple[float, float, float] = (0.0, 0.0, 0.0), turnaround_battery_pct: float = 95.0,
+                 turnaround_timeout_s: float = 900.0):
         if autopilot not in AUTOPILOTS:
             raise ValueError(f"autopilot must be one of {AUTOPILOTS}, not {autopilot!r}")
+        if not 0.0 <= turnaround_battery_pct <= 100.0 or turnaround_timeout_s <= 0:
+            raise ValueError(f"need 0 <= turnaround_battery_pct <= 100 and turnaround_timeout_s > 0, not "
+                             f"{turnaround_battery_pct:g} and {turnaround_timeout_s:g}")
+        self.turnaround_battery_pct, self.turnaround_timeout_s = turnaround_battery_pct, turnaround_timeout_s
         self.uav_id, self.connection, self.autopilot = uav_id, connection, autopilot
         self.target_system, self.target_component = target_system, target_component
         self._key = SigningKey.from_secret(signing_key) if signing_key else None  # "" = off
@@ -125,14 +141,31 @@ class MavlinkBackend:
         self._progress = -1  # highest mission item seen current in this plan while flying
         self._failed = ""
         self._lost = ""  # set when the vehicle never answered
+        self.sortie = 0  # sorties begun after a landing (a campaign's turnarounds)
+        self._next: FlightRoute | None = None  # the next sortie's route, waiting for the turnaround
+        self._away = False  # on the dock, the link went silent
+        self._came_back = ""  # on the dock, how the vehicle went away and came back (a swap)
+        self._confirmed = False  # the operator confirmed a swap
+        self._boot_s: float | None = None  # the vehicle's latest boot time seen
+        self._reacquire = False  # the vehicle came back: ask for its streams, forget its health
         self.uploads = None  # the statuses say what was read and missed (see .outcomes)
         self._thread = threading.Thread(target=self._work, name=f"mavlink-backend-{uav_id}", daemon=True)
         self._thread.start()
 
     # -- VehicleBackend -------------------------------------------------------------------------
     def load_route(self, route: FlightRoute, now: float) -> None:
-        """Upload ``route`` as the mission; in flight, continue at its first waypoint."""
-        self._jobs.put((self._upload, build_mission(route, self.autopilot)))
+        """Upload ``route`` as the mission; in flight, continue at its first waypoint; landed, as
+        the next sortie once the turnaround is over."""
+        plan = build_mission(route, self.autopilot)
+        with self._lock:
+            next_sortie = self._landed and bool(route.waypoints)
+            if next_sortie:  # a new sortie: nothing flown or read of it yet
+                self._next, self.sortie = route, self.sortie + 1
+                self._landed = self._flying = self._returning = self._started = False
+                self._done, self._collected, self._missed, self._progress = set(), [], {}, -1
+        if next_sortie:
+            self._jobs.put((self._turnaround, time.monotonic() + self.turnaround_timeout_s))
+        self._jobs.put((self._upload, plan))
 
     def start(self, now: float) -> None:
         """Take off and fly the loaded mission."""
@@ -165,11 +198,23 @@ class MavlinkBackend:
         if stalled:
             self._jobs.put((self._stall_resume, None))
 
+    def confirm_swap(self) -> str:
+        """The operator swapped the vehicle's battery: the turnaround is over (once it can arm).
+        Raises ValueError when the vehicle is not on the dock after a sortie."""
+        with self._lock:
+            if not (self._landed or self._next is not None):
+                raise ValueError(f"{self.uav_id} is not on the dock after a sortie: no swap to confirm")
+            self._confirmed = True
+        return f"{self.uav_id}: battery swap confirmed"
+
     def update_sensor(self, sensor: SimulatedSensor) -> None:
         """Nothing: the vehicle reads the real sensors, whatever the planner's network says."""
 
-    def snapshot(self) -> None:
-        """None: the autopilot keeps the vehicle's state, and flies on while its proxy is down."""
+    def snapshot(self) -> dict:
+        """The sortie count only: the autopilot keeps the vehicle's state, and flies on while its
+        proxy is down."""
+        with self._lock:
+            return {"sortie": self.sortie}
 
     def reattach(self, snapshot: dict | None, route: FlightRoute | None, started: bool,
                  read: Sequence[int], now: float) -> bool:
@@ -177,6 +222,8 @@ class MavlinkBackend:
         the proxy reported read stay collected, whatever the vehicle is found to have done
         meanwhile; the route is loaded again (adopted as it is when the vehicle flies it, see
         :meth:`_attach`) and, when it had started, the vehicle started."""
+        with self._lock:
+            self.sortie = int((snapshot or {}).get("sortie", 0))
         if route is None:
             return False
         with self._lock:
@@ -196,7 +243,7 @@ class MavlinkBackend:
         link = self.link
         tel = link.telemetry() if link is not None else None
         with self._lock:
-            plan = self._plan
+            plan, next_route, sortie = self._plan, self._next, self.sortie
             state, detail = self._state(tel)
             if tel is not None and plan is not None and self._flying and not self._switching:
                 self._update_done(tel, plan)
@@ -204,7 +251,7 @@ class MavlinkBackend:
             if state in (VehicleState.LANDED, VehicleState.FAILED, VehicleState.LOST):
                 # LOST's detail counts the seconds: the reason must not change at every step
                 reason = (f"link lost: no HEARTBEAT for over {self.heartbeat_timeout_s:g} s"
-                          if state == VehicleState.LOST else detail or state.name.lower())
+                          if state == VehicleState.LOST else detail if state == VehicleState.FAILED else "landed")
                 for sid in self._pending_sensors():
                     missed.setdefault(sid, reason)
                 if state != VehicleState.LOST:
@@ -218,14 +265,14 @@ class MavlinkBackend:
             pct = 100.0 if tel.battery_pct is None else tel.battery_pct
             if state in (VehicleState.EN_ROUTE, VehicleState.COLLECTING) and tel.battery_time_s is not None:
                 self.battery.add(tel.battery_time_s, pct)  # cruise and hover only (see .battery)
-            if plan is not None:
-                r = plan.route
+            if plan is not None or next_route is not None:
+                r = next_route or plan.route
                 if tel.position_valid:
                     e, n, _ = pymap3d.geodetic2enu(lat, lon, 0.0, r.dock_lat, r.dock_lon, 0.0)
                     x, y = r.dock_x + float(e), r.dock_y + float(n)
                 else:
                     x, y, lat, lon = r.dock_x, r.dock_y, r.dock_lat, r.dock_lon
-                if self._flying:
+                if self._flying and plan is not None:
                     wp = plan.waypoint_index(max(tel.mission_current, self._progress))
                     if state == VehicleState.EN_ROUTE and wp >= 0:
                         w = r.waypoints[wp]
@@ -233,7 +280,8 @@ class MavlinkBackend:
                             state = VehicleState.COLLECTING
         return VehicleStatus(self.uav_id, state, x, y, z, lat, lon, self.battery.seconds_left(pct), pct,
                              wp, collected, missed, detail,
-                             plan_id=plan.route.plan_id if plan is not None else None)  # the mission on board
+                             plan_id=next_route.plan_id if next_route is not None  # the one it flies next
+                             else plan.route.plan_id if plan is not None else None, sortie=sortie)  # the mission on board
 
     def close(self) -> None:
         """Stop the worker and close the link."""
@@ -252,6 +300,8 @@ class MavlinkBackend:
         if tel is None or tel.heartbeat_time is None:
             return VehicleState.IDLE, "waiting for the vehicle's HEARTBEAT"
         age = time.monotonic() - tel.heartbeat_time
+        if self._landed or self._next is not None:
+            return self._on_dock(tel, age)
         if age > self.heartbeat_timeout_s:
             return VehicleState.LOST, f"link lost: no HEARTBEAT for {age:.1f} s"
         if tel.armed:
@@ -274,6 +324,47 @@ class MavlinkBackend:
             return VehicleState.EN_ROUTE, ""
         return VehicleState.RETURNING, ""
 
+    def _on_dock(self, tel, age: float) -> tuple[VehicleState, str]:
+        """The state after landing: LANDED, IDLE once given the next sortie; note the vehicle
+        going away and coming back (a swap)."""
+        if age > self.heartbeat_timeout_s:
+            self._away = True
+        elif self._away:
+            self._away, self._came_back, self._reacquire = False, "its link came back after a silence", True
+            self._fence_on = not self.fence  # perhaps another autopilot: give it the fence again
+        if tel.boot_s is not None:
+            if self._boot_s is not None and tel.boot_s < self._boot_s:
+                self._came_back, self._reacquire, self._fence_on = "it booted again", True, not self.fence
+            self._boot_s = tel.boot_s
+        state = VehicleState.LANDED if self._landed else VehicleState.IDLE
+        if self._away:
+            return state, f"turnaround: no HEARTBEAT for {age:.0f} s (a battery swap?)"
+        ready = self._turnaround_ready(tel)
+        if self._landed:
+            return state, f"turnaround: ready ({ready})" if ready else f"turnaround: {self._not_ready(tel)}"
+        if self._next is not None:
+            return state, f"turnaround: {self._not_ready(tel)}" if not ready else \
+                f"turnaround over ({ready}), " + ("uploading" if tel.ready_to_arm else "waiting to be able to arm")
+        return state, ""
+
+    def _turnaround_ready(self, tel) -> str:
+        """Why the vehicle is ready for its next sortie ("" while it is not)."""
+        if self._confirmed:
+            return "the operator confirmed the swap"
+        if self._came_back:
+            return f"swapped: {self._came_back}"
+        if tel.battery_pct is not None and tel.battery_pct >= self.turnaround_battery_pct:
+            return f"battery {tel.battery_pct:.0f} %"
+        return ""
+
+    def _not_ready(self, tel) -> str:
+        pct = "unknown" if tel.battery_pct is None else f"{tel.battery_pct:.0f} %"
+        if self._turnaround_ready(tel):
+            why = "no valid position" if not tel.position_valid else f"pre-arm checks ({tel.status_text})"
+            return f"{self._turnaround_ready(tel)}, but it cannot arm: {why}"
+        return (f"battery {pct} below {self.turnaround_battery_pct:g} %, no swap seen (no new boot, no link "
+                "silence) and none confirmed")
+
     def _update_done(self, tel, plan: MissionPlan) -> None:
         """Waypoints completed: MISSION_ITEM_REACHED, or MISSION_CURRENT already past them."""
         reached = set(tel.reached[self._reached_offset:])
@@ -289,6 +380,8 @@ class MavlinkBackend:
                         self._collected.append(sid)
 
     def _pending_sensors(self) -> list[int]:
+        if self._next is not None:
+            return [sid for w in self._next.waypoints for sid in w.sensor_ids]
         if self._plan is None:
             return []
         return [sid for i, w in enumerate(self._plan.route.waypoints) if i not in self._done
@@ -312,6 +405,8 @@ class MavlinkBackend:
             while not self._stop.is_set():
                 try:
                     fn(arg)
+                    if self._failed:
+                        return
                     break
                 except (CommandError, MissionUploadError, MissionDownloadError, ParamError, TimeoutError) as exc:
                     if self._link_down():  # LOST meanwhile: run the job again once the vehicle is back
@@ -335,6 +430,37 @@ class MavlinkBackend:
         if not self._stop.is_set():
             self.link.forget_health()
             self.link.request_streams(self.stream_rates, **self._cmd_kw)
+
+    def _turnaround(self, deadline: float) -> None:
+        """Until the vehicle is ready for its next sortie (see the module docstring); not ready
+        by ``deadline`` -> FAILED."""
+        while True:
+            with self._lock:
+                reacquire, self._reacquire = self._reacquire, False
+            if reacquire:
+                self._reacquire_streams()
+            tel = self.link.telemetry()
+            with self._lock:
+                ready = self._turnaround_ready(tel) and not self._away and tel.ready_to_arm
+                why = self._not_ready(tel) if not self._away else "no HEARTBEAT (a battery swap not finished?)"
+            if ready:
+                break
+            if time.monotonic() > deadline or self._stop.is_set():
+                self._fail(f"not ready after turnaround: {why} after {self.turnaround_timeout_s:g} s")
+                return
+            self._stop.wait(0.05)
+        with self._lock:
+            self._came_back, self._confirmed = "", False
+
+    def _reacquire_streams(self) -> None:
+        """A vehicle back from a swap forgot its streams: ask again (a refusal retried by the
+        caller's loop) and forget its health until it reports again."""
+        self.link.forget_health()
+        try:
+            self.link.request_streams(self.stream_rates, **self._cmd_kw)
+        except CommandError:
+            with self._lock:
+                self._reacquire = True
 
     def _fail(self, detail: str) -> None:
         with self._lock:
@@ -402,7 +528,7 @@ class MavlinkBackend:
             while tel().mission_current != first and time.monotonic() < deadline:
                 time.sleep(0.02)
         with self._lock:  # the new plan is the vehicle's from here on
-            self._plan, self._reached_offset, self._done = plan, reached_before, set()
+            self._plan, self._reached_offset, self._done, self._next = plan, reached_before, set(), None
             self._progress = first if in_flight else -1
             self._switching = self._stalled = False
         if in_flight:

@@ -37,6 +37,7 @@ class UploadOutcomes:
     sizes: Mapping[int, float]
     uploads_seen: int = 0  # of the backend's ``.uploads``
     reported: set[tuple[int, bool, str]] = field(default_factory=set)  # (sensor, ok, reason) from statuses
+    sortie: int = 0  # the sortie ``reported`` is of (a new one reads the sensors afresh)
 
     def new(self, backend: VehicleBackend, status: VehicleStatus, now: float) -> list[Upload]:
         """The outcomes not handed over yet: the backend's ``.uploads`` when it keeps them, else
@@ -45,6 +46,8 @@ class UploadOutcomes:
         if uploads is not None:
             new, self.uploads_seen = uploads[self.uploads_seen:], len(uploads)
             return list(new)
+        if status.sortie != self.sortie:
+            self.reported, self.sortie = set(), status.sortie
         new = []
         for sid in status.collected:
             if (sid, True, "") not in self.reported:
@@ -61,9 +64,10 @@ class UploadOutcomes:
         return sorted(sid for sid, ok, _ in self.reported if ok)
 
     def to_data(self) -> dict:
-        return {"uploads_seen": self.uploads_seen, "reported": sorted(self.reported)}
+        return {"uploads_seen": self.uploads_seen, "reported": sorted(self.reported), "sortie": self.sortie}
 
     def restore(self, data: Mapping) -> None:
         """Put back what :meth:`to_data` saved."""
         self.uploads_seen = data["uploads_seen"]
         self.reported = {tuple(r) for r in data["reported"]}
+        self.sortie = data.get("sortie", 0)

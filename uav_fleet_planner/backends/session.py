@@ -140,6 +140,17 @@ class VehicleSession:
         else:
             self.log.info(f"plan {route.plan_id} has nothing for {self.uav_id}: staying on the ground")
 
+    def confirm_swap(self) -> tuple[bool, str]:
+        """The operator confirms the vehicle's battery swap (see
+        :meth:`~.base.VehicleBackend.confirm_swap`): whether it was taken, and what was done."""
+        try:
+            done = self.backend.confirm_swap()
+        except ValueError as exc:
+            self.log.warning(f"swap confirmation refused: {exc}")
+            return False, str(exc)
+        self.log.info(done)
+        return True, done
+
     # -- ticks -------------------------------------------------------------------------------
     def tick(self, now: float, wall: float, clock_started: bool) -> Tick:
         """Load a route waiting for the clock, end or go on with a hold, and step the backend."""

@@ -193,6 +193,10 @@ class SimBackend:
         elif self._phase in (_Phase.TRANSIT, _Phase.HOVER, _Phase.HOME):
             self._fly_on()
 
+    def confirm_swap(self) -> str:
+        """Nothing to confirm: the simulated vehicle recharges on the dock by itself."""
+        raise ValueError(f"{self.uav_id} is simulated: it recharges on the dock by itself, no swap to confirm")
+
     def start(self, now: float) -> None:
         """Take off (from IDLE, with a route loaded) and schedule the injected faults."""
         self._advance(now)

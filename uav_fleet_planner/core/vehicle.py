@@ -83,6 +83,7 @@ class VehicleStatus:
     missed: dict[int, str] = field(default_factory=dict)  # sensor id -> reason it was not read
     detail: str = ""  # human-readable reason for FAILED / LOST / a denial
     plan_id: int | None = None  # plan of the route the vehicle really flies (None: the backend cannot tell)
+    sortie: int = 0  # the backend's sorties after a landing; collected and missed count this one's only
 
 
 def flight_routes(plan: Plan, scenario: Scenario) -> dict[str, FlightRoute]:

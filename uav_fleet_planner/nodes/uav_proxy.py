@@ -13,7 +13,9 @@ timer, so a fast /clock does not flood) ``status``, ``pose`` (frame "map") and `
 hello/upload finished ``sensor_hello`` then ``sensor_data``; nothing more once the backend's link
 is lost (the coordinator detects the silence); after LANDED, the final status for late listeners.
 The backend's ``now`` is the node clock (/clock with ``use_sim_time``). The session's state is
-committed to the node's mission store before each status is published. ``/diagnostics``: the node
+committed to the node's mission store before each status is published. ``~/confirm_swap``
+(std_srvs/Trigger): the operator swapped the battery of the vehicle on the dock after a sortie,
+which ends its turnaround (a MAVLink vehicle; :mod:`..backends.mavlink`). ``/diagnostics``: the node
 and the UAV link. With ``key_file`` set, statuses, hellos and upload reports carry an
 authentication tag (:mod:`.auth`).
 
@@ -36,6 +38,7 @@ from rclpy.clock_type import ClockType
 from rclpy.exceptions import ParameterException
 from rclpy.node import Node
 from sensor_msgs.msg import BatteryState
+from std_srvs.srv import Trigger
 
 from uav_fleet_msgs.msg import Route, SensorData, SensorHello, SensorNetwork, UavStatus
 
@@ -129,6 +132,10 @@ class UavProxyNode(Node):
               0.1, 86400.0),
         Param("battery_capacity_s", -1.0, "mavlink: flight endurance of a full pack in vehicle seconds, until the "
               "observed drain is known; negative = the scenario's endurance_s", -1.0, 1.0e6),
+        Param("turnaround_battery_pct", 95.0, "mavlink: after a sortie, ready again once the battery is back at this "
+              "percentage (a charging pad); a swap or ~/confirm_swap also ends the turnaround", 0.0, 100.0),
+        Param("turnaround_timeout_s", 900.0, "mavlink: not ready this long (wall s) after the next sortie's route "
+              "arrived -> FAILED, dropped from that sortie", 1.0, 86400.0),
         Param("stall_s", 2.0, "Wall seconds between timer ticks that count as a stall", 0.01, 3600.0),
         Param("stall_hold_s", 5.0, "After a stall or restart, longest hold (wall s) until a route message has "
               "been read", 0.0, 3600.0),
@@ -174,6 +181,7 @@ class UavProxyNode(Node):
         self.route_sub = self.create_subscription(Route, topic("route"), self.on_route, itf.PLANS_IN)
         self.create_subscription(SensorNetwork, itf.fleet_topic_of_proxy(
             self.get_namespace(), uav_id, itf.FLEET_NETWORK), self.on_network, LATCHED)
+        self.create_service(Trigger, "~/confirm_swap", self.on_confirm_swap)
         self.timer = self.create_timer(1.0 / rate, self.on_timer, clock=Clock(clock_type=ClockType.STEADY_TIME))
         self.get_logger().info(
             f"{uav_id}: {backend} backend, scenario {scenario.name!r}, status at {rate:g} Hz on {topic('status')}")
@@ -206,6 +214,11 @@ class UavProxyNode(Node):
             self.get_logger().error(f"rejected malformed route: {exc}")
             return
         self.session.offer(route, self.now_s(), wall, self._clock_started())
+
+    def on_confirm_swap(self, _request: Trigger.Request, response: Trigger.Response) -> Trigger.Response:
+        """``~/confirm_swap``: the operator swapped the battery of the vehicle on the dock."""
+        response.success, response.message = self.session.confirm_swap()
+        return response
 
     def on_network(self, msg: SensorNetwork) -> None:
         """The planner's sensor network, sensor by sensor, to the backend."""

@@ -5,8 +5,8 @@ GLOBAL_POSITION_INT reads 0,0 until a GPS fix; GUIDED and arming are refused bef
 position (and GUIDED falls back to STABILIZE while the EKF settles); mission upload driven by
 MISSION_REQUEST_INT (or legacy MISSION_REQUEST) with re-requests on timeout and
 INVALID_SEQUENCE for a wrong item; kinematic flight (time-scaled), holds, MISSION_ITEM_REACHED,
-battery drain; GUIDED, LOITER and BRAKE hold where the vehicle is; optional packet drop, signing,
-mission NACK, arming denial and refused modes (``deny_modes``); a fence (mission type FENCE,
+battery drain (and charge, disarmed, on a charging pad); GUIDED, LOITER and BRAKE hold where the
+vehicle is; optional packet drop, signing, mission NACK, arming denial and refused modes (``deny_modes``); a fence (mission type FENCE,
 stored as uploaded, read back) and parameters (PARAM_REQUEST_READ / PARAM_SET -> PARAM_VALUE;
 ArduCopter's FENCE_* defaults, any other name set by PARAM_SET).
 
@@ -73,6 +73,7 @@ class EmulatorConfig:
     prearm_delay_s: float = 0.5  # after the fix: pre-arm checks fail, ARM refused
     disarm_delay_s: float = 2.0  # simulated s from touchdown to disarm
     battery_drain_pct_s: float = 0.05  # per simulated second armed
+    charge_pct_s: float = 0.0  # per simulated second disarmed (on a charging pad)
     heartbeat_hz: float = 1.0
     item_timeout_s: float = 0.3  # re-request a mission item after this
     item_retries: int = 20
@@ -497,6 +498,7 @@ class VehicleEmulator:
             if self.mode == "GUIDED":
                 self.mode = "STABILIZE"
         if not self.armed:
+            self.battery_pct = min(100.0, self.battery_pct + self.cfg.charge_pct_s * dt)
             return
         if self._disarm_at is not None:
             if self._sim_t >= self._disarm_at:
