@@ -116,7 +116,7 @@ def test_not_ready_in_time_fails_with_the_reason(port, vehicle, backend, route):
     seen = next_sortie(b, route)
     last = seen[-1]
     assert last.state == S.FAILED and last.plan_id == 2, last
-    assert last.detail.startswith("not ready after turnaround: battery") and "after 1 s" in last.detail
+    assert last.detail.startswith("not ready after turnaround: battery") and last.detail.endswith("(waited 1 s)")
     # the next sortie's sensors are missed for that reason; the vehicle never took off again
     assert sorted(last.missed) == [100, 101, 102] and set(last.missed.values()) == {last.detail}
     assert not last.collected and not emu.armed

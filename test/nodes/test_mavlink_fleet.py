@@ -6,6 +6,7 @@ Wall clock throughout (no /clock): the emulators fly time-scaled, the nodes run 
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 import socket
@@ -17,7 +18,7 @@ import rclpy
 from rclpy.context import Context
 from rclpy.parameter import Parameter, parameter_dict_from_yaml_file
 
-from uav_fleet_msgs.msg import MissionProgress, SensorData, SensorState, UavStatus
+from uav_fleet_msgs.msg import CampaignStatus, MissionProgress, SensorData, SensorState, UavStatus
 from uav_fleet_planner.backends.mavlink import STALL_REASON
 from uav_fleet_planner.core.scenario import load_scenario
 from uav_fleet_planner.demo import MissionRecorder
@@ -52,10 +53,12 @@ def free_udp_port() -> int:
 class Fleet:
     """The graph of one test: emulators, planner, proxies, coordinator and a recorder."""
 
-    def __init__(self, ros_graph, emulators: dict[str, dict], heartbeat_timeout_s: float = 3.0) -> None:
+    def __init__(self, ros_graph, emulators: dict[str, dict], heartbeat_timeout_s: float = 3.0,
+                 proxy_params: dict | None = None, planner_params: dict | None = None,
+                 scenario_file: str = SCENARIO_FILE) -> None:
         self.graph = ros_graph
         ctx = ros_graph.context
-        common = [Parameter("scenario_file", value=SCENARIO_FILE)]
+        common = [Parameter("scenario_file", value=scenario_file)]  # SCENARIO's UAVs and dock
         self.uav_ids = [u.id for u in SCENARIO.uavs]
         self.recorder = ros_graph.add(MissionRecorder(self.uav_ids, context=ctx))
         self.states: dict[str, list[tuple[int, str]]] = {u: [] for u in self.uav_ids}
@@ -83,7 +86,8 @@ class Fleet:
                 Parameter("connection", value=f"udpin:127.0.0.1:{port}"), Parameter("target_system", value=sysid),
                 Parameter("autopilot", value=self.autopilot[uav.id]),
                 Parameter("heartbeat_timeout_s", value=float(heartbeat_timeout_s)),
-                Parameter("status_rate_hz", value=20.0)]
+                Parameter("status_rate_hz", value=20.0),
+                *(Parameter(k, value=v) for k, v in (proxy_params or {}).items())]
             self.proxies[uav.id] = ros_graph.add(UavProxyNode(context=ctx, namespace=uav.id,
                                                               parameter_overrides=self.proxy_params[uav.id]))
             start_lat, start_lon = SCENARIO.to_geodetic(uav.start_x, uav.start_y)
@@ -96,7 +100,8 @@ class Fleet:
         self.coordinator = ros_graph.add(CoordinatorNode(context=ctx, parameter_overrides=[
             *common, Parameter("status_timeout_s", value=5.0)]))
         self.planner = ros_graph.add(PlannerNode(context=ctx, parameter_overrides=[
-            *common, Parameter("time_limit_s", value=0.5), Parameter("replan_time_limit_s", value=0.5)]))
+            *common, Parameter("time_limit_s", value=0.5), Parameter("replan_time_limit_s", value=0.5),
+            *(Parameter(k, value=v) for k, v in (planner_params or {}).items())]))
         if self.planner.has_parameter("replan_margin_s"):
             # battery held back for the flight during a re-plan, in ROS (= wall) seconds: the emulators
             # fly 4-10x faster, so a few wall seconds of flight; the default is sized for 1x
@@ -456,3 +461,72 @@ def test_a_refused_hold_after_a_stall_fails_the_vehicle_naming_it_and_still_read
     assert {d.sensor_id for d in f.data[uav] if d.ok} == read_before
     collected_once(f)
     no_sensor_lost(f.recorder.progress)
+
+
+# -- a campaign: sortie after sortie, with a turnaround on the dock between them ----------------------
+# uav_1 sits on a charging pad, uav_2's battery is swapped (its emulator stopped and a new one
+# started: a new boot after a silent link); in the third sortie uav_2, neither charged nor swapped,
+# is not ready in time and the sortie is re-planned without it.
+
+CAMPAIGN_SCENARIO = str(Path(__file__).parent / "fixtures" / "mavlink_campaign_scenario.yaml")
+READY_PCT = 90.0
+CAMPAIGN = {"campaign": True, "campaign_horizon_s": 1e6, "recharge_s": 1.0}
+TURNAROUND = {"turnaround_battery_pct": READY_PCT, "turnaround_timeout_s": 12.0}
+
+
+def test_a_mavlink_campaign_charges_swaps_and_drops_a_vehicle_not_ready(fleet) -> None:
+    f = fleet({"uav_1": dict(time_scale=10.0, charge_pct_s=1.0), "uav_2": dict(time_scale=10.0)},
+              proxy_params=TURNAROUND, planner_params=CAMPAIGN, scenario_file=CAMPAIGN_SCENARIO)
+    statuses: dict[str, list[UavStatus]] = {u: [] for u in f.uav_ids}
+    for uav_id in f.uav_ids:
+        f.recorder.create_subscription(UavStatus, itf.uav_topic(uav_id, "status"), statuses[uav_id].append,
+                                       itf.STREAM)
+    reports: list[CampaignStatus] = []
+    f.recorder.create_subscription(CampaignStatus, itf.FLEET_CAMPAIGN, reports.append, itf.LATCHED)
+    launches = lambda: [r for r in reports if r.flying]  # noqa: E731
+    spin = f.graph.spin_until
+
+    # sortie 0: both fly; uav_2 lands and its battery is swapped (the autopilot off, then a new boot)
+    assert spin(lambda: launches() and statuses["uav_2"] and statuses["uav_2"][-1].state == UavStatus.LANDED
+                and statuses["uav_2"][-1].plan_id == launches()[0].plan_id, 60), f.states
+    old = f.emulators["uav_2"]
+    old.stop()
+    assert spin(lambda: "no HEARTBEAT" in statuses["uav_2"][-1].detail, 10), statuses["uav_2"][-1]
+    # on the dock a silent link is no LOST (IDLE once the next sortie's route is in)
+    assert statuses["uav_2"][-1].state in (UavStatus.LANDED, UavStatus.IDLE)
+    f.emulators["uav_2"] = VehicleEmulator(dataclasses.replace(old.cfg)).start()
+
+    # sortie 1: uav_1 takes off only once charged, uav_2 after its swap
+    assert spin(lambda: len(launches()) >= 2, 60), reports
+    sortie1 = launches()[1].plan_id
+    assert spin(lambda: f.recorder.progress is not None and f.recorder.progress.finished
+                and f.recorder.progress.plan_id >= sortie1, 90), f.states
+    for uav_id in f.uav_ids:
+        mine = [s for s in statuses[uav_id] if s.plan_id >= sortie1]
+        waited = [s for s in mine if s.state == UavStatus.IDLE and s.detail.startswith("turnaround")]
+        took_off = next(s for s in mine if s.state == UavStatus.TAKING_OFF)
+        assert waited and sorted(mine[-1].sensors_collected), (uav_id, [(s.state, s.detail) for s in mine][:5])
+        assert mine[-1].state == UavStatus.LANDED
+        if uav_id == "uav_1":
+            assert any("battery" in s.detail and "below" in s.detail for s in waited), waited[0].detail
+            assert took_off.battery_pct >= READY_PCT - 1  # charged on the pad first (1 % for the climb)
+    assert any("swapped" in s.detail for s in statuses["uav_2"] if s.plan_id >= sortie1)
+    assert f.emulators["uav_2"].reached, "the new boot flew sortie 1"
+    assert not f.recorder.progress.dropped_uavs
+
+    # sortie 2: uav_2 landed at ~60 % with no charger and no swap: not ready in time -> FAILED, dropped
+    assert spin(lambda: len(launches()) >= 3, 60), reports
+    sortie2 = launches()[2].plan_id
+    assert spin(lambda: f.recorder.progress.finished and f.recorder.progress.plan_id > sortie2, 90), f.states
+    failed = [s for s in statuses["uav_2"] if s.state == UavStatus.FAILED]
+    assert failed and failed[0].detail.startswith("not ready after turnaround: battery"), failed[:1]
+    assert failed[0].plan_id == sortie2 and f.recorder.progress.dropped_uavs == ["uav_2"]
+    replan = next(p for p in f.recorder.plans if p.plan_id > sortie2)
+    assert not next(r for r in replan.routes if r.uav_id == "uav_2").waypoints
+    # every sortie ended with each sensor collected once or abandoned with a reason
+    for plan_id in (launches()[0].plan_id, sortie1, f.recorder.progress.plan_id):
+        rows = (f.coordinator.store.get(f"sortie_ledger_{plan_id}") if plan_id != f.recorder.progress.plan_id
+                else [[r.sensor_id, r.state, r.uav_id, r.reason] for r in f.recorder.progress.sensors])
+        assert rows is not None and len(rows) == len(SCENARIO.sensors), plan_id
+        assert all(state == SensorState.COLLECTED or reason for _, state, _, reason in rows), rows
+    assert not f.emulators["uav_2"].armed  # it never flew sortie 2

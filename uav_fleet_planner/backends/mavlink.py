@@ -446,7 +446,7 @@ class MavlinkBackend:
             if ready:
                 break
             if time.monotonic() > deadline or self._stop.is_set():
-                self._fail(f"not ready after turnaround: {why} after {self.turnaround_timeout_s:g} s")
+                self._fail(f"not ready after turnaround: {why} (waited {self.turnaround_timeout_s:g} s)")
                 return
             self._stop.wait(0.05)
         with self._lock:
