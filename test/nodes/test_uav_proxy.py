@@ -336,3 +336,58 @@ def test_mavlink_backend_gives_the_vehicle_the_scenarios_fence(ros_graph, tmp_pa
         assert len(emu.fence) == 5 and emu.params["FENCE_ENABLE"] == 1.0
     finally:
         emu.stop()
+
+
+def test_mavlink_next_sortie_after_the_operator_confirms_the_swap(ros_graph):
+    """After a sortie the MAVLink proxy holds the vehicle on the dock (its battery never back at
+    turnaround_battery_pct 100) until ~/confirm_swap; then it flies the next sortie's route and
+    reports each sensor read again."""
+    import socket
+
+    from std_srvs.srv import Trigger
+
+    from uav_fleet_planner.testing.emulator import EmulatorConfig, VehicleEmulator
+
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
+        s.bind(("127.0.0.1", 0))
+        port = s.getsockname()[1]
+    h = ros_graph.add(Harness(ros_graph.context))
+    ros_graph.add(UavProxyNode(context=ros_graph.context, namespace="/uav_1", parameter_overrides=[
+        Parameter("uav_id", value="uav_1"), Parameter("scenario_file", value=str(FIXTURE)),
+        Parameter("backend", value="mavlink"), Parameter("connection", value=f"udpin:127.0.0.1:{port}"),
+        Parameter("heartbeat_timeout_s", value=2.5), Parameter("status_rate_hz", value=RATE_HZ),
+        Parameter("turnaround_battery_pct", value=100.0)]))
+    client = h.create_client(Trigger, "/uav_1/uav_proxy/confirm_swap")
+
+    def confirm() -> Trigger.Response:
+        assert client.wait_for_service(timeout_sec=10.0)
+        future = client.call_async(Trigger.Request())
+        assert ros_graph.spin_until(future.done, 10.0)
+        return future.result()
+
+    emu = VehicleEmulator(EmulatorConfig(
+        f"udpout:127.0.0.1:{port}", home_lat=SCENARIO.origin_lat, home_lon=SCENARIO.origin_lon,
+        home_alt=SCENARIO.origin_alt, time_scale=10.0, speed_mps=10.0, climb_mps=5.0, descent_mps=5.0,
+        battery_drain_pct_s=0.2)).start()
+    done = (UavStatus.LANDED, UavStatus.FAILED, UavStatus.LOST)
+    try:
+        refused = confirm()
+        assert not refused.success and refused.message == "uav_1 is not on the dock after a sortie: no swap to confirm"
+        h.route_pub.publish(route_msg(1))
+        assert ros_graph.spin_until(lambda: h.state in done, 40.0), f"state {h.state}"
+        assert h.status[-1].state == UavStatus.LANDED, h.status[-1].detail
+        h.route_pub.publish(route_msg(2))
+        assert ros_graph.spin_until(lambda: h.status[-1].plan_id == 2, 5.0)
+        waiting = h.status[-1]
+        assert waiting.state == UavStatus.IDLE and waiting.detail.startswith("turnaround: battery"), waiting.detail
+        assert not waiting.sensors_collected and not emu.armed
+        confirmed = confirm()
+        assert confirmed.success and confirmed.message == "uav_1: battery swap confirmed"
+        assert ros_graph.spin_until(lambda: h.state == UavStatus.TAKING_OFF, 20.0), h.status[-1].detail
+        assert ros_graph.spin_until(lambda: h.state in done, 40.0), f"state {h.state}"
+        assert h.status[-1].state == UavStatus.LANDED and sorted(h.status[-1].sensors_collected) == [1, 2, 3]
+        assert ros_graph.spin_until(lambda: len(h.data) >= 6, 2.0)
+        assert sorted(d.sensor_id for d in h.data if d.ok) == [1, 1, 2, 2, 3, 3]  # once per sortie
+        assert h.logged("uav_1: battery swap confirmed")
+    finally:
+        emu.stop()
