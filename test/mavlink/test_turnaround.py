@@ -120,3 +120,34 @@ def test_not_ready_in_time_fails_with_the_reason(port, vehicle, backend, route):
     # the next sortie's sensors are missed for that reason; the vehicle never took off again
     assert sorted(last.missed) == [100, 101, 102] and set(last.missed.values()) == {last.detail}
     assert not last.collected and not emu.armed
+
+
+@pytest.mark.parametrize("waiting", [False, True], ids=["landed", "waiting for the turnaround"])
+def test_restarted_on_the_dock_the_vehicle_stays_there_until_its_turnaround(port, vehicle, backend, route, waiting):
+    """A proxy restarted after a landing does not fly the sortie again: its new backend, given the
+    kept snapshot, route and reads, reports LANDED with nothing uploaded; restarted while the next
+    sortie waited for its turnaround, it waits again and flies it once ready."""
+    b = backend(port, turnaround_battery_pct=99.0)
+    emu = vehicle(port, **FAST)
+    landed = first_sortie(b, route)
+    r = route()
+    if waiting:
+        r = route(plan_id=2, hover_s=3.0)
+        b.load_route(r, 0.0)
+        b.start(0.0)
+        assert step_until(b, lambda st: st.plan_id == 2, 5)[-1].state == S.IDLE
+    snapshot, read = b.snapshot(), ([] if waiting else landed.collected)
+    b.close()
+    uploads = emu.received["MISSION_COUNT"]
+    again = backend(port, turnaround_battery_pct=99.0)
+    assert again.reattach(snapshot, r, True, read, 0.0) is False
+    st = step_until(again, lambda st: "turnaround" in st.detail, 10)[-1]
+    assert st.state == (S.IDLE if waiting else S.LANDED) and st.sortie == snapshot["sortie"], st
+    assert sorted(st.collected) == ([] if waiting else [100, 101, 102]) and not st.missed
+    held = step_until(again, lambda st: st.state not in (S.IDLE, S.LANDED), 0.5)
+    assert all(s.state in (S.IDLE, S.LANDED) for s in held) and not emu.armed  # not flown again
+    assert emu.received["MISSION_COUNT"] == uploads
+    assert again.confirm_swap() == "uav_1: battery swap confirmed"
+    seen = step_until(again, lambda st: st.state in DONE, 60) if waiting else next_sortie(again, route)
+    assert seen[-1].state == S.LANDED and (seen[-1].plan_id, seen[-1].sortie) == (2, 1), seen[-1]
+    assert sorted(seen[-1].collected) == [100, 101, 102]

@@ -159,13 +159,20 @@ class MavlinkBackend:
         plan = build_mission(route, self.autopilot)
         with self._lock:
             next_sortie = self._landed and bool(route.waypoints)
-            if next_sortie:  # a new sortie: nothing flown or read of it yet
-                self._next, self.sortie = route, self.sortie + 1
-                self._landed = self._flying = self._returning = self._started = False
-                self._done, self._collected, self._missed, self._progress = set(), [], {}, -1
+            if next_sortie:
+                self.sortie += 1
         if next_sortie:
-            self._jobs.put((self._turnaround, time.monotonic() + self.turnaround_timeout_s))
+            self._await_turnaround(route)
         self._jobs.put((self._upload, plan))
+
+    def _await_turnaround(self, route: FlightRoute) -> None:
+        """``route`` is the next sortie's, flown once the turnaround is over: nothing flown or
+        read of it yet."""
+        with self._lock:
+            self._next = route
+            self._landed = self._flying = self._returning = self._started = False
+            self._done, self._collected, self._missed, self._progress = set(), [], {}, -1
+        self._jobs.put((self._turnaround, time.monotonic() + self.turnaround_timeout_s))
 
     def start(self, now: float) -> None:
         """Take off and fly the loaded mission."""
@@ -211,23 +218,33 @@ class MavlinkBackend:
         """Nothing: the vehicle reads the real sensors, whatever the planner's network says."""
 
     def snapshot(self) -> dict:
-        """The sortie count only: the autopilot keeps the vehicle's state, and flies on while its
+        """The sortie count and whether the vehicle is on the dock (landed, or waiting for the
+        turnaround before its next sortie); the autopilot keeps the rest, and flies on while its
         proxy is down."""
         with self._lock:
-            return {"sortie": self.sortie}
+            return {"sortie": self.sortie, "landed": self._landed, "turnaround": self._next is not None}
 
     def reattach(self, snapshot: dict | None, route: FlightRoute | None, started: bool,
                  read: Sequence[int], now: float) -> bool:
         """Re-attach to the vehicle, which flew on while its proxy was down (so: False). The sensors
         the proxy reported read stay collected, whatever the vehicle is found to have done
         meanwhile; the route is loaded again (adopted as it is when the vehicle flies it, see
-        :meth:`_attach`) and, when it had started, the vehicle started."""
+        :meth:`_attach`) and, when it had started, the vehicle started. A vehicle that had landed
+        stays on the dock with its route (nothing uploaded, not started again); one that waited
+        for its turnaround waits again (from the start: a swap seen before is not known)."""
+        saved = snapshot or {}
         with self._lock:
-            self.sortie = int((snapshot or {}).get("sortie", 0))
+            self.sortie = int(saved.get("sortie", 0))
         if route is None:
             return False
         with self._lock:
             self._collected = list(dict.fromkeys([*self._collected, *read]))
+            if saved.get("landed"):
+                self._plan, self._started = build_mission(route, self.autopilot), started
+                self._flying = self._landed = True
+                return False
+        if saved.get("turnaround"):
+            self._await_turnaround(route)
         self.load_route(route, now)
         if started:
             self.start(now)
