@@ -1,4 +1,4 @@
-"""Shared helpers: free loopback ports, a small route, emulator/link factories."""
+"""Shared helpers: free loopback ports, a small route, emulator/link/backend factories."""
 
 from __future__ import annotations
 
@@ -8,6 +8,7 @@ import time
 import pymap3d
 import pytest
 
+from uav_fleet_planner.backends.mavlink import MavlinkBackend
 from uav_fleet_planner.core.vehicle import FlightRoute, FlightWaypoint
 from uav_fleet_planner.testing.emulator import EmulatorConfig, VehicleEmulator
 from uav_fleet_planner.mavlink.link import MavLink
@@ -76,6 +77,23 @@ def gcs(request):
     yield make
     for link in links:
         link.close()
+
+
+@pytest.fixture
+def backend():
+    """Factory: ``backend(port, **MavlinkBackend kwargs)`` listens on ``udpin:127.0.0.1:port``
+    (``heartbeat_timeout_s`` 2.5 unless given)."""
+    made = []
+
+    def make(port: int, **kw) -> MavlinkBackend:
+        kw.setdefault("heartbeat_timeout_s", 2.5)
+        b = MavlinkBackend("uav_1", f"udpin:127.0.0.1:{port}", **kw)
+        made.append(b)
+        return b
+
+    yield make
+    for b in made:
+        b.close()
 
 
 @pytest.fixture

@@ -21,21 +21,6 @@ mav = mavutil.mavlink
 FAST = dict(time_scale=15.0, speed_mps=10.0, climb_mps=5.0, descent_mps=5.0, battery_drain_pct_s=0.2)
 
 
-@pytest.fixture
-def backend():
-    made = []
-
-    def make(port: int, **kw) -> MavlinkBackend:
-        kw.setdefault("heartbeat_timeout_s", 2.5)
-        b = MavlinkBackend("uav_1", f"udpin:127.0.0.1:{port}", **kw)
-        made.append(b)
-        return b
-
-    yield make
-    for b in made:
-        b.close()
-
-
 def fly(b, until_states, timeout, until=lambda st: True):
     """Step ``b`` until its state is in ``until_states`` and ``until(status)`` holds (at most
     ``timeout`` s); return all statuses seen."""

@@ -8,26 +8,10 @@ import time
 
 import pytest
 
-from uav_fleet_planner.backends.mavlink import MavlinkBackend
 from uav_fleet_planner.core.vehicle import VehicleState as S
 
 FAST = dict(time_scale=15.0, speed_mps=10.0, climb_mps=5.0, descent_mps=5.0, battery_drain_pct_s=0.5)
 DONE = {S.LANDED, S.FAILED, S.LOST}
-
-
-@pytest.fixture
-def backend():
-    made = []
-
-    def make(port: int, **kw) -> MavlinkBackend:
-        kw.setdefault("heartbeat_timeout_s", 1.5)
-        b = MavlinkBackend("uav_1", f"udpin:127.0.0.1:{port}", **kw)
-        made.append(b)
-        return b
-
-    yield make
-    for b in made:
-        b.close()
 
 
 def step_until(b, cond, timeout):

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 import os
+import socket
 import subprocess
 import sys
 from pathlib import Path
@@ -264,25 +265,37 @@ def test_main_exits_non_zero_on_unknown_uav():
     assert "uav_9" in proc.stderr and "uav_1, uav_2" in proc.stderr
 
 
-def test_mavlink_backend_against_the_emulator(ros_graph):
-    """The same route on the MAVLink backend, flown by the emulated autopilot (wall clock)."""
-    import socket
-
-    from uav_fleet_planner.testing.emulator import EmulatorConfig, VehicleEmulator
-
+def free_udp_port() -> int:
     with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
         s.bind(("127.0.0.1", 0))
-        port = s.getsockname()[1]
-    h = ros_graph.add(Harness(ros_graph.context))
-    node = UavProxyNode(context=ros_graph.context, namespace="/uav_1", parameter_overrides=[
+        return s.getsockname()[1]
+
+
+def mavlink_proxy(ros_graph, port: int, **params) -> UavProxyNode:
+    """uav_1's proxy on the MAVLink backend, listening on loopback UDP ``port``, on the graph."""
+    return ros_graph.add(UavProxyNode(context=ros_graph.context, namespace="/uav_1", parameter_overrides=[
         Parameter("uav_id", value="uav_1"), Parameter("scenario_file", value=str(FIXTURE)),
         Parameter("backend", value="mavlink"), Parameter("connection", value=f"udpin:127.0.0.1:{port}"),
-        Parameter("heartbeat_timeout_s", value=2.5), Parameter("status_rate_hz", value=RATE_HZ)])
-    ros_graph.add(node)
-    emu = VehicleEmulator(EmulatorConfig(
+        Parameter("heartbeat_timeout_s", value=2.5), Parameter("status_rate_hz", value=RATE_HZ),
+        *(Parameter(k, value=v) for k, v in params.items())]))
+
+
+def emulated_vehicle(port: int):
+    """The emulated autopilot sending to loopback UDP ``port``, at the fixture's home, 10x time."""
+    from uav_fleet_planner.testing.emulator import EmulatorConfig, VehicleEmulator
+
+    return VehicleEmulator(EmulatorConfig(
         f"udpout:127.0.0.1:{port}", home_lat=SCENARIO.origin_lat, home_lon=SCENARIO.origin_lon,
         home_alt=SCENARIO.origin_alt, time_scale=10.0, speed_mps=10.0, climb_mps=5.0, descent_mps=5.0,
         battery_drain_pct_s=0.2)).start()
+
+
+def test_mavlink_backend_against_the_emulator(ros_graph):
+    """The same route on the MAVLink backend, flown by the emulated autopilot (wall clock)."""
+    port = free_udp_port()
+    h = ros_graph.add(Harness(ros_graph.context))
+    mavlink_proxy(ros_graph, port)
+    emu = emulated_vehicle(port)
     try:
         h.route_pub.publish(route_msg(1))
         done = (UavStatus.LANDED, UavStatus.FAILED, UavStatus.LOST)
@@ -342,21 +355,11 @@ def test_mavlink_next_sortie_after_the_operator_confirms_the_swap(ros_graph):
     """After a sortie the MAVLink proxy holds the vehicle on the dock (its battery never back at
     turnaround_battery_pct 100) until ~/confirm_swap; then it flies the next sortie's route and
     reports each sensor read again."""
-    import socket
-
     from std_srvs.srv import Trigger
 
-    from uav_fleet_planner.testing.emulator import EmulatorConfig, VehicleEmulator
-
-    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
-        s.bind(("127.0.0.1", 0))
-        port = s.getsockname()[1]
+    port = free_udp_port()
     h = ros_graph.add(Harness(ros_graph.context))
-    ros_graph.add(UavProxyNode(context=ros_graph.context, namespace="/uav_1", parameter_overrides=[
-        Parameter("uav_id", value="uav_1"), Parameter("scenario_file", value=str(FIXTURE)),
-        Parameter("backend", value="mavlink"), Parameter("connection", value=f"udpin:127.0.0.1:{port}"),
-        Parameter("heartbeat_timeout_s", value=2.5), Parameter("status_rate_hz", value=RATE_HZ),
-        Parameter("turnaround_battery_pct", value=100.0)]))
+    mavlink_proxy(ros_graph, port, turnaround_battery_pct=100.0)
     client = h.create_client(Trigger, "/uav_1/uav_proxy/confirm_swap")
 
     def confirm() -> Trigger.Response:
@@ -365,10 +368,7 @@ def test_mavlink_next_sortie_after_the_operator_confirms_the_swap(ros_graph):
         assert ros_graph.spin_until(future.done, 10.0)
         return future.result()
 
-    emu = VehicleEmulator(EmulatorConfig(
-        f"udpout:127.0.0.1:{port}", home_lat=SCENARIO.origin_lat, home_lon=SCENARIO.origin_lon,
-        home_alt=SCENARIO.origin_alt, time_scale=10.0, speed_mps=10.0, climb_mps=5.0, descent_mps=5.0,
-        battery_drain_pct_s=0.2)).start()
+    emu = emulated_vehicle(port)
     done = (UavStatus.LANDED, UavStatus.FAILED, UavStatus.LOST)
     try:
         refused = confirm()
