@@ -135,3 +135,20 @@ def test_restarted_on_the_dock_the_vehicle_stays_there_until_its_turnaround(port
     seen = step_until(again, lambda st: st.state in DONE, 60) if waiting else next_sortie(again, route)
     assert seen[-1].state == S.LANDED and (seen[-1].plan_id, seen[-1].sortie) == (2, 1), seen[-1]
     assert sorted(seen[-1].collected) == [100, 101, 102]
+
+
+def test_a_link_dropout_on_the_dock_is_no_swap(port, vehicle, backend, route):
+    """The link drops out on the dock (every packet lost) and comes back, the vehicle never
+    rebooted: its streams are asked for again, its boot time goes on, and it is no swap."""
+    b = backend(port, turnaround_battery_pct=99.0, turnaround_timeout_s=2.0)
+    emu = vehicle(port, **FAST)
+    first_sortie(b, route)
+    emu.cfg.drop_rate = 1.0
+    assert "no HEARTBEAT" in step_until(b, lambda st: "no HEARTBEAT" in st.detail, 10)[-1].detail
+    asked = emu.received["COMMAND_LONG"]
+    emu.cfg.drop_rate = 0.0
+    step_until(b, lambda st: emu.received["COMMAND_LONG"] >= asked + 4, 10)
+    assert emu.received["COMMAND_LONG"] >= asked + 4  # its streams asked for again
+    seen = next_sortie(b, route)
+    assert seen[-1].state == S.FAILED and "no new boot (a swap) seen" in seen[-1].detail, seen[-1]
+    assert not any("swapped" in s.detail for s in seen) and not emu.armed

@@ -33,8 +33,9 @@ the wall clock; ``now`` is not needed by this backend. Battery seconds: :mod:`.b
 Turnaround (a campaign's next sortie): a vehicle that landed reports LANDED, and once the next
 sortie's route is given, IDLE with ``detail`` "turnaround: ..." until it is ready again: its
 battery back at ``turnaround_battery_pct`` (a charging pad), or it went away and came back (a
-battery swap power-cycles the autopilot: HEARTBEAT after more than ``heartbeat_timeout_s`` of
-silence, or its boot time going backwards; the streams are then asked for anew), or the operator
+battery swap power-cycles the autopilot: after more than ``heartbeat_timeout_s`` without HEARTBEAT
+its streams are asked for anew, and its boot time going backwards tells a new boot from a mere
+dropout of the link), or the operator
 confirmed the swap (:meth:`MavlinkBackend.confirm_swap`); and it says it can arm (its EKF aligned
 again). On the dock a silent link is a turnaround, not LOST. Then the route is uploaded, verified
 and flown as the first one was; not ready within ``turnaround_timeout_s`` of the route -> FAILED,
@@ -346,12 +347,12 @@ class MavlinkBackend:
         going away and coming back (a swap)."""
         if age > self.heartbeat_timeout_s:
             self._away = True
-        elif self._away:
-            self._away, self._came_back, self._reacquire = False, "its link came back after a silence", True
-            self._fence_on = not self.fence  # perhaps another autopilot: give it the fence again
+        elif self._away:  # back: its streams asked for again, its boot time tells a swap from a dropout
+            self._away, self._reacquire = False, True
+            self._jobs.put((self._reacquire_job, None))
         if tel.boot_s is not None:
             if self._boot_s is not None and tel.boot_s < self._boot_s:
-                self._came_back, self._reacquire, self._fence_on = "it booted again", True, not self.fence
+                self._came_back, self._fence_on = "it booted again", not self.fence  # perhaps another autopilot
             self._boot_s = tel.boot_s
         state = VehicleState.LANDED if self._landed else VehicleState.IDLE
         if self._away:
@@ -379,8 +380,7 @@ class MavlinkBackend:
         if self._turnaround_ready(tel):
             why = "no valid position" if not tel.position_valid else f"pre-arm checks ({tel.status_text})"
             return f"{self._turnaround_ready(tel)}, but it cannot arm: {why}"
-        return (f"battery {pct} below {self.turnaround_battery_pct:g} %, no swap seen (no new boot, no link "
-                "silence) and none confirmed")
+        return f"battery {pct} below {self.turnaround_battery_pct:g} %, no new boot (a swap) seen and none confirmed"
 
     def _update_done(self, tel, plan: MissionPlan) -> None:
         """Waypoints completed: MISSION_ITEM_REACHED, or MISSION_CURRENT already past them."""
@@ -452,10 +452,7 @@ class MavlinkBackend:
         """Until the vehicle is ready for its next sortie (see the module docstring); not ready
         by ``deadline`` -> FAILED."""
         while True:
-            with self._lock:
-                reacquire, self._reacquire = self._reacquire, False
-            if reacquire:
-                self._reacquire_streams()
+            self._reacquire_job(None)
             tel = self.link.telemetry()
             with self._lock:
                 ready = self._turnaround_ready(tel) and not self._away and tel.ready_to_arm
@@ -469,9 +466,13 @@ class MavlinkBackend:
         with self._lock:
             self._came_back, self._confirmed = "", False
 
-    def _reacquire_streams(self) -> None:
-        """A vehicle back from a swap forgot its streams: ask again (a refusal retried by the
-        caller's loop) and forget its health until it reports again."""
+    def _reacquire_job(self, _arg) -> None:
+        """A vehicle back on the dock after a silence may have rebooted and forgotten its streams:
+        ask again (a refusal retried at the next call) and forget its health until it reports again."""
+        with self._lock:
+            reacquire, self._reacquire = self._reacquire, False
+        if not reacquire:
+            return
         self.link.forget_health()
         try:
             self.link.request_streams(self.stream_rates, **self._cmd_kw)
