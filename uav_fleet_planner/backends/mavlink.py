@@ -35,9 +35,8 @@ sortie's route is given, IDLE with ``detail`` "turnaround: ..." until it is read
 battery back at ``turnaround_battery_pct`` (a charging pad), or it went away and came back (a
 battery swap power-cycles the autopilot: after more than ``heartbeat_timeout_s`` without HEARTBEAT
 its streams are asked for anew, and its boot time going backwards tells a new boot from a mere
-dropout of the link), or the operator
-confirmed the swap (:meth:`MavlinkBackend.confirm_swap`); and it says it can arm (its EKF aligned
-again). On the dock a silent link is a turnaround, not LOST. Then the route is uploaded, verified
+dropout of the link), or the operator confirmed the swap (:meth:`MavlinkBackend.confirm_swap`);
+and it says it can arm (its EKF aligned again). On the dock a silent link is a turnaround, not LOST. Then the route is uploaded, verified
 and flown as the first one was; not ready within ``turnaround_timeout_s`` of the route -> FAILED,
 "not ready after turnaround: ...", the route's sensors missed for that reason. Each sortie's
 statuses count their own reads (``sortie`` numbers them).
@@ -145,7 +144,7 @@ class MavlinkBackend:
         self.sortie = 0  # sorties begun after a landing (a campaign's turnarounds)
         self._next: FlightRoute | None = None  # the next sortie's route, waiting for the turnaround
         self._away = False  # on the dock, the link went silent
-        self._came_back = ""  # on the dock, how the vehicle went away and came back (a swap)
+        self._came_back = ""  # on the dock, why the vehicle counts as swapped (a new boot)
         self._confirmed = False  # the operator confirmed a swap
         self._boot_s: float | None = None  # the vehicle's latest boot time seen
         self._reacquire = False  # the vehicle came back: ask for its streams, forget its health
