@@ -82,15 +82,25 @@ class Ros2:
 
     def start(self, command: str, log: Path) -> "Launched":
         """``command`` as a terminal runs it: its own process group, a terminal on its stdin (so
-        ``ros2 launch`` is interactive, as in a shell), output to ``log``."""
+        ``ros2 launch`` is interactive, as in a shell), Ctrl-C's signals at their defaults, output
+        to ``log``."""
         out = log.open("w")
         terminal, tty = pty.openpty()
         try:
             proc = subprocess.Popen(["bash", "-c", f"exec {command}"], env=self.env, cwd=self.cwd, stdin=tty,
-                                    stdout=out, stderr=subprocess.STDOUT, start_new_session=True)
+                                    stdout=out, stderr=subprocess.STDOUT, start_new_session=True,
+                                    preexec_fn=_interactive_signals)
         finally:
             os.close(tty)
         return Launched(proc, log, out, terminal)
+
+
+def _interactive_signals() -> None:
+    """In the child: SIGINT and SIGQUIT as an interactive shell gives them, whatever this test
+    process inherited (a job started with ``&`` from a script ignores both, and ``ros2 launch``
+    then leaves an ignored SIGINT ignored)."""
+    for sig in (signal.SIGINT, signal.SIGQUIT):
+        signal.signal(sig, signal.SIG_DFL)
 
 
 class Launched:
@@ -136,9 +146,11 @@ class Launched:
         self.proc.wait(timeout=30)
 
     def close(self) -> None:
+        """Ctrl-C, then SIGKILL to whatever of the session is left."""
         if self.proc.poll() is None:
+            os.killpg(self.proc.pid, signal.SIGINT)
             try:
-                self.interrupt(timeout=30)
+                self.proc.wait(timeout=30)
             except subprocess.TimeoutExpired:
                 pass
         self.kill()
