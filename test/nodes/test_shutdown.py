@@ -53,6 +53,17 @@ def _blocked(pid: int) -> int:
     return _status(pid)[0] & SIGNAL_BITS
 
 
+def _blocked_until_clear(pid: int, timeout: float = 10.0) -> int:
+    """:func:`_blocked` read again until it is clear (0) or ``timeout`` passes; its last value.
+
+    A library may hold a temporary mask for the length of one call (a wait with a signal mask, a
+    vfork); a node that never unblocked the signals keeps them blocked throughout."""
+    deadline = time.monotonic() + timeout
+    while (blocked := _blocked(pid)) and time.monotonic() < deadline:
+        time.sleep(0.05)  # polls for the event, bounded by the deadline
+    return blocked
+
+
 def _catches_sigterm(pid: int) -> bool:
     """True once the entry point has its handler (Python itself leaves SIGTERM alone)."""
     return bool(_status(pid)[1] & 1 << (signal.SIGTERM - 1))
@@ -118,7 +129,7 @@ def test_a_running_node_exits_0_on_a_signal(executable, ready, sig) -> None:
     proc = _start(executable, *(["-p", "uav_id:=uav_1"] if executable == "uav_proxy" else []))
     try:
         _wait_for(proc, ready)
-        blocked = _blocked(proc.pid)
+        blocked = _blocked_until_clear(proc.pid)
         proc.send_signal(sig)
         out, _ = proc.communicate(timeout=20)
     finally:
