@@ -64,13 +64,23 @@ class Ros2:
         return done
 
     def until(self, command: str, condition: Callable[[str], bool], timeout: float = 60.0) -> str:
-        """Run ``command`` again until ``condition(stdout)`` holds (discovery takes a moment); its stdout."""
+        """Run ``command`` again until ``condition(stdout)`` holds (discovery takes a moment); its
+        stdout. A run that hangs (``ros2 topic echo --once`` before its publisher is matched) is
+        ended after 60 s and tried again, within ``timeout``."""
         deadline = time.monotonic() + timeout
         while True:
-            out = self.run(command, check=False).stdout
+            try:
+                out = self.run(command, timeout=min(60.0, max(5.0, deadline - time.monotonic())), check=False).stdout
+            except subprocess.TimeoutExpired as hung:
+                out = hung.output.decode(errors="replace") if isinstance(hung.output, bytes) else hung.output or ""
             if condition(out) or time.monotonic() > deadline:
-                assert condition(out), f"{command}:\n{out[-3000:]}"
+                assert condition(out), f"{command}:\n{out[-3000:]}\n{self.launch_logs()}"
                 return out
+
+    def launch_logs(self) -> str:
+        """The last lines of every launch this shell started (what a failed wait was waiting on)."""
+        return "\n".join(f"--- {log.name}:\n{log.read_text(errors='replace')[-3000:]}"
+                         for log in sorted(self.cwd.glob("*.log")))
 
     def message(self, command: str, condition: Callable[[str], bool] = lambda o: True, timeout: float = 60.0) -> dict:
         """The first message ``ros2 topic echo --once`` prints (as YAML), once ``condition`` holds on

@@ -40,7 +40,7 @@ def test_two_fleets_included_under_two_pushed_namespaces_fly_without_crosstalk(r
         assert not {t for t in topics if not t.startswith(("/fleetA/", "/fleetB/"))} - {"/rosout", "/parameter_events",
                                                                                       "/diagnostics"}, topics
         expected = {"/fleetA/planner", "/fleetA/coordinator", "/fleetA/sim_clock", "/fleetA/uav_1/uav_proxy",
-                    "/fleetB/planner", "/fleetB/uav_2/uav_proxy"}
+                    "/fleetB/planner", "/fleetB/coordinator", "/fleetB/uav_2/uav_proxy"}
         nodes = set(ros2.until("ros2 node list", lambda o: expected <= set(o.split())).split())
         assert expected <= nodes, nodes
         a = progress(ros2, "fleetA")
