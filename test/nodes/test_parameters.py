@@ -129,4 +129,6 @@ def test_help_prints_the_parameters_and_starts_nothing() -> None:
     assert proc.stdout.startswith("usage: planner")
     for name in ("scenario_file", "mode", "time_limit_s", "replan_time_limit_s", "f_m", "sensor_batch_s"):
         assert f"  {name} (" in proc.stdout
+    state = proc.stdout.split("mission state (kept on disk, resumed on restart):\n")[1]
+    assert [line.split(" (")[0].strip() for line in state.splitlines()] == ["mission_id", "state_dir", "new_mission"]
     assert "plan 0" not in proc.stdout + proc.stderr

@@ -46,7 +46,7 @@ from .monitor_io import NoteLog, commit, open_monitor
 from .parameters import Param, declare
 from .plan_io import PlanPublishers, abandoned_of, assignments, fleet_state, plan_from_msg, route_legs
 from .sim_time import ClockWatch
-from .state import close_node_store, open_node_store
+from .state import STATE_PARAMETERS, close_node_store, open_node_store
 
 #: The parameters that are the monitor's settings (of the same names).
 _SETTINGS = tuple(f.name for f in fields(mon.MonitorSettings))
@@ -55,6 +55,7 @@ _SETTINGS = tuple(f.name for f in fields(mon.MonitorSettings))
 class CoordinatorNode(Node):
     """The fleet's sensor ledger and drop-out watchdog: messages to and from a MissionMonitor."""
 
+    STATE_PARAMETERS = STATE_PARAMETERS  # declared by open_node_store (--help lists them)
     PARAMETERS = (
         Param("scenario_file", "", "Scenario YAML; empty = the built-in default"),
         Param("status_timeout_s", 3.0, "Wall seconds of status silence that drop a UAV", 0.1, 3600.0,

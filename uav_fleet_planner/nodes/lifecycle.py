@@ -22,9 +22,10 @@ def run_node(node_class, name: str, config_errors: tuple[type[BaseException], ..
              make_executor=None) -> int:
     """The ``main`` of every node: ``--help``, init, construct, spin until Ctrl-C, clean up.
 
-    ``-h``/``--help`` before ``--ros-args`` prints the usage (``node_class.PARAMETERS``) and
-    returns 0 without starting anything. A configuration error (ConfigError, a refused
-    parameter, or one of ``config_errors``) is logged as one FATAL line and gives exit code 2.
+    ``-h``/``--help`` before ``--ros-args`` prints the usage (``node_class.PARAMETERS``, then its
+    ``STATE_PARAMETERS`` when it keeps a mission store) and returns 0 without starting anything.
+    A configuration error (ConfigError, a refused parameter, or one of ``config_errors``) is
+    logged as one FATAL line and gives exit code 2.
     SIGINT and SIGTERM, also during start-up, exit 0: once the node runs they only set a flag
     that the spin loop checks between callbacks, so shutdown never cuts into a callback. A
     clean-up stuck for ``CLEANUP_TIMEOUT_S`` ends the process anyway, with the same exit code.
@@ -39,7 +40,8 @@ def run_node(node_class, name: str, config_errors: tuple[type[BaseException], ..
     own = argv[1:argv.index("--ros-args")] if "--ros-args" in argv else argv[1:]
     if "-h" in own or "--help" in own:
         summary = (sys.modules[node_class.__module__].__doc__ or "").strip().split("\n\n")[0]
-        print(usage(name, summary, getattr(node_class, "PARAMETERS", ())))
+        print(usage(name, summary, getattr(node_class, "PARAMETERS", ()),
+                    getattr(node_class, "STATE_PARAMETERS", ())))
         return 0
     stop = received  # signals since start-up, also those a library swallowed during imports
     previous = {sig: signal.getsignal(sig) for sig in (signal.SIGINT, signal.SIGTERM)}

@@ -116,14 +116,18 @@ def _given_integer(node: Node, p: Param) -> int | None:
     return value if exact else None
 
 
-def usage(executable: str, summary: str, params: tuple[Param, ...]) -> str:
-    """The ``--help`` text: how to run the node and every parameter with default and range."""
+def usage(executable: str, summary: str, params: tuple[Param, ...], state: tuple[Param, ...] = ()) -> str:
+    """The ``--help`` text: how to run the node and every parameter with default and range
+    (``state``: the mission-store parameters of a node that keeps state, listed after its own)."""
     lines = [f"usage: {executable} [--ros-args [-r __ns:=/NS] [-p NAME:=VALUE ...] [--params-file FILE]]",
              "", summary, "", "parameters:"]
-    for p in params:
-        limits = (f" [{p.low:g}, {p.high:g}]" if p.low is not None else
-                  f" {{{', '.join(p.choices)}}}" if p.choices else "")
-        live = "" if p.read_only else " (settable at runtime)"
-        lines.append(f"  {p.name} ({type(p.default).__name__}, default {p.default!r}){limits}{live}: "
-                     f"{p.description}")
+    for title, rows in (("", params), ("mission state (kept on disk, resumed on restart):", state)):
+        if title and rows:
+            lines += ["", title]
+        for p in rows:
+            limits = (f" [{p.low:g}, {p.high:g}]" if p.low is not None else
+                      f" {{{', '.join(p.choices)}}}" if p.choices else "")
+            live = "" if p.read_only else " (settable at runtime)"
+            lines.append(f"  {p.name} ({type(p.default).__name__}, default {p.default!r}){limits}{live}: "
+                         f"{p.description}")
     return "\n".join(lines)

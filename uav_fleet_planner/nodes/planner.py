@@ -57,7 +57,7 @@ from .diagnostics import OK, WARN, Diagnostics
 from .parameters import Param, declare
 from .plan_io import PlanPublishers, assignments, fleet_state, plan_from_msg, stamp_s, terminal
 from .sim_time import ClockWatch
-from .state import open_node_store
+from .state import STATE_PARAMETERS, open_node_store
 
 #: A steady stream of sensor updates is re-planned at least this often (wall s).
 MAX_BURST_S = 2.0
@@ -68,6 +68,7 @@ _DEFAULT = SearchSettings()
 class PlannerNode(Node):
     """Plans on start-up, publishes the plan (latched) and re-plans on request or sensor updates."""
 
+    STATE_PARAMETERS = STATE_PARAMETERS  # declared by open_node_store (--help lists them)
     PARAMETERS = (
         Param("scenario_file", "", "Scenario YAML; empty = the built-in Mount Dandenong scenario"),
         Param("mode", str(_DEFAULT.mode), "How the UAVs share the network (next re-plan)",

@@ -20,7 +20,7 @@ from ..mission_store import StoreError
 from . import interfaces as itf
 from .diagnostics import OK, Diagnostics
 from .parameters import Param, declare
-from .state import open_node_store
+from .state import STATE_PARAMETERS, open_node_store
 
 CLOCK_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
 
@@ -28,6 +28,7 @@ CLOCK_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
 class SimClockNode(Node):
     """Publishes /clock at ``rate_hz`` (wall), advancing ``time_scale`` simulated s per wall s."""
 
+    STATE_PARAMETERS = STATE_PARAMETERS  # declared by open_node_store (--help lists them)
     PARAMETERS = (
         Param("time_scale", 100.0, "Simulated seconds per wall second (applied live)", 0.001, 100_000.0,
               read_only=False),

@@ -56,7 +56,7 @@ from .interfaces import (
     LATCHED, STREAM, battery_msg, flight_route, pose, proxy_topic, stamp_of, status_msg, upload_msgs)
 from .parameters import Param, declare
 from .sim_time import ClockWatch
-from .state import close_node_store, open_node_store
+from .state import STATE_PARAMETERS, close_node_store, open_node_store
 
 
 class ProxyConfigError(ConfigError):
@@ -86,6 +86,7 @@ class UavProxyNode(Node):
         except ParameterException as exc:  # its message quotes the value: keep the key out of it
             raise ProxyConfigError("bad parameter signing_key" if "signing_key" in str(exc) else str(exc)) from None
 
+    STATE_PARAMETERS = STATE_PARAMETERS  # declared by open_node_store (--help lists them)
     PARAMETERS = (
         Param("uav_id", "", "Id of the UAV in the scenario; empty = the last token of the node's namespace"),
         Param("backend", "sim", "Vehicle backend", choices=BACKENDS),
