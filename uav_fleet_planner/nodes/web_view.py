@@ -7,27 +7,37 @@ of the nodes in its own namespace, so two fleets on one domain keep their pages 
 page's state in a :class:`~uav_fleet_planner.web.view.FleetView` and pushes what changed
 ``frame_rate_hz`` times a second to every page over a WebSocket
 (:class:`~uav_fleet_planner.web.server.PushServer`, its own thread: a slow or vanished page
-never slows the callbacks). Spun by rclpy's EventsExecutor where there is one: at 4 UAVs the
+never slows the callbacks). The page's actions (:mod:`..web.actions`, ``POST /action``) call
+the UAV's service the action names, ``<uav_id>/<service>`` (e.g. ``uav_1/uav_proxy/confirm_swap``);
+beyond loopback (or with ``require_token``) each needs the token logged once at start-up; every
+action, refused or not, is logged with its mission time, wall clock and origin, and is an event
+on the page. Spun by rclpy's EventsExecutor where there is one: at 4 UAVs the
 status and battery streams cost a few percent of a core less than on the SingleThreadedExecutor.
 """
 
 from __future__ import annotations
 
 import json
+import queue
 import sys
 import time
+from dataclasses import dataclass
+from typing import Callable
 
 from diagnostic_msgs.msg import DiagnosticArray
 from rcl_interfaces.msg import Log
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
+from rclpy.task import Future
 from sensor_msgs.msg import BatteryState
+from std_srvs.srv import Trigger
 
 from uav_fleet_msgs.msg import CampaignStatus, FleetPlan, MissionProgress, Route, SensorNetwork, UavStatus
 
 from ..core.default_scenario import load_default_scenario
 from ..core.scenario import load_scenario
-from ..web.server import LOOPBACK, PushServer
+from ..web.actions import LOOPBACK, ActionDesk, ActionRequest, Answer, TokenGate, action_text, log_line
+from ..web.server import PushServer
 from ..web.view import FleetView, flatten
 from . import interfaces as itf
 from .diagnostics import DIAGNOSTICS, OK, WARN, Diagnostics
@@ -41,16 +51,32 @@ def _compact(frame: dict) -> str:
     return json.dumps(frame, separators=(",", ":"))
 
 
+@dataclass(frozen=True, eq=False)
+class _Call:
+    """An action let through, waiting for its service's answer."""
+
+    asked: ActionRequest
+    reply: Callable[[Answer], None]
+    service: str
+    future: Future
+    deadline: float  # monotonic s
+
+
 class WebViewNode(Node):
     """Serves the operator page and feeds it the fleet's topics."""
 
     PARAMETERS = (
-        Param("host", "127.0.0.1", "Address the page is served on; anything but loopback exposes it to the network"),
+        Param("host", "127.0.0.1", "Address the page is served on; anything but loopback exposes it to the network "
+              "(and its actions then need the start-up token)"),
         Param("port", 8080, "TCP port of the page; 0 = any free port", 0, 65535),
         Param("scenario_file", "", "Scenario YAML (map bounds, UAV ids); empty = the built-in default"),
         Param("frame_rate_hz", 5.0, "Wall-clock rate at which changes are pushed to the pages", 0.5, 50.0),
         Param("client_queue", 16, "Frames queued per page before frames for it are dropped (it then gets a "
               "snapshot)", 1, 1000),
+        Param("require_token", False, "The page's actions need the start-up token on loopback too (beyond "
+              "loopback they always do)"),
+        Param("action_timeout_s", 5.0, "Longest wait (wall s) for a UAV's service to answer a page's action",
+              0.5, 60.0),
     )
 
     def __init__(self, **kwargs) -> None:
@@ -58,16 +84,25 @@ class WebViewNode(Node):
         declare(self, self.PARAMETERS)
         path = self.get_parameter("scenario_file").value
         scenario = load_scenario(path) if path else load_default_scenario()
-        self.view = FleetView(scenario)
         host = self.get_parameter("host").value
         if host not in LOOPBACK:
             self.get_logger().warning(f"host {host!r} is not loopback: the page is reachable from other machines")
+        gate = TokenGate(host not in LOOPBACK or bool(self.get_parameter("require_token").value))
+        self.desk = ActionDesk([u.id for u in scenario.uavs], gate)
+        self.view = FleetView(scenario, self.desk.actions.values(), token_required=gate.token is not None)
+        self.action_timeout_s = float(self.get_parameter("action_timeout_s").value)
+        self._action_clients = {(u.id, a.name): self.create_client(Trigger, itf.uav_topic(u.id, a.service))
+                          for u in scenario.uavs for a in self.desk.actions.values()}
+        self._asked: queue.SimpleQueue[tuple[ActionRequest, Answer | None, Callable[[Answer], None] | None]] = \
+            queue.SimpleQueue()
+        self._calls: set[_Call] = set()
         self.server = PushServer(host, int(self.get_parameter("port").value),
                                  int(self.get_parameter("client_queue").value), warn=self.get_logger().warning,
-                                 info=self.get_logger().info)
+                                 info=self.get_logger().info, desk=self.desk, on_action=self._on_action)
         self.server.start()
         self.url = self.server.url
-        self.get_logger().info(f"operator page at {self.url}")
+        with_token = f" (actions need its token: {self.url}?token={gate.token})" if gate.token else ""
+        self.get_logger().info(f"operator page at {self.url}{with_token}")
 
         self.create_subscription(FleetPlan, itf.FLEET_PLAN, self.view.on_plan, itf.LATCHED)
         self.create_subscription(SensorNetwork, itf.FLEET_NETWORK, self.view.on_network, itf.LATCHED)
@@ -103,9 +138,73 @@ class WebViewNode(Node):
     def on_campaign(self, msg: CampaignStatus) -> None:
         self.view.on_campaign(flatten((n, getattr(msg, n)) for n in msg.get_fields_and_field_types()))
 
+    # -- actions ------------------------------------------------------------------------------
+
+    def _on_action(self, asked: ActionRequest, refusal: Answer | None,
+                   reply: Callable[[Answer], None] | None) -> None:
+        """From the server's thread: hand the action over to the executor's (taken at the next
+        frame: EventsExecutor has no guard conditions to wake it sooner)."""
+        self._asked.put((asked, refusal, reply))
+
+    def _take_actions(self) -> None:
+        """Log the refused actions, call the service of each one let through."""
+        while True:
+            try:
+                asked, refusal, reply = self._asked.get_nowait()
+            except queue.Empty:
+                return
+            if refusal is not None:  # answered by the server already
+                self._record(asked, refusal)
+                continue
+            client = self._action_clients[(asked.uav_id, asked.action)]
+            if not client.service_is_ready():
+                self._finish(asked, reply, Answer(False, f"no service {client.service_name} (is {asked.uav_id}'s "
+                                                         "uav_proxy running?)", 503))
+                continue
+            call = _Call(asked, reply, client.service_name, client.call_async(Trigger.Request()),
+                         time.monotonic() + self.action_timeout_s)
+            self._calls.add(call)
+            call.future.add_done_callback(lambda _f, call=call: self._answered(call))
+
+    def _answered(self, call: _Call) -> None:
+        if call not in self._calls:
+            return  # it timed out
+        self._calls.discard(call)
+        if call.future.cancelled() or call.future.exception() is not None:
+            answer = Answer(False, f"{call.service} failed: {call.future.exception() or 'cancelled'}", 502)
+        else:
+            result = call.future.result()
+            answer = Answer(bool(result.success), result.message or "(no message)")
+        self._finish(call.asked, call.reply, answer)
+
+    def _time_out_calls(self, now: float) -> None:
+        for call in [c for c in self._calls if now > c.deadline]:
+            self._calls.discard(call)
+            self._action_clients[(call.asked.uav_id, call.asked.action)].remove_pending_request(call.future)
+            self._finish(call.asked, call.reply,
+                         Answer(False, f"no answer from {call.service} within {self.action_timeout_s:g} s", 504))
+
+    def _finish(self, asked: ActionRequest, reply: Callable[[Answer], None], answer: Answer) -> None:
+        self._record(asked, answer)
+        reply(answer)
+
+    def _record(self, asked: ActionRequest, answer: Answer) -> None:
+        """An action and its outcome in the node's log and the page's events."""
+        line = log_line(asked, answer, self.view.mission_t)
+        if answer.ok:
+            self.get_logger().info(line)
+        else:
+            self.get_logger().warning(line)
+        self.view.event("action", "info" if answer.ok else "warn" if answer.status == 200 else "error",
+                        action_text(asked, answer), None, asked.wall)
+
+    # -- frames -------------------------------------------------------------------------------
+
     def push(self) -> None:
         """Hand what changed to the server (pages that need a whole state get a snapshot)."""
         now = time.monotonic()
+        self._take_actions()
+        self._time_out_calls(now)
         dropped, pages = self.server.dropped_frames, self.server.clients
         self.view.set_server(dropped, pages)
         if dropped > self._dropped:
@@ -113,7 +212,8 @@ class WebViewNode(Node):
         lagging = now - self._dropped_at < DROP_WARN_S
         self.diagnostics.set(WARN if lagging else OK,
                              f"frames dropped for a slow page ({dropped} in all)" if lagging else
-                             f"serving {self.url} to {pages} page(s)", url=self.url, pages=pages, dropped_frames=dropped)
+                             f"serving {self.url} to {pages} page(s)", url=self.url, pages=pages, dropped_frames=dropped,
+                             actions=self.desk.accepted, actions_refused=self.desk.refused)
         delta = self.view.delta()
         self.server.publish(_compact(delta) if delta else None, lambda: _compact(self.view.snapshot()))
 

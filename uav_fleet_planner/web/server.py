@@ -7,6 +7,12 @@ never blocks: each page has a bounded queue, and when a slow or vanished page le
 fill, the frame is dropped (counted in :attr:`PushServer.dropped_frames`) and the page gets a
 whole snapshot once it catches up. A page may send ``{"type": "resync"}`` to ask for a
 snapshot; any other message is ignored with a (throttled) log line.
+
+``POST /action`` (when the server has an :class:`~.actions.ActionDesk`) is an operator action:
+the desk checks it, a refusal is answered at once, an action let through goes to ``on_action``
+(the node, which calls the UAV's service) and is answered with what it replies. Refused or not,
+``on_action`` hears of every one, so that it is logged. The reply is JSON ``{"ok", "message"}``
+with the :class:`~.actions.Answer`'s HTTP status.
 """
 
 from __future__ import annotations
@@ -21,10 +27,14 @@ from typing import Callable
 from aiohttp import WSMsgType, web
 
 from ..core.errors import ConfigError
+from .actions import ActionDesk, ActionRequest, Answer
 
 STATIC = Path(__file__).resolve().parent / "static"
-#: Hosts that keep the server on this machine.
-LOOPBACK = {"127.0.0.1", "localhost", "::1"}
+#: Largest request body (bytes): a bigger action is answered 413 by aiohttp.
+ACTION_MAX_BYTES = 4096
+#: ``on_action(asked, refusal, reply)``: ``refusal`` None means the action is to be done and
+#: ``reply(answer)`` called (from any thread) with its outcome.
+OnAction = Callable[[ActionRequest, "Answer | None", "Callable[[Answer], None] | None"], None]
 
 
 class WebViewError(ConfigError):
@@ -63,9 +73,13 @@ class PushServer:
 
     def __init__(self, host: str = "127.0.0.1", port: int = 8080, queue_depth: int = 16,
                  warn: Callable[[str], None] = print, info: Callable[[str], None] = print,
-                 static_dir: Path = STATIC) -> None:
+                 static_dir: Path = STATIC, desk: ActionDesk | None = None,
+                 on_action: OnAction | None = None) -> None:
+        if (desk is None) != (on_action is None):
+            raise ValueError("actions need both a desk and an on_action callback")
         self.host, self.port, self.queue_depth = host, port, queue_depth
         self.info = info
+        self.desk, self.on_action = desk, on_action
         self.static_dir = static_dir
         self.bad_message = Throttle(warn)
         self.dropped_frames = 0
@@ -124,9 +138,11 @@ class PushServer:
         loop.close()
 
     async def _start_site(self) -> None:
-        app = web.Application()
+        app = web.Application(client_max_size=ACTION_MAX_BYTES)
         app.router.add_get("/", self._index)
         app.router.add_get("/ws", self._websocket)
+        if self.desk is not None:
+            app.router.add_post("/action", self._action)
         app.router.add_static("/static/", self.static_dir, show_index=False, follow_symlinks=True)
         self._runner = web.AppRunner(app, access_log=None, handle_signals=False)
         await self._runner.setup()
@@ -186,6 +202,23 @@ class PushServer:
 
     async def _index(self, request: web.Request) -> web.StreamResponse:
         return web.FileResponse(self.static_dir / "index.html", headers={"Cache-Control": "no-cache"})
+
+    async def _action(self, request: web.Request) -> web.StreamResponse:
+        raw = await request.read()
+        asked, refusal = self.desk.check(raw, request.content_type, request.headers.get("Origin"), request.host,
+                                         request.remote or "?")
+        if refusal is not None:
+            self.on_action(asked, refusal, None)
+            return web.json_response(refusal.body(), status=refusal.status)
+        loop = asyncio.get_running_loop()
+        answered: asyncio.Future[Answer] = loop.create_future()
+
+        def reply(answer: Answer) -> None:
+            loop.call_soon_threadsafe(lambda: answered.done() or answered.set_result(answer))
+
+        self.on_action(asked, None, reply)
+        answer = await answered
+        return web.json_response(answer.body(), status=answer.status)
 
     async def _websocket(self, request: web.Request) -> web.StreamResponse:
         ws = web.WebSocketResponse(heartbeat=10.0, max_msg_size=64 * 1024)

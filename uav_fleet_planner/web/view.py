@@ -2,7 +2,8 @@
 
 :class:`FleetView` keeps what the page draws: the map (scenario bounds, dock, starts), sensors
 with their mission state, collection points, each UAV's planned route, flown track, position,
-state and battery, the mission progress and a list of events. :meth:`FleetView.snapshot` gives
+state and battery, the mission progress, a list of events and the operator actions the page
+offers (a button per action, on the row of a UAV whose status shows it). :meth:`FleetView.snapshot` gives
 all of it as a JSON-ready dict (sent to a page when it connects); :meth:`FleetView.delta` gives
 what changed since the previous call (sent to every page), so a reload or a late page always
 starts from the whole current state.
@@ -22,6 +23,7 @@ from ..core.colours import uav_colours
 from ..core.mission.ledger import SensorState
 from ..core.scenario import Scenario
 from ..core.vehicle import VehicleState
+from .actions import Action
 
 #: A flown track gets a point when the UAV has moved this far (m) or changed state.
 TRACK_STEP_M = 5.0
@@ -51,7 +53,7 @@ def _stamp_s(msg: Any) -> float | None:
 class FleetView:
     """Everything the operator page shows; fed message by message, read as snapshot or delta."""
 
-    def __init__(self, scenario: Scenario) -> None:
+    def __init__(self, scenario: Scenario, actions: Iterable[Action] = (), token_required: bool = False) -> None:
         self.map = {
             "name": scenario.name, "x_min": scenario.x_min, "x_max": scenario.x_max, "y_min": scenario.y_min,
             "y_max": scenario.y_max, "dock": [scenario.dock_x, scenario.dock_y],
@@ -60,6 +62,7 @@ class FleetView:
             "origin": [scenario.origin_lat, scenario.origin_lon],
             "airspace": [{"kind": kind, "ring": [[_r(x), _r(y)] for x, y in ring]}
                          for kind, ring in scenario.airspace.outlines()],
+            "actions": [a.page() for a in actions], "token_required": token_required,
         }
         self.sensors: dict[int, dict] = {
             s.id: {"id": s.id, "x": _r(s.x), "y": _r(s.y), "p": _r(s.rho), "s": "pending", "u": "", "r": "",
@@ -270,6 +273,11 @@ class FleetView:
             self._dirty.add("server")
 
     # -- events -------------------------------------------------------------------------------
+
+    @property
+    def mission_t(self) -> float | None:
+        """The latest mission time a message carried (s), None before any."""
+        return self._mission_t
 
     def _time(self, msg: Any) -> float | None:
         """The mission time of a plan, progress or status message (its stamp), kept as the latest."""

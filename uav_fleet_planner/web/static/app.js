@@ -11,6 +11,8 @@ let state = null;   // the fleet as last received
 let unit = 1;       // metres per (roughly) one screen pixel of the map
 let socket = null;
 let drawn = {sensors: new Map()};
+// the token web_view logs at start-up (its URL with ?token=...); actions need it beyond loopback
+const TOKEN = new URLSearchParams(location.search).get("token") || "";
 
 function el(name, attrs, parent) {
   const e = document.createElementNS(SVG_NS, name);
@@ -214,7 +216,16 @@ function drawUavs() {
       row.dataset.uav = id;
       row.innerHTML = `<td><i class="swatch" style="background:${colour(id)}"></i></td><td>${id}</td>` +
                       `<td class="state"></td><td><span class="bar"><i></i></span> <span class="pct"></span></td>` +
-                      `<td class="read"></td>`;
+                      `<td class="read"></td><td class="actions"></td>`;
+      for (const a of state.map.actions || []) {
+        const b = document.createElement("button");
+        b.type = "button";
+        b.dataset.action = a.name;
+        b.textContent = a.label;
+        b.hidden = true;
+        b.onclick = () => act(a.name, id, b);
+        row.querySelector(".actions").appendChild(b);
+      }
       [...body.rows].sort((a, b) => a.dataset.uav.localeCompare(b.dataset.uav)).forEach((r) => body.appendChild(r));
     }
     const pct = u.battery === null || u.battery === undefined ? null : u.battery;
@@ -226,6 +237,29 @@ function drawUavs() {
     row.querySelector(".bar i").style.width = `${Math.max(0, Math.min(100, pct || 0))}%`;
     row.querySelector(".pct").textContent = pct === null ? "–" : `${pct.toFixed(0)} %`;
     row.querySelector(".read").textContent = u.collected;
+    for (const b of row.querySelectorAll(".actions button")) {
+      const a = state.map.actions.find((x) => x.name === b.dataset.action);
+      b.hidden = !(u.detail || "").startsWith(a.when);
+    }
+  }
+}
+
+// -- actions: the answer comes back here and, for every page, in the events --------------------
+
+async function act(name, uavId, button) {
+  button.disabled = true;
+  try {
+    const r = await fetch("/action", {method: "POST", headers: {"Content-Type": "application/json"},
+                                      body: JSON.stringify({action: name, uav: uavId, token: TOKEN})});
+    const json = (r.headers.get("Content-Type") || "").includes("json");
+    const answer = json ? await r.json() : {ok: false, message: `${r.status} ${await r.text()}`};
+    button.dataset.answer = answer.ok ? "ok" : "refused";
+    button.title = answer.message;
+  } catch (e) {
+    button.dataset.answer = "refused";
+    button.title = `no answer: ${e}`;
+  } finally {
+    button.disabled = false;
   }
 }
 
