@@ -5,6 +5,9 @@ from __future__ import annotations
 
 import asyncio
 import json
+import re
+import signal
+import subprocess
 from concurrent.futures import Future, ThreadPoolExecutor
 from pathlib import Path
 
@@ -18,6 +21,8 @@ from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from uav_fleet_planner.nodes.uav_proxy import UavProxyNode
 from uav_fleet_planner.nodes.web_view import WebViewNode
 
+ROOT = Path(__file__).resolve().parents[2]
+LIB = ROOT / "install" / "uav_fleet_planner" / "lib" / "uav_fleet_planner"
 SCENARIO = str(Path(__file__).parent / "fixtures" / "mission_scenario.yaml")
 SERVICE = "/uav_1/uav_proxy/confirm_swap"
 SIMULATED = "uav_1 is simulated: it recharges on the dock by itself, no swap to confirm"
@@ -112,3 +117,33 @@ def test_an_action_for_a_uav_without_a_proxy_is_answered_no_service(ros_graph, f
     assert status == 503 and body["message"] == \
         "no service /uav_2/uav_proxy/confirm_swap (is uav_2's uav_proxy running?)", body
     assert any(e["kind"] == "action" and "no service" in e["text"] for e in web.view.events)
+
+
+def test_the_installed_web_view_beyond_loopback_logs_its_token_once_and_acts_only_with_it(ros_graph, fleet) -> None:
+    """The installed process (on rclpy's EventsExecutor) bound to 0.0.0.0, reached on 127.0.0.1."""
+    proc = subprocess.Popen([str(LIB / "web_view"), "--ros-args", "-p", f"scenario_file:={SCENARIO}",
+                             "-p", "port:=0", "-p", "host:=0.0.0.0"],
+                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    try:
+        for line in proc.stdout:
+            found = re.search(r"operator page at http://0\.0\.0\.0:(\d+)/ \(actions need its token: "
+                              r"http://0\.0\.0\.0:\1/\?token=([\w-]+)\)", line)
+            if found:
+                break
+        else:
+            raise AssertionError(f"no URL with a token logged (exit code {proc.wait()})")
+        port, token = found.groups()
+        answers, events = _run(ros_graph, f"http://127.0.0.1:{port}/", [
+            {"action": "confirm_swap", "uav": "uav_1", "token": "x" + token[1:]},
+            {"action": "confirm_swap", "uav": "uav_1", "token": token}])
+        assert answers[0][0] == 403 and answers[0][1]["message"].startswith("wrong token"), answers
+        assert answers[1] == (200, {"ok": False, "message": SIMULATED}), answers
+        assert [e["level"] for e in events] == ["error", "warn"], events
+    finally:
+        proc.send_signal(signal.SIGINT)
+        out, _ = proc.communicate(timeout=20)
+    assert proc.returncode == 0, out
+    assert token not in out, "the token is logged once, at start-up"
+    assert re.search(r"action confirm_swap for uav_1 from 127\.0\.0\.1: refused: wrong token.*wall clock", out), out
+    assert re.search(r"action confirm_swap for uav_1 from 127\.0\.0\.1: not done: uav_1 is simulated.*wall clock",
+                     out), out

@@ -77,7 +77,7 @@ def test_the_log_line_names_the_action_origin_outcome_mission_time_and_wall_cloc
 def test_an_action_row_must_name_a_relative_service() -> None:
     row = ACTIONS["confirm_swap"]
     assert row.service == "uav_proxy/confirm_swap" and row.page() == {
-        "name": "confirm_swap", "label": row.label, "when": "turnaround:"}
+        "name": "confirm_swap", "label": "swapped", "service": row.service, "when": "turnaround:"}
     with pytest.raises(ValueError, match="relative"):
         type(row)("x", "x", "/uav_1/x", "x")
 

@@ -80,3 +80,40 @@ def test_page_follows_a_mission_with_a_dropout_and_survives_a_reload(ros_graph, 
     assert len(abandoned) == final.abandoned and all("abandoned: " in t for t in abandoned), abandoned
     assert browser.errors == [], browser.errors
     print(f"browser test: {time.monotonic() - t0:.1f} s")
+
+
+SWAP_BUTTON = "document.querySelector('#uav-table tr[data-uav={uav}] button[data-action=confirm_swap]')"
+
+
+def test_the_swap_button_shows_for_a_uav_in_turnaround_and_a_click_brings_the_answer_to_the_events(
+        ros_graph, browser) -> None:
+    from rclpy.node import Node
+
+    from uav_fleet_msgs.msg import UavStatus
+    from uav_fleet_planner.nodes import interfaces as itf
+
+    web = ros_graph.add(WebViewNode(context=ros_graph.context, parameter_overrides=[
+        Parameter("scenario_file", value=SCENARIO), Parameter("port", value=0)]))
+    probe = ros_graph.add(Node("status_probe", context=ros_graph.context))
+    details = {"uav_1": (UavStatus.IDLE, ""), "uav_2": (UavStatus.LANDED, "turnaround: battery 40 % below 95 %")}
+    pubs = {u: probe.create_publisher(UavStatus, itf.uav_topic(u, "status"), itf.STREAM) for u in details}
+
+    def publish() -> None:
+        for uav_id, (state, detail) in details.items():
+            msg = UavStatus(uav_id=uav_id, state=state, detail=detail, battery_pct=40.0, current_waypoint=-1)
+            msg.pose.position.x, msg.pose.position.y = 1000.0, 1000.0
+            pubs[uav_id].publish(msg)
+    probe.create_timer(0.1, publish)
+    browser.open(web.url)
+    shown = f"(() => {{ const b = {SWAP_BUTTON.format(uav='uav_2')}; return b && !b.hidden && b.getBoundingClientRect().toJSON(); }})()"
+    box = _wait_page(ros_graph, browser, shown)
+    assert box, "no swap button shown for uav_2 in turnaround"
+    assert browser.js(f"{SWAP_BUTTON.format(uav='uav_1')}.hidden"), "uav_1 is not in turnaround: no button"
+    x, y = box["x"] + box["width"] / 2, box["y"] + box["height"] / 2
+    for kind in ("mousePressed", "mouseReleased"):
+        browser.call("Input.dispatchMouseEvent", type=kind, x=x, y=y, button="left", clickCount=1)
+    answer = "[...document.querySelectorAll('#events li.action')].map(li => li.textContent).find(t => t.includes('uav_2'))"
+    shown = _wait_page(ros_graph, browser, answer, timeout=10)
+    assert shown and "no service /uav_2/uav_proxy/confirm_swap" in shown and "from 127.0.0.1" in shown, shown
+    assert _wait_page(ros_graph, browser, f"{SWAP_BUTTON.format(uav='uav_2')}.dataset.answer === 'refused'")
+    assert browser.errors == [], browser.errors

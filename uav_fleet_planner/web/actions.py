@@ -44,12 +44,12 @@ class Action:
 
     def page(self) -> dict:
         """What the page needs to draw the button."""
-        return {"name": self.name, "label": self.label, "when": self.shown_when}
+        return {"name": self.name, "label": self.label, "service": self.service, "when": self.shown_when}
 
 
 #: Every action a page may ask for.
 ACTIONS: dict[str, Action] = {a.name: a for a in (
-    Action("confirm_swap", "battery swapped", "uav_proxy/confirm_swap", "turnaround:"),
+    Action("confirm_swap", "swapped", "uav_proxy/confirm_swap", "turnaround:"),
 )}
 
 

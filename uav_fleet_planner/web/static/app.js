@@ -215,13 +215,14 @@ function drawUavs() {
       row = body.insertRow();
       row.dataset.uav = id;
       row.innerHTML = `<td><i class="swatch" style="background:${colour(id)}"></i></td><td>${id}</td>` +
-                      `<td class="state"></td><td><span class="bar"><i></i></span> <span class="pct"></span></td>` +
+                      `<td class="state"></td><td class="battery"><span class="bar"><i></i></span> <span class="pct"></span></td>` +
                       `<td class="read"></td><td class="actions"></td>`;
       for (const a of state.map.actions || []) {
         const b = document.createElement("button");
         b.type = "button";
         b.dataset.action = a.name;
         b.textContent = a.label;
+        b.title = `calls ${id}/${a.service}`;
         b.hidden = true;
         b.onclick = () => act(a.name, id, b);
         row.querySelector(".actions").appendChild(b);
