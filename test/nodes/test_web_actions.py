@@ -147,3 +147,19 @@ def test_the_installed_web_view_beyond_loopback_logs_its_token_once_and_acts_onl
     assert re.search(r"action confirm_swap for uav_1 from 127\.0\.0\.1: refused: wrong token.*wall clock", out), out
     assert re.search(r"action confirm_swap for uav_1 from 127\.0\.0\.1: not done: uav_1 is simulated.*wall clock",
                      out), out
+
+
+def test_a_service_that_does_not_answer_is_answered_504_after_action_timeout_s(ros_graph) -> None:
+    from std_srvs.srv import Trigger
+
+    silent = Node("uav_proxy", namespace="/uav_3", context=ros_graph.context)  # on the graph, never spun
+    silent.create_service(Trigger, "~/confirm_swap", lambda request, response: response)
+    try:
+        web = ros_graph.add(WebViewNode(context=ros_graph.context, parameter_overrides=[
+            Parameter("scenario_file", value=SCENARIO), Parameter("port", value=0),
+            Parameter("action_timeout_s", value=0.5)]))
+        answers, events = _run(ros_graph, web.url, [{"action": "confirm_swap", "uav": "uav_3"}])
+    finally:
+        silent.destroy_node()
+    assert answers == [(504, {"ok": False, "message": "no answer from /uav_3/uav_proxy/confirm_swap within 0.5 s"})]
+    assert events[0]["level"] == "error" and events[0]["text"].endswith("within 0.5 s"), events

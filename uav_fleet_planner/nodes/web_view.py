@@ -92,7 +92,7 @@ class WebViewNode(Node):
         self.view = FleetView(scenario, self.desk.actions.values(), token_required=gate.token is not None)
         self.action_timeout_s = float(self.get_parameter("action_timeout_s").value)
         self._action_clients = {(u.id, a.name): self.create_client(Trigger, itf.uav_topic(u.id, a.service))
-                          for u in scenario.uavs for a in self.desk.actions.values()}
+                                for u in scenario.uavs for a in self.desk.actions.values()}
         self._asked: queue.SimpleQueue[tuple[ActionRequest, Answer | None, Callable[[Answer], None] | None]] = \
             queue.SimpleQueue()
         self._calls: set[_Call] = set()

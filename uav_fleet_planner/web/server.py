@@ -34,7 +34,7 @@ STATIC = Path(__file__).resolve().parent / "static"
 ACTION_MAX_BYTES = 4096
 #: ``on_action(asked, refusal, reply)``: ``refusal`` None means the action is to be done and
 #: ``reply(answer)`` called (from any thread) with its outcome.
-OnAction = Callable[[ActionRequest, "Answer | None", "Callable[[Answer], None] | None"], None]
+OnAction = Callable[[ActionRequest, Answer | None, Callable[[Answer], None] | None], None]
 
 
 class WebViewError(ConfigError):

@@ -1,12 +1,12 @@
 """The operator page's state, built from the fleet's messages (ROS-free: messages are read by attribute).
 
-:class:`FleetView` keeps what the page draws: the map (scenario bounds, dock, starts), sensors
-with their mission state, collection points, each UAV's planned route, flown track, position,
-state and battery, the mission progress, a list of events and the operator actions the page
-offers (a button per action, on the row of a UAV whose status shows it). :meth:`FleetView.snapshot` gives
-all of it as a JSON-ready dict (sent to a page when it connects); :meth:`FleetView.delta` gives
-what changed since the previous call (sent to every page), so a reload or a late page always
-starts from the whole current state.
+:class:`FleetView` keeps what the page draws: the map (scenario bounds, dock, starts, the
+operator actions the page offers and whether they need a token), sensors with their mission
+state, collection points, each UAV's planned route, flown track, position, state and battery,
+the mission progress and a list of events. :meth:`FleetView.snapshot` gives all of it as a
+JSON-ready dict (sent to a page when it connects); :meth:`FleetView.delta` gives what changed
+since the previous call (sent to every page), so a reload or a late page always starts from the
+whole current state.
 
 A frame is ``{"type": "snapshot" | "delta", "seq": n, ...parts}``; in a delta, ``sensors`` and
 ``uavs`` hold only the changed entries (merged by id), ``tracks`` and ``events`` only the new

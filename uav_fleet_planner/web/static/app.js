@@ -222,7 +222,9 @@ function drawUavs() {
         b.type = "button";
         b.dataset.action = a.name;
         b.textContent = a.label;
-        b.title = `calls ${id}/${a.service}`;
+        b.title = state.map.token_required && !TOKEN
+          ? "this page needs the token: open the URL with ?token=... that web_view logged at start-up"
+          : `calls ${id}/${a.service}`;
         b.hidden = true;
         b.onclick = () => act(a.name, id, b);
         row.querySelector(".actions").appendChild(b);
