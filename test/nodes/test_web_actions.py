@@ -1,5 +1,6 @@
 """The operator page's actions on a real graph: web_view's POST /action reaches a real uav_proxy's
-~/confirm_swap and its answer comes back over HTTP, in the page's events over /ws and in the log."""
+~/confirm_swap (sim, and MAVLink against the emulated autopilot, where it ends the turnaround) and
+its answer comes back over HTTP, in the page's events over /ws and in the log."""
 
 from __future__ import annotations
 
@@ -163,3 +164,36 @@ def test_a_service_that_does_not_answer_is_answered_504_after_action_timeout_s(r
         silent.destroy_node()
     assert answers == [(504, {"ok": False, "message": "no answer from /uav_3/uav_proxy/confirm_swap within 0.5 s"})]
     assert events[0]["level"] == "error" and events[0]["text"].endswith("within 0.5 s"), events
+
+
+def test_the_pages_action_ends_a_mavlink_vehicles_turnaround_and_it_takes_off_for_the_next_sortie(ros_graph) -> None:
+    """A MAVLink proxy against the emulated autopilot: after a sortie the vehicle waits on the dock
+    (its battery never back at turnaround_battery_pct 100) until the page's action confirms the swap."""
+    from uav_fleet_msgs.msg import UavStatus
+
+    from .test_uav_proxy import FIXTURE, Harness, emulated_vehicle, free_udp_port, mavlink_proxy, route_msg
+
+    port = free_udp_port()
+    h = ros_graph.add(Harness(ros_graph.context))
+    mavlink_proxy(ros_graph, port, turnaround_battery_pct=100.0)
+    web = ros_graph.add(WebViewNode(context=ros_graph.context, parameter_overrides=[
+        Parameter("scenario_file", value=str(FIXTURE)), Parameter("port", value=0)]))
+    emu = emulated_vehicle(port)
+    done = (UavStatus.LANDED, UavStatus.FAILED, UavStatus.LOST)
+    try:
+        h.route_pub.publish(route_msg(1))
+        assert ros_graph.spin_until(lambda: h.state in done, 40.0), f"state {h.state}"
+        assert h.status[-1].state == UavStatus.LANDED, h.status[-1].detail
+        h.route_pub.publish(route_msg(2))
+
+        def waiting() -> bool:  # what shows the page's button
+            u = web.view.uavs.get("uav_1", {})
+            return u.get("plan_id") == 2 and u.get("detail", "").startswith("turnaround:")
+        assert ros_graph.spin_until(waiting, 10.0), web.view.uavs.get("uav_1")
+        answers, events = _run(ros_graph, web.url, [{"action": "confirm_swap", "uav": "uav_1"}])
+        assert answers == [(200, {"ok": True, "message": "uav_1: battery swap confirmed"})], answers
+        assert events[0]["level"] == "info" and events[0]["text"] == \
+            "action confirm_swap for uav_1 from 127.0.0.1: uav_1: battery swap confirmed", events
+        assert ros_graph.spin_until(lambda: h.state == UavStatus.TAKING_OFF, 20.0), h.status[-1].detail
+    finally:
+        emu.stop()
