@@ -144,6 +144,19 @@ def test_uav_colours_are_the_figures_and_every_event_is_in_mission_time() -> Non
     assert [(e["t"], e["wall"]) for e in events] == [(0.0, 5.0), (368.0, 21.0), (368.0, 22.0)]
 
 
+def test_a_fleet_on_the_wall_clock_is_shown_in_mission_time_from_its_first_stamp() -> None:
+    view = FleetView(load_scenario(SCENARIO), wall_stamps=True)
+    plan = _plan(0, {"uav_1": [1]})
+    plan.header.stamp.sec = 1_798_000_000
+    view.on_plan(plan, wall=1.0)
+    status = _status("uav_1", UavStatus.EN_ROUTE, 10.0, 10.0, detail="")
+    status.header.stamp.sec, status.header.stamp.nanosec = 1_798_000_125, 500_000_000
+    view.on_status(status, wall=2.0)
+    view.on_log(Log(level=Log.WARN, name="coordinator", msg="late"), wall=3.0)
+    assert [e["t"] for e in view.delta()["events"]] == [0.0, 125.5]
+    assert view.mission_t == 125.5
+
+
 def test_the_page_takes_each_uavs_colour_from_the_map_and_shows_mission_time() -> None:
     app = (Path(__file__).resolve().parents[2] / "uav_fleet_planner" / "web" / "static" / "app.js").read_text()
     assert "state.map.colours[uavId]" in app and "PALETTE" not in app

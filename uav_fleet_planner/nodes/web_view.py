@@ -89,7 +89,8 @@ class WebViewNode(Node):
             self.get_logger().warning(f"host {host!r} is not loopback: the page is reachable from other machines")
         gate = TokenGate(host not in LOOPBACK or bool(self.get_parameter("require_token").value))
         self.desk = ActionDesk([u.id for u in scenario.uavs], gate)
-        self.view = FleetView(scenario, self.desk.actions.values(), token_required=gate.token is not None)
+        self.view = FleetView(scenario, self.desk.actions.values(), token_required=gate.token is not None,
+                              wall_stamps=not self.get_parameter("use_sim_time").value)
         self.action_timeout_s = float(self.get_parameter("action_timeout_s").value)
         self._action_clients = {(u.id, a.name): self.create_client(Trigger, itf.uav_topic(u.id, a.service))
                                 for u in scenario.uavs for a in self.desk.actions.values()}

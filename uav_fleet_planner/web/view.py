@@ -53,7 +53,10 @@ def _stamp_s(msg: Any) -> float | None:
 class FleetView:
     """Everything the operator page shows; fed message by message, read as snapshot or delta."""
 
-    def __init__(self, scenario: Scenario, actions: Iterable[Action] = (), token_required: bool = False) -> None:
+    def __init__(self, scenario: Scenario, actions: Iterable[Action] = (), token_required: bool = False,
+                 wall_stamps: bool = False) -> None:
+        """``wall_stamps``: the fleet stamps its messages with the wall clock (no simulated clock);
+        mission time then counts from the first stamp the page receives."""
         self.map = {
             "name": scenario.name, "x_min": scenario.x_min, "x_max": scenario.x_max, "y_min": scenario.y_min,
             "y_max": scenario.y_max, "dock": [scenario.dock_x, scenario.dock_y],
@@ -90,6 +93,7 @@ class FleetView:
         self._new_events: list[dict] = []
         self._trigger_wall: float | None = None
         self._mission_t: float | None = None  # the latest mission time a message carried (s)
+        self._origin: float | None = None if wall_stamps else 0.0  # the stamp of mission time 0
         self._said: dict[tuple[str, str], float] = {}
         self._diag_levels: dict[str, int] = {}
 
@@ -280,8 +284,13 @@ class FleetView:
         return self._mission_t
 
     def _time(self, msg: Any) -> float | None:
-        """The mission time of a plan, progress or status message (its stamp), kept as the latest."""
+        """The mission time of a plan, progress or status message (its stamp, from the origin), kept
+        as the latest."""
         t = _stamp_s(msg)
+        if t is not None:
+            if self._origin is None:
+                self._origin = t
+            t = max(t - self._origin, 0.0)
         if t is not None and (self._mission_t is None or t > self._mission_t):
             self._mission_t = t
         return t
