@@ -16,11 +16,12 @@ from uav_fleet_planner.nodes.coordinator import CoordinatorNode
 from uav_fleet_planner.nodes.planner import PlannerNode
 from uav_fleet_planner.nodes.sim_clock import SimClockNode
 from uav_fleet_planner.nodes.uav_proxy import UavProxyNode
+from uav_fleet_planner.nodes.web_view import WebViewNode
 
 ROOT = Path(__file__).resolve().parents[2]
 SCENARIO = str(ROOT / "test" / "nodes" / "fixtures" / "proxy_scenario.yaml")
-#: What rclpy gives every node: not documented per node.
-STANDARD = {"/rosout", "/parameter_events"}
+#: What rclpy gives every node (its log and parameter events): not documented per node.
+STANDARD = {"publishes": {"/rosout", "/parameter_events"}, "subscribes": {"/parameter_events"}}
 PARAMETER_SERVICES = {"describe_parameters", "get_parameter_types", "get_parameters", "get_type_description",
                       "list_parameters", "set_parameters", "set_parameters_atomically"}
 #: A row that holds only in a mode, and the words that say so.
@@ -66,7 +67,7 @@ def endpoints(node) -> dict[str, dict[str, str]]:
            "serves": node.get_service_names_and_types_by_node(name, ns),
            "calls": node.get_client_names_and_types_by_node(name, ns)}
     return {kind: {n: plain(types[0]) for n, types in pairs
-                   if n not in STANDARD and n.rsplit("/", 1)[-1] not in PARAMETER_SERVICES}
+                   if n not in STANDARD.get(kind, ()) and n.rsplit("/", 1)[-1] not in PARAMETER_SERVICES}
             for kind, pairs in got.items()}
 
 
@@ -108,6 +109,8 @@ NODES = {
     "uav_proxy": lambda ctx: UavProxyNode(context=ctx, namespace="/uav_1", parameter_overrides=[
         Parameter("scenario_file", value=SCENARIO)]),
     "sim_clock": lambda ctx: SimClockNode(context=ctx),
+    "web_view": lambda ctx: WebViewNode(context=ctx, parameter_overrides=[
+        Parameter("scenario_file", value=SCENARIO), Parameter("port", value=0)]),
 }
 
 
