@@ -51,9 +51,10 @@ def test_a_failed_read_is_replanned_not_left_to_the_mission_end(ros_graph) -> No
     g = _graph(ros_graph)
     coordinator, recorder, planner = g["coordinator"], g["recorder"], g["planner"]
     assert ros_graph.spin_until(lambda: coordinator.ledger.counts()["collected"] >= 1, timeout=60)
-    route = planner.plans[-1].uav("uav_1").sensor_ids
-    victim = route[-1]
-    assert coordinator.ledger.get(victim).state == Ledger.ASSIGNED
+    # a sensor in the middle of what uav_1 has left: the miss comes while the others still fly, so
+    # the re-plan can give it to one of them (the last one on the route races their landing)
+    left = [s for s in planner.plans[-1].uav("uav_1").sensor_ids if coordinator.ledger.get(s).state == Ledger.ASSIGNED]
+    victim = left[len(left) // 2]
     field = g["uav_1"].backend.field
     field.update(replace(field.sensor(victim), alive=False))
     plans_before = len(planner.plans)
