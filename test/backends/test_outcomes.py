@@ -18,7 +18,7 @@ def test_statuses_give_each_read_and_miss_once_with_its_size() -> None:
     """A backend whose ``.uploads`` is None (MAVLink): cumulative statuses turn into one Upload per
     sensor read (bytes from ``sizes``, 0 when unknown) and per (sensor, reason) missed."""
     outcomes = UploadOutcomes({1: 1000.0})
-    backend = SimpleNamespace(uploads=None)
+    backend = SimpleNamespace(uploads=None, reads=None)
     first = outcomes.new(backend, _status([1], {2: "sensor 2 dead"}), 5.0)
     assert first == [Upload(5.0, 1, True, 1000.0, 0.0), Upload(5.0, 2, False, 0.0, 0.0, "sensor 2 dead")]
     assert outcomes.new(backend, _status([1], {2: "sensor 2 dead"}), 6.0) == []
@@ -29,7 +29,7 @@ def test_statuses_give_each_read_and_miss_once_with_its_size() -> None:
 def test_a_backends_own_uploads_are_handed_over_in_order_and_resume_after_a_restart() -> None:
     """The sim keeps ``.uploads``: only the new ones come out; restored from its data, a fresh
     UploadOutcomes does not repeat what was handed over before."""
-    backend = SimpleNamespace(uploads=[Upload(1.0, 1, True, 10.0, 2.0)])
+    backend = SimpleNamespace(uploads=[Upload(1.0, 1, True, 10.0, 2.0)], reads=None)
     outcomes = UploadOutcomes({})
     assert outcomes.new(backend, _status([], {}), 1.0) == backend.uploads
     backend.uploads.append(Upload(2.0, 2, False, 0.0, 1.0, "out of range"))
@@ -42,7 +42,7 @@ def test_a_new_sortie_reads_the_same_sensors_afresh_and_a_restart_keeps_the_sort
     """Statuses count one sortie's reads: a status of the next sortie hands over its reads and
     misses again, even of sensors read (or missed for the same reason) in the one before."""
     outcomes = UploadOutcomes({1: 1000.0})
-    backend = SimpleNamespace(uploads=None)
+    backend = SimpleNamespace(uploads=None, reads=None)
     assert len(outcomes.new(backend, _status([1], {2: "landed"}), 5.0)) == 2
     nxt = _status([1], {2: "landed"})
     nxt.sortie = 1

@@ -8,10 +8,10 @@ ROS types, and nothing outside a backend asks which one it is.
 
 from __future__ import annotations
 
-from typing import Protocol, Sequence
+from typing import Mapping, Protocol, Sequence
 
 from ..core.vehicle import FlightRoute, VehicleStatus
-from .outcomes import Upload
+from .outcomes import Read, Upload
 from .sensor_field import SimulatedSensor
 
 
@@ -21,6 +21,9 @@ class VehicleBackend(Protocol):
     #: Every hello/upload that ended, in order, when the backend times them itself (the sim);
     #: None when only its statuses say what was read or missed (an autopilot).
     uploads: Sequence[Upload] | None
+    #: (sortie, sensor id) -> how each read its statuses report happened, when the backend knows
+    #: (an autopilot's hover, from its own mission progress); None with ``uploads``.
+    reads: Mapping[tuple[int, int], Read] | None
 
     @property
     def link_ok(self) -> bool:

@@ -41,6 +41,13 @@ and flown as the first one was; not ready within ``turnaround_timeout_s`` of the
 "not ready after turnaround: ...", the route's sensors missed for that reason. Each sortie's
 statuses count their own reads (``sortie`` numbers them).
 
+Reads as they happened: a waypoint's sensors count read when the vehicle says the waypoint is
+done (MISSION_ITEM_REACHED, sent after the hold; else MISSION_CURRENT past it), at the vehicle's
+time then (``time_boot_ms`` of the latest message before it in the stream) mapped to the node
+clock (:mod:`.vehicle_clock`): :attr:`MavlinkBackend.reads` gives each read's end, its hover (the
+hold on board, ending there) and its bytes (the sensor's data as ``/fleet/network`` last said;
+unknown before, the proxy's sizes then).
+
 A proxy restarted mid-mission re-attaches: when the vehicle is already armed and its mission
 (downloaded) equals the route's, nothing is uploaded and flight continues from MISSION_CURRENT.
 
@@ -81,7 +88,9 @@ from ..mavlink.protocol import (
 )
 from ..mavlink.signing import SigningKey
 from .battery import BatteryEstimate
+from .outcomes import Read
 from .sensor_field import SimulatedSensor
+from .vehicle_clock import VehicleClock
 
 mav = mavutil.mavlink
 
@@ -148,7 +157,10 @@ class MavlinkBackend:
         self._confirmed = False  # the operator confirmed a swap
         self._boot_s: float | None = None  # the vehicle's latest boot time seen
         self._reacquire = False  # the vehicle came back: ask for its streams, forget its health
-        self.uploads = None  # the statuses say what was read and missed (see .outcomes)
+        self.uploads = None  # the statuses say what was read and missed (see .outcomes) ...
+        self.reads: dict[tuple[int, int], Read] = {}  # ... and reads say when: (sortie, sensor id) -> Read
+        self._clock = VehicleClock()  # the vehicle's time on the node clock
+        self._data_bytes: dict[int, float] = {}  # sensor id -> its data, as the network last said
         self._thread = threading.Thread(target=self._work, name=f"mavlink-backend-{uav_id}", daemon=True)
         self._thread.start()
 
@@ -215,7 +227,9 @@ class MavlinkBackend:
         return f"{self.uav_id}: battery swap confirmed"
 
     def update_sensor(self, sensor: SimulatedSensor) -> None:
-        """Nothing: the vehicle reads the real sensors, whatever the planner's network says."""
+        """The sensor's data waiting, as the planner's network says: the bytes of its next read."""
+        with self._lock:
+            self._data_bytes[sensor.id] = float(sensor.data_bytes)
 
     def snapshot(self) -> dict:
         """The sortie count and whether the vehicle is on the dock (landed, or waiting for the
@@ -261,6 +275,8 @@ class MavlinkBackend:
         tel = link.telemetry() if link is not None else None
         with self._lock:
             plan, next_route, sortie = self._plan, self._next, self.sortie
+            if tel is not None:
+                self._clock.observe(tel.boot_s, now)
             state, detail = self._state(tel)
             if tel is not None and plan is not None and self._flying and not self._switching:
                 self._update_done(tel, plan)
@@ -382,11 +398,15 @@ class MavlinkBackend:
         return f"battery {pct} below {self.turnaround_battery_pct:g} %, no new boot (a swap) seen and none confirmed"
 
     def _update_done(self, tel, plan: MissionPlan) -> None:
-        """Waypoints completed: MISSION_ITEM_REACHED, or MISSION_CURRENT already past them."""
-        reached = set(tel.reached[self._reached_offset:])
+        """Waypoints completed: MISSION_ITEM_REACHED, or MISSION_CURRENT already past them; their
+        sensors read at the vehicle's time then (see the module docstring)."""
+        reached: dict[int, float | None] = {}
+        for seq, vehicle_s in tel.reached[self._reached_offset:]:
+            reached.setdefault(seq, vehicle_s)
         for i, seq in enumerate(plan.waypoint_seqs):
             if i not in self._done and (seq in reached or self._progress > seq):
                 self._done.add(i)
+                end_s = reached.get(seq) or tel.mission_current_s or tel.boot_s
                 for sid in plan.route.waypoints[i].sensor_ids:
                     if sid in self._collected or sid in self._missed:
                         continue
@@ -394,6 +414,15 @@ class MavlinkBackend:
                         self._missed[sid] = STALL_REASON
                     else:
                         self._collected.append(sid)
+                        self._note_read(sid, end_s, plan.items[seq].param1)
+
+    def _note_read(self, sensor_id: int, end_s: float | None, hold_s: float) -> None:
+        """Sensor ``sensor_id`` read in the hover of ``hold_s`` vehicle seconds ending at vehicle time ``end_s``."""
+        end = self._clock.to_node(end_s) if end_s is not None else None
+        if end is None:
+            return  # no vehicle time seen: the proxy times it
+        self.reads = {**self.reads, (self.sortie, sensor_id): Read(end, hold_s * self._clock.rate,
+                                                                    self._data_bytes.get(sensor_id))}
 
     def _pending_sensors(self) -> list[int]:
         if self._next is not None:

@@ -2,8 +2,10 @@
 
 A backend that keeps every :class:`Upload` (``.uploads``, the sim) hands them over in order;
 for one that only reports what its status says (``.uploads`` None; MAVLink: ``collected`` and ``missed``), each
-sensor read or missed is turned into one Upload, once. :class:`UploadOutcomes` remembers what
-was handed over, as JSON-ready data for the proxy's mission store.
+sensor read or missed is turned into one Upload, once: at the time, with the hover and the bytes,
+its :class:`Read` in ``.reads`` gives (MAVLink: the vehicle's hover, from its own mission progress),
+else when the status said so. :class:`UploadOutcomes` remembers what was handed over, as
+JSON-ready data for the proxy's mission store.
 """
 
 from __future__ import annotations
@@ -29,6 +31,16 @@ class Upload:
     reason: str = ""  # why not ok
 
 
+@dataclass(frozen=True)
+class Read:
+    """How a read known from a status happened: ``t`` when it ended (node clock), the hover it
+    took (s), the bytes uploaded (None: unknown, the sensor's size then)."""
+
+    t: float
+    hover_s: float
+    data_bytes: float | None = None
+
+
 @dataclass
 class UploadOutcomes:
     """What of a backend's outcomes has been handed over; ``sizes`` (sensor id -> bytes) gives
@@ -41,18 +53,21 @@ class UploadOutcomes:
 
     def new(self, backend: VehicleBackend, status: VehicleStatus, now: float) -> list[Upload]:
         """The outcomes not handed over yet: the backend's ``.uploads`` when it keeps them, else
-        the sensors newly collected or missed in ``status`` (at ``now``, no hover time)."""
+        the sensors newly collected or missed in ``status``, each read as its ``.reads`` entry
+        (of the status's sortie) says, else at ``now`` with no hover time."""
         uploads = backend.uploads
         if uploads is not None:
             new, self.uploads_seen = uploads[self.uploads_seen:], len(uploads)
             return list(new)
         if status.sortie != self.sortie:
             self.reported, self.sortie = set(), status.sortie
-        new = []
+        new, reads = [], backend.reads or {}
         for sid in status.collected:
             if (sid, True, "") not in self.reported:
                 self.reported.add((sid, True, ""))
-                new.append(Upload(now, sid, True, self.sizes.get(sid, 0.0), 0.0))
+                r = reads.get((status.sortie, sid), Read(now, 0.0))
+                size = self.sizes.get(sid, 0.0) if r.data_bytes is None else r.data_bytes
+                new.append(Upload(r.t, sid, True, size, r.hover_s))
         for sid, reason in sorted(status.missed.items()):
             if (sid, False, reason) not in self.reported:
                 self.reported.add((sid, False, reason))

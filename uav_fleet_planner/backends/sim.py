@@ -143,6 +143,7 @@ class SimBackend:
         self.origin = origin
         self.transitions: list[tuple[float, VehicleState]] = []  # (time, state entered)
         self.uploads: list[Upload] = []  # every hello/upload that ended, in order
+        self.reads = None  # the uploads say how each read happened
         self._x, self._y, self._z = float(start_x), float(start_y), 0.0
         self._battery = float(endurance_s)
         self._t = -math.inf

@@ -62,7 +62,10 @@ class Telemetry:
     ekf_flags: int | None = None  # EKF_STATUS_REPORT.flags; None: not reported
     status_text: str = ""  # the latest STATUSTEXT (e.g. why arming is refused)
     mission_current: int = -1
-    reached: list[int] = field(default_factory=list)  # MISSION_ITEM_REACHED seqs, de-duplicated
+    mission_current_s: float | None = None  # vehicle time when ``mission_current`` last changed
+    #: every MISSION_ITEM_REACHED (a repeat of the last one left out): (seq, vehicle time when it
+    #: arrived, i.e. of the latest timestamped message before it in the stream)
+    reached: list[tuple[int, float | None]] = field(default_factory=list)
     messages: int = 0
 
     @property
@@ -104,9 +107,10 @@ def update_telemetry(t: Telemetry, msg, now: float) -> None:
     elif kind == "STATUSTEXT":
         t.status_text = msg.text
     elif kind == "MISSION_CURRENT":
-        t.mission_current = msg.seq
-    elif kind == "MISSION_ITEM_REACHED" and msg.seq not in t.reached:
-        t.reached.append(msg.seq)
+        if msg.seq != t.mission_current:
+            t.mission_current, t.mission_current_s = msg.seq, t.boot_s
+    elif kind == "MISSION_ITEM_REACHED" and (not t.reached or t.reached[-1][0] != msg.seq):
+        t.reached.append((msg.seq, t.boot_s))
 
 
 class Subscription:

@@ -5,7 +5,8 @@ GLOBAL_POSITION_INT reads 0,0 until a GPS fix; GUIDED and arming are refused bef
 position (and GUIDED falls back to STABILIZE while the EKF settles); mission upload driven by
 MISSION_REQUEST_INT (or legacy MISSION_REQUEST) with re-requests on timeout and
 INVALID_SEQUENCE for a wrong item; kinematic flight (time-scaled), holds, MISSION_ITEM_REACHED,
-battery drain (and charge, disarmed, on a charging pad); GUIDED, LOITER and BRAKE hold where the
+battery drain (and charge, disarmed, on a charging pad); ``time_boot_ms`` in simulated time (as
+SITL's with ``--speedup``), each hover recorded in it (:attr:`VehicleEmulator.hovers`); GUIDED, LOITER and BRAKE hold where the
 vehicle is; optional packet drop, signing, mission NACK, arming denial and refused modes (``deny_modes``); a fence (mission type FENCE,
 stored as uploaded, read back) and parameters (PARAM_REQUEST_READ / PARAM_SET -> PARAM_VALUE;
 ArduCopter's FENCE_* defaults, any other name set by PARAM_SET).
@@ -115,6 +116,8 @@ class VehicleEmulator:
         self.params: dict[str, float] = dict(config.params)
         self.current = self._first_item
         self.reached: list[int] = []
+        self.hovers: list[tuple[int, float, float]] = []  # (seq, start, end) of each hold done, in boot time (s)
+        self._hover_start = 0.0
         self.sent = 0
         self.dropped = 0  # both directions
         self.received: dict[str, int] = {}
@@ -124,8 +127,8 @@ class VehicleEmulator:
         self._streams: dict[int, list[float]] = {}  # msg id -> [interval, next due]
         self._upload: dict | None = None
         self._last_upload_count = 0
-        self._sim_t = 0.0
-        self._t0 = time.monotonic()
+        self._sim_t = 0.0  # simulated seconds since boot (time_boot_ms)
+        self._t0 = self._run_t0 = time.monotonic()
         self._stop = threading.Event()
         self._thread: threading.Thread | None = None
 
@@ -159,6 +162,10 @@ class VehicleEmulator:
     def signatures_rejected(self) -> int:
         return rejected_count(self.conn)
 
+    def monotonic_of(self, boot_s: float) -> float:
+        """The ``time.monotonic()`` at which the emulator's boot time was ``boot_s``."""
+        return self._run_t0 + boot_s / self.cfg.time_scale
+
     def latlon(self) -> tuple[float, float, float]:
         """Current latitude, longitude, altitude MSL."""
         return pymap3d.enu2geodetic(self.e, self.n, self.u, self.cfg.home_lat, self.cfg.home_lon, self.cfg.home_alt)
@@ -166,7 +173,7 @@ class VehicleEmulator:
     def run(self, duration_s: float | None = None) -> None:
         """The emulator loop (``start()`` runs it in a thread)."""
         end = None if duration_s is None else time.monotonic() + duration_s
-        last = next_hb = time.monotonic()
+        last = next_hb = self._run_t0 = time.monotonic()
         while not self._stop.is_set() and (end is None or time.monotonic() < end):
             for _ in range(200):
                 msg = self.conn.recv_msg()
@@ -216,7 +223,7 @@ class VehicleEmulator:
         m = self.conn.mav
         pct = int(round(self.battery_pct))
         if msg_id == mav.MAVLINK_MSG_ID_GLOBAL_POSITION_INT:
-            boot_ms = int((time.monotonic() - self._t0) * 1000)
+            boot_ms = int(self._sim_t * 1000)
             if not self.position_valid:
                 return m.global_position_int_encode(boot_ms, 0, 0, 0, 0, 0, 0, 0, 65535)
             lat, lon, alt = self.latlon()
@@ -528,8 +535,9 @@ class VehicleEmulator:
         elif item.command == mav.MAV_CMD_NAV_WAYPOINT:
             e, n = self._target_en(item)
             if self._hold_end is None and self._move_to(e, n, item.z, dt):
-                self._hold_end = self._sim_t + item.param1
+                self._hold_end, self._hover_start = self._sim_t + item.param1, self._sim_t
             if self._hold_end is not None and self._sim_t >= self._hold_end:
+                self.hovers.append((self.current, self._hover_start, self._sim_t))
                 self._item_done()
         elif item.command == mav.MAV_CMD_NAV_LAND:
             e, n = self._target_en(item)
