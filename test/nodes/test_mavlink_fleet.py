@@ -225,7 +225,29 @@ def test_two_vehicles_fly_the_plan_over_mavlink_and_land(fleet, tmp_path) -> Non
         assert [(i["command"], i["params"][0]) for i in qgc] == \
             [(it.command, pytest.approx(it.param1)) for it in emu.mission[first:]]
         assert len(wpl_path.read_text().splitlines()) == 1 + 1 + len(emu.mission[first:])
+    reads_as_the_vehicles_hovered(f)
     print(f"\nMAVLink mission, 2 emulators at time scale 10: finished in {wall:.1f} s wall")
+
+
+#: how far (s of the node clock) a ledger read may lie from the vehicle's hover end: the vehicle
+#: time of MISSION_ITEM_REACHED is that of the GLOBAL_POSITION_INT (5 Hz) before it
+READ_TOLERANCE_S = 0.3
+
+
+def reads_as_the_vehicles_hovered(f: Fleet) -> None:
+    """Every sensor's read time in the ledger (and its bytes) is its vehicle's hover as the
+    emulator flew it: the end of the hold at its waypoint, on the nodes' clock (ROS time = epoch)."""
+    epoch = time.time() - time.monotonic()
+    rows = {r.sensor_id: r for r in f.recorder.progress.sensors}
+    for uav_id, emu in f.emulators.items():
+        first_wp = 2 if f.autopilot[uav_id] == "ardupilot" else 1  # after (home and) the take-off
+        ends = {seq: end for seq, _, end in emu.hovers}
+        for i, w in enumerate(f.route(0, uav_id).waypoints):
+            for sid in w.sensor_ids:
+                row = rows[sid]
+                assert row.state == SensorState.COLLECTED and row.uav_id == uav_id and row.data_bytes == 3000, row
+                assert row.read_s == pytest.approx(epoch + emu.monotonic_of(ends[first_wp + i]),
+                                                   abs=READ_TOLERANCE_S), (uav_id, sid, row.read_s)
 
 
 def test_heartbeat_loss_drops_the_vehicle_and_the_survivor_flies_the_replan(fleet) -> None:
