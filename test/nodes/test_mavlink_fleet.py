@@ -36,6 +36,7 @@ ROOT = Path(__file__).resolve().parents[2]
 SCENARIO_FILE = str(Path(__file__).parent / "fixtures" / "mavlink_scenario.yaml")
 SCENARIO = load_scenario(SCENARIO_FILE)
 FLEET_SITL = ROOT / "config" / "fleet_sitl.yaml"
+FLEET_SITL_CAMPAIGN = ROOT / "config" / "fleet_sitl_campaign.yaml"
 #: Emulator settings shared by every test: a quick GPS fix, 4 Hz HEARTBEAT (the backend confirms
 #: modes by HEARTBEAT, and the LOST test's timeout is then 8 periods), the battery emptying in
 #: the scenario's endurance (simulated time).
@@ -361,10 +362,11 @@ def closed_tcp_port() -> int:
 
 
 def test_fleet_sitl_yaml_sets_only_declared_proxy_parameters(tmp_path) -> None:
-    """rclpy ignores undeclared parameters silently: every key in the file must be one the proxy declares."""
+    """rclpy ignores undeclared parameters silently: every key in the files must be one the proxy declares."""
     # tcp to a closed port: the backend retries in the background, nothing is contacted
     connection = f"tcp:127.0.0.1:{closed_tcp_port()}"
-    assert undeclared_keys(FLEET_SITL, connection) == {f"/uav_{i}/uav_proxy": [] for i in range(1, 3)}
+    for params_file in (FLEET_SITL, FLEET_SITL_CAMPAIGN):
+        assert undeclared_keys(params_file, connection) == {f"/uav_{i}/uav_proxy": [] for i in range(1, 3)}
     # the check does catch a stray key
     bad = tmp_path / "bad.yaml"
     bad.write_text("/uav_1/uav_proxy:\n  ros__parameters:\n    uav_id: uav_1\n    backend: mavlink\n"
@@ -454,6 +456,8 @@ def test_a_stalled_proxy_reports_no_read_on_resume_holds_the_vehicle_and_sends_i
     uav, emu = "uav_1", f.emulators["uav_1"]
     read_before, reached = freeze_proxy_until_dropped(f, uav, restart)
     f.fly()
+    # the mission may finish (uav_1 dropped, uav_2 landed) before uav_1 has flown its empty route home
+    assert f.graph.spin_until(lambda: f.recorder.latest[uav].state == UavStatus.LANDED, 30), f.states[uav]
     assert {d.sensor_id for d in f.data[uav] if d.ok} == read_before, "uav_1 reported reads it could not make"
     passed = {s for w in f.route(0, uav).waypoints for s in w.sensor_ids} - read_before
     stalled = {d.sensor_id for d in f.data[uav] if not d.ok and d.reason == STALL_REASON}

@@ -36,7 +36,7 @@ from uav_fleet_planner.nodes.planner import PlannerNode
 from uav_fleet_planner.nodes.uav_proxy import UavProxyNode
 
 pytestmark = pytest.mark.sitl
-SCENARIO_FILE = Path(__file__).parent / "fixtures" / "campaign_copter.yaml"
+SCENARIO_FILE = Path(__file__).resolve().parents[2] / "config" / "scenarios" / "sitl_campaign.yaml"
 RECHARGE_S = 5.0
 #: a read in the ledger within this many seconds of its vehicle's MISSION_ITEM_REACHED
 READ_TOLERANCE_S = 3.0
