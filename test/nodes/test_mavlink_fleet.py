@@ -36,6 +36,7 @@ ROOT = Path(__file__).resolve().parents[2]
 SCENARIO_FILE = str(Path(__file__).parent / "fixtures" / "mavlink_scenario.yaml")
 SCENARIO = load_scenario(SCENARIO_FILE)
 FLEET_SITL = ROOT / "config" / "fleet_sitl.yaml"
+FLEET_SITL_CAMPAIGN = ROOT / "config" / "fleet_sitl_campaign.yaml"
 #: Emulator settings shared by every test: a quick GPS fix, 4 Hz HEARTBEAT (the backend confirms
 #: modes by HEARTBEAT, and the LOST test's timeout is then 8 periods), the battery emptying in
 #: the scenario's endurance (simulated time).
@@ -225,7 +226,29 @@ def test_two_vehicles_fly_the_plan_over_mavlink_and_land(fleet, tmp_path) -> Non
         assert [(i["command"], i["params"][0]) for i in qgc] == \
             [(it.command, pytest.approx(it.param1)) for it in emu.mission[first:]]
         assert len(wpl_path.read_text().splitlines()) == 1 + 1 + len(emu.mission[first:])
+    reads_as_the_vehicles_hovered(f)
     print(f"\nMAVLink mission, 2 emulators at time scale 10: finished in {wall:.1f} s wall")
+
+
+#: how far (s of the node clock) a ledger read may lie from the vehicle's hover end: the vehicle
+#: time of MISSION_ITEM_REACHED is that of the GLOBAL_POSITION_INT (5 Hz) before it
+READ_TOLERANCE_S = 0.3
+
+
+def reads_as_the_vehicles_hovered(f: Fleet) -> None:
+    """Every sensor's read time in the ledger (and its bytes) is its vehicle's hover as the
+    emulator flew it: the end of the hold at its waypoint, on the nodes' clock (ROS time = epoch)."""
+    epoch = time.time() - time.monotonic()
+    rows = {r.sensor_id: r for r in f.recorder.progress.sensors}
+    for uav_id, emu in f.emulators.items():
+        first_wp = 2 if f.autopilot[uav_id] == "ardupilot" else 1  # after (home and) the take-off
+        ends = {seq: end for seq, _, end in emu.hovers}
+        for i, w in enumerate(f.route(0, uav_id).waypoints):
+            for sid in w.sensor_ids:
+                row = rows[sid]
+                assert row.state == SensorState.COLLECTED and row.uav_id == uav_id and row.data_bytes == 3000, row
+                assert row.read_s == pytest.approx(epoch + emu.monotonic_of(ends[first_wp + i]),
+                                                   abs=READ_TOLERANCE_S), (uav_id, sid, row.read_s)
 
 
 def test_heartbeat_loss_drops_the_vehicle_and_the_survivor_flies_the_replan(fleet) -> None:
@@ -339,10 +362,11 @@ def closed_tcp_port() -> int:
 
 
 def test_fleet_sitl_yaml_sets_only_declared_proxy_parameters(tmp_path) -> None:
-    """rclpy ignores undeclared parameters silently: every key in the file must be one the proxy declares."""
+    """rclpy ignores undeclared parameters silently: every key in the files must be one the proxy declares."""
     # tcp to a closed port: the backend retries in the background, nothing is contacted
     connection = f"tcp:127.0.0.1:{closed_tcp_port()}"
-    assert undeclared_keys(FLEET_SITL, connection) == {f"/uav_{i}/uav_proxy": [] for i in range(1, 3)}
+    for params_file in (FLEET_SITL, FLEET_SITL_CAMPAIGN):
+        assert undeclared_keys(params_file, connection) == {f"/uav_{i}/uav_proxy": [] for i in range(1, 3)}
     # the check does catch a stray key
     bad = tmp_path / "bad.yaml"
     bad.write_text("/uav_1/uav_proxy:\n  ros__parameters:\n    uav_id: uav_1\n    backend: mavlink\n"
@@ -432,6 +456,8 @@ def test_a_stalled_proxy_reports_no_read_on_resume_holds_the_vehicle_and_sends_i
     uav, emu = "uav_1", f.emulators["uav_1"]
     read_before, reached = freeze_proxy_until_dropped(f, uav, restart)
     f.fly()
+    # the mission may finish (uav_1 dropped, uav_2 landed) before uav_1 has flown its empty route home
+    assert f.graph.spin_until(lambda: f.recorder.latest[uav].state == UavStatus.LANDED, 30), f.states[uav]
     assert {d.sensor_id for d in f.data[uav] if d.ok} == read_before, "uav_1 reported reads it could not make"
     passed = {s for w in f.route(0, uav).waypoints for s in w.sensor_ids} - read_before
     stalled = {d.sensor_id for d in f.data[uav] if not d.ok and d.reason == STALL_REASON}
