@@ -29,10 +29,11 @@ SCENARIO = str(ROOT / "test" / "nodes" / "fixtures" / "mission_scenario.yaml")
 DOC = ROOT / "docs" / "launch.md"
 
 
-def doc_commands() -> list[str]:
-    """Every command line of the fenced ``bash`` blocks of docs/launch.md (``\\``-continued lines joined)."""
+def doc_commands(page: Path = DOC) -> list[str]:
+    """Every command line of the fenced ``bash`` blocks of ``page`` (default docs/launch.md;
+    ``\\``-continued lines joined)."""
     commands = []
-    for block in re.findall(r"```bash\n(.*?)```", DOC.read_text(), re.S):
+    for block in re.findall(r"```bash\n(.*?)```", page.read_text(), re.S):
         for line in block.replace("\\\n", " ").splitlines():
             line = line.split(" #")[0].strip()
             if line and not line.startswith("#"):
@@ -40,9 +41,10 @@ def doc_commands() -> list[str]:
     return commands
 
 
-def documented(command: str) -> str:
-    """``command``, after checking that docs/launch.md shows it as written (so page and tests agree)."""
-    assert command in doc_commands(), f"docs/launch.md has no bash line {command!r}"
+def documented(command: str, page: Path = DOC) -> str:
+    """``command``, after checking that ``page`` (default docs/launch.md) shows it as written (so
+    page and tests agree)."""
+    assert command in doc_commands(page), f"{page.relative_to(ROOT)} has no bash line {command!r}"
     return command
 
 
