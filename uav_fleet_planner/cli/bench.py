@@ -46,13 +46,15 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         description=__doc__.splitlines()[0] + " Every result is checked by check_routes; "
         "each solver runs with one thread and the same wall-clock budget.",
     )
-    p.add_argument("--suite", choices=("default", "top", "scale", "anytime", "limits", "replan", "airspace", "all"),
+    p.add_argument("--suite", choices=("default", "top", "scale", "anytime", "anytime1s", "limits", "replan", "airspace", "all"),
                    default="all",
                    help="default: the default scenario, one instance per seed; "
                    "top: Chao et al. TOP instances, every seed on each; "
                    "scale: every --scale-sizes, the whole memetic pipeline under --time-limit (time, peak "
                    "memory) and the other solvers on its collection points; "
                    "anytime: five scenario shapes and the default scenario at every --budgets; "
+                   "anytime1s: the same shapes (or --shapes), memetic at 1 s and 0.5 s against pyvrp at 10 s "
+                   "and 1 s side by side, with the memetic search's seconds per stage (default seeds 0,1,2); "
                    "limits: the whole pipeline on the shapes, the default scenario and the scale sizes at "
                    "every --limits, against limit + max(5 %%, 0.2 s); replan: a re-plan of every "
                    "--scale-sizes after a UAV failed mid-mission, under --time-limit (with --zones: also each "
@@ -65,6 +67,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                    help="no-fly zones of the airspace suite (default 20) and of the replan suite (default none)")
     p.add_argument("--limits", type=_floats, default=[0.1, 0.5, 1.0, 3.0],
                    help="time limits (s) of the limits suite (default 0.1,0.5,1,3)")
+    p.add_argument("--pairs", type=_pairs, default=None,
+                   help="MEMETIC:PYVRP seconds of the anytime1s suite (default 1:10,0.5:1)")
     p.add_argument("--budgets", type=_floats, default=[1.0, 3.0, 10.0, 30.0],
                    help="seconds per run of the anytime suite (default 1,3,10,30)")
     p.add_argument("--shapes", type=_names, default=None,
@@ -80,7 +84,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--solvers", type=_names, default=list(SOLVERS),
                    help=f"comma-separated, from {','.join(SOLVERS)} (default: all)")
     p.add_argument("--time-limit", type=float, default=10.0, help="seconds per run (default 10)")
-    p.add_argument("--seeds", type=_ints, default=[0, 1, 2, 3, 4], help="default 0,1,2,3,4")
+    p.add_argument("--seeds", type=_ints, default=None, help="default 0,1,2,3,4 (anytime1s: 0,1,2)")
     p.add_argument("--top-dir", type=Path, default=DEFAULT_TOP_DIR,
                    help="folder with instances/ and best_known.csv "
                    "(default: the copy shipped in uav_fleet_planner/bench/data/top)")
@@ -96,6 +100,10 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Run the bench; returns the exit code (2 when an input is missing or malformed)."""
+    if args.seeds is None:
+        args.seeds = [0, 1, 2] if args.suite == "anytime1s" else [0, 1, 2, 3, 4]
+    if args.suite == "anytime1s":
+        return _anytime1s(args)
     try:
         solvers, messages = available_solvers(args.solvers)
     except ValueError as e:
@@ -199,6 +207,39 @@ def _anytime_instances(seeds: list[int], shapes: list[str] | None = None) -> lis
         raise ValueError(f"--shapes: unknown shape {unknown[0]!r}; choose from {', '.join(makers)}")
     return [Instance.from_scenario(make(seed), f"{name}-s{seed}", "anytime", name, seed)
             for name, make in makers.items() if shapes is None or name in shapes for seed in seeds]
+
+
+def _anytime1s(args: argparse.Namespace) -> int:
+    """The anytime1s suite: memetic at each pair's short limit and PyVRP at its long one on the same
+    instances and seeds, one after the other in this process, with the load average."""
+    from ..bench.anytime import DIRECTION, PAIRS, StagedMemetic, pair_table, stage_table
+
+    solvers, messages = available_solvers(["memetic", "pyvrp"])
+    if messages:
+        return _fail("; ".join(messages))
+    try:
+        instances = _anytime_instances(args.seeds, args.shapes)
+    except ValueError as e:
+        return _fail(str(e))
+    memetic = StagedMemetic()
+    done = read_results(str(args.results)) if args.results else []
+    single_thread()
+    warm_up(solvers)
+    print(f"load average at start: {_load()}", flush=True)
+    rows = []
+    pairs = args.pairs or PAIRS
+    for a, b in pairs:
+        rows += _run(instances, {"memetic": memetic}, args.seeds, [a], done, args.results)
+        rows += _run(instances, {"pyvrp": solvers["pyvrp"]}, args.seeds, [b], done, args.results)
+    print(f"\nload average at end: {_load()}")
+    print("\nMedian collected priority over the seeds, memetic at a short limit against pyvrp at a longer one:\n"
+          + table.text(*pair_table(rows, pairs)) + f"\n{DIRECTION}")
+    group_of = {i.problem.name: i.group for i in instances}
+    for a, _ in pairs:
+        header, cells = stage_table(memetic, group_of, a)
+        if cells:
+            print(f"\nMemetic search at {a:g} s, mean seconds per stage:\n" + table.text(header, cells))
+    return 0
 
 
 def _load() -> str:
@@ -310,6 +351,16 @@ def _floats(text: str) -> list[float]:
         return [float(t) for t in _names(text)]
     except ValueError:
         raise argparse.ArgumentTypeError(f"expected comma-separated numbers, got {text!r}") from None
+
+
+def _pairs(text: str) -> list[tuple[float, float]]:
+    try:
+        pairs = [(float(a), float(b)) for a, b in (t.split(":") for t in _names(text))]
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected MEMETIC:PYVRP seconds,..., e.g. 1:10,0.5:1, got {text!r}") from None
+    if not pairs or any(not (a > 0 and b > 0) for a, b in pairs):
+        raise argparse.ArgumentTypeError(f"every MEMETIC:PYVRP time must be > 0, got {text!r}")
+    return pairs
 
 
 def _sizes(text: str) -> list[tuple[int, int]]:

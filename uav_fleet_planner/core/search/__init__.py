@@ -26,8 +26,9 @@ from ..airspace import warm_up as airspace_warm_up
 from ..problem import Problem, Routes
 from ..stop import FirstOf, MaxIterations, StoppingCriterion
 from .settings import Algorithm, Mode, SearchSettings
+from .stages import Stages
 
-__all__ = ["Algorithm", "GenerationRecord", "Mode", "SearchResult", "SearchSettings", "solve", "warm_up"]
+__all__ = ["Algorithm", "GenerationRecord", "Mode", "SearchResult", "SearchSettings", "Stages", "solve", "warm_up"]
 
 
 @dataclass
@@ -43,12 +44,14 @@ class GenerationRecord:
 
 @dataclass
 class SearchResult:
-    """Best routes found, per-generation history, wall time in seconds, generations run."""
+    """Best routes found, per-generation history, wall time in seconds, generations run and the
+    seconds of each stage of the search."""
 
     routes: Routes
     history: list[GenerationRecord] = field(default_factory=list)
     wall_time: float = 0.0
     generations: int = 0
+    stages: Stages = field(default_factory=Stages)
 
 
 def default_groups(problem: Problem, seed: int = 0) -> list[list[int]]:
@@ -112,11 +115,14 @@ def solve(
     started = time.perf_counter()
     deadline = np.inf if settings.time_limit is None else started + settings.time_limit
     rng = np.random.default_rng(settings.seed)
+    stages = Stages()
     collaborative = settings.mode is Mode.COLLABORATIVE
     if groups is None and (settings.algorithm is Algorithm.PAPER or not collaborative):
-        groups = default_groups(problem, settings.seed)
-    allowed = None if collaborative else group_mask(problem, groups)
-    inst = ev.make_instance(problem, allowed)
+        with stages.time("groups"):
+            groups = default_groups(problem, settings.seed)
+    with stages.time("distance matrix"):
+        allowed = None if collaborative else group_mask(problem, groups)
+        inst = ev.make_instance(problem, allowed)
     criteria = [MaxIterations(settings.generations)] if settings.generations is not None else []
     criterion = FirstOf(*criteria, *([stop] if stop else []))
     history: list[GenerationRecord] = []
@@ -143,26 +149,28 @@ def solve(
         on_generation(0, best)
         candidates = [best]
     elif settings.algorithm is Algorithm.PAPER:
-        best = paper_de(problem, inst, groups, collaborative, settings.population,
-                        settings.generations, settings.f_m, settings.f_c, rng, on_generation)
+        with stages.time("generations"):
+            best = paper_de(problem, inst, groups, collaborative, settings.population,
+                            settings.generations, settings.f_m, settings.f_c, rng, on_generation)
         candidates = [best]
     else:
-        seeds = []
-        if warm_start is not None:
-            seeds.append(repair(inst, warm_start))
-        start = ev.empty_state(problem.n, problem.q, inst)
-        if groups is not None and collaborative:
-            grouped = inst[:6] + (group_mask(problem, groups),) + inst[7:]
-            ev.insert_unvisited(grouped, start, np.ones(problem.n), 1.0, deadline)
-        ev.insert_unvisited(inst, start, np.ones(problem.n), 1.0, deadline)
-        seeds.append(start)
-        candidates = [ev.copy_state(s) for s in seeds]
+        with stages.time("construction"):
+            seeds = []
+            if warm_start is not None:
+                seeds.append(repair(inst, warm_start))
+            start = ev.empty_state(problem.n, problem.q, inst)
+            if groups is not None and collaborative:
+                grouped = inst[:6] + (group_mask(problem, groups),) + inst[7:]
+                ev.insert_unvisited(grouped, start, np.ones(problem.n), 1.0, deadline)
+            ev.insert_unvisited(inst, start, np.ones(problem.n), 1.0, deadline)
+            seeds.append(start)
+            candidates = [ev.copy_state(s) for s in seeds]
         best = memetic_de(problem, inst, seeds, settings.population, settings.f_m, settings.f_c,
-                          rng, on_generation, deadline)
+                          rng, on_generation, deadline, stages)
         candidates.append(best)
     routes = min((ev.routes_of(s) for s in candidates), key=lambda r: total_cost(problem, r, settings.mode))
     return SearchResult(routes=routes, history=history, wall_time=time.perf_counter() - started,
-                        generations=done[0])
+                        generations=done[0], stages=stages)
 
 
 def warm_up() -> None:

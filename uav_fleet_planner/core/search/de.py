@@ -50,6 +50,7 @@ from .crossover import route_exchange
 from .cost import DIFF_WEIGHT, VIOLATION_WEIGHT, prize_weight
 from .local_search import RESEED_STALL, ils, local_search, ruin_weights
 from .route_pool import RoutePool
+from .stages import Stages
 from ..problem import Problem
 
 #: Standard deviation of the crossover error term ``e`` of eq. 11 (keys live in [0, 1]).
@@ -236,12 +237,16 @@ def memetic_de(
     rng: np.random.Generator,
     on_generation: OnGeneration,
     deadline: float,
+    stages: Stages | None = None,
 ) -> tuple:
     """Memetic DE: keys -> greedy decode (or route exchange with another member) ->
     LS -> short ILS -> greedy selection (eq. 12), while a tight and a drifting elite ILS walk
     continue from generation to generation. ``seeds`` are feasible plans put into
     the first population (warm starts, groups); generation 0 reports the best of them before any
-    search. Returns the best plan; anytime: all work stops at ``deadline`` (perf_counter)."""
+    search. Returns the best plan; anytime: all work stops at ``deadline`` (perf_counter).
+    ``stages`` gets the seconds of the population, its first local search, the trials, the elite
+    walks and the route pool."""
+    stages = Stages() if stages is None else stages
     n = problem.n
     max_remove = int(np.clip(n // 5, 2, MAX_REMOVE))
 
@@ -276,13 +281,15 @@ def memetic_de(
     if on_generation(0, best):
         return best
     pop = list(seeds)
-    while len(pop) < max(population, 4) and time.perf_counter() < deadline:
-        pop.append(ev.empty_state(n, problem.q, inst))
-        ev.insert_unvisited(inst, pop[-1], 0.5 + rng.random(n), 1.0, deadline)
-    for s in pop:
-        local_search(inst, s, deadline)
-        if improves(s, best):
-            ev.assign_state(best, s)
+    with stages.time("population"):
+        while len(pop) < max(population, 4) and time.perf_counter() < deadline:
+            pop.append(ev.empty_state(n, problem.q, inst))
+            ev.insert_unvisited(inst, pop[-1], 0.5 + rng.random(n), 1.0, deadline)
+    with stages.time("first local search"):
+        for s in pop:
+            local_search(inst, s, deadline)
+            if improves(s, best):
+                ev.assign_state(best, s)
     X = np.array([write_back(s, rng.random(n)) for s in pop])
     walker, drifter = ev.copy_state(best), ev.copy_state(best)
     pool = RoutePool(inst)
@@ -292,6 +299,7 @@ def memetic_de(
     t = 0
     while True:
         t += 1
+        trials_started = time.perf_counter()
         T = crossover(X, mutate(X, f_m, rng), f_c, rng) if len(pop) >= 4 else X[:0]
         for i, keys in enumerate(T):
             if time.perf_counter() >= deadline:
@@ -308,21 +316,24 @@ def memetic_de(
                 if improves(trial_best, best):
                     ev.assign_state(best, trial_best)
                     ev.assign_state(walker, trial_best)
+        stages.add("trials", time.perf_counter() - trials_started)
         before = ev.copy_state(best)
-        run_ils(walker, best, walk_stale, ELITE_ILS, RESTART, WALK_ACCEPT_GAP)
-        run_ils(drifter, best, drift_stale, DRIFT_ILS, RESTART, ACCEPT_GAP)
-        pool.add(walker)
-        pool.add(drifter)
-        if walk_stale[0] >= RESEED_STALL and pool.new >= batch:
-            limit = None if deadline == np.inf else min(deadline - time.perf_counter(), RECOMBINE_TIME)
-            packed = pool.recombine(ev.collected(inst, best)[0], limit)
-            if packed is not None:
-                local_search(inst, packed, deadline)
-            if packed is not None and improves(packed, best):
-                ev.assign_state(best, packed)
-                ev.assign_state(walker, packed)
-            else:
-                batch *= 2
+        with stages.time("elite walks"):
+            run_ils(walker, best, walk_stale, ELITE_ILS, RESTART, WALK_ACCEPT_GAP)
+            run_ils(drifter, best, drift_stale, DRIFT_ILS, RESTART, ACCEPT_GAP)
+        with stages.time("route pool"):
+            pool.add(walker)
+            pool.add(drifter)
+            if walk_stale[0] >= RESEED_STALL and pool.new >= batch:
+                limit = None if deadline == np.inf else min(deadline - time.perf_counter(), RECOMBINE_TIME)
+                packed = pool.recombine(ev.collected(inst, best)[0], limit)
+                if packed is not None:
+                    local_search(inst, packed, deadline)
+                if packed is not None and improves(packed, best):
+                    ev.assign_state(best, packed)
+                    ev.assign_state(walker, packed)
+                else:
+                    batch *= 2
         if improves(best, before):
             worst = min(range(len(pop)), key=lambda i: rank(pop[i]))
             pop[worst], X[worst] = ev.copy_state(best), write_back(best, X[worst])
