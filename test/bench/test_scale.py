@@ -60,7 +60,7 @@ def test_pipeline_with_no_time_left_says_the_plan_is_empty() -> None:
     from uav_fleet_planner.core.pipeline import EMPTY_PLAN_NOTE
 
     row = run_pipeline(large_scenario(3000, 10, seed=0), 1e-4, seed=0)
-    assert row.feasible and row.visited == 0 and row.note == EMPTY_PLAN_NOTE
+    assert row.feasible and row.visited == 0 and row.note.startswith(EMPTY_PLAN_NOTE)
 
 
 def test_replan_after_a_failure_is_checked_against_the_new_state() -> None:

@@ -1,5 +1,6 @@
 """The pipeline from scenario to plan, on tiny cases with known answers and on the default scenario."""
 
+import time
 from dataclasses import replace
 from pathlib import Path
 
@@ -110,10 +111,29 @@ def test_a_limit_too_short_for_any_plan_gives_empty_routes_and_says_so():
     (trivially feasible), its note says so, and every sensor is abandoned with a reason."""
     scenario = load_default_scenario()
     plan = plan_mission(scenario, PlannerSettings(SearchSettings(time_limit=1e-4, generations=None)))
-    assert plan.note == EMPTY_PLAN_NOTE and all(not u.stops for u in plan.uavs)
+    assert plan.note.startswith(EMPTY_PLAN_NOTE) and all(not u.stops for u in plan.uavs)
     assert check_plan(scenario, plan) == []
     alive = {s.id for s in scenario.sensors if s.alive}
     assert set(plan.abandoned) == {s.id for s in scenario.sensors}
     assert {plan.abandoned[i] for i in alive} <= {TIME_SHORT, OUT_OF_REACH} and TIME_SHORT in plan.abandoned.values()
     enough = plan_mission(scenario, PlannerSettings(SearchSettings(time_limit=30.0, generations=2)))
-    assert enough.note == "" and TIME_SHORT not in enough.abandoned.values() and enough.visited_sensors
+    assert not enough.note.startswith(EMPTY_PLAN_NOTE) and enough.note.startswith("of the 30.00 s limit: ")
+    assert TIME_SHORT not in enough.abandoned.values() and enough.visited_sensors
+
+
+def test_a_time_limited_plan_says_how_much_of_the_limit_each_stage_used():
+    """The note names every stage of the pipeline and of the search with its seconds, which add up
+    to no more than the call took; without a time limit there is no such note."""
+    scenario = load_default_scenario()
+    t0 = time.perf_counter()
+    plan = plan_mission(scenario, PlannerSettings(SearchSettings(time_limit=5.0, generations=3)))
+    took = time.perf_counter() - t0
+    assert plan.note.startswith("of the 5.00 s limit: ")
+    parts = [part.rsplit(" ", 2) for part in plan.note.split(": ", 1)[1].split(", ")]
+    assert all(unit == "s" for _, _, unit in parts)
+    used = {name: float(seconds) for name, seconds, _ in parts}
+    assert list(used)[:3] == ["collection points", "problem", "SN-groups"]
+    assert {"distance matrix", "construction", "population", "first local search", "trials", "elite walks",
+            "route pool"} <= set(used)
+    assert sum(used.values()) <= took
+    assert plan_mission(scenario, PlannerSettings(SearchSettings(generations=1))).note == ""

@@ -28,7 +28,7 @@ from .metrics import route_metrics
 from .plan import SENSOR_DEAD, TURN_POINT_CP_ID, Plan, Stop, UavPlan
 from .problem import Problem, Routes
 from .scenario import Scenario, Uav
-from .search import SearchSettings, solve
+from .search import SearchSettings, Stages, solve
 
 #: Reasons an alive sensor is left out of a plan.
 OUT_OF_REACH = "outside every UAV's reach"
@@ -105,20 +105,41 @@ def groups_deadline(settings: PlannerSettings, started: float, problem: Problem)
 
 
 def search_within(settings: PlannerSettings, started: float, problem: Problem, groups: list[list[int]],
-                  **kwargs) -> tuple[Routes, list, str]:
+                  stages: Stages | None = None, **kwargs) -> tuple[Routes, list, str]:
     """:func:`solve` in what is left of the time limit since ``started`` less :func:`plan_reserve`:
     the routes, their history and the plan's note (:data:`EMPTY_PLAN_NOTE` when the time ran
     out with something to visit and nothing planned, or when what is left would not even build the
     search's distance matrix). With no time left a ``warm_start`` (a re-plan's previous routes)
-    is still repaired and returned, rather than nothing."""
+    is still repaired and returned, rather than nothing.
+
+    Under a time limit the note also says how much of it each stage used (:func:`stage_note`):
+    those timed in ``stages`` (or, without, all since ``started`` as one), then the search's."""
+    stages = Stages() if stages is None else stages
+    if not stages.seconds:
+        stages.add("before the search", time.perf_counter() - started)
     end = search_end(settings, started, problem)
     if end is not None and time.perf_counter() + matrix_seconds(problem) >= end and kwargs.get("warm_start") is None:
         empty: Routes = [[] for _ in range(problem.q)]
-        return empty, [], EMPTY_PLAN_NOTE if problem.n and problem.q else ""
+        return empty, [], stage_note(settings, stages, EMPTY_PLAN_NOTE if problem.n and problem.q else "")
     result = solve(problem, settings.search_until(end), groups=groups, **kwargs)
+    for name, seconds in result.stages.seconds.items():
+        stages.add(name, seconds)
     ran_out = end is not None and time.perf_counter() >= end
     nothing = problem.n and problem.q and not any(result.routes)
-    return result.routes, result.history, EMPTY_PLAN_NOTE if ran_out and nothing else ""
+    return result.routes, result.history, stage_note(settings, stages, EMPTY_PLAN_NOTE if ran_out and nothing else "")
+
+
+def stage_note(settings: PlannerSettings, stages: Stages, note: str = "") -> str:
+    """``note``, followed under a time limit by the seconds each stage of ``stages`` used of it."""
+    if settings.search.time_limit is None:
+        return note
+    used = stages.summary(settings.search.time_limit)
+    return f"{note}; {used}" if note else used
+
+
+def is_empty_plan_note(note: str) -> bool:
+    """Whether a plan's note says the time ran out before a first feasible plan."""
+    return note.startswith(EMPTY_PLAN_NOTE)
 
 
 def permitted_points(scenario: Scenario, cps: Sequence[CollectionPoint]) -> tuple[list[CollectionPoint], dict[int, str]]:
@@ -202,11 +223,16 @@ def plan_mission(scenario: Scenario, settings: PlannerSettings, plan_id: int = 0
     """
     started = time.perf_counter()
     seed = settings.search.seed
-    cps, excluded = permitted_points(scenario, collection_points(scenario, seed,
-                                                                 deadline=settings.deadline(started, CP_SHARE)))
-    problem, cps, late, note = problem_within(scenario, cps, settings.deadline(started, AIRSPACE_SHARE))
-    groups = sn_groups(problem, cps, seed, deadline=groups_deadline(settings, started, problem))
-    routes, history, searched = search_within(settings, started, problem, groups, stop=stop, progress=progress)
+    stages = Stages()
+    with stages.time("collection points"):
+        cps, excluded = permitted_points(scenario, collection_points(scenario, seed,
+                                                                     deadline=settings.deadline(started, CP_SHARE)))
+    with stages.time("problem"):
+        problem, cps, late, note = problem_within(scenario, cps, settings.deadline(started, AIRSPACE_SHARE))
+    with stages.time("SN-groups"):
+        groups = sn_groups(problem, cps, seed, deadline=groups_deadline(settings, started, problem))
+    routes, history, searched = search_within(settings, started, problem, groups, stages, stop=stop,
+                                              progress=progress)
     note, excluded = note or searched, {**excluded, **late}
     half = [u.t0_s / 2 for u in scenario.uavs]
     return make_plan(scenario, settings, plan_id, cps, problem, routes, groups,
@@ -256,7 +282,7 @@ def make_plan(scenario: Scenario, settings: PlannerSettings, plan_id: int, cps: 
                 seed=settings.search.seed, settings=asdict(settings), uavs=uav_plans,
                 abandoned=dict(sorted({**(excluded or {}), **abandoned_sensors(
                     scenario, cps, problem, routes, groups, settings.search.mode, collected,
-                    unplanned=note == EMPTY_PLAN_NOTE)}.items())),
+                    unplanned=is_empty_plan_note(note))}.items())),
                 metrics=route_metrics(scenario, uav_plans, mode, collected, problem, routes).to_dict(),
                 history=[asdict(h) for h in history], collected=sorted(collected), start_time_s=start_time_s,
                 groups={u: sorted(i for n in g for i in cps[n].sensor_ids) for u, g in zip(uav_ids, groups)},
