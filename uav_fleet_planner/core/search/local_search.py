@@ -166,29 +166,56 @@ def swap_pass(inst, state):
 
 
 @njit(cache=True)
+def cheapest_three(inst, state, u, k, cost, at):
+    """The three cheapest travel-time insertions of ``u`` into route ``k``, ascending, into
+    ``cost`` and ``at`` (their positions; ``inf`` and -1 where the route has fewer)."""
+    D, speed = inst[0], inst[3]
+    rt, rl = state[0], state[1]
+    cost[:] = np.inf
+    at[:] = -1
+    for p in range(rl[k] + 1):
+        c = (D[rt[k, p], u] + D[u, rt[k, p + 1]] - D[rt[k, p], rt[k, p + 1]]) / speed[k]
+        if c < cost[2]:
+            i = 2
+            while i > 0 and c < cost[i - 1]:
+                cost[i], at[i] = cost[i - 1], at[i - 1]
+                i -= 1
+            cost[i], at[i] = c, p
+
+
+@njit(cache=True)
 def replace_pass(inst, state):
-    """Swap a visited node for a nearby abandoned one of higher prize (or same prize, less time)."""
+    """Swap a visited node for a nearby abandoned one of higher prize (or same prize, less time).
+
+    The abandoned node's cheapest insertions are found once per route it could join (the three
+    cheapest, since the two positions beside the replaced node are not open), not per neighbour."""
     D, prize, service, speed, allowed, near = inst[0], inst[1], inst[2], inst[3], inst[6], inst[7]
-    rt, rl, where, pos = state[0], state[1], state[3], state[4]
-    n = len(where)
+    rt, where, pos = state[0], state[3], state[4]
+    n, q = len(where), len(state[1])
+    cost = np.empty((q, 3))
+    at = np.empty((q, 3), dtype=np.int64)
+    done = np.zeros(q, dtype=np.bool_)
     changed = False
     for u in range(n):
         if where[u] >= 0 or prize[u] <= 0:
             continue
+        done[:] = False
         best_gain, best_time, best_w = 0.0, 0.0, -1
         for w in near[u]:
             k = where[w]
             if k < 0 or not allowed[k, u] or prize[u] < prize[w] - IMPROVEMENT_EPS:
                 continue
+            if not done[k]:
+                cheapest_three(inst, state, u, k, cost[k], at[k])
+                done[k] = True
             pw = pos[w]
             removal = removal_gain(inst, state, w)
             a, b = rt[k, pw - 1], rt[k, pw + 1]
             ins = (D[a, u] + D[u, b] - D[a, b]) / speed[k]
-            for p in range(rl[k] + 1):
-                if p == pw - 1 or p == pw:
-                    continue
-                c = (D[rt[k, p], u] + D[u, rt[k, p + 1]] - D[rt[k, p], rt[k, p + 1]]) / speed[k]
-                ins = min(ins, c)
+            for i in range(3):
+                if at[k, i] != pw - 1 and at[k, i] != pw:
+                    ins = min(ins, cost[k, i])
+                    break
             delta = ins + service[u] - removal
             gain = prize[u] - prize[w]
             if not fits(inst, state, k, delta):
