@@ -59,7 +59,7 @@ def test_replace_swaps_for_a_higher_prize_node():
                       end_xy=[0, 0], speed=1.0, budget=12.5)
     inst = ev.make_instance(problem)
     state = ev.state_from_routes(inst, [[0]])
-    assert ls.replace_pass(inst, state)
+    assert ls.replace_pass(inst, state, np.full(1, np.nan), np.zeros(problem.n, dtype=bool))
     assert ev.routes_of(state) == [[1]]
 
 
@@ -69,10 +69,10 @@ def test_relocate_and_swap_between_routes_reduce_time():
                       start_xy=[[0, 0], [100, 0]], end_xy=[[0, 0], [100, 0]], speed=1.0, budget=500.0)
     inst = ev.make_instance(problem)
     state = ev.state_from_routes(inst, [[1], [0]])
-    assert ls.swap_pass(inst, state)
+    assert ls.swap_pass(inst, state, np.full(2, np.nan))
     assert ev.routes_of(state) == [[0], [1]]
     state = ev.state_from_routes(inst, [[1, 0], []])
-    assert ls.relocate_pass(inst, state)
+    assert ls.relocate_pass(inst, state, np.full(2, np.nan))
     assert sorted(map(len, ev.routes_of(state))) == [1, 1]
 
 
@@ -156,3 +156,45 @@ def test_ils_uses_and_scores_the_adaptive_choice_only_when_asked():
                5, 0.02, 50, np.inf, 3)
         assert not check_routes(problem, ev.routes_of(best))
         assert (weights[0] != 1.0).any() == adaptive  # weights move after a segment, only if adaptive
+
+
+def test_search_from_a_ruined_local_optimum_makes_the_moves_of_a_full_search():
+    """Skipping the moves on routes a local optimum and its ruined copy share changes nothing: a
+    walk of ruin, recreate and local search gives the same plans as trying every move, every pass,
+    with every ruin operator; and a full local search of the result finds no move."""
+    problem, inst, base = greedy_plan(seed=3, n=60, q=4, budget=160.0)
+    ls.local_search(inst, base, np.inf)
+    rng = np.random.default_rng(0)
+    for step in range(60):
+        cand = ev.copy_state(base)
+        _seed_numba(step)
+        ls.ruin(inst, cand, 8, step % ls.RUIN_OPERATORS)
+        ev.insert_unvisited(inst, cand, 0.5 + rng.random(problem.n), 1.0, np.inf)
+        full, skipping = ev.copy_state(cand), ev.copy_state(cand)
+        ls.local_search(inst, full, np.inf)
+        ls.search_from(inst, skipping, np.inf, base, True)
+        assert ev.routes_of(skipping) == ev.routes_of(full)
+        again = ev.copy_state(skipping)
+        assert not ls.relocate_pass(inst, again, np.full(problem.q, np.nan))
+        assert not ls.swap_pass(inst, again, np.full(problem.q, np.nan))
+        assert not ls.replace_pass(inst, again, np.full(problem.q, np.nan), np.zeros(problem.n, dtype=bool))
+        base = skipping
+
+
+def test_a_local_search_ends_where_no_pass_finds_a_move():
+    """Whatever the passes skipped as settled, the end of a local search is a local optimum of every
+    move between routes; on many greedy starts of a bench shape (prizes of many values, ties rare)."""
+    from uav_fleet_planner.bench.runner import Instance
+    from uav_fleet_planner.bench.shapes import far_dock
+
+    problem = Instance.from_scenario(far_dock(0), "far_dock", "anytime", "far_dock", 0).problem
+    inst = ev.make_instance(problem)
+    rng = np.random.default_rng(1)
+    unsettled = lambda: np.full(problem.q, np.nan)  # noqa: E731
+    for _ in range(200):
+        state = ev.empty_state(problem.n, problem.q, inst)
+        ev.insert_unvisited(inst, state, 0.5 + rng.random(problem.n), 0.5, np.inf)
+        ls.local_search(inst, state, np.inf)
+        assert not ls.relocate_pass(inst, state, unsettled())
+        assert not ls.swap_pass(inst, state, unsettled())
+        assert not ls.replace_pass(inst, state, unsettled(), np.zeros(problem.n, dtype=bool))

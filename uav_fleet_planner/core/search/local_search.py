@@ -10,6 +10,12 @@ less total time), so :func:`local_search` terminates:
 - with abandoned nodes: insert them by best prize / extra-time ratio, and replace a visited node
   by a nearby abandoned one of higher prize (or equal prize and less time).
 
+A move's gain depends only on the routes it changes, so a pass tries only the moves on a route
+changed since the last pass found nothing there (the route is *settled* until then); an ILS
+step starts its local search from the plan it ruined, a local optimum, so only the moves on the
+routes the ruin and recreate changed are tried at first. The moves made are the same as trying
+every move each pass, in the same order: the same plans, in less time.
+
 The ILS's ruin abandons a random node and its visited neighbours or a stretch of one route; once
 the tight elite walk stalls it also empties whole routes and restarts them from an abandoned
 node where much abandoned prize lies (:func:`reseed`), the operator of each step drawn by
@@ -115,21 +121,38 @@ def removal_gain(inst, state, v):
     return (D[a, v] + D[v, b] - D[a, b]) / speed[k] + service[v]
 
 
+@njit(cache=True, inline="always")
+def settled(state, ref, k):
+    """Whether route ``k`` is as it was when a pass last found no move on it (``ref``: the
+    route durations then, NaN for routes changed since; see :func:`settle`)."""
+    return state[2][k] == ref[k]
+
+
 @njit(cache=True)
-def relocate_pass(inst, state):
-    """Move single nodes to the cheapest position of another route when total time drops."""
+def settle(state, ref, moved):
+    """After a pass: the routes it did not change are settled at their duration, those it changed
+    are not (a move on two routes not changed since a pass found it not improving still isn't)."""
+    for k in range(len(ref)):
+        ref[k] = np.nan if moved[k] else state[2][k]
+
+
+@njit(cache=True)
+def relocate_pass(inst, state, ref):
+    """Move single nodes to the cheapest position of another route when total time drops; only
+    pairs of routes of which one is not :func:`settled` in ``ref`` are tried (``ref`` is updated)."""
     allowed = inst[6]
     where, pos = state[3], state[4]
     q, n = allowed.shape
-    changed = False
+    moved = np.zeros(q, dtype=np.bool_)
     for v in range(n):
         a = where[v]
         if a < 0:
             continue
+        a_settled = settled(state, ref, a)
         gain = removal_gain(inst, state, v)
         best, best_b, best_p = gain - IMPROVEMENT_EPS, -1, 0
         for b in range(q):
-            if b == a or not allowed[b, v]:
+            if b == a or not allowed[b, v] or (a_settled and settled(state, ref, b)):
                 continue
             c, p = best_insertion(inst, state, v, b)
             if c < best and fits(inst, state, b, c):
@@ -137,21 +160,25 @@ def relocate_pass(inst, state):
         if best_b >= 0:
             remove_at(inst, state, a, pos[v])
             insert_at(inst, state, v, best_b, best_p)
-            changed = True
-    return changed
+            moved[a] = moved[best_b] = True
+    settle(state, ref, moved)
+    return moved.any()
 
 
 @njit(cache=True)
-def swap_pass(inst, state):
-    """Exchange two nearby nodes of different routes in place when total time drops."""
+def swap_pass(inst, state, ref):
+    """Exchange two nearby nodes of different routes in place when total time drops; only on
+    pairs of routes of which one is not :func:`settled` in ``ref`` (``ref`` is updated)."""
     D, service, speed, allowed, near = inst[0], inst[2], inst[3], inst[6], inst[7]
     rt, where, pos = state[0], state[3], state[4]
     n = len(where)
-    changed = False
+    moved = np.zeros(len(ref), dtype=np.bool_)
     for v in range(n):
         for w in near[v]:
             a, b = where[v], where[w]
             if a < 0 or b < 0 or a == b or not (allowed[b, v] and allowed[a, w]):
+                continue
+            if settled(state, ref, a) and settled(state, ref, b):
                 continue
             pv, nv = rt[a, pos[v] - 1], rt[a, pos[v] + 1]
             pw, nw = rt[b, pos[w] - 1], rt[b, pos[w] + 1]
@@ -161,8 +188,9 @@ def swap_pass(inst, state):
                 rt[a, pos[v]], rt[b, pos[w]] = w, v
                 refresh(inst, state, a)
                 refresh(inst, state, b)
-                changed = True
-    return changed
+                moved[a] = moved[b] = True
+    settle(state, ref, moved)
+    return moved.any()
 
 
 @njit(cache=True)
@@ -184,10 +212,13 @@ def cheapest_three(inst, state, u, k, cost, at):
 
 
 @njit(cache=True)
-def replace_pass(inst, state):
+def replace_pass(inst, state, ref, out):
     """Swap a visited node for a nearby abandoned one of higher prize (or same prize, less time).
 
-    The abandoned node's cheapest insertions are found once per route it could join (the three
+    Only where the route is not :func:`settled` in ``ref`` or the abandoned node is not settled
+    out (``out[u]``: abandoned throughout the last pass, which found nothing for it); both are
+    updated. The
+    abandoned node's cheapest insertions are found once per route it could join (the three
     cheapest, since the two positions beside the replaced node are not open), not per neighbour."""
     D, prize, service, speed, allowed, near = inst[0], inst[1], inst[2], inst[3], inst[6], inst[7]
     rt, where, pos = state[0], state[3], state[4]
@@ -195,7 +226,8 @@ def replace_pass(inst, state):
     cost = np.empty((q, 3))
     at = np.empty((q, 3), dtype=np.int64)
     done = np.zeros(q, dtype=np.bool_)
-    changed = False
+    moved = np.zeros(q, dtype=np.bool_)
+    stays_out = where < 0  # abandoned throughout the pass and nothing found for them
     for u in range(n):
         if where[u] >= 0 or prize[u] <= 0:
             continue
@@ -204,6 +236,8 @@ def replace_pass(inst, state):
         for w in near[u]:
             k = where[w]
             if k < 0 or not allowed[k, u] or prize[u] < prize[w] - IMPROVEMENT_EPS:
+                continue
+            if out[u] and settled(state, ref, k):
                 continue
             if not done[k]:
                 cheapest_three(inst, state, u, k, cost[k], at[k])
@@ -229,27 +263,50 @@ def replace_pass(inst, state):
             remove_at(inst, state, k, pos[best_w])
             c, p = best_insertion(inst, state, u, k)
             insert_at(inst, state, u, k, p)
-            changed = True
-    return changed
+            moved[k] = True
+            stays_out[u] = stays_out[best_w] = False
+    settle(state, ref, moved)
+    out[:] = stays_out
+    return moved.any()
 
 
 @njit(cache=True)
 def local_search(inst, state, deadline):
     """Apply all moves until none improves the plan or ``deadline`` (perf_counter) passes."""
-    dur = state[2]
-    ones = np.ones(len(state[3]))
-    optimised = np.full(len(dur), np.nan)  # route durations after their last 2-opt / or-opt
+    search_from(inst, state, deadline, state, False)
+
+
+@njit(cache=True)
+def search_from(inst, state, deadline, base, from_base):
+    """:func:`local_search` of ``state``; when ``from_base``, ``state`` was made from ``base``, a
+    plan no move improves (a local search's result), so the moves among routes both plans share,
+    and of nodes both abandon, are known not to improve and are not tried again. Same moves,
+    same result as without ``base``, fewer tried."""
+    dur, where = state[2], state[3]
+    q = len(dur)
+    ones = np.ones(len(where))
+    optimised = np.full(q, np.nan)  # route durations after their last 2-opt / or-opt
+    ref = np.full((3, q), np.nan)  # per pass (relocate, swap, replace): settled routes' durations
+    out = np.zeros(len(where), dtype=np.bool_)  # nodes settled out (replace)
+    inserted = np.full(q, np.nan)  # route durations after the last insertion of abandoned nodes
+    if from_base:
+        for k in range(q):
+            if state[1][k] == base[1][k] and (state[0][k, : state[1][k] + 2] == base[0][k, : base[1][k] + 2]).all():
+                ref[:, k] = dur[k]
+        out[:] = (where < 0) & (base[3] < 0)
     changed = True
     while changed and now() < deadline:
-        for k in range(len(dur)):
+        for k in range(q):
             if dur[k] != optimised[k]:
                 two_opt(inst, state, k)
                 or_opt(inst, state, k)
                 optimised[k] = dur[k]
-        changed = relocate_pass(inst, state)
-        changed |= swap_pass(inst, state)
-        changed |= insert_unvisited(inst, state, ones, 1.0, deadline) > 0
-        changed |= replace_pass(inst, state)
+        changed = relocate_pass(inst, state, ref[0])
+        changed |= swap_pass(inst, state, ref[1])
+        if not (dur == inserted).all():  # else nothing fits now that did not fit then
+            changed |= insert_unvisited(inst, state, ones, 1.0, deadline) > 0
+            inserted[:] = dur
+        changed |= replace_pass(inst, state, ref[2], out)
 
 
 #: Ruin operators the ILS chooses among (adaptive operator selection as in ALNS, Ropke &
@@ -394,7 +451,7 @@ def ils(inst, current, best, stale, weights, adaptive, iterations, max_remove, a
         ruin(inst, cand, max_remove, op)
         power = 1.0 if np.random.random() < 0.5 else np.random.random()
         insert_unvisited(inst, cand, 0.5 + np.random.random(n), power, deadline)
-        local_search(inst, cand, deadline)
+        search_from(inst, cand, deadline, current, True)
         p, t = collected(inst, cand)
         score = 0.0
         if better(p, t, best_prize, best_time):
