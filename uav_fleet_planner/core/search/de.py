@@ -76,9 +76,11 @@ ROUTE_EXCHANGE = 0.75
 #: generation without a new best and the pool has this many new routes; every run that finds no
 #: better plan doubles the count, so MILPs get rarer while they find nothing.
 RECOMBINE_BATCH = 200
-#: Seconds one MILP may take in a timed run; without a time limit it ends on its node limit
-#: instead, so the plan stays the same for the same seed.
+#: Seconds one MILP may take in a timed run, and at most this share of the search's time limit
+#: (one MILP of a 1 s plan took half of it and found nothing); without a time limit it ends on
+#: its node limit instead, so the plan stays the same for the same seed.
 RECOMBINE_TIME = 1.0
+RECOMBINE_SHARE = 0.1
 
 #: ``on_generation(t, best_state) -> stop?``
 OnGeneration = Callable[[int, tuple], bool]
@@ -249,6 +251,7 @@ def memetic_de(
     stages = Stages() if stages is None else stages
     n = problem.n
     max_remove = int(np.clip(n // 5, 2, MAX_REMOVE))
+    milp_time = min(RECOMBINE_TIME, RECOMBINE_SHARE * (deadline - time.perf_counter()))
 
     def rank(state: tuple) -> tuple[float, float]:
         prize, duration = ev.collected(inst, state)
@@ -325,7 +328,7 @@ def memetic_de(
             pool.add(walker)
             pool.add(drifter)
             if walk_stale[0] >= RESEED_STALL and pool.new >= batch:
-                limit = None if deadline == np.inf else min(deadline - time.perf_counter(), RECOMBINE_TIME)
+                limit = None if deadline == np.inf else min(deadline - time.perf_counter(), milp_time)
                 packed = pool.recombine(ev.collected(inst, best)[0], limit)
                 if packed is not None:
                     local_search(inst, packed, deadline)
