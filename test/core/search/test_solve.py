@@ -191,3 +191,22 @@ def test_route_pool_recombination_runs_and_keeps_the_plan_seeded(monkeypatch):
     assert runs and all(limit is None and size >= 200 for size, limit in runs)
     assert solve(problem, settings).routes == first.routes and calls[len(runs):] == runs
     assert not check_routes(problem, first.routes)
+
+
+def test_the_stages_of_a_plan_cover_its_time_and_leave_it_deterministic():
+    """The memetic search's stages are timed in order and sum to no more than its wall time; two
+    runs of the same seed and generation cap, timed stage by stage, give the same plan."""
+    import time
+
+    problem = clustered(n=80, q=4, seed=1)
+    settings = SearchSettings(population=6, generations=4, seed=3)
+    t0 = time.perf_counter()
+    first = solve(problem, settings)
+    took = time.perf_counter() - t0
+    second = solve(problem, settings)
+    assert first.routes == second.routes
+    assert list(first.stages.seconds) == ["distance matrix", "construction", "population", "first local search",
+                                          "trials", "elite walks", "route pool"]
+    assert list(second.stages.seconds) == list(first.stages.seconds)
+    assert sum(first.stages.seconds.values()) <= first.wall_time <= took
+    assert first.stages.summary(2.0).startswith("of the 2.00 s limit: distance matrix ")
