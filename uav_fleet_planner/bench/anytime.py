@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import statistics
 from dataclasses import dataclass, field
+from typing import Sequence
 
 from ..core.problem import Problem, Routes
 from ..core.search import SearchSettings, Stages, solve
@@ -40,7 +41,7 @@ def _median(rows: list[Row], group: str, solver: str, budget: float) -> tuple[fl
     return (statistics.median(by_seed.values()) if by_seed else None), by_seed
 
 
-def pair_table(rows: list[Row], pairs=PAIRS, solver: str = "memetic",
+def pair_table(rows: list[Row], pairs: Sequence[tuple[float, float]] = PAIRS, solver: str = "memetic",
                peer: str = "pyvrp") -> tuple[list[str], list[list[str]]]:
     """Per shape and pair: both medians over the seeds, their ratio and the lowest per-seed ratio."""
     header = ["shape"]
