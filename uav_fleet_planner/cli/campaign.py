@@ -12,7 +12,8 @@ from pathlib import Path
 from ..core.table import text as text_table
 from ..core.campaign import CampaignResult, CampaignSettings, Method, run_campaign
 from ..core.campaign.fleet import fleet_of, smallest_fleet
-from ..core.campaign.run import first_sortie_bound, first_window_s, stale_sensors
+from ..core.campaign.bound import first_sortie_bound
+from ..core.campaign.run import first_window_s, stale_sensors
 from ..core.campaign.sortie import Router
 from ..core.default_scenario import DEFAULT_SCENARIO_PATH
 from .plan import load

@@ -10,7 +10,7 @@ uploads the buffer as it is at its planned time (:mod:`.sortie`). The state is s
 The *first sortie* is judged apart: a buffer already full, or about to be, at the start loses
 data before any UAV can get there, whatever the method. Its window ends one battery (the longest
 UAV budget) after the first launch, when every UAV of every method has landed;
-:func:`first_sortie_bound` is the least any plan can lose in it.
+:func:`.bound.first_sortie_bound` is the least any plan can lose in it.
 """
 
 from __future__ import annotations
@@ -139,28 +139,6 @@ def run_campaign(scenario: Scenario, settings: CampaignSettings, method: Method 
 def first_window_s(scenario: Scenario) -> float:
     """When the first sortie's window ends: the longest UAV budget after the first launch."""
     return max((u.budget_s for u in scenario.uavs), default=0.0)
-
-
-def first_sortie_bound(scenario: Scenario, settings: CampaignSettings) -> float:
-    """The fewest bytes any plan can lose to overflow in the first sortie's window: every sensor
-    read at its earliest possible time (the nearest UAV's take-off, straight flight to its link
-    range and hello), or never when no UAV can reach it and come back on one battery."""
-    model = SensorModel.from_scenario(scenario, settings)
-    state = NetworkState.initial(scenario, max_age=model.max_age)
-    end = first_window_s(scenario)
-    earliest = np.full(model.n, np.inf)
-    for u in scenario.uavs:
-        for i, s in enumerate(scenario.sensors):
-            reach = max(np.hypot(s.x - u.start_x, s.y - u.start_y) - scenario.link_range_m, 0.0) / u.speed_mps
-            home = np.hypot(s.x - scenario.dock_x, s.y - scenario.dock_y)
-            back = max(home - scenario.link_range_m, 0.0) / u.speed_mps
-            upload = scenario.hover.hover_time([s])
-            if u.t0_s + reach + upload + back <= u.budget_s:
-                earliest[i] = min(earliest[i], u.t0_s / 2 + reach + scenario.hover.hello_s)
-    death = model.death_time(state)
-    until = np.minimum(np.minimum(earliest, end), death)
-    produced = state.level + np.where(state.alive, model.rate * np.maximum(until, 0.0), 0.0)
-    return float(np.maximum(produced - model.capacity, 0.0).sum())
 
 
 def _metrics(state: NetworkState, sorties: int, flight: float, lost_first: float, planning: float) -> CampaignMetrics:
