@@ -68,3 +68,18 @@ def test_a_stop_worth_more_than_it_costs_is_taken_in():
                 end_xy=(0, 0), speed=[10.0], budget=[100.0], fixed_time=[0.0])
     node_of, onset, rates = np.array([0, 1, 2]), np.full(3, np.inf), np.zeros(3)
     assert order_for_overflow(p, [[0]], node_of, onset, rates, prizes=p.prize) == [[1, 0]]
+
+
+def test_a_hover_reads_the_buffer_about_to_overflow_first():
+    """Two sensors 10 m apart share one stop: the look-ahead reads the one that overflows in 10 s
+    before the one with room for hours, whatever their order in the file."""
+    from uav_fleet_planner.core.campaign import CampaignSettings, Method, run_campaign
+    from .conftest import make
+
+    uav = {"id": "uav_1", "start": {"x": 500, "y": 500}, "speed_mps": 10, "endurance_s": 400, "t0_s": 20}
+    pair = make(uavs=[uav], sensor_0={"x": 890, "buffer_fill": 0.5, "data_rate_Bps": 1},
+                sensor_1={"buffer_fill": 0.99, "data_rate_Bps": 100})
+    first = run_campaign(pair, CampaignSettings(horizon_s=300.0, generations=2, population=4), Method.LOOKAHEAD)
+    (stop,) = first.sorties[0].plan.uavs[0].stops
+    assert list(stop.sensor_ids) == [2, 1]
+    assert [r.index for r in first.sorties[0].reads] == [1, 0]

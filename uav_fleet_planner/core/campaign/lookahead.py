@@ -68,15 +68,7 @@ def lost_by(model: SensorModel, level: np.ndarray, death: np.ndarray, t_from: np
 def lookahead_prizes(scenario: Scenario, model: SensorModel, state: NetworkState, settings: CampaignSettings,
                      dock_xy: tuple[float, float]) -> np.ndarray:
     """(n,) prize of reading each sensor in the sortie launched at ``state.time_s`` (see module)."""
-    t = state.time_s
-    uav = max(scenario.uavs, key=lambda u: u.budget_s)
-    period = uav.budget_s + settings.recharge_s
-    earliest, offset = read_offset(scenario, settings, dock_xy)
-    death = model.death_time(state)
-    now = t + offset
-    reach = state.alive & (death > t + earliest)
-    produced = state.level + model.rate * np.maximum(np.minimum(now, death) - t, 0.0)
-    before = np.maximum(produced - model.capacity, 0.0)  # lost before a read now, either way
+    t, period, offset, death, now, reach, before = _deferral(scenario, model, state, settings, dock_xy)
     prize = np.zeros(model.n)
     previous = np.zeros(model.n)
     for j in range(1, settings.lookahead_sorties + 1):
@@ -90,3 +82,28 @@ def lookahead_prizes(scenario: Scenario, model: SensorModel, state: NetworkState
     stale = ~state.stale & (next_read - state.fresh_s > model.max_age) & (next_read - now <= model.max_age)
     prize += np.where(stale, model.capacity, 0.0)
     return np.where(reach, prize, 0.0)
+
+
+def loss_either_way(scenario: Scenario, model: SensorModel, state: NetworkState, settings: CampaignSettings,
+                    dock_xy: tuple[float, float]) -> np.ndarray:
+    """(n,) bytes each sensor loses by the next sortie's expected read whether this sortie reads it
+    (at its expected read) or not; the prize plus this is what skipping it loses by then."""
+    t, period, offset, death, now, reach, before = _deferral(scenario, model, state, settings, dock_xy)
+    horizon = t + period + offset
+    defer = lost_by(model, state.level, death, np.full(model.n, t), horizon)
+    read_now = lost_by(model, np.zeros(model.n), death, now, horizon) + before
+    return np.where(reach, np.minimum(defer, read_now), 0.0)
+
+
+def _deferral(scenario: Scenario, model: SensorModel, state: NetworkState, settings: CampaignSettings,
+              dock_xy: tuple[float, float]) -> tuple:
+    """The launch, the sortie period, the expected read's offset, the deaths, the expected read,
+    which sensors a UAV can reach alive, and the bytes lost before a read now."""
+    t = state.time_s
+    uav = max(scenario.uavs, key=lambda u: u.budget_s)
+    earliest, offset = read_offset(scenario, settings, dock_xy)
+    death = model.death_time(state)
+    now = t + offset
+    produced = state.level + model.rate * np.maximum(np.minimum(now, death) - t, 0.0)
+    return (t, uav.budget_s + settings.recharge_s, offset, death, now, state.alive & (death > t + earliest),
+            np.maximum(produced - model.capacity, 0.0))

@@ -27,7 +27,7 @@ from ..problem import Problem, Routes
 from ..scenario import Scenario
 from ..search import SearchSettings, solve
 from .baselines import most_overdue_first, myopic_prizes, overdue
-from .lookahead import lookahead_prizes, read_offset
+from .lookahead import lookahead_prizes, loss_either_way, read_offset
 from .order import order_for_overflow, overflow_onset
 from .network import NetworkState, SensorModel
 from .settings import CampaignSettings, Method
@@ -192,9 +192,11 @@ def plan_sortie(method: Method, inputs: SortieInputs, index: int, plan_id: int |
         result = solve(problem, search, groups=groups)
         routes, history = result.routes, result.history
         if method is Method.LOOKAHEAD:
-            routes = order_for_overflow(problem, routes, *_overflow_inputs(inputs), prizes=problem.prize,
+            inputs = replace(inputs, cps=fullest_first(inputs))
+            routes = order_for_overflow(problem, routes, *_overflow_inputs(inputs), prizes=_skip_loss(inputs),
                                         spare=_oldest_first(inputs))
     timed, kept, reads = timed_reads(inputs, routes)
+    cps = inputs.cps
     cut = {i for r, k in zip(routes, kept) for v in set(r) - set(k) for i in cps[v].sensor_ids}
     problem = build_problem(sortie, timed)
     plan = make_plan(sortie, PlannerSettings(search), index if plan_id is None else plan_id, timed, problem, kept,
@@ -205,6 +207,24 @@ def plan_sortie(method: Method, inputs: SortieInputs, index: int, plan_id: int |
         abandoned.update({i: CAN_WAIT for c in cps if c.priority == 0 for i in c.sensor_ids
                           if i in abandoned and i not in cut and sortie.sensor(i).alive})
     return replace(plan, abandoned=abandoned), reads
+
+
+def fullest_first(inputs: SortieInputs) -> list[CollectionPoint]:
+    """The CPs with their sensors in the order a hover reads them best: the buffer that starts to
+    overflow soonest first (the look-ahead's reading order within a stop)."""
+    index = {s.id: k for k, s in enumerate(inputs.sortie.sensors)}
+    onset = overflow_onset(inputs.state.level, inputs.model.rate, inputs.model.capacity)
+    return [replace(c, sensor_ids=tuple(sorted(c.sensor_ids, key=lambda i: (onset[index[i]], i)))) for c in inputs.cps]
+
+
+def _skip_loss(inputs: SortieInputs) -> np.ndarray:
+    """(CPs,) what leaving each CP out of this sortie loses by the next sortie's read, as the
+    reading order counts a stop's loss: its prize plus what its sensors lose either way."""
+    sortie = inputs.sortie
+    either = loss_either_way(sortie, inputs.model, inputs.state, inputs.settings, (sortie.dock_x, sortie.dock_y))
+    index = {s.id: k for k, s in enumerate(sortie.sensors)}
+    return np.array([c.priority + sum(either[index[i]] for i in c.sensor_ids) if c.priority > 0 else 0.0
+                     for c in inputs.cps])
 
 
 def _oldest_first(inputs: SortieInputs) -> list[int]:
