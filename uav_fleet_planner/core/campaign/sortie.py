@@ -37,6 +37,11 @@ from .settings import CampaignSettings, Method
 CAN_WAIT = "can wait: its buffer holds out until a later sortie"
 
 
+#: Bytes per unit of the look-ahead's prizes as the search sees them (MB: in bytes, the search's
+#: route-pool linear programme is badly scaled and slow).
+PRIZE_BYTES = 1e6
+
+
 #: Why a stop left its route: the hovers re-predicted at the reads made it too long.
 HOVER_SHORT = "battery short: the buffers would have grown past what the route can upload"
 
@@ -161,10 +166,10 @@ def timed_reads(inputs: SortieInputs, routes: Routes) -> tuple[list[CollectionPo
 
 def method_prizes(method: Method, scenario: Scenario, sortie: Scenario, model: SensorModel, state: NetworkState,
                   settings: CampaignSettings) -> np.ndarray:
-    """(n,) per sensor: the method's prize (look-ahead, myopic) or urgency (most-overdue-first);
-    the PyVRP model prices its own clients (zeros here)."""
+    """(n,) per sensor: the method's prize (look-ahead: in units of :data:`PRIZE_BYTES`, myopic) or
+    urgency (most-overdue-first); the PyVRP model prices its own clients (zeros here)."""
     if method is Method.LOOKAHEAD:
-        return lookahead_prizes(scenario, model, state, settings, (scenario.dock_x, scenario.dock_y))
+        return lookahead_prizes(scenario, model, state, settings, (scenario.dock_x, scenario.dock_y)) / PRIZE_BYTES
     if method is Method.MYOPIC:
         return myopic_prizes(sortie)
     if method is Method.PYVRP:
@@ -223,7 +228,7 @@ def _skip_loss(inputs: SortieInputs) -> np.ndarray:
     sortie = inputs.sortie
     either = loss_either_way(sortie, inputs.model, inputs.state, inputs.settings, (sortie.dock_x, sortie.dock_y))
     index = {s.id: k for k, s in enumerate(sortie.sensors)}
-    return np.array([c.priority + sum(either[index[i]] for i in c.sensor_ids) if c.priority > 0 else 0.0
+    return np.array([c.priority * PRIZE_BYTES + sum(either[index[i]] for i in c.sensor_ids) if c.priority > 0 else 0.0
                      for c in inputs.cps])
 
 
