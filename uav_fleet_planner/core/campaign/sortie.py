@@ -197,11 +197,9 @@ def plan_sortie(method: Method, inputs: SortieInputs, index: int, plan_id: int |
         result = solve(problem, search, groups=groups)
         routes, history = result.routes, result.history
         if method is Method.LOOKAHEAD:
-            inputs = replace(inputs, cps=fullest_first(inputs))
             routes = order_for_overflow(problem, routes, *_overflow_inputs(inputs), prizes=_skip_loss(inputs),
                                         spare=_oldest_first(inputs))
     timed, kept, reads = timed_reads(inputs, routes)
-    cps = inputs.cps
     cut = {i for r, k in zip(routes, kept) for v in set(r) - set(k) for i in cps[v].sensor_ids}
     problem = build_problem(sortie, timed)
     plan = make_plan(sortie, PlannerSettings(search), index if plan_id is None else plan_id, timed, problem, kept,
@@ -212,14 +210,6 @@ def plan_sortie(method: Method, inputs: SortieInputs, index: int, plan_id: int |
         abandoned.update({i: CAN_WAIT for c in cps if c.priority == 0 for i in c.sensor_ids
                           if i in abandoned and i not in cut and sortie.sensor(i).alive})
     return replace(plan, abandoned=abandoned), reads
-
-
-def fullest_first(inputs: SortieInputs) -> list[CollectionPoint]:
-    """The CPs with their sensors in the order a hover reads them best: the buffer that starts to
-    overflow soonest first (the look-ahead's reading order within a stop)."""
-    index = {s.id: k for k, s in enumerate(inputs.sortie.sensors)}
-    onset = overflow_onset(inputs.state.level, inputs.model.rate, inputs.model.capacity)
-    return [replace(c, sensor_ids=tuple(sorted(c.sensor_ids, key=lambda i: (onset[index[i]], i)))) for c in inputs.cps]
 
 
 def _skip_loss(inputs: SortieInputs) -> np.ndarray:
