@@ -68,3 +68,18 @@ def test_a_stop_worth_more_than_it_costs_is_taken_in():
                 end_xy=(0, 0), speed=[10.0], budget=[100.0], fixed_time=[0.0])
     node_of, onset, rates = np.array([0, 1, 2]), np.full(3, np.inf), np.zeros(3)
     assert order_for_overflow(p, [[0]], node_of, onset, rates, prizes=p.prize) == [[1, 0]]
+
+
+
+def test_a_stop_that_saves_bytes_is_kept_though_its_buffer_overflows_again_before_the_next_sortie():
+    """Sensor 2 overflows 10 s after the launch and, read now, again before the next sortie; the
+    read still saves most of what waiting would lose, so the look-ahead's first sortie reads it
+    (the reading order weighs a stop by all that leaving it out loses, not by its prize alone)."""
+    from uav_fleet_planner.core.campaign import CampaignSettings, Method, run_campaign
+    from .conftest import make
+
+    uav = {"id": "uav_1", "start": {"x": 500, "y": 500}, "speed_mps": 10, "endurance_s": 400, "t0_s": 20}
+    pair = make(uavs=[uav], sensor_0={"x": 890, "buffer_fill": 0.5, "data_rate_Bps": 1},
+                sensor_1={"buffer_fill": 0.99, "data_rate_Bps": 100})
+    first = run_campaign(pair, CampaignSettings(horizon_s=300.0, generations=2, population=4), Method.LOOKAHEAD)
+    assert 1 in {r.index for r in first.sorties[0].reads}

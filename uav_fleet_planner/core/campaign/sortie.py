@@ -27,7 +27,7 @@ from ..problem import Problem, Routes
 from ..scenario import Scenario
 from ..search import SearchSettings, solve
 from .baselines import most_overdue_first, myopic_prizes, overdue
-from .lookahead import lookahead_prizes, read_offset
+from .lookahead import lookahead_prizes, loss_either_way, read_offset
 from .order import order_for_overflow, overflow_onset
 from .network import NetworkState, SensorModel
 from .settings import CampaignSettings, Method
@@ -35,6 +35,11 @@ from .settings import CampaignSettings, Method
 
 #: Why the look-ahead leaves a sensor for a later sortie.
 CAN_WAIT = "can wait: its buffer holds out until a later sortie"
+
+
+#: Bytes per unit of the look-ahead's prizes as the search sees them (MB: in bytes, the search's
+#: route-pool linear programme is badly scaled and slow).
+PRIZE_BYTES = 1e6
 
 
 #: Why a stop left its route: the hovers re-predicted at the reads made it too long.
@@ -161,10 +166,10 @@ def timed_reads(inputs: SortieInputs, routes: Routes) -> tuple[list[CollectionPo
 
 def method_prizes(method: Method, scenario: Scenario, sortie: Scenario, model: SensorModel, state: NetworkState,
                   settings: CampaignSettings) -> np.ndarray:
-    """(n,) per sensor: the method's prize (look-ahead, myopic) or urgency (most-overdue-first);
-    the PyVRP model prices its own clients (zeros here)."""
+    """(n,) per sensor: the method's prize (look-ahead: in units of :data:`PRIZE_BYTES`, myopic) or
+    urgency (most-overdue-first); the PyVRP model prices its own clients (zeros here)."""
     if method is Method.LOOKAHEAD:
-        return lookahead_prizes(scenario, model, state, settings, (scenario.dock_x, scenario.dock_y))
+        return lookahead_prizes(scenario, model, state, settings, (scenario.dock_x, scenario.dock_y)) / PRIZE_BYTES
     if method is Method.MYOPIC:
         return myopic_prizes(sortie)
     if method is Method.PYVRP:
@@ -192,7 +197,7 @@ def plan_sortie(method: Method, inputs: SortieInputs, index: int, plan_id: int |
         result = solve(problem, search, groups=groups)
         routes, history = result.routes, result.history
         if method is Method.LOOKAHEAD:
-            routes = order_for_overflow(problem, routes, *_overflow_inputs(inputs), prizes=problem.prize,
+            routes = order_for_overflow(problem, routes, *_overflow_inputs(inputs), prizes=_skip_loss(inputs),
                                         spare=_oldest_first(inputs))
     timed, kept, reads = timed_reads(inputs, routes)
     cut = {i for r, k in zip(routes, kept) for v in set(r) - set(k) for i in cps[v].sensor_ids}
@@ -205,6 +210,16 @@ def plan_sortie(method: Method, inputs: SortieInputs, index: int, plan_id: int |
         abandoned.update({i: CAN_WAIT for c in cps if c.priority == 0 for i in c.sensor_ids
                           if i in abandoned and i not in cut and sortie.sensor(i).alive})
     return replace(plan, abandoned=abandoned), reads
+
+
+def _skip_loss(inputs: SortieInputs) -> np.ndarray:
+    """(CPs,) what leaving each CP out of this sortie loses by the next sortie's read, as the
+    reading order counts a stop's loss: its prize plus what its sensors lose either way."""
+    sortie = inputs.sortie
+    either = loss_either_way(sortie, inputs.model, inputs.state, inputs.settings, (sortie.dock_x, sortie.dock_y))
+    index = {s.id: k for k, s in enumerate(sortie.sensors)}
+    return np.array([c.priority * PRIZE_BYTES + sum(either[index[i]] for i in c.sensor_ids) if c.priority > 0 else 0.0
+                     for c in inputs.cps])
 
 
 def _oldest_first(inputs: SortieInputs) -> list[int]:
