@@ -7,6 +7,7 @@ import base64
 import json
 import os
 import socket
+import time
 
 import aiohttp
 import pytest
@@ -113,6 +114,9 @@ def test_a_stuck_page_loses_frames_but_neither_blocks_the_publisher_nor_the_othe
     try:
         assert asyncio.run(_last_frame(server, 200, stuck)) == 199, "the live page did not get the latest frame"
         assert server.dropped_frames > 0, "the stuck page's frames should have been dropped and counted"
+        left = time.monotonic() + 10.0  # the server notes the live page's close on its own thread
+        while server.clients != 1 and time.monotonic() < left:
+            time.sleep(0.01)
         assert server.clients == 1, "the stuck page stays connected (the live one has left)"
     finally:
         stuck.close()
