@@ -48,7 +48,8 @@ def test_two_fleets_included_under_two_pushed_namespaces_fly_without_crosstalk(r
         assert a["dropped_uavs"] == ["uav_2"] and not b["dropped_uavs"], (a["dropped_uavs"], b["dropped_uavs"])
         for p in (a, b):
             assert p["pending"] == 0 and p["assigned"] == 0 and p["collected"] > 0
-        assert "plan_id: 0" in ros2.run("ros2 topic echo --once /fleetB/fleet/plan").stdout  # B never re-planned
+        plan_b = ros2.message("ros2 topic echo --once /fleetB/fleet/plan", lambda o: "plan_id:" in o)
+        assert plan_b["plan_id"] == 0, plan_b["plan_id"]  # B never re-planned
         assert launched.interrupt() == 0, launched.text()[-3000:]
         assert "Traceback" not in launched.text()
     finally:

@@ -44,7 +44,8 @@ def test_killed_planner_then_coordinator_respawn_and_the_mission_finishes(ros2) 
         assert fleet.pid_of(r"coordinator-\d+", count=2) != coordinator
         fleet.wait_for(r"\[coordinator\]: resumed: plan")
         assert ros2.message(ros2.documented(ECHO))["finished"] is False, "killed mid-mission"
-        ros2.run(ros2.documented(SPEED_UP))
+        # the new ros2 process may not see /sim_clock at once ("Node not found" under load): again until set
+        ros2.until(ros2.documented(SPEED_UP), lambda o: "Set parameter successful" in o)
         finished(ros2)
         assert fleet.interrupt() == 0, fleet.text()[-3000:]
     finally:
