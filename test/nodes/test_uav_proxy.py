@@ -340,9 +340,12 @@ def test_mavlink_backend_gives_the_vehicle_the_scenarios_fence(ros_graph, tmp_pa
         f"udpout:127.0.0.1:{port}", home_lat=sc.origin_lat, home_lon=sc.origin_lon, home_alt=sc.origin_alt)).start()
     try:
         h.route_pub.publish(route_msg(1))
-        assert ros_graph.spin_until(lambda: h.status and h.status[-1].plan_id == 1 or
-                                    h.state in (UavStatus.FAILED, UavStatus.LOST), 30.0), f"state {h.state}"
-        assert h.status[-1].plan_id == 1, h.status[-1].detail
+        # the fence goes up before the route (a status may name plan 1 while both are uploading):
+        # wait for the vehicle to take off on it
+        assert ros_graph.spin_until(lambda: h.state in (UavStatus.TAKING_OFF, UavStatus.EN_ROUTE, UavStatus.FAILED,
+                                                        UavStatus.LOST), 30.0), f"state {h.state}"
+        assert h.state in (UavStatus.TAKING_OFF, UavStatus.EN_ROUTE) and h.status[-1].plan_id == 1, \
+            h.status[-1].detail
         want = build_fence(sc.airspace, (sc.origin_lat, sc.origin_lon, sc.origin_alt))
         assert [(m.command, m.x, m.y) for m in emu.fence] == [
             (w.command, int(round(w.lat * 1e7)), int(round(w.lon * 1e7))) for w in want]

@@ -135,7 +135,7 @@ def test_the_installed_web_view_beyond_loopback_logs_its_token_once_and_acts_onl
             raise AssertionError(f"no URL with a token logged (exit code {proc.wait()})")
         port, token = found.groups()
         answers, events = _run(ros_graph, f"http://127.0.0.1:{port}/", [
-            {"action": "confirm_swap", "uav": "uav_1", "token": "x" + token[1:]},
+            {"action": "confirm_swap", "uav": "uav_1", "token": ("y" if token[0] == "x" else "x") + token[1:]},
             {"action": "confirm_swap", "uav": "uav_1", "token": token}])
         assert answers[0][0] == 403 and answers[0][1]["message"].startswith("wrong token"), answers
         assert answers[1] == (200, {"ok": False, "message": SIMULATED}), answers
