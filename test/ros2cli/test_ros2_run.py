@@ -24,8 +24,9 @@ def test_a_fleet_started_node_by_node_with_ros2_run(ros2) -> None:
         clock = ros2.message(ros2.documented("ros2 topic echo --once /clock"))
         assert clock["clock"]["sec"] >= 0 and set(clock["clock"]) == {"sec", "nanosec"}, clock
         started["uav_proxy"].wait_for(r"taking off: plan 0", timeout=240)
-        nodes = set(ros2.until("ros2 node list", lambda o: "/uav_1/uav_proxy" in o).split())
-        assert {"/sim_clock", "/planner", "/coordinator", "/uav_1/uav_proxy"} <= nodes, nodes
+        wanted = {"/sim_clock", "/planner", "/coordinator", "/uav_1/uav_proxy"}  # discovered one by one
+        nodes = set(ros2.until("ros2 node list", lambda o: wanted <= set(o.split())).split())
+        assert wanted <= nodes, nodes
         plan = ros2.message("ros2 topic echo --once /fleet/plan")
         assert [r["uav_id"] for r in plan["routes"]] == ["uav_1", "uav_2", "uav_3"]
         for name, proc in started.items():

@@ -72,10 +72,11 @@ def test_node_list_and_info(ros2, fleet) -> None:
 
 
 def test_topic_list_info_and_echo_of_latched_topics(ros2, fleet) -> None:
-    topics = set(ros2.until(ros2.documented("ros2 topic list"), lambda o: "/uav_2/status" in o.split()).split())
-    assert {"/clock", "/fleet/plan", "/fleet/progress", "/fleet/network", "/uav_1/route", "/uav_2/status",
-            "/diagnostics"} <= topics, topics
-    info = ros2.run(ros2.documented("ros2 topic info /fleet/plan --verbose")).stdout
+    wanted = {"/clock", "/fleet/plan", "/fleet/progress", "/fleet/network", "/uav_1/route", "/uav_2/status",
+              "/diagnostics"}  # discovered one by one
+    topics = set(ros2.until(ros2.documented("ros2 topic list"), lambda o: wanted <= set(o.split())).split())
+    assert wanted <= topics, topics
+    info = ros2.until(ros2.documented("ros2 topic info /fleet/plan --verbose"), lambda o: "Node name: planner" in o)
     assert "Type: uav_fleet_msgs/msg/FleetPlan" in info and "Node name: planner" in info, info
     assert "Durability: TRANSIENT_LOCAL" in info.split("Publisher count")[1], info
     plan = ros2.message(ros2.documented("ros2 topic echo --once /fleet/plan"))

@@ -55,8 +55,9 @@ def test_sitl_launch_connects_uploads_and_takes_off_then_ctrl_c(ros2) -> None:
                           + f" sitl_config:={path} no_web:=true", ros2.cwd / "sitl_launch.log")
     try:
         launched.wait_for(r"uav_proxy\]: taking off: plan 0", timeout=240)
-        nodes = set(ros2.until("ros2 node list", lambda o: "/uav_1/uav_proxy" in o).split())
-        assert {"/planner", "/coordinator", "/uav_1/uav_proxy"} <= nodes and "/sim_clock" not in nodes, nodes
+        wanted = {"/planner", "/coordinator", "/uav_1/uav_proxy"}  # discovered one by one
+        nodes = set(ros2.until("ros2 node list", lambda o: wanted <= set(o.split())).split())
+        assert wanted <= nodes and "/sim_clock" not in nodes, nodes
         status = ros2.message("ros2 topic echo --once /uav_1/status")
         assert status["uav_id"] == "uav_1" and status["plan_id"] == 0, status
         assert launched.interrupt() == 0, launched.text()[-3000:]
