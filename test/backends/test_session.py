@@ -260,8 +260,62 @@ def test_link_lost_stops_publishing_and_says_so_once(caplog) -> None:
     backend.faults = Faults(link_lost_at_s=8.0)
     s = flying(session(backend))
     assert s.tick(5.0, 0.1, True).publish
-    assert not any(s.tick(t, 0.1 + t / 100, True).publish for t in (9.0, 10.0, 11.0))
+    ticks = [s.tick(t, 0.1 + t / 100, True) for t in (9.0, 10.0, 11.0)]
+    assert not any(t.publish for t in ticks)
     assert caplog.text.count("uav_1: link lost at t=9.0 s, publishing stopped") == 1
+    assert (ticks[-1].health.link_level, ticks[-1].health.link_message) == ("error", "link lost")
+
+
+def test_a_status_names_the_plan_the_vehicle_has_not_the_route_being_uploaded(tmp_path) -> None:
+    """No vehicle answers: the route is loaded on the MAVLink backend but never verified on
+    board, so the statuses name no plan (0), the session's loaded route notwithstanding. The plan
+    a vehicle was seen flying is the one named until its backend says otherwise, after a restart
+    too."""
+    from uav_fleet_planner.backends.mavlink import MavlinkBackend
+
+    backend = MavlinkBackend("uav_1", f"udpin:127.0.0.1:{_free_udp_port()}", connect_timeout_s=0.5)
+    try:
+        s = flying(session(backend))
+        tick = s.tick(1.0, 0.1, True)
+        assert s.route.plan_id == 1 and tick.status.plan_id is None and tick.plan_id == 0
+    finally:
+        backend.close()
+    store = MissionStore(tmp_path / "proxy.sqlite")
+    a = flying(session())
+    assert a.tick(1.0, 0.1, True).plan_id == 1  # the sim flies it as soon as it is loaded
+    a.save(store, 1000.0)
+    backend = MavlinkBackend("uav_1", f"udpin:127.0.0.1:{_free_udp_port()}", connect_timeout_s=0.5)
+    try:
+        b = session(backend)
+        b.restore(store, 10.0, 50.0, epoch=1000.5)
+        tick = b.tick(11.0, 50.1, True)
+        assert tick.status.plan_id is None and tick.plan_id == 1  # not re-attached yet: the plan it had
+    finally:
+        backend.close()
+
+
+# (fault, when the tick comes: t, wall; the node's level and the start of its message; the link's)
+HEALTH = [
+    (None, 5.0, 0.1, "ok", "TAKING_OFF, plan 1, battery", "ok", "link up"),
+    ("fail_at_s", 12.0, 0.2, "error", "FAILED (", "ok", "link up"),
+    (None, 40.0, 10.0, "warn", "TAKING_OFF, plan 1, battery", "ok", "link up"),  # a stall: held where it was
+]
+
+
+@pytest.mark.parametrize("fault, t, wall, level, message, link_level, link_message", HEALTH)
+def test_each_tick_words_the_nodes_and_the_links_health(fault, t, wall, level, message, link_level,
+                                                        link_message) -> None:
+    from uav_fleet_planner.backends.sim import Faults
+
+    backend = sim()
+    if fault:
+        backend.faults = Faults(**{fault: 10.0})
+    s = flying(session(backend))
+    s.tick(4.0, 0.05, True)
+    health = s.tick(t, wall, True).health
+    assert (health.level, health.link_level, health.link_message) == (level, link_level, link_message)
+    assert health.message.startswith(message), health.message
+    assert health.message.endswith(", holding after a stall") is (level == "warn")
 
 
 def test_stall_settings_are_checked() -> None:

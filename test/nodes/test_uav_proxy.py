@@ -340,12 +340,14 @@ def test_mavlink_backend_gives_the_vehicle_the_scenarios_fence(ros_graph, tmp_pa
         f"udpout:127.0.0.1:{port}", home_lat=sc.origin_lat, home_lon=sc.origin_lon, home_alt=sc.origin_alt)).start()
     try:
         h.route_pub.publish(route_msg(1))
-        # the fence goes up before the route (a status may name plan 1 while both are uploading):
-        # wait for the vehicle to take off on it
+        # the fence goes up before the route, and a status names plan 1 only once the route is
+        # verified on board: wait for the vehicle to take off on it
         assert ros_graph.spin_until(lambda: h.state in (UavStatus.TAKING_OFF, UavStatus.EN_ROUTE, UavStatus.FAILED,
                                                         UavStatus.LOST), 30.0), f"state {h.state}"
         assert h.state in (UavStatus.TAKING_OFF, UavStatus.EN_ROUTE) and h.status[-1].plan_id == 1, \
             h.status[-1].detail
+        named = [m.plan_id for m in h.status]  # none (0) until the upload is verified, then plan 1 for good
+        assert set(named) <= {0, 1} and named == sorted(named), named
         want = build_fence(sc.airspace, (sc.origin_lat, sc.origin_lon, sc.origin_alt))
         assert [(m.command, m.x, m.y) for m in emu.fence] == [
             (w.command, int(round(w.lat * 1e7)), int(round(w.lon * 1e7))) for w in want]

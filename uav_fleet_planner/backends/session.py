@@ -22,6 +22,11 @@ wall clock (s).
   longer than a stall.
 - Uploads: each hello/upload outcome is handed over once, with the collection point of the
   latest route that visits its sensor.
+- The plan a status names (:attr:`Tick.plan_id`) is the vehicle's: a route is the vehicle's once
+  its backend reports flying it (an autopilot: once its upload is verified, or the vehicle found
+  flying it after a restart), not when the session loads it; until then the status names the plan
+  the vehicle last had (0: none). That plan survives a restart of the proxy.
+- Health: each tick words the node's and the vehicle link's diagnostics (:class:`Health`).
 """
 
 from __future__ import annotations
@@ -51,12 +56,25 @@ class Log(Protocol):
 
 
 @dataclass(frozen=True)
+class Health:
+    """The proxy's diagnostics: its own and the vehicle link's, each a level (``ok``, ``warn`` or
+    ``error``, as :class:`..core.mission.monitor.Health`) and a one-line message."""
+
+    level: str
+    message: str
+    link_level: str
+    link_message: str
+
+
+@dataclass(frozen=True)
 class Tick:
     """What one timer tick gives the node to publish."""
 
     status: VehicleStatus
+    plan_id: int  # the plan the status names: the vehicle's (see VehicleSession.vehicle_plan_id)
     holding: bool  # the vehicle holds after a stall or restart
     publish: bool  # False once the backend's link is lost: the node publishes nothing more
+    health: Health
 
 
 class VehicleSession:
@@ -79,11 +97,8 @@ class VehicleSession:
         self._route_heard: float | None = None  # wall time of the latest route message for this UAV
         self._stall_began = 0.0  # wall time of the last tick before the stall being held out
         self._last_tick: float | None = None
-
-    @property
-    def plan_id(self) -> int:
-        """The plan of the loaded route (0: none)."""
-        return self.route.plan_id if self.route is not None else 0
+        #: the plan of the route the vehicle has, as its backend last reported (0: none yet)
+        self.vehicle_plan_id = 0
 
     # -- routes ------------------------------------------------------------------------------
     def offer(self, route: FlightRoute, now: float, wall: float, clock_started: bool) -> bool:
@@ -166,7 +181,20 @@ class VehicleSession:
         if not publish and not self._silent:
             self.log.warning(f"{self.uav_id}: link lost at t={now:.1f} s, publishing stopped")
         self._silent = not publish
-        return Tick(status, holding, publish)
+        if status.plan_id is not None:  # None: no route of ours on the vehicle as far as its backend knows
+            self.vehicle_plan_id = status.plan_id
+        return Tick(status, self.vehicle_plan_id, holding, publish, self._health(status, holding, publish))
+
+    def _health(self, status: VehicleStatus, holding: bool, link_ok: bool) -> Health:
+        """FAILED or LOST is an error, a hold a warning; the link is lost when the backend's is, or
+        when the vehicle is LOST (its MAVLink link, the node still up)."""
+        state = status.state.name + (f" ({status.detail})" if status.detail else "")
+        plan = self.route.plan_id if self.route is not None else "-"
+        level = "error" if status.state in (VehicleState.FAILED, VehicleState.LOST) else "warn" if holding else "ok"
+        lost = ("link lost" if not link_ok else f"link lost ({status.detail})"
+                if status.state == VehicleState.LOST else "")
+        return Health(level, f"{state}, plan {plan}, battery {status.battery_s:.0f} s"
+                      + (", holding after a stall" if holding else ""), "error" if lost else "ok", lost or "link up")
 
     def _note_stall(self, now: float, wall: float) -> None:
         """Start a hold when the node has not run for ``stall_s`` (a tick or a route loaded)."""
@@ -210,6 +238,7 @@ class VehicleSession:
             store.put("proxy", {
                 "route": None if self.route is None else route_to_data(self.route), "started": self.started,
                 "cp_of": {str(k): v for k, v in self.cp_of.items()}, "saved_at": saved_at,
+                "vehicle_plan_id": self.vehicle_plan_id,
                 **self.outcomes.to_data()})
             snapshot = self.backend.snapshot()
             if snapshot is not None:
@@ -224,6 +253,7 @@ class VehicleSession:
         self.route = None if saved["route"] is None else route_from_data(saved["route"])
         self.started = saved["started"]
         self.cp_of = {int(k): v for k, v in saved["cp_of"].items()}
+        self.vehicle_plan_id = int(saved.get("vehicle_plan_id", 0))
         self.outcomes.restore(saved)
         if self.backend.reattach(store.get("vehicle"), self.route, self.started, self.outcomes.read(), now):
             self._hold_since = self._stall_began = wall  # it stood still while the proxy was down

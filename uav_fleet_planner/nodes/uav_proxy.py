@@ -19,8 +19,11 @@ which ends its turnaround (a MAVLink vehicle; :mod:`..backends.mavlink`). ``/dia
 and the UAV link. With ``key_file`` set, statuses, hellos and upload reports carry an
 authentication tag (:mod:`.auth`).
 
-Beyond translating and scheduling the node keeps only what needs ROS: reading its parameters (from
-which :func:`~..backends.factory.make_backend` builds the backend) and reporting its health.
+A status names the plan the vehicle has, not the route the session just loaded (an autopilot's
+is its once the upload is verified), and the diagnostics are worded by the session
+(:class:`~..backends.session.Health`). Beyond translating and scheduling the node keeps only what
+needs ROS: reading its parameters (from which :func:`~..backends.factory.make_backend` builds the
+backend; the default scenario generated from its seed when its file is not installed).
 """
 
 from __future__ import annotations
@@ -47,11 +50,11 @@ from ..backends.session import VehicleSession
 from ..core.default_scenario import DEFAULT_SCENARIO_PATH, DEFAULT_SEED, default_scenario, load_default_scenario
 from ..core.errors import ConfigError
 from ..core.scenario import Scenario, ScenarioError, load_scenario
-from ..core.vehicle import VehicleState, VehicleStatus
+from ..core.vehicle import VehicleStatus
 from ..mission_store import StoreError
 from . import interfaces as itf
 from .auth import PARAMETERS as AUTH_PARAMETERS, MessageAuth
-from .diagnostics import ERROR, OK, WARN, Diagnostics
+from .diagnostics import LEVELS, Diagnostics
 from .interfaces import (
     LATCHED, STREAM, battery_msg, flight_route, pose, proxy_topic, stamp_of, status_msg, upload_msgs)
 from .parameters import Param, declare
@@ -205,30 +208,19 @@ class UavProxyNode(Node):
         """Tick the session at the node clock and publish status, pose, battery and uploads."""
         now = self.now_s()
         tick = self.session.tick(now, time.monotonic(), self._clock_started())
-        status = tick.status
+        status, health = tick.status, tick.health
         self.session.save(self.store, time.time())
-        self._report_health(status, tick.holding)
+        self.diagnostics.set(LEVELS[health.level], health.message, battery_s=round(status.battery_s, 1))
+        self.diagnostics.set(LEVELS[health.link_level], health.link_message, link=self.uav_id)
         if not tick.publish:
             return
         stamp = stamp_of(now)
-        # the plan the vehicle flies: a route still being uploaded is not yet the vehicle's
-        plan_id = status.plan_id if status.plan_id is not None else self.session.plan_id
-        msg = self.auth.sign(status_msg(status, plan_id, stamp))
+        msg = self.auth.sign(status_msg(status, tick.plan_id, stamp))
         self.status_pub.publish(msg)
         self.pose_pub.publish(PoseStamped(header=msg.header, pose=pose(status.x, status.y, status.z)))
         self.battery_pub.publish(battery_msg(status, stamp, self._battery_frame))
         if self._publish_uploads(status, now):
             self.session.save(self.store, time.time())  # what was reported (a MAVLink vehicle: what it read)
-
-    def _report_health(self, status: VehicleStatus, holding: bool) -> None:
-        state = status.state.name + (f" ({status.detail})" if status.detail else "")
-        plan = self.session.route.plan_id if self.session.route is not None else "-"
-        level = ERROR if status.state in (VehicleState.FAILED, VehicleState.LOST) else WARN if holding else OK
-        self.diagnostics.set(level, f"{state}, plan {plan}, battery {status.battery_s:.0f} s"
-                             + (", holding after a stall" if holding else ""), battery_s=round(status.battery_s, 1))
-        lost = ("link lost" if not self.backend.link_ok else f"link lost ({status.detail})"
-                if status.state == VehicleState.LOST else "")  # LOST: the vehicle's MAVLink link, the node still up
-        self.diagnostics.set(ERROR if lost else OK, lost or "link up", link=self.uav_id)
 
     def _publish_uploads(self, status: VehicleStatus, now: float) -> int:
         """Publish the hello and upload of each outcome not reported yet; returns how many."""
