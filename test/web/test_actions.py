@@ -10,7 +10,7 @@ import aiohttp
 import pytest
 
 from uav_fleet_planner.web.actions import (
-    ACTIONS, ActionDesk, ActionRequest, Answer, TokenGate, action_text, log_line, mission_clock)
+    ACTIONS, ActionDesk, ActionRequest, Answer, CallsUnderway, TokenGate, action_text, log_line, mission_clock)
 from uav_fleet_planner.web.server import PushServer
 
 UAVS = ("uav_1", "uav_2")
@@ -72,6 +72,27 @@ def test_the_log_line_names_the_action_origin_outcome_mission_time_and_wall_cloc
     assert action_text(ActionRequest("", "", "10.0.0.8", 0.0), Answer(False, "wrong token", 403)) == \
         "action ? for ? from 10.0.0.8: refused: wrong token"
     assert mission_clock(None) == "T+?"
+
+
+def test_a_call_under_way_ends_once_answered_failed_or_overdue_whichever_comes_first() -> None:
+    """Three calls made at 10 s with a 5 s timeout: one answered, one failed, one left; past 15 s
+    the one left is overdue (504), and an answer arriving after that changes nothing."""
+    calls = CallsUnderway(5.0)
+    asked = {h: ActionRequest("confirm_swap", f"uav_{h}", "127.0.0.1", 0.0) for h in (1, 2, 3)}
+    for h, a in asked.items():
+        calls.start(h, a, print, f"uav_{h}/uav_proxy/confirm_swap", 10.0)
+    assert len(calls) == 3 and calls.overdue(15.0) == []  # at the deadline, not past it
+    call, answer = calls.answered(1, True, "")
+    assert call.asked == asked[1] and answer == Answer(True, "(no message)")
+    call, answer = calls.failed(2, "cancelled")
+    assert answer == Answer(False, "uav_2/uav_proxy/confirm_swap failed: cancelled", 502)
+    assert calls.answered(1, True, "again") is None  # answered once only
+    [(handle, call, answer)] = calls.overdue(15.01)
+    assert (handle, call.asked) == (3, asked[3])
+    assert answer == Answer(False, "no answer from uav_3/uav_proxy/confirm_swap within 5 s", 504)
+    assert calls.answered(3, True, "late") is None and calls.failed(3, "late") is None and len(calls) == 0
+    with pytest.raises(ValueError, match="action timeout must be > 0 s"):
+        CallsUnderway(0.0)
 
 
 def test_an_action_row_must_name_a_relative_service() -> None:

@@ -11,7 +11,8 @@ never slows the callbacks). The page's actions (:mod:`..web.actions`, ``POST /ac
 the UAV's service the action names, ``<uav_id>/<service>`` (e.g. ``uav_1/uav_proxy/confirm_swap``);
 beyond loopback (or with ``require_token``) each needs the token logged once at start-up; every
 action, refused or not, is logged with its mission time, wall clock and origin, and is an event
-on the page. Spun by rclpy's EventsExecutor where there is one: at 4 UAVs the
+on the page; the calls under way, their deadlines (``action_timeout_s``) and the answers' wording
+are :class:`~uav_fleet_planner.web.actions.CallsUnderway`'s. Spun by rclpy's EventsExecutor where there is one: at 4 UAVs the
 status and battery streams cost a few percent of a core less than on the SingleThreadedExecutor.
 """
 
@@ -21,14 +22,12 @@ import json
 import queue
 import sys
 import time
-from dataclasses import dataclass
 from typing import Callable
 
 from diagnostic_msgs.msg import DiagnosticArray
 from rcl_interfaces.msg import Log
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
-from rclpy.task import Future
 from sensor_msgs.msg import BatteryState
 from std_srvs.srv import Trigger
 
@@ -36,7 +35,8 @@ from uav_fleet_msgs.msg import CampaignStatus, FleetPlan, MissionProgress, Route
 
 from ..core.default_scenario import load_default_scenario
 from ..core.scenario import load_scenario
-from ..web.actions import LOOPBACK, ActionDesk, ActionRequest, Answer, TokenGate, action_text, log_line
+from ..web.actions import (
+    LOOPBACK, ActionDesk, ActionRequest, Answer, CallsUnderway, TokenGate, action_text, log_line)
 from ..web.server import PushServer
 from ..web.view import FleetView, flatten
 from . import interfaces as itf
@@ -49,17 +49,6 @@ DROP_WARN_S = 10.0
 
 def _compact(frame: dict) -> str:
     return json.dumps(frame, separators=(",", ":"))
-
-
-@dataclass(frozen=True, eq=False)
-class _Call:
-    """An action let through, waiting for its service's answer."""
-
-    asked: ActionRequest
-    reply: Callable[[Answer], None]
-    service: str
-    future: Future
-    deadline: float  # monotonic s
 
 
 class WebViewNode(Node):
@@ -91,12 +80,11 @@ class WebViewNode(Node):
         self.desk = ActionDesk([u.id for u in scenario.uavs], gate)
         self.view = FleetView(scenario, self.desk.actions.values(), token_required=gate.token is not None,
                               wall_stamps=not self.get_parameter("use_sim_time").value)
-        self.action_timeout_s = float(self.get_parameter("action_timeout_s").value)
+        self.calls = CallsUnderway(float(self.get_parameter("action_timeout_s").value))
         self._action_clients = {(u.id, a.name): self.create_client(Trigger, itf.uav_topic(u.id, a.service))
                                 for u in scenario.uavs for a in self.desk.actions.values()}
         self._asked: queue.SimpleQueue[tuple[ActionRequest, Answer | None, Callable[[Answer], None] | None]] = \
             queue.SimpleQueue()
-        self._calls: set[_Call] = set()
         self.server = PushServer(host, int(self.get_parameter("port").value),
                                  int(self.get_parameter("client_queue").value), warn=self.get_logger().warning,
                                  info=self.get_logger().info, desk=self.desk, on_action=self._on_action)
@@ -162,28 +150,24 @@ class WebViewNode(Node):
                 self._finish(asked, reply, Answer(False, f"no service {client.service_name} (is {asked.uav_id}'s "
                                                          "uav_proxy running?)", 503))
                 continue
-            call = _Call(asked, reply, client.service_name, client.call_async(Trigger.Request()),
-                         time.monotonic() + self.action_timeout_s)
-            self._calls.add(call)
-            call.future.add_done_callback(lambda _f, call=call: self._answered(call))
+            future = client.call_async(Trigger.Request())
+            self.calls.start(future, asked, reply, client.service_name, time.monotonic())
+            future.add_done_callback(self._answered)
 
-    def _answered(self, call: _Call) -> None:
-        if call not in self._calls:
-            return  # it timed out
-        self._calls.discard(call)
-        if call.future.cancelled() or call.future.exception() is not None:
-            answer = Answer(False, f"{call.service} failed: {call.future.exception() or 'cancelled'}", 502)
+    def _answered(self, future) -> None:
+        """A service's answer (or the call's failure), unless the call was given up on already."""
+        if future.cancelled() or future.exception() is not None:
+            done = self.calls.failed(future, str(future.exception() or "cancelled"))
         else:
-            result = call.future.result()
-            answer = Answer(bool(result.success), result.message or "(no message)")
-        self._finish(call.asked, call.reply, answer)
+            done = self.calls.answered(future, bool(future.result().success), future.result().message)
+        if done is not None:
+            call, answer = done
+            self._finish(call.asked, call.reply, answer)
 
     def _time_out_calls(self, now: float) -> None:
-        for call in [c for c in self._calls if now > c.deadline]:
-            self._calls.discard(call)
-            self._action_clients[(call.asked.uav_id, call.asked.action)].remove_pending_request(call.future)
-            self._finish(call.asked, call.reply,
-                         Answer(False, f"no answer from {call.service} within {self.action_timeout_s:g} s", 504))
+        for future, call, answer in self.calls.overdue(now):
+            self._action_clients[(call.asked.uav_id, call.asked.action)].remove_pending_request(future)
+            self._finish(call.asked, call.reply, answer)
 
     def _finish(self, asked: ActionRequest, reply: Callable[[Answer], None], answer: Answer) -> None:
         self._record(asked, answer)

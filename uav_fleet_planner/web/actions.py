@@ -10,6 +10,8 @@ the server before sending it from another site), no ``Origin`` of another host, 
 one is required (:class:`TokenGate`, compared in constant time; where none is, a page opened
 by a loopback name), a known action and UAV. A
 refusal is an :class:`Answer` with its HTTP status and a one-line reason; refusals are counted.
+:class:`CallsUnderway` holds each action let through until its service answers or its deadline
+passes, and words the answer either way.
 """
 
 from __future__ import annotations
@@ -18,7 +20,7 @@ import json
 import secrets
 import time
 from dataclasses import dataclass
-from typing import Any, Iterable
+from typing import Any, Callable, Hashable, Iterable
 from urllib.parse import urlsplit
 
 #: Hosts that keep the server on this machine.
@@ -150,6 +152,53 @@ class ActionDesk:
         if uav_id not in self.uav_ids:
             return Answer(False, f"unknown UAV {uav_id!r} (the scenario's: {', '.join(self.uav_ids)})", 400)
         return None
+
+
+@dataclass(frozen=True)
+class Call:
+    """An action let through, waiting for the answer of its ``service``; ``reply`` takes the answer."""
+
+    asked: ActionRequest
+    reply: Callable[[Answer], None]
+    service: str
+    deadline: float  # monotonic s
+
+
+class CallsUnderway:
+    """The service calls of the actions let through, each until its service answers or
+    ``timeout_s`` has passed since it was made, whichever comes first. A call is known by the
+    caller's ``handle`` of it (e.g. the service client's future)."""
+
+    def __init__(self, timeout_s: float) -> None:
+        if not timeout_s > 0:
+            raise ValueError(f"action timeout must be > 0 s, not {timeout_s}")
+        self.timeout_s = timeout_s
+        self._calls: dict[Hashable, Call] = {}
+
+    def __len__(self) -> int:
+        return len(self._calls)
+
+    def start(self, handle: Hashable, asked: ActionRequest, reply: Callable[[Answer], None], service: str,
+              now: float) -> None:
+        """The call of ``service`` for ``asked`` was made at ``now`` (monotonic s)."""
+        self._calls[handle] = Call(asked, reply, service, now + self.timeout_s)
+
+    def answered(self, handle: Hashable, ok: bool, message: str) -> tuple[Call, Answer] | None:
+        """The service answered the call: the call and its answer (None: given up on already)."""
+        call = self._calls.pop(handle, None)
+        return None if call is None else (call, Answer(ok, message or "(no message)"))
+
+    def failed(self, handle: Hashable, why: str) -> tuple[Call, Answer] | None:
+        """The call itself failed (or was cancelled): the call and its answer (None: given up on already)."""
+        call = self._calls.pop(handle, None)
+        return None if call is None else (call, Answer(False, f"{call.service} failed: {why}", 502))
+
+    def overdue(self, now: float) -> list[tuple[Hashable, Call, Answer]]:
+        """The calls past their deadline at ``now``, given up on: each handle, call and answer."""
+        late = [(h, c) for h, c in self._calls.items() if now > c.deadline]
+        for handle, _ in late:
+            del self._calls[handle]
+        return [(h, c, Answer(False, f"no answer from {c.service} within {self.timeout_s:g} s", 504)) for h, c in late]
 
 
 def mission_clock(t: float | None) -> str:
