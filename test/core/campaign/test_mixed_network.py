@@ -3,7 +3,8 @@
 import numpy as np
 
 from uav_fleet_planner.core.campaign.mixed_network import (FAR_SENSORS, MIXED_NETWORK_PATH, READ_CYCLES_S,
-                                                           mixed_network)
+                                                           mixed_network, write_mixed_network)
+from uav_fleet_planner.core.default_scenario import DEFAULT_SCENARIO_PATH, write_default_scenario
 from uav_fleet_planner.core.scenario import load_scenario, scenario_to_dict
 
 
@@ -12,6 +13,16 @@ def test_the_shipped_file_is_the_generator_output():
     shipped = load_scenario(MIXED_NETWORK_PATH)
     assert scenario_to_dict(shipped) == scenario_to_dict(mixed_network())
     assert mixed_network(seed=1) != shipped and mixed_network(seed=1) == mixed_network(seed=1)
+
+
+def test_both_shipped_networks_are_written_as_shipped_header_included(tmp_path):
+    """Each writer writes its shipped file to the byte, its header naming the writer and seed."""
+    for write, shipped, call in ((write_mixed_network, MIXED_NETWORK_PATH, "write_mixed_network(seed=300)"),
+                                 (write_default_scenario, DEFAULT_SCENARIO_PATH, "write_default_scenario(seed=128)")):
+        out = tmp_path / shipped.name
+        write(out)
+        assert out.read_text() == shipped.read_text()
+        assert f"{call}; do not edit by hand." in out.read_text().splitlines()[1]
 
 
 def test_it_mixes_cycles_and_buffers_and_has_a_far_cluster_a_uav_can_reach():
