@@ -6,13 +6,16 @@ Listens to ``/fleet/plan``, ``/fleet/network``, every ``/<uav_id>/status`` and
 short batteries, failed reads, reads by another UAV, the sortie rollover, when to re-plan locally,
 when the mission is finished) are the :class:`.core.mission.monitor.MissionMonitor`'s: this node
 turns messages into its events, and its actions into store commits, publications, service calls
-and log lines, and runs its check at ``check_rate_hz``. Every change is committed to the mission
+and log lines, and runs its check at ``check_rate_hz``; its other parameters are the monitor's
+:class:`~.core.mission.monitor.MonitorSettings` (defaults, ranges and meaning declared there,
+changes at run time passed on). Every change is committed to the mission
 store before anything is published: a restarted coordinator carries on. With ``key_file`` set,
 unsigned statuses and sensor data are refused and its re-plan requests are signed (:mod:`.auth`).
 
 Beyond translating and scheduling the node keeps the latest status *messages*: a re-plan
-request carries them as they came, and the local re-plan in a silent planner's place
-(:func:`.core.mission.fallback.local_replan`) starts from the fleet state they give
+request carries them as they came (of the UAVs the monitor names), and the local re-plan in a
+silent planner's place (:func:`.core.mission.fallback.local_replan`, from what the monitor's
+:class:`~.core.mission.monitor.FallbackReplan` gives) starts from the fleet state they give
 (:func:`.plan_io.fleet_state`); its plan is published as the planner's (:class:`.plan_io.PlanPublishers`).
 The monitor is restored from the store, its changes committed and its notes logged by
 :mod:`.monitor_io`; messages are built and read by :mod:`.interfaces` and :mod:`.plan_io`.
@@ -35,7 +38,6 @@ from uav_fleet_msgs.srv import Replan
 from ..core.default_scenario import load_default_scenario
 from ..core.mission import monitor as mon
 from ..core.mission.fallback import KERNELS, local_replan
-from ..core.mission.ledger import SensorState
 from ..core.plan import Plan
 from ..core.scenario import Uav, load_scenario
 from ..mission_store import StoreError
@@ -58,23 +60,9 @@ class CoordinatorNode(Node):
     STATE_PARAMETERS = STATE_PARAMETERS  # declared by open_node_store (--help lists them)
     PARAMETERS = (
         Param("scenario_file", "", "Scenario YAML; empty = the built-in default"),
-        Param("status_timeout_s", 3.0, "Wall seconds of status silence that drop a UAV", 0.1, 3600.0,
-              read_only=False),
-        Param("startup_timeout_s", 20.0, "Wall seconds after the first plan (or a restart with a plan) within "
-              "which every UAV must report, else it is dropped", 0.1, 3600.0),
-        Param("battery_margin_s", 30.0, "Battery below the rest of the route's need by more than this drops a UAV",
-              0.0, 3600.0, read_only=False),
-        Param("planner_timeout_s", 5.0, "Wall seconds without the planner's diagnostics (or a re-plan answer) "
-              "that make it silent", 0.1, 3600.0, read_only=False),
-        Param("clock_timeout_s", 2.0, "use_sim_time: wall seconds without /clock advancing that make the clock "
-              "stopped", 0.1, 3600.0, read_only=False),
         Param("check_rate_hz", 5.0, "Wall-clock rate of drop-out checks and progress", 0.1, 1000.0),
-        Param("fallback_replan", True, "Re-plan with the planning core itself (collaborative, the plan's seed) "
-              "when a re-plan is needed and the planner has been silent for planner_timeout_s", read_only=False),
-        Param("fallback_time_limit_s", 0.5, "Wall-clock budget of a fallback re-plan (s)", 0.01, 600.0,
-              read_only=False),
-        Param("replan_margin_s", 60.0, "Battery (s) held back per airborne UAV in a fallback re-plan for the "
-              "flight while it is computed and sent (as the planner's)", 0.0, 3600.0, read_only=False),
+        *(Param(f.name, f.default, f.metadata["description"], f.metadata["low"], f.metadata["high"],
+                read_only=not f.metadata["live"]) for f in fields(mon.MonitorSettings)),
     ) + AUTH_PARAMETERS
 
     # the monitor's state, as the node's
@@ -146,7 +134,7 @@ class CoordinatorNode(Node):
                 case mon.RequestReplan():
                     self.request_replan(a)
                 case mon.FallbackReplan():
-                    self.fallback_replan()
+                    self.fallback_replan(a)
                 case mon.CheckNow():
                     self.check()
 
@@ -169,7 +157,7 @@ class CoordinatorNode(Node):
 
     def on_plan(self, msg: FleetPlan, plan: Plan | None = None) -> None:
         """A plan (``plan``: its core Plan when made here) for the monitor."""
-        if msg.plan_id <= self.ledger.plan_id:
+        if not self.monitor.is_new(msg.plan_id):
             return
         try:
             abandoned = abandoned_of(msg)
@@ -183,8 +171,7 @@ class CoordinatorNode(Node):
         """A status, checked (:func:`.interfaces.checked_status`), for the monitor."""
         if self.auth.refused(itf.uav_topic(uav.id, "status"), msg):
             return
-        known = {r.sensor_id for r in self.ledger.as_rows()}
-        used, verdict = itf.checked_status(msg, uav, self.latest.get(uav.id), known)
+        used, verdict = itf.checked_status(msg, uav, self.latest.get(uav.id), self.monitor.known_sensors())
         if used is None:
             self._commit(self.monitor.refused(uav.id, verdict.refused, time.monotonic()))
             return
@@ -209,22 +196,22 @@ class CoordinatorNode(Node):
         self.report_health(now)
         self.publish_progress()
 
-    def fallback_replan(self) -> None:
+    def fallback_replan(self, a: mon.FallbackReplan) -> None:
         """Re-plan in the silent planner's place and publish the plan as the planner does."""
         self._cancel_request()
         waited = KERNELS.wait()
         if waited > 0.01:
             self.get_logger().info(f"fallback re-plan waited {waited:.2f} s for the search's kernels to load")
-        started, m = time.monotonic(), self.monitor
-        state = fleet_state(self.scenario, self.latest, set(self.dropped), self.ledger.ids(SensorState.COLLECTED),
-                            m.added, m.died, self.now_s(), float(self.get_parameter("replan_margin_s").value))
+        started = time.monotonic()
+        state = fleet_state(self.scenario, self.latest, set(a.out), a.collected, list(a.added), a.died, self.now_s(),
+                            a.margin_s)
         try:
-            plan = local_replan(self.scenario, m.plan, state, float(self.get_parameter("fallback_time_limit_s").value))
+            plan = local_replan(self.scenario, a.previous, state, a.time_limit_s)
         except ValueError as e:
-            self._commit(m.fallback_failed(str(e)))
+            self._commit(self.monitor.fallback_failed(str(e)))
             return
-        self._commit(m.fallback_made(plan, time.monotonic() - started))
-        msg = self.plan_out.publish(self.scenario, plan, self.get_clock().now().to_msg(), m.network_sensors())
+        self._commit(self.monitor.fallback_made(plan, time.monotonic() - started))
+        msg = self.plan_out.publish(self.scenario, plan, self.get_clock().now().to_msg(), self.monitor.network_sensors())
         self.on_plan(msg, plan)
 
     def _cancel_request(self) -> None:
@@ -237,7 +224,7 @@ class CoordinatorNode(Node):
             self.get_logger().warning(f"re-plan wanted but {itf.REPLAN_SERVICE} is not available; retrying",
                                       throttle_duration_sec=2.0)
             return
-        request = itf.replan_request(ask, [s for u, s in sorted(self.latest.items()) if u not in self.dropped])
+        request = itf.replan_request(ask, [self.latest[u] for u in ask.reporting])
         self.monitor.replan_sent(time.monotonic())
         self._replan_future = self.replan_client.call_async(self.auth.sign(request))
         self._replan_future.add_done_callback(self.on_replan_done)

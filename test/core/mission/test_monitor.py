@@ -79,6 +79,7 @@ def test_drop_reasons(events, reason) -> None:
     assert of(actions, mon.DropUav) == [mon.DropUav("uav_1", reason, (1, 2))]
     assert m.dropped == {"uav_1": reason} and m.ledger.get(1).state == P and m.replan_wanted
     assert of(actions, mon.RequestReplan)[0].dropped == ("uav_1",)
+    assert of(actions, mon.RequestReplan)[0].reporting == ("uav_2",)  # whose statuses go with the request
     assert of(m.tick(5.0), mon.DropUav) == []  # reported once
 
 
@@ -144,6 +145,17 @@ def test_fallback_due(fallback, heard_at, wanted, failed_here, finished, due) ->
     assert bool(of(actions, mon.FallbackReplan)) == due
     if due:
         assert not of(actions, mon.RequestReplan)  # the local re-plan instead of asking
+        (fallback,) = of(actions, mon.FallbackReplan)
+        assert (fallback.previous.plan_id, fallback.out, fallback.collected) == (0, frozenset(), ())
+        assert (fallback.margin_s, fallback.time_limit_s) == (60.0, 0.5)  # the settings' budget
+
+
+def test_only_a_newer_plan_is_taken_and_a_status_names_only_the_ledgers_sensors() -> None:
+    m = monitor()
+    assert m.is_new(0) and m.known_sensors() == set(range(1, 8))
+    planned(m, 2)
+    assert not m.is_new(2) and m.is_new(3)
+    assert planned(m, 1) == [] and m.ledger.plan_id == 2
 
 
 def test_a_fallback_plan_is_kept_and_numbered_on() -> None:
@@ -315,11 +327,14 @@ def test_a_restarted_monitor_carries_on_from_what_was_saved() -> None:
     assert of(reborn.tick(50.0 + 21.0), mon.DropUav) == [mon.DropUav("uav_1", "never reported in 21.0 s", ())]
 
 
+@pytest.mark.parametrize("name, value", [("status_timeout_s", 0.0), ("battery_margin_s", -1.0),
+                                         ("fallback_time_limit_s", 0.0), ("replan_margin_s", 3601.0)])
+def test_settings_are_checked_against_their_ranges(name, value) -> None:
+    with pytest.raises(ValueError, match=rf"^{name}: must be in \["):
+        mon.MonitorSettings(**{name: value})
+
+
 def test_settings_are_checked() -> None:
-    with pytest.raises(ValueError, match="status_timeout_s"):
-        mon.MonitorSettings(status_timeout_s=0.0)
-    with pytest.raises(ValueError, match="battery_margin_s"):
-        mon.MonitorSettings(battery_margin_s=-1.0)
     m = monitor()
     m.configure(status_timeout_s=7.0)
     assert m.detector.status_timeout_s == 7.0

@@ -34,7 +34,7 @@ silent, the simulated clock stopped, a link's status rate and gaps). Times (``no
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass, field, replace
+from dataclasses import asdict, dataclass, field, fields, replace
 from typing import Any, Iterable, Mapping, Sequence
 
 from ..plan import Plan
@@ -55,23 +55,38 @@ SAVED_KEYS = ("plan_id", "routes", "route_sensors", "last_state", "finished", "s
               "fallback_plan_id", "network")
 
 
+def _setting(default: float | bool, description: str, low: float | None = None, high: float | None = None,
+             live: bool = True) -> Any:
+    """A :class:`MonitorSettings` field: its default, meaning, inclusive range and whether a change
+    applies while the mission runs (the coordinator's parameter of the same name is declared so)."""
+    return field(default=default, metadata={"description": description, "low": low, "high": high, "live": live})
+
+
 @dataclass(frozen=True)
 class MonitorSettings:
-    """The coordinator's timeouts and margin (seconds) and whether it may re-plan itself."""
+    """The coordinator's timeouts and margins (seconds), whether it may re-plan itself and with
+    what budget; each field's range is checked on construction."""
 
-    status_timeout_s: float = 3.0
-    startup_timeout_s: float = 20.0
-    battery_margin_s: float = 30.0
-    planner_timeout_s: float = 5.0
-    clock_timeout_s: float = 2.0
-    fallback_replan: bool = True
+    status_timeout_s: float = _setting(3.0, "Wall seconds of status silence that drop a UAV", 0.1, 3600.0)
+    startup_timeout_s: float = _setting(20.0, "Wall seconds after the first plan (or a restart with a plan) within "
+                                        "which every UAV must report, else it is dropped", 0.1, 3600.0, live=False)
+    battery_margin_s: float = _setting(30.0, "Battery below the rest of the route's need by more than this drops a "
+                                       "UAV", 0.0, 3600.0)
+    planner_timeout_s: float = _setting(5.0, "Wall seconds without the planner's diagnostics (or a re-plan answer) "
+                                        "that make it silent", 0.1, 3600.0)
+    clock_timeout_s: float = _setting(2.0, "use_sim_time: wall seconds without /clock advancing that make the clock "
+                                      "stopped", 0.1, 3600.0)
+    fallback_replan: bool = _setting(True, "Re-plan with the planning core itself (collaborative, the plan's seed) "
+                                     "when a re-plan is needed and the planner has been silent for planner_timeout_s")
+    fallback_time_limit_s: float = _setting(0.5, "Wall-clock budget of a fallback re-plan (s)", 0.01, 600.0)
+    replan_margin_s: float = _setting(60.0, "Battery (s) held back per airborne UAV in a fallback re-plan for the "
+                                      "flight while it is computed and sent (as the planner's)", 0.0, 3600.0)
 
     def __post_init__(self) -> None:
-        for name in ("status_timeout_s", "startup_timeout_s", "planner_timeout_s", "clock_timeout_s"):
-            if not getattr(self, name) > 0:
-                raise ValueError(f"{name}: must be > 0, got {getattr(self, name)}")
-        if not self.battery_margin_s >= 0:
-            raise ValueError(f"battery_margin_s: must be >= 0, got {self.battery_margin_s}")
+        for f in fields(self):
+            low, high, value = f.metadata["low"], f.metadata["high"], getattr(self, f.name)
+            if low is not None and not low <= value <= high:
+                raise ValueError(f"{f.name}: must be in [{low:g}, {high:g}], got {value}")
 
 
 @dataclass(frozen=True)
@@ -154,11 +169,13 @@ class PlanApplied(Action):
 
 @dataclass(frozen=True)
 class RequestReplan(Action):
-    """Ask the planner for a re-plan (then :meth:`MissionMonitor.replan_sent`)."""
+    """Ask the planner for a re-plan (then :meth:`MissionMonitor.replan_sent`), with the latest
+    statuses of the UAVs ``reporting`` (those still in the mission)."""
 
     dropped: tuple[str, ...]
     collected: tuple[int, ...]
     reason: str
+    reporting: tuple[str, ...] = ()
 
 
 @dataclass(frozen=True)
@@ -169,7 +186,18 @@ class CancelReplan(Action):
 @dataclass(frozen=True)
 class FallbackReplan(Action):
     """The planner is silent: re-plan locally (then :meth:`~MissionMonitor.fallback_made` or
-    :meth:`~MissionMonitor.fallback_failed`), giving up on any request under way."""
+    :meth:`~MissionMonitor.fallback_failed`), giving up on any request under way. The re-plan
+    starts from ``previous`` (the latest plan) and the UAVs' latest statuses, those ``out`` dead,
+    the sensors ``collected`` read, the network's ``added`` and ``died``; it keeps ``margin_s`` of
+    battery per airborne UAV back and searches for ``time_limit_s``."""
+
+    previous: Plan
+    out: frozenset[str]
+    collected: tuple[int, ...]
+    added: tuple[Sensor, ...]
+    died: tuple[int, ...]
+    margin_s: float
+    time_limit_s: float
 
 
 @dataclass(frozen=True)
@@ -284,11 +312,19 @@ class MissionMonitor:
             self._save(network={"added": [asdict(a) for a in added], "died": died})
         return notes
 
+    def is_new(self, plan_id: int) -> bool:
+        """Whether a plan numbered ``plan_id`` is newer than the ledger's (else it is ignored)."""
+        return plan_id > self.ledger.plan_id
+
+    def known_sensors(self) -> set[int]:
+        """The sensors of the ledger: a status naming another is left out of it."""
+        return {r.sensor_id for r in self.ledger.as_rows()}
+
     def on_plan(self, plan: Plan, assignments: Mapping[str, list[int]], abandoned: Mapping[int, str],
                 routes: Mapping[str, list[tuple[float, float, float]]], now: float) -> list[Action]:
         """A plan: ``assignments`` uav id -> its sensors in order, ``abandoned`` sensor -> why,
-        ``routes`` uav id -> [(x, y, hover_s)]. Ignored unless newer than the ledger's."""
-        if plan.plan_id <= self.ledger.plan_id:
+        ``routes`` uav id -> [(x, y, hover_s)]. Ignored unless :meth:`is_new`."""
+        if not self.is_new(plan.plan_id):
             return []
         actions: list[Action] = []
         if self.finished and any(routes.values()):  # a campaign's next sortie (nothing to fly changes nothing)
@@ -436,14 +472,17 @@ class MissionMonitor:
                            f"{len(self.ledger.ids(SensorState.PENDING))} pending for re-planning")]
         if self._fallback_due(now):
             self.asked = None
-            return [*actions, FallbackReplan()]
+            return [*actions, FallbackReplan(
+                self.plan, frozenset(self.dropped), tuple(self.ledger.ids(SensorState.COLLECTED)), tuple(self.added),
+                tuple(self.died), self.settings.replan_margin_s, self.settings.fallback_time_limit_s)]
         if self.asked is not None and now - self.asked > self.settings.planner_timeout_s:
             waited, self.asked, self.replan_wanted = now - self.asked, None, True
             actions += [CancelReplan(), Note("error", f"re-plan unanswered for {waited:.1f} s; asking again")]
         if self.replan_wanted and self.asked is None and not self.finished:
             actions.append(RequestReplan(
                 tuple(sorted(self.dropped)), tuple(self.ledger.ids(SensorState.COLLECTED)),
-                "; ".join(f"{u}: {r}" for u, r in sorted(self.dropped.items())) or "a route to shorten or re-check"))
+                "; ".join(f"{u}: {r}" for u, r in sorted(self.dropped.items())) or "a route to shorten or re-check",
+                tuple(sorted(u for u in self.latest if u not in self.dropped))))
         return actions
 
     def finish_if_over(self, now: float) -> list[Action]:
