@@ -12,8 +12,14 @@ the UAV's service the action names, ``<uav_id>/<service>`` (e.g. ``uav_1/uav_pro
 beyond loopback (or with ``require_token``) each needs the token logged once at start-up; every
 action, refused or not, is logged with its mission time, wall clock and origin, and is an event
 on the page; the calls under way, their deadlines (``action_timeout_s``) and the answers' wording
-are :class:`~uav_fleet_planner.web.actions.CallsUnderway`'s. Spun by rclpy's EventsExecutor where there is one: at 4 UAVs the
-status and battery streams cost a few percent of a core less than on the SingleThreadedExecutor.
+are :class:`~uav_fleet_planner.web.actions.CallsUnderway`'s. Spun by rclpy's EventsExecutor where
+there is one: at 4 UAVs the status and battery streams cost a few percent of a core less than on
+the SingleThreadedExecutor.
+
+Beyond translating and scheduling the node keeps to its own fleet (``/diagnostics`` and ``/rosout``
+are shared by every namespace on the domain), hands the page's actions from the server's thread
+to the executor's through a queue (its clients and its view are used from that thread only), and
+reports its own health: frames dropped for a slow page within ``DROP_WARN_S`` make it a WARN.
 """
 
 from __future__ import annotations
