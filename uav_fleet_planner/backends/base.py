@@ -38,7 +38,10 @@ class VehicleBackend(Protocol):
         """Take off and begin the loaded route."""
 
     def step(self, now: float) -> VehicleStatus:
-        """Advance (simulator) or poll (autopilot) to time ``now`` and report the status."""
+        """Advance (simulator) or poll (autopilot) to time ``now`` and report the status. Its
+        ``plan_id`` is the plan of the route the vehicle has: a loaded route is the vehicle's at
+        once on a simulator, on an autopilot once its upload is verified (or, landed, once the
+        next sortie's route waits for its turnaround); None while it has none of ours."""
 
     def hold(self, now: float) -> VehicleStatus:
         """Its proxy stalled: the vehicle holds where it is, reading nothing, until :meth:`resume`
