@@ -181,11 +181,11 @@ class CoordinatorNode(Node):
         self._commit(actions)
 
     def on_sensor_data(self, topic_uav: str, msg: SensorData) -> None:
-        """An upload report (only from the UAV's own topic)."""
-        if self.auth.refused(itf.uav_topic(topic_uav, "sensor_data"), msg) or msg.uav_id != topic_uav or not msg.ok:
+        """An upload report on ``topic_uav``'s topic, for the monitor."""
+        if self.auth.refused(itf.uav_topic(topic_uav, "sensor_data"), msg):
             return
-        self._commit(self.monitor.on_read(topic_uav, msg.sensor_id, itf.stamp_s(msg), msg.data_bytes,
-                                          msg.upload_s))
+        self._commit(self.monitor.on_read(topic_uav, msg.sensor_id, itf.stamp_s(msg), msg.data_bytes, msg.upload_s,
+                                          msg.ok, msg.uav_id))
 
     # -- periodic -------------------------------------------------------------------------
 

@@ -229,6 +229,19 @@ def test_a_dropped_uav_reading_a_sensor_on_a_live_route_re_plans() -> None:
     assert m.replan_wanted and m.ledger.get(3).data_bytes == 5000
 
 
+@pytest.mark.parametrize("ok, reported_by, counts", [
+    (True, "uav_1", True),
+    (True, None, True),  # a report that names no UAV: the topic's
+    (False, "uav_1", False),  # a failed read: the statuses' missed list brings it back
+    (True, "uav_2", False),  # another UAV's report on uav_1's topic
+])
+def test_only_a_successful_read_reported_by_the_topics_uav_counts(ok, reported_by, counts) -> None:
+    m = monitor()
+    planned(m)
+    actions = m.on_read("uav_1", 1, 20.0, 700, 2.0, ok, reported_by)
+    assert bool(of(actions, mon.Upload)) is counts and (m.ledger.get(1).state == C) is counts
+
+
 def test_a_plan_holding_sensors_already_read_by_another_re_plans() -> None:
     m = monitor()
     planned(m)

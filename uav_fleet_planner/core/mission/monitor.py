@@ -404,8 +404,13 @@ class MissionMonitor:
             actions.append(CheckNow())  # dropped and re-planned now, not at the next check tick
         return actions
 
-    def on_read(self, uav_id: str, sensor_id: int, t: float, data_bytes: int, upload_s: float) -> list[Action]:
-        """An upload report of ``uav_id`` (from its own topic): the read with its own time and bytes."""
+    def on_read(self, uav_id: str, sensor_id: int, t: float, data_bytes: int, upload_s: float, ok: bool = True,
+                reported_by: str | None = None) -> list[Action]:
+        """An upload report on ``uav_id``'s topic: the read with its own time and bytes. Only a read
+        that succeeded (``ok``; a failed one is back in the UAV's statuses as missed) reported by
+        that UAV itself (``reported_by``, when the report names one) counts."""
+        if not ok or reported_by not in (None, uav_id):
+            return []
         try:
             owners = self._owners([sensor_id])
             new = self.ledger.mark_collected(uav_id, [sensor_id], t)
