@@ -114,7 +114,7 @@ class CoordinatorNode(Node):
         self.create_timer(1.0 / float(values["check_rate_hz"]), self.check, clock=steady)
 
     def _apply_parameters(self, changed: list) -> None:
-        """Apply a runtime change of a timeout, the margin or the fallback (ranges checked on set)."""
+        """Apply a runtime change of a timeout, a margin or the fallback (ranges checked on set)."""
         self.monitor.configure(**{p.name: p.value for p in changed if p.name in _SETTINGS})
 
     # -- actions --------------------------------------------------------------------------
