@@ -43,14 +43,15 @@ SERVED = re.compile(r"re-plan (\d+) served in ([\d.]+) s: request checks ([\d.]+
                     r"store and fleet/plan ([\d.]+) s, routes, network, markers ([\d.]+) s")
 
 
-def fleet_commands(scenario_file: Path, state_dir: str, seed: int, generations: int,
+def fleet_commands(scenario_file: Path, state_dir: str, seed: int, generations: int, first_limit: float,
                    limit: float) -> dict[str, list[str]]:
     """The command of the fleet description's planner and coordinator (no proxies, no sim_clock:
     wall time), by executable."""
     args = FleetArgs(scenario_file=str(scenario_file), seed=seed, mission_id="replan_latency", new_mission=True,
                      state_dir=state_dir, key_file="none", web_port=None, respawn=False,
                      executables=("planner", "coordinator"),
-                     node_parameters={"planner": {"generations": generations, "replan_time_limit_s": limit},
+                     node_parameters={"planner": {"generations": generations, "time_limit_s": first_limit,
+                                                  "replan_time_limit_s": limit},
                                       "coordinator": {"startup_timeout_s": 3600.0}})
     scenario = fleet_scenario(args)
     return {e.executable: command(e, LIB)
@@ -109,6 +110,9 @@ def main() -> int:
     parser.add_argument("--failures", type=int, default=8, help="UAVs failed one after the other")
     parser.add_argument("--limit", type=float, default=0.5, help="the planner's replan_time_limit_s")
     parser.add_argument("--generations", type=int, default=20, help="of the first plan")
+    parser.add_argument("--first-limit", type=float, default=0.0,
+                        help="the planner's time_limit_s: wall-clock cap of the first plan (0 = none: it ends on "
+                             "--generations)")
     parser.add_argument("--settle", type=float, default=3.0, help="wall s between a new plan and the next failure")
     args = parser.parse_args()
     if not 1 <= args.failures < args.uavs:
@@ -118,7 +122,7 @@ def main() -> int:
     with tempfile.TemporaryDirectory(prefix="replan_latency_") as tmp:
         path = Path(tmp) / "scenario.yaml"
         save_scenario(scenario, path)
-        commands = fleet_commands(path, tmp, args.seed, args.generations, args.limit)
+        commands = fleet_commands(path, tmp, args.seed, args.generations, args.first_limit, args.limit)
         planner_log = open(Path(tmp) / "planner.log", "w+")
         procs = [
             subprocess.Popen(commands["planner"], stdout=planner_log, stderr=subprocess.STDOUT, text=True),
@@ -132,7 +136,8 @@ def main() -> int:
         rows = []
         try:
             started = time.monotonic()
-            print(f"{scenario.name}: waiting for plan 0 ({args.generations} generations)", flush=True)
+            cap = f", at most {args.first_limit:g} s" if args.first_limit else ""
+            print(f"{scenario.name}: waiting for plan 0 ({args.generations} generations{cap})", flush=True)
             while fleet.plan_id < 0:
                 if any(p.poll() is not None for p in procs):
                     raise SystemExit("replan_latency: a node exited before plan 0; planner log:\n"

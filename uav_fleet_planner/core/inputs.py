@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Iterable
+from typing import Collection
 
 from .vehicle import VehicleState
 
@@ -59,9 +59,10 @@ class StatusVerdict:
 
 
 def check_status(reading: StatusReading, topic_uav: str, endurance_s: float,
-                 known_sensors: Iterable[int] | None = None) -> StatusVerdict:
+                 known_sensors: Collection[int] | None = None) -> StatusVerdict:
     """The verdict on ``reading``, received on ``topic_uav``'s status topic; ``known_sensors``
-    (None: not checked) are the sensor ids a collected or missed id may name."""
+    (None: not checked) are the sensor ids a collected or missed id may name (only looked up:
+    a set is not copied per status)."""
     if reading.uav_id != topic_uav:
         return StatusVerdict(refused=f"status for {reading.uav_id!r} on {topic_uav}'s topic")
     try:
@@ -85,8 +86,8 @@ def check_status(reading: StatusReading, topic_uav: str, endurance_s: float,
         problems.append(f"{len(reading.sensors_missed)} missed sensors but {len(reading.missed_reasons)} reasons")
     unknown: tuple[int, ...] = ()
     if known_sensors is not None:
-        known = set(known_sensors)
-        unknown = tuple(sorted({*reading.sensors_collected, *reading.sensors_missed} - known))
+        unknown = tuple(sorted(i for i in {*reading.sensors_collected, *reading.sensors_missed}
+                               if i not in known_sensors))
         if unknown:
             more = f" and {len(unknown) - 5} more" if len(unknown) > 5 else ""
             problems.append(f"unknown sensor id(s) {list(unknown[:5])}{more}")

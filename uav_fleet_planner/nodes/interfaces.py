@@ -17,7 +17,7 @@ from __future__ import annotations
 import copy
 import dataclasses
 import math
-from typing import TYPE_CHECKING, Iterable, Sequence
+from typing import TYPE_CHECKING, Collection, Iterable, Sequence
 
 from builtin_interfaces.msg import Time
 from geometry_msgs.msg import Point, Pose, PoseStamped, Quaternion
@@ -158,14 +158,15 @@ def route_msgs(scenario: Scenario, plan: Plan, stamp: Time) -> dict[str, Route]:
     return routes
 
 
-def fleet_plan_msg(scenario: Scenario, plan: Plan, stamp: Time) -> FleetPlan:
-    """The FleetPlan message of ``plan`` (routes, abandoned sensors with reasons, Table 1)."""
+def fleet_plan_msg(scenario: Scenario, plan: Plan, stamp: Time, routes: dict[str, Route] | None = None) -> FleetPlan:
+    """The FleetPlan message of ``plan`` (routes, abandoned sensors with reasons, Table 1);
+    ``routes``: its :func:`route_msgs`, when already made."""
     metrics = plan.metrics or {}
     abandoned = sorted(plan.abandoned.items())
     return FleetPlan(
         header=header(stamp), plan_id=int(plan.plan_id), scenario_name=plan.scenario_name,
         mode=plan.mode, algorithm=plan.algorithm, seed=int(plan.seed),
-        routes=list(route_msgs(scenario, plan, stamp).values()),
+        routes=list((route_msgs(scenario, plan, stamp) if routes is None else routes).values()),
         abandoned_sensor_ids=[int(i) for i, _ in abandoned],
         abandoned_reasons=[str(r) for _, r in abandoned],
         dead_uav_ids=[u.uav_id for u in plan.uavs if not u.alive],
@@ -356,7 +357,7 @@ def status_reading(msg: UavStatus) -> StatusReading:
 
 
 def checked_status(msg: UavStatus, uav: Uav, previous: UavStatus | None = None,
-                   known_sensors: Iterable[int] | None = None) -> tuple[UavStatus | None, StatusVerdict]:
+                   known_sensors: Collection[int] | None = None) -> tuple[UavStatus | None, StatusVerdict]:
     """The status to use of ``msg`` received on ``uav``'s topic (None when the whole of it is
     refused) and the verdict (:func:`.core.inputs.check_status`). A field that cannot be true
     is taken from ``previous`` (the latest status used; else the UAV's start, or for the

@@ -131,7 +131,7 @@ class PlanPublishers:
         """Publish ``plan`` (already committed by the caller): ``fleet/plan`` first, then each
         UAV's route and path, the network of ``sensors`` and the markers; returns the FleetPlan."""
         routes = itf.route_msgs(scenario, plan, stamp)
-        msg = itf.fleet_plan_msg(scenario, plan, stamp)
+        msg = itf.fleet_plan_msg(scenario, plan, stamp, routes)
         self.plan.publish(msg)
         self.sent = time.monotonic()
         for uav_id, route in routes.items():

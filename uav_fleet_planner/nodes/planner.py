@@ -105,6 +105,7 @@ class PlannerNode(Node):
         self.auth = MessageAuth(self, self.diagnostics)
         self._staged_added: dict[int, Sensor] = {}  # validated updates waiting for the batch re-plan
         self._staged_died: set[int] = set()
+        self._refresh_known()  # every sensor id a status may name, refreshed on each change
         self._burst = (0.0, 0.0)  # wall times of the first and the latest staged update
         self._refused = 0
         self._capped_told: set[str] = set()  # UAVs whose battery above the endurance was reported
@@ -202,7 +203,13 @@ class PlannerNode(Node):
         return bool(self._staged_added or self._staged_died)
 
     def _known_sensors(self) -> set[int]:
-        return {s.id for s in self.scenario.sensors} | {s.id for s in self.added} | set(self._staged_added)
+        """The ids of the scenario's, the added and the staged sensors (kept, not rebuilt per
+        status: 50 UAVs at 10 Hz over 5,000 sensors would rebuild 2.5 million a second)."""
+        return self._known
+
+    def _refresh_known(self) -> None:
+        self._known: set[int] = ({s.id for s in self.scenario.sensors} | {s.id for s in self.added}
+                                 | set(self._staged_added))
 
     def _stage(self, msg: SensorNetworkUpdate) -> str | None:
         """Validate one sensor update and stage it for the next re-plan; why not, or None."""
@@ -228,6 +235,7 @@ class PlannerNode(Node):
         except ValueError as exc:
             return f"ADDED: sensor {sid}: {exc}"
         self._staged_added[sid] = sensor
+        self._known.add(sid)
         return None
 
     def flush_sensor_updates(self) -> None:
@@ -393,11 +401,13 @@ class PlannerNode(Node):
         added = [*self.added, *self._staged_added.values()]
         died = self.died | self._staged_died
         self._staged_added, self._staged_died = {}, set()
+        self._refresh_known()  # without the staged ones until the plan is made
         state = fleet_state(self.scenario, known, out, collected, added, died, self.get_clock().now().nanoseconds * 1e-9,
                             float(self.get_parameter("replan_margin_s").value))
         settings = self.settings(self.get_parameter("replan_time_limit_s").value)
         plan = replan(self.current_scenario, self.plans[-1], state, settings)
         self.added, self.died = added, died
+        self._refresh_known()
         with self.store.transaction():
             self.store.put("added", [asdict(x) for x in self.added])
             self.store.put("died", sorted(self.died))
