@@ -8,8 +8,13 @@ node publishes every UAV's status on its ``<uav>/status`` topic at 10 Hz, as a s
 (EN_ROUTE at its start, full battery, the plan it was last sent, waypoint 0). Once plan 0 is
 out it fails one UAV at a time (its status turns FAILED) and takes the wall time from the
 publication of that first FAILED status to the arrival of the next plan on ``fleet/plan``, then
-lets the graph settle before the next failure. Prints each failure with the planner's own
-breakdown (request checks, re-plan, publish, from its log), the median and max, and the load.
+lets the graph settle before the next failure. The coordinator's ``planner_timeout_s`` is 60 s,
+so that its fallback re-plan (when the planner seems silent, e.g. just after a long first plan)
+does not stand in for the planner's. Prints the two nodes' CPU use while every UAV flies, each
+failure with when the coordinator logged the drop and the planner's own breakdown (request
+checks, re-plan, publish, from its log), the median and max, and the load. ``--first-limit``
+caps the first plan (the planner's ``time_limit_s``), which at thousands of sensors otherwise
+runs its ``--generations`` untimed.
 Run it on loopback: ``scripts/loopback.sh python scripts/replan_latency.py``.
 """
 
@@ -24,6 +29,7 @@ import sys
 import tempfile
 import threading
 import time
+from dataclasses import dataclass
 from pathlib import Path
 
 import rclpy
@@ -52,7 +58,7 @@ def fleet_commands(scenario_file: Path, state_dir: str, seed: int, generations: 
                      executables=("planner", "coordinator"),
                      node_parameters={"planner": {"generations": generations, "time_limit_s": first_limit,
                                                   "replan_time_limit_s": limit},
-                                      "coordinator": {"startup_timeout_s": 3600.0}})
+                                      "coordinator": {"startup_timeout_s": 3600.0, "planner_timeout_s": 60.0}})
     scenario = fleet_scenario(args)
     return {e.executable: command(e, LIB)
             for e in fleet_nodes(args, scenario, fleet_scenario_file(args, scenario, Path(state_dir)))}
@@ -102,6 +108,61 @@ class Fleet(Node):
         return t
 
 
+#: The latency the issue asks of a re-plan at 50 UAVs / 5,000 sensors: failure to new plan (s).
+TARGET_S = 1.0
+
+
+@dataclass(frozen=True)
+class Failure:
+    """One failure: the wall time to the next plan on fleet/plan, when the coordinator logged the
+    drop (s after the FAILED status; None if not found) and the planner's logged stages of the
+    plan (checks, re-plan, store and fleet/plan, the rest of the topics; empty: not its plan)."""
+
+    uav_id: str
+    plan_id: int
+    latency: float
+    seen: float | None
+    served: tuple[float, ...]
+
+
+def failure(fleet: Fleet, uav_id: str, logs: dict[str, Path], settle: float) -> Failure:
+    """Fail ``uav_id``, wait for the next plan and for the planner's log of it (at most ``settle``
+    s past the plan), then let the graph settle for ``settle`` s."""
+    expected = fleet.plan_id + 1
+    wall, t0 = time.time(), fleet.fail(uav_id)
+    while expected not in fleet.arrivals and time.monotonic() < t0 + 60.0:
+        time.sleep(0.005)
+    if expected not in fleet.arrivals:
+        raise SystemExit(f"replan_latency: no plan {expected} within 60 s of {uav_id}'s failure")
+    latency = fleet.arrivals[expected] - t0
+    served = None
+    for _ in range(int(settle / 0.05)):
+        served = next((m for m in SERVED.finditer(logs["planner"].read_text()) if int(m[1]) == expected), None)
+        if served:
+            break
+        time.sleep(0.05)
+    dropped = re.search(rf"\[(\d+\.\d+)\] \[coordinator\]: {re.escape(uav_id)} dropped out",
+                        logs["coordinator"].read_text())
+    time.sleep(settle)
+    return Failure(uav_id, expected, latency, float(dropped[1]) - wall if dropped else None,
+                   tuple(float(x) for x in served.groups()[2:]) if served else ())
+
+
+def row_text(r: Failure) -> str:
+    """One failure, as printed."""
+    seen = f"; the coordinator saw it after {r.seen:.3f} s" if r.seen is not None else ""
+    made = (f" (planner: checks {r.served[0]:.3f} s, re-plan {r.served[1]:.3f} s, store and fleet/plan "
+            f"{r.served[2]:.3f} s; then routes, network, markers {r.served[3]:.3f} s)" if r.served
+            else " (not the planner's plan: the coordinator's fallback?)")
+    return f"{r.uav_id} failed -> plan {r.plan_id} on fleet/plan after {r.latency:.3f} s{seen}{made}"
+
+
+def cpu_s(pid: int) -> float:
+    """CPU seconds (user + system) process ``pid`` has used so far."""
+    fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+
+
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--sensors", type=int, default=1000)
@@ -123,10 +184,9 @@ def main() -> int:
         path = Path(tmp) / "scenario.yaml"
         save_scenario(scenario, path)
         commands = fleet_commands(path, tmp, args.seed, args.generations, args.first_limit, args.limit)
-        planner_log = open(Path(tmp) / "planner.log", "w+")
-        procs = [
-            subprocess.Popen(commands["planner"], stdout=planner_log, stderr=subprocess.STDOUT, text=True),
-            subprocess.Popen(commands["coordinator"], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)]
+        logs = {name: Path(tmp) / f"{name}.log" for name in ("planner", "coordinator")}
+        procs = [subprocess.Popen(commands[name], stdout=open(log, "w"), stderr=subprocess.STDOUT)
+                 for name, log in logs.items()]
         rclpy.init()
         fleet = Fleet(scenario)
         executor = SingleThreadedExecutor()
@@ -141,29 +201,18 @@ def main() -> int:
             while fleet.plan_id < 0:
                 if any(p.poll() is not None for p in procs):
                     raise SystemExit("replan_latency: a node exited before plan 0; planner log:\n"
-                                     + (Path(tmp) / "planner.log").read_text()[-2000:])
+                                     + logs["planner"].read_text()[-2000:])
                 time.sleep(0.1)
             print(f"plan 0 after {time.monotonic() - started:.1f} s; failing {args.failures} UAVs, "
                   f"replan_time_limit_s {args.limit:g}", flush=True)
+            before, t_before = [cpu_s(p.pid) for p in procs], time.monotonic()
             time.sleep(args.settle)
+            busy = [(cpu_s(p.pid) - b) / (time.monotonic() - t_before) for p, b in zip(procs, before)]
+            print("while every UAV flies (statuses at 10 Hz): " + ", ".join(
+                f"{n} {b:.0%} of a core" for n, b in zip(logs, busy)), flush=True)
             for k in range(args.failures):
-                uav_id = scenario.uavs[k].id
-                expected = fleet.plan_id + 1
-                t0 = fleet.fail(uav_id)
-                deadline = t0 + 60.0
-                while expected not in fleet.arrivals and time.monotonic() < deadline:
-                    time.sleep(0.005)
-                if expected not in fleet.arrivals:
-                    raise SystemExit(f"replan_latency: no plan {expected} within 60 s of {uav_id}'s failure")
-                latency = fleet.arrivals[expected] - t0
-                time.sleep(args.settle)
-                planner_log.flush()
-                served = {int(m[1]): m for m in SERVED.finditer((Path(tmp) / "planner.log").read_text())}
-                m = served.get(expected)
-                rows.append((uav_id, expected, latency, *((float(x) for x in m.groups()[1:]) if m else ())))
-                print(f"  {uav_id} failed -> plan {expected} on fleet/plan after {latency:.3f} s"
-                      + (f" (planner: checks {m[3]} s, re-plan {m[4]} s, store and fleet/plan {m[5]} s; then "
-                         f"routes, network, markers {m[6]} s)" if m else ""), flush=True)
+                rows.append(failure(fleet, scenario.uavs[k].id, logs, args.settle))
+                print("  " + row_text(rows[-1]), flush=True)
         finally:
             for p in procs:
                 p.send_signal(2)
@@ -176,18 +225,23 @@ def main() -> int:
             spinner.join(timeout=5.0)
             fleet.destroy_node()
             rclpy.try_shutdown()
-    latencies = [r[2] for r in rows]
+    latencies = [r.latency for r in rows]
     print(f"\n{scenario.name}, {len(rows)} failures, replan_time_limit_s {args.limit:g}: failure -> new plan "
-          f"median {statistics.median(latencies):.3f} s, max {max(latencies):.3f} s (budget {args.limit + 0.3:g} s); "
+          f"median {statistics.median(latencies):.3f} s, max {max(latencies):.3f} s (target {TARGET_S:g} s); "
           f"load {load_start:.1f} at the start, {os.getloadavg()[0]:.1f} at the end")
-    full = [r for r in rows if len(r) == 8]
+    full = [r for r in rows if r.served and r.seen is not None]
     if full:
-        print("medians: planner request checks {:.3f} s, re-plan {:.3f} s, store and fleet/plan {:.3f} s; the rest "
-              "(coordinator: status to request; DDS; this subscriber) {:.3f} s; after fleet/plan the planner "
-              "publishes routes, network, markers in {:.3f} s".format(
-                  *(statistics.median(r[i] for r in full) for i in (4, 5, 6)),
-                  statistics.median(r[2] - r[4] - r[5] - r[6] for r in full),
-                  statistics.median(r[7] for r in full)))
+        med = {name: statistics.median(f(r) for r in full) for name, f in (
+            ("seen", lambda r: r.seen), ("checks", lambda r: r.served[0]), ("replan", lambda r: r.served[1]),
+            ("store", lambda r: r.served[2]), ("after", lambda r: r.served[3]),
+            ("rest", lambda r: r.latency - r.seen - sum(r.served[:3])))}
+        print(f"medians: the coordinator saw the failure after {med['seen']:.3f} s; the planner's request checks "
+              f"{med['checks']:.3f} s, re-plan {med['replan']:.3f} s, store and fleet/plan {med['store']:.3f} s; the "
+              f"rest (coordinator: drop to request; DDS; this subscriber) {med['rest']:.3f} s; after fleet/plan the "
+              f"planner publishes routes, network, markers in {med['after']:.3f} s")
+    fallback = [r.plan_id for r in rows if not r.served]
+    if fallback:
+        print(f"plans {fallback}: not made by the planner (the coordinator's fallback, or the planner's log is late)")
     return 0
 
 
