@@ -22,6 +22,7 @@ from .pipeline import (AIRSPACE_SHARE, CP_SHARE, PlannerSettings, groups_deadlin
 from .checks import check_ids, check_items, check_number, check_type, check_unique
 from .plan import Plan
 from .scenario import UINT32_MAX, Scenario, ScenarioError, Sensor
+from .search import Stages
 
 
 @dataclass(frozen=True)
@@ -96,23 +97,25 @@ def replan(scenario: Scenario, previous: Plan, state: FleetState, settings: Plan
     """A new plan (id ``previous.plan_id + 1``) for the live UAVs of ``state``; check it with
     :func:`.plan.check_plan` against :func:`updated_scenario`."""
     started = time.perf_counter()
-    sc = updated_scenario(scenario, state)
-    collected = set(previous.collected) | set(state.collected)
-    todo = {s.id: s for s in sc.sensors if s.alive and s.id not in collected}
-    cps: list[CollectionPoint] = []
-    previous_route: dict[str, list[int]] = {}
-    for u in previous.uavs:
-        for st in u.stops:
-            rest = [todo[i] for i in st.sensor_ids if i in todo]
-            if rest:
-                previous_route.setdefault(u.uav_id, []).append(len(cps))
-                cps.append(CollectionPoint(len(cps), st.x, st.y, tuple(s.id for s in rest),
-                                           sc.hover.hover_time(rest), float(sum(s.rho for s in rest))))
-    covered = {i for c in cps for i in c.sensor_ids}
-    leftover = [s for s in todo.values() if s.id not in covered]
-    new, excluded = permitted_points(sc, collection_points(sc, settings.search.seed, sensors=leftover,
-                                                           deadline=settings.deadline(started, CP_SHARE)))
-    cps += [replace(c, id=len(cps) + c.id) for c in new]
+    stages = Stages()
+    with stages.time("collection points"):
+        sc = updated_scenario(scenario, state)
+        collected = set(previous.collected) | set(state.collected)
+        todo = {s.id: s for s in sc.sensors if s.alive and s.id not in collected}
+        cps: list[CollectionPoint] = []
+        previous_route: dict[str, list[int]] = {}
+        for u in previous.uavs:
+            for st in u.stops:
+                rest = [todo[i] for i in st.sensor_ids if i in todo]
+                if rest:
+                    previous_route.setdefault(u.uav_id, []).append(len(cps))
+                    cps.append(CollectionPoint(len(cps), st.x, st.y, tuple(s.id for s in rest),
+                                               sc.hover.hover_time(rest), float(sum(s.rho for s in rest))))
+        covered = {i for c in cps for i in c.sensor_ids}
+        leftover = [s for s in todo.values() if s.id not in covered]
+        new, excluded = permitted_points(sc, collection_points(sc, settings.search.seed, sensors=leftover,
+                                                               deadline=settings.deadline(started, CP_SHARE)))
+        cps += [replace(c, id=len(cps) + c.id) for c in new]
 
     by_id = {u.id: u for u in sc.uavs}
     unknown = [st.uav_id for st in state.uavs if st.uav_id not in by_id]
@@ -121,16 +124,18 @@ def replan(scenario: Scenario, previous: Plan, state: FleetState, settings: Plan
     live = [st for st in state.uavs if st.alive]
     uavs = [by_id[st.uav_id] for st in live]
     takeoff = [0.0 if st.airborne else u.t0_s / 2 for st, u in zip(live, uavs)]
-    problem, cps, late, note = problem_within(
-        sc, cps, settings.deadline(started, AIRSPACE_SHARE), uavs=uavs,
-        starts=np.array([(st.x, st.y) for st in live]).reshape(-1, 2),
-        budgets=np.array([max(0.0, st.battery_s - u.reserve_s) for st, u in zip(live, uavs)]),
-        fixed_times=np.array([t + u.t0_s / 2 for t, u in zip(takeoff, uavs)]),
-    )
-    groups = sn_groups(problem, cps, settings.search.seed, deadline=groups_deadline(settings, started, problem))
+    with stages.time("problem"):
+        problem, cps, late, note = problem_within(
+            sc, cps, settings.deadline(started, AIRSPACE_SHARE), uavs=uavs,
+            starts=np.array([(st.x, st.y) for st in live]).reshape(-1, 2),
+            budgets=np.array([max(0.0, st.battery_s - u.reserve_s) for st, u in zip(live, uavs)]),
+            fixed_times=np.array([t + u.t0_s / 2 for t, u in zip(takeoff, uavs)]),
+        )
+    with stages.time("SN-groups"):
+        groups = sn_groups(problem, cps, settings.search.seed, deadline=groups_deadline(settings, started, problem))
     warm = [previous_route.get(u.id, []) if cps else [] for u in uavs]  # the search repairs what no longer fits
-    routes, history, searched = search_within(settings, started, problem, groups, warm_start=warm, stop=stop,
-                                              progress=progress)
+    routes, history, searched = search_within(settings, started, problem, groups, stages, warm_start=warm,
+                                              stop=stop, progress=progress)
     note, excluded = note or searched, {**excluded, **late}
     live_ids = {st.uav_id for st in live}
     return make_plan(sc, settings, previous.plan_id + 1, cps, problem, routes, groups,
