@@ -112,3 +112,33 @@ def test_battery_to_plan_with_holds_back_the_status_age_and_margin_in_the_air_on
     assert battery_to_plan_with(1000.0, -3.0, 60.0, airborne=True) == 940.0  # clock skew: no negative age
     assert battery_to_plan_with(1000.0, 12.0, 60.0, airborne=False) == 1000.0
     assert battery_to_plan_with(50.0, 12.0, 60.0, airborne=True) == 0.0
+
+
+@pytest.fixture(scope="module")
+def short_fleet():
+    """A network the fleet cannot read all of (so a plan leaves collection points unvisited)."""
+    from uav_fleet_planner.bench.scale import large_scenario
+
+    sc = large_scenario(300, 3, seed=1)
+    return sc, plan_mission(sc, PlannerSettings(SearchSettings(population=8, generations=3, seed=1)))
+
+
+def _points(plan):
+    """(x, y, sensor ids) of every collection point of ``plan``, on a route or not."""
+    on_routes = {(s.x, s.y, tuple(s.sensor_ids)) for u in plan.uavs for s in u.stops if s.sensor_ids}
+    return on_routes | {(c["x"], c["y"], tuple(c["sensor_ids"])) for c in plan.unvisited}
+
+
+def test_a_replan_keeps_the_unvisited_collection_points_and_is_the_same_for_the_same_seed(short_fleet):
+    sc, previous = short_fleet
+    assert previous.unvisited and previous.abandoned
+    covered = [i for c in _points(previous) for i in c[2]]
+    assert sorted(covered) == sorted(s.id for s in sc.sensors)  # each sensor in one point, visited or not
+    assert {i for c in previous.unvisited for i in c["sensor_ids"]} == set(previous.abandoned)
+    state = FleetState([UavState(u.uav_id, u.start_x, u.start_y, u.budget_s, alive=k > 0)
+                        for k, u in enumerate(previous.uavs)], time_s=10.0)
+    settings = PlannerSettings(SearchSettings(population=8, generations=3, seed=1))
+    plan = replan(sc, previous, state, settings)
+    assert check_plan(updated_scenario(sc, state), plan) == []
+    assert _points(plan) == _points(previous)  # nothing clustered again: the same points, visited or not
+    assert plan == replan(sc, previous, state, settings)

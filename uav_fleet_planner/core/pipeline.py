@@ -286,7 +286,14 @@ def make_plan(scenario: Scenario, settings: PlannerSettings, plan_id: int, cps: 
                 metrics=route_metrics(scenario, uav_plans, mode, collected, problem, routes).to_dict(),
                 history=[asdict(h) for h in history], collected=sorted(collected), start_time_s=start_time_s,
                 groups={u: sorted(i for n in g for i in cps[n].sensor_ids) for u, g in zip(uav_ids, groups)},
-                note=note)
+                note=note, unvisited=unvisited_points(cps, routes))
+
+
+def unvisited_points(cps: Sequence[CollectionPoint], routes: Routes) -> list[dict]:
+    """The collection points no route visits, as :attr:`.plan.Plan.unvisited` keeps them for a
+    re-plan (which would otherwise cluster their sensors again)."""
+    visited = {i for r in routes for i in r}
+    return [{"x": c.x, "y": c.y, "sensor_ids": list(c.sensor_ids)} for i, c in enumerate(cps) if i not in visited]
 
 
 def abandoned_sensors(scenario: Scenario, cps: Sequence[CollectionPoint], problem: Problem, routes: Routes,

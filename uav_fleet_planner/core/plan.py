@@ -17,6 +17,7 @@ JSON (:func:`plan_to_json` / :func:`plan_from_json`), one object::
      "abandoned": {"17": "not enough battery in the fleet", ...},   # sensor id -> reason
      "collected": [5, 6],                          # sensors already read before this plan
      "groups": {"uav_1": [1, 2, 5], ...},          # SN-group (precedence-based k-means) per UAV
+     "unvisited": [{"x": .., "y": .., "sensor_ids": [17, 21]}, ...],  # collection points on no route
      "note": "",                                   # e.g. why the routes are empty (time limit)
      "metrics": {...},                             # metrics.Metrics as a mapping
      "history": [{"generation": 0, "total_cost": .., "vehicle_cost": [..], "violation": [..],
@@ -153,6 +154,7 @@ class Plan:
     start_time_s: float = 0.0
     groups: dict[str, list[int]] = field(default_factory=dict)  # uav id -> sensor ids of its SN-group
     note: str = ""  # why the plan is less than a search result, e.g. the time limit ran out first
+    unvisited: list[dict] = field(default_factory=list)  # {"x", "y", "sensor_ids"} of each CP on no route
 
     def __post_init__(self) -> None:
         check_integer("plan_id", self.plan_id, 0, UINT32_MAX)
@@ -167,6 +169,7 @@ class Plan:
             check_integer("abandoned", i, 0, UINT32_MAX)
             check_type(f"abandoned[{i}]", reason, str)
         check_items("history", self.history, dict)
+        check_items("unvisited", self.unvisited, dict)
         check_ids("collected", self.collected, UINT32_MAX)
         check_number("start_time_s", self.start_time_s)
 

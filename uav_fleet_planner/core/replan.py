@@ -2,9 +2,10 @@
 
 A :class:`FleetState` says where each UAV is, how much battery it has left and whether it is
 still flying, and which sensors have been collected, added or have died since. :func:`replan`
-keeps the previous plan's collection points (minus what is collected or dead, and its turn
-points: the new routes' detours are planned afresh around the same zones), clusters the
-sensors no stop covers (previously abandoned or newly added), and searches again for the live
+keeps the previous plan's collection points, on its routes and off them (:attr:`.plan.Plan.unvisited`),
+minus what is collected or dead, and not its turn points: the new routes' detours are planned
+afresh around the same zones; it clusters only the sensors none covers (newly added, or all the
+abandoned ones of a plan read from a FleetPlan message), and searches again for the live
 UAVs only, warm-started from their previous routes; dead UAVs get no route.
 """
 
@@ -23,6 +24,12 @@ from .checks import check_ids, check_items, check_number, check_type, check_uniq
 from .plan import Plan
 from .scenario import UINT32_MAX, Scenario, ScenarioError, Sensor
 from .search import Stages
+
+
+#: Share of a time limit by which a re-plan's SN-groups must be done (a first plan's:
+#: :data:`.pipeline.GROUPS_SHARE`): the search starts from the previous routes as well, so the
+#: time of more k-means starts (a quarter second at 5,000 sensors) goes to the search instead.
+REPLAN_GROUPS_SHARE = 0.2
 
 
 @dataclass(frozen=True)
@@ -104,13 +111,15 @@ def replan(scenario: Scenario, previous: Plan, state: FleetState, settings: Plan
         todo = {s.id: s for s in sc.sensors if s.alive and s.id not in collected}
         cps: list[CollectionPoint] = []
         previous_route: dict[str, list[int]] = {}
-        for u in previous.uavs:
-            for st in u.stops:
-                rest = [todo[i] for i in st.sensor_ids if i in todo]
-                if rest:
-                    previous_route.setdefault(u.uav_id, []).append(len(cps))
-                    cps.append(CollectionPoint(len(cps), st.x, st.y, tuple(s.id for s in rest),
-                                               sc.hover.hover_time(rest), float(sum(s.rho for s in rest))))
+        kept = [(u.uav_id, st.x, st.y, st.sensor_ids) for u in previous.uavs for st in u.stops]
+        kept += [(None, c["x"], c["y"], c["sensor_ids"]) for c in previous.unvisited]
+        for uav_id, x, y, sensor_ids in kept:
+            rest = [todo[i] for i in sensor_ids if i in todo]
+            if rest:
+                if uav_id is not None:
+                    previous_route.setdefault(uav_id, []).append(len(cps))
+                cps.append(CollectionPoint(len(cps), x, y, tuple(s.id for s in rest), sc.hover.hover_time(rest),
+                                           float(sum(s.rho for s in rest))))
         covered = {i for c in cps for i in c.sensor_ids}
         leftover = [s for s in todo.values() if s.id not in covered]
         new, excluded = permitted_points(sc, collection_points(sc, settings.search.seed, sensors=leftover,
@@ -132,7 +141,9 @@ def replan(scenario: Scenario, previous: Plan, state: FleetState, settings: Plan
             fixed_times=np.array([t + u.t0_s / 2 for t, u in zip(takeoff, uavs)]),
         )
     with stages.time("SN-groups"):
-        groups = sn_groups(problem, cps, settings.search.seed, deadline=groups_deadline(settings, started, problem))
+        by = groups_deadline(settings, started, problem)
+        groups = sn_groups(problem, cps, settings.search.seed,
+                           deadline=None if by is None else min(by, settings.deadline(started, REPLAN_GROUPS_SHARE)))
     warm = [previous_route.get(u.id, []) if cps else [] for u in uavs]  # the search repairs what no longer fits
     routes, history, searched = search_within(settings, started, problem, groups, stages, warm_start=warm,
                                               stop=stop, progress=progress)
