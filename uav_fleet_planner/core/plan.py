@@ -30,7 +30,7 @@ from __future__ import annotations
 
 import json
 import math
-from dataclasses import asdict, dataclass, field
+from dataclasses import dataclass, field, fields, is_dataclass
 
 import numpy as np
 import shapely
@@ -214,10 +214,16 @@ def start_time_of(uavs: list[UavPlan]) -> float | None:
 
 
 def plan_to_json(plan: Plan, indent: int | None = 1) -> str:
-    """The plan as JSON text (see the module docstring)."""
-    d = asdict(plan)
-    d["abandoned"] = {str(k): v for k, v in plan.abandoned.items()}
-    return json.dumps(d, indent=indent)
+    """The plan as JSON text (see the module docstring). Encoded without ``dataclasses.asdict``'s deep
+    copy (four fifths of the time of a 5,000-sensor plan); JSON writes the int keys as strings."""
+    return json.dumps(plan, indent=indent, default=_fields)
+
+
+def _fields(obj: object) -> dict:
+    """A dataclass's fields by name, for :func:`json.dumps` (no copy)."""
+    if not is_dataclass(obj):
+        raise TypeError(f"plan_to_json: cannot encode {type(obj).__name__}")
+    return {f.name: getattr(obj, f.name) for f in fields(obj)}
 
 
 def plan_from_json(text: str) -> Plan:
