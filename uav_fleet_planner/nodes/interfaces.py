@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import copy
 import dataclasses
+import functools
 import math
 from typing import TYPE_CHECKING, Collection, Iterable, Sequence
 
@@ -45,7 +46,7 @@ from uav_fleet_msgs.srv import Replan
 
 from ..core.inputs import StatusReading, StatusVerdict, battery_kept, check_status
 from ..core.mission import monitor as mon
-from ..core.mission.ledger import SensorLedger
+from ..core.mission.ledger import SensorLedger, SensorRecord
 from ..core.plan import Plan
 from ..core.scenario import MAX_SENSORS, Scenario, Sensor, Uav
 from ..core.vehicle import FlightRoute, FlightWaypoint, VehicleState, VehicleStatus
@@ -425,13 +426,21 @@ def replan_request(ask: mon.RequestReplan, statuses: Iterable[UavStatus]) -> Rep
                           uav_states=list(statuses), reason=ask.reason)
 
 
+@functools.lru_cache(maxsize=2 * MAX_SENSORS)
+def _sensor_row(r: SensorRecord) -> SensorStateMsg:
+    """The published row of a ledger record; records are frozen, so one message per value is made
+    once and reused (the coordinator publishes every row several times a second: 5,000 rows
+    took 0.1 s to build each time)."""
+    return SensorStateMsg(sensor_id=r.sensor_id, state=int(r.state), uav_id=r.uav_id, reason=r.reason or r.note,
+                          read_s=r.time, data_bytes=r.data_bytes)
+
+
 def progress_msg(ledger: SensorLedger, uav_ids: Iterable[str], dropped: Iterable[str], finished: bool,
                  stamp: Time) -> MissionProgress:
     """The MissionProgress of a ledger: its counts and rows, the UAVs (``uav_ids``) still active and
     those ``dropped``."""
     counts = ledger.counts()
-    rows = [SensorStateMsg(sensor_id=r.sensor_id, state=int(r.state), uav_id=r.uav_id, reason=r.reason or r.note,
-                           read_s=r.time, data_bytes=r.data_bytes) for r in ledger.as_rows()]
+    rows = [_sensor_row(r) for r in ledger.as_rows()]
     dropped = set(dropped)
     return MissionProgress(
         header=header(stamp), plan_id=max(ledger.plan_id, 0), total=len(rows), pending=counts["pending"],
