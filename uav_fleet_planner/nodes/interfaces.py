@@ -204,18 +204,24 @@ def path_msg(route: Route) -> Path:
     return Path(header=route.header, poses=poses)
 
 
+@functools.lru_cache(maxsize=2 * MAX_SENSORS)
+def _sensor_node(s: Sensor, lat: float, lon: float) -> SensorNode:
+    """The SensorNode of a sensor at (lat, lon); sensors are frozen, so it is made once per value
+    and reused by every plan's network (5,000 sensors took a tenth of a second each time)."""
+    return SensorNode(
+        id=int(s.id), position=point(s.x, s.y), latitude=float(lat), longitude=float(lon),
+        data_priority=float(s.data_priority), priority=float(s.rho), read_cycle_s=float(s.read_cycle_s),
+        residual_energy=float(s.residual_energy), buffer_fill=float(s.buffer_fill),
+        data_bytes=int(s.data_bytes), alive=bool(s.alive),
+    )
+
+
 def network_msg(scenario: Scenario, cps: list[CollectionPoint], stamp: Time,
                 sensors: Sequence[Sensor] | None = None) -> SensorNetwork:
     """The sensor network (``sensors``, default the scenario's) and its collection points."""
-    nodes = []
     sensors = scenario.sensors if sensors is None else sensors
-    for s, (lat, lon) in zip(sensors, scenario.to_geodetic_many([(s.x, s.y) for s in sensors])):
-        nodes.append(SensorNode(
-            id=int(s.id), position=point(s.x, s.y), latitude=float(lat), longitude=float(lon),
-            data_priority=float(s.data_priority), priority=float(s.rho), read_cycle_s=float(s.read_cycle_s),
-            residual_energy=float(s.residual_energy), buffer_fill=float(s.buffer_fill),
-            data_bytes=int(s.data_bytes), alive=bool(s.alive),
-        ))
+    nodes = [_sensor_node(s, lat, lon)
+             for s, (lat, lon) in zip(sensors, scenario.to_geodetic_many([(s.x, s.y) for s in sensors]))]
     points = []
     for c, (lat, lon) in zip(cps, scenario.to_geodetic_many([(c.x, c.y) for c in cps])):
         points.append(CollectionPointMsg(
@@ -240,10 +246,10 @@ def markers_msg(scenario: Scenario, plan: Plan, routes: dict[str, Route], stamp:
     sensors = Marker(header=h, ns="sensors", id=0, type=Marker.SPHERE_LIST, action=Marker.ADD)
     sensors.scale.x = sensors.scale.y = sensors.scale.z = 25.0
     sensors.pose.orientation.w = 1.0
-    for s in scenario.sensors:
-        sensors.points.append(point(s.x, s.y))
-        color = (0.5, 0.5, 0.5) if not s.alive else (0.9, 0.1, 0.1) if s.id in plan.abandoned else (0.1, 0.7, 0.2)
-        sensors.colors.append(ColorRGBA(r=color[0], g=color[1], b=color[2], a=1.0))
+    grey, red, green = (ColorRGBA(r=r, g=g, b=b, a=1.0)
+                        for r, g, b in ((0.5, 0.5, 0.5), (0.9, 0.1, 0.1), (0.1, 0.7, 0.2)))  # dead, abandoned, planned
+    sensors.points = [point(s.x, s.y) for s in scenario.sensors]
+    sensors.colors = [grey if not s.alive else red if s.id in plan.abandoned else green for s in scenario.sensors]
     dock = Marker(header=h, ns="dock", id=0, type=Marker.CUBE, action=Marker.ADD)
     dock.pose.position = point(scenario.dock_x, scenario.dock_y)
     dock.pose.orientation.w = 1.0
