@@ -29,8 +29,8 @@ import sys
 import tempfile
 import threading
 import time
-from dataclasses import dataclass
 from pathlib import Path
+from typing import NamedTuple
 
 import rclpy
 from rclpy.executors import SingleThreadedExecutor
@@ -49,8 +49,8 @@ SERVED = re.compile(r"re-plan (\d+) served in ([\d.]+) s: request checks ([\d.]+
                     r"store and fleet/plan ([\d.]+) s, routes, network, markers ([\d.]+) s")
 
 
-def fleet_commands(scenario_file: Path, state_dir: str, seed: int, generations: int, first_limit: float,
-                   limit: float) -> dict[str, list[str]]:
+def fleet_commands(scenario_file: Path, state_dir: str, seed: int, generations: int, limit: float,
+                   first_limit: float = 0.0) -> dict[str, list[str]]:
     """The command of the fleet description's planner and coordinator (no proxies, no sim_clock:
     wall time), by executable."""
     args = FleetArgs(scenario_file=str(scenario_file), seed=seed, mission_id="replan_latency", new_mission=True,
@@ -112,8 +112,7 @@ class Fleet(Node):
 TARGET_S = 1.0
 
 
-@dataclass(frozen=True)
-class Failure:
+class Failure(NamedTuple):
     """One failure: the wall time to the next plan on fleet/plan, when the coordinator logged the
     drop (s after the FAILED status; None if not found) and the planner's logged stages of the
     plan (checks, re-plan, store and fleet/plan, the rest of the topics; empty: not its plan)."""
@@ -183,7 +182,7 @@ def main() -> int:
     with tempfile.TemporaryDirectory(prefix="replan_latency_") as tmp:
         path = Path(tmp) / "scenario.yaml"
         save_scenario(scenario, path)
-        commands = fleet_commands(path, tmp, args.seed, args.generations, args.first_limit, args.limit)
+        commands = fleet_commands(path, tmp, args.seed, args.generations, args.limit, args.first_limit)
         logs = {name: Path(tmp) / f"{name}.log" for name in ("planner", "coordinator")}
         procs = [subprocess.Popen(commands[name], stdout=open(log, "w"), stderr=subprocess.STDOUT)
                  for name, log in logs.items()]

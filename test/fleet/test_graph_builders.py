@@ -82,6 +82,9 @@ def test_the_replan_latency_bench_runs_the_descriptions_planner_and_coordinator_
     assert list(commands) == ["planner", "coordinator"]
     assert all(_probed(cmd) and "use_sim_time:=false" in cmd for cmd in commands.values())
     assert "replan_time_limit_s:=0.5" in commands["planner"] and "seed:=3" in commands["planner"]
+    assert "planner_timeout_s:=60.0" in commands["coordinator"]  # its fallback does not stand in for the planner
+    capped = _script("replan_latency").fleet_commands(SCENARIO, str(tmp_path), 3, 20, 0.5, first_limit=5.0)
+    assert "time_limit_s:=5.0" in capped["planner"] and "time_limit_s:=0.0" in commands["planner"]
 
 
 def test_a_part_of_the_fleet_names_known_executables() -> None:
