@@ -87,6 +87,8 @@ class FleetState:
 def updated_scenario(scenario: Scenario, state: FleetState) -> Scenario:
     """``scenario`` with the sensors of ``state.died`` dead and ``state.added`` appended
     (the Scenario checks their ids and positions)."""
+    if not state.died and not state.added:
+        return scenario  # nothing to check again (a scenario of 5,000 sensors takes 30 ms)
     known = {s.id for s in scenario.sensors}
     for i in state.died:
         if i not in known:
