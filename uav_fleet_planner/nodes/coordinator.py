@@ -183,7 +183,8 @@ class CoordinatorNode(Node):
         """A status, checked (:func:`.interfaces.checked_status`), for the monitor."""
         if self.auth.refused(itf.uav_topic(uav.id, "status"), msg):
             return
-        used, verdict = itf.checked_status(msg, uav, self.latest.get(uav.id), self.ledger)  # the ids it knows
+        known = {r.sensor_id for r in self.ledger.as_rows()}
+        used, verdict = itf.checked_status(msg, uav, self.latest.get(uav.id), known)
         if used is None:
             self._commit(self.monitor.refused(uav.id, verdict.refused, time.monotonic()))
             return
