@@ -86,10 +86,6 @@ class SensorLedger:
         self._changed.add(sid)
         return True
 
-    def __contains__(self, sensor_id: object) -> bool:
-        """Whether the ledger has a record of ``sensor_id``."""
-        return sensor_id in self._records
-
     def get(self, sensor_id: int) -> SensorRecord:
         """The record of ``sensor_id``."""
         return self._records[self._known(sensor_id)]
