@@ -27,6 +27,22 @@ def test_progress_of_a_ledger() -> None:
     assert rows[1].state == SensorState.COLLECTED and rows[1].uav_id == "uav_1" and rows[1].read_s == 12.5
     assert rows[3].state == SensorState.ABANDONED and rows[3].reason == "too far"
     assert itf.progress_msg(SensorLedger.from_sensor_ids([1]), [], [], True, Time()).plan_id == 0  # none yet: 0
+    ledger.mark_collected("uav_1", [2], 14.0)  # a row made before (assigned) is not the one published now
+    rows = {r.sensor_id: r for r in itf.progress_msg(ledger, ["uav_1"], {}, False, Time()).sensors}
+    assert rows[2].state == SensorState.COLLECTED and rows[2].read_s == 14.0
+
+
+def test_the_network_of_each_plan_shows_each_sensor_as_it_is_now() -> None:
+    from dataclasses import replace
+
+    from uav_fleet_planner.core.default_scenario import load_default_scenario
+
+    sc = load_default_scenario()
+    before = itf.network_msg(sc, [], Time())
+    dead = [replace(s, alive=False) if s.id == sc.sensors[0].id else s for s in sc.sensors]
+    after = itf.network_msg(sc, [], Time(), dead)
+    assert before.sensors[0].alive and not after.sensors[0].alive
+    assert [n.alive for n in after.sensors[1:]] == [n.alive for n in before.sensors[1:]]
 
 
 def test_a_checked_status_for_the_monitor() -> None:
