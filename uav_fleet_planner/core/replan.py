@@ -2,9 +2,10 @@
 
 A :class:`FleetState` says where each UAV is, how much battery it has left and whether it is
 still flying, and which sensors have been collected, added or have died since. :func:`replan`
-keeps the previous plan's collection points (minus what is collected or dead, and its turn
-points: the new routes' detours are planned afresh around the same zones), clusters the
-sensors no stop covers (previously abandoned or newly added), and searches again for the live
+keeps the previous plan's collection points, on its routes and off them (:attr:`.plan.Plan.unvisited`),
+minus what is collected or dead, and not its turn points: the new routes' detours are planned
+afresh around the same zones; it clusters only the sensors none covers (newly added, or all the
+abandoned ones of a plan read from a FleetPlan message), and searches again for the live
 UAVs only, warm-started from their previous routes; dead UAVs get no route.
 """
 
@@ -22,6 +23,13 @@ from .pipeline import (AIRSPACE_SHARE, CP_SHARE, PlannerSettings, groups_deadlin
 from .checks import check_ids, check_items, check_number, check_type, check_unique
 from .plan import Plan
 from .scenario import UINT32_MAX, Scenario, ScenarioError, Sensor
+from .search import Stages
+
+
+#: Share of a time limit by which a re-plan's SN-groups must be done (a first plan's:
+#: :data:`.pipeline.GROUPS_SHARE`): the search starts from the previous routes as well, so the
+#: time of more k-means starts (a quarter second at 5,000 sensors) goes to the search instead.
+REPLAN_GROUPS_SHARE = 0.2
 
 
 @dataclass(frozen=True)
@@ -79,6 +87,8 @@ class FleetState:
 def updated_scenario(scenario: Scenario, state: FleetState) -> Scenario:
     """``scenario`` with the sensors of ``state.died`` dead and ``state.added`` appended
     (the Scenario checks their ids and positions)."""
+    if not state.died and not state.added:
+        return scenario  # nothing to check again (a scenario of 5,000 sensors takes 30 ms)
     known = {s.id for s in scenario.sensors}
     for i in state.died:
         if i not in known:
@@ -96,23 +106,27 @@ def replan(scenario: Scenario, previous: Plan, state: FleetState, settings: Plan
     """A new plan (id ``previous.plan_id + 1``) for the live UAVs of ``state``; check it with
     :func:`.plan.check_plan` against :func:`updated_scenario`."""
     started = time.perf_counter()
-    sc = updated_scenario(scenario, state)
-    collected = set(previous.collected) | set(state.collected)
-    todo = {s.id: s for s in sc.sensors if s.alive and s.id not in collected}
-    cps: list[CollectionPoint] = []
-    previous_route: dict[str, list[int]] = {}
-    for u in previous.uavs:
-        for st in u.stops:
-            rest = [todo[i] for i in st.sensor_ids if i in todo]
+    stages = Stages()
+    with stages.time("collection points"):
+        sc = updated_scenario(scenario, state)
+        collected = set(previous.collected) | set(state.collected)
+        todo = {s.id: s for s in sc.sensors if s.alive and s.id not in collected}
+        cps: list[CollectionPoint] = []
+        previous_route: dict[str, list[int]] = {}
+        kept = [(u.uav_id, st.x, st.y, st.sensor_ids) for u in previous.uavs for st in u.stops]
+        kept += [(None, c["x"], c["y"], c["sensor_ids"]) for c in previous.unvisited]
+        for uav_id, x, y, sensor_ids in kept:
+            rest = [todo[i] for i in sensor_ids if i in todo]
             if rest:
-                previous_route.setdefault(u.uav_id, []).append(len(cps))
-                cps.append(CollectionPoint(len(cps), st.x, st.y, tuple(s.id for s in rest),
-                                           sc.hover.hover_time(rest), float(sum(s.rho for s in rest))))
-    covered = {i for c in cps for i in c.sensor_ids}
-    leftover = [s for s in todo.values() if s.id not in covered]
-    new, excluded = permitted_points(sc, collection_points(sc, settings.search.seed, sensors=leftover,
-                                                           deadline=settings.deadline(started, CP_SHARE)))
-    cps += [replace(c, id=len(cps) + c.id) for c in new]
+                if uav_id is not None:
+                    previous_route.setdefault(uav_id, []).append(len(cps))
+                cps.append(CollectionPoint(len(cps), x, y, tuple(s.id for s in rest), sc.hover.hover_time(rest),
+                                           float(sum(s.rho for s in rest))))
+        covered = {i for c in cps for i in c.sensor_ids}
+        leftover = [s for s in todo.values() if s.id not in covered]
+        new, excluded = permitted_points(sc, collection_points(sc, settings.search.seed, sensors=leftover,
+                                                               deadline=settings.deadline(started, CP_SHARE)))
+        cps += [replace(c, id=len(cps) + c.id) for c in new]
 
     by_id = {u.id: u for u in sc.uavs}
     unknown = [st.uav_id for st in state.uavs if st.uav_id not in by_id]
@@ -121,16 +135,20 @@ def replan(scenario: Scenario, previous: Plan, state: FleetState, settings: Plan
     live = [st for st in state.uavs if st.alive]
     uavs = [by_id[st.uav_id] for st in live]
     takeoff = [0.0 if st.airborne else u.t0_s / 2 for st, u in zip(live, uavs)]
-    problem, cps, late, note = problem_within(
-        sc, cps, settings.deadline(started, AIRSPACE_SHARE), uavs=uavs,
-        starts=np.array([(st.x, st.y) for st in live]).reshape(-1, 2),
-        budgets=np.array([max(0.0, st.battery_s - u.reserve_s) for st, u in zip(live, uavs)]),
-        fixed_times=np.array([t + u.t0_s / 2 for t, u in zip(takeoff, uavs)]),
-    )
-    groups = sn_groups(problem, cps, settings.search.seed, deadline=groups_deadline(settings, started, problem))
+    with stages.time("problem"):
+        problem, cps, late, note = problem_within(
+            sc, cps, settings.deadline(started, AIRSPACE_SHARE), uavs=uavs,
+            starts=np.array([(st.x, st.y) for st in live]).reshape(-1, 2),
+            budgets=np.array([max(0.0, st.battery_s - u.reserve_s) for st, u in zip(live, uavs)]),
+            fixed_times=np.array([t + u.t0_s / 2 for t, u in zip(takeoff, uavs)]),
+        )
+    with stages.time("SN-groups"):
+        by = groups_deadline(settings, started, problem)
+        groups = sn_groups(problem, cps, settings.search.seed,
+                           deadline=None if by is None else min(by, settings.deadline(started, REPLAN_GROUPS_SHARE)))
     warm = [previous_route.get(u.id, []) if cps else [] for u in uavs]  # the search repairs what no longer fits
-    routes, history, searched = search_within(settings, started, problem, groups, warm_start=warm, stop=stop,
-                                              progress=progress)
+    routes, history, searched = search_within(settings, started, problem, groups, stages, warm_start=warm,
+                                              stop=stop, progress=progress)
     note, excluded = note or searched, {**excluded, **late}
     live_ids = {st.uav_id for st in live}
     return make_plan(sc, settings, previous.plan_id + 1, cps, problem, routes, groups,

@@ -16,8 +16,9 @@ from __future__ import annotations
 
 import copy
 import dataclasses
+import functools
 import math
-from typing import TYPE_CHECKING, Iterable, Sequence
+from typing import TYPE_CHECKING, Collection, Iterable, Sequence
 
 from builtin_interfaces.msg import Time
 from geometry_msgs.msg import Point, Pose, PoseStamped, Quaternion
@@ -45,7 +46,7 @@ from uav_fleet_msgs.srv import Replan
 
 from ..core.inputs import StatusReading, StatusVerdict, battery_kept, check_status
 from ..core.mission import monitor as mon
-from ..core.mission.ledger import SensorLedger
+from ..core.mission.ledger import SensorLedger, SensorRecord
 from ..core.plan import Plan
 from ..core.scenario import MAX_SENSORS, Scenario, Sensor, Uav
 from ..core.vehicle import FlightRoute, FlightWaypoint, VehicleState, VehicleStatus
@@ -158,14 +159,15 @@ def route_msgs(scenario: Scenario, plan: Plan, stamp: Time) -> dict[str, Route]:
     return routes
 
 
-def fleet_plan_msg(scenario: Scenario, plan: Plan, stamp: Time) -> FleetPlan:
-    """The FleetPlan message of ``plan`` (routes, abandoned sensors with reasons, Table 1)."""
+def fleet_plan_msg(scenario: Scenario, plan: Plan, stamp: Time, routes: dict[str, Route] | None = None) -> FleetPlan:
+    """The FleetPlan message of ``plan`` (routes, abandoned sensors with reasons, Table 1);
+    ``routes``: its :func:`route_msgs`, when already made."""
     metrics = plan.metrics or {}
     abandoned = sorted(plan.abandoned.items())
     return FleetPlan(
         header=header(stamp), plan_id=int(plan.plan_id), scenario_name=plan.scenario_name,
         mode=plan.mode, algorithm=plan.algorithm, seed=int(plan.seed),
-        routes=list(route_msgs(scenario, plan, stamp).values()),
+        routes=list((route_msgs(scenario, plan, stamp) if routes is None else routes).values()),
         abandoned_sensor_ids=[int(i) for i, _ in abandoned],
         abandoned_reasons=[str(r) for _, r in abandoned],
         dead_uav_ids=[u.uav_id for u in plan.uavs if not u.alive],
@@ -202,18 +204,24 @@ def path_msg(route: Route) -> Path:
     return Path(header=route.header, poses=poses)
 
 
+@functools.lru_cache(maxsize=2 * MAX_SENSORS)
+def _sensor_node(s: Sensor, lat: float, lon: float) -> SensorNode:
+    """The SensorNode of a sensor at (lat, lon); sensors are frozen, so it is made once per value
+    and reused by every plan's network (5,000 sensors took a tenth of a second each time)."""
+    return SensorNode(
+        id=int(s.id), position=point(s.x, s.y), latitude=float(lat), longitude=float(lon),
+        data_priority=float(s.data_priority), priority=float(s.rho), read_cycle_s=float(s.read_cycle_s),
+        residual_energy=float(s.residual_energy), buffer_fill=float(s.buffer_fill),
+        data_bytes=int(s.data_bytes), alive=bool(s.alive),
+    )
+
+
 def network_msg(scenario: Scenario, cps: list[CollectionPoint], stamp: Time,
                 sensors: Sequence[Sensor] | None = None) -> SensorNetwork:
     """The sensor network (``sensors``, default the scenario's) and its collection points."""
-    nodes = []
     sensors = scenario.sensors if sensors is None else sensors
-    for s, (lat, lon) in zip(sensors, scenario.to_geodetic_many([(s.x, s.y) for s in sensors])):
-        nodes.append(SensorNode(
-            id=int(s.id), position=point(s.x, s.y), latitude=float(lat), longitude=float(lon),
-            data_priority=float(s.data_priority), priority=float(s.rho), read_cycle_s=float(s.read_cycle_s),
-            residual_energy=float(s.residual_energy), buffer_fill=float(s.buffer_fill),
-            data_bytes=int(s.data_bytes), alive=bool(s.alive),
-        ))
+    nodes = [_sensor_node(s, lat, lon)
+             for s, (lat, lon) in zip(sensors, scenario.to_geodetic_many([(s.x, s.y) for s in sensors]))]
     points = []
     for c, (lat, lon) in zip(cps, scenario.to_geodetic_many([(c.x, c.y) for c in cps])):
         points.append(CollectionPointMsg(
@@ -238,10 +246,10 @@ def markers_msg(scenario: Scenario, plan: Plan, routes: dict[str, Route], stamp:
     sensors = Marker(header=h, ns="sensors", id=0, type=Marker.SPHERE_LIST, action=Marker.ADD)
     sensors.scale.x = sensors.scale.y = sensors.scale.z = 25.0
     sensors.pose.orientation.w = 1.0
-    for s in scenario.sensors:
-        sensors.points.append(point(s.x, s.y))
-        color = (0.5, 0.5, 0.5) if not s.alive else (0.9, 0.1, 0.1) if s.id in plan.abandoned else (0.1, 0.7, 0.2)
-        sensors.colors.append(ColorRGBA(r=color[0], g=color[1], b=color[2], a=1.0))
+    grey, red, green = (ColorRGBA(r=r, g=g, b=b, a=1.0)
+                        for r, g, b in ((0.5, 0.5, 0.5), (0.9, 0.1, 0.1), (0.1, 0.7, 0.2)))  # dead, abandoned, planned
+    sensors.points = [point(s.x, s.y) for s in scenario.sensors]
+    sensors.colors = [grey if not s.alive else red if s.id in plan.abandoned else green for s in scenario.sensors]
     dock = Marker(header=h, ns="dock", id=0, type=Marker.CUBE, action=Marker.ADD)
     dock.pose.position = point(scenario.dock_x, scenario.dock_y)
     dock.pose.orientation.w = 1.0
@@ -356,7 +364,7 @@ def status_reading(msg: UavStatus) -> StatusReading:
 
 
 def checked_status(msg: UavStatus, uav: Uav, previous: UavStatus | None = None,
-                   known_sensors: Iterable[int] | None = None) -> tuple[UavStatus | None, StatusVerdict]:
+                   known_sensors: Collection[int] | None = None) -> tuple[UavStatus | None, StatusVerdict]:
     """The status to use of ``msg`` received on ``uav``'s topic (None when the whole of it is
     refused) and the verdict (:func:`.core.inputs.check_status`). A field that cannot be true
     is taken from ``previous`` (the latest status used; else the UAV's start, or for the
@@ -424,13 +432,21 @@ def replan_request(ask: mon.RequestReplan, statuses: Iterable[UavStatus]) -> Rep
                           uav_states=list(statuses), reason=ask.reason)
 
 
+@functools.lru_cache(maxsize=2 * MAX_SENSORS)
+def _sensor_row(r: SensorRecord) -> SensorStateMsg:
+    """The published row of a ledger record; records are frozen, so one message per value is made
+    once and reused (the coordinator publishes every row several times a second: 5,000 rows
+    took 0.1 s to build each time)."""
+    return SensorStateMsg(sensor_id=r.sensor_id, state=int(r.state), uav_id=r.uav_id, reason=r.reason or r.note,
+                          read_s=r.time, data_bytes=r.data_bytes)
+
+
 def progress_msg(ledger: SensorLedger, uav_ids: Iterable[str], dropped: Iterable[str], finished: bool,
                  stamp: Time) -> MissionProgress:
     """The MissionProgress of a ledger: its counts and rows, the UAVs (``uav_ids``) still active and
     those ``dropped``."""
     counts = ledger.counts()
-    rows = [SensorStateMsg(sensor_id=r.sensor_id, state=int(r.state), uav_id=r.uav_id, reason=r.reason or r.note,
-                           read_s=r.time, data_bytes=r.data_bytes) for r in ledger.as_rows()]
+    rows = [_sensor_row(r) for r in ledger.as_rows()]
     dropped = set(dropped)
     return MissionProgress(
         header=header(stamp), plan_id=max(ledger.plan_id, 0), total=len(rows), pending=counts["pending"],
