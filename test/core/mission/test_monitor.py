@@ -152,7 +152,7 @@ def test_fallback_due(fallback, heard_at, wanted, failed_here, finished, due) ->
 
 def test_only_a_newer_plan_is_taken_and_a_status_names_only_the_ledgers_sensors() -> None:
     m = monitor()
-    assert m.is_new(0) and m.known_sensors() == set(range(1, 8))
+    assert m.is_new(0) and set(m.known_sensors()) == set(range(1, 8))
     planned(m, 2)
     assert not m.is_new(2) and m.is_new(3)
     assert planned(m, 1) == [] and m.ledger.plan_id == 2

@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import enum
 from dataclasses import dataclass, replace
-from typing import Iterable, Mapping
+from typing import Iterable, Iterator, Mapping
 
 
 #: Failed reads of one sensor after which it is abandoned rather than re-planned once more.
@@ -85,6 +85,15 @@ class SensorLedger:
         self._records[sid] = SensorRecord(sid)
         self._changed.add(sid)
         return True
+
+    def __contains__(self, sensor_id: object) -> bool:
+        return sensor_id in self._records
+
+    def __len__(self) -> int:
+        return len(self._records)
+
+    def __iter__(self) -> Iterator[int]:
+        return iter(self._records)
 
     def get(self, sensor_id: int) -> SensorRecord:
         """The record of ``sensor_id``."""

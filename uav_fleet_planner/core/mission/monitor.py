@@ -35,7 +35,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import asdict, dataclass, field, fields, replace
-from typing import Any, Iterable, Mapping, Sequence
+from typing import Any, Collection, Iterable, Mapping, Sequence
 
 from ..plan import Plan
 from ..scenario import Scenario, Sensor
@@ -316,9 +316,9 @@ class MissionMonitor:
         """Whether a plan numbered ``plan_id`` is newer than the ledger's (else it is ignored)."""
         return plan_id > self.ledger.plan_id
 
-    def known_sensors(self) -> set[int]:
-        """The sensors of the ledger: a status naming another is left out of it."""
-        return {r.sensor_id for r in self.ledger.as_rows()}
+    def known_sensors(self) -> Collection[int]:
+        """The sensors of the ledger (ids looked up, not copied): a status naming another is left out of it."""
+        return self.ledger
 
     def on_plan(self, plan: Plan, assignments: Mapping[str, list[int]], abandoned: Mapping[int, str],
                 routes: Mapping[str, list[tuple[float, float, float]]], now: float) -> list[Action]:
