@@ -13,9 +13,11 @@ say() { echo "bootstrap: $*"; }
 die() { echo "bootstrap: error: $*" >&2; exit 1; }
 need() { command -v "$1" >/dev/null 2>&1 || die "'$1' not found; install it: $2"; }
 hash_of() { cat "$@" | sha256sum | cut -c1-16; }
-# pip, quietly: this machine's pip.conf names local index folders that do not exist on every host
+# pip, quietly: this machine's pip.conf names local index folders that do not exist on every host.
+# No byte-compiling at install: Python compiles (and caches) only the modules that are imported,
+# a small part of the 270 locked packages.
 pip_install() {
-  "$VENV/bin/python" -m pip install -q "$@" 2>&1 | { grep -v "^WARNING: Location '.*' is ignored" || true; }
+  "$VENV/bin/python" -m pip install -q --no-compile "$@" 2>&1 | { grep -v "^WARNING: Location '.*' is ignored" || true; }
   return "${PIPESTATUS[0]}"
 }
 
@@ -99,7 +101,29 @@ if ! command -v iptables >/dev/null 2>&1 && [ ! -f "$VENV/.stamp-iptables" ]; th
   touch "$VENV/.stamp-iptables"
 fi
 
-# 2. colcon build of both packages (skipped when no build input changed; Python sources are
+# 2. Compile the planner's numba kernels into their cache (__pycache__ beside the sources, which the
+#    installed package runs from), so the first plan after setup takes seconds, not the minutes of a
+#    cold compile. Every algorithm and mode, on a tiny scenario, in one interpreter; redone when the
+#    search code changes. The ROS-free CLI needs no build: it runs in the background, beside colcon.
+kernels=$(find uav_fleet_planner/core/search -name '*.py' | sort)
+want_kernels=$(hash_of $kernels <(echo "$MODE"))
+kernels_pid=
+if [ "$(cat install/.stamp-kernels 2>/dev/null)" != "$want_kernels" ]; then
+  say "compiling the planner's numba kernels into their cache (once per change of core/search), beside the build"
+  mkdir -p log
+  "$VENV/bin/python" -c '
+import sys
+from uav_fleet_planner.cli import main
+for algorithm in ("memetic", "paper"):
+    for mode in ("collaborative", "non_collaborative"):
+        args = ["plan", "test/core/fixtures/tiny.yaml", "--generations", "2", "--algorithm", algorithm, "--mode", mode]
+        if main(args) != 0:
+            sys.exit("uav-fleet " + " ".join(args) + " failed")
+' >log/kernels.log 2>&1 &
+  kernels_pid=$!
+fi
+
+# 3. colcon build of both packages (skipped when no build input changed; Python sources are
 #    symlinked, so editing them needs no rebuild).
 if [ "$MODE" = wheels ]; then
   export VIRTUAL_ENV=$VENV AMENT_PREFIX_PATH=$VENV CMAKE_PREFIX_PATH=$VENV
@@ -119,20 +143,8 @@ if [ "$(cat install/.stamp-build 2>/dev/null)" != "$want" ] || [ ! -f install/se
   [ -x install/uav_fleet_planner/lib/uav_fleet_planner/planner ] || die "colcon build failed (see log/latest_build)"
   echo "$want" > install/.stamp-build
 fi
-# 3. Compile the planner's numba kernels into their cache (__pycache__ beside the sources, which the
-#    installed package runs from), so the first plan after setup takes seconds, not the minutes of a
-#    cold compile. Every algorithm and mode, on a tiny scenario; redone when the search code changes.
-kernels=$(find uav_fleet_planner/core/search -name '*.py' | sort)
-want=$(hash_of $kernels <(echo "$MODE"))
-if [ "$(cat install/.stamp-kernels 2>/dev/null)" != "$want" ]; then
-  say "compiling the planner's numba kernels into their cache (once per change of core/search)"
-  for algorithm in memetic paper; do
-    for mode in collaborative non_collaborative; do
-      "$VENV/bin/python" -c 'import sys; from uav_fleet_planner.cli import main; sys.exit(main(sys.argv[1:]))' \
-        plan test/core/fixtures/tiny.yaml --generations 2 --algorithm "$algorithm" --mode "$mode" >/dev/null ||
-        die "compiling the kernels failed (uav-fleet plan --algorithm $algorithm --mode $mode)"
-    done
-  done
-  echo "$want" > install/.stamp-kernels
+if [ -n "$kernels_pid" ]; then
+  wait "$kernels_pid" || die "compiling the kernels failed: $(tail -n 1 log/kernels.log)"
+  echo "$want_kernels" > install/.stamp-kernels
 fi
 say "ready: source scripts/env.sh (or install/setup.bash) to use the workspace"

@@ -1,6 +1,7 @@
 """``ros2 launch`` of the simulated fleet, looked into with the real ros2cli, then Ctrl-C.
 
-One launched fleet (two UAVs, recorded) is shared by the checks of this module; the last test
+One launched fleet (two UAVs, recorded) is shared by the checks of this module; the checks that
+do not need it come first, so it runs (and uses CPU) no longer than they need. The last test
 finishes the mission and stops the launch with a group SIGINT, as a terminal does. Every command
 is a line of docs/launch.md (:func:`documented`); the test adds only the small test scenario and
 a free port for the operator page.
@@ -63,6 +64,14 @@ def test_ros2_run_help_of_every_executable(ros2) -> None:
     assert "time_scale" in outs["sim_clock"] and "bag_path" in outs["recorder"] and "--respawn-delay" in outs["fleet"]
 
 
+def test_interface_show(ros2) -> None:
+    msg = ros2.run(ros2.documented("ros2 interface show uav_fleet_msgs/msg/FleetPlan")).stdout
+    assert "uint32 plan_id" in msg and "Route[] routes" in msg and "string[] abandoned_reasons" in msg, msg
+    srv = ros2.run(ros2.documented("ros2 interface show uav_fleet_msgs/srv/Replan")).stdout
+    request, response = srv.split("\n---\n")
+    assert "string[] dropped_uav_ids" in request and "bool success" in response, srv
+
+
 def test_node_list_and_info(ros2, fleet) -> None:
     out = ros2.until(ros2.documented("ros2 node list"), lambda o: NODES <= set(o.split()))
     assert not {n for n in out.split() if n.startswith("/fleet")}, out  # nothing in a namespace
@@ -106,14 +115,6 @@ def test_replan_naming_an_unknown_uav_is_refused(ros2, fleet) -> None:
     out = ros2.run(ros2.documented(call), timeout=90).stdout
     # the launched fleet signs its traffic (key_file:=auto): the CLI's request carries no tag
     assert "success=False" in out and "refused: authentication missing" in out.split("response:")[1], out
-
-
-def test_interface_show(ros2) -> None:
-    msg = ros2.run(ros2.documented("ros2 interface show uav_fleet_msgs/msg/FleetPlan")).stdout
-    assert "uint32 plan_id" in msg and "Route[] routes" in msg and "string[] abandoned_reasons" in msg, msg
-    srv = ros2.run(ros2.documented("ros2 interface show uav_fleet_msgs/srv/Replan")).stdout
-    request, response = srv.split("\n---\n")
-    assert "string[] dropped_uav_ids" in request and "bool success" in response, srv
 
 
 def test_mission_finishes_then_ctrl_c_ends_every_node_with_exit_0_and_closes_the_bag(ros2, fleet) -> None:

@@ -19,9 +19,6 @@ from typing import Sequence
 
 import numpy as np
 import shapely
-from scipy.sparse import coo_matrix
-from scipy.sparse.csgraph import shortest_path
-from scipy.spatial.distance import cdist
 from shapely.geometry import Point, Polygon
 from shapely.ops import nearest_points, unary_union
 from shapely.validation import explain_validity
@@ -356,6 +353,12 @@ class Detours:
     straight to the nearest free point and plans on from there."""
 
     def __init__(self, airspace: Airspace, points: np.ndarray, deadline: float | None = None):
+        # scipy on first use: the nodes that only read a scenario (uav_proxy, sim_clock, recorder,
+        # web_view) do not load it
+        from scipy.sparse import coo_matrix
+        from scipy.sparse.csgraph import shortest_path
+        from scipy.spatial.distance import cdist
+
         self.points = points
         n = len(points)
         exits = [None if ok else airspace.exit_point(*p) for p, ok in zip(points, airspace.free_mask(points))]
