@@ -3,11 +3,12 @@
 # UAV_TEST_WORKERS pytest-xdist workers (default 3: the suite mostly waits on graphs and
 # subprocesses), each on its own ROS domain (test/conftest.py); the SITL tests share one xdist
 # group and run one after another. `make test-fast` passes `--fast`: the ROS-free core only.
-# Serially: `make test PYTEST_ARGS="-n 0"` (a later -n wins).
+# Serially: `make test PYTEST_ARGS="-n 0"` (a later -n wins). Each phase ends with the 20 slowest
+# tests and the 20 test files that used the most CPU seconds (`--cpu-top`, test/conftest.py).
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
 workers=${UAV_TEST_WORKERS:-3}
-args=(-ra --durations=20)
+args=(-ra --durations=20 --cpu-top=20)
 fast=0
 if [ "${1:-}" = --fast ]; then
   shift

@@ -16,7 +16,9 @@ seconds of CPU. ``make test-fast`` runs the rest.
 from __future__ import annotations
 
 import os
+import resource
 import time
+from collections import defaultdict
 from pathlib import Path
 from typing import Callable, Iterator
 
@@ -71,6 +73,52 @@ def pytest_collection_modifyitems(config, items) -> None:
             item.add_marker(pytest.mark.xdist_group("sitl"))
         if item.nodeid.startswith(SLOW):
             item.add_marker(pytest.mark.slow)
+
+
+def pytest_addoption(parser) -> None:
+    parser.addoption("--cpu-top", type=int, default=0, metavar="N",
+                     help="after the run, print the N test files that used the most CPU seconds (user + sys of "
+                          "the test process and of the child processes it waited for)")
+
+
+def _cpu_seconds() -> float:
+    """User + sys CPU seconds of this process (all its threads) and of its waited-for children."""
+    own, children = resource.getrusage(resource.RUSAGE_SELF), resource.getrusage(resource.RUSAGE_CHILDREN)
+    return own.ru_utime + own.ru_stime + children.ru_utime + children.ru_stime
+
+
+def pytest_runtest_setup(item) -> None:
+    item.stash[_CPU_START] = _cpu_seconds()
+
+
+@pytest.hookimpl(hookwrapper=True)
+def pytest_runtest_teardown(item, nextitem):
+    """The test's CPU seconds (setup to teardown) ride on its teardown report (to the xdist controller)."""
+    yield
+    if item.config.getoption("cpu_top") and _CPU_START in item.stash:
+        item.user_properties.append(("cpu_s", _cpu_seconds() - item.stash[_CPU_START]))
+
+
+_CPU_START = pytest.StashKey[float]()
+_CPU_BY_FILE: defaultdict[str, list[float]] = defaultdict(lambda: [0.0, 0])
+
+
+def pytest_runtest_logreport(report) -> None:
+    for name, value in report.user_properties if report.when == "teardown" else ():
+        if name == "cpu_s":
+            entry = _CPU_BY_FILE[report.nodeid.split("::")[0]]
+            entry[0] += value
+            entry[1] += 1
+
+
+def pytest_terminal_summary(terminalreporter, config) -> None:
+    top = config.getoption("cpu_top")
+    if not top or not _CPU_BY_FILE:
+        return
+    total = sum(cpu for cpu, _ in _CPU_BY_FILE.values())
+    terminalreporter.section(f"CPU seconds per test file (top {top} of {len(_CPU_BY_FILE)}; all tests {total:.1f} s)")
+    for path, (cpu, count) in sorted(_CPU_BY_FILE.items(), key=lambda kv: -kv[1][0])[:top]:
+        terminalreporter.write_line(f"{cpu:8.1f} s  {count:4d} tests  {path}")
 
 
 class RosGraph:
