@@ -42,6 +42,16 @@ def free_tcp_port() -> int:
         return s.getsockname()[1]
 
 
+def kill_group(fleet: subprocess.Popen) -> None:
+    """SIGKILL to ``fleet`` and every node it started (its own session): a failed test leaves no node
+    running on this worker's domain, where it would disturb the tests after it."""
+    try:
+        os.killpg(fleet.pid, signal.SIGKILL)
+    except ProcessLookupError:
+        pass
+    fleet.wait(timeout=30)
+
+
 def test_fleet_flies_two_uavs_with_a_failure_and_records_the_mission(tmp_path: Path) -> None:
     """``fleet --count 2 --fail uav_2:300 --namespace fleetA --record BAG --exit-when-finished``: 7
     processes under /fleetA (the web_view printing its URL among them), a re-plan, and a rosbag2 (MCAP)
@@ -95,7 +105,8 @@ def test_sigint_stops_every_node_and_closes_the_bag(tmp_path: Path) -> None:
     with log.open("w") as out:
         fleet = subprocess.Popen([str(FLEET), "--scenario", SCENARIO, "--count", "1", "--time-scale", "20",
                                   "--record", str(tmp_path / "bag"), "--web-port", str(free_tcp_port())], stdout=out, stderr=subprocess.STDOUT,
-                                 preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_IGN))  # as from `cmd &`
+                                 preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_IGN),  # as from `cmd &`
+                                 start_new_session=True)
         try:
             # the recorder has the latched plan and route in its bag (its DDS discovery of the
             # planner can end after the proxy's: CI once sent SIGINT before it had them)
@@ -111,11 +122,11 @@ def test_sigint_stops_every_node_and_closes_the_bag(tmp_path: Path) -> None:
             assert len(children) == 6, "recorder, sim_clock, planner, one proxy, coordinator, web_view"
             fleet.send_signal(signal.SIGINT)
             assert fleet.wait(timeout=60) == 0, log.read_text()[-2000:]
+            for pid in children:  # gone by themselves, before the clean-up below
+                with pytest.raises(ProcessLookupError):
+                    os.kill(pid, 0)
         finally:
-            fleet.kill()
-    for pid in children:
-        with pytest.raises(ProcessLookupError):
-            os.kill(pid, 0)
+            kill_group(fleet)
     meta = yaml.safe_load((tmp_path / "bag" / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
     counts = {t["topic_metadata"]["name"]: t["message_count"] for t in meta["topics_with_message_count"]}
     assert counts["/fleet/plan"] == 1 and counts["/uav_1/route"] == 1 and counts["/uav_1/status"] > 0
@@ -141,7 +152,7 @@ def test_a_killed_planner_is_restarted_by_the_runner_and_the_mission_finishes(tm
     with log.open("w") as out:
         fleet = subprocess.Popen([str(FLEET), "--scenario", SCENARIO, "--count", "1", "--time-scale", "4",
                                   "--no-web", "--respawn-delay", "0.5", "--exit-when-finished"],
-                                 stdout=out, stderr=subprocess.STDOUT)
+                                 stdout=out, stderr=subprocess.STDOUT, start_new_session=True)
         try:
             wait_for("taking off: plan 0")
             children = subprocess.run(["pgrep", "-P", str(fleet.pid)], capture_output=True, text=True).stdout.split()
@@ -155,7 +166,7 @@ def test_a_killed_planner_is_restarted_by_the_runner_and_the_mission_finishes(tm
             assert ros_graph.spin_until(future.done, timeout=30) and future.result().results[0].successful
             assert fleet.wait(timeout=180) == 0, log.read_text()[-3000:]
         finally:
-            fleet.kill()
+            kill_group(fleet)
     text = log.read_text()
     assert "fleet: /planner exited with -9; restarting it in 0.5 s" in text and "fleet: /planner restarted" in text
     assert "fleet: mission finished: 30 collected, 0 abandoned of 30; dropped UAVs: none" in text, text[-2000:]
