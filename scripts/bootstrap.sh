@@ -14,10 +14,10 @@ die() { echo "bootstrap: error: $*" >&2; exit 1; }
 need() { command -v "$1" >/dev/null 2>&1 || die "'$1' not found; install it: $2"; }
 hash_of() { cat "$@" | sha256sum | cut -c1-16; }
 # pip, quietly: this machine's pip.conf names local index folders that do not exist on every host.
-# No byte-compiling at install: Python compiles (and caches) only the modules that are imported,
-# a small part of the 270 locked packages.
+# Byte-compiled at install: where PYTHONDONTWRITEBYTECODE is set nothing is cached later, and every
+# node process of a test would compile its imports again.
 pip_install() {
-  "$VENV/bin/python" -m pip install -q --no-compile "$@" 2>&1 | { grep -v "^WARNING: Location '.*' is ignored" || true; }
+  "$VENV/bin/python" -m pip install -q "$@" 2>&1 | { grep -v "^WARNING: Location '.*' is ignored" || true; }
   return "${PIPESTATUS[0]}"
 }
 
