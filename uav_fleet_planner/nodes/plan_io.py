@@ -21,6 +21,7 @@ from uav_fleet_msgs.msg import FleetPlan, Route, SensorNetwork, UavStatus
 
 from ..core.collection_points import CollectionPoint
 from ..core.plan import Plan, Stop, start_time_of, uav_plan_from_route
+from ..core.mission.outdated import RouteStatus
 from ..core.replan import FleetState, UavState, battery_to_plan_with
 from ..core.scenario import Scenario, Sensor
 from ..core.vehicle import TERMINAL_STATES, VehicleState
@@ -31,6 +32,13 @@ from .interfaces import stamp_s
 def terminal(statuses: Mapping[str, UavStatus]) -> set[str]:
     """UAVs whose status says FAILED, LOST or LANDED."""
     return {u for u, s in statuses.items() if VehicleState(s.state) in TERMINAL_STATES}
+
+
+def route_status(msg: UavStatus) -> RouteStatus:
+    """The :class:`.core.mission.outdated.RouteStatus` of a status message."""
+    p = msg.pose.position
+    return RouteStatus(VehicleState(msg.state), int(msg.plan_id), int(msg.current_waypoint), p.x, p.y, msg.battery_s,
+                       tuple(int(i) for i in msg.sensors_collected), tuple(int(i) for i in msg.sensors_missed))
 
 
 def fleet_state(scenario: Scenario, statuses: Mapping[str, UavStatus], out: set[str], collected: Iterable[int],

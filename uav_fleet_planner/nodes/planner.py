@@ -19,7 +19,7 @@ are batched: one re-plan when ``sensor_batch_s`` passes without another (or afte
 ``MAX_BURST_S`` of a steady stream). A re-plan never gives work to a UAV that is out: dead in
 the current plan (out stays out), dropped by the request, or FAILED, LOST or LANDED by its
 newest status. A request re-plans only when the current plan is out of date (see
-:meth:`PlannerNode._why_replan`); otherwise it is answered with the current plan, so a caller
+:func:`.core.mission.outdated.why_replan`); otherwise it is answered with the current plan, so a caller
 cannot reshuffle routes mid-flight and have a sensor that one UAV is reading given to another.
 
 With ``campaign`` true the planner flies sortie after sortie (:mod:`.campaign`): the first plan
@@ -41,7 +41,7 @@ from uav_fleet_msgs.msg import FleetPlan, SensorNetworkUpdate, UavStatus
 from uav_fleet_msgs.srv import Replan
 
 from ..core.default_scenario import load_default_scenario
-from ..core.mission.dropout import FLYING_ROUTE, remaining_route_need
+from ..core.mission.outdated import why_replan
 from ..core.pipeline import PlannerSettings, plan_mission
 from ..core.plan import Plan, plan_from_json, plan_to_json
 from ..core.replan import replan
@@ -55,7 +55,7 @@ from .auth import PARAMETERS as AUTH_PARAMETERS, MessageAuth
 from .campaign import PARAMETERS as CAMPAIGN_PARAMETERS, CampaignRunner
 from .diagnostics import OK, WARN, Diagnostics
 from .parameters import Param, declare
-from .plan_io import PlanPublishers, assignments, fleet_state, plan_from_msg, stamp_s, terminal
+from .plan_io import PlanPublishers, assignments, fleet_state, plan_from_msg, route_status, stamp_s
 from .sim_time import ClockWatch
 from .state import STATE_PARAMETERS, open_node_store
 
@@ -301,7 +301,9 @@ class PlannerNode(Node):
         current = self.plans[-1]
         out = set(request.dropped_uav_ids) | {u.uav_id for u in current.uavs if not u.alive}
         collected = set(request.collected_sensor_ids)
-        why = self._why_replan(out, collected, self._newest(dict(self.latest_status), statuses))
+        newest = self._newest(dict(self.latest_status), statuses)
+        why = why_replan(current, self.uavs, out, collected, {u: route_status(m) for u, m in newest.items()},
+                         bool(self._staged))
         if why is None:
             response.success, response.plan = True, itf.fleet_plan_msg(self.scenario, current,
                                                                         self.get_clock().now().to_msg())
@@ -362,37 +364,6 @@ class PlannerNode(Node):
             if uav_id not in known or stamp_s(s) >= stamp_s(known[uav_id]):
                 known[uav_id] = s
         return known
-
-    def _why_replan(self, out: set[str], collected: set[int], statuses: dict[str, UavStatus]) -> str | None:
-        """What makes the current plan out of date, or None: a UAV newly out (dropped, FAILED,
-        LOST, LANDED), sensor updates waiting, a sensor collected by someone else still on a
-        live UAV's route, a sensor of a live UAV's route that it failed to read under this plan,
-        or a live UAV short of battery for the rest of its route."""
-        plan = self.plans[-1]
-        newly_out = (out | terminal(statuses)) - {u.uav_id for u in plan.uavs if not u.alive}
-        if newly_out:
-            return f"{', '.join(sorted(newly_out))} out"
-        if self._staged:
-            return "sensor updates"
-        for u in (u for u in plan.uavs if u.alive):
-            s = statuses.get(u.uav_id)
-            current = s is not None and s.plan_id == plan.plan_id and s.current_waypoint >= 0
-            left = u.stops[s.current_waypoint:] if current else u.stops
-            taken = {i for st in left for i in st.sensor_ids} & collected - set(s.sensors_collected if s else ())
-            if taken:
-                return f"sensors {sorted(taken)[:5]} on {u.uav_id}'s route were collected by another UAV"
-            missed = set(s.sensors_missed) & set(u.sensor_ids) - collected if s and s.plan_id == plan.plan_id else ()
-            if missed:
-                return f"{u.uav_id} could not read sensors {sorted(missed)[:5]} of its route"
-            if current and VehicleState(s.state) in FLYING_ROUTE:
-                uav = self.uavs[u.uav_id]
-                need = remaining_route_need(
-                    s.pose.position.x, s.pose.position.y, [(st.x, st.y, st.departure_s - st.arrival_s) for st in left],
-                    (u.dock_x, u.dock_y), uav.speed_mps, uav.t0_s / 2, uav.reserve_s,
-                    hovering=s.state == UavStatus.COLLECTING)
-                if s.battery_s < need:
-                    return f"{u.uav_id} has {s.battery_s:.0f} s of battery for a route needing {need:.0f} s"
-        return None
 
     def replan(self, out: set[str], collected: set[int], statuses: dict[str, UavStatus]) -> Plan:
         """A new plan for the UAVs not ``out`` from the newest known status of each, with the
