@@ -46,7 +46,8 @@ from .auth import PARAMETERS as AUTH_PARAMETERS, MessageAuth
 from .diagnostics import DIAGNOSTICS, Diagnostics
 from .monitor_io import NoteLog, commit, open_monitor
 from .parameters import Param, declare
-from .plan_io import PlanPublishers, abandoned_of, assignments, fleet_state, plan_from_msg, route_legs
+from .plan_io import (PER_UAV_SUB_EVENTS, PlanPublishers, abandoned_of, assignments, fleet_state, plan_from_msg,
+                      route_legs)
 from .sim_time import ClockWatch
 from .state import STATE_PARAMETERS, close_node_store, open_node_store
 
@@ -103,9 +104,10 @@ class CoordinatorNode(Node):
         self.create_subscription(DiagnosticArray, DIAGNOSTICS, self.on_diagnostics, 10)
         for uav_id, uav in self.uavs.items():
             self.create_subscription(UavStatus, itf.uav_topic(uav_id, "status"), partial(self.on_status, uav=uav),
-                                     itf.STREAM)
+                                     itf.STREAM, event_callbacks=PER_UAV_SUB_EVENTS)
             self.create_subscription(SensorData, itf.uav_topic(uav_id, "sensor_data"),
-                                     lambda msg, u=uav_id: self.on_sensor_data(u, msg), itf.STREAM)
+                                     lambda msg, u=uav_id: self.on_sensor_data(u, msg), itf.STREAM,
+                                     event_callbacks=PER_UAV_SUB_EVENTS)
         self.replan_client = self.create_client(Replan, itf.REPLAN_SERVICE)
         self.plan_out = PlanPublishers(self, self.uavs)
         if values["fallback_replan"]:
@@ -128,7 +130,7 @@ class CoordinatorNode(Node):
                 case mon.Note():
                     self.notes.log(a)
                 case mon.PlanApplied():
-                    self.publish_progress()
+                    self.publish_progress(time.monotonic())
                 case mon.CancelReplan():
                     self._cancel_request()
                 case mon.RequestReplan():
@@ -194,7 +196,7 @@ class CoordinatorNode(Node):
         self._commit(self.monitor.tick(now))
         self._commit(self.monitor.finish_if_over(now))
         self.report_health(now)
-        self.publish_progress()
+        self.publish_progress(now)
 
     def fallback_replan(self, a: mon.FallbackReplan) -> None:
         """Re-plan in the silent planner's place and publish the plan as the planner does."""
@@ -252,7 +254,12 @@ class CoordinatorNode(Node):
             self.notes.log(health.note)
         self.diagnostics.report(health)
 
-    def publish_progress(self) -> None:
+    def publish_progress(self, now: float) -> None:
+        """The ledger on ``fleet/progress`` when it is due
+        (:meth:`~.core.mission.monitor.MissionMonitor.progress_due`)."""
+        if not self.monitor.progress_due(now):
+            return
+        self.monitor.progress_published(now)
         self.progress_pub.publish(itf.progress_msg(self.ledger, self.uavs, self.dropped, self.finished,
                                                    self.get_clock().now().to_msg()))
 

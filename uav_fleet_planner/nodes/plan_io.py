@@ -3,6 +3,8 @@ statuses, a plan read back from its FleetPlan message, and the plan's publishers
 
 A plan goes out the same way whoever made it: ``fleet/plan``, every ``<uav_id>/route`` and
 ``<uav_id>/path``, ``fleet/network`` and ``fleet/markers``, all latched (:data:`.interfaces.LATCHED`).
+The per-UAV topics' publishers and subscriptions of both nodes take no QoS event callbacks
+(:data:`PER_UAV_PUB_EVENTS`, :data:`PER_UAV_SUB_EVENTS`).
 This module imports the planning core (sklearn, numba), which :mod:`.interfaces` keeps out of
 the UAV proxies.
 """
@@ -14,6 +16,7 @@ from typing import Iterable, Mapping
 
 from builtin_interfaces.msg import Time
 from nav_msgs.msg import Path
+from rclpy.event_handler import PublisherEventCallbacks, SubscriptionEventCallbacks
 from rclpy.node import Node
 from visualization_msgs.msg import MarkerArray
 
@@ -27,6 +30,14 @@ from ..core.scenario import Scenario, Sensor
 from ..core.vehicle import TERMINAL_STATES, VehicleState
 from . import interfaces as itf
 from .interfaces import stamp_s
+
+
+#: The QoS event callbacks of a per-UAV topic's publisher and subscription: none. rclpy's default
+#: (a warning on an incompatible QoS) is one more waitable per entity, and the executor walks every
+#: waitable on each wake-up: at 50 UAVs the 400 of them cost 7 ms a wake-up against 0.8 ms without,
+#: more than the statuses it wakes for. Both ends of these topics take their QoS from :mod:`.interfaces`.
+PER_UAV_PUB_EVENTS = PublisherEventCallbacks(use_default_callbacks=False)
+PER_UAV_SUB_EVENTS = SubscriptionEventCallbacks(use_default_callbacks=False)
 
 
 def terminal(statuses: Mapping[str, UavStatus]) -> set[str]:
@@ -131,8 +142,10 @@ class PlanPublishers:
         self.plan = node.create_publisher(FleetPlan, itf.FLEET_PLAN, itf.LATCHED)
         self.network = node.create_publisher(SensorNetwork, itf.FLEET_NETWORK, itf.LATCHED)
         self.markers = node.create_publisher(MarkerArray, itf.FLEET_MARKERS, itf.LATCHED)
-        self.routes = {u: node.create_publisher(Route, itf.uav_topic(u, "route"), itf.LATCHED) for u in uav_ids}
-        self.paths = {u: node.create_publisher(Path, itf.uav_topic(u, "path"), itf.LATCHED) for u in uav_ids}
+        self.routes = {u: node.create_publisher(Route, itf.uav_topic(u, "route"), itf.LATCHED,
+                                                event_callbacks=PER_UAV_PUB_EVENTS) for u in uav_ids}
+        self.paths = {u: node.create_publisher(Path, itf.uav_topic(u, "path"), itf.LATCHED,
+                                               event_callbacks=PER_UAV_PUB_EVENTS) for u in uav_ids}
         self.sent = 0.0  # monotonic time the latest plan went out on fleet/plan
 
     def publish(self, scenario: Scenario, plan: Plan, stamp: Time, sensors: list[Sensor]) -> FleetPlan:

@@ -55,7 +55,8 @@ from .auth import PARAMETERS as AUTH_PARAMETERS, MessageAuth
 from .campaign import PARAMETERS as CAMPAIGN_PARAMETERS, CampaignRunner
 from .diagnostics import OK, WARN, Diagnostics
 from .parameters import Param, declare
-from .plan_io import PlanPublishers, assignments, fleet_state, plan_from_msg, route_status, stamp_s
+from .plan_io import (PER_UAV_SUB_EVENTS, PlanPublishers, assignments, fleet_state, plan_from_msg, route_status,
+                      stamp_s)
 from .sim_time import ClockWatch
 from .state import STATE_PARAMETERS, open_node_store
 
@@ -114,7 +115,7 @@ class PlannerNode(Node):
         self.plan_out = PlanPublishers(self, self.uavs)
         for uav in self.scenario.uavs:
             self.create_subscription(UavStatus, itf.uav_topic(uav.id, "status"), partial(self.on_status, uav=uav),
-                                     itf.STREAM)
+                                     itf.STREAM, event_callbacks=PER_UAV_SUB_EVENTS)
         self.create_subscription(SensorNetworkUpdate, itf.FLEET_SENSOR_UPDATES, self.on_sensor_update,
                                  itf.SENSOR_UPDATES)
         self.create_service(Replan, itf.REPLAN_SERVICE, self.on_replan)

@@ -54,6 +54,7 @@ class SensorLedger:
                 raise ValueError(f"duplicate sensor id {sid}")
             self._records[sid] = SensorRecord(sid)
         self.plan_id = -1  # the latest plan applied
+        self.version = 0  # counts the changes of any record or of the plan (what is published is older when lower)
         self._changed: set[int] = set(self._records)
 
     @classmethod
@@ -84,6 +85,7 @@ class SensorLedger:
             return False
         self._records[sid] = SensorRecord(sid)
         self._changed.add(sid)
+        self.version += 1
         return True
 
     def __contains__(self, sensor_id: object) -> bool:
@@ -143,6 +145,7 @@ class SensorLedger:
             if r.state != SensorState.COLLECTED:
                 self._set(r, SensorState.ABANDONED, reason=reason)
         self.plan_id = plan_id
+        self.version += 1
 
     def mark_collected(self, uav_id: str, sensor_ids: Iterable[int], t: float) -> list[int]:
         """Record sensors read by ``uav_id`` at ``t`` (idempotent: the first report counts);
@@ -169,6 +172,7 @@ class SensorLedger:
             return False
         self._records[r.sensor_id] = replace(r, time=float(t), data_bytes=float(data_bytes))
         self._changed.add(r.sensor_id)
+        self.version += 1
         return True
 
     def mark_missed(self, uav_id: str, sensor_id: int, reason: str, plan_id: int | None = None,
@@ -233,6 +237,7 @@ class SensorLedger:
             SensorRecord(r.sensor_id, state, note=r.note, misses=r.misses), **fields
         )
         self._changed.add(r.sensor_id)
+        self.version += 1
 
 
 def _describe(r: SensorRecord) -> str:

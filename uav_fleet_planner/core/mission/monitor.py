@@ -49,6 +49,10 @@ LINK_WINDOW_S = 10.0
 #: Wall seconds after a re-plan request beyond which a heartbeat of the planner without its answer
 #: means the request was lost (a planner busy re-planning publishes no heartbeat meanwhile).
 REPLAN_LOST_S = 2.0
+#: Wall seconds between two publications of the progress while only reads (or misses) change the
+#: ledger: the whole ledger goes out each time (5,000 rows at the check rate kept the coordinator
+#: too busy to read the statuses as they came). A new plan, a drop-out or the end goes out at once.
+PROGRESS_PERIOD_S = 1.0
 #: The values the monitor saves (:meth:`MissionMonitor.take_saves`) and restores from, beside the
 #: ledger's records, the dropped UAVs and the latest plan.
 SAVED_KEYS = ("plan_id", "routes", "route_sensors", "last_state", "finished", "sortie_plan_id", "replan_wanted",
@@ -279,6 +283,8 @@ class MissionMonitor:
         self._returned: set[str] = set()  # dropped UAVs heard from again
         self._capped_told: set[str] = set()  # UAVs whose battery above the endurance was told
         self._saves: dict[str, Any] = {}
+        self._progress: tuple[int, int, int, bool, int] | None = None  # what the latest progress published
+        self._progress_at = -math.inf  # and when (wall s)
 
     def configure(self, **changes: object) -> None:
         """Change settings at run time (:class:`MonitorSettings` fields)."""
@@ -292,6 +298,24 @@ class MissionMonitor:
 
     def _save(self, **values: Any) -> None:
         self._saves.update(values)
+
+    def progress_due(self, now: float) -> bool:
+        """Whether the progress is to be published now (then :meth:`progress_published`): the first
+        time; a new plan, a new drop-out or the end at once; any other change of the ledger at most
+        every :data:`PROGRESS_PERIOD_S`; nothing changed: not at all (the topic is latched)."""
+        if self._progress is None:
+            return True
+        version, plan_id, dropped, finished, ledger = self._progress
+        if (version, ledger) == (self.ledger.version, id(self.ledger)) and dropped == len(self.dropped) \
+                and finished == self.finished:
+            return False
+        urgent = (plan_id, dropped, finished) != (self.ledger.plan_id, len(self.dropped), self.finished)
+        return urgent or now - self._progress_at >= PROGRESS_PERIOD_S
+
+    def progress_published(self, now: float) -> None:
+        """The progress of the ledger as it is went out at ``now``."""
+        self._progress = (self.ledger.version, self.ledger.plan_id, len(self.dropped), self.finished, id(self.ledger))
+        self._progress_at = now
 
     def _want_replan(self) -> None:
         self.replan_wanted = True
