@@ -42,6 +42,7 @@ from uav_fleet_planner.core.scenario import save_scenario
 from uav_fleet_planner.fleet.description import FleetArgs, fleet_nodes, fleet_scenario, fleet_scenario_file
 from uav_fleet_planner.fleet.runner import command
 from uav_fleet_planner.nodes import interfaces as itf
+from uav_fleet_planner.nodes.plan_io import PER_UAV_PUB_EVENTS
 
 ROOT = Path(__file__).resolve().parents[1]
 LIB = ROOT / "install" / "uav_fleet_planner" / "lib" / "uav_fleet_planner"
@@ -73,7 +74,8 @@ class Fleet(Node):
         self.failed: set[str] = set()
         self.plan_id = -1
         self.arrivals: dict[int, float] = {}  # plan id -> monotonic time of arrival
-        self.pubs = {u.id: self.create_publisher(UavStatus, itf.uav_topic(u.id, "status"), itf.STREAM)
+        self.pubs = {u.id: self.create_publisher(UavStatus, itf.uav_topic(u.id, "status"), itf.STREAM,
+                                                 event_callbacks=PER_UAV_PUB_EVENTS)  # as light as 50 proxies' own
                      for u in self.uavs}
         self.create_subscription(FleetPlan, itf.FLEET_PLAN, self.on_plan, itf.LATCHED)
         self.create_timer(0.1, self.publish_all)

@@ -248,13 +248,12 @@ def make_plan(scenario: Scenario, settings: PlannerSettings, plan_id: int, cps: 
     """The :class:`Plan` of ``routes`` (vehicle ``k`` of ``problem`` is UAV ``uav_ids[k]``), with
     planned times from ``start_time_s``, the turn points of detours as stops, abandoned sensors
     with reasons (``excluded``: those of no collection point, and why), metrics and history."""
-    uav_plans = []
     n, q = problem.n, problem.q
-    for k, (uav_id, route) in enumerate(zip(uav_ids, routes)):
-        landing = float(problem.fixed_time[k] - takeoff_s[k])
+    flights = []  # per UAV: its visits, a Stop's fields but lat, lon
+    for k, route in enumerate(routes):
         t = start_time_s + float(takeoff_s[k])
         pos = tuple(problem.start_xy[k])
-        visits: list[tuple[int, list[int], float, float, float, float]] = []  # a Stop's fields but lat, lon
+        visits: list[tuple[int, list[int], float, float, float, float]] = []
         prev = n + k
         for i in [*route, n + q + k] if len(route) else []:  # an empty route is not flown
             for turn in problem.via(prev, i):
@@ -267,12 +266,15 @@ def make_plan(scenario: Scenario, settings: PlannerSettings, plan_id: int, cps: 
                 visits.append((cp.id, list(cp.sensor_ids), cp.x, cp.y, t, t + cp.hover_s))
                 t, pos = t + cp.hover_s, (cp.x, cp.y)
             prev = i
-        latlon = scenario.to_geodetic_many([(x, y) for _, _, x, y, _, _ in visits])
-        stops = [Stop(cp_id, ids, x, y, lat, lon, arrival, departure)
-                 for (cp_id, ids, x, y, arrival, departure), (lat, lon) in zip(visits, latlon)]
+        flights.append(visits)
+    latlon = iter(scenario.to_geodetic_many([(x, y) for visits in flights for _, _, x, y, _, _ in visits]))  # one pass
+    uav_plans = []
+    for k, (uav_id, visits) in enumerate(zip(uav_ids, flights)):
+        stops = [Stop(cp_id, ids, x, y, *next(latlon), arrival, departure)
+                 for cp_id, ids, x, y, arrival, departure in visits]
         uav_plans.append(UavPlan(uav_id, stops, float(problem.start_xy[k, 0]), float(problem.start_xy[k, 1]),
                                  scenario.dock_x, scenario.dock_y, float(problem.speed[k]), float(takeoff_s[k]),
-                                 landing, float(problem.budget[k])))
+                                 float(problem.fixed_time[k] - takeoff_s[k]), float(problem.budget[k])))
     for uav_id in dead_uavs:
         uav = scenario.uav(uav_id)
         uav_plans.append(UavPlan(uav_id, [], uav.start_x, uav.start_y, scenario.dock_x, scenario.dock_y,

@@ -107,6 +107,7 @@ def test_never_lose_a_sensor_on_random_operations(seed):
             led.release_uav(str(rng.choice(uavs)), "dropped out")
         counts = led.counts()
         assert sum(counts.values()) == n
+        assert counts == {s.name.lower(): sum(r.state == s for r in led.as_rows()) for s in SensorState}  # as kept
         for r in led.as_rows():  # once collected, always collected, by the same UAV at the same time
             if r.sensor_id in collected:
                 assert (r.state, r.uav_id, r.time) == collected[r.sensor_id]

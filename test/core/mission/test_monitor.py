@@ -384,3 +384,27 @@ def test_health_problems_are_told_when_they_start() -> None:
     assert m.health(8.0).note is None  # still the same level: told once
     m.replan_wanted = True
     assert m.health(9.0).note == mon.Note("error", "planner silent for 9.0 s")
+
+
+def test_progress_goes_out_at_once_for_a_plan_a_drop_or_the_end_and_reads_at_most_once_a_period() -> None:
+    """The coordinator publishes the whole ledger: when something it shows changed, a new plan, a
+    drop-out or the end at once, reads at most every PROGRESS_PERIOD_S, nothing new not at all."""
+    period = mon.PROGRESS_PERIOD_S
+    m = monitor(status_timeout_s=3.0)
+    assert m.progress_due(0.0)  # the first one
+    m.progress_published(0.0)
+    assert not m.progress_due(0.1)  # nothing changed
+    planned(m, now=0.2)
+    assert m.progress_due(0.2)  # a new plan: at once
+    m.progress_published(0.2)
+    m.on_status(status(collected=(1,)), now=0.3)
+    assert not m.progress_due(0.3) and not m.progress_due(0.2 + 0.99 * period)  # a read waits for the period
+    assert m.progress_due(0.2 + period)
+    m.progress_published(0.2 + period)
+    assert not m.progress_due(5.0)
+    m.on_status(status("uav_2"), now=5.0)
+    m.tick(5.0)  # uav_1 silent for 4.7 s: dropped
+    assert "uav_1" in m.dropped and m.progress_due(5.0)  # a drop-out: at once
+    m.progress_published(5.0)
+    m.finished = True
+    assert m.progress_due(5.1)  # the end: at once

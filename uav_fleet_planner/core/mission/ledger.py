@@ -56,6 +56,7 @@ class SensorLedger:
         self.plan_id = -1  # the latest plan applied
         self.version = 0  # counts the changes of any record or of the plan (what is published is older when lower)
         self._changed: set[int] = set(self._records)
+        self._count_states()
 
     @classmethod
     def restore(cls, records: Iterable[SensorRecord], plan_id: int) -> SensorLedger:
@@ -65,6 +66,7 @@ class SensorLedger:
         ledger = cls(r.sensor_id for r in records)
         ledger._records = {r.sensor_id: r for r in records}
         ledger._changed.clear()
+        ledger._count_states()
         ledger.plan_id = int(plan_id)
         return ledger
 
@@ -85,6 +87,7 @@ class SensorLedger:
             return False
         self._records[sid] = SensorRecord(sid)
         self._changed.add(sid)
+        self._counts[SensorState.PENDING] += 1
         self.version += 1
         return True
 
@@ -215,11 +218,9 @@ class SensorLedger:
         return sorted(ended)
 
     def counts(self) -> dict[str, int]:
-        """Number of sensors in each state, keyed by lower-case state name."""
-        counts = {s.name.lower(): 0 for s in SensorState}
-        for r in self._records.values():
-            counts[r.state.name.lower()] += 1
-        return counts
+        """Number of sensors in each state, keyed by lower-case state name (kept as records
+        change: the coordinator asks on every check)."""
+        return {state.name.lower(): n for state, n in self._counts.items()}
 
     def as_rows(self) -> list[SensorRecord]:
         """Every record, sorted by sensor id, for publishing."""
@@ -231,12 +232,19 @@ class SensorLedger:
             raise ValueError(f"unknown sensor id {sensor_id}")
         return sid
 
+    def _count_states(self) -> None:
+        self._counts = {state: 0 for state in SensorState}
+        for r in self._records.values():
+            self._counts[r.state] += 1
+
     def _set(self, r: SensorRecord, state: SensorState, **fields) -> None:
         """Replace ``r`` with a record in ``state``; fields not given are reset (note and misses kept)."""
         self._records[r.sensor_id] = replace(
             SensorRecord(r.sensor_id, state, note=r.note, misses=r.misses), **fields
         )
         self._changed.add(r.sensor_id)
+        self._counts[r.state] -= 1
+        self._counts[state] += 1
         self.version += 1
 
 
