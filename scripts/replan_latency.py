@@ -47,7 +47,8 @@ from uav_fleet_planner.nodes.plan_io import PER_UAV_PUB_EVENTS
 ROOT = Path(__file__).resolve().parents[1]
 LIB = ROOT / "install" / "uav_fleet_planner" / "lib" / "uav_fleet_planner"
 SERVED = re.compile(r"re-plan (\d+) served in ([\d.]+) s: request checks ([\d.]+) s, re-plan ([\d.]+) s, "
-                    r"store and fleet/plan ([\d.]+) s, routes, network, markers ([\d.]+) s")
+                    r"store and fleet/plan ([\d.]+) s, routes, network, markers ([\d.]+) s; the plan's note: "
+                    r"(?:.*?of the [\d.]+ s limit: )?([^\n]*)")
 
 
 def fleet_commands(scenario_file: Path, state_dir: str, seed: int, generations: int, limit: float,
@@ -116,23 +117,30 @@ TARGET_S = 1.0
 
 class Failure(NamedTuple):
     """One failure: the wall time to the next plan on fleet/plan, when the coordinator logged the
-    drop (s after the FAILED status; None if not found) and the planner's logged stages of the
-    plan (checks, re-plan, store and fleet/plan, the rest of the topics; empty: not its plan)."""
+    drop (s after the FAILED status; None if not found), the planner's logged stages of the
+    plan (checks, re-plan, store and fleet/plan, the rest of the topics; empty: not its plan), the
+    re-plan's own stages (its note) and the CPU seconds the planner and the coordinator used from
+    the failure to the plan's arrival."""
 
     uav_id: str
     plan_id: int
     latency: float
     seen: float | None
     served: tuple[float, ...]
+    stages: str
+    cpu: tuple[float, float]
 
 
-def failure(fleet: Fleet, uav_id: str, logs: dict[str, Path], settle: float) -> Failure:
+def failure(fleet: Fleet, uav_id: str, logs: dict[str, Path], pids: list[int], settle: float) -> Failure:
     """Fail ``uav_id``, wait for the next plan and for the planner's log of it (at most ``settle``
-    s past the plan), then let the graph settle for ``settle`` s."""
+    s past the plan), then let the graph settle for ``settle`` s; ``pids``: the planner's and
+    the coordinator's processes."""
     expected = fleet.plan_id + 1
+    cpu_before = [cpu_s(p) for p in pids]
     wall, t0 = time.time(), fleet.fail(uav_id)
     while expected not in fleet.arrivals and time.monotonic() < t0 + 60.0:
         time.sleep(0.005)
+    cpu = tuple(cpu_s(p) - b for p, b in zip(pids, cpu_before))
     if expected not in fleet.arrivals:
         raise SystemExit(f"replan_latency: no plan {expected} within 60 s of {uav_id}'s failure")
     latency = fleet.arrivals[expected] - t0
@@ -146,7 +154,7 @@ def failure(fleet: Fleet, uav_id: str, logs: dict[str, Path], settle: float) -> 
                         logs["coordinator"].read_text())
     time.sleep(settle)
     return Failure(uav_id, expected, latency, float(dropped[1]) - wall if dropped else None,
-                   tuple(float(x) for x in served.groups()[2:]) if served else ())
+                   tuple(float(x) for x in served.groups()[2:6]) if served else (), served[7] if served else "", cpu)
 
 
 def row_text(r: Failure) -> str:
@@ -155,7 +163,9 @@ def row_text(r: Failure) -> str:
     made = (f" (planner: checks {r.served[0]:.3f} s, re-plan {r.served[1]:.3f} s, store and fleet/plan "
             f"{r.served[2]:.3f} s; then routes, network, markers {r.served[3]:.3f} s)" if r.served
             else " (not the planner's plan: the coordinator's fallback?)")
-    return f"{r.uav_id} failed -> plan {r.plan_id} on fleet/plan after {r.latency:.3f} s{seen}{made}"
+    return (f"{r.uav_id} failed -> plan {r.plan_id} on fleet/plan after {r.latency:.3f} s{seen}{made}; CPU until "
+            f"then: planner {r.cpu[0]:.2f} s, coordinator {r.cpu[1]:.2f} s" + (f"\n    re-plan stages: {r.stages}"
+                                                                               if r.stages else ""))
 
 
 def cpu_s(pid: int) -> float:
@@ -212,7 +222,7 @@ def main() -> int:
             print("while every UAV flies (statuses at 10 Hz): " + ", ".join(
                 f"{n} {b:.0%} of a core" for n, b in zip(logs, busy)), flush=True)
             for k in range(args.failures):
-                rows.append(failure(fleet, scenario.uavs[k].id, logs, args.settle))
+                rows.append(failure(fleet, scenario.uavs[k].id, logs, [p.pid for p in procs], args.settle))
                 print("  " + row_text(rows[-1]), flush=True)
         finally:
             for p in procs:
@@ -240,6 +250,8 @@ def main() -> int:
               f"{med['checks']:.3f} s, re-plan {med['replan']:.3f} s, store and fleet/plan {med['store']:.3f} s; the "
               f"rest (coordinator: drop to request; DDS; this subscriber) {med['rest']:.3f} s; after fleet/plan the "
               f"planner publishes routes, network, markers in {med['after']:.3f} s")
+    print("CPU from failure to plan, medians: planner "
+          f"{statistics.median(r.cpu[0] for r in rows):.2f} s, coordinator {statistics.median(r.cpu[1] for r in rows):.2f} s")
     fallback = [r.plan_id for r in rows if not r.served]
     if fallback:
         print(f"plans {fallback}: not made by the planner (the coordinator's fallback, or the planner's log is late)")

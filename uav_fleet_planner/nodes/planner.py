@@ -325,7 +325,7 @@ class PlannerNode(Node):
         self.get_logger().info(f"re-plan {plan.plan_id} served in {time.monotonic() - started:.3f} s: request "
                                f"checks {checked - started:.3f} s, re-plan {planned - checked:.3f} s, store and "
                                f"fleet/plan {self.plan_out.sent - planned:.3f} s, routes, network, "
-                               f"markers {time.monotonic() - self.plan_out.sent:.3f} s")
+                               f"markers {time.monotonic() - self.plan_out.sent:.3f} s; the plan's note: {plan.note}")
         response.success = True
         response.message = f"plan {plan.plan_id}: {len(plan.abandoned)} sensors abandoned"
         return response
