@@ -307,13 +307,14 @@ def abandoned_sensors(scenario: Scenario, cps: Sequence[CollectionPoint], proble
     owner = {i: k for k, g in enumerate(groups) for i in g}
     reach = (problem.fixed_time[:, None] + (problem.dist_start + problem.dist_end) / problem.speed[:, None]
              + problem.service[None, :]) <= problem.budget[:, None] + 1e-9
+    in_reach = reach.any(axis=0)  # once, not per collection point
     out: dict[int, str] = {}
     for i, cp in enumerate(cps):
         if i in visited:
             continue
         if problem.q == 0:
             reason = NO_UAV
-        elif not reach[:, i].any():
+        elif not in_reach[i]:
             reason = OUT_OF_REACH
         elif unplanned:
             reason = TIME_SHORT
