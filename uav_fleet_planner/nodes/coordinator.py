@@ -46,8 +46,8 @@ from .auth import PARAMETERS as AUTH_PARAMETERS, MessageAuth
 from .diagnostics import DIAGNOSTICS, Diagnostics
 from .monitor_io import NoteLog, commit, open_monitor
 from .parameters import Param, declare
-from .plan_io import (PER_UAV_SUB_EVENTS, PlanPublishers, abandoned_of, assignments, fleet_state, plan_from_msg,
-                      route_legs)
+from .plan_io import (PER_UAV_SUB_EVENTS, PlanPublishers, abandoned_of, assignments, fleet_state, freeze_held,
+                      plan_from_msg, release_held, route_legs)
 from .sim_time import ClockWatch
 from .state import STATE_PARAMETERS, close_node_store, open_node_store
 
@@ -114,6 +114,7 @@ class CoordinatorNode(Node):
             KERNELS.start()  # loaded beside the executor, for a fallback re-plan
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         self.create_timer(1.0 / float(values["check_rate_hz"]), self.check, clock=steady)
+        freeze_held()
 
     def _apply_parameters(self, changed: list) -> None:
         """Apply a runtime change of a timeout, a margin or the fallback (ranges checked on set)."""
@@ -131,6 +132,7 @@ class CoordinatorNode(Node):
                     self.notes.log(a)
                 case mon.PlanApplied():
                     self.publish_progress(time.monotonic())
+                    freeze_held()
                 case mon.CancelReplan():
                     self._cancel_request()
                 case mon.RequestReplan():
@@ -265,6 +267,7 @@ class CoordinatorNode(Node):
 
     def destroy_node(self) -> None:
         close_node_store(self)
+        release_held()
         super().destroy_node()
 
 

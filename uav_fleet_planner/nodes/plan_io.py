@@ -11,6 +11,7 @@ the UAV proxies.
 
 from __future__ import annotations
 
+import gc
 import time
 from typing import Iterable, Mapping
 
@@ -38,6 +39,21 @@ from .interfaces import stamp_s
 #: more than the statuses it wakes for. Both ends of these topics take their QoS from :mod:`.interfaces`.
 PER_UAV_PUB_EVENTS = PublisherEventCallbacks(use_default_callbacks=False)
 PER_UAV_SUB_EVENTS = SubscriptionEventCallbacks(use_default_callbacks=False)
+
+
+def freeze_held() -> None:
+    """Leave everything alive now (the scenario, the loaded kernels, the plans kept) out of every
+    later cyclic garbage collection (:func:`gc.freeze`; reference counting still frees it): a
+    full collection walked 220,000 objects at 5,000 sensors in 0.2-0.3 s, a pause that could land
+    in the middle of a re-plan. Called once a node is up and after each plan it keeps; undone by
+    :func:`release_held` when the node is destroyed."""
+    gc.freeze()
+
+
+def release_held() -> None:
+    """Let the cyclic garbage collector see again what :func:`freeze_held` left out (a node
+    destroyed in a process that goes on)."""
+    gc.unfreeze()
 
 
 def terminal(statuses: Mapping[str, UavStatus]) -> set[str]:

@@ -55,8 +55,8 @@ from .auth import PARAMETERS as AUTH_PARAMETERS, MessageAuth
 from .campaign import PARAMETERS as CAMPAIGN_PARAMETERS, CampaignRunner
 from .diagnostics import OK, WARN, Diagnostics
 from .parameters import Param, declare
-from .plan_io import (PER_UAV_SUB_EVENTS, PlanPublishers, assignments, fleet_state, plan_from_msg, route_status,
-                      stamp_s)
+from .plan_io import (PER_UAV_SUB_EVENTS, PlanPublishers, assignments, fleet_state, freeze_held, plan_from_msg,
+                      release_held, route_status, stamp_s)
 from .sim_time import ClockWatch
 from .state import STATE_PARAMETERS, open_node_store
 
@@ -164,6 +164,7 @@ class PlannerNode(Node):
             f"plan {plan.plan_id} ({plan.mode}, {plan.algorithm}): {len(plan.visited_sensors)} sensors on routes, "
             f"{len(plan.abandoned)} abandoned, collected priority {m.get('collected_priority', 0):.0f}")
         self.diagnostics.set(OK, f"plan {plan.plan_id} published", plan_id=plan.plan_id)
+        freeze_held()
         return msg
 
     # -- inputs ---------------------------------------------------------------------------
@@ -384,6 +385,10 @@ class PlannerNode(Node):
             self.store.put("added", [asdict(x) for x in self.added])
             self.store.put("died", sorted(self.died))
         return plan
+
+    def destroy_node(self) -> None:
+        release_held()
+        super().destroy_node()
 
 
 _SETTINGS = ("algorithm", "mode", "seed", "population", "generations", "f_m", "f_c")
