@@ -272,9 +272,9 @@ class CoordinatorNode(Node):
 
 
 def main(args=None) -> int:
-    from .lifecycle import run_node
+    from .lifecycle import events_executor, run_node
 
-    return run_node(CoordinatorNode, "coordinator", (StoreError,), args)
+    return run_node(CoordinatorNode, "coordinator", (StoreError,), args, make_executor=events_executor)
 
 
 if __name__ == "__main__":

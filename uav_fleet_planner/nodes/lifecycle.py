@@ -18,6 +18,15 @@ from .entry import interrupt, received
 from .parameters import usage
 
 
+def events_executor():
+    """rclpy's EventsExecutor (C++ dispatch: a fraction of the per-message cost), where this rclpy has it."""
+    try:
+        from rclpy.experimental import EventsExecutor
+    except ImportError:
+        from rclpy.executors import SingleThreadedExecutor as EventsExecutor
+    return EventsExecutor()
+
+
 def run_node(node_class, name: str, config_errors: tuple[type[BaseException], ...] = (), args=None,
              make_executor=None) -> int:
     """The ``main`` of every node: ``--help``, init, construct, spin until Ctrl-C, clean up.

@@ -411,9 +411,9 @@ def _settings_problem(values: dict[str, object]) -> str | None:
 
 
 def main(args=None) -> int:
-    from .lifecycle import run_node
+    from .lifecycle import events_executor, run_node
 
-    return run_node(PlannerNode, "planner", (StoreError,), args)
+    return run_node(PlannerNode, "planner", (StoreError,), args, make_executor=events_executor)
 
 
 if __name__ == "__main__":

@@ -213,17 +213,8 @@ class WebViewNode(Node):
         super().destroy_node()
 
 
-def events_executor():
-    """rclpy's EventsExecutor (C++ dispatch: a fraction of the per-message cost), where this rclpy has it."""
-    try:
-        from rclpy.experimental import EventsExecutor
-    except ImportError:
-        from rclpy.executors import SingleThreadedExecutor as EventsExecutor
-    return EventsExecutor()
-
-
 def main(args=None) -> int:
-    from .lifecycle import run_node
+    from .lifecycle import events_executor, run_node
 
     return run_node(WebViewNode, "web_view", args=args, make_executor=events_executor)
 
