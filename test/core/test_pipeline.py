@@ -137,3 +137,28 @@ def test_a_time_limited_plan_says_how_much_of_the_limit_each_stage_used():
             "route pool"} <= set(used)
     assert sum(used.values()) <= took
     assert plan_mission(scenario, PlannerSettings(SearchSettings(generations=1))).note == ""
+
+
+@pytest.mark.parametrize("n, limit, share, reserve", [
+    (50, 0.5, 1.0, 0.07),  # at full speed: 20 ms + 1 ms per collection point
+    (3000, 0.5, 1.0, 0.1),  # ... at most a fifth of the limit
+    (50, 0.5, 0.5, 0.14),  # half a core: the work after the search takes twice as long
+    (3000, 0.5, 0.25, 0.25),  # ... at most half the limit
+    (3000, 0.5, 0.0, 0.25),  # no CPU at all so far: still at most half the limit
+])
+def test_the_reserve_for_building_the_plan_grows_as_the_share_of_a_core_falls(n, limit, share, reserve) -> None:
+    from uav_fleet_planner.core.pipeline import plan_reserve
+    from uav_fleet_planner.core.problem import Problem
+
+    problem = Problem(xy=[[float(i), 0.0] for i in range(n)], prize=[1.0] * n, service=[0.0] * n,
+                      start_xy=[[0.0, 0.0]], end_xy=[0.0, 0.0], speed=1.0, budget=10.0)
+    assert plan_reserve(problem, limit, share) == pytest.approx(reserve)
+
+
+def test_the_share_of_a_core_is_this_threads_cpu_over_the_wall_time_since_the_start() -> None:
+    from uav_fleet_planner.core.pipeline import cpu_share
+
+    now, cpu = time.perf_counter(), time.thread_time()
+    assert cpu_share(now - 100.0, cpu) < 0.01  # no CPU over 100 s: a starved thread
+    assert cpu_share(now - 1.0, cpu - 5.0) == 1.0  # more CPU than wall time: one core at most
+    assert cpu_share(now - 1.0, None) == 1.0  # not known: full speed

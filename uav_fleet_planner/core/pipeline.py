@@ -79,11 +79,28 @@ EMPTY_PLAN_NOTE = "time limit too short for a first feasible plan: the routes ar
 MATRIX_SECONDS_PER_ENTRY = 2e-8
 
 
-def plan_reserve(problem: Problem, limit: float) -> float:
+#: Share of a time limit :func:`plan_reserve` keeps back at most, however slowly the process runs.
+MAX_RESERVE_SHARE = 0.5
+
+
+def plan_reserve(problem: Problem, limit: float, cpu_share: float = 1.0) -> float:
     """Seconds kept back from the search for the local-search pass under way at the deadline and
     for turning the routes into a :class:`Plan`: 1 ms per collection point (10,000 sensors x 50
-    UAVs overran by 3.4 s with 0.2 ms at load 14), at most a fifth of the ``limit``."""
-    return min(0.02 + 1e-3 * problem.n, 0.2 * limit)
+    UAVs overran by 3.4 s with 0.2 ms at load 14), at most a fifth of the ``limit``, at full
+    speed; divided by ``cpu_share``, the share of a core the plan has had so far (that work takes
+    longer on a busy machine: at 5,000 sensors x 50 UAVs a re-plan in a node overran its 0.5 s by
+    0.4-0.6 s when it had a third of a core), at most :data:`MAX_RESERVE_SHARE` of the ``limit``."""
+    full_speed = min(0.02 + 1e-3 * problem.n, 0.2 * limit)
+    return min(full_speed / min(max(cpu_share, 1e-3), 1.0), MAX_RESERVE_SHARE * limit)
+
+
+def cpu_share(started: float, cpu_started: float | None) -> float:
+    """The share of a core this thread has had since ``started`` (perf_counter), when it had used
+    ``cpu_started`` (thread_time) CPU seconds; 1 when not known."""
+    wall = time.perf_counter() - started
+    if cpu_started is None or wall <= 0.0:
+        return 1.0
+    return min(1.0, (time.thread_time() - cpu_started) / wall)
 
 
 def matrix_seconds(problem: Problem) -> float:
@@ -91,22 +108,28 @@ def matrix_seconds(problem: Problem) -> float:
     return MATRIX_SECONDS_PER_ENTRY * (problem.n + 2 * problem.q) ** 2
 
 
-def search_end(settings: PlannerSettings, started: float, problem: Problem) -> float | None:
-    """perf_counter time at which the search must stop: the limit less :func:`plan_reserve`."""
+def search_end(settings: PlannerSettings, started: float, problem: Problem,
+               cpu_started: float | None = None) -> float | None:
+    """perf_counter time at which the search must stop: the limit less :func:`plan_reserve` (at
+    the share of a core had since ``started``, :func:`cpu_share`)."""
     end = settings.deadline(started)
-    return None if end is None else end - plan_reserve(problem, settings.search.time_limit)
+    if end is None:
+        return None
+    return end - plan_reserve(problem, settings.search.time_limit, cpu_share(started, cpu_started))
 
 
-def groups_deadline(settings: PlannerSettings, started: float, problem: Problem) -> float | None:
+def groups_deadline(settings: PlannerSettings, started: float, problem: Problem,
+                    cpu_started: float | None = None) -> float | None:
     """When the SN-groups must be done: by :data:`GROUPS_SHARE` of the limit, and early enough to
     leave the search time to build its distance matrix."""
-    end = search_end(settings, started, problem)
+    end = search_end(settings, started, problem, cpu_started)
     return None if end is None else min(settings.deadline(started, GROUPS_SHARE), end - matrix_seconds(problem))
 
 
 def search_within(settings: PlannerSettings, started: float, problem: Problem, groups: list[list[int]],
-                  stages: Stages | None = None, **kwargs) -> tuple[Routes, list, str]:
-    """:func:`solve` in what is left of the time limit since ``started`` less :func:`plan_reserve`:
+                  stages: Stages | None = None, cpu_started: float | None = None, **kwargs) -> tuple[Routes, list, str]:
+    """:func:`solve` in what is left of the time limit since ``started`` less :func:`plan_reserve`
+    (``cpu_started``: the thread's CPU seconds at ``started``, for its share of a core):
     the routes, their history and the plan's note (:data:`EMPTY_PLAN_NOTE` when the time ran
     out with something to visit and nothing planned, or when what is left would not even build the
     search's distance matrix). With no time left a ``warm_start`` (a re-plan's previous routes)
@@ -117,7 +140,7 @@ def search_within(settings: PlannerSettings, started: float, problem: Problem, g
     stages = Stages() if stages is None else stages
     if not stages.seconds:
         stages.add("before the search", time.perf_counter() - started)
-    end = search_end(settings, started, problem)
+    end = search_end(settings, started, problem, cpu_started)
     if end is not None and time.perf_counter() + matrix_seconds(problem) >= end and kwargs.get("warm_start") is None:
         empty: Routes = [[] for _ in range(problem.q)]
         return empty, [], stage_note(settings, stages, EMPTY_PLAN_NOTE if problem.n and problem.q else "")
@@ -221,7 +244,7 @@ def plan_mission(scenario: Scenario, settings: PlannerSettings, plan_id: int = 0
     each get a share of it and fall back to faster methods when they would overrun it, and the
     plan says so (:attr:`Plan.note`) when not even a first feasible plan could be made.
     """
-    started = time.perf_counter()
+    started, cpu_started = time.perf_counter(), time.thread_time()
     seed = settings.search.seed
     stages = Stages()
     with stages.time("collection points"):
@@ -230,8 +253,8 @@ def plan_mission(scenario: Scenario, settings: PlannerSettings, plan_id: int = 0
     with stages.time("problem"):
         problem, cps, late, note = problem_within(scenario, cps, settings.deadline(started, AIRSPACE_SHARE))
     with stages.time("SN-groups"):
-        groups = sn_groups(problem, cps, seed, deadline=groups_deadline(settings, started, problem))
-    routes, history, searched = search_within(settings, started, problem, groups, stages, stop=stop,
+        groups = sn_groups(problem, cps, seed, deadline=groups_deadline(settings, started, problem, cpu_started))
+    routes, history, searched = search_within(settings, started, problem, groups, stages, cpu_started, stop=stop,
                                               progress=progress)
     note, excluded = note or searched, {**excluded, **late}
     half = [u.t0_s / 2 for u in scenario.uavs]

@@ -105,7 +105,7 @@ def replan(scenario: Scenario, previous: Plan, state: FleetState, settings: Plan
            stop: Callable[[float], bool] | None = None, progress: Callable | None = None) -> Plan:
     """A new plan (id ``previous.plan_id + 1``) for the live UAVs of ``state``; check it with
     :func:`.plan.check_plan` against :func:`updated_scenario`."""
-    started = time.perf_counter()
+    started, cpu_started = time.perf_counter(), time.thread_time()
     stages = Stages()
     with stages.time("collection points"):
         sc = updated_scenario(scenario, state)
@@ -143,12 +143,12 @@ def replan(scenario: Scenario, previous: Plan, state: FleetState, settings: Plan
             fixed_times=np.array([t + u.t0_s / 2 for t, u in zip(takeoff, uavs)]),
         )
     with stages.time("SN-groups"):
-        by = groups_deadline(settings, started, problem)
+        by = groups_deadline(settings, started, problem, cpu_started)
         groups = sn_groups(problem, cps, settings.search.seed,
                            deadline=None if by is None else min(by, settings.deadline(started, REPLAN_GROUPS_SHARE)))
     warm = [previous_route.get(u.id, []) if cps else [] for u in uavs]  # the search repairs what no longer fits
-    routes, history, searched = search_within(settings, started, problem, groups, stages, warm_start=warm,
-                                              stop=stop, progress=progress)
+    routes, history, searched = search_within(settings, started, problem, groups, stages, cpu_started,
+                                              warm_start=warm, stop=stop, progress=progress)
     note, excluded = note or searched, {**excluded, **late}
     live_ids = {st.uav_id for st in live}
     return make_plan(sc, settings, previous.plan_id + 1, cps, problem, routes, groups,
