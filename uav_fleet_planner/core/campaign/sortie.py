@@ -136,32 +136,77 @@ def _hover(sortie: Scenario, data_bytes: dict[int, float]) -> float:
 def timed_reads(inputs: SortieInputs, routes: Routes) -> tuple[list[CollectionPoint], Routes, list[Read]]:
     """Every read along ``routes`` re-predicted hover by hover from the launch: the CPs with the
     hovers of the bytes at their reads, the routes cut to their budgets, the reads in time order."""
-    sortie, problem, model, state = inputs.sortie, inputs.problem, inputs.model, inputs.state
-    index = {s.id: k for k, s in enumerate(sortie.sensors)}
-    hover = sortie.hover
     cps, kept, reads = list(inputs.cps), [], []
     for k, route in enumerate(routes):
-        t, pos, stops, route_reads = inputs.launch_s + problem.fixed_time[k] / 2, problem.start_xy[k], [], []
-        for v in route:
-            arrival = t + float(np.hypot(*(problem.xy[v] - pos))) / problem.speed[k]
-            c, u, got = cps[v], arrival, {}
-            for sid in c.sensor_ids:
-                u += hover.hello_s
-                got[sid] = float(model.level_at(state, u)[index[sid]])
-                reads_at = Read(u, index[sid], got[sid])
-                u += got[sid] / hover.link_rate_Bps
-                route_reads.append(reads_at)
-            stay = _hover(sortie, got)
-            home = arrival + stay + float(problem.dist_end[k, v]) / problem.speed[k] + problem.fixed_time[k] / 2
-            if home - inputs.launch_s > problem.budget[k] + 1e-9:
-                del route_reads[len(route_reads) - len(got):]
-                continue
-            cps[v] = replace(c, hover_s=stay)
-            t, pos = arrival + stay, problem.xy[v]
-            stops.append(v)
+        stops, route_reads, stays, _ = _timed_route(inputs, k, route)
+        for v in stops:
+            cps[v] = replace(cps[v], hover_s=stays[v])
         kept.append(stops)
         reads += route_reads
     return cps, kept, sorted(reads, key=lambda r: (r.time_s, r.index))
+
+
+def _timed_route(inputs: SortieInputs, k: int, route: Sequence[int]
+                 ) -> tuple[list[int], list[Read], dict[int, float], float]:
+    """UAV ``k`` flies ``route`` with each hover re-predicted at its read: the stops within its
+    budget, their reads, CP -> hover and the landing (campaign time)."""
+    sortie, problem, model, state = inputs.sortie, inputs.problem, inputs.model, inputs.state
+    index = {s.id: i for i, s in enumerate(sortie.sensors)}
+    hover = sortie.hover
+    t, pos, stops, reads, stays = inputs.launch_s + problem.fixed_time[k] / 2, problem.start_xy[k], [], [], {}
+    for v in route:
+        arrival = t + float(np.hypot(*(problem.xy[v] - pos))) / problem.speed[k]
+        u, got, at = arrival, {}, []
+        for sid in inputs.cps[v].sensor_ids:
+            u += hover.hello_s
+            got[sid] = float(model.level_at(state, u)[index[sid]])
+            at.append(Read(u, index[sid], got[sid]))
+            u += got[sid] / hover.link_rate_Bps
+        stay = _hover(sortie, got)
+        home = arrival + stay + float(problem.dist_end[k, v]) / problem.speed[k] + problem.fixed_time[k] / 2
+        if home - inputs.launch_s > problem.budget[k] + 1e-9:
+            continue
+        stays[v], t, pos = stay, arrival + stay, problem.xy[v]
+        stops.append(v)
+        reads += at
+    home = t + (float(problem.dist_end[k, stops[-1]]) / problem.speed[k] + problem.fixed_time[k] / 2 if stops else 0.0)
+    return stops, reads, stays, home
+
+
+def place_cut_stops(inputs: SortieInputs, routes: Routes) -> Routes:
+    """``routes`` with the stops that the hovers re-predicted at the reads push past a budget
+    taken out and each placed again, the one whose skip loss is largest first, where it fits
+    with those hovers, adds least to what the route's reads lose, then lengthens it least
+    (left out when it fits nowhere)."""
+    kept = [_timed_route(inputs, k, r)[0] for k, r in enumerate(routes)]
+    cut = [v for r, k in zip(routes, kept) for v in r if v not in k]
+    skip = _skip_loss(inputs)
+    for v in sorted(cut, key=lambda v: -skip[v]):
+        best = None
+        for k, route in enumerate(kept):
+            _, reads, _, landing = _timed_route(inputs, k, route)
+            base = _read_loss(inputs, reads)
+            for j in range(len(route) + 1):
+                trial = route[:j] + [v] + route[j:]
+                stops, reads, _, home = _timed_route(inputs, k, trial)
+                cost = (_read_loss(inputs, reads) - base, home - landing)
+                if stops == trial and (best is None or cost < best[0]):
+                    best = (cost, k, trial)
+        if best is not None:
+            kept[best[1]] = best[2]
+    return kept
+
+
+def _read_loss(inputs: SortieInputs, reads: Sequence[Read]) -> float:
+    """Bytes the sensors of ``reads`` lose by them: overflow before the read, the whole buffer
+    when the sensor dies first."""
+    model, state = inputs.model, inputs.state
+    i = np.array([r.index for r in reads], dtype=int)
+    t = np.array([r.time_s for r in reads], dtype=float)
+    death = model.death_time(state)[i]
+    raw = state.level[i] + model.rate[i] * (np.minimum(t, death) - state.time_s)
+    return float(np.sum(np.maximum(raw - model.capacity[i], 0.0) + np.where(t >= death, np.minimum(raw, model.capacity[i]),
+                                                                             0.0)))
 
 
 def method_prizes(method: Method, scenario: Scenario, sortie: Scenario, model: SensorModel, state: NetworkState,
@@ -197,8 +242,8 @@ def plan_sortie(method: Method, inputs: SortieInputs, index: int, plan_id: int |
         result = solve(problem, search, groups=groups)
         routes, history = result.routes, result.history
         if method is Method.LOOKAHEAD:
-            routes = order_for_overflow(problem, routes, *_overflow_inputs(inputs), prizes=_skip_loss(inputs),
-                                        spare=_oldest_first(inputs))
+            routes = place_cut_stops(inputs, order_for_overflow(problem, routes, *_overflow_inputs(inputs),
+                                                                prizes=_skip_loss(inputs), spare=_oldest_first(inputs)))
     timed, kept, reads = timed_reads(inputs, routes)
     cut = {i for r, k in zip(routes, kept) for v in set(r) - set(k) for i in cps[v].sensor_ids}
     problem = build_problem(sortie, timed)
