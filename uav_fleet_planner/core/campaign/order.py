@@ -37,7 +37,7 @@ def overflow_onset(levels: np.ndarray, rates: np.ndarray, capacity: np.ndarray) 
 def order_for_overflow(problem: Problem, routes: Routes, node_of: np.ndarray, onset: np.ndarray,
                        rates: np.ndarray, late: np.ndarray | None = None, death: np.ndarray | None = None,
                        held: np.ndarray | None = None, prizes: np.ndarray | None = None,
-                       spare: Sequence[int] = (), passes: int = 6) -> Routes:
+                       spare: Sequence[int] = (), passes: int = 6, aged: np.ndarray | None = None) -> Routes:
     """``routes`` reordered, and stops moved between routes, to lose fewer bytes; sensor ``s``
     sits at node ``node_of[s]`` and starts overflowing ``onset[s]`` s after the launch, at
     ``rates[s]`` bytes/s; a read before ``late[s]`` lets it overflow again before its next read
@@ -51,15 +51,16 @@ def order_for_overflow(problem: Problem, routes: Routes, node_of: np.ndarray, on
     routes = [list(r) for r in routes]
     order = np.argsort(node_of, kind="stable")
     node_of, onset, rates = node_of[order], np.asarray(onset, dtype=float)[order], np.asarray(rates, dtype=float)[order]
-    late, death, held = (np.full(len(order), fill) if a is None else np.asarray(a, dtype=float)[order]
-                         for a, fill in ((late, -np.inf), (death, np.inf), (held, 0.0)))
+    late, death, held, aged = (np.full(len(order), fill) if a is None else np.asarray(a, dtype=float)[order]
+                               for a, fill in ((late, -np.inf), (death, np.inf), (held, 0.0), (aged, 0.0)))
+    horizon = float(problem.budget.max(initial=0.0))
     first = np.searchsorted(node_of, np.arange(problem.n + 1)).astype(np.int64)
     dist, dist_start, dist_end, direct = problem.dist, problem.dist_start, problem.dist_end, problem.dist_start_end
 
     def score(k: int, route: list[int]) -> float:
         return float(_score(np.asarray(route, dtype=np.int64), dist, dist_start[k], dist_end[k], float(direct[k]),
                             float(problem.speed[k]), float(problem.fixed_time[k]), problem.service, first, onset,
-                            rates, late, death, held))
+                            rates, late, death, held, aged, horizon))
 
     def fits(k: int, route: list[int]) -> bool:
         return problem.route_duration(k, route) <= problem.budget[k]
@@ -135,7 +136,7 @@ def _reorderings(route: Sequence[int]):
 
 @njit(cache=True)
 def _score(route, dist, dist_start, dist_end, direct, speed, fixed, service, first, onset, rates, late, death,
-           held):  # pragma: no cover
+           held, aged, horizon):  # pragma: no cover
     """Bytes the sensors of ``route`` lose (before their reads, after them until their next read
     or their death, or all they hold when read after their death) plus the route's duration at
     :data:`SECOND_BYTES`."""
@@ -152,6 +153,7 @@ def _score(route, dist, dist_start, dist_end, direct, speed, fixed, service, fir
             else:
                 after = death[s] - t if death[s] < np.inf else max(late[s] - t, 0.0)  # stranded, or overflow
                 loss += rates[s] * (max(t - onset[s], 0.0) + after)
+            loss -= aged[s] * max(horizon - t, 0.0)
         t += service[v]
     duration = t + dist_end[route[-1]] / speed + fixed / 2
     return loss + duration * SECOND_BYTES

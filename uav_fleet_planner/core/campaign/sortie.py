@@ -42,6 +42,10 @@ CAN_WAIT = "can wait: its buffer holds out until a later sortie"
 PRIZE_BYTES = 1e6
 
 
+#: Bytes per second of read delay that data as old as its ``max_age`` weighs in the reading order.
+AGE_BYTES = 1.0
+
+
 #: Why a stop left its route: the hovers re-predicted at the reads made it too long.
 HOVER_SHORT = "battery short: the buffers would have grown past what the route can upload"
 
@@ -243,7 +247,8 @@ def plan_sortie(method: Method, inputs: SortieInputs, index: int, plan_id: int |
         routes, history = result.routes, result.history
         if method is Method.LOOKAHEAD:
             routes = place_cut_stops(inputs, order_for_overflow(problem, routes, *_overflow_inputs(inputs),
-                                                                prizes=_skip_loss(inputs), spare=_oldest_first(inputs)))
+                                                                prizes=_skip_loss(inputs), spare=_oldest_first(inputs),
+                                                                aged=_age_weight(inputs)))
     timed, kept, reads = timed_reads(inputs, routes)
     cut = {i for r, k in zip(routes, kept) for v in set(r) - set(k) for i in cps[v].sensor_ids}
     problem = build_problem(sortie, timed)
@@ -279,6 +284,15 @@ def _oldest_first(inputs: SortieInputs) -> list[int]:
            if all(lives[index[i]] and state.alive[index[i]] for i in c.sensor_ids) else None
            for v, c in enumerate(inputs.cps)}
     return sorted((v for v, a in age.items() if a is not None), key=lambda v: -age[v])
+
+
+def _age_weight(inputs: SortieInputs) -> np.ndarray:
+    """Per sensor on a CP (as :func:`_overflow_inputs` lists them): the bytes a second of delay
+    to its read weighs in the reading order, its data age at the launch over its ``max_age``
+    times :data:`AGE_BYTES` (the oldest data read first where that loses no bytes)."""
+    state, index = inputs.state, {s.id: k for k, s in enumerate(inputs.sortie.sensors)}
+    age = AGE_BYTES * np.where(state.alive, (state.time_s - state.fresh_s) / inputs.model.max_age, 0.0)
+    return np.array([age[index[i]] for c in inputs.cps for i in c.sensor_ids], dtype=float)
 
 
 def _overflow_inputs(inputs: SortieInputs) -> tuple[np.ndarray, ...]:
