@@ -96,8 +96,6 @@ def order_for_overflow(problem: Problem, routes: Routes, node_of: np.ndarray, on
                     routes[k], scores[k], improved = rest, s, True
         visited = {v for r in routes for v in r}
         for v in (sorted(set(range(problem.n)) - visited, key=lambda v: -prizes[v]) if prizes is not None else []):
-            if prizes[v] <= 0:
-                break
             best = None
             for k, route in enumerate(routes):
                 for j in range(len(route) + 1):

@@ -156,14 +156,16 @@ def _timed_route(inputs: SortieInputs, k: int, route: Sequence[int]
     budget, their reads, CP -> hover and the landing (campaign time)."""
     sortie, problem, model, state = inputs.sortie, inputs.problem, inputs.model, inputs.state
     index = {s.id: i for i, s in enumerate(sortie.sensors)}
-    hover = sortie.hover
+    hover, death = sortie.hover, model.death_time(state)
     t, pos, stops, reads, stays = inputs.launch_s + problem.fixed_time[k] / 2, problem.start_xy[k], [], [], {}
     for v in route:
         arrival = t + float(np.hypot(*(problem.xy[v] - pos))) / problem.speed[k]
         u, got, at = arrival, {}, []
         for sid in inputs.cps[v].sensor_ids:
             u += hover.hello_s
-            got[sid] = float(model.level_at(state, u)[index[sid]])
+            i = index[sid]
+            got[sid] = float(min(model.capacity[i], state.level[i] + model.rate[i] * (u - state.time_s))
+                             if state.alive[i] and death[i] > u else 0.0)  # as model.level_at
             at.append(Read(u, index[sid], got[sid]))
             u += got[sid] / hover.link_rate_Bps
         stay = _hover(sortie, got)
