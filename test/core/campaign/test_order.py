@@ -83,3 +83,24 @@ def test_a_stop_that_saves_bytes_is_kept_though_its_buffer_overflows_again_befor
                 sensor_1={"buffer_fill": 0.99, "data_rate_Bps": 100})
     first = run_campaign(pair, CampaignSettings(horizon_s=300.0, generations=2, population=4), Method.LOOKAHEAD)
     assert 1 in {r.index for r in first.sorties[0].reads}
+
+
+def test_the_oldest_data_is_read_first_where_that_loses_nothing():
+    """Nothing overflows on the loop; sensor 1's data is old (a weight per second of delay to its
+    read): the loop is flown the other way to read it first; without the weight it is not."""
+    p = Problem(xy=[(0, 100), (100, 100)], prize=[1, 1], service=[0, 0], start_xy=[(0, 0)], end_xy=(0, 0),
+                speed=[10.0], budget=[100.0], fixed_time=[0.0])
+    node_of, onset, rates = np.array([0, 1]), np.full(2, np.inf), np.zeros(2)
+    assert order_for_overflow(p, [[0, 1]], node_of, onset, rates) == [[0, 1]]
+    assert order_for_overflow(p, [[0, 1]], node_of, onset, rates, aged=np.array([0.0, 1.0])) == [[1, 0]]
+
+
+def test_a_node_without_prize_is_taken_in_for_its_old_data_where_the_battery_has_room():
+    """Node 1 has no prize; with a weight on its data age the order step takes it in (the
+    battery has room), without it leaves it out."""
+    p = Problem(xy=[(0, 100), (0, 50)], prize=[1, 0], service=[0, 0], start_xy=[(0, 0)], end_xy=(0, 0),
+                speed=[10.0], budget=[100.0], fixed_time=[0.0])
+    node_of, onset, rates = np.array([0, 1]), np.full(2, np.inf), np.zeros(2)
+    assert order_for_overflow(p, [[0]], node_of, onset, rates, prizes=p.prize) == [[0]]
+    assert order_for_overflow(p, [[0]], node_of, onset, rates, prizes=p.prize, aged=np.array([0.0, 1.0])) \
+        == [[1, 0]]

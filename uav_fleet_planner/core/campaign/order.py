@@ -11,8 +11,11 @@ it produces after its read, ``r * (d - x)``, and loses its whole buffer if read 
 :func:`order_for_overflow` moves stops within a route (relocations, reversal) and between
 routes, so an idle UAV takes over stops that another would reach too late, while that lowers
 the summed loss and every route stays within its budget, drops a stop whose prize is worth less
-than what it delays and takes in one whose prize is worth more; flight time breaks ties. Then
-it fills the battery the sortie leaves idle. The score of a route is a compiled kernel (numba), as the search's are.
+than what it delays and takes in one whose prize is worth more; flight time breaks ties. With
+``aged`` each read also earns its sensor's weight per second it comes before the longest
+budget's end, so old data is read early, and a node without prize taken in, where that loses
+no bytes. Then it fills the battery the sortie leaves idle. The score of a route is a compiled
+kernel (numba), as the search's are.
 """
 
 from __future__ import annotations
@@ -47,7 +50,8 @@ def order_for_overflow(problem: Problem, routes: Routes, node_of: np.ndarray, on
     dropped when what it delays loses more than its prize, and a node off the routes taken in
     where its prize outweighs what it adds. Last, the nodes ``spare`` (in that order) are
     inserted where they add no loss and keep every route within its budget and the longest
-    route's duration (the battery left idle, without delaying the sortie's landing)."""
+    route's duration (the battery left idle, without delaying the sortie's landing). ``aged[s]``
+    (bytes per second) rewards an early read of sensor ``s`` (see module)."""
     routes = [list(r) for r in routes]
     order = np.argsort(node_of, kind="stable")
     node_of, onset, rates = node_of[order], np.asarray(onset, dtype=float)[order], np.asarray(rates, dtype=float)[order]
@@ -136,8 +140,8 @@ def _reorderings(route: Sequence[int]):
 def _score(route, dist, dist_start, dist_end, direct, speed, fixed, service, first, onset, rates, late, death,
            held, aged, horizon):  # pragma: no cover
     """Bytes the sensors of ``route`` lose (before their reads, after them until their next read
-    or their death, or all they hold when read after their death) plus the route's duration at
-    :data:`SECOND_BYTES`."""
+    or their death, or all they hold when read after their death), less each read's ``aged``
+    reward until ``horizon``, plus the route's duration at :data:`SECOND_BYTES`."""
     if len(route) == 0:
         return (fixed + direct / speed) * SECOND_BYTES
     t = fixed / 2
