@@ -99,9 +99,12 @@ def order_for_overflow(problem: Problem, routes: Routes, node_of: np.ndarray, on
                 if s + prizes[routes[k][i]] < scores[k] - 1e-9:
                     routes[k], scores[k], improved = rest, s, True
         visited = {v for r in routes for v in r}
+        room = [problem.budget[k] - problem.route_duration(k, r) for k, r in enumerate(routes)]
         for v in (sorted(set(range(problem.n)) - visited, key=lambda v: -prizes[v]) if prizes is not None else []):
             best = None
             for k, route in enumerate(routes):
+                if problem.service[v] > room[k]:  # no insertion fits: a detour is never shorter than nothing
+                    continue
                 for j in range(len(route) + 1):
                     moved = route[:j] + [v] + route[j:]
                     gain = prizes[v] - (score(k, moved) - scores[k])
@@ -109,6 +112,7 @@ def order_for_overflow(problem: Problem, routes: Routes, node_of: np.ndarray, on
                         best = (gain, k, moved)
             if best is not None:
                 routes[best[1]], scores[best[1]], improved = best[2], score(best[1], best[2]), True
+                room[best[1]] = problem.budget[best[1]] - problem.route_duration(best[1], best[2])
         if not improved:
             break
     landing = max((problem.route_duration(k, r) for k, r in enumerate(routes)), default=0.0)
