@@ -31,9 +31,10 @@ buffer lost).
 
 The search orders each route for the shortest flight and does not see time; the second step
 (:mod:`.order`) reorders the stops, and moves them between UAVs, so that each buffer is read
-before it starts to overflow, and a dying sensor just before it dies, where the budgets allow;
-then the battery the sortie leaves idle reads the sensors with the oldest data, where that
-loses nothing and does not delay the landing.
+before it starts to overflow, and a dying sensor just before it dies, where the budgets allow,
+with a small reward per read for old data (the oldest read first, and a sensor that can wait
+read where a UAV has room, when no bytes are at stake); then the battery the sortie leaves idle
+reads the sensors with the oldest data, where that loses nothing and does not delay the landing.
 """
 
 from __future__ import annotations

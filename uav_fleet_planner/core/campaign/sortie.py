@@ -9,8 +9,9 @@ A read uploads what is in the buffer when the UAV hovers there, so a hover lasts
 ``hello_s + bytes / link_rate_Bps`` with the bytes *at the read*. The routes are searched with
 each collection point's hover predicted at an expected read time (:func:`read_offset`); once
 the routes are known, :func:`timed_reads` re-predicts every read along each route, hover by
-hover, and drops the last stops of a route that the longer hovers would push past its budget.
-The plan carries these hovers, and the campaign reads each sensor at its planned time.
+hover, and drops the stops of a route that the longer hovers would push past its budget (the
+look-ahead first places such stops again where they fit, :func:`place_cut_stops`). The plan
+carries these hovers, and the campaign reads each sensor at its planned time.
 """
 
 from __future__ import annotations
