@@ -11,8 +11,11 @@ it produces after its read, ``r * (d - x)``, and loses its whole buffer if read 
 :func:`order_for_overflow` moves stops within a route (relocations, reversal) and between
 routes, so an idle UAV takes over stops that another would reach too late, while that lowers
 the summed loss and every route stays within its budget, drops a stop whose prize is worth less
-than what it delays and takes in one whose prize is worth more; flight time breaks ties. Then
-it fills the battery the sortie leaves idle. The score of a route is a compiled kernel (numba), as the search's are.
+than what it delays and takes in one whose prize is worth more; flight time breaks ties. With
+``aged`` each read also earns its sensor's weight per second it comes before the longest
+budget's end, so old data is read early, and a node without prize taken in, where that loses
+no bytes. Then it fills the battery the sortie leaves idle. The score of a route is a compiled
+kernel (numba), as the search's are.
 """
 
 from __future__ import annotations
@@ -37,7 +40,7 @@ def overflow_onset(levels: np.ndarray, rates: np.ndarray, capacity: np.ndarray) 
 def order_for_overflow(problem: Problem, routes: Routes, node_of: np.ndarray, onset: np.ndarray,
                        rates: np.ndarray, late: np.ndarray | None = None, death: np.ndarray | None = None,
                        held: np.ndarray | None = None, prizes: np.ndarray | None = None,
-                       spare: Sequence[int] = (), passes: int = 6) -> Routes:
+                       spare: Sequence[int] = (), passes: int = 6, aged: np.ndarray | None = None) -> Routes:
     """``routes`` reordered, and stops moved between routes, to lose fewer bytes; sensor ``s``
     sits at node ``node_of[s]`` and starts overflowing ``onset[s]`` s after the launch, at
     ``rates[s]`` bytes/s; a read before ``late[s]`` lets it overflow again before its next read
@@ -47,19 +50,21 @@ def order_for_overflow(problem: Problem, routes: Routes, node_of: np.ndarray, on
     dropped when what it delays loses more than its prize, and a node off the routes taken in
     where its prize outweighs what it adds. Last, the nodes ``spare`` (in that order) are
     inserted where they add no loss and keep every route within its budget and the longest
-    route's duration (the battery left idle, without delaying the sortie's landing)."""
+    route's duration (the battery left idle, without delaying the sortie's landing). ``aged[s]``
+    (bytes per second) rewards an early read of sensor ``s`` (see module)."""
     routes = [list(r) for r in routes]
     order = np.argsort(node_of, kind="stable")
     node_of, onset, rates = node_of[order], np.asarray(onset, dtype=float)[order], np.asarray(rates, dtype=float)[order]
-    late, death, held = (np.full(len(order), fill) if a is None else np.asarray(a, dtype=float)[order]
-                         for a, fill in ((late, -np.inf), (death, np.inf), (held, 0.0)))
+    late, death, held, aged = (np.full(len(order), fill) if a is None else np.asarray(a, dtype=float)[order]
+                               for a, fill in ((late, -np.inf), (death, np.inf), (held, 0.0), (aged, 0.0)))
+    horizon = float(problem.budget.max(initial=0.0))
     first = np.searchsorted(node_of, np.arange(problem.n + 1)).astype(np.int64)
     dist, dist_start, dist_end, direct = problem.dist, problem.dist_start, problem.dist_end, problem.dist_start_end
 
     def score(k: int, route: list[int]) -> float:
         return float(_score(np.asarray(route, dtype=np.int64), dist, dist_start[k], dist_end[k], float(direct[k]),
                             float(problem.speed[k]), float(problem.fixed_time[k]), problem.service, first, onset,
-                            rates, late, death, held))
+                            rates, late, death, held, aged, horizon))
 
     def fits(k: int, route: list[int]) -> bool:
         return problem.route_duration(k, route) <= problem.budget[k]
@@ -94,11 +99,12 @@ def order_for_overflow(problem: Problem, routes: Routes, node_of: np.ndarray, on
                 if s + prizes[routes[k][i]] < scores[k] - 1e-9:
                     routes[k], scores[k], improved = rest, s, True
         visited = {v for r in routes for v in r}
+        room = [problem.budget[k] - problem.route_duration(k, r) for k, r in enumerate(routes)]
         for v in (sorted(set(range(problem.n)) - visited, key=lambda v: -prizes[v]) if prizes is not None else []):
-            if prizes[v] <= 0:
-                break
             best = None
             for k, route in enumerate(routes):
+                if problem.service[v] > room[k]:  # no insertion fits: a detour is never shorter than nothing
+                    continue
                 for j in range(len(route) + 1):
                     moved = route[:j] + [v] + route[j:]
                     gain = prizes[v] - (score(k, moved) - scores[k])
@@ -106,6 +112,7 @@ def order_for_overflow(problem: Problem, routes: Routes, node_of: np.ndarray, on
                         best = (gain, k, moved)
             if best is not None:
                 routes[best[1]], scores[best[1]], improved = best[2], score(best[1], best[2]), True
+                room[best[1]] = problem.budget[best[1]] - problem.route_duration(best[1], best[2])
         if not improved:
             break
     landing = max((problem.route_duration(k, r) for k, r in enumerate(routes)), default=0.0)
@@ -135,10 +142,10 @@ def _reorderings(route: Sequence[int]):
 
 @njit(cache=True)
 def _score(route, dist, dist_start, dist_end, direct, speed, fixed, service, first, onset, rates, late, death,
-           held):  # pragma: no cover
+           held, aged, horizon):  # pragma: no cover
     """Bytes the sensors of ``route`` lose (before their reads, after them until their next read
-    or their death, or all they hold when read after their death) plus the route's duration at
-    :data:`SECOND_BYTES`."""
+    or their death, or all they hold when read after their death), less each read's ``aged``
+    reward until ``horizon``, plus the route's duration at :data:`SECOND_BYTES`."""
     if len(route) == 0:
         return (fixed + direct / speed) * SECOND_BYTES
     t = fixed / 2
@@ -152,6 +159,7 @@ def _score(route, dist, dist_start, dist_end, direct, speed, fixed, service, fir
             else:
                 after = death[s] - t if death[s] < np.inf else max(late[s] - t, 0.0)  # stranded, or overflow
                 loss += rates[s] * (max(t - onset[s], 0.0) + after)
+            loss -= aged[s] * max(horizon - t, 0.0)
         t += service[v]
     duration = t + dist_end[route[-1]] / speed + fixed / 2
     return loss + duration * SECOND_BYTES

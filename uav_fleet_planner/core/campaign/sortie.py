@@ -9,8 +9,9 @@ A read uploads what is in the buffer when the UAV hovers there, so a hover lasts
 ``hello_s + bytes / link_rate_Bps`` with the bytes *at the read*. The routes are searched with
 each collection point's hover predicted at an expected read time (:func:`read_offset`); once
 the routes are known, :func:`timed_reads` re-predicts every read along each route, hover by
-hover, and drops the last stops of a route that the longer hovers would push past its budget.
-The plan carries these hovers, and the campaign reads each sensor at its planned time.
+hover, and drops the stops of a route that the longer hovers would push past its budget (the
+look-ahead first places such stops again where they fit, :func:`place_cut_stops`). The plan
+carries these hovers, and the campaign reads each sensor at its planned time.
 """
 
 from __future__ import annotations
@@ -40,6 +41,10 @@ CAN_WAIT = "can wait: its buffer holds out until a later sortie"
 #: Bytes per unit of the look-ahead's prizes as the search sees them (MB: in bytes, the search's
 #: route-pool linear programme is badly scaled and slow).
 PRIZE_BYTES = 1e6
+
+
+#: Bytes per second of read delay that data as old as its ``max_age`` weighs in the reading order.
+AGE_BYTES = 1.0
 
 
 #: Why a stop left its route: the hovers re-predicted at the reads made it too long.
@@ -136,32 +141,79 @@ def _hover(sortie: Scenario, data_bytes: dict[int, float]) -> float:
 def timed_reads(inputs: SortieInputs, routes: Routes) -> tuple[list[CollectionPoint], Routes, list[Read]]:
     """Every read along ``routes`` re-predicted hover by hover from the launch: the CPs with the
     hovers of the bytes at their reads, the routes cut to their budgets, the reads in time order."""
-    sortie, problem, model, state = inputs.sortie, inputs.problem, inputs.model, inputs.state
-    index = {s.id: k for k, s in enumerate(sortie.sensors)}
-    hover = sortie.hover
     cps, kept, reads = list(inputs.cps), [], []
     for k, route in enumerate(routes):
-        t, pos, stops, route_reads = inputs.launch_s + problem.fixed_time[k] / 2, problem.start_xy[k], [], []
-        for v in route:
-            arrival = t + float(np.hypot(*(problem.xy[v] - pos))) / problem.speed[k]
-            c, u, got = cps[v], arrival, {}
-            for sid in c.sensor_ids:
-                u += hover.hello_s
-                got[sid] = float(model.level_at(state, u)[index[sid]])
-                reads_at = Read(u, index[sid], got[sid])
-                u += got[sid] / hover.link_rate_Bps
-                route_reads.append(reads_at)
-            stay = _hover(sortie, got)
-            home = arrival + stay + float(problem.dist_end[k, v]) / problem.speed[k] + problem.fixed_time[k] / 2
-            if home - inputs.launch_s > problem.budget[k] + 1e-9:
-                del route_reads[len(route_reads) - len(got):]
-                continue
-            cps[v] = replace(c, hover_s=stay)
-            t, pos = arrival + stay, problem.xy[v]
-            stops.append(v)
+        stops, route_reads, stays, _ = _timed_route(inputs, k, route)
+        for v in stops:
+            cps[v] = replace(cps[v], hover_s=stays[v])
         kept.append(stops)
         reads += route_reads
     return cps, kept, sorted(reads, key=lambda r: (r.time_s, r.index))
+
+
+def _timed_route(inputs: SortieInputs, k: int, route: Sequence[int]
+                 ) -> tuple[list[int], list[Read], dict[int, float], float]:
+    """UAV ``k`` flies ``route`` with each hover re-predicted at its read: the stops within its
+    budget, their reads, CP -> hover and the landing (campaign time)."""
+    sortie, problem, model, state = inputs.sortie, inputs.problem, inputs.model, inputs.state
+    index = {s.id: i for i, s in enumerate(sortie.sensors)}
+    hover, death = sortie.hover, model.death_time(state)
+    t, pos, stops, reads, stays = inputs.launch_s + problem.fixed_time[k] / 2, problem.start_xy[k], [], [], {}
+    for v in route:
+        arrival = t + float(np.hypot(*(problem.xy[v] - pos))) / problem.speed[k]
+        u, got, at = arrival, {}, []
+        for sid in inputs.cps[v].sensor_ids:
+            u += hover.hello_s
+            i = index[sid]
+            got[sid] = float(min(model.capacity[i], state.level[i] + model.rate[i] * (u - state.time_s))
+                             if state.alive[i] and death[i] > u else 0.0)  # as model.level_at
+            at.append(Read(u, index[sid], got[sid]))
+            u += got[sid] / hover.link_rate_Bps
+        stay = _hover(sortie, got)
+        home = arrival + stay + float(problem.dist_end[k, v]) / problem.speed[k] + problem.fixed_time[k] / 2
+        if home - inputs.launch_s > problem.budget[k] + 1e-9:
+            continue
+        stays[v], t, pos = stay, arrival + stay, problem.xy[v]
+        stops.append(v)
+        reads += at
+    home = t + (float(problem.dist_end[k, stops[-1]]) / problem.speed[k] + problem.fixed_time[k] / 2 if stops else 0.0)
+    return stops, reads, stays, home
+
+
+def place_cut_stops(inputs: SortieInputs, routes: Routes) -> Routes:
+    """``routes`` with the stops that the hovers re-predicted at the reads push past a budget
+    taken out and each placed again, the one whose skip loss is largest first, where it fits
+    with those hovers, adds least to what the route's reads lose, then lengthens it least
+    (left out when it fits nowhere)."""
+    kept = [_timed_route(inputs, k, r)[0] for k, r in enumerate(routes)]
+    cut = [v for r, k in zip(routes, kept) for v in r if v not in k]
+    skip = _skip_loss(inputs)
+    for v in sorted(cut, key=lambda v: -skip[v]):
+        best = None
+        for k, route in enumerate(kept):
+            _, reads, _, landing = _timed_route(inputs, k, route)
+            base = _read_loss(inputs, reads)
+            for j in range(len(route) + 1):
+                trial = route[:j] + [v] + route[j:]
+                stops, reads, _, home = _timed_route(inputs, k, trial)
+                cost = (_read_loss(inputs, reads) - base, home - landing)
+                if stops == trial and (best is None or cost < best[0]):
+                    best = (cost, k, trial)
+        if best is not None:
+            kept[best[1]] = best[2]
+    return kept
+
+
+def _read_loss(inputs: SortieInputs, reads: Sequence[Read]) -> float:
+    """Bytes the sensors of ``reads`` lose by them: overflow before the read, the whole buffer
+    when the sensor dies first."""
+    model, state = inputs.model, inputs.state
+    i = np.array([r.index for r in reads], dtype=int)
+    t = np.array([r.time_s for r in reads], dtype=float)
+    death = model.death_time(state)[i]
+    raw = state.level[i] + model.rate[i] * (np.minimum(t, death) - state.time_s)
+    return float(np.sum(np.maximum(raw - model.capacity[i], 0.0) + np.where(t >= death, np.minimum(raw, model.capacity[i]),
+                                                                             0.0)))
 
 
 def method_prizes(method: Method, scenario: Scenario, sortie: Scenario, model: SensorModel, state: NetworkState,
@@ -197,8 +249,9 @@ def plan_sortie(method: Method, inputs: SortieInputs, index: int, plan_id: int |
         result = solve(problem, search, groups=groups)
         routes, history = result.routes, result.history
         if method is Method.LOOKAHEAD:
-            routes = order_for_overflow(problem, routes, *_overflow_inputs(inputs), prizes=_skip_loss(inputs),
-                                        spare=_oldest_first(inputs))
+            routes = place_cut_stops(inputs, order_for_overflow(problem, routes, *_overflow_inputs(inputs),
+                                                                prizes=_skip_loss(inputs), spare=_oldest_first(inputs),
+                                                                aged=_age_weight(inputs)))
     timed, kept, reads = timed_reads(inputs, routes)
     cut = {i for r, k in zip(routes, kept) for v in set(r) - set(k) for i in cps[v].sensor_ids}
     problem = build_problem(sortie, timed)
@@ -234,6 +287,15 @@ def _oldest_first(inputs: SortieInputs) -> list[int]:
            if all(lives[index[i]] and state.alive[index[i]] for i in c.sensor_ids) else None
            for v, c in enumerate(inputs.cps)}
     return sorted((v for v, a in age.items() if a is not None), key=lambda v: -age[v])
+
+
+def _age_weight(inputs: SortieInputs) -> np.ndarray:
+    """Per sensor on a CP (as :func:`_overflow_inputs` lists them): the bytes a second of delay
+    to its read weighs in the reading order, its data age at the launch over its ``max_age``
+    times :data:`AGE_BYTES` (the oldest data read first where that loses no bytes)."""
+    state, index = inputs.state, {s.id: k for k, s in enumerate(inputs.sortie.sensors)}
+    age = AGE_BYTES * np.where(state.alive, (state.time_s - state.fresh_s) / inputs.model.max_age, 0.0)
+    return np.array([age[index[i]] for c in inputs.cps for i in c.sensor_ids], dtype=float)
 
 
 def _overflow_inputs(inputs: SortieInputs) -> tuple[np.ndarray, ...]:
