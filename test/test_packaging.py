@@ -104,8 +104,8 @@ def test_installed_cli_plans_a_scenario_to_json(tmp_path: Path) -> None:
 
     scenario = ROOT / "test" / "core" / "fixtures" / "tiny.yaml"
     out = tmp_path / "plan.json"
-    result = subprocess.run([str(LIB / "uav-fleet"), "plan", str(scenario), "--out", str(out)], cwd=ROOT,
-                            capture_output=True, text=True, timeout=120)
+    result = subprocess.run([str(LIB / "uav-fleet"), "plan", str(scenario), "--generations", "20", "--out", str(out)],
+                            cwd=ROOT, capture_output=True, text=True, timeout=120)
     assert result.returncode == 0, result.stderr
     assert "Visited sensors" in result.stdout
     assert check_plan(load_scenario(scenario), plan_from_json(out.read_text())) == []

@@ -126,7 +126,8 @@ def _wait_for(proc: subprocess.Popen, text: str, timeout: float = 60.0) -> list[
     ("uav_proxy", "status at", signal.SIGINT),
 ])
 def test_a_running_node_exits_0_on_a_signal(executable, ready, sig) -> None:
-    proc = _start(executable, *(["-p", "uav_id:=uav_1"] if executable == "uav_proxy" else []))
+    extra = {"uav_proxy": ["-p", "uav_id:=uav_1"], "planner": ["-p", "generations:=5"]}  # a quick plan 0
+    proc = _start(executable, *extra.get(executable, []))
     try:
         _wait_for(proc, ready)
         blocked = _blocked_until_clear(proc.pid)
@@ -213,8 +214,10 @@ def test_the_planner_exits_0_when_stopped_during_its_first_plan() -> None:
 def test_a_planner_started_with_sigint_ignored_exits_0_on_the_first_sigint(when, ready) -> None:
     """A bash script's ``planner & ...; kill -INT $!`` starts the node with SIGINT ignored (SIG_IGN
     inherited through exec); one SIGINT still ends it with exit 0, during the first plan (200
-    generations of the default scenario, seconds of numba kernels) and once it spins idle."""
-    proc = subprocess.Popen([str(LIB / "planner"), "--ros-args", "-p", "new_mission:=true"],
+    generations of the default scenario, seconds of numba kernels) and once it spins idle (after a
+    first plan of 5 generations)."""
+    quick = ["-p", "generations:=5"] if when == "idle" else []
+    proc = subprocess.Popen([str(LIB / "planner"), "--ros-args", "-p", "new_mission:=true", *quick],
                             stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, preexec_fn=_ignore_sigint)
     try:
         lines = _wait_for(proc, ready)
