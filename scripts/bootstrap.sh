@@ -153,8 +153,10 @@ packages=$(find uav_fleet_planner -name __init__.py | sort)
 want=$(hash_of $inputs <(echo "$inputs $packages $MODE"))
 if [ "$(cat install/.stamp-build 2>/dev/null)" != "$want" ] || [ ! -f install/setup.bash ]; then
   say "colcon build --symlink-install --base-paths . msg_defs"
-  # a failed build stops here (pipefail), even when an older install/ is still in place
-  if ! "$VENV/bin/python" -m colcon build --symlink-install --base-paths . msg_defs \
+  # a failed build stops here (pipefail), even when an older install/ is still in place. make on
+  # every core without colcon's load limit (-l): the jobs beside the build keep the load above it,
+  # and make would then run one job at a time.
+  if ! MAKEFLAGS=${MAKEFLAGS:--j$(nproc)} "$VENV/bin/python" -m colcon build --symlink-install --base-paths . msg_defs \
     --event-handlers console_cohesion- summary+ 2>&1 |
     { grep -v "^WARNING: Location\|local_setup.\*. files\|byte-compiling is disabled\|^--- stderr\|^---$\|^$" || true; }; then
     die "colcon build failed (see log/latest_build)"
