@@ -14,9 +14,9 @@ die() { echo "bootstrap: error: $*" >&2; exit 1; }
 need() { command -v "$1" >/dev/null 2>&1 || die "'$1' not found; install it: $2"; }
 hash_of() { cat "$@" | sha256sum | cut -c1-16; }
 # pip, quietly: this machine's pip.conf names local index folders that do not exist on every host.
-# Not byte-compiled by pip, one file after another: byte_compile does it on every core, beside the
-# build (where PYTHONDONTWRITEBYTECODE is set nothing is cached later, and every node process of a
-# test would compile its imports again).
+# Not byte-compiled by pip, one file after another: byte_compile does it next, on every core (where
+# PYTHONDONTWRITEBYTECODE is set nothing is cached later, and every node process of a test would
+# compile its imports again).
 pip_install() {
   "$VENV/bin/python" -m pip install -q --no-compile "$@" 2>&1 | { grep -v "^WARNING: Location '.*' is ignored" || true; }
   return "${PIPESTATUS[0]}"
@@ -54,7 +54,6 @@ say "mode: $MODE ($($PYTHON --version 2>&1))"
 # 1. The venv and its packages (skipped when the requirement files are unchanged).
 if [ "$MODE" = wheels ]; then REQS=(requirements/lock.txt); else REQS=(requirements/system.txt); fi
 want=$(hash_of "${REQS[@]}" <(echo "$MODE"))
-pip_stamp=
 if [ "$(cat "$VENV/.stamp-pip" 2>/dev/null)" != "$want" ]; then
   if [ ! -x "$VENV/bin/python" ]; then
     say "creating $VENV"
@@ -68,7 +67,10 @@ if [ "$(cat "$VENV/.stamp-pip" 2>/dev/null)" != "$want" ]; then
     pip_install -r requirements/lock.txt
     "$VENV/bin/python" scripts/fix_wheel_cmake.py "$VENV"
   fi
-  pip_stamp=$want  # written once byte_compile (below, beside the build) is done
+  say "byte-compiling the installed packages"
+  mkdir -p log
+  byte_compile
+  echo "$want" > "$VENV/.stamp-pip"
 fi
 
 # 1b. Debian packages some tests need, installed with apt where we are root and none is found
@@ -109,26 +111,17 @@ if ! command -v iptables >/dev/null 2>&1 && [ ! -f "$VENV/.stamp-iptables" ]; th
   touch "$VENV/.stamp-iptables"
 fi
 
-# 2. In the background, beside colcon: byte-compile the packages just installed, then compile the
-#    planner's numba kernels into their cache (__pycache__ beside the sources, which the installed
-#    package runs from), so the first plan after setup takes seconds, not the minutes of a cold
-#    compile. Every algorithm and mode, on a tiny scenario, in one interpreter; redone when the
-#    search code changes. The ROS-free CLI needs no build.
+# 2. Compile the planner's numba kernels into their cache (__pycache__ beside the sources, which the
+#    installed package runs from), so the first plan after setup takes seconds, not the minutes of a
+#    cold compile. Every algorithm and mode, on a tiny scenario, in one interpreter; redone when the
+#    search code changes. The ROS-free CLI needs no build: it runs in the background, beside colcon.
 kernels=$(find uav_fleet_planner/core/search -name '*.py' | sort)
 want_kernels=$(hash_of $kernels <(echo "$MODE"))
-need_kernels=0
-[ "$(cat install/.stamp-kernels 2>/dev/null)" = "$want_kernels" ] || need_kernels=1
-background_pid=
-if [ -n "$pip_stamp" ] || [ "$need_kernels" = 1 ]; then
+kernels_pid=
+if [ "$(cat install/.stamp-kernels 2>/dev/null)" != "$want_kernels" ]; then
+  say "compiling the planner's numba kernels into their cache (once per change of core/search), beside the build"
   mkdir -p log
-  if [ -n "$pip_stamp" ]; then say "byte-compiling the installed packages, beside the build"; fi
-  if [ "$need_kernels" = 1 ]; then
-    say "compiling the planner's numba kernels into their cache (once per change of core/search), beside the build"
-  fi
-  {
-    if [ -n "$pip_stamp" ]; then byte_compile; fi
-    if [ "$need_kernels" = 1 ]; then
-      "$VENV/bin/python" -c '
+  "$VENV/bin/python" -c '
 import sys
 from uav_fleet_planner.cli import main
 for algorithm in ("memetic", "paper"):
@@ -136,10 +129,8 @@ for algorithm in ("memetic", "paper"):
         args = ["plan", "test/core/fixtures/tiny.yaml", "--generations", "2", "--algorithm", algorithm, "--mode", mode]
         if main(args) != 0:
             sys.exit("uav-fleet " + " ".join(args) + " failed")
-' >log/kernels.log 2>&1
-    fi
-  } &
-  background_pid=$!
+' >log/kernels.log 2>&1 &
+  kernels_pid=$!
 fi
 
 # 3. colcon build of both packages (skipped when no build input changed; Python sources are
@@ -154,7 +145,7 @@ want=$(hash_of $inputs <(echo "$inputs $packages $MODE"))
 if [ "$(cat install/.stamp-build 2>/dev/null)" != "$want" ] || [ ! -f install/setup.bash ]; then
   say "colcon build --symlink-install --base-paths . msg_defs"
   # a failed build stops here (pipefail), even when an older install/ is still in place. make on
-  # every core without colcon's load limit (-l): the jobs beside the build keep the load above it,
+  # every core without colcon's load limit (-l): the kernel compile beside it keeps the load above it,
   # and make would then run one job at a time.
   if ! MAKEFLAGS=${MAKEFLAGS:--j$(nproc)} "$VENV/bin/python" -m colcon build --symlink-install --base-paths . msg_defs \
     --event-handlers console_cohesion- summary+ 2>&1 |
@@ -164,9 +155,8 @@ if [ "$(cat install/.stamp-build 2>/dev/null)" != "$want" ] || [ ! -f install/se
   [ -x install/uav_fleet_planner/lib/uav_fleet_planner/planner ] || die "colcon build failed (see log/latest_build)"
   echo "$want" > install/.stamp-build
 fi
-if [ -n "$background_pid" ]; then
-  wait "$background_pid" || die "compiling the kernels failed: $(tail -n 1 log/kernels.log)"
-  if [ "$need_kernels" = 1 ]; then echo "$want_kernels" > install/.stamp-kernels; fi
+if [ -n "$kernels_pid" ]; then
+  wait "$kernels_pid" || die "compiling the kernels failed: $(tail -n 1 log/kernels.log)"
+  echo "$want_kernels" > install/.stamp-kernels
 fi
-if [ -n "$pip_stamp" ]; then echo "$pip_stamp" > "$VENV/.stamp-pip"; fi
 say "ready: source scripts/env.sh (or install/setup.bash) to use the workspace"

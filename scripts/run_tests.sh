@@ -1,13 +1,10 @@
 #!/usr/bin/env bash
-# `make test`: the whole pytest suite on loopback only (see scripts/loopback.sh), in two phases.
-# 1. The graph, SITL and slow tests on UAV_TEST_WORKERS pytest-xdist workers (default 3), each on
-#    its own ROS domain (test/conftest.py); the SITL tests share one xdist group and run one after
-#    another.
-# 2. The tests marked `serial`, one at a time; beside them, niced so that it never takes a core they
-#    need, one process runs the ROS-free core (they leave a core idle; its output follows theirs).
-# `make test-fast` passes `--fast`: the ROS-free core only. Serially: `make test PYTEST_ARGS="-n 0"`
-# (a later -n wins). Each run ends with the 20 slowest tests and the 20 test files that used the
-# most CPU seconds (`--cpu-top`, test/conftest.py).
+# `make test`: the whole pytest suite on loopback only (see scripts/loopback.sh), in parallel:
+# UAV_TEST_WORKERS pytest-xdist workers (default 3: the suite mostly waits on graphs and
+# subprocesses), each on its own ROS domain (test/conftest.py); the SITL tests share one xdist
+# group and run one after another. `make test-fast` passes `--fast`: the ROS-free core only.
+# Serially: `make test PYTEST_ARGS="-n 0"` (a later -n wins). Each phase ends with the 20 slowest
+# tests and the 20 test files that used the most CPU seconds (`--cpu-top`, test/conftest.py).
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
 workers=${UAV_TEST_WORKERS:-3}
@@ -31,25 +28,12 @@ fi
 if [ "$fast" = 1 ]; then
   exec scripts/loopback.sh python -m pytest -n "$workers" --dist loadgroup "${args[@]}" "$@"
 fi
-CORE="not ros and not sitl and not slow and not serial"
+# The tests marked `serial` (drop-out and stall windows of a few seconds in an in-process graph,
+# which a run sharing the cores with the parallel suite can miss) run after it, one at a time.
 code=0
-scripts/loopback.sh python -m pytest -n "$workers" --dist loadgroup -m "not serial and not ($CORE)" "${args[@]}" "$@" ||
-  code=$?
-# The serial tests (drop-out and stall windows of a few seconds in a graph, which a run sharing the
-# cores with the graph tests can miss) beside the core, whose report is printed after theirs.
-mkdir -p log
-nice -n 10 scripts/loopback.sh python -m pytest -n 0 -m "$CORE" "${args[@]}" "$@" >log/test-core.log 2>&1 &
-core_pid=$!
-trap 'kill "$core_pid" 2>/dev/null || true' EXIT  # Ctrl-C: the core stops too
+scripts/loopback.sh python -m pytest -n "$workers" --dist loadgroup -m "not serial" "${args[@]}" "$@" || code=$?
 serial=0
-scripts/loopback.sh python -m pytest -n 0 -m serial "${args[@]}" "$@" || serial=$?
-core=0
-wait "$core_pid" || core=$?
-trap - EXIT
-cat log/test-core.log
-for phase in code serial core; do  # 5: none of the selected tests is in that phase
-  [ "${!phase}" = 5 ] && printf -v "$phase" 0
-done
+scripts/loopback.sh python -m pytest -n 0 -m serial "${args[@]}" "$@" || serial=$?  # -n 0, not -p no:xdist: PYTEST_ARGS may hold -n
+[ "$serial" = 5 ] && serial=0  # none of the selected tests is serial
 [ "$code" = 0 ] && code=$serial
-[ "$code" = 0 ] && code=$core
 exit "$code"
