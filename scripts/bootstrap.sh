@@ -14,11 +14,18 @@ die() { echo "bootstrap: error: $*" >&2; exit 1; }
 need() { command -v "$1" >/dev/null 2>&1 || die "'$1' not found; install it: $2"; }
 hash_of() { cat "$@" | sha256sum | cut -c1-16; }
 # pip, quietly: this machine's pip.conf names local index folders that do not exist on every host.
-# Byte-compiled at install: where PYTHONDONTWRITEBYTECODE is set nothing is cached later, and every
-# node process of a test would compile its imports again.
+# Not byte-compiled by pip, one file after another: byte_compile does it next, on every core (where
+# PYTHONDONTWRITEBYTECODE is set nothing is cached later, and every node process of a test would
+# compile its imports again).
 pip_install() {
-  "$VENV/bin/python" -m pip install -q "$@" 2>&1 | { grep -v "^WARNING: Location '.*' is ignored" || true; }
+  "$VENV/bin/python" -m pip install -q --no-compile "$@" 2>&1 | { grep -v "^WARNING: Location '.*' is ignored" || true; }
   return "${PIPESTATUS[0]}"
+}
+# Byte-compile the venv's packages, as pip would have (a file that does not compile is skipped, as
+# pip skips it: some packages ship files for other Python versions).
+byte_compile() {
+  "$VENV/bin/python" -m compileall -q -j 0 "$("$VENV/bin/python" -c 'import sysconfig; print(sysconfig.get_paths()["purelib"])')" \
+    >log/byte-compile.log 2>&1 || true
 }
 
 if [ "${ROS_DISTRO:-}" = jazzy ] && python3 -c 'import rclpy' >/dev/null 2>&1; then
@@ -60,6 +67,9 @@ if [ "$(cat "$VENV/.stamp-pip" 2>/dev/null)" != "$want" ]; then
     pip_install -r requirements/lock.txt
     "$VENV/bin/python" scripts/fix_wheel_cmake.py "$VENV"
   fi
+  say "byte-compiling the installed packages"
+  mkdir -p log
+  byte_compile
   echo "$want" > "$VENV/.stamp-pip"
 fi
 
@@ -134,8 +144,10 @@ packages=$(find uav_fleet_planner -name __init__.py | sort)
 want=$(hash_of $inputs <(echo "$inputs $packages $MODE"))
 if [ "$(cat install/.stamp-build 2>/dev/null)" != "$want" ] || [ ! -f install/setup.bash ]; then
   say "colcon build --symlink-install --base-paths . msg_defs"
-  # a failed build stops here (pipefail), even when an older install/ is still in place
-  if ! "$VENV/bin/python" -m colcon build --symlink-install --base-paths . msg_defs \
+  # a failed build stops here (pipefail), even when an older install/ is still in place. make on
+  # every core without colcon's load limit (-l): the kernel compile beside it keeps the load above it,
+  # and make would then run one job at a time.
+  if ! MAKEFLAGS=${MAKEFLAGS:--j$(nproc)} "$VENV/bin/python" -m colcon build --symlink-install --base-paths . msg_defs \
     --event-handlers console_cohesion- summary+ 2>&1 |
     { grep -v "^WARNING: Location\|local_setup.\*. files\|byte-compiling is disabled\|^--- stderr\|^---$\|^$" || true; }; then
     die "colcon build failed (see log/latest_build)"

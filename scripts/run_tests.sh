@@ -33,7 +33,7 @@ fi
 code=0
 scripts/loopback.sh python -m pytest -n "$workers" --dist loadgroup -m "not serial" "${args[@]}" "$@" || code=$?
 serial=0
-scripts/loopback.sh python -m pytest -p no:xdist -m serial "${args[@]}" "$@" || serial=$?
+scripts/loopback.sh python -m pytest -n 0 -m serial "${args[@]}" "$@" || serial=$?  # -n 0, not -p no:xdist: PYTEST_ARGS may hold -n
 [ "$serial" = 5 ] && serial=0  # none of the selected tests is serial
 [ "$code" = 0 ] && code=$serial
 exit "$code"
