@@ -6,6 +6,7 @@ shebang blocks both signals until the entry point has its handler); nothing it r
 from __future__ import annotations
 
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -231,7 +232,7 @@ def test_a_planner_started_with_sigint_ignored_exits_0_on_the_first_sigint(when,
 
 
 STUCK_NODE = """
-import sys, threading
+import ctypes, sys, threading
 from rclpy.node import Node
 from uav_fleet_planner.nodes.lifecycle import run_node
 
@@ -249,6 +250,8 @@ class Stuck(Node):
     def destroy_node(self):
         if "clean-up" in sys.argv:
             threading.Event().wait()  # a teardown that never returns
+        if "locked clean-up" in sys.argv:
+            ctypes.PyDLL(None).sleep(600)  # a C call that blocks holding the interpreter lock
 
 sys.exit(run_node(Stuck, "stuck", args=sys.argv))
 """
@@ -275,3 +278,22 @@ def test_a_node_stuck_after_ctrl_c_still_ends_with_exit_0(stuck, timeout, line) 
         proc.kill()
     assert proc.returncode == 0, out
     assert line.format(f"{limit:g}") in out and "Traceback" not in out, out
+
+
+def test_a_node_whose_clean_up_blocks_holding_the_interpreter_lock_ends_with_every_threads_stack() -> None:
+    """A clean-up stuck in a C call that holds the interpreter lock (no Python thread can run, so
+    neither watchdog): faulthandler's thread ends the process after LOCKED_CLEANUP_TIMEOUT_S,
+    printing where each thread is, with exit code 1."""
+    from uav_fleet_planner.nodes.lifecycle import LOCKED_CLEANUP_TIMEOUT_S
+
+    proc = subprocess.Popen([sys.executable, "-c", STUCK_NODE, "locked clean-up"], stdout=subprocess.PIPE,
+                            stderr=subprocess.STDOUT, text=True)
+    try:
+        _wait_for(proc, "ready")
+        proc.send_signal(signal.SIGINT)
+        out = _output_after_the_signal(proc, "a node with a clean-up holding the interpreter lock",
+                                       LOCKED_CLEANUP_TIMEOUT_S + 30)
+    finally:
+        proc.kill()
+    assert proc.returncode == 1, out
+    assert re.search(r"Timeout \(\d+:\d\d:\d\d\)!", out) and "in destroy_node" in out and "clean-up took over" not in out, out

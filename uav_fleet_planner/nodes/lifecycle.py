@@ -2,11 +2,14 @@
 
 :func:`run_node` is the ``main`` of each node module. A SIGINT or SIGTERM ends the process with
 exit code 0, also when a callback or the clean-up is stuck (:data:`STOP_TIMEOUT_S`,
-:data:`CLEANUP_TIMEOUT_S`); a configuration error gives one FATAL line and exit code 2.
+:data:`CLEANUP_TIMEOUT_S`); a clean-up stuck inside a C call that holds the interpreter lock ends
+after :data:`LOCKED_CLEANUP_TIMEOUT_S` with every thread's stack and exit code 1. A configuration
+error gives one FATAL line and exit code 2.
 """
 
 from __future__ import annotations
 
+import faulthandler
 import os
 import signal
 import socket
@@ -37,7 +40,8 @@ def run_node(node_class, name: str, config_errors: tuple[type[BaseException], ..
     logged as one FATAL line and gives exit code 2.
     SIGINT and SIGTERM, also during start-up, exit 0: once the node runs they only set a flag
     that the spin loop checks between callbacks, so shutdown never cuts into a callback. A
-    clean-up stuck for ``CLEANUP_TIMEOUT_S`` ends the process anyway, with the same exit code.
+    clean-up stuck for ``CLEANUP_TIMEOUT_S`` ends the process anyway, with the same exit code; one
+    stuck with the interpreter lock held (no Python thread runs) ends after ``LOCKED_CLEANUP_TIMEOUT_S``.
     ``make_executor`` makes the executor (default: a SingleThreadedExecutor).
     """
     import rclpy
@@ -82,12 +86,15 @@ def run_node(node_class, name: str, config_errors: tuple[type[BaseException], ..
         watchdog = threading.Timer(CLEANUP_TIMEOUT_S, _cleanup_overdue, (name, code))
         watchdog.daemon = True
         watchdog.start()
+        locked_watch = _arm_locked_watch()
         if executor is not None:
             executor.shutdown(timeout_sec=1.0)
         if node is not None:
             node.destroy_node()
         rclpy.try_shutdown()
         watchdog.cancel()
+        if locked_watch:
+            faulthandler.cancel_dump_traceback_later()
         if watch is not None:
             watch.close()
         for sig, handler in previous.items():
@@ -97,6 +104,12 @@ def run_node(node_class, name: str, config_errors: tuple[type[BaseException], ..
 
 #: Wall seconds the clean-up after a stop may take before the process exits anyway.
 CLEANUP_TIMEOUT_S = 5.0
+
+
+#: Wall seconds the clean-up may take inside a C call that holds the interpreter lock (where the
+#: CLEANUP_TIMEOUT_S watchdog, a Python thread, cannot run) before faulthandler's own thread prints
+#: every thread's stack and exits with code 1.
+LOCKED_CLEANUP_TIMEOUT_S = CLEANUP_TIMEOUT_S + 2.0
 
 
 #: Wall seconds from a SIGINT/SIGTERM to the process's end, whatever its main thread is doing.
@@ -133,6 +146,16 @@ class _StopWatch:
         signal.set_wakeup_fd(self._previous)
         self._read.shutdown(socket.SHUT_RDWR)  # wakes the watch thread, which returns
         self._write.close()
+
+
+def _arm_locked_watch() -> bool:
+    """Arm faulthandler's watch (a C thread, needs no interpreter lock) for the clean-up; False
+    where the process has no standard error to write the stacks to."""
+    try:
+        faulthandler.dump_traceback_later(LOCKED_CLEANUP_TIMEOUT_S, exit=True, file=sys.__stderr__)
+    except (AttributeError, ValueError, OSError):
+        return False
+    return True
 
 
 def _cleanup_overdue(name: str, code: int) -> None:
