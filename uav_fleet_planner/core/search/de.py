@@ -47,6 +47,7 @@ from numba import njit
 from . import evaluate as ev
 from .collaboration import collaborate
 from .crossover import route_exchange
+from .restart import RestartWalk
 from .cost import DIFF_WEIGHT, VIOLATION_WEIGHT, prize_weight
 from .local_search import RESEED_STALL, ils, local_search, ruin_weights
 from .route_pool import RoutePool
@@ -60,6 +61,8 @@ CROSSOVER_NOISE = 0.01
 TRIAL_ILS = 10
 ELITE_ILS = 400
 DRIFT_ILS = 100
+#: ILS steps of the restart walk (:mod:`restart`) per generation.
+RESTART_ILS = 100
 #: An elite walk restarts from the best plan after this many steps without improvement.
 RESTART = 2000
 #: Fraction of the best prize a worse ILS step may lose and still be accepted: in the trials'
@@ -295,6 +298,7 @@ def memetic_de(
                 ev.assign_state(best, s)
     X = np.array([write_back(s, rng.random(n)) for s in pop])
     walker, drifter = ev.copy_state(best), ev.copy_state(best)
+    restarted = RestartWalk(inst)
     pool = RoutePool(inst)
     batch = RECOMBINE_BATCH
     for s in pop:
@@ -324,6 +328,17 @@ def memetic_de(
         with stages.time("elite walks"):
             run_ils(walker, best, walk_stale, ELITE_ILS, RESTART, WALK_ACCEPT_GAP)
             run_ils(drifter, best, drift_stale, DRIFT_ILS, RESTART, ACCEPT_GAP)
+        with stages.time("restart walk"):
+            finished = restarted.step(t, lambda current, own_best, stale: run_ils(
+                current, own_best, stale, RESTART_ILS, RESTART, ACCEPT_GAP), rng, deadline)
+            if finished is not None:  # a run of another basin for route exchange
+                worst = min(range(len(pop)), key=lambda i: rank(pop[i]))
+                pop[worst], X[worst] = finished, write_back(finished, X[worst])
+            pool.add(restarted.current)
+            pool.add(restarted.best)
+            if improves(restarted.best, best):
+                ev.assign_state(best, restarted.best)
+                ev.assign_state(walker, restarted.best)
         with stages.time("route pool"):
             pool.add(walker)
             pool.add(drifter)
