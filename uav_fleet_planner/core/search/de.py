@@ -18,7 +18,9 @@ the population matrix is ``chi_{i,t}``.
   most 0.5 % of the best prize, and a drifting one (2 %, restarting only after long stalls)
   that can leave the best plan's basin. The routes of every trial and walk go to a route pool;
   once the tight walk stalls, a set-packing MILP over the pool (:mod:`route_pool`) joins routes
-  of plans that never met into a better plan, when there is one.
+  of plans that never met into a better plan, when there is one. A restart walk
+  (:mod:`restart`), short independent runs from fresh random plans, feeds the pool and the
+  population routes of other basins.
 
 Paper ambiguities and the choices made here:
 
@@ -250,7 +252,7 @@ def memetic_de(
     the first population (warm starts, groups); generation 0 reports the best of them before any
     search. Returns the best plan; anytime: all work stops at ``deadline`` (perf_counter).
     ``stages`` gets the seconds of the population, its first local search, the trials, the elite
-    walks and the route pool."""
+    walks, the restart walk and the route pool."""
     stages = Stages() if stages is None else stages
     n = problem.n
     max_remove = int(np.clip(n // 5, 2, MAX_REMOVE))
