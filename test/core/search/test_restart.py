@@ -4,7 +4,7 @@ import numpy as np
 
 from uav_fleet_planner.core.problem import Problem, check_routes
 from uav_fleet_planner.core.search import evaluate as ev
-from uav_fleet_planner.core.search.local_search import ils, ruin_weights
+from uav_fleet_planner.core.search.local_search import ils
 from uav_fleet_planner.core.search.restart import RESTART_GENERATIONS, RestartWalk
 
 
@@ -16,48 +16,46 @@ def scatter(seed: int = 0) -> tuple[Problem, tuple]:
     return problem, ev.make_instance(problem)
 
 
-def run(inst: tuple, generations: int, seed: int) -> tuple[list, list]:
-    """The walk over ``generations`` generations: each finished run's best routes, and the
-    walk's best routes of every generation."""
-    weights = ruin_weights()
-    rng = np.random.default_rng(seed)
+def walk(inst: tuple):
+    """20 ILS steps of the walk's own stream and weights per generation."""
+    def steps(current, best, stale, weights, seed):
+        ils(inst, current, best, stale, weights, False, 20, 8, 0.02, 2000, np.inf, seed)
+    return steps
 
-    def walk(current, best, stale):
-        ils(inst, current, best, stale, weights, False, 20, 8, 0.02, 2000, np.inf, int(rng.integers(2**31)))
 
-    restarted, finished, bests = RestartWalk(inst), [], []
-    for t in range(1, generations + 1):
-        done = restarted.step(t, walk, rng, np.inf)
-        if done is not None:
-            finished.append(ev.routes_of(done))
+def run(inst: tuple, generations: int, seed: int, steps=None) -> tuple[list, list]:
+    """The walk over ``generations`` generations: its current routes at the start of each
+    generation's steps, and its best routes after them."""
+    restarted, starts, bests = RestartWalk(inst, np.random.default_rng(seed)), [], []
+    steps = walk(inst) if steps is None else steps
+
+    def recorded(current, best, stale, weights, s):
+        starts.append(ev.routes_of(current))
+        steps(current, best, stale, weights, s)
+
+    for _ in range(generations):
+        restarted.step(recorded, np.inf)
         bests.append(ev.routes_of(restarted.best))
-    return finished, bests
+    return starts, bests
 
 
-def test_a_run_ends_every_period_with_a_feasible_plan_and_a_new_one_starts():
+def test_a_run_lasts_a_period_improving_its_best_then_starts_from_a_new_plan():
     problem, inst = scatter()
-    finished, bests = run(inst, 2 * RESTART_GENERATIONS + 1, seed=1)
-    assert len(finished) == 2  # at generations 1 + period and 1 + 2 periods
-    assert finished == [bests[RESTART_GENERATIONS - 1], bests[2 * RESTART_GENERATIONS - 1]]
-    assert all(check_routes(problem, routes) == [] for routes in finished + bests)
+    starts, bests = run(inst, 2 * RESTART_GENERATIONS + 1, seed=1)
+    assert all(check_routes(problem, routes) == [] for routes in starts + bests)
     prize = [ev.collected(inst, ev.state_from_routes(inst, routes))[0] for routes in bests]
-    assert prize[:RESTART_GENERATIONS] == sorted(prize[:RESTART_GENERATIONS])  # a run's best only grows
-    assert bests[RESTART_GENERATIONS] != bests[RESTART_GENERATIONS - 1]  # a new run, another plan
+    first = prize[:RESTART_GENERATIONS]
+    assert first == sorted(first) and first[-1] > first[0]  # a run's best grows, and does grow
+    for p in (RESTART_GENERATIONS, 2 * RESTART_GENERATIONS):  # a new run from another plan
+        assert starts[p] not in (starts[p - 1], bests[p - 1])
 
 
-def test_the_runs_start_from_different_random_plans_and_repeat_for_a_seed():
+def test_the_runs_start_from_random_plans_of_the_walks_own_stream_and_repeat_for_a_seed():
     problem, inst = scatter()
-
-    def starts(seed: int) -> list:
-        restarted, rng, plans = RestartWalk(inst), np.random.default_rng(seed), []
-        for t in range(1, 3 * RESTART_GENERATIONS + 1):
-            restarted.step(t, lambda current, best, stale: None, rng, np.inf)  # no steps: the start
-            plans.append(ev.routes_of(restarted.current))
-        return plans
-
-    plans = starts(1)
-    assert plans[:RESTART_GENERATIONS] == [plans[0]] * RESTART_GENERATIONS
-    firsts = plans[::RESTART_GENERATIONS]
-    assert len({str(p) for p in firsts}) == 3 and all(check_routes(problem, p) == [] for p in firsts)
-    assert starts(1) == plans and starts(2) != plans
+    idle = run(inst, 4 * RESTART_GENERATIONS, seed=1, steps=lambda *args: None)[0]  # no steps: the starts
+    assert idle[:RESTART_GENERATIONS] == [idle[0]] * RESTART_GENERATIONS
+    firsts = idle[::RESTART_GENERATIONS]
+    assert len({str(p) for p in firsts}) >= 3 and all(check_routes(problem, p) == [] for p in firsts)
+    assert run(inst, 4 * RESTART_GENERATIONS, seed=1, steps=lambda *args: None)[0] == idle
+    assert run(inst, 4 * RESTART_GENERATIONS, seed=2, steps=lambda *args: None)[0] != idle
     assert run(inst, RESTART_GENERATIONS + 1, seed=1) == run(inst, RESTART_GENERATIONS + 1, seed=1)

@@ -18,9 +18,9 @@ the population matrix is ``chi_{i,t}``.
   most 0.5 % of the best prize, and a drifting one (2 %, restarting only after long stalls)
   that can leave the best plan's basin. The routes of every trial and walk go to a route pool;
   once the tight walk stalls, a set-packing MILP over the pool (:mod:`route_pool`) joins routes
-  of plans that never met into a better plan, when there is one. A restart walk
-  (:mod:`restart`), short independent runs from fresh random plans, feeds the pool and the
-  population routes of other basins.
+  of plans that never met into a better plan, when there is one. While the tight walk stalls,
+  a restart walk (:mod:`restart`), short independent runs from fresh random plans on a random
+  stream of their own, feeds the pool routes of other basins.
 
 Paper ambiguities and the choices made here:
 
@@ -63,7 +63,7 @@ CROSSOVER_NOISE = 0.01
 TRIAL_ILS = 10
 ELITE_ILS = 400
 DRIFT_ILS = 100
-#: ILS steps of the restart walk (:mod:`restart`) per generation.
+#: ILS steps of the restart walk (:mod:`restart`) per generation in which it runs.
 RESTART_ILS = 100
 #: An elite walk restarts from the best plan after this many steps without improvement.
 RESTART = 2000
@@ -300,7 +300,7 @@ def memetic_de(
                 ev.assign_state(best, s)
     X = np.array([write_back(s, rng.random(n)) for s in pop])
     walker, drifter = ev.copy_state(best), ev.copy_state(best)
-    restarted = RestartWalk(inst)
+    restarted = RestartWalk(inst, np.random.default_rng(rng.bit_generator.seed_seq.spawn(1)[0]))
     pool = RoutePool(inst)
     batch = RECOMBINE_BATCH
     for s in pop:
@@ -331,16 +331,14 @@ def memetic_de(
             run_ils(walker, best, walk_stale, ELITE_ILS, RESTART, WALK_ACCEPT_GAP)
             run_ils(drifter, best, drift_stale, DRIFT_ILS, RESTART, ACCEPT_GAP)
         with stages.time("restart walk"):
-            finished = restarted.step(t, lambda current, own_best, stale: run_ils(
-                current, own_best, stale, RESTART_ILS, RESTART, ACCEPT_GAP), rng, deadline)
-            if finished is not None:  # a run of another basin for route exchange
-                worst = min(range(len(pop)), key=lambda i: rank(pop[i]))
-                pop[worst], X[worst] = finished, write_back(finished, X[worst])
-            pool.add(restarted.current)
-            pool.add(restarted.best)
-            if improves(restarted.best, best):
-                ev.assign_state(best, restarted.best)
-                ev.assign_state(walker, restarted.best)
+            if walk_stale[0] >= RESEED_STALL:  # the tight walk stalls: a run in another basin
+                restarted.step(lambda current, own_best, stale, own_weights, seed: ils(
+                    inst, current, own_best, stale, own_weights, False, RESTART_ILS, max_remove, ACCEPT_GAP,
+                    RESTART, deadline, seed), deadline)
+                pool.add(restarted.best)
+                if improves(restarted.best, best):
+                    ev.assign_state(best, restarted.best)
+                    ev.assign_state(walker, restarted.best)
         with stages.time("route pool"):
             pool.add(walker)
             pool.add(drifter)
