@@ -18,7 +18,9 @@ the population matrix is ``chi_{i,t}``.
   most 0.5 % of the best prize, and a drifting one (2 %, restarting only after long stalls)
   that can leave the best plan's basin. The routes of every trial and walk go to a route pool;
   once the tight walk stalls, a set-packing MILP over the pool (:mod:`route_pool`) joins routes
-  of plans that never met into a better plan, when there is one.
+  of plans that never met into a better plan, when there is one. While the tight walk stalls,
+  a restart walk (:mod:`restart`), short independent runs from fresh random plans on a random
+  stream of their own, feeds the pool routes of other basins.
 
 Paper ambiguities and the choices made here:
 
@@ -47,6 +49,7 @@ from numba import njit
 from . import evaluate as ev
 from .collaboration import collaborate
 from .crossover import route_exchange
+from .restart import RestartWalk
 from .cost import DIFF_WEIGHT, VIOLATION_WEIGHT, prize_weight
 from .local_search import RESEED_STALL, ils, local_search, ruin_weights
 from .route_pool import RoutePool
@@ -60,6 +63,8 @@ CROSSOVER_NOISE = 0.01
 TRIAL_ILS = 10
 ELITE_ILS = 400
 DRIFT_ILS = 100
+#: ILS steps of the restart walk (:mod:`restart`) per generation in which it runs.
+RESTART_ILS = 100
 #: An elite walk restarts from the best plan after this many steps without improvement.
 RESTART = 2000
 #: Fraction of the best prize a worse ILS step may lose and still be accepted: in the trials'
@@ -247,7 +252,7 @@ def memetic_de(
     the first population (warm starts, groups); generation 0 reports the best of them before any
     search. Returns the best plan; anytime: all work stops at ``deadline`` (perf_counter).
     ``stages`` gets the seconds of the population, its first local search, the trials, the elite
-    walks and the route pool."""
+    walks, the restart walk and the route pool."""
     stages = Stages() if stages is None else stages
     n = problem.n
     max_remove = int(np.clip(n // 5, 2, MAX_REMOVE))
@@ -295,6 +300,7 @@ def memetic_de(
                 ev.assign_state(best, s)
     X = np.array([write_back(s, rng.random(n)) for s in pop])
     walker, drifter = ev.copy_state(best), ev.copy_state(best)
+    restarted = RestartWalk(inst, np.random.default_rng(rng.bit_generator.seed_seq.spawn(1)[0]))
     pool = RoutePool(inst)
     batch = RECOMBINE_BATCH
     for s in pop:
@@ -324,6 +330,15 @@ def memetic_de(
         with stages.time("elite walks"):
             run_ils(walker, best, walk_stale, ELITE_ILS, RESTART, WALK_ACCEPT_GAP)
             run_ils(drifter, best, drift_stale, DRIFT_ILS, RESTART, ACCEPT_GAP)
+        with stages.time("restart walk"):
+            if walk_stale[0] >= RESEED_STALL:  # the tight walk stalls: a run in another basin
+                restarted.step(lambda current, own_best, stale, own_weights, seed: ils(
+                    inst, current, own_best, stale, own_weights, False, RESTART_ILS, max_remove, ACCEPT_GAP,
+                    RESTART, deadline, seed), deadline)
+                pool.add(restarted.best)
+                if improves(restarted.best, best):
+                    ev.assign_state(best, restarted.best)
+                    ev.assign_state(walker, restarted.best)
         with stages.time("route pool"):
             pool.add(walker)
             pool.add(drifter)
