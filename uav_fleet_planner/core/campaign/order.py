@@ -11,7 +11,10 @@ it produces after its read, ``r * (d - x)``, and loses its whole buffer if read 
 :func:`order_for_overflow` moves stops within a route (relocations, reversal) and between
 routes, so an idle UAV takes over stops that another would reach too late, while that lowers
 the summed loss and every route stays within its budget, drops a stop whose prize is worth less
-than what it delays and takes in one whose prize is worth more; flight time breaks ties. With
+than what it delays and takes in one whose prize is worth more; flight time breaks ties. A
+stop that overflows within the sortie also moves where a route at its battery limit has room for
+it only without another stop: the one of least prize leaves, when what that saves outweighs
+its prize (an urgent buffer read early in place of one that can wait). With
 ``aged`` each read also earns its sensor's weight per second it comes before the longest
 budget's end, so old data is read early, and a node without prize taken in, where that loses
 no bytes. Then it fills the battery the sortie leaves idle. The score of a route is a compiled
@@ -70,6 +73,7 @@ def order_for_overflow(problem: Problem, routes: Routes, node_of: np.ndarray, on
         return problem.route_duration(k, route) <= problem.budget[k]
 
     scores = [score(k, r) for k, r in enumerate(routes)]
+    urgent = set(node_of[onset < horizon].tolist())  # a sensor on it overflows within the sortie
     for _ in range(passes):
         improved = False
         for k in range(len(routes)):
@@ -92,6 +96,8 @@ def order_for_overflow(problem: Problem, routes: Routes, node_of: np.ndarray, on
                             break
                     if routes[a] is rest:
                         break
+        if prizes is not None:
+            improved = _move_evicting(routes, scores, urgent, prizes, score, fits) or improved
         for k in range(len(routes) if prizes is not None else 0):
             for i in range(len(routes[k]) - 1, -1, -1):
                 rest = routes[k][:i] + routes[k][i + 1:]
@@ -129,6 +135,43 @@ def order_for_overflow(problem: Problem, routes: Routes, node_of: np.ndarray, on
         if best is not None:
             routes[best[1]], scores[best[1]] = best[2], score(best[1], best[2])
     return routes
+
+
+def _move_evicting(routes: list[list[int]], scores: list[float], urgent: set[int], prizes: np.ndarray,
+                   score, fits) -> bool:
+    """Each stop of ``urgent`` moved to the place (in any route) where it loses least, when that
+    place fits only without another stop: the stop of least prize whose removal makes it fit
+    leaves the routes; kept when the loss plus that prize falls. True if any stop moved."""
+    changed = False
+    for v in sorted(urgent):
+        a = next((k for k, r in enumerate(routes) if v in r), None)
+        if a is None:
+            continue
+        rest = [w for w in routes[a] if w != v]
+        s_rest = score(a, rest)
+        best = None
+        for b in range(len(routes)):
+            base = rest if b == a else routes[b]
+            before = scores[a] if b == a else scores[a] + scores[b]
+            for j in range(len(base) + 1):
+                moved = base[:j] + [v] + base[j:]
+                if fits(b, moved):
+                    continue
+                for w in sorted((w for w in base if prizes[w] < before), key=lambda w: prizes[w]):
+                    trial = [x for x in moved if x != w]
+                    if fits(b, trial):
+                        after = score(b, trial) + (0.0 if b == a else s_rest)
+                        gain = before - after - prizes[w]
+                        if gain > 1e-9 and (best is None or gain > best[0]):
+                            best = (gain, b, trial, after)
+                        break
+        if best is not None:
+            _, b, trial, after = best
+            if b != a:
+                routes[a], scores[a] = rest, s_rest
+            routes[b], scores[b] = trial, after - (0.0 if b == a else s_rest)
+            changed = True
+    return changed
 
 
 def _reorderings(route: Sequence[int]):
