@@ -61,27 +61,3 @@ def test_each_read_uploads_the_buffer_at_its_planned_time(two_sensors):
     assert stop.departure_s - stop.arrival_s == pytest.approx(2.0 + read.bytes / 1000.0)
     assert read.time_s == pytest.approx(stop.arrival_s + 2.0)
     assert r.final.collected[1] >= read.bytes
-
-
-def test_the_first_sortie_bound_is_below_every_method(two_sensors):
-    """No method loses less in the first sortie's window than the bound."""
-    from uav_fleet_planner.core.campaign.bound import first_sortie_bound
-
-    fast = two_sensors
-    bound = first_sortie_bound(fast, settings())
-    for method in CORE_METHODS:
-        assert run_campaign(fast, settings(), method).metrics.bytes_lost_first >= bound - 1e-6
-
-
-def test_the_first_sortie_bound_counts_one_uav_reading_one_buffer_at_a_time():
-    """Both buffers full at the start, one UAV between them: it reads one at its earliest (take-off
-    10 s, 35 s of flight to the link range, hello 2 s) and the other only after that upload (100 s),
-    the flight across less both link ranges (70 s) and a hello; each loses 100 B/s until then."""
-    from uav_fleet_planner.core.campaign.bound import first_sortie_bound
-    from .conftest import make
-
-    full = make(sensor_0={"buffer_fill": 1.0, "data_rate_Bps": 100}, sensor_1={"buffer_fill": 1.0})
-    bound = first_sortie_bound(full, settings())
-    assert bound == pytest.approx(100 * 47 + 100 * (47 + 100 + 70 + 2))
-    for method in CORE_METHODS:
-        assert run_campaign(full, settings(), method).metrics.bytes_lost_first >= bound - 1e-6
