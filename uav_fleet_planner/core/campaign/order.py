@@ -140,8 +140,8 @@ def order_for_overflow(problem: Problem, routes: Routes, node_of: np.ndarray, on
 def _move_evicting(routes: list[list[int]], scores: list[float], urgent: set[int], prizes: np.ndarray,
                    score, fits) -> bool:
     """Each stop of ``urgent`` moved to the place (in any route) where it loses least, when that
-    place fits only without other stops: the stops of least prize leave the route until it
-    fits; kept when the loss plus their prizes falls. True if any stop moved."""
+    place fits only without another stop: the stop of least prize whose removal makes it fit
+    leaves the routes; kept when the loss plus that prize falls. True if any stop moved."""
     changed = False
     for v in sorted(urgent):
         a = next((k for k, r in enumerate(routes) if v in r), None)
@@ -157,14 +157,11 @@ def _move_evicting(routes: list[list[int]], scores: list[float], urgent: set[int
                 moved = base[:j] + [v] + base[j:]
                 if fits(b, moved):
                     continue
-                trial, paid = moved, 0.0
                 for w in sorted((w for w in base if prizes[w] < before), key=lambda w: prizes[w]):
-                    trial, paid = [x for x in trial if x != w], paid + prizes[w]
-                    if paid >= before:
-                        break
+                    trial = [x for x in moved if x != w]
                     if fits(b, trial):
                         after = score(b, trial) + (0.0 if b == a else s_rest)
-                        gain = before - after - paid
+                        gain = before - after - prizes[w]
                         if gain > 1e-9 and (best is None or gain > best[0]):
                             best = (gain, b, trial, after)
                         break
