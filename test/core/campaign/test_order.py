@@ -109,11 +109,13 @@ def test_a_node_without_prize_is_taken_in_for_its_old_data_where_the_battery_has
 def test_an_urgent_stop_takes_the_place_of_a_cheap_one_on_a_full_route():
     """Sensor 0 overflows from the launch; UAV 0 reads it at 20 s. UAV 1, 10 s away, has no
     battery left beside its stop 2 (a prize of 1 byte): stop 2 leaves the routes so that UAV 1
-    reads sensor 0 at 10 s, saving 100 bytes; with stop 2 worth more than that it stays."""
+    reads sensor 0 at 10 s, saving 100 bytes; with stop 2 worth more than that it stays, and
+    without ``evict`` (after the first sortie) no stop leaves for another."""
     p = Problem(xy=[(0, 200), (0, 100), (0, 400)], prize=[1e6, 1e6, 1], service=[0, 100, 0],
                 start_xy=[(0, 0), (0, 300)], end_xy=[(0, 0), (0, 300)], speed=[10.0, 10.0], budget=[140.0, 20.0],
                 fixed_time=[0.0, 0.0])
     node_of, onset, rates = np.array([0, 1, 2]), np.array([0.0, np.inf, np.inf]), np.array([10.0, 0.0, 0.0])
-    assert order_for_overflow(p, [[1, 0], [2]], node_of, onset, rates, prizes=p.prize) == [[1], [0]]
+    assert order_for_overflow(p, [[1, 0], [2]], node_of, onset, rates, prizes=p.prize, evict=True) == [[1], [0]]
+    assert order_for_overflow(p, [[1, 0], [2]], node_of, onset, rates, prizes=p.prize) == [[0, 1], [2]]
     dear = np.array([1e6, 1e6, 150.0])
-    assert order_for_overflow(p, [[1, 0], [2]], node_of, onset, rates, prizes=dear) == [[0, 1], [2]]
+    assert order_for_overflow(p, [[1, 0], [2]], node_of, onset, rates, prizes=dear, evict=True) == [[0, 1], [2]]

@@ -11,10 +11,11 @@ it produces after its read, ``r * (d - x)``, and loses its whole buffer if read 
 :func:`order_for_overflow` moves stops within a route (relocations, reversal) and between
 routes, so an idle UAV takes over stops that another would reach too late, while that lowers
 the summed loss and every route stays within its budget, drops a stop whose prize is worth less
-than what it delays and takes in one whose prize is worth more; flight time breaks ties. A
-stop that overflows within the sortie also moves where a route at its battery limit has room for
-it only without another stop: the one of least prize leaves, when what that saves outweighs
-its prize (an urgent buffer read early in place of one that can wait). With
+than what it delays and takes in one whose prize is worth more; flight time breaks ties. In
+the first sortie, where buffers are full at the launch, a stop that overflows within the sortie
+also moves where a route at its battery limit has room for it only without another stop: the
+one of least prize leaves, when what that saves outweighs its prize (an urgent buffer read
+early in place of one that can wait). With
 ``aged`` each read also earns its sensor's weight per second it comes before the longest
 budget's end, so old data is read early, and a node without prize taken in, where that loses
 no bytes. Then it fills the battery the sortie leaves idle. The score of a route is a compiled
@@ -43,7 +44,8 @@ def overflow_onset(levels: np.ndarray, rates: np.ndarray, capacity: np.ndarray) 
 def order_for_overflow(problem: Problem, routes: Routes, node_of: np.ndarray, onset: np.ndarray,
                        rates: np.ndarray, late: np.ndarray | None = None, death: np.ndarray | None = None,
                        held: np.ndarray | None = None, prizes: np.ndarray | None = None,
-                       spare: Sequence[int] = (), passes: int = 6, aged: np.ndarray | None = None) -> Routes:
+                       spare: Sequence[int] = (), passes: int = 6, aged: np.ndarray | None = None,
+                       evict: bool = False) -> Routes:
     """``routes`` reordered, and stops moved between routes, to lose fewer bytes; sensor ``s``
     sits at node ``node_of[s]`` and starts overflowing ``onset[s]`` s after the launch, at
     ``rates[s]`` bytes/s; a read before ``late[s]`` lets it overflow again before its next read
@@ -54,7 +56,9 @@ def order_for_overflow(problem: Problem, routes: Routes, node_of: np.ndarray, on
     where its prize outweighs what it adds. Last, the nodes ``spare`` (in that order) are
     inserted where they add no loss and keep every route within its budget and the longest
     route's duration (the battery left idle, without delaying the sortie's landing). ``aged[s]``
-    (bytes per second) rewards an early read of sensor ``s`` (see module)."""
+    (bytes per second) rewards an early read of sensor ``s`` (see module). With ``evict`` (and
+    ``prizes``) a stop that overflows within the sortie also moves onto a full route in place of
+    the stop of least prize (see module)."""
     routes = [list(r) for r in routes]
     order = np.argsort(node_of, kind="stable")
     node_of, onset, rates = node_of[order], np.asarray(onset, dtype=float)[order], np.asarray(rates, dtype=float)[order]
@@ -96,7 +100,7 @@ def order_for_overflow(problem: Problem, routes: Routes, node_of: np.ndarray, on
                             break
                     if routes[a] is rest:
                         break
-        if prizes is not None:
+        if prizes is not None and evict:
             improved = _move_evicting(routes, scores, urgent, prizes, score, fits) or improved
         for k in range(len(routes) if prizes is not None else 0):
             for i in range(len(routes[k]) - 1, -1, -1):

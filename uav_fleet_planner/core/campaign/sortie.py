@@ -251,7 +251,8 @@ def plan_sortie(method: Method, inputs: SortieInputs, index: int, plan_id: int |
         if method is Method.LOOKAHEAD:
             routes = place_cut_stops(inputs, order_for_overflow(problem, routes, *_overflow_inputs(inputs),
                                                                 prizes=_skip_loss(inputs), spare=_oldest_first(inputs),
-                                                                aged=_age_weight(inputs)))
+                                                                aged=_age_weight(inputs),
+                                                                evict=inputs.launch_s == 0))
     timed, kept, reads = timed_reads(inputs, routes)
     cut = {i for r, k in zip(routes, kept) for v in set(r) - set(k) for i in cps[v].sensor_ids}
     problem = build_problem(sortie, timed)
