@@ -10,8 +10,11 @@ A read uploads what is in the buffer when the UAV hovers there, so a hover lasts
 each collection point's hover predicted at an expected read time (:func:`read_offset`); once
 the routes are known, :func:`timed_reads` re-predicts every read along each route, hover by
 hover, and drops the stops of a route that the longer hovers would push past its budget (the
-look-ahead first places such stops again where they fit, :func:`place_cut_stops`). The plan
-carries these hovers, and the campaign reads each sensor at its planned time.
+look-ahead first places such stops again where they fit, :func:`place_cut_stops`). In the
+first sortie the look-ahead orders its routes twice, with and without urgent stops taking the
+place of cheap ones on full routes, and keeps the order whose re-predicted reads leave least to
+overflow in the first sortie's window (:func:`_least_loss`). The plan carries these hovers,
+and the campaign reads each sensor at its planned time.
 """
 
 from __future__ import annotations
@@ -204,6 +207,23 @@ def place_cut_stops(inputs: SortieInputs, routes: Routes) -> Routes:
     return kept
 
 
+def _least_loss(inputs: SortieInputs, candidates: Sequence[Routes]) -> Routes:
+    """The first of ``candidates`` whose reads, re-predicted hover by hover, leave least to
+    overflow within one battery of the launch (the first sortie's window)."""
+    model, state = inputs.model, inputs.state
+    end = state.time_s + max(u.budget_s for u in inputs.sortie.uavs)
+    death = model.death_time(state)
+
+    def loss(routes: Routes) -> float:
+        until = np.full(model.n, end)
+        for r in timed_reads(inputs, routes)[2]:
+            until[r.index] = min(until[r.index], r.time_s)
+        raw = state.level + model.rate * np.maximum(np.minimum(until, death) - state.time_s, 0.0)
+        return float(np.maximum(raw - model.capacity, 0.0)[state.alive].sum())
+
+    return min(candidates, key=loss)
+
+
 def _read_loss(inputs: SortieInputs, reads: Sequence[Read]) -> float:
     """Bytes the sensors of ``reads`` lose by them: overflow before the read, the whole buffer
     when the sensor dies first."""
@@ -249,10 +269,11 @@ def plan_sortie(method: Method, inputs: SortieInputs, index: int, plan_id: int |
         result = solve(problem, search, groups=groups)
         routes, history = result.routes, result.history
         if method is Method.LOOKAHEAD:
-            routes = place_cut_stops(inputs, order_for_overflow(problem, routes, *_overflow_inputs(inputs),
-                                                                prizes=_skip_loss(inputs), spare=_oldest_first(inputs),
-                                                                aged=_age_weight(inputs),
-                                                                evict=inputs.launch_s == 0))
+            routes = _least_loss(inputs, [
+                place_cut_stops(inputs, order_for_overflow(problem, routes, *_overflow_inputs(inputs),
+                                                           prizes=_skip_loss(inputs), spare=_oldest_first(inputs),
+                                                           aged=_age_weight(inputs), evict=evict))
+                for evict in ((False, True) if inputs.launch_s == 0 else (False,))])
     timed, kept, reads = timed_reads(inputs, routes)
     cut = {i for r, k in zip(routes, kept) for v in set(r) - set(k) for i in cps[v].sensor_ids}
     problem = build_problem(sortie, timed)
