@@ -101,7 +101,7 @@ def order_for_overflow(problem: Problem, routes: Routes, node_of: np.ndarray, on
                     if routes[a] is rest:
                         break
         if prizes is not None and evict:
-            improved = _move_evicting(routes, scores, urgent, prizes, score, fits) or improved
+            improved = _move_evicting(routes, scores, urgent, prizes, score, problem) or improved
         for k in range(len(routes) if prizes is not None else 0):
             for i in range(len(routes[k]) - 1, -1, -1):
                 rest = routes[k][:i] + routes[k][i + 1:]
@@ -142,7 +142,7 @@ def order_for_overflow(problem: Problem, routes: Routes, node_of: np.ndarray, on
 
 
 def _move_evicting(routes: list[list[int]], scores: list[float], urgent: set[int], prizes: np.ndarray,
-                   score, fits) -> bool:
+                   score, problem: Problem) -> bool:
     """Each stop of ``urgent`` moved to the place (in any route) where it loses least, when that
     place fits only without another stop: the stop of least prize whose removal makes it fit
     leaves the routes; kept when the loss plus that prize falls. True if any stop moved."""
@@ -159,16 +159,18 @@ def _move_evicting(routes: list[list[int]], scores: list[float], urgent: set[int
             before = scores[a] if b == a else scores[a] + scores[b]
             for j in range(len(base) + 1):
                 moved = base[:j] + [v] + base[j:]
-                if fits(b, moved):
+                over = problem.route_duration(b, moved) - problem.budget[b]
+                if over <= 0:
                     continue
-                for w in sorted((w for w in base if prizes[w] < before), key=lambda w: prizes[w]):
-                    trial = [x for x in moved if x != w]
-                    if fits(b, trial):
-                        after = score(b, trial) + (0.0 if b == a else s_rest)
-                        gain = before - after - prizes[w]
-                        if gain > 1e-9 and (best is None or gain > best[0]):
-                            best = (gain, b, trial, after)
-                        break
+                cost = np.where((_removal_saving(problem, b, moved) >= over) & (np.asarray(moved) != v),
+                                prizes[moved], np.inf)
+                i = int(np.argmin(cost))
+                if cost[i] < before:
+                    trial = moved[:i] + moved[i + 1:]
+                    after = score(b, trial) + (0.0 if b == a else s_rest)
+                    gain = before - after - cost[i]
+                    if gain > 1e-9 and (best is None or gain > best[0]):
+                        best = (gain, b, trial, after)
         if best is not None:
             _, b, trial, after = best
             if b != a:
@@ -176,6 +178,17 @@ def _move_evicting(routes: list[list[int]], scores: list[float], urgent: set[int
             routes[b], scores[b] = trial, after - (0.0 if b == a else s_rest)
             changed = True
     return changed
+
+
+def _removal_saving(problem: Problem, k: int, route: list[int]) -> np.ndarray:
+    """(len(route),) the time UAV ``k`` saves on ``route`` without each of its stops."""
+    r = np.asarray(route, dtype=int)
+    into = np.concatenate(([problem.dist_start[k][r[0]]], problem.dist[r[:-1], r[1:]]))
+    out = np.concatenate((problem.dist[r[:-1], r[1:]], [problem.dist_end[k][r[-1]]]))
+    ends = np.concatenate(([problem.dist_start[k][r[1]] if len(r) > 1 else problem.dist_start_end[k]],
+                           problem.dist[r[:-2], r[2:]],
+                           [problem.dist_end[k][r[-2]]] if len(r) > 1 else []))
+    return problem.service[r] + (into + out - ends) / problem.speed[k]
 
 
 def _reorderings(route: Sequence[int]):
