@@ -4,7 +4,7 @@ import numpy as np
 
 from uav_fleet_planner.core.campaign import CampaignSettings
 from uav_fleet_planner.core.campaign.network import NetworkState, SensorModel
-from uav_fleet_planner.core.campaign.sortie import (CollectionPointCache, SortieInputs, expected_bytes,
+from uav_fleet_planner.core.campaign.sortie import (CollectionPointCache, SortieInputs, _least_loss, expected_bytes,
                                                     place_cut_stops, sortie_scenario, timed_reads)
 from uav_fleet_planner.core.pipeline import build_problem
 
@@ -33,3 +33,15 @@ def test_a_stop_the_longer_hovers_push_past_a_budget_moves_to_a_uav_with_room():
     assert placed == [[node[1]], [node[2]]]
     _, kept, reads = timed_reads(inputs, placed)
     assert kept == placed and sorted(r.index for r in reads) == [0, 1]
+
+
+def test_of_two_orders_the_one_leaving_least_to_overflow_in_the_window_is_flown():
+    """One UAV reaches one sensor per sortie: the routes reading sensor 2 (full 100 s after the
+    launch) leave less to overflow within the battery than those reading sensor 1, in either
+    order of the candidates; of two equal candidates the first is kept."""
+    inputs = _inputs(make())
+    node = {c.sensor_ids[0]: v for v, c in enumerate(inputs.cps)}
+    urgent, other = [[node[2]]], [[node[1]]]
+    assert _least_loss(inputs, [other, urgent]) == urgent
+    assert _least_loss(inputs, [urgent, other]) == urgent
+    assert _least_loss(inputs, [other, [list(other[0])]]) is other
