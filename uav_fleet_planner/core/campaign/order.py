@@ -11,7 +11,11 @@ it produces after its read, ``r * (d - x)``, and loses its whole buffer if read 
 :func:`order_for_overflow` moves stops within a route (relocations, reversal) and between
 routes, so an idle UAV takes over stops that another would reach too late, while that lowers
 the summed loss and every route stays within its budget, drops a stop whose prize is worth less
-than what it delays and takes in one whose prize is worth more; flight time breaks ties. With
+than what it delays and takes in one whose prize is worth more; flight time breaks ties. In
+the first sortie, where buffers are full at the launch, a stop that overflows within the sortie
+also moves where a route at its battery limit has room for it only without another stop: the
+one of least prize leaves, when what that saves outweighs its prize (an urgent buffer read
+early in place of one that can wait). With
 ``aged`` each read also earns its sensor's weight per second it comes before the longest
 budget's end, so old data is read early, and a node without prize taken in, where that loses
 no bytes. Then it fills the battery the sortie leaves idle. The score of a route is a compiled
@@ -40,7 +44,8 @@ def overflow_onset(levels: np.ndarray, rates: np.ndarray, capacity: np.ndarray) 
 def order_for_overflow(problem: Problem, routes: Routes, node_of: np.ndarray, onset: np.ndarray,
                        rates: np.ndarray, late: np.ndarray | None = None, death: np.ndarray | None = None,
                        held: np.ndarray | None = None, prizes: np.ndarray | None = None,
-                       spare: Sequence[int] = (), passes: int = 6, aged: np.ndarray | None = None) -> Routes:
+                       spare: Sequence[int] = (), passes: int = 6, aged: np.ndarray | None = None,
+                       evict: bool = False) -> Routes:
     """``routes`` reordered, and stops moved between routes, to lose fewer bytes; sensor ``s``
     sits at node ``node_of[s]`` and starts overflowing ``onset[s]`` s after the launch, at
     ``rates[s]`` bytes/s; a read before ``late[s]`` lets it overflow again before its next read
@@ -51,7 +56,9 @@ def order_for_overflow(problem: Problem, routes: Routes, node_of: np.ndarray, on
     where its prize outweighs what it adds. Last, the nodes ``spare`` (in that order) are
     inserted where they add no loss and keep every route within its budget and the longest
     route's duration (the battery left idle, without delaying the sortie's landing). ``aged[s]``
-    (bytes per second) rewards an early read of sensor ``s`` (see module)."""
+    (bytes per second) rewards an early read of sensor ``s`` (see module). With ``evict`` (and
+    ``prizes``) a stop that overflows within the sortie also moves onto a full route in place of
+    the stop of least prize (see module)."""
     routes = [list(r) for r in routes]
     order = np.argsort(node_of, kind="stable")
     node_of, onset, rates = node_of[order], np.asarray(onset, dtype=float)[order], np.asarray(rates, dtype=float)[order]
@@ -70,6 +77,7 @@ def order_for_overflow(problem: Problem, routes: Routes, node_of: np.ndarray, on
         return problem.route_duration(k, route) <= problem.budget[k]
 
     scores = [score(k, r) for k, r in enumerate(routes)]
+    urgent = set(node_of[onset < horizon].tolist())  # a sensor on it overflows within the sortie
     for _ in range(passes):
         improved = False
         for k in range(len(routes)):
@@ -92,6 +100,8 @@ def order_for_overflow(problem: Problem, routes: Routes, node_of: np.ndarray, on
                             break
                     if routes[a] is rest:
                         break
+        if prizes is not None and evict:
+            improved = _move_evicting(routes, scores, urgent, prizes, score, problem) or improved
         for k in range(len(routes) if prizes is not None else 0):
             for i in range(len(routes[k]) - 1, -1, -1):
                 rest = routes[k][:i] + routes[k][i + 1:]
@@ -129,6 +139,56 @@ def order_for_overflow(problem: Problem, routes: Routes, node_of: np.ndarray, on
         if best is not None:
             routes[best[1]], scores[best[1]] = best[2], score(best[1], best[2])
     return routes
+
+
+def _move_evicting(routes: list[list[int]], scores: list[float], urgent: set[int], prizes: np.ndarray,
+                   score, problem: Problem) -> bool:
+    """Each stop of ``urgent`` moved to the place (in any route) where it loses least, when that
+    place fits only without another stop: the stop of least prize whose removal makes it fit
+    leaves the routes; kept when the loss plus that prize falls. True if any stop moved."""
+    changed = False
+    for v in sorted(urgent):
+        a = next((k for k, r in enumerate(routes) if v in r), None)
+        if a is None:
+            continue
+        rest = [w for w in routes[a] if w != v]
+        s_rest = score(a, rest)
+        best = None
+        for b in range(len(routes)):
+            base = rest if b == a else routes[b]
+            before = scores[a] if b == a else scores[a] + scores[b]
+            for j in range(len(base) + 1):
+                moved = base[:j] + [v] + base[j:]
+                over = problem.route_duration(b, moved) - problem.budget[b]
+                if over <= 0:
+                    continue
+                cost = np.where((_removal_saving(problem, b, moved) >= over) & (np.asarray(moved) != v),
+                                prizes[moved], np.inf)
+                i = int(np.argmin(cost))
+                if cost[i] < before:
+                    trial = moved[:i] + moved[i + 1:]
+                    after = score(b, trial) + (0.0 if b == a else s_rest)
+                    gain = before - after - cost[i]
+                    if gain > 1e-9 and (best is None or gain > best[0]):
+                        best = (gain, b, trial, after)
+        if best is not None:
+            _, b, trial, after = best
+            if b != a:
+                routes[a], scores[a] = rest, s_rest
+            routes[b], scores[b] = trial, after - (0.0 if b == a else s_rest)
+            changed = True
+    return changed
+
+
+def _removal_saving(problem: Problem, k: int, route: list[int]) -> np.ndarray:
+    """(len(route),) the time UAV ``k`` saves on ``route`` without each of its stops."""
+    r = np.asarray(route, dtype=int)
+    into = np.concatenate(([problem.dist_start[k][r[0]]], problem.dist[r[:-1], r[1:]]))
+    out = np.concatenate((problem.dist[r[:-1], r[1:]], [problem.dist_end[k][r[-1]]]))
+    ends = np.concatenate(([problem.dist_start[k][r[1]] if len(r) > 1 else problem.dist_start_end[k]],
+                           problem.dist[r[:-2], r[2:]],
+                           [problem.dist_end[k][r[-2]]] if len(r) > 1 else []))
+    return problem.service[r] + (into + out - ends) / problem.speed[k]
 
 
 def _reorderings(route: Sequence[int]):
