@@ -13,19 +13,30 @@ say() { echo "bootstrap: $*"; }
 die() { echo "bootstrap: error: $*" >&2; exit 1; }
 need() { command -v "$1" >/dev/null 2>&1 || die "'$1' not found; install it: $2"; }
 hash_of() { cat "$@" | sha256sum | cut -c1-16; }
-# pip, quietly: this machine's pip.conf names local index folders that do not exist on every host.
-# Not byte-compiled by pip, one file after another: byte_compile does it next, on every core (where
-# PYTHONDONTWRITEBYTECODE is set nothing is cached later, and every node process of a test would
-# compile its imports again).
+# The installer: uv (requirements/uv.txt, put into the venv by pip first), which installs and
+# byte-compiles on every core in seconds where pip takes minutes; pip where uv cannot be had.
+# Byte-compiled at install: where PYTHONDONTWRITEBYTECODE is set nothing is cached later, and every
+# node process of a test would compile its imports again. uv reads no pip configuration: the
+# indexes and find-links pip is configured with (a local mirror) are passed on unless UV_* are set,
+# and, as pip does, every index is searched for the best match.
+pip_quiet() { "$@" 2>&1 | { grep -v "^WARNING: Location '.*' is ignored" || true; }; return "${PIPESTATUS[0]}"; }
+pip_setting() { "$VENV/bin/python" -m pip config get "global.$1" 2>/dev/null || true; }
 pip_install() {
-  "$VENV/bin/python" -m pip install -q --no-compile "$@" 2>&1 | { grep -v "^WARNING: Location '.*' is ignored" || true; }
-  return "${PIPESTATUS[0]}"
-}
-# Byte-compile the venv's packages, as pip would have (a file that does not compile is skipped, as
-# pip skips it: some packages ship files for other Python versions).
-byte_compile() {
-  "$VENV/bin/python" -m compileall -q -j 0 "$("$VENV/bin/python" -c 'import sysconfig; print(sysconfig.get_paths()["purelib"])')" \
-    >log/byte-compile.log 2>&1 || true
+  if [ ! -x "$VENV/bin/uv" ] && ! pip_quiet "$VENV/bin/python" -m pip install -q -r requirements/uv.txt; then
+    say "uv could not be installed; installing with pip"
+  fi
+  if [ ! -x "$VENV/bin/uv" ]; then
+    pip_quiet "$VENV/bin/python" -m pip install -q "$@"
+    return
+  fi
+  local sources=() url
+  if [ -z "${UV_DEFAULT_INDEX:-}${UV_INDEX:-}${UV_INDEX_URL:-}${UV_EXTRA_INDEX_URL:-}${UV_FIND_LINKS:-}" ]; then
+    for url in $(pip_setting index-url); do sources+=(--index-url "$url"); done
+    for url in $(pip_setting extra-index-url); do sources+=(--extra-index-url "$url"); done
+    for url in $(pip_setting find-links); do sources+=(--find-links "$url"); done
+  fi
+  "$VENV/bin/uv" pip install -q --python "$VENV/bin/python" --compile-bytecode \
+    --index-strategy "${UV_INDEX_STRATEGY:-unsafe-best-match}" "${sources[@]}" "$@"
 }
 
 if [ "${ROS_DISTRO:-}" = jazzy ] && python3 -c 'import rclpy' >/dev/null 2>&1; then
@@ -67,9 +78,6 @@ if [ "$(cat "$VENV/.stamp-pip" 2>/dev/null)" != "$want" ]; then
     pip_install -r requirements/lock.txt
     "$VENV/bin/python" scripts/fix_wheel_cmake.py "$VENV"
   fi
-  say "byte-compiling the installed packages"
-  mkdir -p log
-  byte_compile
   echo "$want" > "$VENV/.stamp-pip"
 fi
 
