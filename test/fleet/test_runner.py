@@ -1,4 +1,5 @@
-"""The installed ``fleet`` executable: it starts the described graph as processes, flies it and records it."""
+"""The installed ``fleet`` executable: it starts the described graph as processes, flies it (round a
+no-fly zone, inside a geofence) and records it."""
 
 from __future__ import annotations
 
@@ -13,6 +14,7 @@ from pathlib import Path
 import pytest
 import yaml
 
+from uav_fleet_planner.core.plan import TURN_POINT_CP_ID
 from uav_fleet_planner.fleet.description import FleetArgs, fleet_nodes, fleet_scenario
 from uav_fleet_planner.fleet.runner import command, ros_value
 from uav_fleet_planner.nodes.recorder import msg_folder
@@ -52,12 +54,31 @@ def kill_group(fleet: subprocess.Popen) -> None:
     fleet.wait(timeout=30)
 
 
-def test_fleet_flies_two_uavs_with_a_failure_and_records_the_mission(tmp_path: Path) -> None:
-    """``fleet --count 2 --fail uav_2:300 --namespace fleetA --record BAG --exit-when-finished``: 7
-    processes under /fleetA (the web_view printing its URL among them), a re-plan, and a rosbag2 (MCAP)
-    holding plans, routes, paths, statuses, progress and markers."""
+#: A wall between the western clump of sensors and uav_1's start on one side and the dock
+#: (1000, 1000) on the other, clear of every sensor: uav_1 cannot reach the dock without a detour.
+ZONE = ((690.0, 150.0), (750.0, 150.0), (750.0, 1850.0), (690.0, 1850.0))
+FENCE = ((20.0, 20.0), (1980.0, 20.0), (1980.0, 1980.0), (20.0, 1980.0))
+
+
+def _inside(x: float, y: float, square: tuple[tuple[float, float], ...]) -> bool:
+    (x0, y0), (x1, y1) = square[0], square[2]
+    return x0 < x < x1 and y0 < y < y1
+
+
+def test_fleet_flies_two_uavs_round_a_zone_with_a_failure_and_records_the_mission(tmp_path: Path) -> None:
+    """``fleet --count 2 --fail uav_2:300 --namespace fleetA --record BAG --exit-when-finished`` on
+    the mission scenario with a geofence and a no-fly wall across uav_1's way to the dock: 7
+    processes under /fleetA (the web_view printing its URL among them), a re-plan, and a rosbag2
+    (MCAP) holding plans, routes, paths, statuses, progress and markers; the plan has turn points,
+    every recorded pose keeps out of the wall and inside the fence, and ``fleet/markers`` carries
+    the fence and the zone."""
+    scenario = yaml.safe_load(Path(SCENARIO).read_text())
+    scenario["geofence"] = {"polygon": [list(p) for p in FENCE]}
+    scenario["no_fly"] = [{"polygon": [list(p) for p in ZONE]}]
+    scenario_file = tmp_path / "zoned.yaml"
+    scenario_file.write_text(yaml.safe_dump(scenario))
     bag, port = tmp_path / "bag", free_tcp_port()
-    run = subprocess.run([str(FLEET), "--scenario", SCENARIO, "--count", "2", "--fail", "uav_2:300",
+    run = subprocess.run([str(FLEET), "--scenario", str(scenario_file), "--count", "2", "--fail", "uav_2:300",
                           "--time-scale", "100", "--namespace", "fleetA", "--record", str(bag),
                           "--web-port", str(port), "--exit-when-finished"],
                          capture_output=True, text=True, timeout=240)
@@ -87,6 +108,15 @@ def test_fleet_flies_two_uavs_with_a_failure_and_records_the_mission(tmp_path: P
     assert 6 in states, "uav_2's FAILED status is in the bag"
     assert sum(meta_t["message_count"] for meta_t in meta["topics_with_message_count"]) == meta["message_count"] \
         == sum(len(v) for v in contents.messages.values())
+    turns = [w for r in plans[0].routes for w in r.waypoints if w.cp_id == TURN_POINT_CP_ID]
+    assert turns and all(len(w.sensor_ids) == 0 and w.departure_s == w.arrival_s for w in turns)
+    poses = [(m.pose.position.x, m.pose.position.y) for topic in ("/fleetA/uav_1/pose", "/fleetA/uav_2/pose")
+             for _, m in contents.messages[topic]]
+    assert len(poses) > 40
+    assert not [p for p in poses if _inside(*p, ZONE)], "a UAV flew into the no-fly zone"
+    assert all(_inside(*p, FENCE) for p in poses), "a UAV left the geofence"
+    markers = [m for _, arr in contents.messages["/fleetA/fleet/markers"] for m in arr.markers]
+    assert {"geofence", "no_fly"} <= {m.ns for m in markers}
 
 
 def test_bad_arguments_exit_2_with_one_line_naming_the_argument(tmp_path: Path) -> None:
