@@ -3,17 +3,12 @@
 from __future__ import annotations
 
 import math
-import os
-import signal
-import subprocess
-import time
 from pathlib import Path
 
 from rclpy.node import Node
 
 from uav_fleet_msgs.msg import FleetPlan, MissionProgress, SensorState, UavStatus
 from uav_fleet_msgs.srv import Replan
-from uav_fleet_planner.core.scenario import load_scenario
 from uav_fleet_planner.core.vehicle import TERMINAL_STATES, VehicleState
 from uav_fleet_planner.demo import MissionRecorder, mission_nodes, run_mission
 from uav_fleet_planner.nodes import interfaces as itf
@@ -156,50 +151,6 @@ def test_coordinator_rebuilds_its_state_after_a_restart(ros_graph) -> None:
     _no_sensor_lost(final)
     planned = sum(len(w.sensor_ids) for r in recorder.plans[-1].routes for w in r.waypoints)
     assert final.collected == planned
-
-
-def test_installed_executables_fly_a_mission_as_separate_processes(ros_graph, tmp_path) -> None:
-    lib = ROOT / "install" / "uav_fleet_planner" / "lib" / "uav_fleet_planner"
-    scenario = load_scenario(SCENARIO)
-    common = ["-p", "use_sim_time:=true", "-p", f"scenario_file:={SCENARIO}"]
-    commands = [[lib / "sim_clock", "--ros-args", "-p", f"time_scale:={TIME_SCALE}"],
-                [lib / "planner", "--ros-args", *common, "-p", "generations:=20"],
-                [lib / "coordinator", "--ros-args", *common]]
-    commands += [[lib / "uav_proxy", "--ros-args", "-r", f"__ns:=/{u.id}", *common, "-p", f"uav_id:={u.id}"]
-                 for u in scenario.uavs]
-    probe = ros_graph.add(Node("process_probe", context=ros_graph.context))
-    progress: list[MissionProgress] = []
-    probe.create_subscription(MissionProgress, itf.FLEET_PROGRESS, progress.append, itf.LATCHED)
-    # Each node logs to a file (never an unread pipe), so a node still running after SIGINT shows
-    # what it logged last.
-    logs = [tmp_path / f"{i}_{Path(cmd[0]).name}.log" for i, cmd in enumerate(commands)]
-    procs = []
-    for cmd, log in zip(commands, logs):
-        with log.open("w") as stderr:  # the child keeps its own descriptor
-            procs.append(subprocess.Popen([str(c) for c in cmd], stdout=subprocess.DEVNULL, stderr=stderr,
-                                          env=os.environ.copy()))
-    try:
-        assert ros_graph.spin_until(lambda: progress and progress[-1].finished, timeout=120), \
-            [p.poll() for p in procs]
-        _no_sensor_lost(progress[-1])
-        assert progress[-1].collected > 0 and not progress[-1].dropped_uavs
-    finally:
-        for p in procs:
-            if p.poll() is None:
-                p.send_signal(signal.SIGINT)
-        deadline = time.monotonic() + 10
-        killed = []
-        for p in procs:
-            try:
-                p.wait(timeout=max(0.1, deadline - time.monotonic()))
-            except subprocess.TimeoutExpired:
-                p.kill()
-                p.wait()
-                killed.append(p)
-    failed = [(log.name, p.returncode, log.read_text()[-1500:]) for p, log in zip(procs, logs)
-              if p in killed or p.returncode]
-    assert not killed, f"still running 10 s after SIGINT: {failed}"
-    assert not failed, failed
 
 
 def test_sensor_updates_trigger_a_replan(ros_graph) -> None:

@@ -274,11 +274,13 @@ def test_a_replan_with_nobody_new_out_is_made_only_for_a_short_battery_or_a_sens
 
 
 def test_real_kill_minus_nine_of_every_node_kind_then_restart_loses_nothing(ros_graph, tmp_path) -> None:
-    """The installed executables as processes; SIGKILL of sim_clock, planner, coordinator and
-    uav_1's proxy mid-mission, each started again with the same parameters: the mission finishes,
-    what was collected stays collected, nothing is pending or read twice."""
+    """The installed executables fly a mission as separate processes; SIGKILL of sim_clock, planner,
+    coordinator and uav_1's proxy mid-mission, each started again with the same parameters: the
+    mission finishes with no UAV dropped, what was collected stays collected, nothing is pending or
+    read twice, and SIGINT then ends every process with exit code 0 within 10 s."""
     import signal
     import subprocess
+    import time
 
     from .test_mission import ROOT
 
@@ -307,13 +309,21 @@ def test_real_kill_minus_nine_of_every_node_kind_then_restart_loses_nothing(ros_
         _no_sensor_lost(recorder.progress)
         by = _collected_once(recorder)
         assert before <= set(by) and recorder.progress.plan_id == recorder.plans[0].plan_id == 0
+        assert not recorder.progress.dropped_uavs
     finally:
         for p in procs.values():
             if p.poll() is None:
                 p.send_signal(signal.SIGINT)
-        for p in procs.values():
+        deadline = time.monotonic() + 10
+        killed = []
+        for kind, p in procs.items():
             try:
-                p.wait(10)
+                p.wait(timeout=max(0.1, deadline - time.monotonic()))
             except subprocess.TimeoutExpired:
                 p.kill()
-    assert all(p.returncode == 0 for p in procs.values()), {k: p.returncode for k, p in procs.items()}
+                p.wait()
+                killed.append(kind)
+    failed = {k: (p.returncode, (tmp_path / f"{k}.log").read_text()[-1500:]) for k, p in procs.items()
+              if k in killed or p.returncode}
+    assert not killed, f"still running 10 s after SIGINT: {failed}"
+    assert not failed, failed
