@@ -35,7 +35,8 @@ pip_install() {
     for url in $(pip_setting extra-index-url); do sources+=(--extra-index-url "$url"); done
     for url in $(pip_setting find-links); do sources+=(--find-links "$url"); done
   fi
-  "$VENV/bin/uv" pip install -q --python "$VENV/bin/python" --compile-bytecode \
+  # copied, not hard-linked from uv's cache: fix_wheel_cmake.py edits installed files in place
+  "$VENV/bin/uv" pip install -q --python "$VENV/bin/python" --compile-bytecode --link-mode copy \
     --index-strategy "${UV_INDEX_STRATEGY:-unsafe-best-match}" "${sources[@]}" "$@"
 }
 
