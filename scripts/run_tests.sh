@@ -30,10 +30,15 @@ if [ "$fast" = 1 ]; then
 fi
 # The tests marked `serial` (drop-out and stall windows of a few seconds in an in-process graph,
 # which a run sharing the cores with the parallel suite can miss) run after it, one at a time.
+# Given no test paths, that run collects only the files that mark tests `serial`.
 code=0
 scripts/loopback.sh python -m pytest -n "$workers" --dist loadgroup -m "not serial" "${args[@]}" "$@" || code=$?
 serial=0
-scripts/loopback.sh python -m pytest -n 0 -m serial "${args[@]}" "$@" || serial=$?  # -n 0, not -p no:xdist: PYTEST_ARGS may hold -n
+where=()
+paths=0
+for a in "$@"; do [ -e "${a%%::*}" ] && paths=1; done
+[ "$paths" = 0 ] && mapfile -t where < <(grep -rl --include='test_*.py' 'pytest.mark.serial' test | sort)
+scripts/loopback.sh python -m pytest -n 0 -m serial "${args[@]}" "$@" "${where[@]}" || serial=$?  # -n 0, not -p no:xdist: PYTEST_ARGS may hold -n
 [ "$serial" = 5 ] && serial=0  # none of the selected tests is serial
 [ "$code" = 0 ] && code=$serial
 exit "$code"
