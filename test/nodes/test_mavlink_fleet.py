@@ -443,7 +443,7 @@ def collected_once(f: Fleet) -> dict[int, str]:
     return by
 
 
-# timing-sensitive (a few seconds of silence decide it): run after the parallel suite, alone
+# timing-sensitive (a few seconds of silence decide it): run after the parallel suite (`serial`)
 @pytest.mark.serial
 @pytest.mark.parametrize("restart", [False, True], ids=["frozen", "killed and restarted"])
 def test_a_stalled_proxy_reports_no_read_on_resume_holds_the_vehicle_and_sends_it_to_the_dock(fleet, restart) -> None:
