@@ -29,8 +29,8 @@ if [ "$fast" = 1 ]; then
   exec scripts/loopback.sh python -m pytest -n "$workers" --dist loadgroup "${args[@]}" "$@"
 fi
 # The tests marked `serial` (drop-out and stall windows of a few seconds in an in-process graph,
-# which a run sharing the cores with the parallel suite can miss) run after it, on two workers
-# (UAV_SERIAL_WORKERS): they mostly wait on real-time windows, half a core each at most.
+# which a run sharing the cores with the parallel suite can miss) run after it, one at a time
+# (UAV_SERIAL_WORKERS=2 runs two at once: they mostly wait on real-time windows).
 # Given no test paths, that run collects only the files that mark tests `serial`.
 code=0
 scripts/loopback.sh python -m pytest -n "$workers" --dist loadgroup -m "not serial" "${args[@]}" "$@" || code=$?
@@ -39,7 +39,7 @@ where=()
 paths=0
 for a in "$@"; do [ -e "${a%%::*}" ] && paths=1; done
 [ "$paths" = 0 ] && mapfile -t where < <(grep -rl --include='test_*.py' 'pytest.mark.serial' test | sort)
-scripts/loopback.sh python -m pytest -n "${UAV_SERIAL_WORKERS:-2}" --dist loadgroup -m serial "${args[@]}" "$@" "${where[@]}" ||
+scripts/loopback.sh python -m pytest -n "${UAV_SERIAL_WORKERS:-1}" --dist loadgroup -m serial "${args[@]}" "$@" "${where[@]}" ||
   serial=$?  # a -n in PYTEST_ARGS comes later and wins
 [ "$serial" = 5 ] && serial=0  # none of the selected tests is serial
 [ "$code" = 0 ] && code=$serial
