@@ -33,7 +33,10 @@ pip_install() {
   if [ -z "${UV_DEFAULT_INDEX:-}${UV_INDEX:-}${UV_INDEX_URL:-}${UV_EXTRA_INDEX_URL:-}${UV_FIND_LINKS:-}" ]; then
     for url in $(pip_setting index-url); do sources+=(--index-url "$url"); done
     for url in $(pip_setting extra-index-url); do sources+=(--extra-index-url "$url"); done
-    for url in $(pip_setting find-links); do sources+=(--find-links "$url"); done
+    for url in $(pip_setting find-links); do  # pip skips a folder that is not there; uv would stop
+      case "$url" in *://*) [ "${url#file://}" = "$url" ] || [ -e "${url#file://}" ] || continue ;; *) [ -e "$url" ] || continue ;; esac
+      sources+=(--find-links "$url")
+    done
   fi
   # copied, not hard-linked from uv's cache: fix_wheel_cmake.py edits installed files in place
   "$VENV/bin/uv" pip install -q --python "$VENV/bin/python" --compile-bytecode --link-mode copy \
