@@ -206,7 +206,8 @@ def test_the_stages_of_a_plan_cover_its_time_and_leave_it_deterministic():
     second = solve(problem, settings)
     assert first.routes == second.routes
     assert list(first.stages.seconds) == ["distance matrix", "construction", "population", "first local search",
-                                          "trials", "elite walks", "restart walk", "route pool"]
+                                          "trials", "elite walks", "restart walk", "ejection chains",
+                                          "route pool"]
     assert list(second.stages.seconds) == list(first.stages.seconds)
     assert sum(first.stages.seconds.values()) <= first.wall_time <= took
     assert first.stages.summary(2.0).startswith("of the 2.00 s limit: distance matrix ")

@@ -20,7 +20,9 @@ the population matrix is ``chi_{i,t}``.
   once the tight walk stalls, a set-packing MILP over the pool (:mod:`route_pool`) joins routes
   of plans that never met into a better plan, when there is one. While the tight walk stalls,
   a restart walk (:mod:`restart`), short independent runs from fresh random plans on a random
-  stream of their own, feeds the pool routes of other basins.
+  stream of their own, feeds the pool routes of other basins. Once per best plan the tight walk
+stalls on, ejection chains across routes (:mod:`ejection`, no random numbers) try to take in an
+abandoned node by moving a node of its route to another.
 
 Paper ambiguities and the choices made here:
 
@@ -49,6 +51,7 @@ from numba import njit
 from . import evaluate as ev
 from .collaboration import collaborate
 from .crossover import route_exchange
+from .ejection import ejection_chains
 from .restart import RestartWalk
 from .cost import DIFF_WEIGHT, VIOLATION_WEIGHT, prize_weight
 from .local_search import RESEED_STALL, ils, local_search, ruin_weights
@@ -252,7 +255,7 @@ def memetic_de(
     the first population (warm starts, groups); generation 0 reports the best of them before any
     search. Returns the best plan; anytime: all work stops at ``deadline`` (perf_counter).
     ``stages`` gets the seconds of the population, its first local search, the trials, the elite
-    walks, the restart walk and the route pool."""
+    walks, the restart walk, the ejection chains and the route pool."""
     stages = Stages() if stages is None else stages
     n = problem.n
     max_remove = int(np.clip(n // 5, 2, MAX_REMOVE))
@@ -303,6 +306,7 @@ def memetic_de(
     restarted = RestartWalk(inst, np.random.default_rng(rng.bit_generator.seed_seq.spawn(1)[0]))
     pool = RoutePool(inst)
     batch = RECOMBINE_BATCH
+    chained = (np.nan, np.nan)  # rank of the last best plan the ejection chains were tried on
     for s in pop:
         pool.add(s)
     t = 0
@@ -339,6 +343,16 @@ def memetic_de(
                 if improves(restarted.best, best):
                     ev.assign_state(best, restarted.best)
                     ev.assign_state(walker, restarted.best)
+        with stages.time("ejection chains"):
+            if walk_stale[0] >= RESEED_STALL and rank(best) != chained:  # once per stalled best
+                chained = rank(best)
+                chain = ev.copy_state(best)
+                if ejection_chains(inst, chain, deadline):
+                    local_search(inst, chain, deadline)
+                    pool.add(chain)
+                    if improves(chain, best):
+                        ev.assign_state(best, chain)
+                        ev.assign_state(walker, chain)
         with stages.time("route pool"):
             pool.add(walker)
             pool.add(drifter)
