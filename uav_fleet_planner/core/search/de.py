@@ -90,6 +90,9 @@ RECOMBINE_BATCH = 200
 RECOMBINE_TIME = 1.0
 RECOMBINE_SHARE = 0.1
 
+#: Share of the search's time limit one round of ejection chains (:mod:`ejection`) may take.
+CHAIN_SHARE = 0.05
+
 #: ``on_generation(t, best_state) -> stop?``
 OnGeneration = Callable[[int, tuple], bool]
 
@@ -260,6 +263,7 @@ def memetic_de(
     n = problem.n
     max_remove = int(np.clip(n // 5, 2, MAX_REMOVE))
     milp_time = min(RECOMBINE_TIME, RECOMBINE_SHARE * (deadline - time.perf_counter()))
+    chain_time = CHAIN_SHARE * (deadline - time.perf_counter())
 
     def rank(state: tuple) -> tuple[float, float]:
         prize, duration = ev.collected(inst, state)
@@ -276,6 +280,13 @@ def memetic_de(
                 accept_gap: float) -> None:
         ils(inst, current, best, stale, weights, walk_stale[0] >= RESEED_STALL, iterations, max_remove,
             accept_gap, restart, deadline, int(rng.integers(2**31)))
+
+    def chain_into(state: tuple) -> bool:
+        """Ejection chains on ``state`` in place, then local search; whether one was applied."""
+        if not ejection_chains(inst, state, min(deadline, time.perf_counter() + chain_time)):
+            return False
+        local_search(inst, state, deadline)
+        return True
 
     def exchange_routes(a: tuple, b: tuple) -> tuple:
         """A child of ``a`` with 1 to q / 2 neighbouring routes of ``b``, recreated and improved."""
@@ -306,7 +317,7 @@ def memetic_de(
     restarted = RestartWalk(inst, np.random.default_rng(rng.bit_generator.seed_seq.spawn(1)[0]))
     pool = RoutePool(inst)
     batch = RECOMBINE_BATCH
-    chained = (np.nan, np.nan)  # rank of the last best plan the ejection chains were tried on
+    chained = restart_chained = (np.nan, np.nan)  # ranks of the last plans chains were tried on
     for s in pop:
         pool.add(s)
     t = 0
@@ -339,6 +350,9 @@ def memetic_de(
                 restarted.step(lambda current, own_best, stale, own_weights, seed: ils(
                     inst, current, own_best, stale, own_weights, False, RESTART_ILS, max_remove, ACCEPT_GAP,
                     RESTART, deadline, seed), deadline)
+                if rank(restarted.best) != restart_chained:  # the walk's plan, out of the main path
+                    chain_into(restarted.best)
+                    restart_chained = rank(restarted.best)
                 pool.add(restarted.best)
                 if improves(restarted.best, best):
                     ev.assign_state(best, restarted.best)
@@ -347,8 +361,7 @@ def memetic_de(
             if walk_stale[0] >= RESEED_STALL and rank(best) != chained:  # once per stalled best
                 chained = rank(best)
                 chain = ev.copy_state(best)
-                if ejection_chains(inst, chain, deadline):
-                    local_search(inst, chain, deadline)
+                if chain_into(chain):
                     pool.add(chain)
                     if improves(chain, best):
                         ev.assign_state(best, chain)
