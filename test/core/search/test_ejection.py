@@ -8,12 +8,12 @@ from uav_fleet_planner.core.search.ejection import DEPTH, best_chain, ejection_c
 from uav_fleet_planner.core.search.local_search import local_search
 
 
-def local_optimum(seed: int) -> tuple[Problem, tuple, tuple]:
-    """30 random nodes, two UAVs from the origin to (100, 100), and a greedy plan improved by the
-    local search until no move of it gains."""
+def local_optimum(seed: int, n: int = 30, budget: float = 200.0) -> tuple[Problem, tuple, tuple]:
+    """``n`` random nodes in a 100 x 100 square, two UAVs from the origin to (100, 100), and a
+    greedy plan improved by the local search until no move of it gains."""
     rng = np.random.default_rng(seed)
-    problem = Problem(xy=rng.uniform(0, 100, (30, 2)), prize=rng.integers(1, 5, 30), service=np.zeros(30),
-                      start_xy=[[0, 0]] * 2, end_xy=[100, 100], speed=1.0, budget=200.0)
+    problem = Problem(xy=rng.uniform(0, 100, (n, 2)), prize=rng.integers(1, 5, n), service=np.zeros(n),
+                      start_xy=[[0, 0]] * 2, end_xy=[100, 100], speed=1.0, budget=budget)
     inst = ev.make_instance(problem)
     state = ev.empty_state(problem.n, problem.q, inst)
     ev.insert_unvisited(inst, state, np.ones(problem.n), 1.0, np.inf)
@@ -62,12 +62,6 @@ def test_the_applied_chain_changes_prize_and_time_as_priced():
 
 
 def test_no_chain_on_a_plan_that_collects_everything():
-    rng = np.random.default_rng(0)
-    problem = Problem(xy=rng.uniform(0, 10, (12, 2)), prize=rng.integers(1, 5, 12), service=np.zeros(12),
-                      start_xy=[[0, 0]] * 2, end_xy=[10, 10], speed=1.0, budget=500.0)
-    inst = ev.make_instance(problem)
-    state = ev.empty_state(problem.n, problem.q, inst)
-    ev.insert_unvisited(inst, state, np.ones(problem.n), 1.0, np.inf)
-    local_search(inst, state, np.inf)
+    problem, inst, state = local_optimum(seed=0, n=12, budget=1000.0)
     assert (state[3] >= 0).all()
     assert best_chain(inst, state, np.inf)[2] == 0 and ejection_chains(inst, state, np.inf) == 0
