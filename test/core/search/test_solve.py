@@ -206,7 +206,7 @@ def test_the_stages_of_a_plan_cover_its_time_and_leave_it_deterministic():
     second = solve(problem, settings)
     assert first.routes == second.routes
     assert list(first.stages.seconds) == ["distance matrix", "construction", "population", "first local search",
-                                          "trials", "elite walks", "restart walk", "ejection chains",
+                                          "trials", "elite walks", "restart walk", "restart runs", "ejection chains",
                                           "route pool"]
     assert list(second.stages.seconds) == list(first.stages.seconds)
     assert sum(first.stages.seconds.values()) <= first.wall_time <= took

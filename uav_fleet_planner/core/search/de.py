@@ -90,6 +90,14 @@ RECOMBINE_BATCH = 200
 RECOMBINE_TIME = 1.0
 RECOMBINE_SHARE = 0.1
 
+#: Restart runs: once the best plan has gone :data:`RUN_STALL` generations without improving (and
+#: every :data:`RUN_STALL` generations after that while it still does not), an independent memetic
+#: run of :data:`RUN_POPULATION` members and :data:`RUN_GENERATIONS` generations from fresh plans,
+#: on a random stream of its own, hands its best plan to the route pool and the search.
+RUN_STALL = 10
+RUN_POPULATION = 8
+RUN_GENERATIONS = 10
+
 #: Share of the search's time limit one round of ejection chains (:mod:`ejection`) may take.
 CHAIN_SHARE = 0.05
 
@@ -251,6 +259,7 @@ def memetic_de(
     on_generation: OnGeneration,
     deadline: float,
     stages: Stages | None = None,
+    restarts: bool = True,
 ) -> tuple:
     """Memetic DE: keys -> greedy decode (or route exchange with another member) ->
     LS -> short ILS -> greedy selection (eq. 12), while a tight and a drifting elite ILS walk
@@ -258,7 +267,8 @@ def memetic_de(
     the first population (warm starts, groups); generation 0 reports the best of them before any
     search. Returns the best plan; anytime: all work stops at ``deadline`` (perf_counter).
     ``stages`` gets the seconds of the population, its first local search, the trials, the elite
-    walks, the restart walk, the ejection chains and the route pool."""
+    walks, the restart walk, the restart runs, the ejection chains and the route pool.
+    ``restarts=False`` (the restart runs themselves): no restart walk and no restart runs."""
     stages = Stages() if stages is None else stages
     n = problem.n
     max_remove = int(np.clip(n // 5, 2, MAX_REMOVE))
@@ -315,6 +325,8 @@ def memetic_de(
     X = np.array([write_back(s, rng.random(n)) for s in pop])
     walker, drifter = ev.copy_state(best), ev.copy_state(best)
     restarted = RestartWalk(inst, np.random.default_rng(rng.bit_generator.seed_seq.spawn(1)[0]))
+    run_rng = np.random.default_rng(rng.bit_generator.seed_seq.spawn(1)[0])  # the restart runs'
+    unimproved = 0  # generations since the best plan last improved
     pool = RoutePool(inst)
     batch = RECOMBINE_BATCH
     chained = restart_chained = (np.nan, np.nan)  # ranks of the last plans chains were tried on
@@ -323,6 +335,7 @@ def memetic_de(
     t = 0
     while True:
         t += 1
+        started = rank(best)
         trials_started = time.perf_counter()
         T = crossover(X, mutate(X, f_m, rng), f_c, rng) if len(pop) >= 4 else X[:0]
         for i, keys in enumerate(T):
@@ -346,7 +359,7 @@ def memetic_de(
             run_ils(walker, best, walk_stale, ELITE_ILS, RESTART, WALK_ACCEPT_GAP)
             run_ils(drifter, best, drift_stale, DRIFT_ILS, RESTART, ACCEPT_GAP)
         with stages.time("restart walk"):
-            if walk_stale[0] >= RESEED_STALL:  # the tight walk stalls: a run in another basin
+            if restarts and walk_stale[0] >= RESEED_STALL:  # the tight walk stalls: another basin
                 restarted.step(lambda current, own_best, stale, own_weights, seed: ils(
                     inst, current, own_best, stale, own_weights, False, RESTART_ILS, max_remove, ACCEPT_GAP,
                     RESTART, deadline, seed), deadline)
@@ -357,6 +370,16 @@ def memetic_de(
                 if improves(restarted.best, best):
                     ev.assign_state(best, restarted.best)
                     ev.assign_state(walker, restarted.best)
+        with stages.time("restart runs"):
+            if restarts and unimproved and unimproved % RUN_STALL == 0:
+                fresh = ev.empty_state(n, problem.q, inst)
+                ev.insert_unvisited(inst, fresh, 0.5 + run_rng.random(n), 1.0, deadline)
+                run = memetic_de(problem, inst, [fresh], RUN_POPULATION, f_m, f_c, run_rng,
+                                 lambda g, _: g >= RUN_GENERATIONS, deadline, restarts=False)
+                pool.add(run)
+                if improves(run, best):
+                    ev.assign_state(best, run)
+                    ev.assign_state(walker, run)
         with stages.time("ejection chains"):
             if walk_stale[0] >= RESEED_STALL and rank(best) != chained:  # once per stalled best
                 chained = rank(best)
@@ -379,6 +402,7 @@ def memetic_de(
                     ev.assign_state(walker, packed)
                 else:
                     batch *= 2
+        unimproved = 0 if rank(best) != started else unimproved + 1
         if improves(best, before):
             worst = min(range(len(pop)), key=lambda i: rank(pop[i]))
             pop[worst], X[worst] = ev.copy_state(best), write_back(best, X[worst])
