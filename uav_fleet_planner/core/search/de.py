@@ -20,9 +20,13 @@ the population matrix is ``chi_{i,t}``.
   once the tight walk stalls, a set-packing MILP over the pool (:mod:`route_pool`) joins routes
   of plans that never met into a better plan, when there is one. While the tight walk stalls,
   a restart walk (:mod:`restart`), short independent runs from fresh random plans on a random
-  stream of their own, feeds the pool routes of other basins. Once per best plan the tight walk
-stalls on, ejection chains across routes (:mod:`ejection`, no random numbers) try to take in an
-abandoned node by moving a node of its route to another.
+  stream of their own, feeds the pool routes of other basins. Once the best plan has gone
+  :data:`RUN_STALL` generations without improving, a restart run, a short independent memetic
+  run from fresh plans on another stream of its own, hands its best plan to the pool and the
+  search (runs with other seeds settle in other basins; one of them often holds the better
+  plan). Once per best plan the tight walk stalls on, ejection chains across routes
+  (:mod:`ejection`, no random numbers) try to take in an abandoned node by moving a node of its
+  route to another.
 
 Paper ambiguities and the choices made here:
 
