@@ -95,9 +95,10 @@ RECOMBINE_TIME = 1.0
 RECOMBINE_SHARE = 0.1
 
 #: Restart runs: once the best plan has gone :data:`RUN_STALL` generations without improving (and
-#: every :data:`RUN_STALL` generations after that while it still does not), an independent memetic
-#: run of :data:`RUN_POPULATION` members and :data:`RUN_GENERATIONS` generations from fresh plans,
-#: on a random stream of its own, hands its best plan to the route pool and the search.
+#: again after twice as many more while it still does not: 10, 30, 70, ... generations), an
+#: independent memetic run of :data:`RUN_POPULATION` members and :data:`RUN_GENERATIONS`
+#: generations from fresh plans, on a random stream of its own, hands its best plan to the route
+#: pool and the search.
 RUN_STALL = 10
 RUN_POPULATION = 8
 RUN_GENERATIONS = 10
@@ -330,7 +331,7 @@ def memetic_de(
     walker, drifter = ev.copy_state(best), ev.copy_state(best)
     restarted = RestartWalk(inst, np.random.default_rng(rng.bit_generator.seed_seq.spawn(1)[0]))
     run_rng = np.random.default_rng(rng.bit_generator.seed_seq.spawn(1)[0])  # the restart runs'
-    unimproved = 0  # generations since the best plan last improved
+    unimproved, next_run = 0, RUN_STALL  # generations since the best improved; the next run's
     pool = RoutePool(inst)
     batch = RECOMBINE_BATCH
     chained = restart_chained = (np.nan, np.nan)  # ranks of the last plans chains were tried on
@@ -375,11 +376,12 @@ def memetic_de(
                     ev.assign_state(best, restarted.best)
                     ev.assign_state(walker, restarted.best)
         with stages.time("restart runs"):
-            if restarts and unimproved and unimproved % RUN_STALL == 0:
+            if restarts and unimproved == next_run:
                 fresh = ev.empty_state(n, problem.q, inst)
                 ev.insert_unvisited(inst, fresh, 0.5 + run_rng.random(n), 1.0, deadline)
                 run = memetic_de(problem, inst, [fresh], RUN_POPULATION, f_m, f_c, run_rng,
                                  lambda g, _: g >= RUN_GENERATIONS, deadline, restarts=False)
+                next_run = 2 * next_run + RUN_STALL
                 pool.add(run)
                 if improves(run, best):
                     ev.assign_state(best, run)
@@ -406,7 +408,10 @@ def memetic_de(
                     ev.assign_state(walker, packed)
                 else:
                     batch *= 2
-        unimproved = 0 if rank(best) != started else unimproved + 1
+        if rank(best) != started:
+            unimproved, next_run = 0, RUN_STALL
+        else:
+            unimproved += 1
         if improves(best, before):
             worst = min(range(len(pop)), key=lambda i: rank(pop[i]))
             pop[worst], X[worst] = ev.copy_state(best), write_back(best, X[worst])
