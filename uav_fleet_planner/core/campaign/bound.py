@@ -3,28 +3,32 @@
 A time-indexed relaxation of every UAV's schedule, solved as a linear programme. Why it is a
 lower bound: take any plan. UAV ``k`` leaves the ground ``t0_s / 2`` after the launch, flies to
 its stops and at each reads its sensors one after another, a hello and then the upload of what
-the buffer holds at that moment. Call ``r`` a read's instant (the end of its hello) and give the
-read of sensor ``j`` the *span* ``[r - hello - g_j, r + U_j(r))``, where ``g_j`` is the least
-flight from another alive sensor's link range to ``j``'s and ``U_j(r)`` the bytes in ``j``'s
-buffer at ``r`` over the link rate (nondecreasing in ``r``). When UAV ``k`` reads ``i`` and
-next ``j``, it uploads ``i``, flies at least ``g_j`` and says hello to ``j`` in between, so the
-two spans do not overlap; before its first read there is no span: every instant lies in at
-most one span of each UAV. A read also comes no earlier than the take-off, the straight flight
-to ``j``'s link range and the hello, and leaves the upload, the straight flight back from that
-range to the dock and the landing within the UAV's budget. Buffer ``j`` loses
+the buffer holds at that moment. Call ``r`` a read's instant (the end of its hello) and give
+UAV ``k``'s read of sensor ``j`` the *span* ``[r - hello - g_kj, r + U_j(r))``, where ``g_kj``
+is the least flight from the link range of another sensor that overflows in the window (a
+*spilling* sensor) to ``j``'s (from ``k``'s start when there is none), and ``U_j(r)`` the bytes in ``j``'s buffer at ``r`` over the link rate (nondecreasing
+in ``r``). Keep of each plan only the first read of each spilling sensor. When UAV ``k`` makes
+two kept reads, ``i`` and later ``j``, whatever it reads in between, it uploads ``i`` and then
+flies from where it read ``i`` (within ``i``'s link range) to where it reads ``j``, a path at
+least as long as the straight line between those points, and says hello to ``j``: the two
+spans do not overlap; before its first kept read there is no span. So every instant lies in
+at most one span of each UAV. A read also comes no earlier than the take-off,
+the straight flight to ``j``'s link range and the hello, and leaves the upload, the straight
+flight back from that range to the dock and the landing within the UAV's budget. Buffer ``j`` loses
 ``rate_j * (min(r, death_j, end) - onset_j)+`` before its first read ``r`` in the window (its
 loss if never read, ``never_j``, otherwise); reads of other sensors and later reads of ``j``
 only add spans.
 
 Cut time into bins of :data:`STEP_S`. A read in bin ``[lo, hi)`` loses at least its loss at
-``lo``, and its span holds every grid instant in ``[hi - hello - g_j, lo + U_j(lo))``. Setting
+``lo``, and its span holds every grid instant in ``[hi - hello - g_kj, lo + U_j(lo))``. Setting
 ``x[k, j, b] = 1`` for each UAV's first read of each overflowing sensor, in its bin, therefore
 gives a 0/1 point with every sensor at most once and every grid instant of each UAV in at most
 one span; the plan loses at least ``sum never_j`` plus the savings ``(loss at lo) - never_j``
 of that point, and so at least the same with the linear programme's least savings over all
 such points with ``0 <= x <= 1``. What the relaxation gives away: the flight between two reads
-beyond the nearest sensor's, reads of sensors that do not overflow, overflow after a first read,
-up to a bin at each end of a span, and fractional reads.
+beyond the nearest spilling sensor's (the UAV's path is not followed), reads of sensors that do
+not overflow, overflow after a first read, up to a bin at each end of a span, and fractional
+reads.
 """
 
 from __future__ import annotations
@@ -50,19 +54,19 @@ def first_sortie_bound(scenario: Scenario, settings: CampaignSettings, step_s: f
     end, hover, reach_m = first_window_s(scenario), scenario.hover, scenario.link_range_m
     xy = np.array([(s.x, s.y) for s in scenario.sensors], dtype=float).reshape(-1, 2)
     dock = np.array([scenario.dock_x, scenario.dock_y])
-    gap_m = np.maximum(np.hypot(*(xy[:, None, :] - xy[None, :, :]).transpose(2, 0, 1)) - 2 * reach_m, 0.0)
-    nearest = np.where(np.eye(model.n, dtype=bool) | ~state.alive[None, :], np.inf, gap_m).min(axis=1, initial=np.inf)
-    nearest = np.where(np.isfinite(nearest), nearest, 0.0)
     death = model.death_time(state)
     onset = overflow_onset(state.level, model.rate, model.capacity)
     never = model.rate * np.maximum(np.minimum(death, end) - onset, 0.0)
     spill = np.flatnonzero(state.alive & (never > 0))
+    gap_m = np.maximum(np.hypot(*(xy[:, None, :] - xy[None, spill, :]).transpose(2, 0, 1)) - 2 * reach_m, 0.0)
+    nearest = np.where(np.arange(model.n)[:, None] == spill[None, :], np.inf, gap_m).min(axis=1, initial=np.inf)
     points = int(np.ceil(max((u.budget_s for u in scenario.uavs), default=0.0) / step_s)) + 1
     rows, cols, saving = [], [], []
     alone = np.zeros(len(spill))  # each sensor's best read, the UAVs' time not shared
     for k, u in enumerate(scenario.uavs):
         to = np.maximum(np.hypot(*(xy - (u.start_x, u.start_y)).T) - reach_m, 0.0) / u.speed_mps
         back = np.maximum(np.hypot(*(xy - dock).T) - reach_m, 0.0) / u.speed_mps
+        flight_in = np.where(np.isfinite(nearest), nearest / u.speed_mps, to)  # from the previous kept read
         for row, j in enumerate(spill):
             first = u.t0_s / 2 + to[j] + hover.hello_s
             lo = np.maximum(np.arange(np.floor(first / step_s), np.ceil(end / step_s)) * step_s, first)
@@ -70,7 +74,7 @@ def first_sortie_bound(scenario: Scenario, settings: CampaignSettings, step_s: f
             gain = model.rate[j] * np.maximum(np.minimum(lo, death[j]) - onset[j], 0.0) - never[j]
             ok = (lo < min(end, death[j])) & (lo + upload + back[j] + u.t0_s / 2 <= u.budget_s) & (gain < 0)
             hi = (np.floor(lo / step_s) + 1) * step_s
-            c0 = np.maximum(np.ceil((hi - hover.hello_s - nearest[j] / u.speed_mps) / step_s), 0).astype(int)
+            c0 = np.maximum(np.ceil((hi - hover.hello_s - flight_in[j]) / step_s), 0).astype(int)
             c1 = np.minimum(np.ceil((lo + upload) / step_s), points).astype(int)
             alone[row] = min(alone[row], gain[ok].min(initial=0.0))
             for a, b, g in zip(c0[ok], c1[ok], gain[ok]):
