@@ -1,5 +1,6 @@
 """The first-sortie bound: below every plan's first-sortie loss, an exact optimum's included."""
 
+import copy
 import itertools
 
 import numpy as np
@@ -14,7 +15,7 @@ from uav_fleet_planner.core.campaign.sortie import (CollectionPointCache, Sortie
 from uav_fleet_planner.core.pipeline import build_problem
 from uav_fleet_planner.core.scenario import scenario_from_dict
 
-from .conftest import make
+from .conftest import TWO_SENSORS, make
 from .test_run import CORE_METHODS, settings
 
 
@@ -98,3 +99,17 @@ def test_the_default_network_bound_is_below_every_core_method():
     assert bound > 0
     for method in (Method.LOOKAHEAD, Method.OVERDUE):
         assert run_campaign(scenario, campaign, method).metrics.bytes_lost_first >= bound
+
+
+def test_a_sensor_that_does_not_overflow_gives_no_shortcut_between_two_that_do():
+    """A third sensor halfway between the two full buffers, empty and slow, so that it never
+    overflows: whatever the UAV reads on the way, it still flies from one full buffer to the
+    other, so the bound stays what it is without that sensor."""
+    uav = {"id": "uav_1", "start": {"x": 500, "y": 500}, "speed_mps": 10, "endurance_s": 500, "t0_s": 20}
+    full = {"buffer_fill": 1.0, "data_rate_Bps": 100}
+    two = make(uavs=[uav], sensor_0=full, sensor_1={"buffer_fill": 1.0})
+    idle = {"id": 3, "x": 500, "y": 520, "buffer_bytes": 100000, "buffer_fill": 0.0, "data_rate_Bps": 1,
+            "energy_drain_per_h": 0}
+    three = make(uavs=[uav], sensors=[*copy.deepcopy(TWO_SENSORS["sensors"]), idle], sensor_0=full,
+                 sensor_1={"buffer_fill": 1.0})
+    assert first_sortie_bound(three, settings()) == pytest.approx(first_sortie_bound(two, settings()))
