@@ -169,7 +169,11 @@ class HoverModel:
 
     def hover_time(self, sensors: Iterable[Sensor]) -> float:
         """Seconds of hover needed to read ``sensors`` (rounded up to ``hold_step_s``)."""
-        t = float(sum(self.hello_s + s.data_bytes / self.link_rate_Bps for s in sensors))
+        return self.hover_time_of(s.data_bytes for s in sensors)
+
+    def hover_time_of(self, data_bytes: Iterable[float]) -> float:
+        """Seconds of hover needed to read sensors holding ``data_bytes`` (rounded as :meth:`hover_time`)."""
+        t = float(sum(self.hello_s + b / self.link_rate_Bps for b in data_bytes))
         if self.hold_step_s > 0 and t > 0:
             return float(math.ceil(t / self.hold_step_s - 1e-6) * self.hold_step_s)
         return t

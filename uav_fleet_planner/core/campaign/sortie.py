@@ -136,8 +136,8 @@ class CollectionPointCache:
 
 def _hover(sortie: Scenario, data_bytes: dict[int, float]) -> float:
     """The hover that reads sensor id -> bytes (the scenario's hover model, rounding included)."""
-    return sortie.hover.hover_time(
-        replace(s, buffer_fill=min(data_bytes[s.id] / s.buffer_bytes, 1.0) if s.buffer_bytes > 0 else 0.0)
+    return sortie.hover.hover_time_of(
+        s.buffer_bytes * min(data_bytes[s.id] / s.buffer_bytes, 1.0) if s.buffer_bytes > 0 else 0.0
         for s in map(sortie.sensor, data_bytes))
 
 
