@@ -27,5 +27,20 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   DEPENDENCIES std_msgs geometry_msgs builtin_interfaces
 )
 
+# The C++ typesupports compiled as one translation unit per library (CMake's unity build) rather
+# than one per message: the same generated code and symbols, built in about a third less CPU, the
+# heavy headers parsed once. The messages' files then declare a dependency's functions again in
+# one unit, which -Wredundant-decls would report; the C generator's files share static names, so
+# they stay one unit per message.
+foreach(typesupport rosidl_typesupport_cpp rosidl_typesupport_fastrtps_cpp rosidl_typesupport_introspection_cpp
+    rosidl_typesupport_fastrtps_c)
+  if(TARGET ${PROJECT_NAME}__${typesupport})
+    set_target_properties(${PROJECT_NAME}__${typesupport} PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE 0)
+    if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
+      target_compile_options(${PROJECT_NAME}__${typesupport} PRIVATE -Wno-redundant-decls)
+    endif()
+  endif()
+endforeach()
+
 ament_export_dependencies(rosidl_default_runtime)
 ament_package()
