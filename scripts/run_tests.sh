@@ -31,12 +31,12 @@ fi
 if [ "$fast" = 1 ]; then
   exec scripts/loopback.sh python -m pytest -n "$workers" --dist loadgroup "${args[@]}" "$@"
 fi
-# The ROS-free tests need no graph: on UAV_FREE_WORKERS (default 1) beside the graph tests, niced
+# The ROS-free tests need no graph: on UAV_FREE_WORKERS (default 2) beside the graph tests, niced
 # (UAV_FREE_NICE, default 5) so that those have the CPU first when they want it; the serial tests
 # start once both runs have ended.
 mkdir -p log
 free_log=log/test-ros-free.log
-scripts/loopback.sh nice -n "${UAV_FREE_NICE:-5}" python -m pytest -n "${UAV_FREE_WORKERS:-1}" --dist loadgroup \
+scripts/loopback.sh nice -n "${UAV_FREE_NICE:-5}" python -m pytest -n "${UAV_FREE_WORKERS:-2}" --dist loadgroup \
   -m "not ros and not serial" "${args[@]}" "$@" >"$free_log" 2>&1 &
 free_pid=$!
 code=0
