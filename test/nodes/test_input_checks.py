@@ -29,7 +29,7 @@ SCENARIO = str(Path(__file__).parent / "fixtures" / "mission_scenario.yaml")
 @pytest.fixture
 def planner(ros_graph) -> PlannerNode:
     return ros_graph.add(PlannerNode(context=ros_graph.context, parameter_overrides=[
-        Parameter("scenario_file", value=SCENARIO), Parameter("time_limit_s", value=0.3),
+        Parameter("scenario_file", value=SCENARIO), Parameter("generations", value=5),
         Parameter("replan_time_limit_s", value=0.3)]))
 
 

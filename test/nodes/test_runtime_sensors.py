@@ -82,7 +82,7 @@ def test_a_sensor_read_by_another_live_uav_is_replanned_off_its_owners_route(ros
 
     params = [Parameter("scenario_file", value=SCENARIO)]
     planner = ros_graph.add(PlannerNode(context=ros_graph.context, parameter_overrides=params + [
-        Parameter("time_limit_s", value=0.3), Parameter("replan_time_limit_s", value=0.3)]))
+        Parameter("generations", value=5), Parameter("replan_time_limit_s", value=0.3)]))
     coordinator = ros_graph.add(CoordinatorNode(context=ros_graph.context, parameter_overrides=params))
     probe = ros_graph.add(Node("reader_probe", context=ros_graph.context))
     assert ros_graph.spin_until(lambda: coordinator.ledger.plan_id == 0, timeout=10)
@@ -109,7 +109,7 @@ def _planner_coordinator_and_probe(ros_graph):
 
     params = [Parameter("scenario_file", value=SCENARIO)]
     planner = ros_graph.add(PlannerNode(context=ros_graph.context, parameter_overrides=params + [
-        Parameter("time_limit_s", value=0.3), Parameter("replan_time_limit_s", value=0.3)]))
+        Parameter("generations", value=5), Parameter("replan_time_limit_s", value=0.3)]))
     coordinator = ros_graph.add(CoordinatorNode(context=ros_graph.context, parameter_overrides=params + [
         Parameter("status_timeout_s", value=120.0), Parameter("startup_timeout_s", value=120.0)]))  # nobody drops
     probe = ros_graph.add(Node("race_probe", context=ros_graph.context))
