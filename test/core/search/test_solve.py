@@ -206,38 +206,7 @@ def test_the_stages_of_a_plan_cover_its_time_and_leave_it_deterministic():
     second = solve(problem, settings)
     assert first.routes == second.routes
     assert list(first.stages.seconds) == ["distance matrix", "construction", "population", "first local search",
-                                          "trials", "elite walks", "restart walk", "restart runs", "ejection chains",
-                                          "route pool"]
+                                          "trials", "elite walks", "restart walk", "route pool"]
     assert list(second.stages.seconds) == list(first.stages.seconds)
     assert sum(first.stages.seconds.values()) <= first.wall_time <= took
     assert first.stages.summary(2.0).startswith("of the 2.00 s limit: distance matrix ")
-
-
-def test_restart_runs_start_once_the_best_stalls_and_keep_the_plan_seeded(monkeypatch):
-    """Once the best plan stops improving, the search runs short independent searches (without
-    restarts of their own); their plans are feasible, the search's plan is at least as good, and
-    the same seed and generation cap give the same runs and the same plan."""
-    from uav_fleet_planner.core.search import de
-    from uav_fleet_planner.core.search import evaluate as ev
-
-    runs = []
-    memetic_de = de.memetic_de
-
-    def recorded(*args, restarts=True, **kwargs):
-        best = memetic_de(*args, restarts=restarts, **kwargs)
-        if not restarts:
-            runs.append(ev.routes_of(best))
-        return best
-
-    monkeypatch.setattr(de, "memetic_de", recorded)
-    problem = clustered(n=60)
-    settings = SearchSettings(population=6, generations=3 * de.RUN_STALL + 2, seed=3)
-    first = solve(problem, settings)
-    started = list(runs)
-    assert started and all(check_routes(problem, routes) == [] for routes in started)
-    def collected(routes):
-        return sum(problem.prize[v] for route in routes for v in route)
-
-    assert collected(first.routes) >= max(collected(routes) for routes in started)
-    assert first.stages.seconds["restart runs"] > 0
-    assert solve(problem, settings).routes == first.routes and runs[len(started):] == started

@@ -20,13 +20,7 @@ the population matrix is ``chi_{i,t}``.
   once the tight walk stalls, a set-packing MILP over the pool (:mod:`route_pool`) joins routes
   of plans that never met into a better plan, when there is one. While the tight walk stalls,
   a restart walk (:mod:`restart`), short independent runs from fresh random plans on a random
-  stream of their own, feeds the pool routes of other basins. Once the best plan has gone
-  :data:`RUN_STALL` generations without improving, a restart run, a short independent memetic
-  run from fresh plans on another stream of its own, hands its best plan to the pool and the
-  search (runs with other seeds settle in other basins; one of them often holds the better
-  plan). Once per best plan the tight walk stalls on, ejection chains across routes
-  (:mod:`ejection`, no random numbers) try to take in an abandoned node by moving a node of its
-  route to another.
+  stream of their own, feeds the pool routes of other basins.
 
 Paper ambiguities and the choices made here:
 
@@ -55,7 +49,6 @@ from numba import njit
 from . import evaluate as ev
 from .collaboration import collaborate
 from .crossover import route_exchange
-from .ejection import ejection_chains
 from .restart import RestartWalk
 from .cost import DIFF_WEIGHT, VIOLATION_WEIGHT, prize_weight
 from .local_search import RESEED_STALL, ils, local_search, ruin_weights
@@ -93,18 +86,6 @@ RECOMBINE_BATCH = 200
 #: its node limit instead, so the plan stays the same for the same seed.
 RECOMBINE_TIME = 1.0
 RECOMBINE_SHARE = 0.1
-
-#: Restart runs: once the best plan has gone :data:`RUN_STALL` generations without improving (and
-#: again after twice as many more while it still does not: 10, 30, 70, ... generations), an
-#: independent memetic run of :data:`RUN_POPULATION` members and :data:`RUN_GENERATIONS`
-#: generations from fresh plans, on a random stream of its own, hands its best plan to the route
-#: pool and the search.
-RUN_STALL = 10
-RUN_POPULATION = 8
-RUN_GENERATIONS = 10
-
-#: Share of the search's time limit one round of ejection chains (:mod:`ejection`) may take.
-CHAIN_SHARE = 0.05
 
 #: ``on_generation(t, best_state) -> stop?``
 OnGeneration = Callable[[int, tuple], bool]
@@ -264,7 +245,6 @@ def memetic_de(
     on_generation: OnGeneration,
     deadline: float,
     stages: Stages | None = None,
-    restarts: bool = True,
 ) -> tuple:
     """Memetic DE: keys -> greedy decode (or route exchange with another member) ->
     LS -> short ILS -> greedy selection (eq. 12), while a tight and a drifting elite ILS walk
@@ -272,13 +252,11 @@ def memetic_de(
     the first population (warm starts, groups); generation 0 reports the best of them before any
     search. Returns the best plan; anytime: all work stops at ``deadline`` (perf_counter).
     ``stages`` gets the seconds of the population, its first local search, the trials, the elite
-    walks, the restart walk, the restart runs, the ejection chains and the route pool.
-    ``restarts=False`` (the restart runs themselves): no restart walk and no restart runs."""
+    walks, the restart walk and the route pool."""
     stages = Stages() if stages is None else stages
     n = problem.n
     max_remove = int(np.clip(n // 5, 2, MAX_REMOVE))
     milp_time = min(RECOMBINE_TIME, RECOMBINE_SHARE * (deadline - time.perf_counter()))
-    chain_time = CHAIN_SHARE * (deadline - time.perf_counter())
 
     def rank(state: tuple) -> tuple[float, float]:
         prize, duration = ev.collected(inst, state)
@@ -295,13 +273,6 @@ def memetic_de(
                 accept_gap: float) -> None:
         ils(inst, current, best, stale, weights, walk_stale[0] >= RESEED_STALL, iterations, max_remove,
             accept_gap, restart, deadline, int(rng.integers(2**31)))
-
-    def chain_into(state: tuple) -> bool:
-        """Ejection chains on ``state`` in place, then local search; whether one was applied."""
-        if not ejection_chains(inst, state, min(deadline, time.perf_counter() + chain_time)):
-            return False
-        local_search(inst, state, deadline)
-        return True
 
     def exchange_routes(a: tuple, b: tuple) -> tuple:
         """A child of ``a`` with 1 to q / 2 neighbouring routes of ``b``, recreated and improved."""
@@ -330,17 +301,13 @@ def memetic_de(
     X = np.array([write_back(s, rng.random(n)) for s in pop])
     walker, drifter = ev.copy_state(best), ev.copy_state(best)
     restarted = RestartWalk(inst, np.random.default_rng(rng.bit_generator.seed_seq.spawn(1)[0]))
-    run_rng = np.random.default_rng(rng.bit_generator.seed_seq.spawn(1)[0])  # the restart runs'
-    unimproved, next_run = 0, RUN_STALL  # generations since the best improved; the next run's
     pool = RoutePool(inst)
     batch = RECOMBINE_BATCH
-    chained = restart_chained = (np.nan, np.nan)  # ranks of the last plans chains were tried on
     for s in pop:
         pool.add(s)
     t = 0
     while True:
         t += 1
-        started = rank(best)
         trials_started = time.perf_counter()
         T = crossover(X, mutate(X, f_m, rng), f_c, rng) if len(pop) >= 4 else X[:0]
         for i, keys in enumerate(T):
@@ -364,37 +331,14 @@ def memetic_de(
             run_ils(walker, best, walk_stale, ELITE_ILS, RESTART, WALK_ACCEPT_GAP)
             run_ils(drifter, best, drift_stale, DRIFT_ILS, RESTART, ACCEPT_GAP)
         with stages.time("restart walk"):
-            if restarts and walk_stale[0] >= RESEED_STALL:  # the tight walk stalls: another basin
+            if walk_stale[0] >= RESEED_STALL:  # the tight walk stalls: a run in another basin
                 restarted.step(lambda current, own_best, stale, own_weights, seed: ils(
                     inst, current, own_best, stale, own_weights, False, RESTART_ILS, max_remove, ACCEPT_GAP,
                     RESTART, deadline, seed), deadline)
-                if rank(restarted.best) != restart_chained:  # the walk's plan, out of the main path
-                    chain_into(restarted.best)
-                    restart_chained = rank(restarted.best)
                 pool.add(restarted.best)
                 if improves(restarted.best, best):
                     ev.assign_state(best, restarted.best)
                     ev.assign_state(walker, restarted.best)
-        with stages.time("restart runs"):
-            if restarts and unimproved == next_run:
-                fresh = ev.empty_state(n, problem.q, inst)
-                ev.insert_unvisited(inst, fresh, 0.5 + run_rng.random(n), 1.0, deadline)
-                run = memetic_de(problem, inst, [fresh], RUN_POPULATION, f_m, f_c, run_rng,
-                                 lambda g, _: g >= RUN_GENERATIONS, deadline, restarts=False)
-                next_run = 2 * next_run + RUN_STALL
-                pool.add(run)
-                if improves(run, best):
-                    ev.assign_state(best, run)
-                    ev.assign_state(walker, run)
-        with stages.time("ejection chains"):
-            if walk_stale[0] >= RESEED_STALL and rank(best) != chained:  # once per stalled best
-                chained = rank(best)
-                chain = ev.copy_state(best)
-                if chain_into(chain):
-                    pool.add(chain)
-                    if improves(chain, best):
-                        ev.assign_state(best, chain)
-                        ev.assign_state(walker, chain)
         with stages.time("route pool"):
             pool.add(walker)
             pool.add(drifter)
@@ -408,10 +352,6 @@ def memetic_de(
                     ev.assign_state(walker, packed)
                 else:
                     batch *= 2
-        if rank(best) != started:
-            unimproved, next_run = 0, RUN_STALL
-        else:
-            unimproved += 1
         if improves(best, before):
             worst = min(range(len(pop)), key=lambda i: rank(pop[i]))
             pop[worst], X[worst] = ev.copy_state(best), write_back(best, X[worst])
