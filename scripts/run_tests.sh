@@ -3,8 +3,8 @@
 # the graph tests on UAV_TEST_WORKERS pytest-xdist workers (default 3: they mostly wait on graphs
 # and subprocesses), each on its own ROS domain (test/conftest.py); the SITL tests share one xdist
 # group and run one after another. Beside them, in a run of its own at a lower CPU priority, the
-# ROS-free tests take the CPU the graph tests leave while they wait (its output follows theirs);
-# then the `serial` tests, alone.
+# ROS-free tests take the CPU the graph tests leave while they wait; after the graph tests the
+# `serial` ones, one at a time, still beside the ROS-free run (its output follows theirs).
 # `make test-fast` passes `--fast`: the ROS-free core only. Serially: `make test PYTEST_ARGS="-n 0"`
 # (a later -n wins). Each run ends with the 20 slowest tests and the 20 test files that used the
 # most CPU seconds (`--cpu-top`, test/conftest.py).
@@ -31,9 +31,9 @@ fi
 if [ "$fast" = 1 ]; then
   exec scripts/loopback.sh python -m pytest -n "$workers" --dist loadgroup "${args[@]}" "$@"
 fi
-# The ROS-free tests need no graph: on UAV_FREE_WORKERS (default 2) beside the graph tests, niced
-# (UAV_FREE_NICE, default 5) so that those have the CPU first when they want it; the serial tests
-# start once both runs have ended.
+# The ROS-free tests need no graph: on UAV_FREE_WORKERS (default 2) beside the graph tests and
+# then the serial ones, niced (UAV_FREE_NICE, default 5) so that those have the CPU first when
+# they want it.
 mkdir -p log
 free_log=log/test-ros-free.log
 scripts/loopback.sh nice -n "${UAV_FREE_NICE:-5}" python -m pytest -n "${UAV_FREE_WORKERS:-2}" --dist loadgroup \
@@ -42,11 +42,6 @@ free_pid=$!
 code=0
 scripts/loopback.sh python -m pytest -n "$workers" --dist loadgroup -m "ros and not serial" "${args[@]}" "$@" || code=$?
 [ "$code" = 5 ] && code=0  # none of the selected tests is a graph test
-free=0
-wait "$free_pid" || free=$?
-echo "run_tests: the ROS-free tests (run beside the graph tests; $free_log):"
-cat "$free_log"
-[ "$free" = 5 ] && free=0  # none of the selected tests is ROS-free
 # The tests marked `serial` (drop-out and stall windows of a few seconds in an in-process graph,
 # which a run sharing the cores with the other graph tests can miss) run after them, one at a time
 # (UAV_SERIAL_WORKERS=2 runs two at once: they mostly wait on real-time windows).
@@ -59,5 +54,10 @@ for a in "$@"; do [ -e "${a%%::*}" ] && paths=1; done
 scripts/loopback.sh python -m pytest -n "${UAV_SERIAL_WORKERS:-1}" --dist loadgroup -m serial "${args[@]}" "$@" "${where[@]}" ||
   serial=$?  # a -n in PYTEST_ARGS comes later and wins
 [ "$serial" = 5 ] && serial=0  # none of the selected tests is serial
+free=0
+wait "$free_pid" || free=$?
+echo "run_tests: the ROS-free tests (run beside the graph and the serial tests; $free_log):"
+cat "$free_log"
+[ "$free" = 5 ] && free=0  # none of the selected tests is ROS-free
 for c in "$serial" "$free"; do [ "$code" = 0 ] && code=$c; done
 exit "$code"
