@@ -88,11 +88,11 @@ def solve_ortools(problem: Problem, time_limit: float, seed: int = 0) -> Routes:
     capped at each vehicle's usable budget; the arc cost is the fine travel time. OR-Tools
     routing takes no seed, so ``seed`` is unused and runs differ only through timing.
     """
-    deadline = time.perf_counter() + time_limit
     try:
         from ortools.constraint_solver import pywrapcp, routing_enums_pb2
     except ImportError as e:
         raise PeerUnavailable("ortools is not installed: pip install .[bench]") from e
+    deadline = time.perf_counter() + time_limit  # the budget starts once the solver is loaded
     data = IntegerData.from_problem(problem)
     n, q = problem.n, problem.q
     manager = pywrapcp.RoutingIndexManager(len(data.locations), q, data.start, data.end)
@@ -137,8 +137,8 @@ def solve_pyvrp(problem: Problem, time_limit: float, seed: int = 0) -> Routes:
     profile per distinct speed. PyVRP's best solution is returned even when it is infeasible, for
     :func:`check_routes` to reject.
     """
-    deadline = time.perf_counter() + time_limit
     Model, MaxRuntime = pyvrp_api("MaxRuntime")
+    deadline = time.perf_counter() + time_limit  # the budget starts once the solver is loaded
     data = IntegerData.from_problem(problem, PYVRP_COST_TICKS)
     model = Model()
     locs, types = pyvrp_fleet(model, problem, data)
