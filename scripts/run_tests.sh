@@ -5,7 +5,8 @@
 # group and run one after another. Beside them, in a run of its own at a lower CPU priority, the
 # ROS-free tests take the CPU the graph tests leave while they wait; after the graph tests the
 # `serial` ones, one at a time, still beside the ROS-free run (its output follows theirs).
-# `make test-fast` passes `--fast`: the ROS-free core only. One process per run: `make test PYTEST_ARGS="-n 0"`
+# `make test-fast` passes `--fast`: the ROS-free core only. One process per run:
+# `make test PYTEST_ARGS="-n 0"`
 # (a later -n wins). Each run ends with the 20 slowest tests and the 20 test files that used the
 # most CPU seconds (`--cpu-top`, test/conftest.py).
 set -euo pipefail

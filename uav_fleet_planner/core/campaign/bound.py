@@ -3,21 +3,21 @@
 A time-indexed relaxation of every UAV's schedule, solved as a linear programme. Why it is a
 lower bound: take any plan. UAV ``k`` leaves the ground ``t0_s / 2`` after the launch, flies to
 its stops and at each reads its sensors one after another, a hello and then the upload of what
-the buffer holds at that moment. Call ``r`` a read's instant (the end of its hello) and give
-UAV ``k``'s read of sensor ``j`` the *span* ``[r - hello - g_kj, r + U_j(r))``, where ``g_kj``
-is the least flight from the link range of another sensor that overflows in the window (a
-*spilling* sensor) to ``j``'s (from ``k``'s start when there is none), and ``U_j(r)`` the bytes in ``j``'s buffer at ``r`` over the link rate (nondecreasing
-in ``r``). Keep of each plan only the first read of each spilling sensor. When UAV ``k`` makes
-two kept reads, ``i`` and later ``j``, whatever it reads in between, it uploads ``i`` and then
-flies from where it read ``i`` (within ``i``'s link range) to where it reads ``j``, a path at
-least as long as the straight line between those points, and says hello to ``j``: the two
-spans do not overlap; before its first kept read there is no span. So every instant lies in
-at most one span of each UAV. A read also comes no earlier than the take-off,
-the straight flight to ``j``'s link range and the hello, and leaves the upload, the straight
-flight back from that range to the dock and the landing within the UAV's budget. Buffer ``j`` loses
-``rate_j * (min(r, death_j, end) - onset_j)+`` before its first read ``r`` in the window (its
-loss if never read, ``never_j``, otherwise); reads of other sensors and later reads of ``j``
-only add spans.
+the buffer holds at that moment. Call ``r`` a read's instant (the end of its hello) and give UAV
+``k``'s read of sensor ``j`` the *span* ``[r - hello - g_kj, r + U_j(r))``, where ``g_kj`` is
+the least flight from the link range of another sensor that overflows in the window (a
+*spilling* sensor) to ``j``'s (from ``k``'s start when there is none), and ``U_j(r)`` the bytes
+in ``j``'s buffer at ``r`` over the link rate (nondecreasing in ``r``). Keep of each plan only
+the first read of each spilling sensor. When UAV ``k`` makes two kept reads, ``i`` and later
+``j``, whatever it reads in between, it uploads ``i`` and then flies from where it read ``i``
+(within ``i``'s link range) to where it reads ``j``, a path at least as long as the straight
+line between those points, and says hello to ``j``: the two spans do not overlap; before its
+first kept read there is no span. So every instant lies in at most one span of each UAV. A read
+also comes no earlier than the take-off, the straight flight to ``j``'s link range and the
+hello, and leaves the upload, the straight flight back from that range to the dock and the
+landing within the UAV's budget. Buffer ``j`` loses ``rate_j * (min(r, death_j, end) -
+onset_j)+`` before its first read ``r`` in the window (its loss if never read, ``never_j``,
+otherwise); reads of other sensors and later reads of ``j`` only add spans.
 
 Cut time into bins of :data:`STEP_S`. A read in bin ``[lo, hi)`` loses at least its loss at
 ``lo``, and its span holds every grid instant in ``[hi - hello - g_kj, lo + U_j(lo))``. Setting
