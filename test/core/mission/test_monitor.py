@@ -281,6 +281,7 @@ def test_mission_finished(states, wanted, heard, over) -> None:
     planned(m)
     for u, s in states.items():
         m.on_status(status(u, state=s, collected=(1,) if u == "uav_1" else ()), now=9.0)
+    m.on_read("uav_1", 1, 1.0, 700, 2.0)
     if heard:
         m.planner_heard(9.0)
     m.replan_wanted = wanted
@@ -293,6 +294,29 @@ def test_mission_finished(states, wanted, heard, over) -> None:
         assert silent_end == (wanted and not heard)
 
 
+@pytest.mark.parametrize("report", [True, False])
+def test_the_mission_waits_for_the_upload_report_of_a_read_a_status_gave(report) -> None:
+    """A landed UAV's status says it read sensor 1; the mission ends once its upload report (the
+    read's own time and bytes) is in, or ``status_timeout_s`` after the status without one."""
+    m = monitor(status_timeout_s=3.0)
+    planned(m)
+    m.planner_heard(9.0)
+    for u in ("uav_1", "uav_2"):
+        m.on_status(status(u, state=V.LANDED, collected=(1,) if u == "uav_1" else (), t=5.0), now=9.0)
+    assert not of(m.finish_if_over(10.0), mon.MissionFinished) and m.ledger.get(1).data_bytes == -1
+    if report:
+        m.on_read("uav_1", 1, 4.5, 700, 2.0)
+        actions = m.finish_if_over(10.5)
+        assert of(actions, mon.MissionFinished) and (m.ledger.get(1).time, m.ledger.get(1).data_bytes) == (4.5, 700)
+        assert not [n for n in of(actions, mon.Note) if n.level == "warning"]
+    else:
+        m.planner_heard(12.0)
+        assert not of(m.finish_if_over(12.0), mon.MissionFinished)
+        actions = m.finish_if_over(12.1)
+        assert of(actions, mon.MissionFinished) and m.ledger.get(1).state == C
+        assert any("no upload report of sensors [1]" in n.text for n in of(actions, mon.Note))
+
+
 @pytest.mark.parametrize("routes, rolls", [(ROUTES, True), ({"uav_1": [], "uav_2": []}, False)])
 def test_sortie_rollover(routes, rolls) -> None:
     """After the mission ends, a plan with a route to fly starts a fresh ledger; the finished one is saved."""
@@ -300,6 +324,8 @@ def test_sortie_rollover(routes, rolls) -> None:
     planned(m)
     for u in ("uav_1", "uav_2"):
         m.on_status(status(u, state=V.LANDED, collected=(1, 2) if u == "uav_1" else ()), now=1.0)
+    for sid in (1, 2):
+        m.on_read("uav_1", sid, 1.0, 700, 2.0)
     m.planner_heard(1.0)
     assert of(m.finish_if_over(1.0), mon.MissionFinished)
     m.take_saves()

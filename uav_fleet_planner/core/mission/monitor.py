@@ -269,6 +269,7 @@ class MissionMonitor:
         self.died: list[int] = list(network.get("died", []))  # scenario sensors dead
         self.latest: dict[str, Status] = {}
         self.seen: dict[str, float] = {}  # uav id -> wall time of its latest status
+        self.unreported: dict[int, float] = {}  # sensor id -> wall time a status said it was read, no upload report yet
         self.links = LinkQuality(LINK_WINDOW_S)
         self.short_of_battery: dict[str, int] = {}  # uav id -> plan whose route it was found short of battery for
         self.detector = DropoutDetector(
@@ -405,6 +406,7 @@ class MissionMonitor:
             actions.append(Note("warning", f"status of {uav_id}: {e}", 2.0, "status"))
             new, missed = [], []
         # the sensor_data report, when it arrives, replaces these figures
+        self.unreported.update((sid, now) for sid in new if self.ledger.get(sid).data_bytes < 0)
         actions += [Upload(sid, uav_id, status.t, self.data_bytes.get(sid, 0), 0.0, status.plan_id, False)
                     for sid in new]
         if self.last_state.get(uav_id) != int(status.state):
@@ -438,7 +440,8 @@ class MissionMonitor:
         try:
             owners = self._owners([sensor_id])
             new = self.ledger.mark_collected(uav_id, [sensor_id], t)
-            self.ledger.note_upload(uav_id, sensor_id, t, data_bytes)
+            if self.ledger.note_upload(uav_id, sensor_id, t, data_bytes):
+                self.unreported.pop(sensor_id, None)
         except ValueError as e:
             return [Note("warning", f"sensor_data of {uav_id}: {e}", 2.0, "sensor_data")]
         upload = Upload(sensor_id, uav_id, t, data_bytes, upload_s, self.ledger.get(sensor_id).plan_id, True)
@@ -523,8 +526,14 @@ class MissionMonitor:
             f" (fallback re-plan failed: {self.fallback_failure[1]})" if self.fallback_failure else "")
         ended = self.ledger.finalize("mission ended" + why)
         self._save(finished=True)
-        return [MissionFinished(tuple(ended)),
-                Note("info", f"mission finished: {self.ledger.counts()}; {len(ended)} sensors abandoned at the end")]
+        actions: list[Action] = [MissionFinished(tuple(ended)), Note(
+            "info", f"mission finished: {self.ledger.counts()}; {len(ended)} sensors abandoned at the end")]
+        if self.unreported:
+            late = sorted(self.unreported)
+            actions.append(Note("warning", f"no upload report of sensors {late[:5]}{' and more' if len(late) > 5 else ''} "
+                                           "within status_timeout_s: their read time and bytes are the statuses'"))
+            self.unreported.clear()
+        return actions
 
     # -- rules ----------------------------------------------------------------------------
 
@@ -541,8 +550,11 @@ class MissionMonitor:
     def mission_over(self, now: float) -> bool:
         """Every UAV of the fleet has landed, dropped out or stays on the ground with an empty
         route, and no re-plan is under way or wanted (unless the planner is silent); a dropped
-        UAV that came back must land or go silent again first."""
+        UAV that came back must land or go silent again first; a read a status reported waits up to
+        ``status_timeout_s`` for its upload report (its time and bytes)."""
         if self.asked is not None or self.ledger.plan_id < 0 or (self.replan_wanted and not self.planner_silent(now)):
+            return False
+        if any(now - t <= self.settings.status_timeout_s for t in self.unreported.values()):
             return False
         for uav_id in self.uavs:
             state = self.last_state.get(uav_id)
