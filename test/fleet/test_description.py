@@ -7,7 +7,7 @@ from pathlib import Path
 import pytest
 
 from uav_fleet_planner.core.scenario import load_scenario
-from uav_fleet_planner.fleet.description import (ARGUMENTS, SUPERVISED, FleetArgs, FleetError, fleet_nodes,
+from uav_fleet_planner.fleet.description import (ARGUMENTS, SUPERVISED, FleetArgs, FleetError, NodeEntry, fleet_nodes,
                                                   fleet_scenario, fleet_scenario_file, fresh_start, parse_faults)
 from uav_fleet_planner.mission_store import MissionStore
 
@@ -94,6 +94,15 @@ def test_the_runner_and_launch_arguments_add_a_web_view_unless_no_web(tmp_path: 
         {"scenario": SCENARIO, "no_web": "true"}), tmp_path)]
 
 
+def test_the_generations_argument_caps_the_planners_plans_and_empty_leaves_its_default(tmp_path: Path) -> None:
+    def planner(values: dict) -> NodeEntry:
+        nodes = _nodes(FleetArgs.from_strings({"scenario": SCENARIO, **values}), tmp_path)
+        return next(n for n in nodes if n.executable == "planner")
+
+    assert planner({"generations": "20"}).parameters["generations"] == 20
+    assert "generations" not in planner({}).parameters and "generations" not in planner({"generations": " "}).parameters
+
+
 def test_a_fleet_namespace_holds_every_node_and_the_proxies_below_it(tmp_path: Path) -> None:
     nodes = _nodes(FleetArgs.from_strings({"scenario": SCENARIO, "namespace": "/fleetA", "record": "b"}), tmp_path)
     assert [n.namespace for n in nodes] == ["fleetA", "fleetA", "fleetA", "fleetA/uav_1", "fleetA/uav_2",
@@ -119,6 +128,8 @@ def test_faults_parse_with_their_kind() -> None:
     ({"web_port": "http"}, "web_port: not an integer: 'http'"),
     ({"respawn": "1"}, "respawn: not true or false: '1'"),
     ({"respawn_delay": "-1"}, "respawn_delay: must be a number >= 0"),
+    ({"generations": "-1"}, "generations: must be >= 0, not -1"),
+    ({"generations": "many"}, "generations: not an integer: 'many'"),
 ])
 def test_bad_arguments_name_the_argument(values: dict, message: str, tmp_path: Path) -> None:
     with pytest.raises(FleetError, match=message.replace("[", r"\[").replace("]", r"\]")):

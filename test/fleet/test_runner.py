@@ -21,6 +21,8 @@ from uav_fleet_planner.nodes.recorder import msg_folder
 from uav_fleet_planner.recording.bag import read_bag, typestore
 
 ROOT = Path(__file__).resolve().parents[2]
+#: the planner's plans end after 20 generations (no test here checks their quality): seconds of CPU less
+QUICK = ["--generations", "20"]
 FLEET = ROOT / "install" / "uav_fleet_planner" / "lib" / "uav_fleet_planner" / "fleet"
 SCENARIO = str(ROOT / "test" / "nodes" / "fixtures" / "mission_scenario.yaml")
 
@@ -78,7 +80,7 @@ def test_fleet_flies_two_uavs_round_a_zone_with_a_failure_and_records_the_missio
     scenario_file = tmp_path / "zoned.yaml"
     scenario_file.write_text(yaml.safe_dump(scenario))
     bag, port = tmp_path / "bag", free_tcp_port()
-    run = subprocess.run([str(FLEET), "--scenario", str(scenario_file), "--count", "2", "--fail", "uav_2:300",
+    run = subprocess.run([str(FLEET), "--scenario", str(scenario_file), "--count", "2", "--fail", "uav_2:300", *QUICK,
                           "--time-scale", "100", "--namespace", "fleetA", "--record", str(bag),
                           "--web-port", str(port), "--exit-when-finished"],
                          capture_output=True, text=True, timeout=240)
@@ -133,7 +135,7 @@ def test_sigint_stops_every_node_and_closes_the_bag(tmp_path: Path) -> None:
     """Ctrl-C (SIGINT) to ``fleet``: every node exits, the recorder last, and the bag is complete."""
     log = tmp_path / "fleet.log"
     with log.open("w") as out:
-        fleet = subprocess.Popen([str(FLEET), "--scenario", SCENARIO, "--count", "1", "--time-scale", "20",
+        fleet = subprocess.Popen([str(FLEET), "--scenario", SCENARIO, "--count", "1", *QUICK, "--time-scale", "20",
                                   "--record", str(tmp_path / "bag"), "--web-port", str(free_tcp_port())], stdout=out, stderr=subprocess.STDOUT,
                                  preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_IGN),  # as from `cmd &`
                                  start_new_session=True)
@@ -180,7 +182,7 @@ def test_a_killed_planner_is_restarted_by_the_runner_and_the_mission_finishes(tm
             time.sleep(0.2)
 
     with log.open("w") as out:
-        fleet = subprocess.Popen([str(FLEET), "--scenario", SCENARIO, "--count", "1", "--time-scale", "4",
+        fleet = subprocess.Popen([str(FLEET), "--scenario", SCENARIO, "--count", "1", *QUICK, "--time-scale", "4",
                                   "--no-web", "--respawn-delay", "0.5", "--exit-when-finished"],
                                  stdout=out, stderr=subprocess.STDOUT, start_new_session=True)
         try:

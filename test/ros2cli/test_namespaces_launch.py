@@ -10,8 +10,9 @@ import pytest
 
 pytestmark = [pytest.mark.ros, pytest.mark.slow, pytest.mark.timeout(900)]
 
-#: test-only additions, passed down to both included fleets: the 30-sensor scenario, a fast clock
-EXTRA = " scenario:={scenario} time_scale:=100.0"
+#: test-only additions, passed down to both included fleets: the 30-sensor scenario, a fast clock, plans of
+#: 20 generations
+EXTRA = " scenario:={scenario} time_scale:=100.0 generations:=20"
 
 
 def parent_launch_file(ros2) -> str:

@@ -12,9 +12,9 @@ pytestmark = [pytest.mark.ros, pytest.mark.slow, pytest.mark.timeout(900)]
 
 LAUNCH = "ros2 launch uav_fleet_planner fleet_sim.launch.py count:=2 time_scale:=120.0 record:=out/bag"
 RESUME = "ros2 launch uav_fleet_planner fleet_sim.launch.py count:=2 time_scale:=120.0 resume:=true"
-#: test-only additions: the 30-sensor scenario, no operator page; SLOW keeps the mission going
+#: test-only additions: the 30-sensor scenario, no operator page, plans of 20 generations; SLOW keeps the mission going
 #: while nodes are killed (sped up again with the page's ``ros2 param set``)
-EXTRA = " scenario:={scenario} no_web:=true"
+EXTRA = " scenario:={scenario} no_web:=true generations:=20"
 SLOW = " time_scale:=2.0"
 SPEED_UP = "ros2 param set /sim_clock time_scale 240.0"
 ECHO = "ros2 topic echo --once /fleet/progress"

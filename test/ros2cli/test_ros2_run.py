@@ -1,6 +1,7 @@
 """The page's fleet by hand: ``ros2 run`` of sim_clock, planner, coordinator and a uav_proxy, each
 its own process as in its own terminal; the clock ticks, the plan is latched, the UAV takes off,
-and Ctrl-C ends each with exit 0. The test adds the page's ``-p scenario_file:=`` (its small scenario)."""
+and Ctrl-C ends each with exit 0. The test adds the page's ``-p scenario_file:=`` (its small scenario)
+and, to the planner, ``-p generations:=20``."""
 
 from __future__ import annotations
 
@@ -10,7 +11,8 @@ pytestmark = [pytest.mark.ros, pytest.mark.slow, pytest.mark.timeout(900)]
 
 BY_HAND = {
     "sim_clock": ("ros2 run uav_fleet_planner sim_clock --ros-args -p time_scale:=60.0", ""),
-    "planner": ("ros2 run uav_fleet_planner planner --ros-args -p use_sim_time:=true", " -p scenario_file:={}"),
+    "planner": ("ros2 run uav_fleet_planner planner --ros-args -p use_sim_time:=true",
+                " -p scenario_file:={} -p generations:=20"),
     "coordinator": ("ros2 run uav_fleet_planner coordinator --ros-args -p use_sim_time:=true", " -p scenario_file:={}"),
     "uav_proxy": ("ros2 run uav_fleet_planner uav_proxy --ros-args -r __ns:=/uav_1 -p use_sim_time:=true",
                   " -p scenario_file:={}"),

@@ -17,8 +17,8 @@ import yaml
 pytestmark = [pytest.mark.ros, pytest.mark.slow, pytest.mark.timeout(900), pytest.mark.xdist_group("ros2cli_sim_launch")]
 
 LAUNCH = "ros2 launch uav_fleet_planner fleet_sim.launch.py count:=2 time_scale:=120.0 record:=out/bag"
-#: test-only additions: the 30-sensor test scenario, the operator page on any free port
-EXTRA = " scenario:={scenario} web_port:=0"
+#: test-only additions: the 30-sensor test scenario, the operator page on any free port, plans of 20 generations
+EXTRA = " scenario:={scenario} web_port:=0 generations:=20"
 NODES = {"/recorder", "/sim_clock", "/planner", "/uav_1/uav_proxy", "/uav_2/uav_proxy", "/coordinator", "/web_view"}
 HELP = {"sim_clock": "ros2 run uav_fleet_planner sim_clock --help", "planner": "ros2 run uav_fleet_planner planner --help",
         "uav_proxy": "ros2 run uav_fleet_planner uav_proxy --help",

@@ -52,6 +52,7 @@ ARGUMENTS = (
                  "fail (default), battery, link; seconds after take-off (sim fleet only)"),
     ("record", "", "write the mission as a rosbag2 (MCAP) to this folder; empty = no recording"),
     ("seed", "0", "planner seed"),
+    ("generations", "", "DE generations t_max of the planner's plans; empty = the planner's default"),
     ("namespace", "", "namespace of the whole fleet (e.g. fleetA: /fleetA/fleet/plan, /fleetA/uav_1/status); "
                       "empty = the root"),
     ("mission_id", "fleet", "mission id of every node's saved state"),
@@ -104,6 +105,7 @@ class FleetArgs:
     faults: dict[str, dict[str, float]] = field(default_factory=dict)  # uav id -> {fault parameter: s}
     record: str = ""
     seed: int = 0
+    generations: int | None = None  # the planner's ``generations``; None = its default
     backend: str = "sim"
     sitl_config: str = ""  # mavlink: params file with each proxy's /<uav>/uav_proxy section
     status_rate_hz: float = 10.0
@@ -127,6 +129,8 @@ class FleetArgs:
             raise FleetError(f"time_scale: must be a number > 0, not {self.time_scale!r}")
         if self.count < 0:
             raise FleetError(f"count: must be >= 0, not {self.count}")
+        if self.generations is not None and self.generations < 0:
+            raise FleetError(f"generations: must be >= 0, not {self.generations}")
         if self.web_port is not None and not 0 <= self.web_port <= 65535:
             raise FleetError(f"web_port: must be in 0..65535, not {self.web_port}")
         if not (math.isfinite(self.respawn_delay_s) and self.respawn_delay_s >= 0):
@@ -149,7 +153,9 @@ class FleetArgs:
         v = {name: default for name, default, _ in ARGUMENTS} | values
         return cls(scenario_file=v["scenario"], uav_ids=_ids(v["uavs"]), count=_number(int, "count", v["count"]),
                    time_scale=_number(float, "time_scale", v["time_scale"]), faults=parse_faults(v["fail"]),
-                   record=v["record"], seed=_number(int, "seed", v["seed"]), namespace=v["namespace"].strip("/"),
+                   record=v["record"], seed=_number(int, "seed", v["seed"]),
+                   generations=_number(int, "generations", v["generations"]) if v["generations"].strip() else None,
+                   namespace=v["namespace"].strip("/"),
                    mission_id=v["mission_id"], new_mission=not _boolean("resume", v["resume"]),
                    web_port=None if _boolean("no_web", v["no_web"]) else _number(int, "web_port", v["web_port"]),
                    key_file=v["key_file"], respawn=_boolean("respawn", v["respawn"]),
@@ -316,8 +322,9 @@ def _fleet_nodes(args: FleetArgs, scenario: Scenario, scenario_file: str) -> lis
     if sim:
         clock = {k: v for k, v in common.items() if k in ("mission_id", "new_mission", "state_dir")}
         nodes.append(NodeEntry("sim_clock", "sim_clock", ns, {**clock, "time_scale": float(args.time_scale)}))
+    cap = {"generations": args.generations} if args.generations is not None else {}
     nodes.append(NodeEntry("planner", "planner", ns, {**common, **_sitl_node_parameters(args, "planner"),
-                                                      "seed": int(args.seed)}))
+                                                      "seed": int(args.seed), **cap}))
     for uav_id in ids:
         if sim:
             params = {"uav_id": uav_id, "backend": "sim", "status_rate_hz": float(args.status_rate_hz),
