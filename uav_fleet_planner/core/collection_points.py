@@ -19,8 +19,6 @@ from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 from scipy.spatial import cKDTree
 from scipy.spatial.distance import cdist
-from sklearn.cluster import AffinityPropagation
-from sklearn.exceptions import ConvergenceWarning
 
 from .scenario import Scenario, Sensor
 
@@ -111,6 +109,9 @@ class _Clusterer:
 
 def _affinity(sub: np.ndarray, link_range: float, seed: int) -> tuple[np.ndarray, np.ndarray]:
     """Affinity propagation labels and exemplars (local indices) of the distance matrix ``sub``."""
+    from sklearn.cluster import AffinityPropagation  # seconds to import: only where a tile is clustered
+    from sklearn.exceptions import ConvergenceWarning
+
     far = sub > link_range
     similarity = -(sub**2)
     similarity[far] = -(sub[far] ** 2) - 1e3 * link_range**2

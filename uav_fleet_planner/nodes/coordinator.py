@@ -110,8 +110,6 @@ class CoordinatorNode(Node):
                                      event_callbacks=PER_UAV_SUB_EVENTS)
         self.replan_client = self.create_client(Replan, itf.REPLAN_SERVICE)
         self.plan_out = PlanPublishers(self, self.uavs)
-        if values["fallback_replan"]:
-            KERNELS.start()  # loaded beside the executor, for a fallback re-plan
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         self.create_timer(1.0 / float(values["check_rate_hz"]), self.check, clock=steady)
         freeze_held()
@@ -224,6 +222,8 @@ class CoordinatorNode(Node):
             self._replan_future = None
 
     def request_replan(self, ask: mon.RequestReplan) -> None:
+        if self.monitor.settings.fallback_replan:  # a fallback re-plan may follow: its kernels load meanwhile
+            KERNELS.start()
         if not self.replan_client.service_is_ready():
             self.get_logger().warning(f"re-plan wanted but {itf.REPLAN_SERVICE} is not available; retrying",
                                       throttle_duration_sec=2.0)

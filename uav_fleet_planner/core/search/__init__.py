@@ -17,7 +17,6 @@ from typing import Callable
 
 import numpy as np
 from scipy.optimize import linear_sum_assignment
-from sklearn.cluster import KMeans
 
 from . import evaluate as ev
 from .cost import time_difference, total_cost, vehicle_costs
@@ -57,6 +56,8 @@ class SearchResult:
 def default_groups(problem: Problem, seed: int = 0) -> list[list[int]]:
     """Partition the nodes into ``q`` spatial clusters, one per UAV (k-means on positions, clusters
     matched to UAVs by the distance of their centre to the UAV's start and end)."""
+    from sklearn.cluster import KMeans  # seconds to import: only where groups are made
+
     n, q = problem.n, problem.q
     if n <= q:
         return [[v] if v < n else [] for v in range(q)]
