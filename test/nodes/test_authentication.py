@@ -41,7 +41,7 @@ def fleet(ros_graph, key_file):
     """Planner and coordinator with the fleet key, plan 0 applied."""
     common = [Parameter("scenario_file", value=SCENARIO), Parameter("key_file", value=key_file)]
     planner = ros_graph.add(PlannerNode(context=ros_graph.context, parameter_overrides=[
-        *common, Parameter("time_limit_s", value=0.3), Parameter("replan_time_limit_s", value=0.3)]))
+        *common, Parameter("generations", value=5), Parameter("replan_time_limit_s", value=0.3)]))
     coordinator = ros_graph.add(CoordinatorNode(context=ros_graph.context, parameter_overrides=[
         *common, Parameter("status_timeout_s", value=60.0), Parameter("startup_timeout_s", value=60.0)]))
     assert ros_graph.spin_until(lambda: coordinator.ledger.plan_id == 0, timeout=10)

@@ -19,7 +19,7 @@ SCENARIO = str(Path(__file__).parent / "fixtures" / "mission_scenario.yaml")
 def test_a_failed_status_is_re_planned_without_a_check_tick(ros_graph) -> None:
     """With the coordinator's periodic check stopped, the FAILED status alone brings the new plan."""
     ros_graph.add(PlannerNode(context=ros_graph.context, parameter_overrides=[
-        Parameter("scenario_file", value=SCENARIO), Parameter("time_limit_s", value=0.3),
+        Parameter("scenario_file", value=SCENARIO), Parameter("generations", value=5),
         Parameter("replan_time_limit_s", value=0.3)]))
     coordinator = ros_graph.add(CoordinatorNode(context=ros_graph.context, parameter_overrides=[
         Parameter("scenario_file", value=SCENARIO), Parameter("check_rate_hz", value=0.1)]))

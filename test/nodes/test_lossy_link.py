@@ -60,7 +60,7 @@ def test_the_start_up_timeout_counts_from_the_first_plan(ros_graph) -> None:
     ros_graph.spin_for(2.5)
     assert coordinator.dropped == {} and coordinator.ledger.plan_id == -1
     ros_graph.add(PlannerNode(context=ros_graph.context, parameter_overrides=[
-        Parameter("scenario_file", value=SCENARIO), Parameter("time_limit_s", value=0.3)]))
+        Parameter("scenario_file", value=SCENARIO), Parameter("generations", value=5)]))
     assert ros_graph.spin_until(lambda: {"uav_2", "uav_3"} <= set(coordinator.dropped), timeout=15)
     assert "uav_1" not in coordinator.dropped
     assert coordinator.dropped["uav_2"].startswith("never reported")

@@ -87,7 +87,7 @@ def test_late_joining_subscriber_gets_the_current_plan(ros_graph) -> None:
     from rclpy.parameter import Parameter
 
     ros_graph.add(PlannerNode(context=ros_graph.context, parameter_overrides=[
-        Parameter("scenario_file", value=SCENARIO), Parameter("time_limit_s", value=0.3)]))
+        Parameter("scenario_file", value=SCENARIO), Parameter("generations", value=5)]))
     ros_graph.spin_for(0.5)
     late = ros_graph.add(Node("late_joiner", context=ros_graph.context))
     got: list[FleetPlan] = []
@@ -101,7 +101,7 @@ def test_malformed_messages_and_unknown_ids_are_rejected_without_a_crash(ros_gra
 
     params = [Parameter("scenario_file", value=SCENARIO)]
     planner = ros_graph.add(PlannerNode(context=ros_graph.context,
-                                        parameter_overrides=params + [Parameter("time_limit_s", value=0.3)]))
+                                        parameter_overrides=params + [Parameter("generations", value=5)]))
     # no proxies here: a UAV that never reports must not be dropped (and re-planned) meanwhile
     coordinator = ros_graph.add(CoordinatorNode(context=ros_graph.context, parameter_overrides=params + [
         Parameter("startup_timeout_s", value=3600.0), Parameter("status_timeout_s", value=3600.0)]))
@@ -159,7 +159,7 @@ def test_sensor_updates_trigger_a_replan(ros_graph) -> None:
     from uav_fleet_msgs.msg import SensorNetworkUpdate, SensorNode
 
     planner = ros_graph.add(PlannerNode(context=ros_graph.context, parameter_overrides=[
-        Parameter("scenario_file", value=SCENARIO), Parameter("time_limit_s", value=0.3)]))
+        Parameter("scenario_file", value=SCENARIO), Parameter("generations", value=5)]))
     probe = ros_graph.add(Node("updates_probe", context=ros_graph.context))
     pub = probe.create_publisher(SensorNetworkUpdate, itf.FLEET_SENSOR_UPDATES, 10)
     assert ros_graph.spin_until(lambda: pub.get_subscription_count() > 0, timeout=20)

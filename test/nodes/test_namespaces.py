@@ -45,7 +45,7 @@ def _fleet(ros_graph, namespace: str, own_proxy_namespaces: bool, faults: dict[s
     ctx = ros_graph.context
     sim = [Parameter("use_sim_time", value=True), Parameter("scenario_file", value=SCENARIO)]
     ros_graph.add(PlannerNode(context=ctx, namespace=namespace, parameter_overrides=[
-        *sim, Parameter("time_limit_s", value=0.5), Parameter("replan_time_limit_s", value=0.3)]))
+        *sim, Parameter("generations", value=5), Parameter("replan_time_limit_s", value=0.3)]))
     ros_graph.add(CoordinatorNode(context=ctx, namespace=namespace, parameter_overrides=sim))
     for uav in load_scenario(SCENARIO).uavs:
         params = [*sim, Parameter("status_rate_hz", value=20.0)]

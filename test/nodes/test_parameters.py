@@ -88,7 +88,7 @@ def test_a_bad_parameter_is_one_line_naming_it_and_exit_code_2(capfd, module, ro
 def test_runtime_sets_are_applied_or_refused_with_the_reason(ros_graph) -> None:
     """Through the node's real set_parameters service, as ``ros2 param set`` calls it."""
     node = ros_graph.add(PlannerNode(context=ros_graph.context, parameter_overrides=[
-        Parameter("scenario_file", value=SCENARIO), Parameter("time_limit_s", value=0.3)]))
+        Parameter("scenario_file", value=SCENARIO), Parameter("generations", value=5)]))
     probe = ros_graph.add(Node("param_probe", context=ros_graph.context))
     client = AsyncParameterClient(probe, "planner")
     assert client.wait_for_services(timeout_sec=5)

@@ -21,7 +21,7 @@ SCENARIO = str(Path(__file__).parent / "fixtures" / "mission_scenario.yaml")
 
 def _planner(graph) -> PlannerNode:
     return graph.add(PlannerNode(context=graph.context, parameter_overrides=[
-        Parameter("scenario_file", value=SCENARIO), Parameter("time_limit_s", value=0.3)]))
+        Parameter("scenario_file", value=SCENARIO), Parameter("generations", value=5)]))
 
 
 def test_a_late_web_view_gets_the_latched_plan_and_a_restarted_planner_adds_no_event(ros_graph) -> None:
