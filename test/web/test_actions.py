@@ -54,7 +54,8 @@ def test_with_a_token_a_missing_or_wrong_one_is_refused_and_the_right_one_passes
     assert gate.token and len(gate.token) >= 32 and TokenGate(required=True).token != gate.token
     desk = ActionDesk(UAVS, gate)
     ask = {"action": "confirm_swap", "uav": "uav_1"}
-    for token, text in ((None, "no token"), ("", "no token"), (7, "no token"), (gate.token[:-1] + "x", "wrong token")):
+    wrong = gate.token[:-1] + ("y" if gate.token.endswith("x") else "x")  # one character off, never the token
+    for token, text in ((None, "no token"), ("", "no token"), (7, "no token"), (wrong, "wrong token")):
         _, refusal = _check(desk, {**ask, **({} if token is None else {"token": token})}, host="10.0.0.5:8080")
         assert refusal is not None and refusal.status == 403 and refusal.message.startswith(text), (token, refusal)
     _, refusal = _check(desk, {**ask, "token": gate.token}, host="10.0.0.5:8080")
