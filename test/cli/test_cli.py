@@ -30,7 +30,7 @@ def test_plan_writes_json_and_figure(tmp_path, capsys):
 
 
 def test_plan_default_scenario(capsys):
-    assert main(["plan", "--generations", "2", "--population", "8", "--time-limit", "5"]) == 0
+    assert main(["plan", "--generations", "2", "--population", "8"]) == 0  # ended by generations, under any load
     out = capsys.readouterr().out
     assert "mount_dandenong_128: collaborative memetic" in out
     assert "first feasible plan after" in out and "(2 generations)" in out
