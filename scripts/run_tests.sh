@@ -1,17 +1,17 @@
 #!/usr/bin/env bash
 # `make test`: the whole pytest suite on loopback only (see scripts/loopback.sh), in parallel:
-# the graph tests on UAV_TEST_WORKERS pytest-xdist workers (default 3: they mostly wait on graphs
+# the graph tests on UAV_TEST_WORKERS pytest-xdist workers (default 4: they mostly wait on graphs
 # and subprocesses), each on its own ROS domain (test/conftest.py); the SITL tests share one xdist
 # group and run one after another. Beside them, in a run of its own at a lower CPU priority, the
 # ROS-free tests take the CPU the graph tests leave while they wait; after the graph tests the
-# `serial` ones, one at a time, still beside the ROS-free run (its output follows theirs).
+# `serial` ones, two at a time, still beside the ROS-free run (its output follows theirs).
 # `make test-fast` passes `--fast`: the ROS-free core only. One process per run:
 # `make test PYTEST_ARGS="-n 0"`
 # (a later -n wins). Each run ends with the 20 slowest tests and the 20 test files that used the
 # most CPU seconds (`--cpu-top`, test/conftest.py).
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
-workers=${UAV_TEST_WORKERS:-3}
+workers=${UAV_TEST_WORKERS:-4}
 args=(-ra --durations=20 --cpu-top=20)
 fast=0
 if [ "${1:-}" = --fast ]; then
@@ -32,27 +32,27 @@ fi
 if [ "$fast" = 1 ]; then
   exec scripts/loopback.sh python -m pytest -n "$workers" --dist loadgroup "${args[@]}" "$@"
 fi
-# The ROS-free tests need no graph: on UAV_FREE_WORKERS (default 2) beside the graph tests and
-# then the serial ones, niced (UAV_FREE_NICE, default 5) so that those have the CPU first when
-# they want it.
+# The ROS-free tests need no graph: on UAV_FREE_WORKERS (default 3: most wait on real-time flights
+# and subprocesses) beside the graph tests and then the serial ones, niced (UAV_FREE_NICE, default
+# 5) so that those have the CPU first when they want it.
 mkdir -p log
 free_log=log/test-ros-free.log
-scripts/loopback.sh nice -n "${UAV_FREE_NICE:-5}" python -m pytest -n "${UAV_FREE_WORKERS:-2}" --dist loadgroup \
+scripts/loopback.sh nice -n "${UAV_FREE_NICE:-5}" python -m pytest -n "${UAV_FREE_WORKERS:-3}" --dist loadgroup \
   -m "not ros and not serial" "${args[@]}" "$@" >"$free_log" 2>&1 &
 free_pid=$!
 code=0
 scripts/loopback.sh python -m pytest -n "$workers" --dist loadgroup -m "ros and not serial" "${args[@]}" "$@" || code=$?
 [ "$code" = 5 ] && code=0  # none of the selected tests is a graph test
 # The tests marked `serial` (drop-out and stall windows of a few seconds in an in-process graph,
-# which a run sharing the cores with the other graph tests can miss) run after them, one at a time
-# (UAV_SERIAL_WORKERS=2 runs two at once: they mostly wait on real-time windows).
+# which a run sharing the cores with the other graph tests can miss) run after them, two at a time
+# (UAV_SERIAL_WORKERS, default 2: they mostly wait on real-time windows; 1 runs them one by one).
 # Given no test paths, that run collects only the files that mark tests `serial`.
 serial=0
 where=()
 paths=0
 for a in "$@"; do [ -e "${a%%::*}" ] && paths=1; done
 [ "$paths" = 0 ] && mapfile -t where < <(grep -rl --include='test_*.py' 'pytest.mark.serial' test | sort)
-scripts/loopback.sh python -m pytest -n "${UAV_SERIAL_WORKERS:-1}" --dist loadgroup -m serial "${args[@]}" "$@" "${where[@]}" ||
+scripts/loopback.sh python -m pytest -n "${UAV_SERIAL_WORKERS:-2}" --dist loadgroup -m serial "${args[@]}" "$@" "${where[@]}" ||
   serial=$?  # a -n in PYTEST_ARGS comes later and wins
 [ "$serial" = 5 ] && serial=0  # none of the selected tests is serial
 free=0
