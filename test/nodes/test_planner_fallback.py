@@ -5,6 +5,8 @@ ended; planner silent, no re-plan")."""
 
 from __future__ import annotations
 
+import subprocess
+import sys
 import time
 
 import pytest
@@ -115,3 +117,32 @@ def test_the_planner_adopts_a_newer_plan_and_replans_over_a_rival_of_its_own_id(
     assert ros_graph.spin_until(lambda: planner.plans[-1].plan_id == 6, timeout=10), "no re-plan over the rival"
     ros_graph.spin_for(0.5)
     assert planner.plans[-1].plan_id == 6, "its own plan 6 must not set off another re-plan"
+
+
+#: a coordinator started in a fresh interpreter: which of sklearn and the kernel-loading thread it has
+_STARTED = """
+import sys, threading
+import rclpy
+from rclpy.context import Context
+from rclpy.parameter import Parameter
+from uav_fleet_planner.nodes.coordinator import CoordinatorNode
+
+context = Context()
+rclpy.init(context=context)
+node = CoordinatorNode(context=context, parameter_overrides=[Parameter("scenario_file", value=sys.argv[1])])
+print(sorted({m.split(".")[0] for m in sys.modules} & {"sklearn"}),
+      [t.name for t in threading.enumerate() if t.name == "search-warm-up"])
+node.destroy_node()
+context.try_shutdown()
+"""
+
+
+def test_a_coordinator_starts_without_sklearn_or_the_search_kernels() -> None:
+    """A coordinator that is never asked to re-plan pays for neither: sklearn is imported where a
+    tile is clustered, the search's kernels load at the first re-plan request (a fallback re-plan
+    can only follow one)."""
+    from .test_mission import SCENARIO
+
+    done = subprocess.run([sys.executable, "-c", _STARTED, SCENARIO], capture_output=True, text=True, timeout=120)
+    assert done.returncode == 0, done.stderr[-2000:]
+    assert done.stdout.strip().splitlines()[-1] == "[] []", done.stdout
