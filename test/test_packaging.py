@@ -68,7 +68,7 @@ def test_installed_planner_publishes_routes_and_stops_on_sigint(ros_graph) -> No
     routes: list[Route] = []
     listener.create_subscription(FleetPlan, itf.FLEET_PLAN, plans.append, itf.LATCHED)
     listener.create_subscription(Route, itf.uav_topic("uav_1", "route"), routes.append, itf.LATCHED)
-    proc = _run_planner("--params-file", str(ROOT / "config" / "planner.yaml"), "-p", "time_limit_s:=0.5")
+    proc = _run_planner("--params-file", str(ROOT / "config" / "planner.yaml"), "-p", "generations:=5")
     try:
         ros_graph.spin_until(lambda: (plans and routes) or proc.poll() is not None, timeout=180)
         assert plans and routes, f"no plan from the planner process: {proc.poll()=}"

@@ -53,8 +53,10 @@ def test_forty_percent_loss_drops_no_healthy_uav_and_a_dead_one_goes_fast() -> N
 def test_the_start_up_timeout_counts_from_the_first_plan(ros_graph) -> None:
     """No UAV is dropped as "never reported" while there is no plan (nobody flies yet); once the
     plan is out, the UAVs still unheard after startup_timeout_s are dropped, the one heard is not."""
+    # status_timeout_s: uav_1 stays heard while the planner's constructor makes plan 0 on this executor
     coordinator = ros_graph.add(CoordinatorNode(context=ros_graph.context, parameter_overrides=[
-        Parameter("scenario_file", value=SCENARIO), Parameter("startup_timeout_s", value=1.0)]))
+        Parameter("scenario_file", value=SCENARIO), Parameter("startup_timeout_s", value=1.0),
+        Parameter("status_timeout_s", value=60.0)]))
     ros_graph.add(UavProxyNode(context=ros_graph.context, namespace="uav_1", parameter_overrides=[
         Parameter("scenario_file", value=SCENARIO), Parameter("uav_id", value="uav_1")]))
     ros_graph.spin_for(2.5)

@@ -109,7 +109,8 @@ def test_malformed_messages_and_unknown_ids_are_rejected_without_a_crash(ros_gra
     assert ros_graph.spin_until(lambda: coordinator.ledger.plan_id == 0, timeout=10)
     before = coordinator.ledger.counts()
     pub = probe.create_publisher(UavStatus, itf.uav_topic("uav_1", "status"), itf.STREAM)
-    bad_pose = UavStatus(uav_id="uav_1", state=UavStatus.EN_ROUTE, battery_s=100.0, sensors_collected=[1])
+    # a full battery (endurance_s): no short-battery re-plan, whenever the status comes
+    bad_pose = UavStatus(uav_id="uav_1", state=UavStatus.EN_ROUTE, battery_s=1200.0, sensors_collected=[1])
     bad_pose.pose.position.x = float("nan")
     ros_graph.spin_until(lambda: pub.get_subscription_count() >= 2, timeout=20)
     for msg in (bad_pose, UavStatus(uav_id="uav_9", state=UavStatus.EN_ROUTE, sensors_collected=[1]),
