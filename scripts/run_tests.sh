@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # `make test`: the whole pytest suite on loopback only (see scripts/loopback.sh), in parallel:
-# the graph tests on UAV_TEST_WORKERS pytest-xdist workers (default 4: they mostly wait on graphs
+# the graph tests on UAV_TEST_WORKERS pytest-xdist workers (default 3: they mostly wait on graphs
 # and subprocesses), each on its own ROS domain (test/conftest.py); the SITL tests share one xdist
 # group and run one after another. Beside them, in a run of its own at a lower CPU priority, the
 # ROS-free tests take the CPU the graph tests leave while they wait; after the graph tests the
@@ -11,7 +11,7 @@
 # most CPU seconds (`--cpu-top`, test/conftest.py).
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
-workers=${UAV_TEST_WORKERS:-4}
+workers=${UAV_TEST_WORKERS:-3}
 args=(-ra --durations=20 --cpu-top=20)
 fast=0
 if [ "${1:-}" = --fast ]; then
