@@ -14,10 +14,14 @@ vehicle ``speed``, ``budget``, ``fixed``, the ``allowed`` (q, n) vehicle/node ma
 
 from __future__ import annotations
 
+import sys
 import time
 
 import numpy as np
-from numba import njit, objmode
+from llvmlite import ir
+from numba import njit, objmode, types
+from numba.core import cgutils
+from numba.extending import intrinsic
 from scipy.spatial import cKDTree
 
 from ..problem import Problem, Routes
@@ -63,12 +67,39 @@ def nearest(xy: np.ndarray, k: int) -> np.ndarray:
     return np.ascontiguousarray(np.take_along_axis(idx, order, 1), dtype=np.int64)
 
 
-@njit(cache=True)
-def now():
-    """``time.perf_counter()`` from compiled code, for deadlines."""
-    with objmode(t="float64"):
-        t = time.perf_counter()
-    return t
+#: ``CLOCK_MONOTONIC`` of Linux, the clock behind ``time.perf_counter()`` there.
+CLOCK_MONOTONIC = 1
+
+
+@intrinsic
+def _monotonic(typingctx):
+    """Seconds of ``clock_gettime(CLOCK_MONOTONIC)``, converted as ``time.perf_counter()`` does."""
+    def codegen(context, builder, signature, args):
+        i32, i64, f64 = ir.IntType(32), ir.IntType(64), ir.DoubleType()
+        timespec = ir.ArrayType(i64, 2)  # tv_sec, tv_nsec
+        ts = cgutils.alloca_once(builder, timespec)
+        clock = cgutils.get_or_insert_function(builder.module, ir.FunctionType(i32, [i32, timespec.as_pointer()]),
+                                               "clock_gettime")
+        builder.call(clock, [ir.Constant(i32, CLOCK_MONOTONIC), ts])
+        sec, nsec = (builder.load(builder.gep(ts, [ir.Constant(i32, 0), ir.Constant(i32, i)])) for i in (0, 1))
+        ns = builder.add(builder.mul(sec, ir.Constant(i64, 10**9)), nsec)
+        return builder.fdiv(builder.sitofp(ns, f64), ir.Constant(f64, 1e9))
+    return types.float64(), codegen
+
+
+if sys.platform.startswith("linux"):
+    @njit(cache=True)
+    def now():
+        """``time.perf_counter()`` from compiled code, for deadlines: the same clock read natively
+        (a call back into Python for it costs some twenty times as much)."""
+        return _monotonic()
+else:
+    @njit(cache=True)
+    def now():
+        """``time.perf_counter()`` from compiled code, for deadlines."""
+        with objmode(t="float64"):
+            t = time.perf_counter()
+        return t
 
 
 @njit(cache=True)
@@ -185,42 +216,84 @@ def insert_unvisited(inst, state, bias, power, deadline):
     """Greedy recreate: repeatedly insert the abandoned node with the best
     ``prize * bias / extra time ** power`` ratio at its cheapest feasible position (``power`` < 1
     favours high prizes over cheap detours) until none fits or ``deadline`` (perf_counter)
-    passes; returns the count. Every step keeps the plan feasible, so a cut run is too."""
+    passes; returns the count. Every step keeps the plan feasible, so a cut run is too.
+
+    Each abandoned node's cheapest insertion into each route is kept, and its ratio once it
+    fits; after an insertion only the route that took it changes, and there a node's cheapest
+    position is the best of its old one and the two new edges (see :func:`after_insertion`)."""
     D, prize, service, speed, budget, fixed, allowed, near = inst
     rt, rl, dur, where, pos = state
     q, n = allowed.shape
-    cost = np.full((q, n), np.inf)
-    at = np.zeros((q, n), dtype=np.int64)
-    for v in range(n):
-        if where[v] < 0 and prize[v] > 0:
-            for k in range(q):
-                if allowed[k, v]:
-                    cost[k, v], at[k, v] = best_insertion(inst, state, v, k)
+    free = np.flatnonzero((where < 0) & (prize > 0))  # candidates, ascending as they are tried
+    m = len(free)
+    cost = np.full((m, q), np.inf)
+    at = np.zeros((m, q), dtype=np.int64)
+    score = np.full((m, q), np.nan)  # NaN: not computed since the cost last changed
+    taken = np.zeros(m, dtype=np.bool_)
+    for i in range(m):
+        v = free[i]
+        for k in range(q):
+            if allowed[k, v]:
+                cost[i, k], at[i, k] = best_insertion(inst, state, v, k)
     count = 0
     while True:
         best = -1.0
-        bv = -1
+        bi = -1
         bk = -1
-        for v in range(n):
-            if where[v] >= 0 or prize[v] <= 0:
+        for i in range(m):
+            if taken[i]:
                 continue
             for k in range(q):
-                c = cost[k, v]
-                if c < np.inf and fits(inst, state, k, c):
-                    score = prize[v] * bias[v] / (c + 1e-6) ** power
-                    if score > best:
-                        best = score
-                        bv = v
-                        bk = k
-        if bv < 0:
+                c = cost[i, k]
+                if not (c < np.inf and fits(inst, state, k, c)):
+                    continue
+                if np.isnan(score[i, k]):
+                    score[i, k] = prize[free[i]] * bias[free[i]] / (c + 1e-6) ** power
+                if score[i, k] > best:
+                    best = score[i, k]
+                    bi = i
+                    bk = k
+        if bi < 0:
             return count
-        insert_at(inst, state, bv, bk, at[bk, bv])
+        p = at[bi, bk]
+        insert_at(inst, state, free[bi], bk, p)
+        taken[bi] = True
         count += 1
         if now() >= deadline:
             return count
-        for v in range(n):
-            if where[v] < 0 and prize[v] > 0 and allowed[bk, v]:
-                cost[bk, v], at[bk, v] = best_insertion(inst, state, v, bk)
+        for i in range(m):
+            v = free[i]
+            if not taken[i] and allowed[bk, v]:
+                c, at[i, bk] = after_insertion(inst, state, v, bk, p, cost[i, bk], at[i, bk])
+                if c != cost[i, bk]:
+                    cost[i, bk], score[i, bk] = c, np.nan
+
+
+@njit(cache=True, inline="always")
+def after_insertion(inst, state, v, k, p, c, at):
+    """:func:`best_insertion` of ``v`` into route ``k`` right after a node was inserted after its
+    position ``p``, from ``(c, at)``, the result before: the same value and position (the first
+    cheapest), from the two new edges unless ``at`` was the edge replaced."""
+    if at == p:
+        return best_insertion(inst, state, v, k)
+    rt = state[0]
+    u = rt[k, p + 1]
+    left = insertion_cost(inst, state, v, k, rt[k, p], u)  # now position p
+    right = insertion_cost(inst, state, v, k, u, rt[k, p + 2])  # now position p + 1
+    if at < p:  # the old best comes first; every other old position costs at least as much
+        if left < c:
+            c, at = left, p
+        if right < c:
+            c, at = right, p + 1
+        return c, at
+    best, best_p = np.inf, 0  # the new edges come first, then the old best, now at + 1
+    if left < best:
+        best, best_p = left, p
+    if right < best:
+        best, best_p = right, p + 1
+    if c < best:
+        best, best_p = c, at + 1
+    return best, best_p
 
 
 @njit(cache=True)
