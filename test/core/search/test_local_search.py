@@ -158,27 +158,44 @@ def test_ils_uses_and_scores_the_adaptive_choice_only_when_asked():
         assert (weights[0] != 1.0).any() == adaptive  # weights move after a segment, only if adaptive
 
 
+def nothing_fits(inst: tuple, state: tuple) -> bool:
+    """Whether no abandoned node of positive prize fits in any route."""
+    q, n = inst[6].shape
+    return not any(ev.fits(inst, state, k, ev.best_insertion(inst, state, v, k)[0])
+                   for v in range(n) if state[3][v] < 0 and inst[1][v] > 0 for k in range(q))
+
+
 def test_search_from_a_ruined_local_optimum_makes_the_moves_of_a_full_search():
     """Skipping the moves on routes a local optimum and its ruined copy share changes nothing: a
     walk of ruin, recreate and local search gives the same plans as trying every move, every pass,
-    with every ruin operator; and a full local search of the result finds no move."""
+    with every ruin operator; and a full local search of the result finds no move. The recreate
+    from a full plan (no abandoned node fits) inserts what the plain one does, and the plans said
+    to be full are."""
     problem, inst, base = greedy_plan(seed=3, n=60, q=4, budget=160.0)
     ls.local_search(inst, base, np.inf)
     rng = np.random.default_rng(0)
+    base_full, fulls = False, 0
     for step in range(60):
         cand = ev.copy_state(base)
         _seed_numba(step)
         ls.ruin(inst, cand, 8, step % ls.RUIN_OPERATORS)
-        ev.insert_unvisited(inst, cand, 0.5 + rng.random(problem.n), 1.0, np.inf)
+        bias = 0.5 + rng.random(problem.n)
+        plain = ev.copy_state(cand)
+        count = ev.insert_unvisited(inst, plain, bias, 1.0, np.inf)
+        assert ev.recreate(inst, cand, bias, 1.0, np.inf, base, base_full) == (count, nothing_fits(inst, cand))
+        assert ev.routes_of(cand) == ev.routes_of(plain)
         full, skipping = ev.copy_state(cand), ev.copy_state(cand)
         ls.local_search(inst, full, np.inf)
-        ls.search_from(inst, skipping, np.inf, base, True)
+        base_full = ls.search_from(inst, skipping, np.inf, base, True, nothing_fits(inst, cand))
         assert ev.routes_of(skipping) == ev.routes_of(full)
+        assert base_full == nothing_fits(inst, skipping)
+        fulls += base_full
         again = ev.copy_state(skipping)
         assert not ls.relocate_pass(inst, again, np.full(problem.q, np.nan))
         assert not ls.swap_pass(inst, again, np.full(problem.q, np.nan))
         assert not ls.replace_pass(inst, again, np.full(problem.q, np.nan), np.zeros(problem.n, dtype=bool))
         base = skipping
+    assert fulls > 30  # the recreate from a full plan was tried
 
 
 def test_a_local_search_ends_where_no_pass_finds_a_move():

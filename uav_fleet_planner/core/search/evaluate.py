@@ -211,12 +211,28 @@ def fits(inst, state, k, extra):
     return state[2][k] + extra <= budget[k] + BUDGET_SLACK
 
 
+@njit(cache=True, inline="always")
+def same_route(a, b, k):
+    """Whether route ``k`` of plans ``a`` and ``b`` visits the same nodes in the same order."""
+    L = a[1][k]
+    return L == b[1][k] and (a[0][k, : L + 2] == b[0][k, : L + 2]).all()
+
+
 @njit(cache=True)
 def insert_unvisited(inst, state, bias, power, deadline):
     """Greedy recreate: repeatedly insert the abandoned node with the best
     ``prize * bias / extra time ** power`` ratio at its cheapest feasible position (``power`` < 1
     favours high prizes over cheap detours) until none fits or ``deadline`` (perf_counter)
-    passes; returns the count. Every step keeps the plan feasible, so a cut run is too.
+    passes; returns the count. Every step keeps the plan feasible, so a cut run is too."""
+    return recreate(inst, state, bias, power, deadline, state, False)[0]
+
+
+@njit(cache=True)
+def recreate(inst, state, bias, power, deadline, base, from_base):
+    """:func:`insert_unvisited`; returns the count and whether the plan is then *full* (no
+    abandoned node fits in any route). When ``from_base``, ``base`` is a full plan, so a node
+    abandoned there fits in none of the routes both plans share, and its insertions into them
+    are not computed until that route takes a node: the same insertions, fewer costs computed.
 
     Each abandoned node's cheapest insertion into each route is kept, and its ratio once it
     fits; after an insertion only the route that took it changes, and there a node's cheapest
@@ -230,16 +246,26 @@ def insert_unvisited(inst, state, bias, power, deadline):
     at = np.zeros((m, q), dtype=np.int64)
     score = np.full((m, q), np.nan)  # NaN: not computed since the cost last changed
     taken = np.zeros(m, dtype=np.bool_)
+    shared = np.zeros(q, dtype=np.bool_)  # routes as in base: base's abandoned nodes fit in none
+    if from_base:
+        for k in range(q):
+            shared[k] = same_route(state, base, k)
+    unknown = np.zeros((m, q), dtype=np.bool_)  # known not to fit, cost not computed
     for i in range(m):
         v = free[i]
         for k in range(q):
-            if allowed[k, v]:
+            if not allowed[k, v]:
+                continue
+            if shared[k] and base[3][v] < 0:
+                unknown[i, k] = True
+            else:
                 cost[i, k], at[i, k] = best_insertion(inst, state, v, k)
     count = 0
     while True:
         best = -1.0
         bi = -1
         bk = -1
+        fitting = False
         for i in range(m):
             if taken[i]:
                 continue
@@ -247,6 +273,7 @@ def insert_unvisited(inst, state, bias, power, deadline):
                 c = cost[i, k]
                 if not (c < np.inf and fits(inst, state, k, c)):
                     continue
+                fitting = True
                 if np.isnan(score[i, k]):
                     score[i, k] = prize[free[i]] * bias[free[i]] / (c + 1e-6) ** power
                 if score[i, k] > best:
@@ -254,19 +281,24 @@ def insert_unvisited(inst, state, bias, power, deadline):
                     bi = i
                     bk = k
         if bi < 0:
-            return count
+            return count, not fitting
         p = at[bi, bk]
         insert_at(inst, state, free[bi], bk, p)
         taken[bi] = True
         count += 1
         if now() >= deadline:
-            return count
+            return count, False
         for i in range(m):
             v = free[i]
-            if not taken[i] and allowed[bk, v]:
+            if taken[i] or not allowed[bk, v]:
+                continue
+            if unknown[i, bk]:
+                c, at[i, bk] = best_insertion(inst, state, v, bk)
+                unknown[i, bk] = False
+            else:
                 c, at[i, bk] = after_insertion(inst, state, v, bk, p, cost[i, bk], at[i, bk])
-                if c != cost[i, bk]:
-                    cost[i, bk], score[i, bk] = c, np.nan
+            if c != cost[i, bk]:
+                cost[i, bk], score[i, bk] = c, np.nan
 
 
 @njit(cache=True, inline="always")

@@ -36,10 +36,11 @@ from .evaluate import (
     copy_state,
     fits,
     insert_at,
-    insert_unvisited,
     now,
+    recreate,
     refresh,
     remove_at,
+    same_route,
 )
 
 
@@ -273,15 +274,16 @@ def replace_pass(inst, state, ref, out):
 @njit(cache=True)
 def local_search(inst, state, deadline):
     """Apply all moves until none improves the plan or ``deadline`` (perf_counter) passes."""
-    search_from(inst, state, deadline, state, False)
+    search_from(inst, state, deadline, state, False, False)
 
 
 @njit(cache=True)
-def search_from(inst, state, deadline, base, from_base):
+def search_from(inst, state, deadline, base, from_base, full):
     """:func:`local_search` of ``state``; when ``from_base``, ``state`` was made from ``base``, a
     plan no move improves (a local search's result), so the moves among routes both plans share,
     and of nodes both abandon, are known not to improve and are not tried again. Same moves,
-    same result as without ``base``, fewer tried."""
+    same result as without ``base``, fewer tried. ``full``: no abandoned node of ``state`` fits
+    in any route (see :func:`~.evaluate.recreate`); returns whether the result is full."""
     dur, where = state[2], state[3]
     q = len(dur)
     ones = np.ones(len(where))
@@ -289,9 +291,10 @@ def search_from(inst, state, deadline, base, from_base):
     ref = np.full((3, q), np.nan)  # per pass (relocate, swap, replace): settled routes' durations
     out = np.zeros(len(where), dtype=np.bool_)  # nodes settled out (replace)
     inserted = np.full(q, np.nan)  # route durations after the last insertion of abandoned nodes
+    last = copy_state(state)  # the plan after the last insertion (or as given), full if ``full``
     if from_base:
         for k in range(q):
-            if state[1][k] == base[1][k] and (state[0][k, : state[1][k] + 2] == base[0][k, : base[1][k] + 2]).all():
+            if same_route(state, base, k):
                 ref[:, k] = dur[k]
         out[:] = (where < 0) & (base[3] < 0)
     changed = True
@@ -304,9 +307,17 @@ def search_from(inst, state, deadline, base, from_base):
         changed = relocate_pass(inst, state, ref[0])
         changed |= swap_pass(inst, state, ref[1])
         if not (dur == inserted).all():  # else nothing fits now that did not fit then
-            changed |= insert_unvisited(inst, state, ones, 1.0, deadline) > 0
+            count, full = recreate(inst, state, ones, 1.0, deadline, last, full)
+            changed |= count > 0
+            assign_state(last, state)
             inserted[:] = dur
         changed |= replace_pass(inst, state, ref[2], out)
+    if changed:  # cut by the deadline
+        return False
+    for k in range(q):
+        if not same_route(state, last, k):
+            return False
+    return full
 
 
 #: Ruin operators the ILS chooses among (adaptive operator selection as in ALNS, Ropke &
@@ -440,6 +451,7 @@ def ils(inst, current, best, stale, weights, adaptive, iterations, max_remove, a
     best_prize, best_time = collected(inst, best)
     cur_prize, cur_time = collected(inst, current)
     cand = copy_state(current)
+    cur_full = best_full = False  # whether no abandoned node fits in any route (unknown at first)
     for _ in range(iterations):
         if now() >= deadline:
             break
@@ -450,13 +462,13 @@ def ils(inst, current, best, stale, weights, adaptive, iterations, max_remove, a
             op = NEIGHBOUR_RUIN if np.random.random() < 0.5 else STRETCH_RUIN
         ruin(inst, cand, max_remove, op)
         power = 1.0 if np.random.random() < 0.5 else np.random.random()
-        insert_unvisited(inst, cand, 0.5 + np.random.random(n), power, deadline)
-        search_from(inst, cand, deadline, current, True)
+        full = recreate(inst, cand, 0.5 + np.random.random(n), power, deadline, current, cur_full)[1]
+        full = search_from(inst, cand, deadline, current, True, full)
         p, t = collected(inst, cand)
         score = 0.0
         if better(p, t, best_prize, best_time):
             assign_state(best, cand)
-            best_prize, best_time = p, t
+            best_prize, best_time, best_full = p, t, full
             stale[0] = 0
             score = SCORE_BEST
         else:
@@ -465,10 +477,10 @@ def ils(inst, current, best, stale, weights, adaptive, iterations, max_remove, a
         if improved or p >= cur_prize - accept_gap * best_prize:
             score = max(score, SCORE_BETTER if improved else SCORE_ACCEPTED)
             assign_state(current, cand)
-            cur_prize, cur_time = p, t
+            cur_prize, cur_time, cur_full = p, t, full
         if adaptive:
             credit_ruin(weights, op, score)
         if stale[0] >= restart:
             assign_state(current, best)
-            cur_prize, cur_time = best_prize, best_time
+            cur_prize, cur_time, cur_full = best_prize, best_time, best_full
             stale[0] = 0
