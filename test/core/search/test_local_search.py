@@ -169,12 +169,12 @@ def test_search_from_a_ruined_local_optimum_makes_the_moves_of_a_full_search():
     """Skipping the moves on routes a local optimum and its ruined copy share changes nothing: a
     walk of ruin, recreate and local search gives the same plans as trying every move, every pass,
     with every ruin operator; and a full local search of the result finds no move. The recreate
-    from a full plan (no abandoned node fits) inserts what the plain one does, and the plans said
-    to be full are."""
+    from a full plan (no abandoned node fits) inserts what the plain one does, the plans said to be
+    full are, and so are the routes said to be left unchanged by 2-opt and or-opt."""
     problem, inst, base = greedy_plan(seed=3, n=60, q=4, budget=160.0)
     ls.local_search(inst, base, np.inf)
     rng = np.random.default_rng(0)
-    base_full, fulls = False, 0
+    base_full, fulls, base_polished, polishes = False, 0, np.zeros(problem.q, dtype=bool), 0
     for step in range(60):
         cand = ev.copy_state(base)
         _seed_numba(step)
@@ -186,16 +186,23 @@ def test_search_from_a_ruined_local_optimum_makes_the_moves_of_a_full_search():
         assert ev.routes_of(cand) == ev.routes_of(plain)
         full, skipping = ev.copy_state(cand), ev.copy_state(cand)
         ls.local_search(inst, full, np.inf)
-        base_full = ls.search_from(inst, skipping, np.inf, base, True, nothing_fits(inst, cand))
+        polished = np.zeros(problem.q, dtype=bool)
+        base_full = ls.search_from(inst, skipping, np.inf, base, True, nothing_fits(inst, cand), base_polished,
+                                   polished)
         assert ev.routes_of(skipping) == ev.routes_of(full)
         assert base_full == nothing_fits(inst, skipping)
         fulls += base_full
+        for k in range(problem.q):  # said to be left unchanged by 2-opt and or-opt: they are
+            assert not polished[k] or not (ls.two_opt(inst, ev.copy_state(skipping), k)
+                                           or ls.or_opt(inst, ev.copy_state(skipping), k))
+        polishes += polished.sum()
+        base_polished = polished
         again = ev.copy_state(skipping)
         assert not ls.relocate_pass(inst, again, np.full(problem.q, np.nan))
         assert not ls.swap_pass(inst, again, np.full(problem.q, np.nan))
         assert not ls.replace_pass(inst, again, np.full(problem.q, np.nan), np.zeros(problem.n, dtype=bool))
         base = skipping
-    assert fulls > 30  # the recreate from a full plan was tried
+    assert fulls > 30 and polishes > 60  # the recreate from a full plan, and the skips, were tried
 
 
 def test_a_local_search_ends_where_no_pass_finds_a_move():

@@ -175,9 +175,11 @@ def swap_pass(inst, state, ref):
     n = len(where)
     moved = np.zeros(len(ref), dtype=np.bool_)
     for v in range(n):
+        if where[v] < 0:  # (a swap leaves it so)
+            continue
         for w in near[v]:
             a, b = where[v], where[w]
-            if a < 0 or b < 0 or a == b or not (allowed[b, v] and allowed[a, w]):
+            if b < 0 or a == b or not (allowed[b, v] and allowed[a, w]):
                 continue
             if settled(state, ref, a) and settled(state, ref, b):
                 continue
@@ -274,16 +276,20 @@ def replace_pass(inst, state, ref, out):
 @njit(cache=True)
 def local_search(inst, state, deadline):
     """Apply all moves until none improves the plan or ``deadline`` (perf_counter) passes."""
-    search_from(inst, state, deadline, state, False, False)
+    q = len(state[1])
+    search_from(inst, state, deadline, state, False, False, np.zeros(q, dtype=np.bool_),
+                np.zeros(q, dtype=np.bool_))
 
 
 @njit(cache=True)
-def search_from(inst, state, deadline, base, from_base, full):
+def search_from(inst, state, deadline, base, from_base, full, base_polished, polished):
     """:func:`local_search` of ``state``; when ``from_base``, ``state`` was made from ``base``, a
     plan no move improves (a local search's result), so the moves among routes both plans share,
-    and of nodes both abandon, are known not to improve and are not tried again. Same moves,
-    same result as without ``base``, fewer tried. ``full``: no abandoned node of ``state`` fits
-    in any route (see :func:`~.evaluate.recreate`); returns whether the result is full."""
+    and of nodes both abandon, are known not to improve and are not tried again; nor are 2-opt
+    and or-opt on a shared route they last left unchanged (``base_polished``). Same moves, same
+    result as without ``base``, fewer tried. ``full``: no abandoned node of ``state`` fits in any
+    route (see :func:`~.evaluate.recreate`); returns whether the result is full, and sets
+    ``polished`` to whether 2-opt and or-opt last left each of its routes unchanged."""
     dur, where = state[2], state[3]
     q = len(dur)
     ones = np.ones(len(where))
@@ -292,18 +298,25 @@ def search_from(inst, state, deadline, base, from_base, full):
     out = np.zeros(len(where), dtype=np.bool_)  # nodes settled out (replace)
     inserted = np.full(q, np.nan)  # route durations after the last insertion of abandoned nodes
     last = copy_state(state)  # the plan after the last insertion (or as given), full if ``full``
+    polished[:] = False
     if from_base:
         for k in range(q):
             if same_route(state, base, k):
                 ref[:, k] = dur[k]
+                if base_polished[k]:
+                    optimised[k] = dur[k]
+                    polished[k] = True
         out[:] = (where < 0) & (base[3] < 0)
+    as_polished = copy_state(state)  # each route as 2-opt and or-opt last left it
     changed = True
     while changed and now() < deadline:
         for k in range(q):
             if dur[k] != optimised[k]:
-                two_opt(inst, state, k)
-                or_opt(inst, state, k)
+                polished[k] = not two_opt(inst, state, k)
+                polished[k] &= not or_opt(inst, state, k)
                 optimised[k] = dur[k]
+                as_polished[0][k] = state[0][k]
+                as_polished[1][k] = state[1][k]
         changed = relocate_pass(inst, state, ref[0])
         changed |= swap_pass(inst, state, ref[1])
         if not (dur == inserted).all():  # else nothing fits now that did not fit then
@@ -312,12 +325,10 @@ def search_from(inst, state, deadline, base, from_base, full):
             assign_state(last, state)
             inserted[:] = dur
         changed |= replace_pass(inst, state, ref[2], out)
-    if changed:  # cut by the deadline
-        return False
     for k in range(q):
-        if not same_route(state, last, k):
-            return False
-    return full
+        polished[k] &= same_route(state, as_polished, k)
+        full &= same_route(state, last, k)
+    return full and not changed  # (changed: cut by the deadline)
 
 
 #: Ruin operators the ILS chooses among (adaptive operator selection as in ALNS, Ropke &
@@ -451,7 +462,13 @@ def ils(inst, current, best, stale, weights, adaptive, iterations, max_remove, a
     best_prize, best_time = collected(inst, best)
     cur_prize, cur_time = collected(inst, current)
     cand = copy_state(current)
-    cur_full = best_full = False  # whether no abandoned node fits in any route (unknown at first)
+    q = len(current[1])
+    # whether no abandoned node fits in any route; whether 2-opt and or-opt last left each route
+    # unchanged (unknown at first)
+    cur_full = best_full = False
+    cur_polished = np.zeros(q, dtype=np.bool_)
+    best_polished = np.zeros(q, dtype=np.bool_)
+    polished = np.zeros(q, dtype=np.bool_)
     for _ in range(iterations):
         if now() >= deadline:
             break
@@ -463,12 +480,13 @@ def ils(inst, current, best, stale, weights, adaptive, iterations, max_remove, a
         ruin(inst, cand, max_remove, op)
         power = 1.0 if np.random.random() < 0.5 else np.random.random()
         full = recreate(inst, cand, 0.5 + np.random.random(n), power, deadline, current, cur_full)[1]
-        full = search_from(inst, cand, deadline, current, True, full)
+        full = search_from(inst, cand, deadline, current, True, full, cur_polished, polished)
         p, t = collected(inst, cand)
         score = 0.0
         if better(p, t, best_prize, best_time):
             assign_state(best, cand)
             best_prize, best_time, best_full = p, t, full
+            best_polished[:] = polished
             stale[0] = 0
             score = SCORE_BEST
         else:
@@ -478,9 +496,11 @@ def ils(inst, current, best, stale, weights, adaptive, iterations, max_remove, a
             score = max(score, SCORE_BETTER if improved else SCORE_ACCEPTED)
             assign_state(current, cand)
             cur_prize, cur_time, cur_full = p, t, full
+            cur_polished[:] = polished
         if adaptive:
             credit_ruin(weights, op, score)
         if stale[0] >= restart:
             assign_state(current, best)
             cur_prize, cur_time, cur_full = best_prize, best_time, best_full
+            cur_polished[:] = best_polished
             stale[0] = 0
