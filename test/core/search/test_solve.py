@@ -206,41 +206,7 @@ def test_the_stages_of_a_plan_cover_its_time_and_leave_it_deterministic():
     second = solve(problem, settings)
     assert first.routes == second.routes
     assert list(first.stages.seconds) == ["distance matrix", "construction", "population", "first local search",
-                                          "trials", "elite walks", "restart walk", "restart runs", "route pool"]
+                                          "trials", "elite walks", "restart walk", "route pool"]
     assert list(second.stages.seconds) == list(first.stages.seconds)
     assert sum(first.stages.seconds.values()) <= first.wall_time <= took
     assert first.stages.summary(2.0).startswith("of the 2.00 s limit: distance matrix ")
-
-
-def test_restart_runs_start_only_once_the_best_is_stuck_and_keep_the_plan_seeded(monkeypatch):
-    """Only after the best plan has gone RUN_STALL generations without improving does the search
-    run a short independent search (without restarts of its own); its plan is feasible, the
-    search's plan is at least as good, and the same seed and generation cap give the same runs and
-    the same plan."""
-    from uav_fleet_planner.core.search import de
-    from uav_fleet_planner.core.search import evaluate as ev
-
-    runs = []
-    memetic_de = de.memetic_de
-
-    def recorded(*args, restarts=True, **kwargs):
-        best = memetic_de(*args, restarts=restarts, **kwargs)
-        if not restarts:
-            runs.append(ev.routes_of(best))
-        return best
-
-    monkeypatch.setattr(de, "memetic_de", recorded)
-    problem = clustered(n=60)
-    settings = SearchSettings(population=6, generations=de.RUN_STALL - 1, seed=3)
-    solve(problem, settings)
-    assert not runs  # not stuck long enough
-    settings = SearchSettings(population=6, generations=de.RUN_STALL + 10, seed=3)
-    first = solve(problem, settings)
-    started = list(runs)
-    assert len(started) == 1 and check_routes(problem, started[0]) == []
-
-    def collected(routes):
-        return sum(problem.prize[v] for route in routes for v in route)
-
-    assert collected(first.routes) >= collected(started[0])
-    assert solve(problem, settings).routes == first.routes and runs[len(started):] == started

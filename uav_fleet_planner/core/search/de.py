@@ -20,10 +20,7 @@ the population matrix is ``chi_{i,t}``.
   once the tight walk stalls, a set-packing MILP over the pool (:mod:`route_pool`) joins routes
   of plans that never met into a better plan, when there is one. While the tight walk stalls,
   a restart walk (:mod:`restart`), short independent runs from fresh random plans on a random
-  stream of their own, feeds the pool routes of other basins. Only once the best plan has been
-  stuck a long while (:data:`RUN_STALL`), a restart run, a short independent memetic run from a
-  fresh plan on another stream of its own, hands its best plan to the pool and the search; these
-  runs take at most :data:`RUN_SHARE` of a time limit.
+  stream of their own, feeds the pool routes of other basins.
 
 Paper ambiguities and the choices made here:
 
@@ -89,19 +86,6 @@ RECOMBINE_BATCH = 200
 #: its node limit instead, so the plan stays the same for the same seed.
 RECOMBINE_TIME = 1.0
 RECOMBINE_SHARE = 0.1
-
-#: Restart runs: an independent memetic run of :data:`RUN_POPULATION` members and
-#: :data:`RUN_GENERATIONS` generations from a fresh plan, on a random stream of its own, once the
-#: best plan has gone :data:`RUN_STALL` generations and :data:`RUN_STALL_SHARE` of the search so far
-#: (in generations, and in a timed run also in seconds) without improving, and
-#: :data:`RUN_STALL` generations after the last run; all runs together take at most
-#: :data:`RUN_SHARE` of a time limit. Stuck that long, the search seldom improves later, so the
-#: runs take nothing it would have used.
-RUN_STALL = 60
-RUN_STALL_SHARE = 0.4
-RUN_SHARE = 0.15
-RUN_POPULATION = 8
-RUN_GENERATIONS = 10
 
 #: ``on_generation(t, best_state) -> stop?``
 OnGeneration = Callable[[int, tuple], bool]
@@ -261,7 +245,6 @@ def memetic_de(
     on_generation: OnGeneration,
     deadline: float,
     stages: Stages | None = None,
-    restarts: bool = True,
 ) -> tuple:
     """Memetic DE: keys -> greedy decode (or route exchange with another member) ->
     LS -> short ILS -> greedy selection (eq. 12), while a tight and a drifting elite ILS walk
@@ -269,12 +252,9 @@ def memetic_de(
     the first population (warm starts, groups); generation 0 reports the best of them before any
     search. Returns the best plan; anytime: all work stops at ``deadline`` (perf_counter).
     ``stages`` gets the seconds of the population, its first local search, the trials, the elite
-    walks, the restart walk, the restart runs and the route pool. ``restarts=False`` (the restart
-    runs themselves): no restart walk and no restart runs."""
+    walks, the restart walk and the route pool."""
     stages = Stages() if stages is None else stages
     n = problem.n
-    search_started = time.perf_counter()
-    run_budget = RUN_SHARE * (deadline - search_started)  # inf without a time limit
     max_remove = int(np.clip(n // 5, 2, MAX_REMOVE))
     milp_time = min(RECOMBINE_TIME, RECOMBINE_SHARE * (deadline - time.perf_counter()))
 
@@ -321,16 +301,6 @@ def memetic_de(
     X = np.array([write_back(s, rng.random(n)) for s in pop])
     walker, drifter = ev.copy_state(best), ev.copy_state(best)
     restarted = RestartWalk(inst, np.random.default_rng(rng.bit_generator.seed_seq.spawn(1)[0]))
-    run_rng = np.random.default_rng(rng.bit_generator.seed_seq.spawn(1)[0])  # the restart runs'
-    improved_t, improved_at, run_t = 0, time.perf_counter(), 0  # the last new best; the last run
-
-    def stuck(t: int) -> bool:
-        """Whether a restart run is due after generation ``t`` (see :data:`RUN_STALL`)."""
-        clock = time.perf_counter()
-        stall = t - improved_t >= max(RUN_STALL, RUN_STALL_SHARE * t) and t - run_t >= RUN_STALL
-        long_enough = deadline == np.inf or clock - improved_at >= RUN_STALL_SHARE * (clock - search_started)
-        return restarts and stall and long_enough and stages.seconds.get("restart runs", 0.0) < run_budget
-
     pool = RoutePool(inst)
     batch = RECOMBINE_BATCH
     for s in pop:
@@ -338,7 +308,6 @@ def memetic_de(
     t = 0
     while True:
         t += 1
-        started = rank(best)
         trials_started = time.perf_counter()
         T = crossover(X, mutate(X, f_m, rng), f_c, rng) if len(pop) >= 4 else X[:0]
         for i, keys in enumerate(T):
@@ -362,7 +331,7 @@ def memetic_de(
             run_ils(walker, best, walk_stale, ELITE_ILS, RESTART, WALK_ACCEPT_GAP)
             run_ils(drifter, best, drift_stale, DRIFT_ILS, RESTART, ACCEPT_GAP)
         with stages.time("restart walk"):
-            if restarts and walk_stale[0] >= RESEED_STALL:  # the tight walk stalls: another basin
+            if walk_stale[0] >= RESEED_STALL:  # the tight walk stalls: a run in another basin
                 restarted.step(lambda current, own_best, stale, own_weights, seed: ils(
                     inst, current, own_best, stale, own_weights, False, RESTART_ILS, max_remove, ACCEPT_GAP,
                     RESTART, deadline, seed), deadline)
@@ -370,18 +339,6 @@ def memetic_de(
                 if improves(restarted.best, best):
                     ev.assign_state(best, restarted.best)
                     ev.assign_state(walker, restarted.best)
-        with stages.time("restart runs"):
-            if stuck(t):
-                run_t = t
-                fresh = ev.empty_state(n, problem.q, inst)
-                ev.insert_unvisited(inst, fresh, 0.5 + run_rng.random(n), 1.0, deadline)
-                run_deadline = min(deadline, time.perf_counter() + run_budget - stages.seconds.get("restart runs", 0.0))
-                run = memetic_de(problem, inst, [fresh], RUN_POPULATION, f_m, f_c, run_rng,
-                                 lambda g, _: g >= RUN_GENERATIONS, run_deadline, restarts=False)
-                pool.add(run)
-                if improves(run, best):
-                    ev.assign_state(best, run)
-                    ev.assign_state(walker, run)
         with stages.time("route pool"):
             pool.add(walker)
             pool.add(drifter)
@@ -395,8 +352,6 @@ def memetic_de(
                     ev.assign_state(walker, packed)
                 else:
                     batch *= 2
-        if rank(best) != started:
-            improved_t, improved_at = t, time.perf_counter()
         if improves(best, before):
             worst = min(range(len(pop)), key=lambda i: rank(pop[i]))
             pop[worst], X[worst] = ev.copy_state(best), write_back(best, X[worst])
